@@ -1,0 +1,17 @@
+"""polhom_logic — policy homomorphism with rules you can read.
+
+Turn situation-specific policies ("reach door A", "reach door B") into reusable
+general skills by policy homomorphism, keeping every abstraction readable as logic.
+The pipeline: domain → learning → policy graphs → features → rules → abstraction
+→ utility → reuse; see ``docs/architecture.md``.
+"""
+
+from .exceptions import (GrammarError, MapError, NoHomomorphism, NotFittedError, PolhomError, PolicyFormatError,
+                         RuleError, SkillFormatError, TaskError)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "__version__", "PolhomError", "MapError", "TaskError", "GrammarError", "RuleError", "SkillFormatError",
+    "PolicyFormatError", "NoHomomorphism", "NotFittedError",
+]

@@ -1,0 +1,168 @@
+"""The ``polhom`` command line.
+
+Every subcommand prints a readable report, or JSON with ``--json``. Errors of the
+library (:class:`~polhom_logic.exceptions.PolhomError`) are printed as one line
+``polhom: error: ...`` with exit status 2, never as a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from .domain import CleanRooms, DropObject, GridWorld, PickObject, ReachDoor, list_worlds, load_map
+from .domain.maps import GridMap
+from .exceptions import PolhomError, TaskError
+from .learning import q_learning
+from .policy import policy_graph, save_policy
+
+__all__ = ["main", "build_parser"]
+
+
+def _door_arg(grid: GridMap, text: str) -> int:
+    """A door given as its index or as ``X,Y`` (or ``X,Y,FLOOR``)."""
+    parts = text.split(",")
+    try:
+        nums = [int(p) for p in parts]
+    except ValueError:
+        raise TaskError(f"--goal: expected a door index or X,Y, got {text!r}") from None
+    if len(nums) == 1:
+        k = nums[0]
+        if not 0 <= k < len(grid.doors):
+            raise TaskError(f"--goal: world {grid.name!r} has doors 0..{len(grid.doors) - 1}, got {k}")
+        return k
+    if len(nums) in (2, 3):
+        x, y, f = nums[0], nums[1], nums[2] if len(nums) == 3 else 0
+        d = grid.door_at(x, y, f)
+        if d is None:
+            raise TaskError(f"--goal: ({x}, {y}) on floor {f} is not a door of world {grid.name!r} (doors: "
+                            + ", ".join(f"{e.index}=({e.x},{e.y})" for e in grid.doors) + ")")
+        return d.index
+    raise TaskError(f"--goal: expected a door index or X,Y, got {text!r}")
+
+
+def _cmd_worlds(args) -> int:
+    rows = []
+    for name in list_worlds():
+        m = load_map(name)
+        rows.append({"name": name, "title": m.title, "width": m.width, "height": m.height, "floors": m.n_floors,
+                     "doors": len(m.doors), "objects": len(m.objects), "goal_door": m.goal_door})
+    if args.json:
+        print(json.dumps(rows, indent=1))
+    else:
+        for r in rows:
+            print(f"{r['name']:24s} {r['width']}x{r['height']}x{r['floors']}  doors={r['doors']} objects={r['objects']}  {r['title']}")
+    return 0
+
+
+def _cmd_show(args) -> int:
+    m = load_map(args.world)
+    doors = [{"index": d.index, "x": d.x, "y": d.y, "floor": d.floor, "goal": d.index == m.goal_door,
+              "rooms": sorted(m.door_rooms[d.index])} for d in m.doors]
+    objects = [{"index": o.index, "x": o.x, "y": o.y, "floor": o.floor, "colour": o.colour} for o in m.objects]
+    trash = [{"x": t.x, "y": t.y, "floor": t.floor, "colour": t.colour} for t in m.trash]
+    if args.json:
+        print(json.dumps({"name": m.name, "title": m.title, "width": m.width, "height": m.height, "floors": m.n_floors,
+                          "map": m.render(), "doors": doors, "objects": objects, "trash": trash}, indent=1))
+        return 0
+    print(f"{m.name}: {m.title}")
+    print(m.render(numbered=True))
+    for d in doors:
+        print(f"door {d['index']}: ({d['x']}, {d['y']}) floor {d['floor']}{'  [goal]' if d['goal'] else ''}")
+    for o in objects:
+        print(f"object {o['index']}: ({o['x']}, {o['y']}) floor {o['floor']} {o['colour']}")
+    for t in trash:
+        print(f"trash can: ({t['x']}, {t['y']}) floor {t['floor']} {t['colour']}")
+    return 0
+
+
+def _tasks_for(args, grid: GridMap) -> list[tuple[str, object]]:
+    if args.task == "reach_door":
+        if args.all_doors:
+            goals = [d.index for d in grid.doors]
+        elif args.goal is not None:
+            goals = [_door_arg(grid, args.goal)]
+        elif grid.goal_door is not None:
+            goals = [grid.goal_door]
+        else:
+            raise TaskError(f"--goal: world {grid.name!r} marks no goal door; give --goal DOOR or --all-doors")
+        suffix = "_task2" if args.task2 else ""
+        return [(f"door{k}{suffix}", ReachDoor(goal=k, avoid_other_doors=args.task2)) for k in goals]
+    if args.task in ("pick_object", "drop_object"):
+        cls = PickObject if args.task == "pick_object" else DropObject
+        objs = range(len(grid.objects)) if args.all_objects else [args.object if args.object is not None else 0]
+        return [(f"{args.task.split('_')[0]}{k}", cls(obj=k)) for k in objs]
+    return [("clean", CleanRooms(colours=tuple(args.colours.split(",")) if args.colours else None))]
+
+
+def _cmd_learn(args) -> int:
+    grid = load_map(args.world)
+    results = []
+    for label, task in _tasks_for(args, grid):
+        tic = time.perf_counter()
+        world = GridWorld(grid, task, stochastic=args.stochastic)
+        res = q_learning(world, steps=args.steps, seed=args.seed, gamma=args.gamma, stop_when_optimal=True)
+        graph = policy_graph(world, res.q, gamma=args.gamma)
+        out = Path(args.out) / f"{grid.name}_{label}{'_stochastic' if args.stochastic else ''}.json"
+        save_policy(graph, out)
+        results.append({"world": grid.name, "task": task.to_dict(), "stochastic": args.stochastic, "seed": args.seed,
+                        "states": world.n_states, "steps": res.steps, "seconds": round(res.seconds, 4),
+                        "total_seconds": round(time.perf_counter() - tic, 4), "value_gap": res.value_gap,
+                        "optimal": res.optimal, "tolerance": res.tol, "path": str(out)})
+        if not args.json:
+            r = results[-1]
+            flag = "optimal" if r["optimal"] else f"NOT optimal (tolerance {r['tolerance']})"
+            print(f"{out}: {r['states']} states, {r['steps']} steps in {r['seconds']:.2f} s, value gap {r['value_gap']:.3g} — {flag}")
+    if args.json:
+        print(json.dumps(results if len(results) > 1 else results[0], indent=1))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="polhom", description="Policy homomorphism with readable rules.")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    s = sub.add_parser("worlds", help="list the built-in worlds")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_cmd_worlds)
+
+    s = sub.add_parser("show", help="print a world's map with its doors and objects numbered")
+    s.add_argument("world", help="built-in world name or .map file")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_cmd_show)
+
+    s = sub.add_parser("learn", help="learn situation-specific policies by Q-learning and write their graphs")
+    s.add_argument("world", help="built-in world name or .map file")
+    s.add_argument("--task", choices=["reach_door", "pick_object", "drop_object", "clean_rooms"], default="reach_door")
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--goal", help="goal door: index or X,Y (default: the map's marked goal door)")
+    g.add_argument("--all-doors", action="store_true", help="one policy per door")
+    s.add_argument("--task2", action="store_true", help="Task 2: keep away from the goal room's other doors")
+    s.add_argument("--object", type=int, help="object index for pick_object / drop_object")
+    s.add_argument("--all-objects", action="store_true", help="one policy per object")
+    s.add_argument("--colours", help="clean_rooms: comma-separated colours to clean (default all)")
+    s.add_argument("--stochastic", action="store_true", help="80/20 dynamics (SPEC §1)")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--steps", type=int, default=10_000_000, help="budget of primitive steps (stops early once optimal)")
+    s.add_argument("--gamma", type=float, default=0.99)
+    s.add_argument("--out", required=True, help="output folder")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_cmd_learn)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except PolhomError as exc:
+        print(f"polhom: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,312 @@
+"""Stage 2 — learning situation-specific policies (SPEC §2).
+
+* :func:`value_iteration` and :func:`policy_evaluation` work on a world's explicit
+  model with numpy, over all states at once.
+* :func:`q_learning` is tabular Q-learning with Boltzmann exploration. Its hot loop
+  is plain Python over integer state ids and flat lists (measured faster than numpy
+  one step at a time; see ``benchmarks/bench_learning.py``).
+
+Exploration, as the thesis has it: Boltzmann soft-max over Q with temperature
+``rho_t = rho_0 * exp(-lambda * t)``, held at the floor where about 10% of choices
+are non-greedy. The soft-max is sampled exactly with the Gumbel-max trick
+(``argmax_a Q(s,a) + rho * g_a`` with ``g_a`` standard Gumbel noise, drawn in numpy
+batches), so no exponential is evaluated per step. Q starts optimistic (at the goal
+reward, an upper bound on any return): SPEC §2 records that Q initialised to 0 gets
+stuck under Boltzmann exploration, because untried actions fall to negligible
+probability; see ``docs/learning.md`` for the evidence and the chosen defaults.
+
+Examples
+--------
+>>> from polhom_logic.domain import GridWorld, ReachDoor
+>>> w = GridWorld("e1_two_rooms", ReachDoor(goal=0))
+>>> res = q_learning(w, steps=400_000, seed=0, stop_when_optimal=True)
+>>> res.optimal, res.value_gap < 1e-6
+(True, True)
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .domain.tasks import GOAL_REWARD
+from .domain.world import GridWorld
+from .exceptions import PolhomError
+
+__all__ = [
+    "value_iteration",
+    "policy_evaluation",
+    "greedy_policy",
+    "value_gap",
+    "q_learning",
+    "QLearningResult",
+    "default_tolerance",
+]
+
+
+def _check_gamma(gamma: float) -> float:
+    if not isinstance(gamma, (int, float)) or not 0.0 < gamma < 1.0:
+        raise PolhomError(f"gamma: expected a discount in (0, 1), got {gamma!r}")
+    return float(gamma)
+
+
+def _backup(world: GridWorld, V: np.ndarray, gamma: float) -> np.ndarray:
+    """Q(s, a) = sum_k p_k (r_k + gamma * (1 - done_k) * V(s'_k)) for all s, a at once."""
+    return np.einsum("sak,sak->sa", world.prob, world.reward + gamma * np.where(world.done, 0.0, V[world.next_state]))
+
+
+def value_iteration(world: GridWorld, *, gamma: float = 0.99, tol: float = 1e-10,
+                    max_iter: int = 100_000) -> tuple[np.ndarray, np.ndarray]:
+    """Optimal values ``V*`` and action values ``Q*`` of ``world`` by value iteration.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> w = GridWorld("e1_two_rooms")
+    >>> V, Q = value_iteration(w)
+    >>> s = w.state_id(8, 7, 1)           # one FORWARD from the door
+    >>> round(float(V[s]), 2)
+    99.75
+    """
+    gamma = _check_gamma(gamma)
+    V = np.zeros(world.n_states)
+    for _ in range(max_iter):
+        Q = _backup(world, V, gamma)
+        V_new = Q.max(axis=1)
+        if np.max(np.abs(V_new - V)) <= tol:
+            return V_new, _backup(world, V_new, gamma)
+        V = V_new
+    raise PolhomError(f"value_iteration: no convergence to tol={tol} within max_iter={max_iter} sweeps")
+
+
+def policy_evaluation(world: GridWorld, pi: np.ndarray, *, gamma: float = 0.99, tol: float = 1e-10,
+                      max_iter: int = 100_000) -> np.ndarray:
+    """Values of the stochastic policy ``pi`` (shape ``(n_states, n_actions)``, rows sum to 1)."""
+    gamma = _check_gamma(gamma)
+    pi = np.asarray(pi, dtype=float)
+    if pi.shape != (world.n_states, world.n_actions):
+        raise PolhomError(f"pi: expected shape {(world.n_states, world.n_actions)}, got {pi.shape}")
+    # policy-weighted one-step model: r_pi(s) and the outcome weights w(s, a, k)
+    w = pi[:, :, None] * world.prob
+    r_pi = np.einsum("sak,sak->s", w, world.reward)
+    live = np.where(world.done, 0.0, w)
+    V = np.zeros(world.n_states)
+    for _ in range(max_iter):
+        V_new = r_pi + gamma * np.einsum("sak,sak->s", live, V[world.next_state])
+        if np.max(np.abs(V_new - V)) <= tol:
+            return V_new
+        V = V_new
+    raise PolhomError(f"policy_evaluation: no convergence to tol={tol} within max_iter={max_iter} sweeps")
+
+
+def greedy_policy(q: np.ndarray, *, tie_tol: float = 1e-9) -> np.ndarray:
+    """The greedy policy of ``q``; actions within ``tie_tol`` of the best share its probability evenly.
+
+    >>> greedy_policy(np.array([[1.0, 1.0, 0.0]]))
+    array([[0.5, 0.5, 0. ]])
+    """
+    q = np.asarray(q, dtype=float)
+    best = q >= q.max(axis=1, keepdims=True) - tie_tol
+    return best / best.sum(axis=1, keepdims=True)
+
+
+def value_gap(world: GridWorld, q: np.ndarray, *, gamma: float = 0.99, v_star: np.ndarray | None = None,
+              tie_tol: float = 1e-9) -> float:
+    """Largest ``V*(s) - V^pi(s)`` over start states, ``pi`` the greedy policy of ``q``."""
+    if v_star is None:
+        v_star, _ = value_iteration(world, gamma=gamma)
+    v_pi = policy_evaluation(world, greedy_policy(q, tie_tol=tie_tol), gamma=gamma)
+    starts = world.start_states
+    return float(np.max(v_star[starts] - v_pi[starts]))
+
+
+def default_tolerance(world: GridWorld) -> float:
+    """The value-gap tolerance under which a learned policy counts as optimal.
+
+    ``1e-6`` (exact up to rounding) in deterministic worlds; ``0.5`` in stochastic
+    ones, where tabular Q-learning with visit-count step sizes converges slowly and
+    0.5 is two primitive steps' cost (see ``docs/learning.md``).
+    """
+    return 0.5 if world.stochastic else 1e-6
+
+
+@dataclass
+class QLearningResult:
+    """Outcome of :func:`q_learning`.
+
+    Attributes
+    ----------
+    q : ndarray of shape (n_states, n_actions)
+    steps : int
+        Primitive steps taken.
+    seconds : float
+        Wall time of the learning loop (value iteration and checks excluded).
+    value_gap : float
+        Largest ``V* - V^greedy`` over start states at the end.
+    optimal : bool
+        ``value_gap <= tol``.
+    temperature : float
+        The final temperature.
+    episodes : int
+    """
+
+    q: np.ndarray
+    steps: int
+    seconds: float
+    value_gap: float
+    optimal: bool
+    temperature: float
+    episodes: int
+    tol: float
+    checks: list = field(default_factory=list)
+
+
+def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99, alpha: float | None = None,
+               q_init: float | None = None, temperature: float = 1.0, decay: float = 2e-5,
+               nongreedy_target: float = 0.10, max_episode_steps: int = 1000, seed: int | None = 0,
+               stop_when_optimal: bool = False, check_every: int = 20_000, tol: float | None = None,
+               v_star: np.ndarray | None = None, omega: float = 1.0) -> QLearningResult:
+    """Tabular Q-learning with Boltzmann exploration on ``world``.
+
+    Parameters
+    ----------
+    world : GridWorld
+    steps : int
+        Budget of primitive steps.
+    gamma : float, default 0.99
+    alpha : float, optional
+        Constant learning rate; by default 1.0 in deterministic worlds and the
+        visit-count rate ``1 / (1 + visits(s, a))`` in stochastic ones.
+    q_init : float, optional
+        Initial Q (default: the goal reward, an optimistic upper bound).
+    temperature, decay : float
+        ``rho_0`` and ``lambda`` of ``rho_t = rho_0 exp(-lambda t)``, in units of Q.
+    nongreedy_target : float, default 0.10
+        The temperature stops decaying once the share of non-greedy choices in the
+        last block of 1,000 steps falls to this level, and is held there.
+    max_episode_steps : int
+        Episodes restart from a random start state after this many steps.
+    seed : int or None
+        Seeds every random choice (starts, exploration, outcomes).
+    stop_when_optimal : bool
+        Every ``check_every`` steps, evaluate the greedy policy on the model and stop
+        once its value gap is at most ``tol`` (:func:`default_tolerance`).
+
+    Returns
+    -------
+    QLearningResult
+    """
+    gamma = _check_gamma(gamma)
+    for name, val in (("steps", steps), ("check_every", check_every), ("max_episode_steps", max_episode_steps)):
+        if not isinstance(val, (int, np.integer)) or val < 1:
+            raise PolhomError(f"{name}: expected a positive int, got {val!r}")
+    if alpha is not None and not 0.0 < alpha <= 1.0:
+        raise PolhomError(f"alpha: expected a learning rate in (0, 1] or None, got {alpha!r}")
+    if temperature <= 0 or decay < 0:
+        raise PolhomError(f"temperature, decay: expected temperature > 0 and decay >= 0, got {temperature!r}, {decay!r}")
+    if not 0.0 <= nongreedy_target < 1.0:
+        raise PolhomError(f"nongreedy_target: expected a share in [0, 1), got {nongreedy_target!r}")
+    tol = default_tolerance(world) if tol is None else float(tol)
+    visit_rate = alpha is None and world.stochastic
+    alpha_c = 1.0 if alpha is None else float(alpha)
+    q0 = GOAL_REWARD if q_init is None else float(q_init)
+
+    rng = np.random.default_rng(seed)
+    S, A = world.n_states, world.n_actions
+    goal = world.goal_mask
+    Q = [0.0 if goal[s] else q0 for s in range(S) for _ in range(A)]
+    N = [0] * (S * A)
+    nxt = world.next_state.reshape(S * A, 3).tolist()
+    rew = world.reward.reshape(S * A, 3).tolist()
+    dne = world.done.reshape(S * A, 3).tolist()
+    cum = np.cumsum(world.prob, axis=2).reshape(S * A, 3)
+    c0, c1 = cum[:, 0].tolist(), cum[:, 1].tolist()
+    deterministic = not world.stochastic
+    starts = world.start_states
+    if v_star is None and stop_when_optimal:
+        v_star, _ = value_iteration(world, gamma=gamma)
+
+    block = 1000
+    rho = float(temperature)
+    held = False
+    t = 0
+    episodes = 1
+    s = int(starts[rng.integers(len(starts))])
+    ep_len = 0
+    checks = []
+    gap = math.inf
+    seconds = 0.0
+    while t < steps:
+        # one block of steps with fresh noise
+        n_block = min(block, steps - t)
+        gum = rng.gumbel(size=n_block * A).tolist()
+        uni = rng.random(n_block).tolist()
+        restarts = rng.integers(len(starts), size=n_block).tolist()
+        nongreedy = 0
+        tic = time.perf_counter()
+        j = 0
+        for step in range(n_block):
+            base = s * A
+            bq = mq = Q[base]
+            bn = bq + rho * gum[j]
+            ba = 0
+            for a in range(1, A):
+                qa = Q[base + a]
+                v = qa + rho * gum[j + a]
+                if v > bn:
+                    bn = v
+                    ba = a
+                    bq = qa
+                if qa > mq:
+                    mq = qa
+            j += A
+            if bq < mq:
+                nongreedy += 1
+            i = base + ba
+            if deterministic:
+                k = 0
+            else:
+                u = uni[step]
+                k = 0 if u < c0[i] else (1 if u < c1[i] else 2)
+            s2 = nxt[i][k]
+            if dne[i][k]:
+                target = rew[i][k]
+            else:
+                b2 = s2 * A
+                target = rew[i][k] + gamma * max(Q[b2:b2 + A])
+            if visit_rate:
+                n = N[i]
+                N[i] = n + 1
+                Q[i] += (target - Q[i]) / (1 + n) ** omega
+            else:
+                Q[i] += alpha_c * (target - Q[i])
+            ep_len += 1
+            if dne[i][k] or ep_len >= max_episode_steps:
+                s = starts[restarts[step]]
+                ep_len = 0
+                episodes += 1
+            else:
+                s = s2
+        seconds += time.perf_counter() - tic
+        t += n_block
+        if not held:
+            if nongreedy / n_block <= nongreedy_target:
+                held = True
+            else:
+                rho *= math.exp(-decay * n_block)
+        if stop_when_optimal and (t % check_every == 0 or t >= steps):
+            qa_ = np.asarray(Q).reshape(S, A)
+            gap = value_gap(world, qa_, gamma=gamma, v_star=v_star)
+            checks.append((t, gap))
+            if gap <= tol:
+                break
+    q = np.asarray(Q).reshape(S, A)
+    if v_star is None:
+        v_star, _ = value_iteration(world, gamma=gamma)
+    if not checks or checks[-1][0] != t:
+        gap = value_gap(world, q, gamma=gamma, v_star=v_star)
+    return QLearningResult(q=q, steps=t, seconds=seconds, value_gap=gap, optimal=gap <= tol,
+                           temperature=rho, episodes=episodes, tol=tol, checks=checks)

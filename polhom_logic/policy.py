@@ -1,0 +1,327 @@
+"""Stage 2b — goal-based policies (Def. 1) as networkx graphs (SPEC §2).
+
+A policy graph is a :class:`networkx.MultiDiGraph`:
+
+* nodes are the world's integer state ids; each carries the raw state attributes
+  (``x``, ``y``, ``o``, ``floor``, the local view, nearest doors and objects), the
+  role flags ``initiation``, ``termination``, ``goal``, and ``q`` (the action values
+  the policy was built from, one per action of ``graph.graph["actions"]``);
+* an edge ``s -> s'`` keyed by the action name carries ``action``, ``pi`` (the
+  probability of choosing the action in ``s``), ``T`` (the probability that it leads
+  to ``s'``) and ``reward``;
+* ``graph.graph`` holds the world (name, map text, stochastic flag), the task,
+  the action names, ``gamma`` and the goal binding ``goal`` (the position ``G``).
+
+Greedy ties give a stochastic policy split evenly: every action whose value is
+within ``tie_tol`` of the best one is kept (see ``docs/learning.md``).
+
+Examples
+--------
+>>> from polhom_logic.domain import GridWorld
+>>> from polhom_logic.learning import value_iteration
+>>> w = GridWorld("e1_two_rooms")
+>>> _, q = value_iteration(w)
+>>> g = policy_graph(w, q)
+>>> s = w.state_id(8, 7, 1)
+>>> [(d["action"], d["pi"], d["T"]) for _, _, d in g.out_edges(s, data=True)]
+[('FORWARD', 1.0, 1.0)]
+>>> g.nodes[w.successor(s, 0)]["goal"]
+True
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterator
+
+import networkx as nx
+import numpy as np
+
+from ._io import atomic_write_json, read_json
+from .domain.maps import parse_map
+from .domain.tasks import Task
+from .domain.world import GridWorld
+from .exceptions import PolicyFormatError, PolhomError
+
+__all__ = [
+    "SCHEMA",
+    "VERSION",
+    "policy_graph",
+    "policy_matrix",
+    "goal_binding",
+    "save_policy",
+    "load_policy",
+    "world_of",
+    "sample_trajectory",
+    "sample_trajectories",
+]
+
+SCHEMA = "polhom_logic.policy"
+VERSION = 1
+
+
+def goal_binding(world: GridWorld) -> dict:
+    """The goal parameter ``G`` of the world's task: the position features are computed against.
+
+    Reach-door tasks bind the goal door, object tasks the object (pick) or the
+    nearest trash can (drop, clean rooms).
+    """
+    g, t = world.grid, world.task
+    if t.kind == "reach_door":
+        d = g.doors[t.goal]
+        return {"kind": "door", "index": d.index, "x": d.x, "y": d.y, "floor": d.floor}
+    if t.kind == "pick_object":
+        o = g.objects[t.obj]
+        return {"kind": "object", "index": o.index, "x": o.x, "y": o.y, "floor": o.floor}
+    tc = g.trash[0]
+    return {"kind": "trash", "index": 0, "x": tc.x, "y": tc.y, "floor": tc.floor}
+
+
+def policy_graph(world: GridWorld, q: np.ndarray, *, tie_tol: float = 1e-6, gamma: float = 0.99) -> nx.MultiDiGraph:
+    """Build the goal-based policy graph of the greedy policy of ``q`` on ``world``.
+
+    Parameters
+    ----------
+    world : GridWorld
+    q : ndarray of shape (n_states, n_actions)
+        Action values (learned, or ``Q*`` from value iteration).
+    tie_tol : float, default 1e-6
+        Actions within ``tie_tol`` of the best value share the choice evenly.
+    gamma : float
+        Recorded in the graph (the discount ``q`` was computed with).
+    """
+    q = np.asarray(q, dtype=float)
+    if q.shape != (world.n_states, world.n_actions):
+        raise PolhomError(f"q: expected shape {(world.n_states, world.n_actions)}, got {q.shape}")
+    if not tie_tol >= 0:
+        raise PolhomError(f"tie_tol: expected a tolerance >= 0, got {tie_tol!r}")
+    names = world.action_names
+    g = nx.MultiDiGraph(
+        world=world.grid.name,
+        map_text=world.grid.render(),
+        map_source=world.grid.source,
+        stochastic=world.stochastic,
+        task=world.task.to_dict(),
+        actions=names,
+        gamma=gamma,
+        goal=goal_binding(world),
+        tie_tol=tie_tol,
+    )
+    attrs = world.attributes
+    start = np.zeros(world.n_states, dtype=bool)
+    start[world.start_states] = True
+    cols = {k: v.tolist() for k, v in attrs.items()}
+    qs = q.tolist()
+    for s in range(world.n_states):
+        node = {k: v[s] for k, v in cols.items()}
+        terminal = bool(world.goal_mask[s])
+        node.update(initiation=bool(start[s]) and not terminal, termination=terminal, goal=terminal, q=qs[s])
+        g.add_node(s, **node)
+    pi = policy_matrix_from_q(q, world.goal_mask, tie_tol)
+    for s in np.flatnonzero(~world.goal_mask):
+        for a in np.flatnonzero(pi[s] > 0):
+            for k in range(3):
+                p = world.prob[s, a, k]
+                if p > 0:
+                    g.add_edge(int(s), int(world.next_state[s, a, k]), key=names[a], action=names[a],
+                               pi=float(pi[s, a]), T=float(p), reward=float(world.reward[s, a, k]))
+    return g
+
+
+def policy_matrix_from_q(q: np.ndarray, goal_mask: np.ndarray, tie_tol: float) -> np.ndarray:
+    best = q >= q.max(axis=1, keepdims=True) - tie_tol
+    best[goal_mask] = False
+    counts = best.sum(axis=1, keepdims=True)
+    return np.divide(best, counts, out=np.zeros(q.shape), where=counts > 0)
+
+
+def policy_matrix(graph: nx.MultiDiGraph) -> np.ndarray:
+    """``pi[s, a]`` from a policy graph (rows of terminal states are zero)."""
+    names = graph.graph["actions"]
+    col = {n: i for i, n in enumerate(names)}
+    pi = np.zeros((graph.number_of_nodes(), len(names)))
+    for s, _, d in graph.edges(data=True):
+        pi[s, col[d["action"]]] = d["pi"]
+    return pi
+
+
+def world_of(graph: nx.MultiDiGraph) -> GridWorld:
+    """Rebuild the :class:`GridWorld` a policy graph was learned in (from the embedded map)."""
+    gr = parse_map(graph.graph["map_text"], source=graph.graph.get("map_source", "<policy>"), name=graph.graph["world"])
+    return GridWorld(gr, Task.from_dict(graph.graph["task"]), stochastic=graph.graph["stochastic"])
+
+
+# ---------------------------------------------------------------------- JSON
+def save_policy(graph: nx.MultiDiGraph, path: str | os.PathLike) -> None:
+    """Write a policy graph as versioned JSON, atomically.
+
+    The file is columnar: the raw attributes of all nodes as one list per
+    attribute, and the edges as rows ``[s, s', action, pi, T, reward]``.
+    """
+    n = graph.number_of_nodes()
+    if sorted(graph.nodes) != list(range(n)):
+        raise PolhomError("save_policy: node ids must be the state ids 0..n-1")
+    skip = {"initiation", "termination", "goal", "q"}
+    first = graph.nodes[0]
+    attr_names = [k for k in first if k not in skip]
+    names = graph.graph["actions"]
+    data = {
+        "schema": SCHEMA,
+        "version": VERSION,
+        "graph": {k: graph.graph[k] for k in ("world", "map_text", "map_source", "stochastic", "task", "actions", "gamma", "goal", "tie_tol")},
+        "n_states": n,
+        "attributes": {k: [graph.nodes[s][k] for s in range(n)] for k in attr_names},
+        "roles": {r: [s for s in range(n) if graph.nodes[s][r]] for r in ("initiation", "termination", "goal")},
+        "q": [[round(v, 12) for v in graph.nodes[s]["q"]] for s in range(n)],
+        "edges": [[s, s2, names.index(d["action"]), d["pi"], d["T"], d["reward"]]
+                  for s, s2, d in sorted(graph.edges(data=True), key=lambda e: (e[0], names.index(e[2]["action"]), e[1]))],
+    }
+    atomic_write_json(path, data)
+
+
+def _fail(path, where: str, msg: str) -> PolicyFormatError:
+    return PolicyFormatError(f"{path}: {where}: {msg}")
+
+
+def load_policy(path: str | os.PathLike) -> nx.MultiDiGraph:
+    """Read a policy graph written by :func:`save_policy`, validating every field.
+
+    Raises
+    ------
+    PolicyFormatError
+        Naming the file and the JSON path of the fault.
+    """
+    data = read_json(path, PolicyFormatError)
+    if not isinstance(data, dict):
+        raise _fail(path, "$", f"expected an object, got {type(data).__name__}")
+    if data.get("schema") != SCHEMA:
+        raise _fail(path, "$.schema", f"expected {SCHEMA!r}, got {data.get('schema')!r}")
+    if data.get("version") != VERSION:
+        raise _fail(path, "$.version", f"expected {VERSION}, got {data.get('version')!r}")
+    meta = data.get("graph")
+    if not isinstance(meta, dict):
+        raise _fail(path, "$.graph", "expected an object")
+    for key, typ in (("world", str), ("map_text", str), ("stochastic", bool), ("task", dict), ("actions", list), ("goal", dict)):
+        if not isinstance(meta.get(key), typ):
+            raise _fail(path, f"$.graph.{key}", f"expected {typ.__name__}, got {type(meta.get(key)).__name__}")
+    n = data.get("n_states")
+    if not isinstance(n, int) or isinstance(n, bool) or n < 1:
+        raise _fail(path, "$.n_states", f"expected a positive int, got {n!r}")
+    attrs = data.get("attributes")
+    if not isinstance(attrs, dict):
+        raise _fail(path, "$.attributes", "expected an object")
+    for k, col in attrs.items():
+        if not isinstance(col, list) or len(col) != n or not all(isinstance(v, int) and not isinstance(v, bool) for v in col):
+            raise _fail(path, f"$.attributes.{k}", f"expected a list of {n} ints")
+    roles = data.get("roles")
+    if not isinstance(roles, dict) or set(roles) != {"initiation", "termination", "goal"}:
+        raise _fail(path, "$.roles", "expected an object with initiation, termination and goal")
+    for r, ids in roles.items():
+        if not isinstance(ids, list) or not all(isinstance(s, int) and 0 <= s < n for s in ids):
+            raise _fail(path, f"$.roles.{r}", f"expected a list of state ids 0..{n - 1}")
+    q = data.get("q")
+    n_a = len(meta["actions"])
+    if not isinstance(q, list) or len(q) != n:
+        raise _fail(path, "$.q", f"expected {n} rows")
+    for s, row in enumerate(q):
+        if not isinstance(row, list) or len(row) != n_a or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in row):
+            raise _fail(path, f"$.q[{s}]", f"expected {n_a} finite numbers")
+    g = nx.MultiDiGraph(**meta)
+    role_sets = {r: set(ids) for r, ids in roles.items()}
+    for s in range(n):
+        node = {k: col[s] for k, col in attrs.items()}
+        node.update({r: s in role_sets[r] for r in role_sets}, q=[float(v) for v in q[s]])
+        g.add_node(s, **node)
+    edges = data.get("edges")
+    if not isinstance(edges, list):
+        raise _fail(path, "$.edges", "expected a list")
+    names = meta["actions"]
+    for i, e in enumerate(edges):
+        ok = (isinstance(e, list) and len(e) == 6 and all(isinstance(v, int) and not isinstance(v, bool) for v in e[:3])
+              and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in e[3:]))
+        if not ok:
+            raise _fail(path, f"$.edges[{i}]", f"expected [s, s', action, pi, T, reward], got {e!r}")
+        s, s2, a, pi, t, r = e
+        if not (0 <= s < n and 0 <= s2 < n and 0 <= a < n_a):
+            raise _fail(path, f"$.edges[{i}]", f"state or action out of range in {e!r}")
+        if not (0 < pi <= 1 and 0 < t <= 1):
+            raise _fail(path, f"$.edges[{i}]", f"pi and T must lie in (0, 1], got pi={pi}, T={t}")
+        g.add_edge(s, s2, key=names[a], action=names[a], pi=float(pi), T=float(t), reward=float(r))
+    # the policy sums to one in every non-terminal state, and every action's outcomes too
+    for s in range(n):
+        if g.nodes[s]["termination"]:
+            continue
+        out: dict = {}
+        for _, _, d in g.out_edges(s, data=True):
+            pi_a, t_sum = out.get(d["action"], (d["pi"], 0.0))
+            out[d["action"]] = (pi_a, t_sum + d["T"])
+        if not out:
+            raise _fail(path, "$.edges", f"non-terminal state {s} has no action")
+        if abs(sum(p for p, _ in out.values()) - 1.0) > 1e-6 or any(abs(t - 1.0) > 1e-6 for _, t in out.values()):
+            raise _fail(path, "$.edges", f"state {s}: action probabilities or outcome probabilities do not sum to 1")
+    return g
+
+
+# ---------------------------------------------------------------------- sampling
+def _tables(graph: nx.MultiDiGraph):
+    """Per node: list of (action, pi, [(T, s')]) for fast sampling."""
+    table = {}
+    for s in graph.nodes:
+        acts: dict = {}
+        for _, s2, d in graph.out_edges(s, data=True):
+            acts.setdefault(d["action"], (d["pi"], []))[1].append((d["T"], s2))
+        table[s] = [(a, p, outs) for a, (p, outs) in sorted(acts.items())]
+    return table
+
+
+def sample_trajectories(graph: nx.MultiDiGraph, n: int, *, seed: int | None = 0, max_steps: int = 1000,
+                        starts: list[int] | None = None) -> Iterator[list[tuple[int, str, int]]]:
+    """Sample ``n`` trajectories from the policy graph: lists of ``(s, action, s')``.
+
+    Each starts at a uniformly drawn initiation state (or one of ``starts``) and
+    ends at a terminal state or after ``max_steps`` steps.
+
+    >>> from polhom_logic.domain import GridWorld
+    >>> from polhom_logic.learning import value_iteration
+    >>> w = GridWorld("e1_two_rooms")
+    >>> g = policy_graph(w, value_iteration(w)[1])
+    >>> traj = next(sample_trajectories(g, 1, seed=0, starts=[w.state_id(6, 5, 0)]))
+    >>> [g.nodes[s2]["goal"] for _, _, s2 in traj][-1], len(traj)
+    (True, 6)
+    """
+    rng = np.random.default_rng(seed)
+    table = _tables(graph)
+    pool = starts if starts is not None else [s for s in graph.nodes if graph.nodes[s]["initiation"]]
+    if not pool:
+        raise PolhomError("sample_trajectories: the policy has no initiation state")
+    for _ in range(n):
+        s = pool[int(rng.integers(len(pool)))]
+        traj = []
+        for _ in range(max_steps):
+            choices = table[s]
+            if not choices:
+                break
+            r = rng.random()
+            acc = 0.0
+            for a, p, outs in choices:
+                acc += p
+                if r < acc:
+                    break
+            r = rng.random()
+            acc = 0.0
+            for t, s2 in outs:
+                acc += t
+                if r < acc:
+                    break
+            traj.append((s, a, s2))
+            s = s2
+            if graph.nodes[s]["termination"]:
+                break
+        yield traj
+
+
+def sample_trajectory(graph: nx.MultiDiGraph, *, seed: int | None = 0, start: int | None = None,
+                      max_steps: int = 1000) -> list[tuple[int, str, int]]:
+    """One trajectory; see :func:`sample_trajectories`."""
+    return next(sample_trajectories(graph, 1, seed=seed, max_steps=max_steps, starts=None if start is None else [start]))
