@@ -168,7 +168,7 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
                q_init: float | None = None, temperature: float = 1.0, decay: float = 2e-5,
                nongreedy_target: float = 0.10, max_episode_steps: int = 1000, seed: int | None = 0,
                stop_when_optimal: bool = False, check_every: int = 20_000, tol: float | None = None,
-               v_star: np.ndarray | None = None, omega: float = 1.0) -> QLearningResult:
+               v_star: np.ndarray | None = None, omega: float = 0.6) -> QLearningResult:
     """Tabular Q-learning with Boltzmann exploration on ``world``.
 
     Parameters
@@ -207,6 +207,8 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
         raise PolhomError(f"alpha: expected a learning rate in (0, 1] or None, got {alpha!r}")
     if temperature <= 0 or decay < 0:
         raise PolhomError(f"temperature, decay: expected temperature > 0 and decay >= 0, got {temperature!r}, {decay!r}")
+    if not 0.5 < omega <= 1.0:
+        raise PolhomError(f"omega: expected a visit-count exponent in (0.5, 1], got {omega!r}")
     if not 0.0 <= nongreedy_target < 1.0:
         raise PolhomError(f"nongreedy_target: expected a share in [0, 1), got {nongreedy_target!r}")
     tol = default_tolerance(world) if tol is None else float(tol)

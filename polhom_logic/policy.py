@@ -99,7 +99,7 @@ def policy_graph(world: GridWorld, q: np.ndarray, *, tie_tol: float = 1e-6, gamm
     names = world.action_names
     g = nx.MultiDiGraph(
         world=world.grid.name,
-        map_text=world.grid.render(),
+        map_text=world.grid.text,
         map_source=world.grid.source,
         stochastic=world.stochastic,
         task=world.task.to_dict(),
@@ -173,7 +173,7 @@ def save_policy(graph: nx.MultiDiGraph, path: str | os.PathLike) -> None:
         "n_states": n,
         "attributes": {k: [graph.nodes[s][k] for s in range(n)] for k in attr_names},
         "roles": {r: [s for s in range(n) if graph.nodes[s][r]] for r in ("initiation", "termination", "goal")},
-        "q": [[round(v, 12) for v in graph.nodes[s]["q"]] for s in range(n)],
+        "q": [graph.nodes[s]["q"] for s in range(n)],
         "edges": [[s, s2, names.index(d["action"]), d["pi"], d["T"], d["reward"]]
                   for s, s2, d in sorted(graph.edges(data=True), key=lambda e: (e[0], names.index(e[2]["action"]), e[1]))],
     }

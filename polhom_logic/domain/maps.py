@@ -153,6 +153,8 @@ class GridMap:
         Doorways, objects and trash cans in reading order.
     goal_door : int or None
         Index of the marked goal door (``G`` or ``goal:``), if any.
+    text : str
+        The map text it was parsed from (embedded in policy files).
     rooms : ndarray of shape (n_floors, height, width)
         Room id of each free non-door cell (a connected component when doors count
         as walls), ``-1`` elsewhere.
@@ -168,6 +170,7 @@ class GridMap:
     objects: tuple[MapObject, ...]
     trash: tuple[TrashCan, ...]
     goal_door: int | None = None
+    text: str = field(repr=False, default="")
     rooms: np.ndarray = field(repr=False, default=None)
     door_rooms: tuple[frozenset, ...] = field(repr=False, default=())
 
@@ -403,6 +406,7 @@ def parse_map(text: str, *, source: str = "<map>", name: str | None = None) -> G
         objects=obj_list,
         trash=tuple(trash),
         goal_door=goal_door,
+        text=text,
         rooms=rooms,
         door_rooms=door_rooms,
     )

@@ -1,0 +1,53 @@
+"""The polhom command line: each subcommand, its JSON, and its errors."""
+
+import json
+import subprocess
+import sys
+
+from polhom_logic.cli import main
+from polhom_logic.policy import load_policy
+
+
+def test_worlds_json(capsys):
+    assert main(["worlds", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert {"e1_two_rooms", "e6_two_floors"} <= {r["name"] for r in rows}
+
+
+def test_show_numbers_doors(capsys):
+    assert main(["show", "e1_four_rooms"]) == 0
+    out = capsys.readouterr().out
+    assert "door 2: (12, 8) floor 0" in out and "###1########2####" in out
+    assert main(["show", "e1_four_rooms", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["doors"][2]["x"] == 12
+
+
+def test_learn_writes_a_policy_and_reports(tmp_path, capsys):
+    assert main(["learn", "e1_two_rooms", "--goal", "8,8", "--out", str(tmp_path), "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["optimal"] and r["value_gap"] < 1e-6 and r["steps"] > 0 and r["seconds"] > 0
+    g = load_policy(r["path"])
+    assert g.graph["goal"]["x"] == 8
+
+
+def test_learn_all_doors(tmp_path, capsys):
+    assert main(["learn", "e4_types_two_rooms", "--all-doors", "--task2", "--out", str(tmp_path), "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["path"].rsplit("/", 1)[1] for r in rows] == ["e4_types_two_rooms_door0_task2.json", "e4_types_two_rooms_door1_task2.json"]
+
+
+def test_errors_are_one_line(tmp_path, capsys):
+    assert main(["learn", "e1_two_rooms", "--goal", "3,3", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err == "polhom: error: --goal: (3, 3) on floor 0 is not a door of world 'e1_two_rooms' (doors: 0=(8,8))\n"
+    assert main(["show", "nowhere"]) == 2
+    assert "unknown world 'nowhere'" in capsys.readouterr().err
+    bad = tmp_path / "bad.map"
+    bad.write_text("floor 0:\n#D#\n#?#\n###\n")
+    assert main(["show", str(bad)]) == 2
+    assert capsys.readouterr().err.strip().endswith("bad.map:3:2: unknown symbol '?' (expected one of: # . X D G T ^ v r g b y p)")
+
+
+def test_console_script_runs():
+    out = subprocess.run([sys.executable, "-m", "polhom_logic.cli", "worlds"], capture_output=True, text=True, check=True)
+    assert "e1_two_rooms" in out.stdout

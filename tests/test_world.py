@@ -1,0 +1,221 @@
+"""The grid-world dynamics and model (SPEC §1), with hand-checked golden values."""
+
+import numpy as np
+import pytest
+
+from polhom_logic.domain import (DISPOSED, HELD, LYING, Action, CleanRooms, DropObject, GridWorld, PickObject,
+                                 ReachDoor, parse_map)
+from polhom_logic.exceptions import TaskError
+from polhom_logic.learning import value_iteration
+from polhom_logic.policy import policy_graph
+
+F, L, R = Action.FORWARD, Action.TURN_LEFT, Action.TURN_RIGHT
+
+# Thesis Table 7.1: one trajectory in each training world, ending at the goal door
+TABLE_7_1 = {
+    "world1": [(6, 5, 0), (7, 5, 0), (8, 5, 0), (8, 5, 1), (8, 6, 1), (8, 7, 1)],
+    "world2": [(14, 11, 2), (13, 11, 2), (12, 11, 2), (12, 11, 3), (12, 10, 3), (12, 9, 3)],
+}
+
+
+def _view(world, s):
+    a = world.raw_state(s)
+    return tuple(a[k] for k in a if k.startswith("blocked_"))
+
+
+@pytest.mark.parametrize("key, world_fixture, goal", [("world1", "two_rooms", (8, 8)), ("world2", "four_rooms_door2", (12, 8))])
+def test_table_7_1_trajectories_follow_the_orientation_encoding_and_are_optimal(request, key, world_fixture, goal):
+    w = request.getfixturevalue(world_fixture)
+    _, q = value_iteration(w)
+    g = policy_graph(w, q)
+    traj = TABLE_7_1[key]
+    actions = [F, F, R, F, F, F]
+    s = w.state_id(*traj[0])
+    for i, a in enumerate(actions):
+        assert w.states[s][1:4] == traj[i]
+        chosen = {d["action"] for _, _, d in g.out_edges(s, data=True)}
+        assert a.name.replace("_", "-") in chosen  # the thesis' step is one of the optimal actions
+        s = w.successor(s, a)
+    assert w.states[s][1:3] == goal and w.goal_mask[s]
+
+
+def test_table_7_1_pairs_share_the_local_view(two_rooms, four_rooms_door2):
+    for a, b in zip(TABLE_7_1["world1"], TABLE_7_1["world2"]):
+        assert _view(two_rooms, two_rooms.state_id(*a)) == _view(four_rooms_door2, four_rooms_door2.state_id(*b))
+
+
+def test_local_view_by_hand(two_rooms):
+    a = two_rooms.raw_state(two_rooms.state_id(1, 1, 2))  # top-left corner, facing -x
+    assert (a["blocked_front"], a["blocked_front_left"], a["blocked_front_right"], a["blocked_left"], a["blocked_right"],
+            a["blocked_back"], a["blocked_back_left"], a["blocked_back_right"]) == (1, 1, 1, 0, 1, 0, 0, 1)
+    assert (a["fx"], a["fy"]) == (-1, 0)
+
+
+def test_nearest_doors_ties_broken_by_row_then_column():
+    w = GridWorld("e1_four_rooms", ReachDoor(goal=0))
+    a = w.raw_state(w.state_id(5, 6, 0))  # distance 4 to both (8,5) and (3,8)
+    assert [(a[f"door{i}_x"], a[f"door{i}_y"]) for i in range(4)] == [(8, 5), (3, 8), (12, 8), (8, 14)]
+    b = GridWorld("e1_two_rooms").raw_state(0)
+    assert (b["door0_present"], b["door1_present"], b["door1_x"]) == (1, 0, -1)
+
+
+def test_turns_and_blocked_moves(two_rooms):
+    s = two_rooms.state_id(1, 1, 2)
+    assert two_rooms.successor(s, F) == s                      # wall ahead: stays, step still costs
+    a = two_rooms.actions.index(F)
+    assert two_rooms.reward[s, a, 0] == -0.25
+    assert two_rooms.states[two_rooms.successor(s, R)][1:4] == (1, 1, 3)
+    assert two_rooms.states[two_rooms.successor(s, L)][1:4] == (1, 1, 1)
+    obst = two_rooms.state_id(12, 3, 0)                        # obstacle at (13, 3)
+    assert two_rooms.successor(obst, F) == obst
+
+
+def _outcome_map(w, s, action):
+    a = w.actions.index(action)
+    return {w.states[int(n)][1:4]: round(float(p), 10) for n, p in zip(w.next_state[s, a], w.prob[s, a]) if p > 0}
+
+
+def test_stochastic_model_has_the_spec_numbers():
+    w = GridWorld("e1_two_rooms", stochastic=True)
+    s = w.state_id(5, 5, 0)
+    assert _outcome_map(w, s, F) == {(6, 5, 0): 0.8, (5, 5, 3): 0.1, (5, 5, 1): 0.1}
+    assert _outcome_map(w, s, L) == {(5, 5, 3): 0.8, (6, 5, 0): 0.1, (5, 5, 1): 0.1}
+    assert _outcome_map(w, s, R) == {(5, 5, 1): 0.8, (6, 5, 0): 0.1, (5, 5, 3): 0.1}
+    corner = w.state_id(1, 1, 2)
+    assert _outcome_map(w, corner, F) == {(1, 1, 2): 0.8, (1, 1, 1): 0.1, (1, 1, 3): 0.1}
+    np.testing.assert_allclose(w.prob.sum(axis=2), 1.0)
+
+
+def test_stochastic_sampled_frequencies_match_the_model():
+    w = GridWorld("e1_two_rooms", stochastic=True)
+    s0 = w.state_id(5, 5, 0)
+    counts = {}
+    w.reset(seed=123, options={"state": s0})
+    n = 20_000
+    for _ in range(n):
+        w.reset(options={"state": s0})
+        s2, *_ = w.step(w.actions.index(F))
+        counts[w.states[s2][1:4]] = counts.get(w.states[s2][1:4], 0) + 1
+    freq = {k: v / n for k, v in counts.items()}
+    assert freq.keys() == {(6, 5, 0), (5, 5, 3), (5, 5, 1)}
+    assert abs(freq[(6, 5, 0)] - 0.8) < 0.012 and abs(freq[(5, 5, 3)] - 0.1) < 0.008 and abs(freq[(5, 5, 1)] - 0.1) < 0.008
+
+
+def test_goal_reward_and_termination(two_rooms):
+    s, _ = two_rooms.reset(seed=0, options={"state": (8, 7, 1)})
+    s2, r, term, trunc, info = two_rooms.step(two_rooms.actions.index(F))
+    assert (r, term, trunc) == (99.75, True, False) and info["state"][1:3] == (8, 8)
+    assert two_rooms.goal_mask[s2] and two_rooms.P[s2][0] == [(1.0, s2, 0.0, True)]
+
+
+def test_task2_penalty_near_the_goal_rooms_other_doors():
+    t2 = GridWorld("e4_types_two_rooms", ReachDoor(goal=0, avoid_other_doors=True))
+    t1 = GridWorld("e4_types_two_rooms", ReachDoor(goal=0))
+    assert [(d.x, d.y) for d in t2.task.penalised_doors(t2.grid)] == [(12, 8)]
+    a = t2.actions.index(F)
+    near = t2.state_id(11, 4, 1)     # forward to (11, 5): distance 4 from door (12, 8)
+    far = t2.state_id(10, 4, 0)      # forward to (11, 4): distance 5
+    assert t2.reward[near, a, 0] == -5.25 and t1.reward[near, a, 0] == -0.25
+    assert t2.reward[far, a, 0] == -0.25
+
+
+def test_stairways_join_floors():
+    w = GridWorld("e6_two_floors", CleanRooms())
+    assert Action.UP_DOWN in w.actions
+    s = w.state_id(2, 13, 1, floor=0)
+    up = w.successor(s, Action.UP_DOWN)
+    assert w.states[up][:4] == (1, 2, 13, 1)
+    assert w.successor(up, Action.UP_DOWN) == s
+    plain = w.state_id(3, 13, 1, floor=0)
+    assert w.successor(plain, Action.UP_DOWN) == plain
+
+
+def test_pick_and_drop():
+    pick = GridWorld("e6_objects_two_rooms", PickObject(obj=0))       # object 0 at (8, 3)
+    s = pick.state_id(7, 3, 0)
+    assert pick.successor(s, F) == s                                    # a lying object blocks
+    got = pick.successor(s, Action.PICK)
+    assert pick.states[got][4] == (HELD, LYING) and pick.goal_mask[got]
+    drop = GridWorld("e6_objects_two_rooms", DropObject(obj=0))       # green trash can at (2, 13)
+    s = drop.state_id(3, 13, 2)
+    assert drop.states[s][4] == (HELD, LYING)
+    done = drop.successor(s, Action.DROP)
+    assert drop.states[done][4] == (DISPOSED, LYING) and drop.goal_mask[done]
+    away = drop.state_id(5, 13, 2)
+    assert drop.successor(away, Action.DROP) == away                   # no trash can in front: nothing happens
+    a = drop.actions.index(Action.DROP)
+    assert drop.reward[s, a, 0] == 99.75
+
+
+def test_clean_rooms_needs_every_target_object():
+    w = GridWorld("e3_clean_rooms", CleanRooms(colours=("blue", "red")))
+    assert w.actions == (F, L, R, Action.PICK_DROP)
+    assert not w.goal_mask[w.start_states].any()
+    goal_status = {w.states[s][4] for s in np.flatnonzero(w.goal_mask)}
+    assert goal_status == {(DISPOSED, DISPOSED)}
+    # PICK-DROP picks when facing an object, drops when facing the trash can
+    blue = next(o for o in w.grid.objects if o.colour == "blue")
+    s = w.state_id(blue.x - 1, blue.y, 0)
+    held = w.successor(s, Action.PICK_DROP)
+    assert w.states[held][4][blue.index] == HELD
+
+
+def test_gymnasium_api_and_model(two_rooms):
+    obs, info = two_rooms.reset(seed=5)
+    assert isinstance(obs, int) and obs in set(two_rooms.start_states.tolist()) and "state" in info
+    out = two_rooms.step(0)
+    assert len(out) == 5
+    s = two_rooms.state_id(5, 5, 0)
+    assert two_rooms.P[s][0] == [(1.0, two_rooms.state_id(6, 5, 0), -0.25, False)]
+
+
+def test_same_seed_same_rollout():
+    def rollout(seed):
+        w = GridWorld("e1_four_rooms", stochastic=True)
+        obs, _ = w.reset(seed=seed)
+        seq = [obs]
+        for t in range(200):
+            obs, *_ = w.step(t % 3)
+            seq.append(obs)
+        return seq
+    assert rollout(7) == rollout(7) and rollout(7) != rollout(8)
+
+
+def test_truncation():
+    w = GridWorld("e1_two_rooms", max_episode_steps=2)
+    w.reset(seed=0, options={"state": (1, 1, 2)})
+    assert w.step(0)[3] is False and w.step(0)[3] is True
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda: GridWorld("e1_two_rooms", ReachDoor(goal=3)), "goal: expected a door index 0..0 of world 'e1_two_rooms', got 3"),
+        (lambda: GridWorld("e1_two_rooms", PickObject(obj=0)), "obj: expected an object index 0..-1 of world 'e1_two_rooms', got 0"),
+        (lambda: GridWorld("e1_two_rooms", CleanRooms()), "world 'e1_two_rooms' has no object to clean (colours=None)"),
+        (lambda: GridWorld("e3_clean_rooms", CleanRooms(colours=("mauve",))), "colours: unknown colour 'mauve' (known: red, green, blue, yellow, purple, grey, white, orange, black)"),
+        (lambda: GridWorld("e1_two_rooms", "door"), "task: expected a Task (ReachDoor, PickObject, DropObject, CleanRooms), got str"),
+        (lambda: GridWorld("e1_two_rooms").state_id(0, 0, 0), "state (x=0, y=0, o=0, floor=0, status=()) is not a reachable state of world 'e1_two_rooms'"),
+        (lambda: GridWorld("e1_two_rooms").step(0), "step() called before reset()"),
+        (lambda: GridWorld("e1_two_rooms", max_episode_steps=0), "max_episode_steps: expected a positive int or None, got 0"),
+    ],
+)
+def test_task_errors_are_pinned(make, message):
+    with pytest.raises(TaskError) as info:
+        make()
+    assert str(info.value) == message
+
+
+def test_bad_action_is_a_clear_error(two_rooms):
+    two_rooms.reset(seed=0)
+    with pytest.raises(TaskError, match=r"action: expected an int 0..2 \(FORWARD, TURN-LEFT, TURN-RIGHT\), got 7"):
+        two_rooms.step(7)
+
+
+def test_user_map_world():
+    m = parse_map("floor 0:\n#####\n#...D\n#####\n", source="corridor.map")
+    w = GridWorld(m)
+    V, _ = value_iteration(w)
+    s = w.state_id(1, 1, 0)
+    # F, F, F reaches the door: -0.25 - 0.99*0.25 + 0.99^2 * 99.75
+    assert V[s] == pytest.approx(-0.25 - 0.99 * 0.25 + 0.99**2 * 99.75)
