@@ -31,6 +31,8 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import sparse
+from scipy.sparse.linalg import spsolve
 
 from .domain.tasks import GOAL_REWARD
 from .domain.world import GridWorld
@@ -82,24 +84,23 @@ def value_iteration(world: GridWorld, *, gamma: float = 0.99, tol: float = 1e-10
     raise PolhomError(f"value_iteration: no convergence to tol={tol} within max_iter={max_iter} sweeps")
 
 
-def policy_evaluation(world: GridWorld, pi: np.ndarray, *, gamma: float = 0.99, tol: float = 1e-10,
-                      max_iter: int = 100_000) -> np.ndarray:
-    """Values of the stochastic policy ``pi`` (shape ``(n_states, n_actions)``, rows sum to 1)."""
+def policy_evaluation(world: GridWorld, pi: np.ndarray, *, gamma: float = 0.99) -> np.ndarray:
+    """Exact values of the stochastic policy ``pi`` (shape ``(n_states, n_actions)``, rows sum to 1).
+
+    Solves the linear system ``(I - gamma P_pi) V = r_pi`` with a sparse LU
+    factorisation, so the values are exact up to rounding and cost milliseconds.
+    """
     gamma = _check_gamma(gamma)
     pi = np.asarray(pi, dtype=float)
     if pi.shape != (world.n_states, world.n_actions):
         raise PolhomError(f"pi: expected shape {(world.n_states, world.n_actions)}, got {pi.shape}")
-    # policy-weighted one-step model: r_pi(s) and the outcome weights w(s, a, k)
-    w = pi[:, :, None] * world.prob
+    n = world.n_states
+    w = pi[:, :, None] * world.prob                      # weight of outcome k of action a in s
     r_pi = np.einsum("sak,sak->s", w, world.reward)
-    live = np.where(world.done, 0.0, w)
-    V = np.zeros(world.n_states)
-    for _ in range(max_iter):
-        V_new = r_pi + gamma * np.einsum("sak,sak->s", live, V[world.next_state])
-        if np.max(np.abs(V_new - V)) <= tol:
-            return V_new
-        V = V_new
-    raise PolhomError(f"policy_evaluation: no convergence to tol={tol} within max_iter={max_iter} sweeps")
+    live = np.where(world.done, 0.0, w).reshape(n, -1)
+    rows = np.repeat(np.arange(n), live.shape[1])
+    P = sparse.csr_matrix((live.ravel(), (rows, world.next_state.reshape(n, -1).ravel())), shape=(n, n))
+    return spsolve((sparse.identity(n, format="csc") - gamma * P).tocsc(), r_pi)
 
 
 def greedy_policy(q: np.ndarray, *, tie_tol: float = 1e-9) -> np.ndarray:
@@ -143,7 +144,8 @@ class QLearningResult:
     steps : int
         Primitive steps taken.
     seconds : float
-        Wall time of the learning loop (value iteration and checks excluded).
+        Wall time of the learning loop, random draws included (value iteration and
+        optimality checks excluded).
     value_gap : float
         Largest ``V* - V^greedy`` over start states at the end.
     optimal : bool
@@ -168,7 +170,7 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
                q_init: float | None = None, temperature: float = 1.0, decay: float = 2e-5,
                nongreedy_target: float = 0.10, max_episode_steps: int = 1000, seed: int | None = 0,
                stop_when_optimal: bool = False, check_every: int = 20_000, tol: float | None = None,
-               v_star: np.ndarray | None = None, omega: float = 0.6) -> QLearningResult:
+               v_star: np.ndarray | None = None, omega: float = 0.55) -> QLearningResult:
     """Tabular Q-learning with Boltzmann exploration on ``world``.
 
     Parameters
@@ -221,12 +223,13 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
     goal = world.goal_mask
     Q = [0.0 if goal[s] else q0 for s in range(S) for _ in range(A)]
     N = [0] * (S * A)
-    nxt = world.next_state.reshape(S * A, 3).tolist()
-    rew = world.reward.reshape(S * A, 3).tolist()
-    dne = world.done.reshape(S * A, 3).tolist()
+    # flat outcome tables: index (s * A + a) * 3 + k
+    nxt = world.next_state.ravel().tolist()
+    rew = world.reward.ravel().tolist()
+    dne = world.done.ravel().tolist()
     cum = np.cumsum(world.prob, axis=2).reshape(S * A, 3)
     c0, c1 = cum[:, 0].tolist(), cum[:, 1].tolist()
-    deterministic = not world.stochastic
+    rates = (1.0 / (1.0 + np.arange(1 << 16)) ** omega).tolist() if visit_rate else None
     starts = world.start_states
     if v_star is None and stop_when_optimal:
         v_star, _ = value_iteration(world, gamma=gamma)
@@ -235,63 +238,19 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
     rho = float(temperature)
     held = False
     t = 0
-    episodes = 1
-    s = int(starts[rng.integers(len(starts))])
-    ep_len = 0
+    loop = _block3 if A == 3 else _block_n
+    st = _LoopState(s=int(starts[rng.integers(len(starts))]))
     checks = []
     gap = math.inf
     seconds = 0.0
     while t < steps:
-        # one block of steps with fresh noise
-        n_block = min(block, steps - t)
-        gum = rng.gumbel(size=n_block * A).tolist()
-        uni = rng.random(n_block).tolist()
-        restarts = rng.integers(len(starts), size=n_block).tolist()
-        nongreedy = 0
         tic = time.perf_counter()
-        j = 0
-        for step in range(n_block):
-            base = s * A
-            bq = mq = Q[base]
-            bn = bq + rho * gum[j]
-            ba = 0
-            for a in range(1, A):
-                qa = Q[base + a]
-                v = qa + rho * gum[j + a]
-                if v > bn:
-                    bn = v
-                    ba = a
-                    bq = qa
-                if qa > mq:
-                    mq = qa
-            j += A
-            if bq < mq:
-                nongreedy += 1
-            i = base + ba
-            if deterministic:
-                k = 0
-            else:
-                u = uni[step]
-                k = 0 if u < c0[i] else (1 if u < c1[i] else 2)
-            s2 = nxt[i][k]
-            if dne[i][k]:
-                target = rew[i][k]
-            else:
-                b2 = s2 * A
-                target = rew[i][k] + gamma * max(Q[b2:b2 + A])
-            if visit_rate:
-                n = N[i]
-                N[i] = n + 1
-                Q[i] += (target - Q[i]) / (1 + n) ** omega
-            else:
-                Q[i] += alpha_c * (target - Q[i])
-            ep_len += 1
-            if dne[i][k] or ep_len >= max_episode_steps:
-                s = starts[restarts[step]]
-                ep_len = 0
-                episodes += 1
-            else:
-                s = s2
+        n_block = min(block, steps - t)
+        noise = (rho * rng.gumbel(size=n_block * A)).tolist()
+        uni = rng.random(n_block).tolist()
+        restarts = starts[rng.integers(len(starts), size=n_block)].tolist()
+        nongreedy = loop(st, Q, N, nxt, rew, dne, c0, c1, noise, uni, restarts, A, gamma,
+                         None if visit_rate else alpha_c, rates, omega, max_episode_steps)
         seconds += time.perf_counter() - tic
         t += n_block
         if not held:
@@ -300,8 +259,7 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
             else:
                 rho *= math.exp(-decay * n_block)
         if stop_when_optimal and (t % check_every == 0 or t >= steps):
-            qa_ = np.asarray(Q).reshape(S, A)
-            gap = value_gap(world, qa_, gamma=gamma, v_star=v_star)
+            gap = value_gap(world, np.asarray(Q).reshape(S, A), gamma=gamma, v_star=v_star)
             checks.append((t, gap))
             if gap <= tol:
                 break
@@ -311,4 +269,121 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
     if not checks or checks[-1][0] != t:
         gap = value_gap(world, q, gamma=gamma, v_star=v_star)
     return QLearningResult(q=q, steps=t, seconds=seconds, value_gap=gap, optimal=gap <= tol,
-                           temperature=rho, episodes=episodes, tol=tol, checks=checks)
+                           temperature=rho, episodes=st.episodes, tol=tol, checks=checks)
+
+
+@dataclass
+class _LoopState:
+    s: int
+    ep_len: int = 0
+    episodes: int = 1
+
+
+def _block3(st, Q, N, nxt, rew, dne, c0, c1, noise, uni, restarts, A, gamma, alpha, rates, omega, max_len):
+    """One block of Q-learning steps, unrolled for three actions. Returns the non-greedy count."""
+    s, ep_len, episodes = st.s, st.ep_len, st.episodes
+    n_rates = len(rates) if rates is not None else 0
+    nongreedy = 0
+    j = 0
+    r = 0
+    for u in uni:
+        base = 3 * s
+        q0 = Q[base]
+        q1 = Q[base + 1]
+        q2 = Q[base + 2]
+        v0 = q0 + noise[j]
+        v1 = q1 + noise[j + 1]
+        v2 = q2 + noise[j + 2]
+        j += 3
+        if v0 >= v1:
+            if v0 >= v2:
+                i, qa = base, q0
+            else:
+                i, qa = base + 2, q2
+        elif v1 >= v2:
+            i, qa = base + 1, q1
+        else:
+            i, qa = base + 2, q2
+        if qa < q0 or qa < q1 or qa < q2:
+            nongreedy += 1
+        k = 3 * i
+        if u >= c0[i]:
+            k += 1 if u < c1[i] else 2
+        s2 = nxt[k]
+        if dne[k]:
+            target = rew[k]
+            end = True
+        else:
+            b2 = 3 * s2
+            m = Q[b2]
+            m1 = Q[b2 + 1]
+            m2 = Q[b2 + 2]
+            if m1 > m:
+                m = m1
+            if m2 > m:
+                m = m2
+            target = rew[k] + gamma * m
+            end = False
+        if alpha is None:
+            n = N[i]
+            N[i] = n + 1
+            Q[i] = qa + (target - qa) * (rates[n] if n < n_rates else (1.0 + n) ** -omega)
+        else:
+            Q[i] = qa + alpha * (target - qa)
+        ep_len += 1
+        if end or ep_len >= max_len:
+            s = restarts[r]
+            r += 1
+            ep_len = 0
+            episodes += 1
+        else:
+            s = s2
+    st.s, st.ep_len, st.episodes = s, ep_len, episodes
+    return nongreedy
+
+
+def _block_n(st, Q, N, nxt, rew, dne, c0, c1, noise, uni, restarts, A, gamma, alpha, rates, omega, max_len):
+    """One block of Q-learning steps for any number of actions. Returns the non-greedy count."""
+    s, ep_len, episodes = st.s, st.ep_len, st.episodes
+    n_rates = len(rates) if rates is not None else 0
+    nongreedy = 0
+    j = 0
+    acts = range(1, A)
+    for step in range(len(uni)):
+        base = A * s
+        qa = mq = Q[base]
+        bv = qa + noise[j]
+        i = base
+        for a in acts:
+            q = Q[base + a]
+            v = q + noise[j + a]
+            if v > bv:
+                bv, i, qa = v, base + a, q
+            if q > mq:
+                mq = q
+        j += A
+        if qa < mq:
+            nongreedy += 1
+        u = uni[step]
+        k = 3 * i if u < c0[i] else (3 * i + 1 if u < c1[i] else 3 * i + 2)
+        s2 = nxt[k]
+        if dne[k]:
+            target = rew[k]
+        else:
+            b2 = A * s2
+            target = rew[k] + gamma * max(Q[b2:b2 + A])
+        if alpha is None:
+            n = N[i]
+            N[i] = n + 1
+            Q[i] = qa + (target - qa) * (rates[n] if n < n_rates else (1.0 + n) ** -omega)
+        else:
+            Q[i] = qa + alpha * (target - qa)
+        ep_len += 1
+        if dne[k] or ep_len >= max_len:
+            s = restarts[step]
+            ep_len = 0
+            episodes += 1
+        else:
+            s = s2
+    st.s, st.ep_len, st.episodes = s, ep_len, episodes
+    return nongreedy

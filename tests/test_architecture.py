@@ -1,0 +1,69 @@
+"""Imports flow one way along the pipeline of docs/architecture.md."""
+
+import ast
+from pathlib import Path
+
+PKG = Path(__file__).resolve().parents[1] / "polhom_logic"
+
+# stage order; a module may import only from stages at its own rank or lower
+RANK = {
+    "exceptions": 0, "_io": 0,
+    "domain": 1,
+    "learning": 2,
+    "policy": 3,
+    "features": 4,
+    "rules": 5,
+    "abstraction": 6,
+    "utility": 7,
+    "reuse": 8,
+    "experiments": 9,
+    "gymnasium_env": 10,
+    "cli": 11,
+}
+
+
+def _stage(module: str) -> str:
+    return module.split(".")[0]
+
+
+def _imports(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text())
+    rel = path.relative_to(PKG).with_suffix("")
+    pkg_parts = list(rel.parts[:-1])
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = pkg_parts[: len(pkg_parts) - node.level + 1] if node.level > 1 else pkg_parts
+                mod = ".".join(base + ([node.module] if node.module else []))
+                if mod:
+                    out.add(mod)
+                else:
+                    out.update(a.name for a in node.names)
+            elif node.module and node.module.startswith("polhom_logic."):
+                out.add(node.module.split(".", 1)[1])
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name.startswith("polhom_logic."):
+                    out.add(a.name.split(".", 1)[1])
+    return out
+
+
+def test_every_module_has_a_stage():
+    for path in PKG.rglob("*.py"):
+        top = path.relative_to(PKG).parts[0].removesuffix(".py")
+        if top != "__init__":
+            assert top in RANK, f"{path} belongs to no stage of docs/architecture.md"
+
+
+def test_imports_flow_one_way():
+    bad = []
+    for path in PKG.rglob("*.py"):
+        top = path.relative_to(PKG).parts[0].removesuffix(".py")
+        if top == "__init__":
+            continue
+        for mod in _imports(path):
+            stage = _stage(mod)
+            if stage in RANK and RANK[stage] > RANK[top]:
+                bad.append(f"{path.relative_to(PKG)} imports {mod}")
+    assert not bad, "imports against the pipeline: " + "; ".join(bad)
