@@ -98,26 +98,35 @@ def _tasks_for(args, grid: GridMap) -> list[tuple[str, object]]:
     return [("clean", CleanRooms(colours=tuple(args.colours.split(",")) if args.colours else None))]
 
 
+def _learn_one(grid: GridMap, label: str, task, args) -> dict:
+    tic = time.perf_counter()
+    world = GridWorld(grid, task, stochastic=args.stochastic)
+    res = q_learning(world, steps=args.steps, seed=args.seed, gamma=args.gamma, stop_when_optimal=True)
+    graph = policy_graph(world, res.q, gamma=args.gamma)
+    out = Path(args.out) / f"{grid.name}_{label}{'_stochastic' if args.stochastic else ''}.json"
+    save_policy(graph, out)
+    return {"world": grid.name, "task": task.to_dict(), "stochastic": args.stochastic, "seed": args.seed,
+            "states": world.n_states, "steps": res.steps, "seconds": round(res.seconds, 4),
+            "total_seconds": round(time.perf_counter() - tic, 4), "value_gap": res.value_gap,
+            "optimal": res.optimal, "tolerance": res.tol, "path": str(out)}
+
+
 def _cmd_learn(args) -> int:
     grid = load_map(args.world)
-    results = []
-    for label, task in _tasks_for(args, grid):
-        tic = time.perf_counter()
-        world = GridWorld(grid, task, stochastic=args.stochastic)
-        res = q_learning(world, steps=args.steps, seed=args.seed, gamma=args.gamma, stop_when_optimal=True)
-        graph = policy_graph(world, res.q, gamma=args.gamma)
-        out = Path(args.out) / f"{grid.name}_{label}{'_stochastic' if args.stochastic else ''}.json"
-        save_policy(graph, out)
-        results.append({"world": grid.name, "task": task.to_dict(), "stochastic": args.stochastic, "seed": args.seed,
-                        "states": world.n_states, "steps": res.steps, "seconds": round(res.seconds, 4),
-                        "total_seconds": round(time.perf_counter() - tic, 4), "value_gap": res.value_gap,
-                        "optimal": res.optimal, "tolerance": res.tol, "path": str(out)})
-        if not args.json:
-            r = results[-1]
-            flag = "optimal" if r["optimal"] else f"NOT optimal (tolerance {r['tolerance']})"
-            print(f"{out}: {r['states']} states, {r['steps']} steps in {r['seconds']:.2f} s, value gap {r['value_gap']:.3g} — {flag}")
+    if args.jobs < 1:
+        raise TaskError(f"--jobs: expected a positive number of processes, got {args.jobs}")
+    tasks = _tasks_for(args, grid)
+    if args.jobs > 1 and len(tasks) > 1:
+        from joblib import Parallel, delayed
+        results = Parallel(n_jobs=min(args.jobs, len(tasks)))(delayed(_learn_one)(grid, lab, t, args) for lab, t in tasks)
+    else:
+        results = [_learn_one(grid, lab, t, args) for lab, t in tasks]
     if args.json:
         print(json.dumps(results if len(results) > 1 else results[0], indent=1))
+        return 0
+    for r in results:
+        flag = "optimal" if r["optimal"] else f"NOT optimal (tolerance {r['tolerance']})"
+        print(f"{r['path']}: {r['states']} states, {r['steps']} steps in {r['seconds']:.2f} s, value gap {r['value_gap']:.3g} — {flag}")
     return 0
 
 
@@ -148,6 +157,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--steps", type=int, default=10_000_000, help="budget of primitive steps (stops early once optimal)")
     s.add_argument("--gamma", type=float, default=0.99)
+    s.add_argument("--jobs", type=int, default=1, help="processes for several policies (results do not depend on it)")
     s.add_argument("--out", required=True, help="output folder")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_learn)

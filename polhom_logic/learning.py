@@ -46,6 +46,8 @@ __all__ = [
     "q_learning",
     "QLearningResult",
     "default_tolerance",
+    "greedy_return",
+    "sampled_return",
 ]
 
 
@@ -122,6 +124,50 @@ def value_gap(world: GridWorld, q: np.ndarray, *, gamma: float = 0.99, v_star: n
     v_pi = policy_evaluation(world, greedy_policy(q, tie_tol=tie_tol), gamma=gamma)
     starts = world.start_states
     return float(np.max(v_star[starts] - v_pi[starts]))
+
+
+def greedy_return(world: GridWorld, q: np.ndarray, *, gamma: float = 0.99, tie_tol: float = 1e-9) -> float:
+    """Expected discounted return of the greedy policy of ``q``, averaged over start states (exact, on the model).
+
+    This is the y value of a learning curve: cheap and free of sampling noise.
+
+    >>> from polhom_logic.domain import GridWorld
+    >>> w = GridWorld("e1_two_rooms")
+    >>> _, q = value_iteration(w)
+    >>> round(greedy_return(w, q), 3) == round(float(value_iteration(w)[0][w.start_states].mean()), 3)
+    True
+    """
+    v = policy_evaluation(world, greedy_policy(q, tie_tol=tie_tol), gamma=gamma)
+    return float(v[world.start_states].mean())
+
+
+def sampled_return(world: GridWorld, q: np.ndarray, *, episodes: int = 100, gamma: float = 0.99,
+                   max_steps: int = 1000, seed: int | None = 0) -> tuple[float, float]:
+    """Mean and standard error of the discounted return of the greedy policy of ``q`` over sampled episodes.
+
+    For worlds whose model is not used; episodes start uniformly over the start states
+    and run through the Gymnasium API (``reset`` / ``step``). Greedy ties are broken
+    uniformly at random.
+    """
+    if not isinstance(episodes, int) or episodes < 1:
+        raise PolhomError(f"episodes: expected a positive int, got {episodes!r}")
+    rng = np.random.default_rng(seed)
+    q = np.asarray(q, dtype=float)
+    returns = []
+    world.reset(seed=int(rng.integers(2**31)))
+    for _ in range(episodes):
+        s, _ = world.reset()
+        g, disc = 0.0, 1.0
+        for _ in range(max_steps):
+            best = np.flatnonzero(q[s] >= q[s].max() - 1e-9)
+            s, r, term, trunc, _ = world.step(int(best[rng.integers(len(best))]))
+            g += disc * r
+            disc *= gamma
+            if term or trunc:
+                break
+        returns.append(g)
+    arr = np.asarray(returns)
+    return float(arr.mean()), float(arr.std(ddof=1) / np.sqrt(len(arr))) if len(arr) > 1 else 0.0
 
 
 def default_tolerance(world: GridWorld) -> float:

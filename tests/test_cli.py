@@ -51,3 +51,13 @@ def test_errors_are_one_line(tmp_path, capsys):
 def test_console_script_runs():
     out = subprocess.run([sys.executable, "-m", "polhom_logic.cli", "worlds"], capture_output=True, text=True, check=True)
     assert "e1_two_rooms" in out.stdout
+
+
+def test_learn_jobs_do_not_change_the_files(tmp_path, capsys):
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert main(["learn", "e1_four_rooms", "--all-doors", "--out", str(a)]) == 0
+    assert main(["learn", "e1_four_rooms", "--all-doors", "--jobs", "2", "--out", str(b)]) == 0
+    capsys.readouterr()
+    names = sorted(p.name for p in a.iterdir())
+    assert len(names) == 4 and names == sorted(p.name for p in b.iterdir())
+    assert all((a / n).read_bytes() == (b / n).read_bytes() for n in names)

@@ -108,3 +108,12 @@ def test_optimal_greedy_policy_has_no_gap_and_rows_sum_to_one(case):
     V, Q = value_iteration(w)
     assert value_gap(w, Q, v_star=V) <= 1e-7
     assert np.all(V <= 99.75 + 1e-9)
+
+
+def test_sampled_return_agrees_with_the_exact_greedy_return():
+    from polhom_logic.learning import greedy_return, sampled_return
+    w = GridWorld("e1_two_rooms", stochastic=True)
+    _, Q = value_iteration(w)
+    exact = greedy_return(w, Q)
+    mean, se = sampled_return(w, Q, episodes=2000, seed=1)
+    assert abs(mean - exact) < 4 * se + 1e-9 and se > 0
