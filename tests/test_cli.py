@@ -1,8 +1,11 @@
 """The polhom command line: each subcommand, its JSON, and its errors."""
 
 import json
+import shutil
 import subprocess
 import sys
+
+import pytest
 
 from polhom_logic.cli import main
 from polhom_logic.policy import load_policy
@@ -48,8 +51,15 @@ def test_errors_are_one_line(tmp_path, capsys):
     assert capsys.readouterr().err.strip().endswith("bad.map:3:2: unknown symbol '?' (expected one of: # . X D G T ^ v r g b y p)")
 
 
-def test_console_script_runs():
-    out = subprocess.run([sys.executable, "-m", "polhom_logic.cli", "worlds"], capture_output=True, text=True, check=True)
+def test_installed_package_ships_the_worlds(tmp_path):
+    """Run outside the checkout, so the installed package (not the source tree) is imported."""
+    code = "import polhom_logic.domain as d; print(len(d.list_worlds()), d.load_map('e6_two_floors').n_floors)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=tmp_path)
+    assert out.stdout.split() == ["12", "2"]
+    script = shutil.which("polhom")
+    if script is None:
+        pytest.skip("the polhom console script is not on PATH")
+    out = subprocess.run([script, "worlds"], capture_output=True, text=True, check=True, cwd=tmp_path)
     assert "e1_two_rooms" in out.stdout
 
 
