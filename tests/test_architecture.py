@@ -67,3 +67,11 @@ def test_imports_flow_one_way():
             if stage in RANK and RANK[stage] > RANK[top]:
                 bad.append(f"{path.relative_to(PKG)} imports {mod}")
     assert not bad, "imports against the pipeline: " + "; ".join(bad)
+
+
+def test_every_subpackage_ships_in_the_wheel():
+    import tomllib
+    listed = set(tomllib.loads((PKG.parent / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {"polhom_logic." + ".".join(p.parent.relative_to(PKG).parts) if p.parent != PKG else "polhom_logic"
+             for p in PKG.rglob("__init__.py")}
+    assert found <= listed, f"subpackages missing from pyproject.toml [tool.setuptools] packages: {sorted(found - listed)}"

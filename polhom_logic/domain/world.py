@@ -305,7 +305,8 @@ class GridWorld:
         the :data:`N_NEAREST` nearest doors (Manhattan distance on the agent's floor
         first, ties by ``(y, x)``): ``door{i}_x, _y, _floor, _index, _present``
         (absent ones padded with -1 and flagged 0); the nearest objects that are not
-        disposed: ``obj{i}_x, _y, _floor, _colour, _held, _index, _present``.
+        disposed: ``obj{i}_x, _y, _floor, _colour, _held, _index, _present``; the nearest
+        trash can: ``trash_x, _y, _floor, _present``.
         """
         g = self.grid
         n = self.n_states
@@ -318,7 +319,10 @@ class GridWorld:
         for i in range(N_NEAREST):
             for k in ("x", "y", "floor", "colour", "held", "index", "present"):
                 cols[f"obj{i}_{k}"] = []
+        for k in ("x", "y", "floor", "present"):
+            cols[f"trash_{k}"] = []
         door_cache: dict = {}
+        trash_cache: dict = {}
         for (f, x, y, o, st) in self.states:
             dx, dy = ORIENTATIONS[o]
             rx, ry = -dy, dx  # facing turned clockwise (y grows downward)
@@ -336,6 +340,13 @@ class GridWorld:
                 for k in ("x", "y", "floor", "index"):
                     cols[f"door{i}_{k}"].append(getattr(d, k) if d else -1)
                 cols[f"door{i}_present"].append(int(d is not None))
+            tr = trash_cache.get((f, x, y))
+            if tr is None:
+                near_t = sorted(g.trash, key=lambda t: (t.floor != f, abs(t.x - x) + abs(t.y - y), t.floor, t.y, t.x))
+                tr = (near_t[0].x, near_t[0].y, near_t[0].floor, 1) if near_t else (-1, -1, -1, 0)
+                trash_cache[(f, x, y)] = tr
+            for k, v in zip(("x", "y", "floor", "present"), tr):
+                cols[f"trash_{k}"].append(v)
             objs = []
             for ob in g.objects:
                 if st[ob.index] == DISPOSED:

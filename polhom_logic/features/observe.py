@@ -1,0 +1,81 @@
+"""Observations of ``(s, G)``: the raw attributes a grammar's base attributes read.
+
+Features are functions of a raw state ``s`` and a goal binding ``G``. This module
+turns the raw attributes of many states (from a :class:`~polhom_logic.domain.GridWorld`
+or a policy graph) plus one goal binding into a dict of equal-length numpy arrays:
+every raw attribute of the state, and
+
+* ``goal_x, goal_y, goal_floor, goal_dfloor`` — the goal and its floor offset;
+* ``other_x, other_y, other_present`` — the nearest door (of the four nearest, on the
+  agent's floor) that is not the goal; when there is none it is placed
+  ``FAR = 1000`` cells east of the agent, so distances to it are large, not zero;
+* ``target_held`` — 1 when the goal binds an object the agent holds.
+
+Examples
+--------
+>>> from polhom_logic.domain import GridWorld
+>>> w = GridWorld("e1_four_rooms")
+>>> obs = observations(w.attributes, {"x": 12, "y": 8, "floor": 0})
+>>> s = w.state_id(14, 11, 2)
+>>> int(obs["goal_x"][s]), int(obs["other_x"][s]), int(obs["other_y"][s])
+(12, 8, 14)
+"""
+
+from __future__ import annotations
+
+import networkx as nx
+import numpy as np
+
+from ..domain.world import N_NEAREST
+from ..exceptions import PolhomError
+
+__all__ = ["observations", "graph_observations", "FAR"]
+
+FAR = 1000
+
+
+def observations(attributes: dict[str, np.ndarray], goal: dict) -> dict[str, np.ndarray]:
+    """Raw attributes of states plus the goal binding ``goal`` (keys ``x, y`` and optionally ``floor``, ``kind``, ``index``)."""
+    try:
+        gx, gy = int(goal["x"]), int(goal["y"])
+    except (KeyError, TypeError, ValueError):
+        raise PolhomError(f"goal: expected a mapping with integer 'x' and 'y', got {goal!r}") from None
+    gf = int(goal.get("floor", 0))
+    x = np.asarray(attributes["x"])
+    n = len(x)
+    out = {k: np.asarray(v) for k, v in attributes.items()}
+    floor = out.get("floor", np.zeros(n, dtype=np.int64))
+    out["goal_x"] = np.full(n, gx)
+    out["goal_y"] = np.full(n, gy)
+    out["goal_floor"] = np.full(n, gf)
+    out["goal_dfloor"] = gf - floor
+    ox = x + FAR
+    oy = np.asarray(attributes["y"]).copy()
+    present = np.zeros(n, dtype=np.int64)
+    # take the nearest listed door that is on the agent's floor and is not the goal
+    for i in reversed(range(N_NEAREST)):
+        key = f"door{i}_x"
+        if key not in out:
+            continue
+        dx, dy, df, dp = out[key], out[f"door{i}_y"], out[f"door{i}_floor"], out[f"door{i}_present"]
+        ok = (dp == 1) & (df == floor) & ~((dx == gx) & (dy == gy) & (df == gf))
+        ox = np.where(ok, dx, ox)
+        oy = np.where(ok, dy, oy)
+        present = np.where(ok, 1, present)
+    out["other_x"], out["other_y"], out["other_present"] = ox, oy, present
+    held = np.zeros(n, dtype=np.int64)
+    if goal.get("kind") == "object":
+        for i in range(N_NEAREST):
+            if f"obj{i}_index" in out:
+                held |= ((out[f"obj{i}_index"] == goal.get("index")) & (out[f"obj{i}_held"] == 1)).astype(np.int64)
+    out["target_held"] = held
+    return out
+
+
+def graph_observations(graph: nx.MultiDiGraph, goal: dict | None = None) -> dict[str, np.ndarray]:
+    """Observations of every node of a policy graph (in node-id order) under its own goal, or ``goal``."""
+    nodes = sorted(graph.nodes)
+    first = graph.nodes[nodes[0]]
+    skip = {"initiation", "termination", "goal", "q"}
+    attrs = {k: np.array([graph.nodes[s][k] for s in nodes]) for k in first if k not in skip}
+    return observations(attrs, goal if goal is not None else graph.graph["goal"])

@@ -1,0 +1,415 @@
+"""Enumerating a grammar's features, removing duplicates, and evaluating them at once.
+
+:class:`FeatureSpace` follows the scikit-learn estimator contract: ``__init__`` stores
+the grammar; ``fit(observations)`` enumerates the grammar's expressions to its limits,
+removes duplicates twice — by canonical sympy form, then by equal values on every
+observed state (a boolean and its complement count as equal; features constant on
+every observed state are dropped) — keeping the simplest representative (a named one
+first), and compiles the survivors once with ``sympy.lambdify``;
+``transform(observations)`` evaluates every feature of every state in one call into a
+numpy matrix.
+
+Examples
+--------
+>>> from polhom_logic.domain import GridWorld
+>>> from polhom_logic.features import FeatureSpace, observations
+>>> w = GridWorld("e1_two_rooms")
+>>> obs = observations(w.attributes, {"x": 8, "y": 8})
+>>> space = FeatureSpace("door").fit(obs)
+>>> X = space.transform(obs)
+>>> s = w.state_id(6, 5, 0)
+>>> {n: X[s, space.index(n)] for n in ("DTF", "DTR", "ADFG", "ALHG")}
+{'DTF': 2.0, 'DTR': 3.0, 'ADFG': 5.0, 'ALHG': 0.0}
+"""
+
+from __future__ import annotations
+
+import keyword
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+import sympy
+
+from ..exceptions import GrammarError, NotFittedError, PolhomError
+from .grammar import App, Grammar, Lit, Ref, load_grammar
+from .operators import BUILTINS, NUMPY
+
+__all__ = ["Expr", "Feature", "FeatureSpace", "enumerate_expressions", "evaluate_reference"]
+
+
+@dataclass(frozen=True, eq=False)
+class Expr:
+    """A node of an enumerated expression tree.
+
+    ``op`` is an operator name (``None`` for leaves); a leaf's ``leaf`` is an attribute
+    name or an integer. ``value`` is the sympy value (a pair for vectors) and ``key``
+    its canonical form.
+    """
+
+    op: str | None
+    args: tuple
+    leaf: object
+    sort: str
+    depth: int
+    size: int
+    value: object = field(repr=False)
+    key: str = field(repr=False)
+
+
+@dataclass(frozen=True)
+class Feature:
+    """One feature: its name, sympy expression, printed forms and expression tree."""
+
+    name: str
+    kind: str          # "number" or "boolean"
+    expr: object       # sympy expression over raw-attribute symbols
+    text: str
+    latex: str
+    tree: Expr
+    named: bool
+    doc: str = ""
+
+    @property
+    def size(self) -> int:
+        return self.tree.size
+
+
+# ---------------------------------------------------------------------- canonical forms
+def _canon(v):
+    if isinstance(v, tuple):
+        return tuple(_canon(c) for c in v)
+    if isinstance(v, sympy.core.relational.Relational):
+        diff = sympy.expand(v.lhs - v.rhs)
+        r = type(v)(diff, 0)
+        return r.canonical if isinstance(r, sympy.core.relational.Relational) else r
+    if isinstance(v, (sympy.And, sympy.Or, sympy.Not)):
+        return type(v)(*[_canon(a) for a in v.args])
+    if isinstance(v, sympy.Basic):
+        return sympy.expand(v)
+    return sympy.Integer(v)
+
+
+def _key(v) -> str:
+    return sympy.srepr(_canon(v))
+
+
+# ---------------------------------------------------------------------- enumeration
+class _Enumerator:
+    def __init__(self, g: Grammar):
+        self.g = g
+        self.symbols = {}
+        for a in g.attributes.values():
+            for r in a.raw:
+                if keyword.iskeyword(r):
+                    raise GrammarError(f"{g.source}:{a.line}:{a.col}: raw attribute name {r!r} is a Python keyword")
+                self.symbols.setdefault(r, sympy.Symbol(r, integer=True))
+        self.count = 0
+        self.limit = g.limits["candidates"]
+        self.named: dict[str, Expr] = {}
+        self.max_size = 10**9  # names are given, not enumerated: no size limit
+        for nm in g.names.values():
+            self.named[nm.name] = self.expand(nm.term, 64, {}, nm.sort)[0]
+        self.max_size = g.limits["size"]
+
+    def leaf_attr(self, name: str) -> Expr:
+        a = self.g.attributes[name]
+        syms = tuple(self.symbols[r] for r in a.raw)
+        value = syms if len(syms) == 2 else syms[0]
+        return Expr(None, (), name, a.sort, 0, 1, value, _key(value))
+
+    def leaf_lit(self, value: int, sort: str) -> Expr:
+        return Expr(None, (), value, sort, 0, 1, sympy.Integer(value), _key(sympy.Integer(value)))
+
+    def expand(self, term, depth: int, table: dict, expected: str | None) -> list[Expr]:
+        g = self.g
+        if isinstance(term, Lit):
+            return [self.leaf_lit(term.value, expected or g.number_sort())]
+        if isinstance(term, Ref):
+            if term.name in g.attributes:
+                return [self.leaf_attr(term.name)]
+            if term.name in self.named:
+                return [self.named[term.name]]
+            return list(table.get(term.name, {}).values())
+        assert isinstance(term, App)
+        if depth < 1:
+            return []
+        op = g.operators[term.op]
+        b = BUILTINS[term.op]
+        pools = [self.expand(a, depth - 1, table, s) for a, s in zip(term.args, op.args)]
+        out = []
+        pairs: set = set()
+        if len(pools) == 1:
+            combos = ((e,) for e in pools[0])
+        else:
+            combos = ((a, c) for a in pools[0] for c in pools[1])
+        for args in combos:
+            if len(args) == 2:
+                if b.self_trivial and args[0].key == args[1].key:
+                    continue
+                if op.commutative:  # take the arguments of a commutative operator as a set
+                    pair = (args[0].key, args[1].key) if args[0].key <= args[1].key else (args[1].key, args[0].key)
+                    if pair in pairs:
+                        continue
+                    pairs.add(pair)
+            size = 1 + sum(a.size for a in args)
+            if size > self.max_size:
+                continue
+            self.count += 1
+            if self.count > self.limit:
+                raise GrammarError(f"{g.source}:{term.line}:{term.col}: enumeration passed limit candidates = {self.limit} "
+                                   f"(expanding {term.op}); lower 'limit depth' or 'limit size', or narrow the rules")
+            value = b.build(*[a.value for a in args])
+            out.append(Expr(term.op, args, None, op.result, 1 + max(a.depth for a in args), size, value, _key(value)))
+        return out
+
+    def run(self) -> dict[str, dict[str, Expr]]:
+        g = self.g
+        table: dict[str, dict[str, Expr]] = {r: {} for r in g.rules}
+        for depth in range(g.limits["depth"] + 1):
+            changed = True
+            while changed:
+                changed = False
+                for r in g.rules.values():
+                    pool = table[r.name]
+                    for alt in r.alternatives:
+                        for e in self.expand(alt, depth, table, r.sort):
+                            old = pool.get(e.key)
+                            if old is None or (e.size, e.depth) < (old.size, old.depth):
+                                if old is None:
+                                    changed = True
+                                pool[e.key] = e
+        return table
+
+
+def enumerate_expressions(grammar: Grammar) -> list[Expr]:
+    """Every distinct (by canonical sympy form) feature expression of the grammar, simplest first.
+
+    The features are the expansions of the rules named in ``features``, plus every
+    name of a number or boolean sort.
+    """
+    return _enumerate(grammar)[0]
+
+
+def _enumerate(grammar: Grammar) -> tuple[list[Expr], dict[str, Expr]]:
+    en = _Enumerator(grammar)
+    table = en.run()
+    seen: dict[str, Expr] = {}
+    for nm in grammar.names.values():
+        e = en.named[nm.name]
+        if grammar.sorts[e.sort].kind != "vector":
+            seen.setdefault(e.key, e)
+    for r in grammar.features:
+        for e in table[r].values():
+            old = seen.get(e.key)
+            if old is None:
+                seen[e.key] = e
+    return sorted(seen.values(), key=lambda e: (e.size, e.depth, e.key)), en.named
+
+
+# ---------------------------------------------------------------------- printing
+def _print(e: Expr, g: Grammar, names: dict[str, str], latex: bool, top: bool = True) -> str:
+    if not top and e.key in names:
+        return names[e.key] if not latex else r"\mathit{%s}" % names[e.key]
+    if e.op is None:
+        return str(e.leaf)
+    op = g.operators[e.op]
+    tmpl = op.latex if latex else op.text
+    parts = [_print(a, g, names, latex, top=False) for a in e.args]
+    out, i = [], 0
+    while i < len(tmpl):
+        c = tmpl[i]
+        if c == "$" and i + 1 < len(tmpl):
+            if tmpl[i + 1] == "$":
+                out.append("$")
+                i += 2
+                continue
+            j = i + 1
+            while j < len(tmpl) and tmpl[j].isdigit():
+                j += 1
+            out.append(parts[int(tmpl[i + 1:j])])
+            i = j
+            continue
+        out.append(c)
+        i += 1
+    return "".join(out)
+
+
+# ---------------------------------------------------------------------- evaluation
+def _np_eval(e: Expr, obs: dict, cache: dict):
+    v = cache.get(e.key)
+    if v is not None:
+        return v
+    if e.op is None:
+        if isinstance(e.leaf, str):
+            a = e._grammar_attr
+            v = tuple(obs[r] for r in a) if len(a) == 2 else obs[a[0]]
+        else:
+            v = e.leaf
+    else:
+        v = NUMPY[e.op](*[_np_eval(a, obs, cache) for a in e.args])
+    cache[e.key] = v
+    return v
+
+
+def _attach_raw(e: Expr, g: Grammar):
+    if e.op is None and isinstance(e.leaf, str):
+        object.__setattr__(e, "_grammar_attr", g.attributes[e.leaf].raw)
+    for a in e.args:
+        _attach_raw(a, g)
+
+
+def _column(v, n: int) -> np.ndarray:
+    arr = np.asarray(v, dtype=np.float64)
+    return np.broadcast_to(arr, (n,)).astype(np.float64) if arr.ndim == 0 else arr.astype(np.float64)
+
+
+@lru_cache(maxsize=32)
+def _compile(exprs: tuple, symbols: tuple):
+    """One numpy function computing every feature (compiled once per feature set)."""
+    return sympy.lambdify(list(symbols), list(exprs), modules="numpy", dummify=True, cse=True)
+
+
+def evaluate_reference(features: list[Feature], state: dict) -> list[float]:
+    """Slow reference: substitute one state's raw attributes into each sympy expression."""
+    out = []
+    for f in features:
+        subs = {s: state[s.name] for s in f.expr.free_symbols}
+        v = f.expr.subs(subs)
+        out.append(float(bool(v)) if f.kind == "boolean" else float(v))
+    return out
+
+
+class FeatureSpace:
+    """The features a grammar yields on observed states.
+
+    Parameters
+    ----------
+    grammar : str, Path or Grammar, default "door"
+        A shipped grammar's name, a grammar file, or a parsed grammar.
+
+    Attributes
+    ----------
+    features_ : list of Feature
+        The surviving features, simplest first (named ones keep their names).
+    n_candidates_ : int
+        Distinct expressions by canonical form, before value deduplication.
+    dropped_ : dict
+        ``{"duplicate": n, "constant": n, "limit": n}``: what value deduplication and
+        ``limit features`` removed.
+    """
+
+    def __init__(self, grammar="door"):
+        self.grammar = grammar
+
+    def _grammar(self) -> Grammar:
+        return self.grammar if isinstance(self.grammar, Grammar) else load_grammar(self.grammar)
+
+    def fit(self, observations: dict, y=None) -> "FeatureSpace":
+        """Enumerate, deduplicate on ``observations`` (a dict of raw-attribute arrays) and compile."""
+        g = self._grammar()
+        n = _check_observations(observations, g)
+        exprs, named = _enumerate(g)
+        # named expressions, by canonical key, in grammar order (the first name wins)
+        names_by_key: dict[str, str] = {}
+        docs = {}
+        for nm in g.names.values():
+            names_by_key.setdefault(named[nm.name].key, nm.name)
+            docs[nm.name] = nm.doc
+        cache: dict = {}
+        groups: dict[bytes, Expr] = {}
+        constant = duplicate = 0
+        order = sorted(exprs, key=lambda e: (e.key not in names_by_key, e.size, e.depth, e.key))
+        for e in order:
+            _attach_raw(e, g)
+            col = _column(_np_eval(e, observations, cache), n)
+            if np.all(col == col[0]):
+                constant += 1
+                continue
+            kind = g.sorts[e.sort].kind
+            if kind == "boolean":
+                b = col.astype(bool)
+                sig = b"b" + (np.packbits(~b if b[0] else b).tobytes())
+            else:
+                sig = b"n" + np.round(col, 9).tobytes()
+            if sig in groups:
+                duplicate += 1
+                continue
+            groups[sig] = e
+        kept = list(groups.values())
+        kept.sort(key=lambda e: (e.key not in names_by_key, e.size, e.depth, e.key))
+        limit = g.limits["features"]
+        over = max(0, len(kept) - limit)
+        kept = kept[:limit]
+        feats = []
+        used = set()
+        for e in kept:
+            text = _print(e, g, names_by_key, latex=False)
+            latex = _print(e, g, names_by_key, latex=True)
+            name = names_by_key.get(e.key, text)
+            if name in used:  # two printed forms can coincide; keep names unique
+                name = f"{name} #{len(used)}"
+            used.add(name)
+            kind = g.sorts[e.sort].kind
+            feats.append(Feature(name, kind, e.value, text, latex, e, e.key in names_by_key, docs.get(name, "")))
+        self.grammar_ = g
+        self.features_ = feats
+        self.n_candidates_ = len(exprs)
+        self.dropped_ = {"duplicate": duplicate, "constant": constant, "limit": over}
+        self.n_observations_ = n
+        self._symbols = tuple(sorted({s for f in feats for s in _free(f.expr)}, key=lambda s: s.name))
+        self._fn = _compile(tuple(f.expr for f in feats), self._symbols)
+        self._index = {f.name: i for i, f in enumerate(feats)}
+        return self
+
+    def _check_fitted(self):
+        if not hasattr(self, "features_"):
+            raise NotFittedError("this FeatureSpace is not fitted yet: call fit(observations) first")
+
+    @property
+    def names_(self) -> list[str]:
+        self._check_fitted()
+        return [f.name for f in self.features_]
+
+    def index(self, name: str) -> int:
+        """Column of the feature called ``name``."""
+        self._check_fitted()
+        try:
+            return self._index[name]
+        except KeyError:
+            raise PolhomError(f"unknown feature {name!r} (named features: {', '.join(f.name for f in self.features_ if f.named)})") from None
+
+    def transform(self, observations: dict) -> np.ndarray:
+        """All features of all observed states: a float matrix ``(n_states, n_features)``; booleans are 0/1."""
+        self._check_fitted()
+        n = _check_observations(observations, self.grammar_)
+        args = [np.asarray(observations[s.name]) for s in self._symbols]
+        cols = self._fn(*args)
+        out = np.empty((n, len(cols)), dtype=np.float64)
+        for j, c in enumerate(cols):
+            out[:, j] = c
+        return out
+
+    def fit_transform(self, observations: dict, y=None) -> np.ndarray:
+        return self.fit(observations).transform(observations)
+
+
+def _free(expr):
+    return expr.free_symbols if isinstance(expr, sympy.Basic) else set()
+
+
+def _check_observations(observations, g: Grammar) -> int:
+    if not isinstance(observations, dict):
+        raise PolhomError(f"observations: expected a dict of raw-attribute arrays, got {type(observations).__name__}")
+    missing = [r for r in g.raw_attributes() if r not in observations]
+    if missing:
+        attr = next(a for a in g.attributes.values() if missing[0] in a.raw)
+        raise GrammarError(f"{g.source}:{attr.line}:{attr.col}: attribute {attr.name!r} reads raw attribute {missing[0]!r}, "
+                           f"which the observations do not supply (they have: {', '.join(sorted(observations)[:12])}, ...)")
+    lengths = {len(np.asarray(observations[r])) for r in g.raw_attributes()}
+    if len(lengths) != 1:
+        raise PolhomError(f"observations: raw attribute arrays differ in length ({sorted(lengths)})")
+    n = lengths.pop()
+    if n == 0:
+        raise PolhomError("observations: no states to observe")
+    return n
