@@ -130,6 +130,78 @@ def _cmd_learn(args) -> int:
     return 0
 
 
+def _ints(text: str, what: str, n: tuple[int, ...]) -> list[int]:
+    try:
+        vals = [int(v) for v in text.split(",")]
+    except ValueError:
+        vals = []
+    if len(vals) not in n:
+        forms = " or ".join(("X,Y", "X,Y,O", "X,Y,O,FLOOR")[k - 2] for k in n)
+        raise TaskError(f"{what}: expected {forms}, got {text!r}")
+    return vals
+
+
+def _default_world(grammar_name: str) -> str:
+    return "e6_objects_four_rooms" if grammar_name == "object" else "e1_four_rooms"
+
+
+def _fitted_space(grammar, world_name: str | None, goal: dict | None):
+    from .features import FeatureSpace, load_grammar, observations
+    from .policy import goal_binding
+
+    g = load_grammar(grammar)
+    grid = load_map(world_name or _default_world(g.name))
+    world = GridWorld(grid, PickObject(obj=0) if g.name == "object" and grid.objects else None)
+    goal = goal or goal_binding(world)
+    obs = observations(world.attributes, goal)
+    return g, world, obs, FeatureSpace(g).fit(obs)
+
+
+def _cmd_features(args) -> int:
+    x, y, o, *f = _ints(args.state, "--state", (3, 4))
+    gx, gy, *gf = _ints(args.goal, "--goal", (2, 3))
+    goal = {"x": gx, "y": gy, "floor": gf[0] if gf else 0}
+    g, world, obs, space = _fitted_space(args.grammar, args.world, goal)
+    s = world.state_id(x, y, o, f[0] if f else 0)
+    row = space.transform(obs)[s]
+    feats = [{"name": ft.name, "expression": str(ft.expr), "text": ft.text, "kind": ft.kind,
+              "value": bool(v) if ft.kind == "boolean" else (int(v) if float(v).is_integer() else float(v))}
+             for ft, v in zip(space.features_, row)]
+    if args.json:
+        print(json.dumps({"grammar": g.name, "world": world.grid.name, "state": [x, y, o] + f, "goal": goal,
+                          "features": feats}, indent=1))
+        return 0
+    print(f"grammar {g.name}, world {world.grid.name}, state ({x}, {y}, {o}), goal ({gx}, {gy}): {len(feats)} features")
+    width = max(len(ft["name"]) for ft in feats)
+    for ft in feats:
+        print(f"{ft['name']:<{width}}  = {str(ft['value']):>6}    {ft['text'] if ft['text'] != ft['name'] else ''}")
+    return 0
+
+
+def _cmd_grammar_check(args) -> int:
+    g, world, obs, space = _fitted_space(args.file, args.world, None)
+    report = {"grammar": g.name, "title": g.title, "source": g.source,
+              "sorts": {s.name: s.kind for s in g.sorts.values()},
+              "attributes": {a.name: {"sort": a.sort, "raw": list(a.raw)} for a in g.attributes.values()},
+              "operators": {o.name: f"({', '.join(o.args)}) -> {o.result}" for o in g.operators.values()},
+              "rules": {r.name: r.sort for r in g.rules.values()}, "features_from": g.features, "limits": g.limits,
+              "names": list(g.names), "world": world.grid.name, "states": world.n_states,
+              "candidates": space.n_candidates_, "dropped": space.dropped_, "features": len(space.features_)}
+    if args.json:
+        print(json.dumps(report, indent=1))
+        return 0
+    print(f"{g.source}: grammar {g.name} is valid")
+    print(f"  sorts: {', '.join(f'{k} ({v})' for k, v in report['sorts'].items())}")
+    print(f"  attributes: {', '.join(report['attributes'])}")
+    print(f"  operators: {', '.join(f'{k}{v}' for k, v in report['operators'].items())}")
+    print(f"  rules: {', '.join(report['rules'])}; features from {', '.join(g.features)}")
+    print(f"  limits: {', '.join(f'{k} {v}' for k, v in g.limits.items())}")
+    print(f"  on the {world.n_states} states of {world.grid.name}: {space.n_candidates_} distinct expressions, "
+          f"{space.dropped_['duplicate']} duplicate and {space.dropped_['constant']} constant dropped, "
+          f"{len(space.features_)} features")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="polhom", description="Policy homomorphism with readable rules.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -161,6 +233,22 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", required=True, help="output folder")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_learn)
+
+    s = sub.add_parser("features", help="print every feature's name, expression and value at one state")
+    s.add_argument("--grammar", default="door", help="shipped grammar name or .grammar file (default: door)")
+    s.add_argument("--world", help="world whose states the features are fitted on (default: by grammar)")
+    s.add_argument("--state", required=True, help="X,Y,O or X,Y,O,FLOOR")
+    s.add_argument("--goal", required=True, help="GX,GY or GX,GY,FLOOR: the goal binding G")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_cmd_features)
+
+    s = sub.add_parser("grammar", help="grammar tools")
+    gsub = s.add_subparsers(dest="grammar_command", required=True)
+    c = gsub.add_parser("check", help="report a grammar's errors, or its sorts, operators and feature count")
+    c.add_argument("file", help="a .grammar file or a shipped grammar name")
+    c.add_argument("--world", help="world whose states the features are counted on (default: by grammar)")
+    c.add_argument("--json", action="store_true")
+    c.set_defaults(func=_cmd_grammar_check)
     return p
 
 
@@ -172,6 +260,9 @@ def main(argv: list[str] | None = None) -> int:
     except PolhomError as exc:
         print(f"polhom: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into head & co.
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

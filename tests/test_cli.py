@@ -53,9 +53,10 @@ def test_errors_are_one_line(tmp_path, capsys):
 
 def test_installed_package_ships_the_worlds(tmp_path):
     """Run outside the checkout, so the installed package (not the source tree) is imported."""
-    code = "import polhom_logic.domain as d; print(len(d.list_worlds()), d.load_map('e6_two_floors').n_floors)"
+    code = ("import polhom_logic.domain as d, polhom_logic.features as f; "
+            "print(len(d.list_worlds()), d.load_map('e6_two_floors').n_floors, f.list_grammars())")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=tmp_path)
-    assert out.stdout.split() == ["12", "2"]
+    assert out.stdout.strip() == "12 2 ['door', 'object']"
     script = shutil.which("polhom")
     if script is None:
         pytest.skip("the polhom console script is not on PATH")
@@ -71,3 +72,23 @@ def test_learn_jobs_do_not_change_the_files(tmp_path, capsys):
     names = sorted(p.name for p in a.iterdir())
     assert len(names) == 4 and names == sorted(p.name for p in b.iterdir())
     assert all((a / n).read_bytes() == (b / n).read_bytes() for n in names)
+
+
+def test_features_command(capsys):
+    assert main(["features", "--state", "6,5,0", "--goal", "8,8", "--world", "e1_two_rooms", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    vals = {f["name"]: f["value"] for f in out["features"]}
+    assert (vals["DTF"], vals["DTR"], vals["ADFG"], vals["ALHG"]) == (2, 3, 5, False)
+    assert main(["features", "--state", "14,11,2", "--goal", "12,8"]) == 0
+    text = capsys.readouterr().out
+    assert "world e1_four_rooms" in text and any(line.split()[:3] == ["DTF", "=", "2"] for line in text.splitlines())
+
+
+def test_grammar_check_command(tmp_path, capsys):
+    assert main(["grammar", "check", "door", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["features"] == 75 and rep["sorts"] == {"num": "number", "bool": "boolean", "vec": "vector"}
+    bad = tmp_path / "bad.grammar"
+    bad.write_text("grammar bad\nsort num : number\noperator dott(num) -> num\n")
+    assert main(["grammar", "check", str(bad)]) == 2
+    assert capsys.readouterr().err.startswith(f"polhom: error: {bad}:3:10: unknown operator 'dott'")

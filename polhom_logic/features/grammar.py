@@ -264,8 +264,8 @@ def parse_grammar(text: str, *, source: str = "<grammar>") -> Grammar:
         if not toks:
             continue
         if toks[0].text == "|" and toks[0].kind == "punct":
-            if not statements:
-                raise err(lineno, toks[0].col, "a continuation line '|' needs a rule before it")
+            if not statements or statements[-1][0].text != "rule":
+                raise err(lineno, toks[0].col, "a continuation line '|' must follow a rule")
             statements[-1].extend(toks)
         else:
             statements.append(toks)

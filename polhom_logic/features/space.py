@@ -18,7 +18,7 @@ Examples
 >>> space = FeatureSpace("door").fit(obs)
 >>> X = space.transform(obs)
 >>> s = w.state_id(6, 5, 0)
->>> {n: X[s, space.index(n)] for n in ("DTF", "DTR", "ADFG", "ALHG")}
+>>> {n: float(X[s, space.index(n)]) for n in ("DTF", "DTR", "ADFG", "ALHG")}
 {'DTF': 2.0, 'DTR': 3.0, 'ADFG': 5.0, 'ALHG': 0.0}
 """
 

@@ -1,0 +1,254 @@
+"""The feature grammar (SPEC §3): hand checks, pinned errors, safety, deduplication, vectorised evaluation."""
+
+import builtins
+
+import numpy as np
+import pytest
+import sympy
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from polhom_logic.domain import GridWorld, ReachDoor
+from polhom_logic.exceptions import GrammarError, NotFittedError
+from polhom_logic.features import (FAR, FeatureSpace, evaluate_reference, list_grammars, load_grammar, observations,
+                                   parse_grammar)
+
+
+@pytest.fixture(scope="module")
+def e1_space():
+    """The door grammar fitted on all states of the five E1 training policies."""
+    parts = []
+    for name, goal in [("e1_two_rooms", 0), ("e1_four_rooms", 0), ("e1_four_rooms", 1), ("e1_four_rooms", 2), ("e1_four_rooms", 3)]:
+        w = GridWorld(name, ReachDoor(goal=goal))
+        d = w.grid.doors[goal]
+        parts.append(observations(w.attributes, {"x": d.x, "y": d.y}))
+    obs = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    return FeatureSpace("door").fit(obs), obs
+
+
+@pytest.mark.parametrize("world, state, goal", [("e1_two_rooms", (6, 5, 0), (8, 8)), ("e1_four_rooms", (14, 11, 2), (12, 8))])
+def test_hand_checks(world, state, goal):
+    w = GridWorld(world)
+    obs = observations(w.attributes, {"x": goal[0], "y": goal[1]})
+    space = FeatureSpace("door").fit(obs)
+    row = space.transform(obs)[w.state_id(*state)]
+    got = {n: row[space.index(n)] for n in ("DTF", "DTR", "DTB", "DTL", "ADFG", "AFHG", "ALHG")}
+    assert got == {"DTF": 2, "DTR": 3, "DTB": -2, "DTL": -3, "ADFG": 5, "AFHG": 1, "ALHG": 0}
+
+
+def test_table_7_1_rules_hold_on_their_states():
+    """The thesis' S'_1..S'_6 functions are expressible and hold where Table 7.1 says."""
+    w = GridWorld("e1_two_rooms")
+    obs = observations(w.attributes, {"x": 8, "y": 8})
+    space = FeatureSpace("door").fit(obs)
+    X = space.transform(obs)
+
+    def f(name, state):
+        return X[w.state_id(*state), space.index(name)]
+    s1 = (6, 5, 0)
+    assert 1 < f("DTF", s1) <= 2 and 4 < f("ADFG", s1) <= 5 and f("ALHG", s1) == 0
+    s2 = (7, 5, 0)
+    assert f("DTR", s2) > 2 and f("AFHG", s2) == 1 and f("ADFG", s2) <= 4
+    s4 = (8, 5, 1)
+    assert 2 < f("DTF", s4) <= 3 and f("DTR", s4) <= 0 and f("ALHG", s4) == 0
+    s6 = (8, 7, 1)
+    assert f("DTF", s6) <= 1 and f("DTR", s6) <= 0 and f("AFHG", s6) == 1
+
+
+def test_default_grammar_feature_count_and_names(e1_space):
+    space, _ = e1_space
+    n = len(space.features_)
+    assert 50 <= n <= 160, n          # "on the order of 100"; the figure is reported in docs/grammar.md
+    named = {f.name for f in space.features_ if f.named}
+    assert {"DTF", "DTR", "DTB", "DTL", "ADFG", "AFHG", "ALHG", "ADFO", "GCTO"} <= named
+    assert {"BF", "BFL", "BFR", "BL", "BR"} <= {f.name for f in space.features_}   # the local view
+
+
+def _assert_distinct(space, obs):
+    X = space.transform(obs)
+    seen = set()
+    for j, f in enumerate(space.features_):
+        col = X[:, j]
+        assert not np.all(col == col[0]), f"{f.name} is constant"
+        sig = (col if f.kind == "number" or not col[0] else 1 - col).tobytes()
+        assert sig not in seen, f"{f.name} duplicates another feature"
+        seen.add(sig)
+
+
+def test_no_two_features_are_equal_or_complementary(e1_space):
+    _assert_distinct(*e1_space)
+
+
+def test_no_two_features_are_equal_on_sampled_states(e1_space):
+    """Property: fitted on any random sample of states, the surviving features are pairwise distinct there."""
+    _, obs = e1_space
+    n = len(obs["x"])
+
+    @given(st.integers(0, 2**32 - 1), st.integers(20, 400))
+    @settings(max_examples=15, deadline=None)
+    def check(seed, k):
+        idx = np.random.default_rng(seed).choice(n, size=k, replace=False)
+        sample = {key: v[idx] for key, v in obs.items()}
+        _assert_distinct(FeatureSpace("door").fit(sample), sample)
+    check()
+
+
+def test_commutative_arguments_are_a_set():
+    g = parse_grammar('''
+grammar t
+sort num : number
+attribute a : num = p
+attribute b : num = q
+operator add(num, num) -> num commutative
+operator sub(num, num) -> num
+rule S : num = add(R, R) | sub(R, R)
+rule R : num = a | b
+features S
+''', source="t.grammar")
+    from polhom_logic.features import enumerate_expressions
+    texts = sorted(str(e.value) for e in enumerate_expressions(g))
+    assert texts == ["-p + q", "p + q", "p - q"]        # no b + a beside a + b, no a - a, no a + a
+
+
+def test_vectorised_equals_reference_on_random_states(e1_space):
+    space, _ = e1_space
+
+    @given(st.integers(1, 30), st.integers(1, 30), st.sampled_from([(1, 0), (0, 1), (-1, 0), (0, -1)]),
+           st.integers(1, 30), st.integers(1, 30), st.integers(1, 30), st.integers(1, 30),
+           st.lists(st.integers(0, 1), min_size=6, max_size=6))
+    @settings(max_examples=60, deadline=None)
+    def check(x, y, f, gx, gy, ox, oy, bits):
+        state = {"x": x, "y": y, "fx": f[0], "fy": f[1], "goal_x": gx, "goal_y": gy, "other_x": ox, "other_y": oy,
+                 "goal_dfloor": 0}
+        for k, b in zip(["blocked_front", "blocked_front_left", "blocked_front_right", "blocked_left", "blocked_right",
+                         "blocked_back"], bits):
+            state[k] = b
+        obs = {k: np.array([v]) for k, v in state.items()}
+        fast = space.transform(obs)[0]
+        slow = evaluate_reference(space.features_, state)
+        np.testing.assert_array_equal(fast, slow)
+    check()
+
+
+def test_other_door_absent_is_far():
+    w = GridWorld("e1_two_rooms")
+    obs = observations(w.attributes, {"x": 8, "y": 8})
+    assert np.all(obs["other_present"] == 0) and np.all(obs["other_x"] == obs["x"] + FAR)
+
+
+def test_shipped_grammars():
+    assert list_grammars() == ["door", "object"]
+    assert load_grammar("object").name == "object"
+
+
+def test_use_before_fit_is_a_clear_error():
+    with pytest.raises(NotFittedError, match=r"this FeatureSpace is not fitted yet: call fit\(observations\) first"):
+        FeatureSpace().transform({})
+
+
+def test_missing_raw_attribute_names_the_grammar_line():
+    with pytest.raises(GrammarError, match=r"grammar/door.grammar:\d+:\d+: attribute 'O' reads raw attribute 'other_x', which the observations do not supply"):
+        w = GridWorld("e1_two_rooms")
+        obs = {k: v for k, v in observations(w.attributes, {"x": 8, "y": 8}).items() if not k.startswith("other")}
+        FeatureSpace("door").fit(obs)
+
+
+HEAD = "grammar t\nsort num : number\nsort bool : boolean\nsort vec : vector\n"
+
+
+@pytest.mark.parametrize(
+    "body, message",
+    [
+        ("operator dott(num) -> num\n", "t.grammar:5:10: unknown operator 'dott' (known: abs, add, and, cross, dot, eq, ge, gt, le, lt, max, min, mul, ne, neg, norm1, not, or, sub, vadd, vneg, vsub)"),
+        ("attribute a : num = p\nattribute b : bool = q\noperator add(num, num) -> num\nrule R : num = add(b, a)\n",
+         "t.grammar:8:16: sort mismatch: add expects (num, num), got (bool, num)"),
+        ("attribute a : num = p\nattribute a : num = q\n", "t.grammar:6:11: 'a' is defined twice (first as an attribute at line 5)"),
+        ("attribute a : num = p\nrule R : num = b\n", "t.grammar:6:16: unknown attribute, rule or name 'b' (known: a, R)"),
+        ("attribute a : num = p q\n", "t.grammar:5:23: expected a quoted string, got 'q'"),
+        ("attribute a : int = p\n", "t.grammar:5:15: unknown sort 'int' (declared: num, bool, vec)"),
+        ("sort s : integer\n", "t.grammar:5:10: unknown kind 'integer' (known: number, boolean, vector)"),
+        ("limit depth 50\n", "t.grammar:5:13: limit depth 50 is outside 1..12"),
+        ("limit width 3\n", "t.grammar:5:7: unknown limit 'width' (known: depth, size, features, candidates)"),
+        ("attribute a : vec = p\n", "t.grammar:5:21: attribute 'a' of sort 'vec' takes 2 raw attribute(s), got 1"),
+        ("operator sub(num, num) -> num commutative\n", "t.grammar:5:31: operator 'sub' is not commutative"),
+        ("operator dot(num, num) -> num\n", "t.grammar:5:10: operator 'dot' takes (vector, vector) -> number; declared (number, number) -> number"),
+        ("operator neg(num) -> num text \"-$1\"\n", "t.grammar:5:26: text template '-$1': use $0..$0 for the arguments and $$ for '$'"),
+        ("| a\n", "t.grammar:5:1: a continuation line '|' must follow a rule"),
+        ("attribute a : num = p\nfeatures a\n", "t.grammar:6:10: features: 'a' is not a rule (rules: none)"),
+        ("attribute v : vec = p, q\nrule V : vec = v\nfeatures V\n", "t.grammar:7:10: features: rule 'V' is of a vector sort; features are numbers or booleans"),
+        ("attribute a : num = lambda\nrule R : num = a\nfeatures R\n", None),
+        ("frobnicate x\n", "t.grammar:5:1: unknown statement 'frobnicate' (known: grammar, sort, attribute, operator, rule, features, limit, name)"),
+        ("attribute a : num = p ; q\n", "t.grammar:5:23: unexpected character ';'"),
+        ("attribute a : bool = p\noperator neg(num) -> num\nname N = neg(a)\n", "t.grammar:7:10: sort mismatch: neg expects (num), got (bool)"),
+        ("attribute a : num = p\nrule R : bool = a\n", "t.grammar:6:17: sort mismatch: rule 'R' is of sort 'bool', this alternative is 'num'"),
+        ("attribute a : num = p\noperator neg(num) -> num\nrule R : num = neg(a, a)\n", "t.grammar:7:16: operator 'neg' takes 1 argument(s), got 2"),
+    ],
+)
+def test_grammar_errors_are_pinned(body, message):
+    with pytest.raises(GrammarError) as info:
+        g = parse_grammar(HEAD + body, source="t.grammar")
+        if message is None:   # a Python keyword as a raw attribute: refused when the symbols are made
+            FeatureSpace(g).fit({"lambda": np.array([1, 2])})
+    if message is None:
+        assert str(info.value) == "t.grammar:5:11: raw attribute name 'lambda' is a Python keyword"
+    else:
+        assert str(info.value) == message
+
+
+def test_no_grammar_line():
+    with pytest.raises(GrammarError, match=r"^t.grammar:1:1: expected a 'grammar NAME' line$"):
+        parse_grammar("sort num : number\n", source="t.grammar")
+
+
+def test_candidate_limit_is_an_error():
+    text = HEAD + """attribute a : num = p
+attribute b : num = q
+operator add(num, num) -> num commutative
+operator mul(num, num) -> num commutative
+rule R : num = a | b | add(R, R) | mul(R, R)
+features R
+limit depth 6
+limit size 64
+limit candidates 500
+"""
+    with pytest.raises(GrammarError, match=r"t.grammar:9:\d+: enumeration passed limit candidates = 500"):
+        FeatureSpace(parse_grammar(text, source="t.grammar")).fit({"p": np.arange(5), "q": np.arange(5) ** 2})
+
+
+@pytest.mark.parametrize("hostile", [
+    "grammar x\nsort num : number\nattribute a : num = __import__('os')\n",
+    "grammar x\nname X = __import__(\"os\").system(\"echo pwned\")\n",
+    "grammar x\nsort num : number\nattribute a : num = p \"\"\"; import os\n",
+    "grammar x\nsort num : number\nrule R : num = exec(\"print(1)\")\n",
+    "grammar x\nsort num : number\nlimit depth 1e9\n",
+])
+def test_hostile_grammar_text_runs_nothing(hostile, monkeypatch):
+    def trap(*a, **k):
+        raise AssertionError("the parser evaluated text")
+    monkeypatch.setattr(builtins, "eval", trap)
+    monkeypatch.setattr(sympy, "sympify", trap)
+    monkeypatch.setattr(sympy, "parse_expr", trap, raising=False)
+    with pytest.raises(GrammarError):
+        parse_grammar(hostile, source="h.grammar")
+
+
+def test_default_grammar_parses_without_eval_or_sympify(monkeypatch):
+    def trap(*a, **k):
+        raise AssertionError("the parser evaluated text")
+    monkeypatch.setattr(builtins, "eval", trap)
+    monkeypatch.setattr(sympy, "sympify", trap)
+    g = load_grammar("door")
+    assert "DTF" in g.names
+
+
+def test_user_grammar_file(tmp_path):
+    p = tmp_path / "mine.grammar"
+    p.write_text("grammar mine\nsort num : number\nsort vec : vector\nattribute A : vec = x, y\n"
+                 "attribute G : vec = goal_x, goal_y\noperator vsub(vec, vec) -> vec\noperator norm1(vec) -> num\n"
+                 "rule D : num = norm1(vsub(G, A))\nfeatures D\nname DIST = norm1(vsub(G, A))\n")
+    w = GridWorld("e1_two_rooms")
+    obs = observations(w.attributes, {"x": 8, "y": 8})
+    space = FeatureSpace(str(p)).fit(obs)
+    assert space.names_ == ["DIST"] and space.transform(obs)[w.state_id(6, 5, 0), 0] == 5
+    with pytest.raises(GrammarError, match=r"unknown grammar 'nope': expected one of door, object or a path to a .grammar file"):
+        load_grammar("nope")
