@@ -461,15 +461,17 @@ def _sort_of(g: Grammar, term, expected: str | None, err, *, allow_rules: bool) 
 
 
 # ---------------------------------------------------------------------- files
-def _grammar_dir() -> Path:
-    """The shipped grammar files: inside the installed package, or ``grammar/`` of a source checkout."""
+def _shipped() -> dict:
+    """The shipped grammar files by name: the installed ``polhom_logic.grammars``, or ``grammar/`` of a checkout."""
     try:
-        res = Path(str(resources.files("polhom_logic.grammars")))
-        if res.is_dir():
-            return res
+        folder = resources.files("polhom_logic.grammars")
+        found = {p.name[:-8]: p for p in folder.iterdir() if p.name.endswith(".grammar")}
+        if found:
+            return found
     except ModuleNotFoundError:
         pass
-    return Path(__file__).resolve().parents[2] / "grammar"
+    checkout = Path(__file__).resolve().parents[2] / "grammar"
+    return {p.stem: p for p in checkout.glob("*.grammar")}
 
 
 def list_grammars() -> list[str]:
@@ -478,7 +480,7 @@ def list_grammars() -> list[str]:
     >>> list_grammars()
     ['door', 'object']
     """
-    return sorted(p.stem for p in _grammar_dir().glob("*.grammar"))
+    return sorted(_shipped())
 
 
 def load_grammar(name_or_path: str | Path = "door") -> Grammar:
@@ -490,8 +492,7 @@ def load_grammar(name_or_path: str | Path = "door") -> Grammar:
         except OSError as exc:
             raise GrammarError(f"{p}: cannot read grammar file ({exc.strerror or exc})") from None
         return parse_grammar(text, source=str(p))
-    names = list_grammars()
-    if str(name_or_path) not in names:
-        raise GrammarError(f"unknown grammar {str(name_or_path)!r}: expected one of {', '.join(names)} or a path to a .grammar file")
-    path = _grammar_dir() / f"{name_or_path}.grammar"
-    return parse_grammar(path.read_text(encoding="utf-8"), source=f"grammar/{name_or_path}.grammar")
+    shipped = _shipped()
+    if str(name_or_path) not in shipped:
+        raise GrammarError(f"unknown grammar {str(name_or_path)!r}: expected one of {', '.join(sorted(shipped))} or a path to a .grammar file")
+    return parse_grammar(shipped[str(name_or_path)].read_text(encoding="utf-8"), source=f"grammar/{name_or_path}.grammar")
