@@ -115,13 +115,13 @@ def test_vectorised_equals_reference_on_random_states(e1_space):
 
     @given(st.integers(1, 30), st.integers(1, 30), st.sampled_from([(1, 0), (0, 1), (-1, 0), (0, -1)]),
            st.integers(1, 30), st.integers(1, 30), st.integers(1, 30), st.integers(1, 30),
-           st.lists(st.integers(0, 1), min_size=6, max_size=6))
+           st.lists(st.integers(0, 1), min_size=8, max_size=8))
     @settings(max_examples=60, deadline=None)
     def check(x, y, f, gx, gy, ox, oy, bits):
         state = {"x": x, "y": y, "fx": f[0], "fy": f[1], "goal_x": gx, "goal_y": gy, "other_x": ox, "other_y": oy,
                  "goal_dfloor": 0}
         for k, b in zip(["blocked_front", "blocked_front_left", "blocked_front_right", "blocked_left", "blocked_right",
-                         "blocked_back"], bits):
+                         "blocked_back", "blocked_back_left", "blocked_back_right"], bits):
             state[k] = b
         obs = {k: np.array([v]) for k, v in state.items()}
         fast = space.transform(obs)[0]

@@ -35,7 +35,7 @@ from ..exceptions import GrammarError, NotFittedError, PolhomError
 from .grammar import App, Grammar, Lit, Ref, load_grammar
 from .operators import BUILTINS, NUMPY
 
-__all__ = ["Expr", "Feature", "FeatureSpace", "enumerate_expressions", "evaluate_reference"]
+__all__ = ["Expr", "Feature", "FeatureSpace", "enumerate_expressions", "evaluate_reference", "feature_matrix"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -270,6 +270,25 @@ def _compile(exprs: tuple, symbols: tuple):
     return sympy.lambdify(list(symbols), list(exprs), modules="numpy", dummify=True, cse=True)
 
 
+def feature_matrix(features: list[Feature], observations: dict) -> np.ndarray:
+    """Evaluate ``features`` on every observed state at once (compiled once per feature list, then cached).
+
+    Returns a float matrix ``(n_states, n_features)``; booleans are 0/1.
+    """
+    symbols = tuple(sorted({s for f in features for s in _free(f.expr)}, key=lambda s: s.name))
+    missing = [s.name for s in symbols if s.name not in observations]
+    if missing:
+        raise PolhomError(f"observations: raw attribute {missing[0]!r} is missing (features need: {', '.join(s.name for s in symbols)})")
+    fn = _compile(tuple(f.expr for f in features), symbols)
+    args = [np.asarray(observations[s.name]) for s in symbols]
+    n = len(args[0]) if args else len(next(iter(observations.values())))
+    cols = fn(*args) if features else []
+    out = np.empty((n, len(features)), dtype=np.float64)
+    for j, c in enumerate(cols):
+        out[:, j] = c
+    return out
+
+
 def evaluate_reference(features: list[Feature], state: dict) -> list[float]:
     """Slow reference: substitute one state's raw attributes into each sympy expression."""
     out = []
@@ -357,8 +376,7 @@ class FeatureSpace:
         self.n_candidates_ = len(exprs)
         self.dropped_ = {"duplicate": duplicate, "constant": constant, "limit": over}
         self.n_observations_ = n
-        self._symbols = tuple(sorted({s for f in feats for s in _free(f.expr)}, key=lambda s: s.name))
-        self._fn = _compile(tuple(f.expr for f in feats), self._symbols)
+        feature_matrix(feats, observations)  # compile now, so transform only evaluates
         self._index = {f.name: i for i, f in enumerate(feats)}
         return self
 
@@ -382,13 +400,8 @@ class FeatureSpace:
     def transform(self, observations: dict) -> np.ndarray:
         """All features of all observed states: a float matrix ``(n_states, n_features)``; booleans are 0/1."""
         self._check_fitted()
-        n = _check_observations(observations, self.grammar_)
-        args = [np.asarray(observations[s.name]) for s in self._symbols]
-        cols = self._fn(*args)
-        out = np.empty((n, len(cols)), dtype=np.float64)
-        for j, c in enumerate(cols):
-            out[:, j] = c
-        return out
+        _check_observations(observations, self.grammar_)
+        return feature_matrix(self.features_, observations)
 
     def fit_transform(self, observations: dict, y=None) -> np.ndarray:
         return self.fit(observations).transform(observations)

@@ -1,0 +1,232 @@
+"""Finding rules by decision-tree induction (scikit-learn), following the estimator contract.
+
+:class:`RuleInducer` trains a ``DecisionTreeClassifier`` on positive and negative
+states, walks the fitted ``tree_`` arrays (it never parses ``export_text``) and turns
+every leaf that holds only positives into a conjunction of the literals on its path.
+Literals not needed to keep every negative out are pruned greedily (keeping the most
+positives), and the result is simplified (intervals, integer bounds, implied literals).
+
+``rule_`` is one conjunction for the positives: a pruned leaf conjunction that covers
+them all when the tree has one, otherwise the pruned bounding box of the positives
+(the most specific conjunction over the features, which excludes every negative exactly
+when any conjunction does). ``consistent_`` tells whether ``rule_`` covers every
+positive and no negative.
+
+Examples
+--------
+>>> import numpy as np
+>>> X = np.array([[2, 5, 0], [2, 5, 0], [1, 5, 0], [2, 4, 0], [2, 5, 1], [3, 6, 0]], dtype=float)
+>>> y = np.array([1, 1, 0, 0, 0, 0], dtype=bool)
+>>> ind = RuleInducer(random_state=0).fit(X, y, feature_names=["DTF", "ADFG", "ALHG"],
+...                                       feature_kinds=["number", "number", "boolean"])
+>>> str(ind.rule_), ind.consistent_
+('ADFG = 5 ∧ ¬ALHG ∧ DTF ≥ 2', True)
+
+Pruning kept ``DTF ≥ 2`` rather than ``DTF = 2``: no negative has ``DTF > 2`` with
+``ADFG = 5``, so the more general literal is enough.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.tree import DecisionTreeClassifier
+
+from ..exceptions import NotFittedError, RuleError
+from .model import Conjunction, Literal, Rule
+from .simplify import simplify_conjunction
+
+__all__ = ["RuleInducer"]
+
+
+class RuleInducer:
+    """Induce conjunctive rules separating positive from negative states.
+
+    Parameters
+    ----------
+    max_depth : int or None
+        Depth bound of the decision tree (``None``: grow until leaves are pure).
+    min_samples_leaf : int, default 1
+    criterion : {"gini", "entropy", "log_loss"}, default "gini"
+    prune : bool, default True
+        Drop literals that are not needed to exclude the negatives.
+    random_state : int, default 0
+        Seeds the tree (ties between equally good splits).
+
+    Attributes
+    ----------
+    estimator_ : DecisionTreeClassifier
+    raw_rules_ : list of Rule
+        The path conjunction of every pure-positive leaf, as the tree has it.
+    rules_ : list of Rule
+        Those conjunctions pruned and simplified, most positives first.
+    rule_ : Rule
+        One conjunction for all positives (see the module docstring).
+    consistent_ : bool
+    feature_names_in_ : ndarray of str
+    n_features_in_ : int
+    """
+
+    def __init__(self, *, max_depth: int | None = None, min_samples_leaf: int = 1, criterion: str = "gini",
+                 prune: bool = True, random_state: int | None = 0):
+        self.max_depth = max_depth
+        self.min_samples_leaf = min_samples_leaf
+        self.criterion = criterion
+        self.prune = prune
+        self.random_state = random_state
+
+    # ---------------------------------------------------------------- fit
+    def fit(self, X, y, *, feature_names=None, feature_kinds=None, features=None) -> "RuleInducer":
+        """Fit on feature matrix ``X`` (n_states, n_features) and boolean labels ``y``.
+
+        Name the columns with ``feature_names`` (and ``feature_kinds``: ``"number"`` or
+        ``"boolean"`` per column), or pass the :class:`~polhom_logic.features.Feature`
+        objects of a fitted ``FeatureSpace`` as ``features``.
+        """
+        X = np.asarray(X, dtype=float)
+        if X.ndim != 2:
+            raise RuleError(f"X: expected a 2-D feature matrix, got shape {X.shape}")
+        y = np.asarray(y)
+        if y.shape != (X.shape[0],):
+            raise RuleError(f"y: expected {X.shape[0]} labels (one per row of X), got shape {y.shape}")
+        if y.dtype != bool:
+            if not np.isin(y, (0, 1)).all():
+                raise RuleError("y: expected boolean labels (positive / negative states)")
+            y = y.astype(bool)
+        if not y.any():
+            raise RuleError("y: no positive state to find a rule for")
+        if not np.all(np.isfinite(X)):
+            raise RuleError("X: contains NaN or infinite values")
+        if self.max_depth is not None and (not isinstance(self.max_depth, int) or self.max_depth < 1):
+            raise RuleError(f"max_depth: expected a positive int or None, got {self.max_depth!r}")
+        if features is not None:
+            feature_names = [f.name for f in features]
+            feature_kinds = [f.kind for f in features]
+        if feature_names is None:
+            feature_names = [f"x{j}" for j in range(X.shape[1])]
+        if len(feature_names) != X.shape[1] or len(set(feature_names)) != len(feature_names):
+            raise RuleError(f"feature_names: expected {X.shape[1]} distinct names, got {len(feature_names)}")
+        kinds = list(feature_kinds) if feature_kinds is not None else ["number"] * X.shape[1]
+        if len(kinds) != X.shape[1] or any(k not in ("number", "boolean") for k in kinds):
+            raise RuleError(f"feature_kinds: expected {X.shape[1]} entries, each 'number' or 'boolean'")
+        integer = np.all(X == np.round(X), axis=0)
+        self.feature_names_in_ = np.asarray(feature_names, dtype=object)
+        self.n_features_in_ = X.shape[1]
+        self._kinds, self._integer = kinds, integer
+        cols = list(feature_names)
+
+        if y.all():
+            raw = [Rule.conjunction(())]
+            self.estimator_ = None
+        else:
+            tree = DecisionTreeClassifier(max_depth=self.max_depth, min_samples_leaf=self.min_samples_leaf,
+                                          criterion=self.criterion, random_state=self.random_state)
+            tree.fit(X, y)
+            self.estimator_ = tree
+            raw = [Rule.conjunction(lits) for lits in self._leaf_paths(tree)]
+        self.raw_rules_ = raw
+        pos, neg = y, ~y
+        rules = []
+        for r in raw:
+            lits = list(r.literals)
+            if self.prune:
+                lits = _prune(lits, X, cols, pos, neg)
+            simple = simplify_conjunction(Conjunction(tuple(lits)), training=(X, cols))
+            if simple is not None:
+                cand = Rule((simple,))
+                if cand not in rules:
+                    rules.append(cand)
+        cover = {id(r): int(r.evaluate(X, cols)[pos].sum()) for r in rules}
+        rules.sort(key=lambda r: (-cover[id(r)], len(r.literals)))
+        self.rules_ = rules
+        best = next((r for r in rules if cover[id(r)] == pos.sum() and not r.evaluate(X, cols)[neg].any()), None)
+        if best is None:
+            best = self._bounding_box(X, cols, pos, neg)
+        if best is None:
+            best = rules[0] if rules else Rule.conjunction(())
+        self.rule_ = best
+        sat = best.evaluate(X, cols)
+        self.consistent_ = bool(sat[pos].all() and not sat[neg].any())
+        return self
+
+    def _literal(self, j: int, op: str, thr: float) -> Literal:
+        name = self.feature_names_in_[j]
+        if self._kinds[j] == "boolean":
+            return Literal(name, "is", op == ">")
+        return Literal(name, op, float(thr), bool(self._integer[j]))
+
+    def _leaf_paths(self, tree: DecisionTreeClassifier) -> list[list[Literal]]:
+        t = tree.tree_
+        pos_col = list(tree.classes_).index(True)
+        neg_col = 1 - pos_col
+        out = []
+        stack = [(0, [])]
+        while stack:
+            node, path = stack.pop()
+            left, right = t.children_left[node], t.children_right[node]
+            if left == -1:
+                v = t.value[node][0]
+                if v[pos_col] > 0 and v[neg_col] == 0:
+                    out.append(path)
+                continue
+            j, thr = int(t.feature[node]), float(t.threshold[node])
+            stack.append((right, path + [self._literal(j, ">", thr)]))
+            stack.append((left, path + [self._literal(j, "<=", thr)]))
+        return out
+
+    def _bounding_box(self, X, cols, pos, neg) -> Rule | None:
+        """The most specific conjunction over all features that covers the positives, pruned; ``None`` if a negative fits in it."""
+        lits = []
+        P = X[pos]
+        for j, name in enumerate(cols):
+            lo, hi = P[:, j].min(), P[:, j].max()
+            if self._kinds[j] == "boolean":
+                if lo == hi:
+                    lits.append(Literal(name, "is", bool(lo > 0.5)))
+                continue
+            integer = bool(self._integer[j])
+            if lo == hi:
+                lits.append(Literal(name, "==", float(lo), integer))
+            else:
+                lits += [Literal(name, ">=", float(lo), integer), Literal(name, "<=", float(hi), integer)]
+        if Conjunction(tuple(lits)).evaluate(X, cols)[neg].any():
+            return None
+        if self.prune:
+            lits = _prune(lits, X, cols, pos, neg)
+        simple = simplify_conjunction(Conjunction(tuple(lits)), training=(X, cols))
+        return Rule((simple,)) if simple is not None else None
+
+    # ---------------------------------------------------------------- use
+    def _check_fitted(self):
+        if not hasattr(self, "rule_"):
+            raise NotFittedError("this RuleInducer is not fitted yet: call fit(X, y, ...) first")
+
+    def predict(self, X) -> np.ndarray:
+        """Where ``rule_`` holds."""
+        self._check_fitted()
+        X = np.asarray(X, dtype=float)
+        if X.ndim != 2 or X.shape[1] != self.n_features_in_:
+            raise RuleError(f"X: expected {self.n_features_in_} feature columns, got shape {X.shape}")
+        return self.rule_.evaluate(X, list(self.feature_names_in_))
+
+
+def _prune(lits: list[Literal], X: np.ndarray, cols, pos: np.ndarray, neg: np.ndarray) -> list[Literal]:
+    """Greedily drop literals while no negative satisfies the conjunction, keeping the most positives."""
+    if not lits:
+        return lits
+    idx = {n: i for i, n in enumerate(cols)}
+    M = np.stack([lit.evaluate(X[:, idx[lit.feature]]) for lit in lits])
+    keep = list(range(len(lits)))
+    while len(keep) > 0:
+        best = None
+        for k, i in enumerate(keep):
+            rest = keep[:k] + keep[k + 1:]
+            sat = M[rest].all(axis=0) if rest else np.ones(X.shape[0], dtype=bool)
+            if sat[neg].any():
+                continue
+            key = (int(sat[pos].sum()), k)  # most positives; then the later (deeper) literal
+            if best is None or key > best[0]:
+                best = (key, i)
+        if best is None:
+            break
+        keep.remove(best[1])
+    return [lits[i] for i in keep]

@@ -1,0 +1,182 @@
+"""Simplifying rules: intervals per feature, integer awareness, implied literals, sympy for the logic.
+
+* Literals on one feature merge into one interval; on an integer feature the bounds
+  become closed integer bounds (``DTF > 1.5 ∧ DTF ≤ 2.5`` is ``DTF = 2``), and an
+  interval holding one integer is written as an equality.
+* A literal whose removal leaves the rule's value unchanged on every training state is
+  implied by the others and dropped (``training=`` gives the states; without it only
+  the interval work is done).
+* The boolean structure of a union of conjunctions goes through sympy's
+  ``simplify_logic`` when it has at most 8 atoms; with more, ``force=True`` must be
+  given — sympy would otherwise skip the minimisation silently.
+
+Interval work is done here, not by sympy: measured in this project, sympy's
+``simplify()`` and ``as_set()`` took 40–130 ms on a five-literal conjunction and did not
+find ``x = 2``; plain bound tracking takes well under a millisecond.
+
+Examples
+--------
+>>> from polhom_logic.rules import Literal, Rule, simplify_rule
+>>> raw = Rule.conjunction([Literal("DTF", ">", 1, True), Literal("DTF", "<=", 2, True),
+...                         Literal("ADFG", ">", 4, True), Literal("ADFG", "<=", 5, True),
+...                         Literal("ALHG", "is", False)])
+>>> str(simplify_rule(raw))
+'DTF = 2 ∧ ADFG = 5 ∧ ¬ALHG'
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import sympy
+from sympy.logic.boolalg import simplify_logic
+
+from ..exceptions import RuleError
+from .model import Conjunction, Literal, Rule
+
+__all__ = ["simplify_conjunction", "simplify_rule", "merge_intervals"]
+
+SIMPLIFY_LOGIC_MAX_ATOMS = 8
+
+
+def merge_intervals(literals) -> list[Literal] | None:
+    """Merge literals feature by feature into intervals; ``None`` if the conjunction is unsatisfiable.
+
+    Features keep the order of their first literal.
+    """
+    order: list[str] = []
+    lo: dict = {}
+    hi: dict = {}
+    boolv: dict = {}
+    integer: dict = {}
+    for lit in literals:
+        f = lit.feature
+        if f not in order:
+            order.append(f)
+        if lit.boolean:
+            if f in boolv and boolv[f] != bool(lit.value):
+                return None
+            boolv[f] = bool(lit.value)
+            continue
+        integer[f] = integer.get(f, False) or lit.integer
+        v = float(lit.value)
+        if lit.op in (">", ">=", "=="):
+            cand = (v, lit.op == ">")  # (bound, strict)
+            cur = lo.get(f)
+            if cur is None or cand[0] > cur[0] or (cand[0] == cur[0] and cand[1]):
+                lo[f] = cand
+        if lit.op in ("<", "<=", "=="):
+            cand = (v, lit.op == "<")
+            cur = hi.get(f)
+            if cur is None or cand[0] < cur[0] or (cand[0] == cur[0] and cand[1]):
+                hi[f] = cand
+    out: list[Literal] = []
+    for f in order:
+        if f in boolv:
+            out.append(Literal(f, "is", boolv[f]))
+            if f in lo or f in hi:
+                raise RuleError(f"feature {f!r} is used both as a boolean and as a number")
+            continue
+        a, b = lo.get(f), hi.get(f)
+        if integer.get(f):
+            # closed integer bounds: the least integer above a lower bound, the greatest below an upper one
+            ia = None if a is None else (math.floor(a[0]) + 1 if a[1] else math.ceil(a[0]))
+            ib = None if b is None else (math.ceil(b[0]) - 1 if b[1] else math.floor(b[0]))
+            if ia is not None and ib is not None:
+                if ia > ib:
+                    return None
+                if ia == ib:
+                    out.append(Literal(f, "==", ia, True))
+                    continue
+            if ia is not None:
+                out.append(Literal(f, ">=", ia, True))
+            if ib is not None:
+                out.append(Literal(f, "<=", ib, True))
+            continue
+        if a is not None and b is not None:
+            if a[0] > b[0] or (a[0] == b[0] and (a[1] or b[1])):
+                return None
+            if a[0] == b[0]:
+                out.append(Literal(f, "==", a[0]))
+                continue
+        if a is not None:
+            out.append(Literal(f, ">" if a[1] else ">=", a[0]))
+        if b is not None:
+            out.append(Literal(f, "<" if b[1] else "<=", b[0]))
+    return out
+
+
+def _drop_implied(literals: list[Literal], X: np.ndarray, columns) -> list[Literal]:
+    """Drop literals (last first) whose removal keeps the conjunction's value on every row of ``X``."""
+    target = Conjunction(tuple(literals)).evaluate(X, columns)
+    kept = list(literals)
+    for lit in reversed(list(literals)):
+        trial = [k for k in kept if k is not lit]
+        if np.array_equal(Conjunction(tuple(trial)).evaluate(X, columns), target):
+            kept = trial
+    return kept
+
+
+def simplify_conjunction(conj: Conjunction, *, training: tuple | None = None) -> Conjunction | None:
+    """Interval-merge a conjunction and (given ``training=(X, columns)``) drop implied literals.
+
+    Returns ``None`` when the conjunction can never hold.
+    """
+    merged = merge_intervals(conj.literals)
+    if merged is None:
+        return None
+    if training is not None:
+        X, columns = training
+        merged = _drop_implied(merged, np.asarray(X, dtype=float), columns)
+    return Conjunction(tuple(merged))
+
+
+def simplify_rule(rule: Rule, *, training: tuple | None = None, force: bool = False) -> Rule:
+    """Simplify every term, then minimise the union's boolean structure with sympy.
+
+    Parameters
+    ----------
+    rule : Rule
+    training : (X, columns), optional
+        Training states; implied literals are dropped only where this keeps the
+        rule's value on every one of them.
+    force : bool
+        Allow ``simplify_logic`` on more than 8 atoms (it is exponential in the atoms).
+
+    Raises
+    ------
+    RuleError
+        When the union has more than 8 atoms and ``force`` is not set.
+    """
+    terms = []
+    for t in rule.terms:
+        s = simplify_conjunction(t, training=training)
+        if s is not None and s not in terms:
+            terms.append(s)
+    if len(terms) <= 1:
+        return Rule(tuple(terms))
+    atoms: dict[Literal, sympy.Symbol] = {}
+    for t in terms:
+        for lit in t.literals:
+            atoms.setdefault(lit, sympy.Symbol(f"a{len(atoms)}"))
+    if len(atoms) > SIMPLIFY_LOGIC_MAX_ATOMS and not force:
+        raise RuleError(f"the rule's union has {len(atoms)} atoms; sympy's simplify_logic minimises only up to "
+                        f"{SIMPLIFY_LOGIC_MAX_ATOMS} unless forced: pass force=True (cost grows exponentially)")
+    expr = sympy.Or(*[sympy.And(*[atoms[lit] for lit in t.literals]) for t in terms])
+    simple = simplify_logic(expr, form="dnf", force=force)
+    back = {v: k for k, v in atoms.items()}
+    out_terms = []
+    for disj in (simple.args if isinstance(simple, sympy.Or) else (simple,)):
+        if disj is sympy.true:
+            return Rule((Conjunction(()),))
+        lits = disj.args if isinstance(disj, sympy.And) else (disj,)
+        conj_lits = []
+        for a in lits:
+            if isinstance(a, sympy.Not):  # cannot arise from a positive DNF; kept for safety
+                raise RuleError("simplify_logic produced a negated atom; the rule is not monotone in its literals")
+            conj_lits.append(back[a])
+        # keep the literals in the order they first appeared
+        order = {lit: i for i, lit in enumerate(atoms)}
+        out_terms.append(Conjunction(tuple(sorted(conj_lits, key=order.get))))
+    return Rule(tuple(out_terms))
