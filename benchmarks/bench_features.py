@@ -19,6 +19,7 @@ import numpy as np
 from polhom_logic.domain import GridWorld, ReachDoor
 from polhom_logic.features import FeatureSpace, observations
 from polhom_logic.features import space as space_mod
+from polhom_logic.policy import goal_binding
 
 E1 = [("e1_two_rooms", 0), ("e1_four_rooms", 0), ("e1_four_rooms", 1), ("e1_four_rooms", 2), ("e1_four_rooms", 3)]
 
@@ -27,8 +28,7 @@ def e1_observations() -> dict:
     parts = []
     for name, goal in E1:
         w = GridWorld(name, ReachDoor(goal=goal))
-        d = w.grid.doors[goal]
-        parts.append(observations(w.attributes, {"x": d.x, "y": d.y}))
+        parts.append(observations(w.attributes, goal_binding(w)))
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
 

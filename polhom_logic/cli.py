@@ -87,8 +87,10 @@ def _tasks_for(args, grid: GridMap) -> list[tuple[str, object]]:
             goals = [_door_arg(grid, args.goal)]
         elif grid.goal_door is not None:
             goals = [grid.goal_door]
+        elif len(grid.doors) == 1:
+            goals = [0]
         else:
-            raise TaskError(f"--goal: world {grid.name!r} marks no goal door; give --goal DOOR or --all-doors")
+            raise TaskError(f"--goal: world {grid.name!r} marks no goal door and has {len(grid.doors)}; give --goal DOOR or --all-doors")
         suffix = "_task2" if args.task2 else ""
         return [(f"door{k}{suffix}", ReachDoor(goal=k, avoid_other_doors=args.task2)) for k in goals]
     if args.task in ("pick_object", "drop_object"):
@@ -202,6 +204,48 @@ def _cmd_grammar_check(args) -> int:
     return 0
 
 
+def _cmd_rules_induce(args) -> int:
+    import numpy as np
+
+    from .features import FeatureSpace, graph_observations
+    from .policy import load_policy, policy_matrix
+    from .rules import Rule, RuleInducer, RuleSet, save_ruleset
+
+    graph = load_policy(args.policy)
+    obs = graph_observations(graph)
+    space = FeatureSpace(args.grammar).fit(obs)
+    X = space.transform(obs)
+    pi = policy_matrix(graph)
+    live = np.array([not graph.nodes[s]["termination"] for s in sorted(graph.nodes)])
+    rules, report = {}, []
+    for j, name in enumerate(graph.graph["actions"]):
+        y = pi[live, j] == 1.0
+        if not y.any():
+            continue
+        ind = RuleInducer(random_state=args.seed).fit(X[live], y, features=space.features_)
+        rid = name.replace("-", "_").replace("/", "_")
+        rules[rid] = Rule(tuple(t for r in ind.rules_ for t in r.terms)) if args.dnf and not ind.consistent_ else ind.rule_
+        report.append({"id": rid, "action": name, "rule": str(rules[rid]), "positives": int(y.sum()),
+                       "consistent": ind.consistent_, "leaf_rules": len(ind.rules_)})
+    rs = RuleSet.from_space(space, rules, title=f"where {graph.graph['world']} door policy takes each action alone")
+    save_ruleset(rs, args.out)
+    if args.json:
+        print(json.dumps({"out": args.out, "features": len(space.features_), "rules": report}, indent=1))
+    else:
+        for r in report:
+            flag = "" if r["consistent"] or args.dnf else "  (one conjunction does not cover them all: --dnf writes the union of the tree's rules)"
+            print(f"{r['id']} ({r['positives']} states): {r['rule']}{flag}")
+        print(f"wrote {args.out}")
+    return 0
+
+
+def _cmd_rules_export(args) -> int:
+    from .rules import export_ruleset, load_ruleset
+
+    sys.stdout.write(export_ruleset(load_ruleset(args.file), args.format))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="polhom", description="Policy homomorphism with readable rules.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -249,6 +293,21 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--world", help="world whose states the features are counted on (default: by grammar)")
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=_cmd_grammar_check)
+
+    s = sub.add_parser("rules", help="rule tools")
+    rsub = s.add_subparsers(dest="rules_command", required=True)
+    c = rsub.add_parser("export", help="print a rules file as text, markdown, latex, python, sql, sympy or json")
+    c.add_argument("file", help="a rules JSON file")
+    c.add_argument("--format", default="text", choices=["text", "ascii", "markdown", "latex", "python", "sql", "sympy", "json"])
+    c.set_defaults(func=_cmd_rules_export)
+    c = rsub.add_parser("induce", help="for each action, the rule of the states where a policy takes only that action")
+    c.add_argument("policy", help="a policy JSON file (from polhom learn)")
+    c.add_argument("--grammar", default="door")
+    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--dnf", action="store_true", help="write the union of the tree's rules where one conjunction is not enough")
+    c.add_argument("--out", required=True, help="rules JSON file to write")
+    c.add_argument("--json", action="store_true")
+    c.set_defaults(func=_cmd_rules_induce)
     return p
 
 

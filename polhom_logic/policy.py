@@ -64,13 +64,15 @@ VERSION = 1
 def goal_binding(world: GridWorld) -> dict:
     """The goal parameter ``G`` of the world's task: the position features are computed against.
 
-    Reach-door tasks bind the goal door, object tasks the object (pick) or the
-    nearest trash can (drop, clean rooms).
+    Reach-door tasks bind the goal door (with its passage axis ``ax, ay``, see
+    :meth:`~polhom_logic.domain.GridMap.door_axis`), object tasks the object (pick) or
+    the nearest trash can (drop, clean rooms).
     """
     g, t = world.grid, world.task
     if t.kind == "reach_door":
         d = g.doors[t.goal]
-        return {"kind": "door", "index": d.index, "x": d.x, "y": d.y, "floor": d.floor}
+        ax, ay = g.door_axis(d.index)
+        return {"kind": "door", "index": d.index, "x": d.x, "y": d.y, "floor": d.floor, "ax": ax, "ay": ay}
     if t.kind == "pick_object":
         o = g.objects[t.obj]
         return {"kind": "object", "index": o.index, "x": o.x, "y": o.y, "floor": o.floor}

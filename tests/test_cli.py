@@ -87,8 +87,31 @@ def test_features_command(capsys):
 def test_grammar_check_command(tmp_path, capsys):
     assert main(["grammar", "check", "door", "--json"]) == 0
     rep = json.loads(capsys.readouterr().out)
-    assert rep["features"] == 65 and rep["sorts"] == {"num": "number", "bool": "boolean", "vec": "vector"}
+    assert rep["features"] == 66 and rep["sorts"] == {"num": "number", "bool": "boolean", "vec": "vector"}
     bad = tmp_path / "bad.grammar"
     bad.write_text("grammar bad\nsort num : number\noperator dott(num) -> num\n")
     assert main(["grammar", "check", str(bad)]) == 2
     assert capsys.readouterr().err.startswith(f"polhom: error: {bad}:3:10: unknown operator 'dott'")
+
+
+def test_rules_induce_and_export(tmp_path, capsys):
+    assert main(["learn", "e1_two_rooms", "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    pol = tmp_path / "e1_two_rooms_door0.json"
+    out = tmp_path / "rules.json"
+    assert main(["rules", "induce", str(pol), "--out", str(out), "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert [r["action"] for r in rep["rules"]] == ["FORWARD", "TURN-LEFT", "TURN-RIGHT"]
+    for fmt, probe in [("text", "FORWARD: "), ("markdown", "| id | rule | features |"), ("latex", "\\begin{aligned}"),
+                       ("python", "def FORWARD(f):"), ("sql", "CASE WHEN"), ("sympy", "FORWARD: "), ("json", '"schema": "polhom_logic.rules"')]:
+        assert main(["rules", "export", str(out), "--format", fmt]) == 0
+        assert probe in capsys.readouterr().out, fmt
+    dnf = tmp_path / "dnf.json"
+    assert main(["rules", "induce", str(pol), "--dnf", "--out", str(dnf)]) == 0
+    capsys.readouterr()
+    from polhom_logic.rules import load_ruleset
+    assert len(load_ruleset(dnf).rules["FORWARD"].terms) > 1
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"schema": "polhom_logic.rules", "version": 1, "attributes": {}, "features": [], "rules": [{"id": "x", "any": "all"}]}')
+    assert main(["rules", "export", str(bad)]) == 2
+    assert capsys.readouterr().err == f"polhom: error: {bad}: $.rules[0].any: expected a list of conjunctions\n"

@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 
 from polhom_logic.domain import GridWorld, ReachDoor
 from polhom_logic.exceptions import GrammarError, NotFittedError
+from polhom_logic.policy import goal_binding
 from polhom_logic.features import (FAR, FeatureSpace, evaluate_reference, list_grammars, load_grammar, observations,
                                    parse_grammar)
 
@@ -20,8 +21,7 @@ def e1_space():
     parts = []
     for name, goal in [("e1_two_rooms", 0), ("e1_four_rooms", 0), ("e1_four_rooms", 1), ("e1_four_rooms", 2), ("e1_four_rooms", 3)]:
         w = GridWorld(name, ReachDoor(goal=goal))
-        d = w.grid.doors[goal]
-        parts.append(observations(w.attributes, {"x": d.x, "y": d.y}))
+        parts.append(observations(w.attributes, goal_binding(w)))
     obs = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     return FeatureSpace("door").fit(obs), obs
 
@@ -60,7 +60,7 @@ def test_default_grammar_feature_count_and_names(e1_space):
     n = len(space.features_)
     assert 50 <= n <= 160, n          # "on the order of 100"; the figure is reported in docs/grammar.md
     named = {f.name for f in space.features_ if f.named}
-    assert {"DTF", "DTR", "DTB", "DTL", "ADFG", "AFHG", "ALHG", "ADFO", "GCTO"} <= named
+    assert {"DTF", "DTR", "DTB", "DTL", "ADFG", "AFHG", "ALHG", "ADFO", "GCTO", "FADA"} <= named
     assert {"BF", "BFL", "BFR", "BL", "BR"} <= {f.name for f in space.features_}   # the local view
 
 
@@ -115,11 +115,11 @@ def test_vectorised_equals_reference_on_random_states(e1_space):
 
     @given(st.integers(1, 30), st.integers(1, 30), st.sampled_from([(1, 0), (0, 1), (-1, 0), (0, -1)]),
            st.integers(1, 30), st.integers(1, 30), st.integers(1, 30), st.integers(1, 30),
-           st.lists(st.integers(0, 1), min_size=8, max_size=8))
+           st.lists(st.integers(0, 1), min_size=8, max_size=8), st.sampled_from([(0, 1), (1, 0), (0, 0)]))
     @settings(max_examples=60, deadline=None)
-    def check(x, y, f, gx, gy, ox, oy, bits):
+    def check(x, y, f, gx, gy, ox, oy, bits, axis):
         state = {"x": x, "y": y, "fx": f[0], "fy": f[1], "goal_x": gx, "goal_y": gy, "other_x": ox, "other_y": oy,
-                 "goal_dfloor": 0}
+                 "goal_dfloor": 0, "goal_ax": axis[0], "goal_ay": axis[1]}
         for k, b in zip(["blocked_front", "blocked_front_left", "blocked_front_right", "blocked_left", "blocked_right",
                          "blocked_back", "blocked_back_left", "blocked_back_right"], bits):
             state[k] = b

@@ -199,6 +199,21 @@ class GridMap:
                 return d
         return None
 
+    def door_axis(self, index: int) -> tuple[int, int]:
+        """The passage axis of door ``index``: ``(0, 1)`` when it is crossed vertically (a door in a
+        horizontal wall), ``(1, 0)`` when crossed horizontally, ``(0, 0)`` when neither is clearer."""
+        d = self.doors[index]
+
+        def open_(x, y):
+            return self.cell(d.floor, x, y) not in (Cell.WALL,)
+        vertical = open_(d.x, d.y - 1) + open_(d.x, d.y + 1)
+        horizontal = open_(d.x - 1, d.y) + open_(d.x + 1, d.y)
+        if vertical > horizontal:
+            return (0, 1)
+        if horizontal > vertical:
+            return (1, 0)
+        return (0, 0)
+
     def render(self, *, numbered: bool = False) -> str:
         """The map as text; with ``numbered`` doors and objects show their index (0-9, then letters)."""
         digits = "0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ"

@@ -217,7 +217,8 @@ class _Parser:
 
     def string(self) -> str:
         t = self.take("string", expected="a quoted string")
-        return re.sub(r"\\(.)", r"\1", t.text[1:-1])
+        # only \" and \\ are escapes; every other backslash stays (LaTeX printers need them)
+        return re.sub(r'\\(["\\])', r"\1", t.text[1:-1])
 
     def term(self):
         t = self.peek()

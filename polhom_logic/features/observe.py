@@ -6,6 +6,7 @@ or a policy graph) plus one goal binding into a dict of equal-length numpy array
 every raw attribute of the state, and
 
 * ``goal_x, goal_y, goal_floor, goal_dfloor`` — the goal and its floor offset;
+* ``goal_ax, goal_ay`` — the goal door's passage axis (``ax, ay`` of the binding, 0 if absent);
 * ``other_x, other_y, other_present`` — the nearest door (of the four nearest, on the
   agent's floor) that is not the goal; when there is none it is placed
   ``FAR = 1000`` cells east of the agent, so distances to it are large, not zero;
@@ -49,6 +50,8 @@ def observations(attributes: dict[str, np.ndarray], goal: dict) -> dict[str, np.
     out["goal_y"] = np.full(n, gy)
     out["goal_floor"] = np.full(n, gf)
     out["goal_dfloor"] = gf - floor
+    out["goal_ax"] = np.full(n, int(goal.get("ax", 0)))
+    out["goal_ay"] = np.full(n, int(goal.get("ay", 0)))
     ox = x + FAR
     oy = np.asarray(attributes["y"]).copy()
     present = np.zeros(n, dtype=np.int64)

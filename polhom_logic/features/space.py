@@ -212,6 +212,8 @@ def _print(e: Expr, g: Grammar, names: dict[str, str], latex: bool, top: bool = 
     if not top and e.key in names:
         return names[e.key] if not latex else r"\mathit{%s}" % names[e.key]
     if e.op is None:
+        if latex and isinstance(e.leaf, str):
+            return r"\mathit{%s}" % e.leaf
         return str(e.leaf)
     op = g.operators[e.op]
     tmpl = op.latex if latex else op.text

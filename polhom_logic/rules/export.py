@@ -109,7 +109,14 @@ def to_text(rule: Rule, *, ascii: bool = False) -> str:
 def _latex_name(name: str, features: dict | None) -> str:
     if features and name in features and not features[name].named:
         return features[name].latex
-    return r"\mathit{%s}" % name if _IDENT.match(name) else r"\text{%s}" % name.replace("\\", r"\textbackslash{}")
+    return r"\mathit{%s}" % _latex_escape(name) if _IDENT.match(name) else r"\text{%s}" % _latex_escape(name)
+
+
+def _latex_escape(text: str) -> str:
+    out = text.replace("\\", r"\textbackslash{}")
+    for c in "_&%$#{}":
+        out = out.replace(c, "\\" + c)
+    return out
 
 
 def _num(v) -> str:
@@ -426,7 +433,7 @@ def export_ruleset(rs: RuleSet, fmt: str) -> str:
     if fmt == "markdown":
         return to_markdown(rs)
     if fmt == "latex":
-        rows = " \\\\\n".join(f"  \\text{{{rid}}} &: {to_latex(r, feats)}" for rid, r in rs.rules.items())
+        rows = " \\\\\n".join(f"  \\text{{{_latex_escape(rid)}}} &: {to_latex(r, feats)}" for rid, r in rs.rules.items())
         return "\\begin{aligned}\n" + rows + "\n\\end{aligned}\n"
     if fmt == "python":
         out = []

@@ -120,7 +120,7 @@ class RuleInducer:
         else:
             tree = DecisionTreeClassifier(max_depth=self.max_depth, min_samples_leaf=self.min_samples_leaf,
                                           criterion=self.criterion, random_state=self.random_state)
-            tree.fit(X, y)
+            tree.fit(np.asfortranarray(X, dtype=np.float32), y)  # the tree's own layout: no copy inside sklearn
             self.estimator_ = tree
             raw = [Rule.conjunction(lits) for lits in self._leaf_paths(tree)]
         self.raw_rules_ = raw
