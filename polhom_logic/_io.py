@@ -8,7 +8,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-__all__ = ["atomic_write_text", "atomic_write_json", "read_json"]
+__all__ = ["atomic_write_text", "atomic_write_json", "read_json", "read_user_file"]
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
@@ -62,3 +62,18 @@ def read_json(path: str | os.PathLike, error: type[Exception]) -> Any:
         return json.loads(text)
     except json.JSONDecodeError as exc:
         raise error(f"{path}:{exc.lineno}:{exc.colno}: not valid JSON ({exc.msg})") from None
+
+
+def read_user_file(name_or_path, suffix: str, error: type[Exception], what: str) -> tuple[str, str] | None:
+    """``(text, source)`` when ``name_or_path`` names a file (by suffix, a '/', or existence), else ``None``.
+
+    Used by the loaders that accept either a built-in name or a user's file; an
+    unreadable file raises ``error`` naming it.
+    """
+    p = Path(name_or_path)
+    if not (p.suffix == suffix or "/" in str(name_or_path) or p.exists()):
+        return None
+    try:
+        return p.read_text(encoding="utf-8"), str(p)
+    except OSError as exc:
+        raise error(f"{p}: cannot read {what} ({exc.strerror or exc})") from None

@@ -43,6 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import read_user_file
 from ..exceptions import MapError
 
 __all__ = [
@@ -487,13 +488,9 @@ def load_map(name_or_path: str | Path) -> GridMap:
     >>> (m.width, m.height, len(m.doors))
     (17, 17, 1)
     """
-    p = Path(name_or_path)
-    if p.suffix == ".map" or p.exists() or "/" in str(name_or_path):
-        try:
-            text = p.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise MapError(f"{p}: cannot read map file ({exc.strerror or exc})") from None
-        return parse_map(text, source=str(p))
+    user = read_user_file(name_or_path, ".map", MapError, "map file")
+    if user is not None:
+        return parse_map(user[0], source=user[1])
     names = list_worlds()
     if str(name_or_path) not in names:
         raise MapError(f"unknown world {str(name_or_path)!r}: expected a built-in world ({', '.join(names)}) or a path to a .map file")

@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
+from .._io import read_user_file
 from ..exceptions import GrammarError
 from .operators import BUILTINS, KINDS
 
@@ -486,13 +487,9 @@ def list_grammars() -> list[str]:
 
 def load_grammar(name_or_path: str | Path = "door") -> Grammar:
     """Load a shipped grammar by name (``door``, ``object``) or a grammar file by path."""
-    p = Path(name_or_path)
-    if p.suffix == ".grammar" or "/" in str(name_or_path) or p.exists():
-        try:
-            text = p.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise GrammarError(f"{p}: cannot read grammar file ({exc.strerror or exc})") from None
-        return parse_grammar(text, source=str(p))
+    user = read_user_file(name_or_path, ".grammar", GrammarError, "grammar file")
+    if user is not None:
+        return parse_grammar(user[0], source=user[1])
     shipped = _shipped()
     if str(name_or_path) not in shipped:
         raise GrammarError(f"unknown grammar {str(name_or_path)!r}: expected one of {', '.join(sorted(shipped))} or a path to a .grammar file")
