@@ -246,6 +246,94 @@ def _cmd_rules_export(args) -> int:
     return 0
 
 
+def _cmd_abstract(args) -> int:
+    from .abstraction import abstract_policies, save_skill, verify_homomorphism
+
+    res = abstract_policies(args.policies, grammar=args.grammar, epsilon=args.epsilon, seed=args.seed,
+                            max_states=args.max_states)
+    save_skill(res.general, args.out)
+    rep = verify_homomorphism(res.general, args.policies)
+    summary = {"out": args.out, "abstract_states": len(res.general.states), "seconds": round(res.seconds, 3),
+               "stopped": res.stopped, "maximal_subsets": res.maximal_subsets, "coverage": res.general.coverage(),
+               "verified": rep.ok, "violations": rep.counts(), "rule_precision": rep.rule_precision}
+    if args.json:
+        print(json.dumps(summary, indent=1))
+        return 0
+    print(f"{args.out}: {len(res.general.states)} abstract states in {res.seconds:.2f} s; stopped: {res.stopped}")
+    for c in summary["coverage"]:
+        print(f"  {c['policy']}: {c['mapped']} of {c['live_states']} states covered ({100 * c['share']:.1f}%)")
+    if res.maximal_subsets:
+        print("  maximal subsets that could go on: " + "; ".join(", ".join(s) for s in res.maximal_subsets))
+    print(f"  verifier: {'no violation' if rep.ok else rep.counts()}; rule precision {rep.rule_precision:.3f}")
+    return 0
+
+
+def _cmd_verify(args) -> int:
+    from .abstraction import load_skill, verify_homomorphism
+
+    rep = verify_homomorphism(load_skill(args.skill), args.policies, epsilon=args.epsilon)
+    if args.json:
+        print(json.dumps(rep.to_dict(), indent=1))
+    else:
+        for v in rep.violations:
+            print(v)
+        prec = "n/a" if rep.rule_precision is None else f"{rep.rule_precision:.3f}"
+        print(f"{'OK' if rep.ok else 'VIOLATED'}: {rep.checked_states} mapped states checked, "
+              f"violations {rep.counts()}, rule precision {prec} ({rep.precision_correct}/{rep.precision_total})")
+    return 0 if rep.ok else 1
+
+
+def _cmd_inspect(args) -> int:
+    from .abstraction import load_skill
+    from .rules import to_latex
+
+    gp = load_skill(args.skill)
+    if args.trajectory:
+        from .features import graph_observations
+        from .policy import load_policy, sample_trajectory
+        graph = load_policy(args.trajectory)
+        x, y, o, *f = _ints(args.start, "--start", (3, 4))
+        start = next((s for s in graph.nodes if (graph.nodes[s]["x"], graph.nodes[s]["y"], graph.nodes[s]["o"],
+                                                 graph.nodes[s]["floor"]) == (x, y, o, f[0] if f else 0)), None)
+        if start is None:
+            raise TaskError(f"--start: ({x}, {y}, {o}) is not a state of {args.trajectory}")
+        traj = sample_trajectory(graph, seed=args.seed, start=start)
+        path = [start] + [s2 for _, _, s2 in traj]
+        obs = graph_observations(graph)
+        labels = gp.abstract_states(obs)
+        for s in path:
+            n = graph.nodes[s]
+            b = labels[s]
+            rule = "" if b is None else str(gp.ruleset.rules[b])
+            print(f"({n['x']}, {n['y']}, {n['o']})  {b or '-':>5}  {rule}")
+        return 0
+    rows = []
+    for b in gp.states:
+        mapped = {m.name: [list(m.where.get(s, (s,))[:3]) for s, bb in sorted(m.h.items()) if bb == b.id] for m in gp.mappings}
+        rows.append({"id": b.id, "rule": str(gp.ruleset.rules[b.id]), "latex": to_latex(gp.ruleset.rules[b.id]),
+                     "action": b.action, "goal": b.is_goal, "transitions": b.transitions, "states": mapped})
+    if args.format == "json":
+        print(json.dumps(rows, indent=1))
+    elif args.format == "markdown":
+        names = [m.name for m in gp.mappings]
+        print("| id | rule | action | " + " | ".join(names) + " |")
+        print("|---|---|---|" + "---|" * len(names))
+        for r in rows:
+            cells = [" ".join(f"({a},{b_},{c})" for a, b_, c in r["states"][n][:3]) + (" …" if len(r["states"][n]) > 3 else "")
+                     for n in names]
+            print(f"| {r['id']} | {r['rule'].replace('|', chr(92) + '|')} | {r['action'] or 'goal'} | " + " | ".join(cells) + " |")
+    elif args.format == "latex":
+        print("\\begin{tabular}{lll}\n\\hline\nid & rule & action \\\\\n\\hline")
+        for r in rows:
+            print(f"{r['id']} & ${r['latex']}$ & {r['action'] or 'goal'} \\\\")
+        print("\\hline\n\\end{tabular}")
+    else:
+        for r in rows:
+            counts = ", ".join(f"{n}: {len(v)}" for n, v in r["states"].items())
+            print(f"{r['id']:>5}  {r['action'] or 'goal':<10}  {r['rule']}    [{counts}]")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="polhom", description="Policy homomorphism with readable rules.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -308,6 +396,31 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--out", required=True, help="rules JSON file to write")
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=_cmd_rules_induce)
+
+    s = sub.add_parser("abstract", help="abstract a general policy from situation-specific policies")
+    s.add_argument("policies", nargs="+", help="policy JSON files")
+    s.add_argument("--grammar", default="door")
+    s.add_argument("--epsilon", type=float, default=0.0, help="0: partial homomorphism; > 0: approximate")
+    s.add_argument("--max-states", type=int, help="stop after this many abstract states")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--out", required=True, help="skill JSON file to write")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_cmd_abstract)
+
+    s = sub.add_parser("verify", help="check a general policy against base policies (exit 1 on any violation)")
+    s.add_argument("skill")
+    s.add_argument("policies", nargs="+")
+    s.add_argument("--epsilon", type=float, help="default: the skill's own epsilon")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_cmd_verify)
+
+    s = sub.add_parser("inspect", help="print a general policy's abstract states (as the thesis' Table 7.1)")
+    s.add_argument("skill")
+    s.add_argument("--format", default="text", choices=["text", "markdown", "latex", "json"])
+    s.add_argument("--trajectory", help="a policy file: follow one of its trajectories and show its abstract states")
+    s.add_argument("--start", default="6,5,0", help="X,Y,O start of the trajectory")
+    s.add_argument("--seed", type=int, default=0)
+    s.set_defaults(func=_cmd_inspect)
     return p
 
 

@@ -1,0 +1,10 @@
+"""Stage 5 — abstraction: the constraint search for maximal goal-based homomorphic subgraphs, and its verifier (SPEC §5)."""
+
+from .base import BasePolicy, prepare
+from .general import AbstractState, GeneralPolicy, PolicyMapping, load_skill, save_skill, skill_from_json, skill_to_json
+from .search import SearchResult, abstract_policies
+from .verify import VerificationReport, Violation, is_homomorphic, verify_homomorphism
+
+__all__ = ["BasePolicy", "prepare", "AbstractState", "GeneralPolicy", "PolicyMapping", "load_skill", "save_skill",
+           "skill_from_json", "skill_to_json", "SearchResult", "abstract_policies", "VerificationReport", "Violation",
+           "is_homomorphic", "verify_homomorphism"]

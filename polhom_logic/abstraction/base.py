@@ -1,0 +1,82 @@
+"""Base policies prepared for abstraction and verification: actions, transitions, features.
+
+A :class:`BasePolicy` is a policy graph read into plain lists over its state ids: the
+policy's actions per state (every equally good action, as the graph carries them), each
+action's outcome distribution, the role flags and the observations of ``(s, G)``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+
+from ..features.observe import graph_observations
+from ..policy import load_policy
+
+__all__ = ["BasePolicy", "prepare"]
+
+
+@dataclass
+class BasePolicy:
+    """One situation-specific policy, ready for the search and the verifier.
+
+    Attributes
+    ----------
+    name : str
+        How the policy is referred to (its file name, or ``policy{i}``).
+    actions : list of dict
+        ``actions[s] = {action: {s': T}}`` for every action with ``pi(s, a) > 0``.
+    terminal, goal : ndarray of bool
+    observations : dict of ndarray
+        Raw attributes of every state under the policy's goal binding.
+    """
+
+    name: str
+    graph: nx.MultiDiGraph
+    actions: list
+    terminal: np.ndarray
+    goal: np.ndarray
+    observations: dict
+    file: str | None = None
+    sha256: str | None = None
+    info: dict = field(default_factory=dict)
+
+    @property
+    def n_states(self) -> int:
+        return len(self.actions)
+
+
+def _from_graph(graph: nx.MultiDiGraph, name: str, file: str | None = None, sha: str | None = None) -> BasePolicy:
+    n = graph.number_of_nodes()
+    if sorted(graph.nodes) != list(range(n)):
+        raise ValueError("policy graph nodes must be the state ids 0..n-1")
+    actions = [dict() for _ in range(n)]
+    for s, s2, d in graph.edges(data=True):
+        outs = actions[s].setdefault(d["action"], {})
+        outs[s2] = outs.get(s2, 0.0) + d["T"]
+    terminal = np.array([bool(graph.nodes[s]["termination"]) for s in range(n)])
+    goal = np.array([bool(graph.nodes[s]["goal"]) for s in range(n)])
+    info = {"world": graph.graph.get("world"), "task": graph.graph.get("task"), "goal": graph.graph.get("goal"),
+            "stochastic": graph.graph.get("stochastic")}
+    return BasePolicy(name, graph, actions, terminal, goal, graph_observations(graph), file, sha, info)
+
+
+def prepare(policies) -> list[BasePolicy]:
+    """Read policy graphs or policy files (paths) into :class:`BasePolicy` objects."""
+    out = []
+    for i, p in enumerate(policies):
+        if isinstance(p, BasePolicy):
+            out.append(p)
+        elif isinstance(p, nx.MultiDiGraph):
+            g = p.graph
+            out.append(_from_graph(p, f"{g.get('world', 'policy')}#{i}"))
+        else:
+            path = os.fspath(p)
+            with open(path, "rb") as fh:
+                sha = hashlib.sha256(fh.read()).hexdigest()
+            out.append(_from_graph(load_policy(path), os.path.basename(path), path, sha))
+    return out

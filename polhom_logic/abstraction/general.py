@@ -1,0 +1,232 @@
+"""General policies: abstract states with rules, abstract actions and block transitions.
+
+A :class:`GeneralPolicy` holds
+
+* abstract states (the goal among them), each with a rule over features of ``(s, G)``
+  (:class:`~polhom_logic.rules.RuleSet`), an abstract action (a primitive action name;
+  ``None`` for the goal) and the abstract block transitions ``T'(b, b')``;
+* per base policy ``i`` the state mapping ``h_i`` (state id -> abstract state, on the
+  covered part) and the action mapping ``g_i`` (action -> abstract action; the identity
+  on the actions used in this library's grid worlds).
+
+Applied to a raw state and a goal binding, it says which abstract state holds (the
+first, in the order the states were created — nearest the goal first — whose rule
+holds) and which primitive action to take. Saved as versioned JSON
+(``schema: "polhom_logic.skill"``), written atomically; loading evaluates no code.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._io import atomic_write_json, read_json
+from ..exceptions import SkillFormatError
+from ..features.observe import observations as _observations
+from ..rules import RuleSet, ruleset_from_json, ruleset_to_json
+
+__all__ = ["AbstractState", "PolicyMapping", "GeneralPolicy", "save_skill", "load_skill", "SKILL_SCHEMA", "SKILL_VERSION"]
+
+SKILL_SCHEMA = "polhom_logic.skill"
+SKILL_VERSION = 1
+GOAL_ID = "goal"
+
+
+@dataclass
+class AbstractState:
+    """One abstract state: its id (the key of its rule in the rule set), action and transitions."""
+
+    id: str
+    action: str | None
+    transitions: dict = field(default_factory=dict)   # abstract state id -> probability
+    is_goal: bool = False
+
+
+@dataclass
+class PolicyMapping:
+    """``h_i`` and ``g_i`` of one base policy, and where the policy came from."""
+
+    name: str
+    h: dict                      # state id -> abstract state id
+    g: dict                      # action -> abstract action
+    file: str | None = None
+    sha256: str | None = None
+    info: dict = field(default_factory=dict)
+    where: dict = field(default_factory=dict)   # state id -> (x, y, o, floor), for reading the mapping
+
+
+@dataclass
+class GeneralPolicy:
+    """A general policy (see the module docstring)."""
+
+    states: list
+    ruleset: RuleSet
+    mappings: list
+    epsilon: float = 0.0
+    grammar: str = "door"
+    search: dict = field(default_factory=dict)
+
+    def state(self, sid: str) -> AbstractState:
+        for b in self.states:
+            if b.id == sid:
+                return b
+        raise KeyError(sid)
+
+    @property
+    def goal(self) -> AbstractState:
+        return next(b for b in self.states if b.is_goal)
+
+    def holds(self, observations: dict) -> dict[str, np.ndarray]:
+        """Each abstract state's rule on every observed state."""
+        return self.ruleset.evaluate(observations)
+
+    def abstract_states(self, observations: dict, *, include_goal: bool = True) -> list:
+        """The abstract state holding at each observed state (``None`` where no rule holds).
+
+        When several rules hold — possible on states the search never saw — the state
+        created first (nearest the goal) wins.
+        """
+        held = self.holds(observations)
+        n = len(next(iter(observations.values())))
+        out = [None] * n
+        for b in self.states:
+            if b.is_goal and not include_goal:
+                continue
+            mask = held[b.id]
+            for i in np.flatnonzero(mask):
+                if out[i] is None:
+                    out[i] = b.id
+        return out
+
+    def actions(self, observations: dict) -> list:
+        """The primitive action the general policy takes at each observed state (``None``: not available)."""
+        acts = {b.id: b.action for b in self.states}
+        return [None if b is None else acts[b] for b in self.abstract_states(observations, include_goal=False)]
+
+    def which(self, raw_state: dict, goal: dict) -> tuple[str | None, str | None]:
+        """``(abstract state, action)`` for one raw state (a dict of raw attributes) and a goal binding."""
+        obs = _observations({k: np.array([v]) for k, v in raw_state.items()}, goal)
+        b = self.abstract_states(obs)[0]
+        return b, (None if b is None else self.state(b).action)
+
+    def coverage(self) -> list[dict]:
+        """Per base policy: states mapped, non-terminal states, and the share covered."""
+        out = []
+        for m in self.mappings:
+            n_live = m.info.get("live_states")
+            mapped = len(m.h)
+            out.append({"policy": m.name, "mapped": mapped, "live_states": n_live,
+                        "share": (mapped / n_live) if n_live else None})
+        return out
+
+
+# ---------------------------------------------------------------------- JSON
+def skill_to_json(gp: GeneralPolicy) -> dict:
+    return {
+        "schema": SKILL_SCHEMA,
+        "version": SKILL_VERSION,
+        "grammar": gp.grammar,
+        "epsilon": gp.epsilon,
+        "rules": ruleset_to_json(gp.ruleset),
+        "states": [{"id": b.id, "action": b.action, "goal": b.is_goal,
+                    "transitions": {k: b.transitions[k] for k in sorted(b.transitions)}} for b in gp.states],
+        "policies": [{"name": m.name, "file": m.file, "sha256": m.sha256, "info": m.info,
+                      "g": dict(sorted(m.g.items())),
+                      "h": [[s, m.h[s]] + list(m.where.get(s, ())) for s in sorted(m.h)]} for m in gp.mappings],
+        "search": gp.search,
+    }
+
+
+def save_skill(gp: GeneralPolicy, path: str | os.PathLike) -> None:
+    """Write a general policy as versioned JSON, atomically (equal policies give byte-identical files)."""
+    atomic_write_json(path, skill_to_json(gp))
+
+
+def _fail(src, where, msg):
+    return SkillFormatError(f"{src}: {where}: {msg}")
+
+
+def skill_from_json(data, *, source: str = "<json>") -> GeneralPolicy:
+    """Rebuild a :class:`GeneralPolicy`, validating every field; nothing is evaluated."""
+    if not isinstance(data, dict):
+        raise _fail(source, "$", f"expected an object, got {type(data).__name__}")
+    if data.get("schema") != SKILL_SCHEMA:
+        raise _fail(source, "$.schema", f"expected {SKILL_SCHEMA!r}, got {data.get('schema')!r}")
+    if data.get("version") != SKILL_VERSION:
+        raise _fail(source, "$.version", f"expected {SKILL_VERSION}, got {data.get('version')!r}")
+    eps = data.get("epsilon")
+    if isinstance(eps, bool) or not isinstance(eps, (int, float)) or not 0 <= eps < 1:
+        raise _fail(source, "$.epsilon", f"expected a number in [0, 1), got {eps!r}")
+    grammar = data.get("grammar")
+    if not isinstance(grammar, str):
+        raise _fail(source, "$.grammar", "expected a string")
+    ruleset = ruleset_from_json(data.get("rules"), source=f"{source}: $.rules")
+    states_in = data.get("states")
+    if not isinstance(states_in, list) or not states_in:
+        raise _fail(source, "$.states", "expected a non-empty list")
+    states, ids = [], set()
+    for i, b in enumerate(states_in):
+        p = f"$.states[{i}]"
+        if not isinstance(b, dict) or set(b) != {"id", "action", "goal", "transitions"}:
+            raise _fail(source, p, "expected an object with id, action, goal, transitions")
+        if not isinstance(b["id"], str) or b["id"] not in ruleset.rules:
+            raise _fail(source, p + ".id", f"expected the id of a rule in $.rules, got {b['id']!r}")
+        if b["id"] in ids:
+            raise _fail(source, p + ".id", f"abstract state {b['id']!r} appears twice")
+        ids.add(b["id"])
+        if not isinstance(b["goal"], bool):
+            raise _fail(source, p + ".goal", "expected true or false")
+        if not (b["action"] is None if b["goal"] else isinstance(b["action"], str)):
+            raise _fail(source, p + ".action", "expected an action name (null for the goal)")
+        tr = b["transitions"]
+        if not isinstance(tr, dict) or not all(isinstance(k, str) and not isinstance(v, bool) and isinstance(v, (int, float))
+                                               and math.isfinite(v) and 0 <= v <= 1 for k, v in tr.items()):
+            raise _fail(source, p + ".transitions", "expected an object of abstract state ids to probabilities in [0, 1]")
+        states.append(AbstractState(b["id"], b["action"], dict(tr), b["goal"]))
+    if sum(b.is_goal for b in states) != 1:
+        raise _fail(source, "$.states", "expected exactly one goal state")
+    for i, b in enumerate(states):
+        bad = [k for k in b.transitions if k not in ids]
+        if bad:
+            raise _fail(source, f"$.states[{i}].transitions", f"unknown abstract state {bad[0]!r}")
+    pols_in = data.get("policies")
+    if not isinstance(pols_in, list):
+        raise _fail(source, "$.policies", "expected a list")
+    mappings = []
+    for i, m in enumerate(pols_in):
+        p = f"$.policies[{i}]"
+        if not isinstance(m, dict) or set(m) != {"name", "file", "sha256", "info", "g", "h"}:
+            raise _fail(source, p, "expected an object with name, file, sha256, info, g, h")
+        if not isinstance(m["name"], str) or not isinstance(m["info"], dict):
+            raise _fail(source, p, "name must be a string and info an object")
+        for k in ("file", "sha256"):
+            if m[k] is not None and not isinstance(m[k], str):
+                raise _fail(source, f"{p}.{k}", "expected a string or null")
+        g = m["g"]
+        if not isinstance(g, dict) or not all(isinstance(k, str) and isinstance(v, str) for k, v in g.items()):
+            raise _fail(source, p + ".g", "expected an object of action names to abstract action names")
+        h = {}
+        if not isinstance(m["h"], list):
+            raise _fail(source, p + ".h", "expected a list of [state, abstract state] pairs")
+        where = {}
+        for j, pair in enumerate(m["h"]):
+            if (not isinstance(pair, list) or len(pair) not in (2, 6) or not isinstance(pair[0], int) or isinstance(pair[0], bool)
+                    or pair[0] < 0 or pair[1] not in ids
+                    or not all(isinstance(v, int) and not isinstance(v, bool) for v in pair[2:])):
+                raise _fail(source, f"{p}.h[{j}]", f"expected [state id, abstract state id, x, y, o, floor], got {pair!r}")
+            h[pair[0]] = pair[1]
+            if len(pair) == 6:
+                where[pair[0]] = tuple(pair[2:])
+        mappings.append(PolicyMapping(m["name"], h, dict(g), m["file"], m["sha256"], m["info"], where))
+    search = data.get("search", {})
+    if not isinstance(search, dict):
+        raise _fail(source, "$.search", "expected an object")
+    return GeneralPolicy(states, ruleset, mappings, float(eps), grammar, search)
+
+
+def load_skill(path: str | os.PathLike) -> GeneralPolicy:
+    """Read a general policy written by :func:`save_skill`."""
+    return skill_from_json(read_json(path, SkillFormatError), source=str(path))
