@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 from itertools import combinations
 
 import numpy as np
-from constraint import BacktrackingSolver, Problem
+from constraint import AllEqualConstraint, BacktrackingSolver, Problem
 
 from ..exceptions import NoHomomorphism, PolhomError
 from ..features import FeatureSpace
@@ -142,13 +142,26 @@ class _State:
     def candidates(self, in_play: list[int], groups: list[dict], max_solutions: int):
         """Solutions of the constraint problem, largest first."""
         problem = Problem(BacktrackingSolver())
+        # prune the domains before the solver sees them: with epsilon = 0 a value must occur in every
+        # policy (signatures must be equal); otherwise its action must
+        if self.eps == 0.0:
+            common = set.intersection(*[set(groups[i]) for i in in_play])
+            keep = {i: common for i in in_play}
+        else:
+            acts = set.intersection(*[{k[0] for k in groups[i]} for i in in_play])
+            keep = {i: {k for k in groups[i] if k[0] in acts} for i in in_play}
         for i in in_play:
-            dom = sorted(groups[i], key=lambda k: (-len(groups[i][k]), k))
+            dom = sorted(keep[i], key=lambda k: (-len(groups[i][k]), k))
             if not dom:
                 return []
             problem.addVariable(i, dom)
-        for i, j in combinations(in_play, 2):
-            problem.addConstraint(self.compatible, (i, j))
+        if self.eps == 0.0:
+            # equal signatures and one action: the same value everywhere (forward checking prunes at once)
+            if len(in_play) > 1:
+                problem.addConstraint(AllEqualConstraint(), in_play)
+        else:
+            for i, j in combinations(in_play, 2):
+                problem.addConstraint(self.compatible, (i, j))
         sols = []
         for sol in problem.getSolutionIter():
             sols.append(sol)

@@ -1,0 +1,213 @@
+"""The abstraction search and its verifier (SPEC §5)."""
+
+import copy
+import json
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from polhom_logic.abstraction import (abstract_policies, load_skill, save_skill, skill_from_json, skill_to_json,
+                                      verify_homomorphism)
+from polhom_logic.cli import main
+from polhom_logic.domain import GridWorld, ReachDoor, parse_map
+from polhom_logic.exceptions import SkillFormatError
+from polhom_logic.learning import value_iteration
+from polhom_logic.policy import policy_graph, save_policy
+
+E1 = [("e1_two_rooms", 0), ("e1_four_rooms", 0), ("e1_four_rooms", 1), ("e1_four_rooms", 2), ("e1_four_rooms", 3)]
+
+
+def _graphs(specs, stochastic=False):
+    out = []
+    for name, goal in specs:
+        w = GridWorld(name, ReachDoor(goal=goal), stochastic=stochastic)
+        out.append(policy_graph(w, value_iteration(w)[1]))
+    return out
+
+
+@pytest.fixture(scope="module")
+def e1():
+    graphs = _graphs(E1)
+    return graphs, abstract_policies(graphs, report_subsets=False)
+
+
+def test_e1_search_passes_the_verifier(e1):
+    graphs, res = e1
+    rep = verify_homomorphism(res.general, graphs)
+    assert rep.ok, [str(v) for v in rep.violations[:5]]
+    assert rep.rule_precision == 1.0 and rep.checked_states == sum(len(m.h) for m in res.general.mappings)
+    assert len(res.general.states) > 20
+    assert all(c["mapped"] > 100 for c in res.general.coverage())
+
+
+def test_table_7_1_situations_share_abstract_states(e1):
+    """(6,5,0) in world 1 and (14,11,2) in world 2 (goal door (12,8)) — and the rest of both trajectories."""
+    _, res = e1
+    w1, w2 = GridWorld("e1_two_rooms"), GridWorld("e1_four_rooms", ReachDoor(goal=2))
+    h1, h2 = res.general.mappings[0].h, res.general.mappings[3].h
+    pairs = [((6, 5, 0), (14, 11, 2)), ((7, 5, 0), (13, 11, 2)), ((8, 5, 0), (12, 11, 2)),
+             ((8, 5, 1), (12, 11, 3)), ((8, 6, 1), (12, 10, 3)), ((8, 7, 1), (12, 9, 3))]
+    for a, b in pairs:
+        ba, bb = h1.get(w1.state_id(*a)), h2.get(w2.state_id(*b))
+        assert ba is not None and ba == bb, (a, b, ba, bb)
+
+
+def test_general_policy_acts_like_the_base_policies(e1):
+    graphs, res = e1
+    gp = res.general
+    from polhom_logic.features import graph_observations
+    obs = graph_observations(graphs[0])
+    acts = gp.actions(obs)
+    for s, b in gp.mappings[0].h.items():
+        if b != "goal":
+            assert acts[s] in {d["action"] for _, _, d in graphs[0].out_edges(s, data=True)}
+
+
+def test_which_for_one_raw_state(e1):
+    graphs, res = e1
+    w = GridWorld("e1_two_rooms")
+    b, a = res.general.which(w.raw_state(w.state_id(8, 7, 1)), {"x": 8, "y": 8, "ax": 0, "ay": 1})
+    assert (b, a) == ("S1", "FORWARD")
+
+
+def _planted(res):
+    return copy.deepcopy(res.general)
+
+
+def test_planted_c1(e1):
+    graphs, res = e1
+    gp = _planted(res)
+    b = next(x for x in gp.states if x.action == "FORWARD")
+    b.action = "TURN-LEFT"
+    vs = [v for v in verify_homomorphism(gp, graphs).violations if v.condition == "C1"]
+    assert vs and vs[0].abstract == b.id and "abstract action TURN-LEFT but the policy takes FORWARD" in vs[0].detail
+
+
+def test_planted_c2(e1):
+    graphs, res = e1
+    gp = _planted(res)
+    b = gp.state("S2")
+    target = next(iter(b.transitions))
+    b.transitions[target] = 0.5
+    vs = [v for v in verify_homomorphism(gp, graphs).violations if v.condition == "C2"]
+    assert vs and all(v.abstract == "S2" for v in vs) and vs[0].amount == pytest.approx(0.5)
+
+
+def test_planted_c3(e1):
+    graphs, res = e1
+    gp = _planted(res)
+    m = gp.mappings[0]
+    s1 = next(s for s, b in m.h.items() if b == "S1")
+    del m.h[s1]                       # its predecessors in S2 now lead out of the covered part
+    vs = [v for v in verify_homomorphism(gp, graphs).violations if v.condition == "C3"]
+    assert vs and vs[0].abstract == "S2" and vs[0].amount == pytest.approx(1.0)
+
+
+def test_planted_c4(e1):
+    graphs, res = e1
+    gp = _planted(res)
+    m = gp.mappings[1]
+    s = next(s for s, b in m.h.items() if b == "S3")
+    m.h[s] = "goal"
+    rep = verify_homomorphism(gp, graphs)
+    assert any(v.condition == "C4" and v.state == s and "non-goal state is mapped to the abstract goal" in v.detail
+               for v in rep.violations)
+    gp2 = _planted(res)
+    gp2.state("S5").transitions = {"S5": 1.0}
+    assert any(v.condition == "C4" and v.abstract == "S5" for v in verify_homomorphism(gp2, graphs).violations)
+
+
+def test_planted_c5(e1):
+    graphs, res = e1
+    gp = _planted(res)
+    m = gp.mappings[2]
+    s = next(s for s, b in m.h.items() if b == "S4")
+    m.h[s] = "S3"
+    vs = [v for v in verify_homomorphism(gp, graphs).violations if v.condition == "C5"]
+    assert any(v.state == s and "does not satisfy its abstract state's rule" in v.detail for v in vs)
+    assert any(v.state == s and "the rules of S4 hold here too" in v.detail for v in vs)
+
+
+def test_same_seed_identical_skill_file(tmp_path):
+    graphs = _graphs([("e4_types_two_rooms", 0), ("e4_types_two_rooms", 1)])
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    save_skill(abstract_policies(graphs, seed=3, max_states=40).general, a)
+    save_skill(abstract_policies(graphs, seed=3, max_states=40).general, b)
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_skill_round_trip_and_refusals(tmp_path, e1):
+    graphs, res = e1
+    p = tmp_path / "skill.json"
+    save_skill(res.general, p)
+    back = load_skill(p)
+    assert skill_to_json(back) == skill_to_json(res.general)
+    assert verify_homomorphism(back, graphs).ok
+    doc = skill_to_json(res.general)
+    for edit, msg in [
+        (lambda d: d.update(schema="x"), r"\$\.schema: expected 'polhom_logic.skill', got 'x'"),
+        (lambda d: d.update(epsilon=2), r"\$\.epsilon: expected a number in \[0, 1\), got 2"),
+        (lambda d: d["states"][1].update(id="nope"), r"\$\.states\[1\]\.id: expected the id of a rule in \$\.rules, got 'nope'"),
+        (lambda d: d["states"][1]["transitions"].update(S1="0.5"), r"\$\.states\[1\]\.transitions: expected an object"),
+        (lambda d: d["policies"][0]["h"].__setitem__(0, ["0", "goal"]), r"\$\.policies\[0\]\.h\[0\]: expected \[state id, abstract state id"),
+        (lambda d: d["rules"]["features"][0]["expr"].update(op="__import__"), r"unknown operator '__import__'"),
+    ]:
+        bad = json.loads(json.dumps(doc))
+        edit(bad)
+        with pytest.raises(SkillFormatError, match=msg):
+            skill_from_json(bad, source="bad.json")
+
+
+@st.composite
+def two_door_worlds(draw):
+    w, h = draw(st.integers(5, 8)), draw(st.integers(5, 7))
+    inner = draw(st.lists(st.lists(st.sampled_from("....X"), min_size=w - 2, max_size=w - 2), min_size=h - 2, max_size=h - 2))
+    rows = ["#" * w] + ["#" + "".join(r) + "#" for r in inner] + ["#" * w]
+    d1, d2 = draw(st.integers(1, w - 2)), draw(st.integers(1, w - 2))
+    rows[0] = rows[0][:d1] + "D" + rows[0][d1 + 1:]
+    rows[-1] = rows[-1][:d2] + "D" + rows[-1][d2 + 1:]
+    rows[1] = rows[1][:d1] + "." + rows[1][d1 + 1:]
+    rows[-2] = rows[-2][:d2] + "." + rows[-2][d2 + 1:]
+    return "floor 0:\n" + "\n".join(rows) + "\n", draw(st.booleans())
+
+
+@given(two_door_worlds())
+@settings(max_examples=12, deadline=None)
+def test_verifier_passes_every_search_result_on_random_worlds(case):
+    text, stochastic = case
+    m = parse_map(text, source="r.map")
+    graphs = []
+    for goal in (0, 1):
+        w = GridWorld(m, ReachDoor(goal=goal), stochastic=stochastic)
+        graphs.append(policy_graph(w, value_iteration(w)[1]))
+    eps = 0.2 if stochastic else 0.0
+    res = abstract_policies(graphs, epsilon=eps, report_subsets=False)
+    rep = verify_homomorphism(res.general, graphs)
+    assert rep.ok, [str(v) for v in rep.violations[:3]]
+
+
+def test_cli_abstract_verify_inspect(tmp_path, capsys):
+    files = []
+    for g in (0, 1):
+        w = GridWorld("e4_types_two_rooms", ReachDoor(goal=g))
+        p = tmp_path / f"p{g}.json"
+        save_policy(policy_graph(w, value_iteration(w)[1]), p)
+        files.append(str(p))
+    skill = tmp_path / "skill.json"
+    assert main(["abstract", *files, "--max-states", "30", "--out", str(skill), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["verified"] and out["abstract_states"] > 5
+    assert main(["verify", str(skill), *files]) == 0
+    assert capsys.readouterr().out.startswith("OK: ")
+    gp = load_skill(skill)
+    gp.state("S1").action = "TURN-RIGHT"
+    save_skill(gp, skill)
+    assert main(["verify", str(skill), *files, "--json"]) == 1
+    assert json.loads(capsys.readouterr().out)["violations"]["C1"] > 0
+    assert main(["inspect", str(skill), "--format", "markdown"]) == 0
+    assert capsys.readouterr().out.startswith("| id | rule | action |")
+    assert main(["inspect", str(skill), "--trajectory", files[0], "--start", "2,2,0"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("(2, 2, 0)") and "goal" in lines[-1]
