@@ -252,6 +252,9 @@ def _cmd_abstract(args) -> int:
     res = abstract_policies(args.policies, grammar=args.grammar, epsilon=args.epsilon, seed=args.seed,
                             max_states=args.max_states)
     save_skill(res.general, args.out)
+    if args.regions:
+        from .plots import save_region_plot
+        save_region_plot(res.general, args.regions)
     rep = verify_homomorphism(res.general, args.policies)
     summary = {"out": args.out, "abstract_states": len(res.general.states), "seconds": round(res.seconds, 3),
                "stopped": res.stopped, "maximal_subsets": res.maximal_subsets, "coverage": res.general.coverage(),
@@ -404,6 +407,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--max-states", type=int, help="stop after this many abstract states")
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--out", required=True, help="skill JSON file to write")
+    s.add_argument("--regions", help="also write a PNG of the covered states on each map (needs matplotlib)")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_abstract)
 

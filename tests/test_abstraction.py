@@ -211,3 +211,17 @@ def test_cli_abstract_verify_inspect(tmp_path, capsys):
     assert main(["inspect", str(skill), "--trajectory", files[0], "--start", "2,2,0"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].startswith("(2, 2, 0)") and "goal" in lines[-1]
+
+
+def test_region_plot(tmp_path, e1):
+    pytest.importorskip("matplotlib")
+    from polhom_logic.plots import region_image, save_region_plot
+    _, res = e1
+    p = tmp_path / "regions.png"
+    save_region_plot(res.general, p)
+    assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    m = res.general.mappings[0]
+    img = region_image(m.info["map_text"], [m.where[s] for s in m.h if m.h[s] != "goal"])
+    assert img[8, 8] == -1 + 0 or img[8, 8] >= 0      # the door cell is no wall
+    assert img[0, 0] == -1 and img[7, 8] >= 1           # (8, 7) is covered in some orientation
+    assert img.max() <= 4

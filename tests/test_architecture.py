@@ -17,6 +17,7 @@ RANK = {
     "utility": 7,
     "reuse": 8,
     "experiments": 9,
+    "plots": 9,
     "gymnasium_env": 10,
     "cli": 11,
 }

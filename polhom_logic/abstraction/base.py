@@ -61,7 +61,7 @@ def _from_graph(graph: nx.MultiDiGraph, name: str, file: str | None = None, sha:
     terminal = np.array([bool(graph.nodes[s]["termination"]) for s in range(n)])
     goal = np.array([bool(graph.nodes[s]["goal"]) for s in range(n)])
     info = {"world": graph.graph.get("world"), "task": graph.graph.get("task"), "goal": graph.graph.get("goal"),
-            "stochastic": graph.graph.get("stochastic")}
+            "stochastic": graph.graph.get("stochastic"), "map_text": graph.graph.get("map_text")}
     return BasePolicy(name, graph, actions, terminal, goal, graph_observations(graph), file, sha, info)
 
 
