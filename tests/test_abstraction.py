@@ -225,3 +225,42 @@ def test_region_plot(tmp_path, e1):
     assert img[8, 8] == -1 + 0 or img[8, 8] >= 0      # the door cell is no wall
     assert img[0, 0] == -1 and img[7, 8] >= 1           # (8, 7) is covered in some orientation
     assert img.max() <= 4
+
+
+TINY = ["floor 0:\n#####\n#...D\n#####\n", "floor 0:\n######\n#....D\n######\n", "floor 0:\n#####\n#...#\n#...D\n#####\n",
+        "floor 0:\n######\n#.X..#\n#....D\n######\n"]
+
+
+def _oracle_setup(texts):
+    import sys
+    sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
+    import oracle
+    from polhom_logic.abstraction.base import prepare
+    graphs = []
+    for t in texts:
+        w = GridWorld(parse_map(t, source="tiny.map"), ReachDoor(goal=0))
+        graphs.append(policy_graph(w, value_iteration(w)[1]))
+    res = abstract_policies(graphs, report_subsets=False)
+    bases = prepare(graphs)
+    gp = res.general
+    from polhom_logic.features import FeatureSpace
+    obs = {k: np.concatenate([b.observations[k] for b in bases]) for k in bases[0].observations}
+    space = FeatureSpace("door").fit(obs)
+    X = np.vstack([space.transform(b.observations) for b in bases])
+    offsets = np.cumsum([0] + [b.n_states for b in bases])
+    kinds = [f.kind for f in space.features_]
+    return oracle, res, bases, X, offsets, kinds
+
+
+@pytest.mark.parametrize("pair, exhaustive", [((0, 1), True), ((0, 2), True), ((1, 3), False), ((2, 3), False)])
+def test_search_agrees_with_brute_force_on_what_is_maximal(pair, exhaustive):
+    oracle, res, bases, X, offsets, kinds = _oracle_setup([TINY[i] for i in pair])
+    h = [dict(m.h) for m in res.general.mappings]
+    # no extension is left where the search stopped ...
+    assert res.stopped == "no extension covers every policy in play"
+    assert oracle.extensions(bases, X, offsets, kinds, h) == []
+    # ... and no order of extensions covers more than the search did (every order: only on the smallest pairs)
+    if not exhaustive:
+        return
+    goal_only = [{s: "goal" for s in np.flatnonzero(b.goal)} for b in bases]
+    assert oracle.max_coverage(bases, X, offsets, kinds, goal_only) == sum(len(x) for x in h)
