@@ -75,6 +75,8 @@ class _State:
         self.states: list[AbstractState] = []
         self.cache: dict = {}
         self.evaluations = 0
+        # a fixed sample of states to start each rule's negatives from (see induce)
+        self.order = np.random.default_rng(seed).permutation(len(self.Xall))
         # incremental frontier: mass of each (state, action) into mapped blocks, via predecessor lists
         self.pred = []
         self.mass = []
@@ -89,6 +91,55 @@ class _State:
             self.pred.append(pred)
             self.mass.append({})
         self._compat: dict = {}
+
+    def map(self, i: int, s: int, b: str) -> None:
+        """Map state ``s`` of policy ``i`` to ``b`` and update its predecessors' block masses."""
+        self.h[i][s] = b
+        mass = self.mass[i]
+        for s0, a, t in self.pred[i].get(s, ()):
+            m = mass.setdefault((s0, a), {})
+            m[b] = m.get(b, 0.0) + t
+
+    def compatible(self, ki, kj) -> bool:
+        if ki[0] != kj[0]:
+            return False
+        if self.eps == 0.0:
+            return ki[1] == kj[1]
+        key = (ki[1], kj[1])
+        hit = self._compat.get(key)
+        if hit is None:
+            hit = self._compat[key] = _linf(dict(ki[1]), dict(kj[1])) <= self.eps + TOL
+        return hit
+
+    def induce(self, positives: np.ndarray, start: int = 400, rounds: int = 6):
+        """(rule, covered mask) for a global positive mask; cached on the positive set.
+
+        The rule must hold on no other state of any policy. Fitting a tree against every
+        state each time is the search's main cost, so the negatives start as a fixed
+        sample of ``start`` states and grow by every state a trial rule wrongly covers,
+        until none is left (or, after ``rounds`` rounds, against all of them).
+        """
+        key = positives.tobytes()
+        hit = self.cache.get(key)
+        if hit is not None:
+            return hit
+        self.evaluations += 1
+        sample = positives.copy()
+        sample[self.order[:start]] = True
+        names = self.space.names_
+        rule = None
+        for r in range(rounds + 1):
+            rows = np.flatnonzero(sample) if r < rounds else np.arange(len(self.Xall))
+            ind = RuleInducer(random_state=self.seed).fit(self.Xall[rows], positives[rows], features=self.space.features_)
+            mask = ind.rule_.evaluate(self.Xall, names)
+            wrong = mask & ~positives
+            if not wrong.any():
+                rule = ind.rule_
+                break
+            sample |= wrong
+        out = (rule, mask) if rule is not None else (None, np.zeros_like(positives))
+        self.cache[key] = out
+        return out
 
     def map(self, i: int, s: int, b: str) -> None:
         """Map state ``s`` of policy ``i`` to ``b`` and update its predecessors' block masses."""
