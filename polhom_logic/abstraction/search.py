@@ -141,42 +141,6 @@ class _State:
         self.cache[key] = out
         return out
 
-    def map(self, i: int, s: int, b: str) -> None:
-        """Map state ``s`` of policy ``i`` to ``b`` and update its predecessors' block masses."""
-        self.h[i][s] = b
-        mass = self.mass[i]
-        for s0, a, t in self.pred[i].get(s, ()):
-            m = mass.setdefault((s0, a), {})
-            m[b] = m.get(b, 0.0) + t
-
-    def compatible(self, ki, kj) -> bool:
-        if ki[0] != kj[0]:
-            return False
-        if self.eps == 0.0:
-            return ki[1] == kj[1]
-        key = (ki[1], kj[1])
-        hit = self._compat.get(key)
-        if hit is None:
-            hit = self._compat[key] = _linf(dict(ki[1]), dict(kj[1])) <= self.eps + TOL
-        return hit
-
-    def induce(self, positives: np.ndarray):
-        """(rule, covered mask) for a global positive mask; cached on the positive set."""
-        key = positives.tobytes()
-        hit = self.cache.get(key)
-        if hit is not None:
-            return hit
-        self.evaluations += 1
-        ind = RuleInducer(random_state=self.seed).fit(self.Xall, positives, features=self.space.features_)
-        rule = ind.rule_
-        mask = rule.evaluate(self.Xall, self.space.names_)
-        if (mask & ~positives).any():
-            out = (None, np.zeros_like(mask))
-        else:
-            out = (rule, mask)
-        self.cache[key] = out
-        return out
-
     def frontier(self, i: int) -> dict:
         """Groups ``(action, signature) -> [state ids]`` of policy ``i``."""
         h, eps = self.h[i], self.eps
