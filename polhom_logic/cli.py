@@ -18,6 +18,7 @@ from .domain.maps import GridMap
 from .exceptions import PolhomError, TaskError
 from .learning import q_learning
 from .policy import policy_graph, save_policy
+from .rules import FORMATS
 
 __all__ = ["main", "build_parser"]
 
@@ -389,7 +390,7 @@ def build_parser() -> argparse.ArgumentParser:
     rsub = s.add_subparsers(dest="rules_command", required=True)
     c = rsub.add_parser("export", help="print a rules file as text, markdown, latex, python, sql, sympy or json")
     c.add_argument("file", help="a rules JSON file")
-    c.add_argument("--format", default="text", choices=["text", "ascii", "markdown", "latex", "python", "sql", "sympy", "json"])
+    c.add_argument("--format", default="text", choices=list(FORMATS))
     c.set_defaults(func=_cmd_rules_export)
     c = rsub.add_parser("induce", help="for each action, the rule of the states where a policy takes only that action")
     c.add_argument("policy", help="a policy JSON file (from polhom learn)")
