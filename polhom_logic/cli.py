@@ -339,7 +339,10 @@ def _cmd_inspect(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
     p = argparse.ArgumentParser(prog="polhom", description="Policy homomorphism with readable rules.")
+    p.add_argument("--version", action="version", version=f"polhom_logic {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
     s = sub.add_parser("worlds", help="list the built-in worlds")
