@@ -241,9 +241,17 @@ def _cmd_rules_induce(args) -> int:
 
 
 def _cmd_rules_export(args) -> int:
-    from .rules import export_ruleset, load_ruleset
+    from ._io import read_json
+    from .exceptions import SkillFormatError
+    from .rules import export_ruleset, ruleset_from_json
 
-    sys.stdout.write(export_ruleset(load_ruleset(args.file), args.format))
+    data = read_json(args.file, SkillFormatError)
+    if isinstance(data, dict) and data.get("schema") == "polhom_logic.skill":   # a general policy: its rules
+        data = data.get("rules")
+        source = f"{args.file}: $.rules"
+    else:
+        source = args.file
+    sys.stdout.write(export_ruleset(ruleset_from_json(data, source=source), args.format))
     return 0
 
 
@@ -392,7 +400,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("rules", help="rule tools")
     rsub = s.add_subparsers(dest="rules_command", required=True)
     c = rsub.add_parser("export", help="print a rules file as text, markdown, latex, python, sql, sympy or json")
-    c.add_argument("file", help="a rules JSON file")
+    c.add_argument("file", help="a rules JSON file, or a skill file (its abstract states' rules)")
     c.add_argument("--format", default="text", choices=list(FORMATS))
     c.set_defaults(func=_cmd_rules_export)
     c = rsub.add_parser("induce", help="for each action, the rule of the states where a policy takes only that action")

@@ -264,3 +264,12 @@ def test_search_agrees_with_brute_force_on_what_is_maximal(pair, exhaustive):
         return
     goal_only = [{s: "goal" for s in np.flatnonzero(b.goal)} for b in bases]
     assert oracle.max_coverage(bases, X, offsets, kinds, goal_only) == sum(len(x) for x in h)
+
+
+def test_rules_export_reads_a_skill_file(tmp_path, e1, capsys):
+    _, res = e1
+    p = tmp_path / "skill.json"
+    save_skill(res.general, p)
+    assert main(["rules", "export", str(p), "--format", "text"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == "goal: ADFG ≤ 0" and out[1] == "S1: ADFG ≤ 1 ∧ AFHG" and len(out) == len(res.general.states)
