@@ -114,7 +114,7 @@ def main(argv=None) -> dict:
         "e1_training_policies": {"serial_seconds": round(e1_serial, 3), "parallel_seconds": round(e1_parallel, 3),
                                  "jobs": jobs, "target_seconds": TARGET_E1_SECONDS,
                                  "met": min(e1_serial, e1_parallel) <= TARGET_E1_SECONDS and all(p["optimal"] for p in par),
-                                 "policies": par},
+                                 "policies": par, "serial_policies": serial},
         "quick": args.quick,
     }
     print(f"reference loop (epsilon-greedy, minimal):  {ref:12,.0f} steps/s")

@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
 from polhom_logic.domain import GridWorld, ReachDoor
 from polhom_logic.features import FeatureSpace, graph_observations
 from polhom_logic.learning import q_learning

@@ -10,7 +10,6 @@ largest coverage reachable.
 
 from __future__ import annotations
 
-from itertools import product
 
 import numpy as np
 

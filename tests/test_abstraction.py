@@ -242,7 +242,6 @@ def _oracle_setup(texts):
         graphs.append(policy_graph(w, value_iteration(w)[1]))
     res = abstract_policies(graphs, report_subsets=False)
     bases = prepare(graphs)
-    gp = res.general
     from polhom_logic.features import FeatureSpace
     obs = {k: np.concatenate([b.observations[k] for b in bases]) for k in bases[0].observations}
     space = FeatureSpace("door").fit(obs)

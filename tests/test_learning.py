@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from polhom_logic.domain import GridWorld, ReachDoor, parse_map
+from polhom_logic.domain import GridWorld, parse_map
 from polhom_logic.exceptions import PolhomError
 from polhom_logic.learning import greedy_policy, policy_evaluation, q_learning, value_gap, value_iteration
 
