@@ -346,6 +346,48 @@ def _cmd_inspect(args) -> int:
     return 0
 
 
+def _cmd_skills(args) -> int:
+    from .memory import SkillStore
+
+    store = SkillStore(args.store, create=args.skills_command == "add")
+    if args.skills_command == "add":
+        from pathlib import Path as _P
+        name = args.name or _P(args.skill).stem
+        store.add(name, args.skill, replace=args.replace)
+        print(f"{args.store}: added {name}")
+    elif args.skills_command == "remove":
+        store.remove(args.name)
+        print(f"{args.store}: removed {args.name}")
+    elif args.skills_command == "show":
+        gp = store.load(args.name)
+        info = store.info(args.name)
+        if args.json:
+            print(json.dumps({"name": args.name, **info, "states": [
+                {"id": b.id, "action": b.action, "rule": str(gp.ruleset.rules[b.id])} for b in gp.states]}, indent=1))
+        else:
+            print(f"{args.name}: {info['abstract_states']} abstract states, grammar {info['grammar']}, "
+                  f"epsilon {info['epsilon']}, from {', '.join(info['policies'])}")
+            for b in gp.states:
+                print(f"{b.id:>5}  {b.action or 'goal':<10}  {gp.ruleset.rules[b.id]}")
+    elif args.skills_command == "concepts":
+        concepts = store.concepts()
+        if args.json:
+            print(json.dumps(concepts, indent=1))
+        else:
+            for name, c in concepts.items():
+                skills = sorted({u[0] for u in c["used_by"]})
+                print(f"{name:<14} {c['kind']:<8} used {len(c['used_by'])}x in {', '.join(skills)}    {c['text']}")
+    else:
+        rows = [{"name": n, **store.info(n)} for n in store.names()]
+        if args.json:
+            print(json.dumps(rows, indent=1))
+        else:
+            for r in rows:
+                print(f"{r['name']:<20} {r['abstract_states']:>4} abstract states  grammar {r['grammar']}  "
+                      f"epsilon {r['epsilon']}  from {len(r['policies'])} policies")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
@@ -437,6 +479,22 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--start", default="6,5,0", help="X,Y,O start of the trajectory")
     s.add_argument("--seed", type=int, default=0)
     s.set_defaults(func=_cmd_inspect)
+
+    s = sub.add_parser("skills", help="the skills and concepts memory: a store of general policies")
+    ksub = s.add_subparsers(dest="skills_command", required=True)
+    for cmd, helptext in (("list", "the stored skills"), ("show", "one skill's abstract states"),
+                          ("add", "store a skill file (creates the store)"), ("remove", "forget a skill"),
+                          ("concepts", "the features the stored rules use, and where")):
+        c = ksub.add_parser(cmd, help=helptext)
+        c.add_argument("store", help="the store's folder")
+        if cmd == "add":
+            c.add_argument("skill", help="a skill JSON file (from polhom abstract)")
+            c.add_argument("--name", help="name in the store (default: the file's stem)")
+            c.add_argument("--replace", action="store_true")
+        if cmd in ("show", "remove"):
+            c.add_argument("name")
+        c.add_argument("--json", action="store_true")
+        c.set_defaults(func=_cmd_skills)
     return p
 
 

@@ -15,6 +15,7 @@ RANK = {
     "rules": 5,
     "abstraction": 6,
     "utility": 7,
+    "memory": 7,
     "reuse": 8,
     "experiments": 9,
     "plots": 9,

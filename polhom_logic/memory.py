@@ -1,0 +1,171 @@
+"""The skills and concepts memory (thesis Ch. 6): general policies an agent keeps over its lifetime.
+
+A store is a folder::
+
+    STORE/index.json          what the store holds (schema "polhom_logic.store", version 1)
+    STORE/skills/NAME.json    one skill file (a general policy) per skill
+
+``index.json`` lists every skill (file, SHA-256, grammar, epsilon, abstract states, base
+policies) and every *concept*: a feature some skill's rules use, identified by its
+expression tree (so the same concept learned twice is one), with where it is used —
+``[skill, abstract state]`` pairs. Every write is atomic (skill file first, then the
+index), so a crash never leaves an index pointing at a half-written skill.
+
+Examples
+--------
+>>> import tempfile
+>>> from polhom_logic.domain import GridWorld, ReachDoor
+>>> from polhom_logic.learning import value_iteration
+>>> from polhom_logic.policy import policy_graph
+>>> from polhom_logic.abstraction import abstract_policies
+>>> graphs = [policy_graph(w, value_iteration(w)[1])
+...           for w in (GridWorld("e4_types_two_rooms", ReachDoor(goal=g)) for g in (0, 1))]
+>>> gp = abstract_policies(graphs, max_states=5).general
+>>> store = SkillStore(tempfile.mkdtemp() + "/store", create=True)
+>>> store.add("reach_door", gp)
+>>> store.names(), store.load("reach_door").state("S1").action
+(['reach_door'], 'FORWARD')
+>>> store.concepts()["ADFG"]["used_by"][:2]
+[['reach_door', 'goal'], ['reach_door', 'S1']]
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+from pathlib import Path
+
+from ._io import atomic_write_json, atomic_write_text, read_json
+from .abstraction.general import GeneralPolicy, load_skill, skill_from_json, skill_to_json
+from .exceptions import PolhomError, SkillFormatError
+
+__all__ = ["SkillStore", "STORE_SCHEMA", "STORE_VERSION"]
+
+STORE_SCHEMA = "polhom_logic.store"
+STORE_VERSION = 1
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
+
+
+class SkillStore:
+    """A persisted store of general policies and the concepts their rules use.
+
+    Parameters
+    ----------
+    path : str or Path
+        The store's folder.
+    create : bool, default False
+        Create an empty store when the folder has none.
+    """
+
+    def __init__(self, path: str | os.PathLike, *, create: bool = False):
+        self.path = Path(path)
+        self._index_path = self.path / "index.json"
+        if not self._index_path.exists():
+            if not create:
+                raise PolhomError(f"{self.path}: no skill store here (expected {self._index_path}); create one with create=True")
+            atomic_write_json(self._index_path, {"schema": STORE_SCHEMA, "version": STORE_VERSION, "skills": {}, "concepts": {}})
+        self._index = self._read_index()
+
+    # ------------------------------------------------------------------ index
+    def _read_index(self) -> dict:
+        data = read_json(self._index_path, SkillFormatError)
+        src = str(self._index_path)
+        if not isinstance(data, dict) or data.get("schema") != STORE_SCHEMA:
+            raise SkillFormatError(f"{src}: $.schema: expected {STORE_SCHEMA!r}")
+        if data.get("version") != STORE_VERSION:
+            raise SkillFormatError(f"{src}: $.version: expected {STORE_VERSION}, got {data.get('version')!r}")
+        if not isinstance(data.get("skills"), dict) or not isinstance(data.get("concepts"), dict):
+            raise SkillFormatError(f"{src}: $: expected 'skills' and 'concepts' objects")
+        for name, entry in data["skills"].items():
+            if not _NAME.match(name) or not isinstance(entry, dict) or not isinstance(entry.get("file"), str):
+                raise SkillFormatError(f"{src}: $.skills.{name}: expected a skill entry with a file")
+        return data
+
+    def _write_index(self) -> None:
+        self._index["concepts"] = self._concepts_from_skills()
+        atomic_write_json(self._index_path, self._index)
+
+    def _concepts_from_skills(self) -> dict:
+        concepts: dict = {}
+        by_tree: dict = {}
+        for name in sorted(self._index["skills"]):
+            doc = read_json(self.path / self._index["skills"][name]["file"], SkillFormatError)
+            rules = doc["rules"]
+            for feat in rules["features"]:
+                tree = json.dumps(feat["expr"], sort_keys=True)
+                cname = by_tree.get(tree)
+                if cname is None:
+                    cname = feat["name"]
+                    while cname in concepts:
+                        cname += "'"
+                    by_tree[tree] = cname
+                    concepts[cname] = {"text": feat.get("text", feat["name"]), "kind": feat["kind"], "expr": feat["expr"],
+                                       "used_by": []}
+                for r in rules["rules"]:
+                    if any(c["feature"] == feat["name"] for conj in r["any"] for c in conj):
+                        concepts[cname]["used_by"].append([name, r["id"]])
+        return concepts
+
+    # ------------------------------------------------------------------ operations
+    def names(self) -> list[str]:
+        """The stored skills' names, sorted."""
+        return sorted(self._index["skills"])
+
+    def info(self, name: str) -> dict:
+        """The index entry of one skill."""
+        self._need(name)
+        return dict(self._index["skills"][name])
+
+    def add(self, name: str, skill, *, replace: bool = False) -> None:
+        """Store ``skill`` (a :class:`GeneralPolicy` or a skill file's path) under ``name``."""
+        if not isinstance(name, str) or not _NAME.match(name):
+            raise PolhomError(f"name: expected letters, digits, '_', '-' or '.' (at most 64, starting with a letter or digit), got {name!r}")
+        if name in self._index["skills"] and not replace:
+            raise PolhomError(f"{self.path}: a skill called {name!r} is stored already (pass replace=True to overwrite it)")
+        if isinstance(skill, GeneralPolicy):
+            doc = skill_to_json(skill)
+        else:
+            doc = read_json(skill, SkillFormatError)
+            skill_from_json(doc, source=str(skill))      # validate before storing
+        text = json.dumps(doc, indent=1, sort_keys=True, allow_nan=False) + "\n"
+        rel = f"skills/{name}.json"
+        atomic_write_text(self.path / rel, text)
+        self._index["skills"][name] = {
+            "file": rel, "sha256": hashlib.sha256(text.encode()).hexdigest(), "grammar": doc["grammar"],
+            "epsilon": doc["epsilon"], "abstract_states": len(doc["states"]),
+            "policies": [p["name"] for p in doc["policies"]],
+        }
+        self._write_index()
+
+    def remove(self, name: str) -> None:
+        """Forget a skill (its file is deleted after the index no longer lists it)."""
+        self._need(name)
+        entry = self._index["skills"].pop(name)
+        self._write_index()
+        try:
+            (self.path / entry["file"]).unlink()
+        except FileNotFoundError:
+            pass
+
+    def load(self, name: str) -> GeneralPolicy:
+        """The stored general policy ``name`` (its file is checked against the recorded SHA-256)."""
+        self._need(name)
+        entry = self._index["skills"][name]
+        p = self.path / entry["file"]
+        try:
+            data = p.read_bytes()
+        except OSError as exc:
+            raise SkillFormatError(f"{p}: cannot read stored skill ({exc.strerror or exc})") from None
+        if hashlib.sha256(data).hexdigest() != entry["sha256"]:
+            raise SkillFormatError(f"{p}: the file does not match the SHA-256 recorded in {self._index_path}")
+        return load_skill(p)
+
+    def concepts(self) -> dict:
+        """Every concept (feature) the stored skills' rules use, with where: ``{name: {text, kind, expr, used_by}}``."""
+        return {k: dict(v) for k, v in self._index["concepts"].items()}
+
+    def _need(self, name: str) -> None:
+        if name not in self._index["skills"]:
+            raise PolhomError(f"{self.path}: no skill called {name!r} (stored: {', '.join(self.names()) or 'none'})")
