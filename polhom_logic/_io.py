@@ -8,7 +8,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-__all__ = ["atomic_write_text", "atomic_write_json", "read_json", "read_user_file"]
+__all__ = ["atomic_write_text", "atomic_write_json", "read_json", "read_user_file", "check_header"]
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
@@ -77,3 +77,17 @@ def read_user_file(name_or_path, suffix: str, error: type[Exception], what: str)
         return p.read_text(encoding="utf-8"), str(p)
     except OSError as exc:
         raise error(f"{p}: cannot read {what} ({exc.strerror or exc})") from None
+
+
+def check_header(data, *, schema: str, version: int, error: type[Exception], source) -> dict:
+    """Check that a loaded JSON document is an object with the expected ``schema`` and ``version``.
+
+    Raises ``error`` naming ``source`` and the JSON path (``$``, ``$.schema``, ``$.version``).
+    """
+    if not isinstance(data, dict):
+        raise error(f"{source}: $: expected an object, got {type(data).__name__}")
+    if data.get("schema") != schema:
+        raise error(f"{source}: $.schema: expected {schema!r}, got {data.get('schema')!r}")
+    if data.get("version") != version:
+        raise error(f"{source}: $.version: expected {version}, got {data.get('version')!r}")
+    return data

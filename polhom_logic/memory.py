@@ -37,7 +37,7 @@ import os
 import re
 from pathlib import Path
 
-from ._io import atomic_write_json, atomic_write_text, read_json
+from ._io import atomic_write_json, atomic_write_text, check_header, read_json
 from .abstraction.general import GeneralPolicy, load_skill, skill_from_json, skill_to_json
 from .exceptions import PolhomError, SkillFormatError
 
@@ -70,12 +70,9 @@ class SkillStore:
 
     # ------------------------------------------------------------------ index
     def _read_index(self) -> dict:
-        data = read_json(self._index_path, SkillFormatError)
         src = str(self._index_path)
-        if not isinstance(data, dict) or data.get("schema") != STORE_SCHEMA:
-            raise SkillFormatError(f"{src}: $.schema: expected {STORE_SCHEMA!r}")
-        if data.get("version") != STORE_VERSION:
-            raise SkillFormatError(f"{src}: $.version: expected {STORE_VERSION}, got {data.get('version')!r}")
+        data = check_header(read_json(self._index_path, SkillFormatError), schema=STORE_SCHEMA, version=STORE_VERSION,
+                            error=SkillFormatError, source=src)
         if not isinstance(data.get("skills"), dict) or not isinstance(data.get("concepts"), dict):
             raise SkillFormatError(f"{src}: $: expected 'skills' and 'concepts' objects")
         for name, entry in data["skills"].items():

@@ -38,7 +38,7 @@ from collections.abc import Iterator
 import networkx as nx
 import numpy as np
 
-from ._io import atomic_write_json, read_json
+from ._io import atomic_write_json, check_header, read_json
 from .domain.maps import parse_map
 from .domain.tasks import Task
 from .domain.world import GridWorld
@@ -194,13 +194,8 @@ def load_policy(path: str | os.PathLike) -> nx.MultiDiGraph:
     PolicyFormatError
         Naming the file and the JSON path of the fault.
     """
-    data = read_json(path, PolicyFormatError)
-    if not isinstance(data, dict):
-        raise _fail(path, "$", f"expected an object, got {type(data).__name__}")
-    if data.get("schema") != SCHEMA:
-        raise _fail(path, "$.schema", f"expected {SCHEMA!r}, got {data.get('schema')!r}")
-    if data.get("version") != VERSION:
-        raise _fail(path, "$.version", f"expected {VERSION}, got {data.get('version')!r}")
+    data = check_header(read_json(path, PolicyFormatError), schema=SCHEMA, version=VERSION,
+                        error=PolicyFormatError, source=path)
     meta = data.get("graph")
     if not isinstance(meta, dict):
         raise _fail(path, "$.graph", "expected an object")

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._io import atomic_write_json, read_json
+from .._io import atomic_write_json, check_header, read_json
 from ..exceptions import SkillFormatError
 from ..features.observe import observations as _observations
 from ..rules import RuleSet, ruleset_from_json, ruleset_to_json
@@ -151,12 +151,7 @@ def _fail(src, where, msg):
 
 def skill_from_json(data, *, source: str = "<json>") -> GeneralPolicy:
     """Rebuild a :class:`GeneralPolicy`, validating every field; nothing is evaluated."""
-    if not isinstance(data, dict):
-        raise _fail(source, "$", f"expected an object, got {type(data).__name__}")
-    if data.get("schema") != SKILL_SCHEMA:
-        raise _fail(source, "$.schema", f"expected {SKILL_SCHEMA!r}, got {data.get('schema')!r}")
-    if data.get("version") != SKILL_VERSION:
-        raise _fail(source, "$.version", f"expected {SKILL_VERSION}, got {data.get('version')!r}")
+    check_header(data, schema=SKILL_SCHEMA, version=SKILL_VERSION, error=SkillFormatError, source=source)
     eps = data.get("epsilon")
     if isinstance(eps, bool) or not isinstance(eps, (int, float)) or not 0 <= eps < 1:
         raise _fail(source, "$.epsilon", f"expected a number in [0, 1), got {eps!r}")

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy
 
-from .._io import atomic_write_json, read_json
+from .._io import atomic_write_json, check_header, read_json
 from ..exceptions import RuleError, SkillFormatError
 from ..features.operators import BUILTINS
 from ..features.space import Expr, Feature, _key, feature_matrix
@@ -274,11 +274,8 @@ def ruleset_from_json(data, *, source: str = "<json>") -> RuleSet:
     nothing in the document is evaluated.
     """
     rd = _Reader(source)
+    check_header(data, schema=SCHEMA, version=VERSION, error=SkillFormatError, source=source)
     rd.obj(data, "$", {"schema", "version", "attributes", "features", "rules"}, {"title"})
-    if data["schema"] != SCHEMA:
-        raise rd.fail("$.schema", f"expected {SCHEMA!r}, got {data['schema']!r}")
-    if data["version"] != VERSION:
-        raise rd.fail("$.version", f"expected {VERSION}, got {data['version']!r}")
     title = rd.string(data.get("title", ""), "$.title", max_len=2000)
     attrs_in = data["attributes"]
     if not isinstance(attrs_in, dict):
