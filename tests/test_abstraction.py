@@ -131,7 +131,7 @@ def test_planted_c5(e1):
 
 
 def test_same_seed_identical_skill_file(tmp_path):
-    graphs = _graphs([("e4_types_two_rooms", 0), ("e4_types_two_rooms", 1)])
+    graphs = _graphs([("e4_types_open", 0), ("e4_types_open", 1)])
     a, b = tmp_path / "a.json", tmp_path / "b.json"
     save_skill(abstract_policies(graphs, seed=3, max_states=40).general, a)
     save_skill(abstract_policies(graphs, seed=3, max_states=40).general, b)
@@ -191,7 +191,7 @@ def test_verifier_passes_every_search_result_on_random_worlds(case):
 def test_cli_abstract_verify_inspect(tmp_path, capsys):
     files = []
     for g in (0, 1):
-        w = GridWorld("e4_types_two_rooms", ReachDoor(goal=g))
+        w = GridWorld("e4_types_open", ReachDoor(goal=g))
         p = tmp_path / f"p{g}.json"
         save_policy(policy_graph(w, value_iteration(w)[1]), p)
         files.append(str(p))

@@ -34,9 +34,9 @@ def test_learn_writes_a_policy_and_reports(tmp_path, capsys):
 
 
 def test_learn_all_doors(tmp_path, capsys):
-    assert main(["learn", "e4_types_two_rooms", "--all-doors", "--task2", "--out", str(tmp_path), "--json"]) == 0
+    assert main(["learn", "e4_types_open", "--all-doors", "--task2", "--out", str(tmp_path), "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
-    assert [r["path"].rsplit("/", 1)[1] for r in rows] == ["e4_types_two_rooms_door0_task2.json", "e4_types_two_rooms_door1_task2.json"]
+    assert [r["path"].rsplit("/", 1)[1] for r in rows] == ["e4_types_open_door0_task2.json", "e4_types_open_door1_task2.json"]
 
 
 def test_errors_are_one_line(tmp_path, capsys):

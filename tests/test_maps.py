@@ -22,7 +22,7 @@ floor 0:
 def test_builtin_worlds_cover_every_experiment():
     names = set(list_worlds())
     assert {"e1_two_rooms", "e1_four_rooms", "e1_novel_two_rooms", "e1_novel_three_rooms", "e1_novel_four_rooms",
-            "e3_clean_rooms", "e4_types_two_rooms", "e4_types_four_rooms", "e4_types_three_rooms",
+            "e3_clean_rooms", "e4_types_open", "e4_types_pillars", "e4_types_walls",
             "e6_objects_two_rooms", "e6_objects_four_rooms", "e6_two_floors"} <= names
     for n in names:
         load_map(n)  # every shipped map validates

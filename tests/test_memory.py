@@ -21,7 +21,7 @@ def skills():
             w = GridWorld(world, ReachDoor(goal=g))
             graphs.append(policy_graph(w, value_iteration(w)[1]))
         return abstract_policies(graphs, max_states=n, report_subsets=False).general
-    return gp("e4_types_two_rooms", (0, 1), 6), gp("e1_four_rooms", (0, 2), 4)
+    return gp("e4_types_open", (0, 1), 6), gp("e1_four_rooms", (0, 2), 4)
 
 
 def test_add_list_load_remove(tmp_path, skills):

@@ -109,12 +109,12 @@ def test_goal_reward_and_termination(two_rooms):
 
 
 def test_task2_penalty_near_the_goal_rooms_other_doors():
-    t2 = GridWorld("e4_types_two_rooms", ReachDoor(goal=0, avoid_other_doors=True))
-    t1 = GridWorld("e4_types_two_rooms", ReachDoor(goal=0))
-    assert [(d.x, d.y) for d in t2.task.penalised_doors(t2.grid)] == [(12, 8)]
+    t2 = GridWorld("e4_types_open", ReachDoor(goal=0, avoid_other_doors=True))
+    t1 = GridWorld("e4_types_open", ReachDoor(goal=0))
+    assert [(d.x, d.y) for d in t2.task.penalised_doors(t2.grid)] == [(8, 8)]
     a = t2.actions.index(F)
-    near = t2.state_id(11, 4, 1)     # forward to (11, 5): distance 4 from door (12, 8)
-    far = t2.state_id(10, 4, 0)      # forward to (11, 4): distance 5
+    near = t2.state_id(7, 4, 1)      # forward to (7, 5): distance 4 from door (8, 8)
+    far = t2.state_id(3, 7, 0)       # forward to (4, 7): distance 5
     assert t2.reward[near, a, 0] == -5.25 and t1.reward[near, a, 0] == -0.25
     assert t2.reward[far, a, 0] == -0.25
 

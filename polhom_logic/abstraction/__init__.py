@@ -2,9 +2,9 @@
 
 from .base import BasePolicy, prepare
 from .general import AbstractState, GeneralPolicy, PolicyMapping, load_skill, save_skill, skill_from_json, skill_to_json
-from .search import SearchResult, abstract_policies
+from .search import CoverageScore, SearchResult, abstract_policies, continue_search
 from .verify import VerificationReport, Violation, is_homomorphic, verify_homomorphism
 
 __all__ = ["BasePolicy", "prepare", "AbstractState", "GeneralPolicy", "PolicyMapping", "load_skill", "save_skill",
-           "skill_from_json", "skill_to_json", "SearchResult", "abstract_policies", "VerificationReport", "Violation",
+           "skill_from_json", "skill_to_json", "SearchResult", "abstract_policies", "continue_search", "CoverageScore", "VerificationReport", "Violation",
            "is_homomorphic", "verify_homomorphism"]

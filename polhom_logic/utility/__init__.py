@@ -1,0 +1,12 @@
+"""Stage 6 — utility: decision-reduction utility of policies and policy sets (SPEC §6, thesis Ch. 5).
+
+It scores the abstraction search, identifies task types, and chooses the action set.
+"""
+
+from .estimate import TaskSample, Utility, incremental_utility, option_table, sample_tasks, utility
+from .scoring import UtilityGain
+
+__all__ = ["UtilityGain", "TaskSample", "Utility", "incremental_utility", "option_table", "sample_tasks", "utility"]
+from .task_types import TaskTypeNode, TaskTypes, conflicts, identify_task_types, set_partitions
+
+__all__ += ["TaskTypeNode", "TaskTypes", "conflicts", "identify_task_types", "set_partitions"]

@@ -1,0 +1,274 @@
+"""The utility of a policy and of a policy set (thesis Ch. 5, SPEC §6), estimated from trajectories.
+
+The decision model (``docs/utility.md``):
+
+* A *task* is a base policy ``T``; its trajectories ``h`` are sampled from it. Without
+  options, every primitive step of ``h`` is a decision: ``Dec(h) = len(h)``.
+* An option ``π`` (a general policy bound to the task's goal) is *available* at ``s``
+  when one of its non-goal rules holds there, and *reproduces* the step at ``s`` when
+  its action is one of the task policy's own (equally good) actions at ``s``. A stretch
+  of consecutive reproduced steps costs one decision (options may be interrupted, so any
+  stretch counts). ``Dec_D(h)`` is the fewest decisions that produce ``h`` with the
+  options ``D`` and the primitives; ``-ΔDec = Dec(h) - Dec_D(h)``.
+* Decision complexity: at each decision point of that decomposition where ``m`` options
+  are available, ``DC = Σ_{k≥2} (-1)^k C(m, k) = m - 1`` redundant choices (the thesis'
+  inclusion–exclusion with availabilities 0 or 1).
+* Penalty: for each option available somewhere on ``h`` (``p(π|h) = 1``), the share of
+  ``h`` it does not reproduce, ``1 - reproduced/len(h)``, divided by ``E[Dec|T]``.
+
+With task weights ``p(T)`` (uniform unless given) and ``E[Dec] = Σ_T p(T) E[Dec|T]``::
+
+    U(D) = Σ_T p(T) E_h[ (-ΔDec(h) - DC(h)) / E[Dec]  -  Σ_{π∈D} p(π|h) (1 - c_π(h)) / E[Dec|T] ]
+
+Each trajectory contributes one term, so the estimate's standard error is that of a
+weighted mean (the expected lengths are taken as known; first order).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..abstraction.base import BasePolicy, prepare
+from ..exceptions import PolhomError
+
+__all__ = ["TaskSample", "sample_tasks", "Utility", "utility", "incremental_utility", "option_table"]
+
+
+@dataclass
+class TaskSample:
+    """Trajectories sampled from one base policy, as flat arrays.
+
+    Attributes
+    ----------
+    base : BasePolicy
+    states : ndarray of int
+        The decision states of every trajectory, one after another.
+    starts, ends : ndarray of int
+        Where each trajectory begins and ends (exclusive) in ``states``.
+    weight : float
+        ``p(T)``, normalised over the tasks of one utility.
+    """
+
+    base: BasePolicy
+    states: np.ndarray
+    starts: np.ndarray
+    ends: np.ndarray
+    weight: float = 1.0
+    traj: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        self.traj = np.repeat(np.arange(len(self.starts)), self.ends - self.starts)
+
+    @property
+    def name(self) -> str:
+        return self.base.name
+
+    @property
+    def lengths(self) -> np.ndarray:
+        return self.ends - self.starts
+
+    @property
+    def n(self) -> int:
+        return len(self.starts)
+
+
+def _jump_table(base: BasePolicy):
+    """Per state: cumulative probabilities and successors of the joint (action, outcome) draw."""
+    n = base.n_states
+    rows: list[list[tuple[float, int]]] = [[] for _ in range(n)]
+    for s, s2, d in base.graph.edges(data=True):
+        p = float(d["pi"]) * float(d["T"])
+        if p > 0:
+            rows[s].append((p, s2))
+    width = max((len(r) for r in rows), default=1) or 1
+    cum = np.full((n, width), 2.0)
+    nxt = np.zeros((n, width), dtype=np.int64)
+    for s, r in enumerate(rows):
+        if not r:
+            continue
+        p = np.array([x[0] for x in r])
+        cum[s, :len(r)] = np.cumsum(p / p.sum())
+        cum[s, len(r) - 1] = 1.0 + 1e-12
+        nxt[s, :len(r)] = [x[1] for x in r]
+    return cum, nxt
+
+
+def sample_tasks(policies, n: int | None = None, *, seed: int = 0, max_steps: int = 1000, weights=None) -> list[TaskSample]:
+    """Sample ``n`` trajectories from each base policy (seeded).
+
+    Starts are stratified: each policy's non-terminal states in a seeded random order,
+    cycled, so ``n`` at least the number of states starts once from every state. ``n``
+    defaults to that number. Trajectories end at a terminal state or after ``max_steps``.
+    All trajectories of a policy are stepped together with numpy.
+    """
+    bases = prepare(policies)
+    if not bases:
+        raise PolhomError("policies: expected at least one policy")
+    if n is not None and (not isinstance(n, (int, np.integer)) or n < 1):
+        raise PolhomError(f"n: expected a positive number of trajectories per policy, got {n!r}")
+    if weights is None:
+        weights = [1.0] * len(bases)
+    weights = np.asarray(weights, dtype=float)
+    if weights.shape != (len(bases),) or (weights < 0).any() or weights.sum() <= 0:
+        raise PolhomError(f"weights: expected {len(bases)} non-negative task weights with a positive sum, got {weights.tolist()}")
+    weights = weights / weights.sum()
+    rng = np.random.default_rng(seed)
+    out = []
+    for b, w in zip(bases, weights):
+        live = np.flatnonzero(~b.terminal)
+        if not len(live):
+            raise PolhomError(f"policy {b.name!r}: no non-terminal state to start a trajectory from")
+        k = len(live) if n is None else int(n)
+        order = rng.permutation(live)
+        cur = order[np.arange(k) % len(order)]
+        cum, nxt = _jump_table(b)
+        visits = [cur.copy()]
+        alive = np.ones(k, dtype=bool)
+        length = np.zeros(k, dtype=np.int64)
+        for _ in range(max_steps):
+            length[alive] += 1
+            r = rng.random(k)
+            col = (cum[cur] < r[:, None]).sum(axis=1)
+            cur = np.where(alive, nxt[cur, np.minimum(col, cum.shape[1] - 1)], cur)
+            alive &= ~b.terminal[cur]
+            if not alive.any():
+                break
+            visits.append(cur.copy())
+        V = np.stack(visits, axis=1)          # trajectory x step
+        mask = np.arange(V.shape[1])[None, :] < length[:, None]
+        states = V[mask]
+        ends = np.cumsum(length)
+        out.append(TaskSample(b, states.astype(np.int64), ends - length, ends, float(w)))
+    return out
+
+
+def option_table(skill, task: TaskSample) -> tuple[np.ndarray, np.ndarray]:
+    """``(available, reproduces)`` of a general policy over the states of a task's policy.
+
+    ``skill`` is a :class:`~polhom_logic.abstraction.GeneralPolicy` (bound to the task's
+    goal) or an ``(available, reproduces)`` pair of boolean arrays given directly.
+    """
+    if isinstance(skill, tuple):
+        avail, ok = (np.asarray(x, dtype=bool) for x in skill)
+        if avail.shape != (task.base.n_states,) or ok.shape != avail.shape:
+            raise PolhomError(f"skill: expected two boolean arrays over the {task.base.n_states} states of {task.name!r}")
+        return avail, ok & avail
+    acts = skill.actions(task.base.observations)
+    avail = np.array([a is not None for a in acts]) & ~task.base.terminal
+    ok = np.array([a is not None and a in task.base.actions[s] for s, a in enumerate(acts)]) & avail
+    return avail, ok
+
+
+@dataclass
+class Utility:
+    """A utility estimate and its parts (each averaged over tasks with ``p(T)``)."""
+
+    value: float
+    stderr: float
+    saved: float         # E[-ΔDec] / E[Dec]
+    complexity: float    # E[DC] / E[Dec]
+    penalty: float
+    per_task: dict
+    trajectories: int
+
+    def __float__(self) -> float:
+        return self.value
+
+    def to_dict(self) -> dict:
+        return {"value": self.value, "stderr": self.stderr, "saved": self.saved, "complexity": self.complexity,
+                "penalty": self.penalty, "per_task": self.per_task, "trajectories": self.trajectories}
+
+
+def _runs(match: np.ndarray, task: TaskSample) -> np.ndarray:
+    """For each position, the number of consecutive reproduced steps from it (within its trajectory)."""
+    idx = np.arange(len(match))
+    cand = np.where(match, len(match), idx)
+    nxt = np.minimum.accumulate(cand[::-1])[::-1]
+    return np.minimum(nxt, task.ends[task.traj]) - idx
+
+
+def _terms(task: TaskSample, avail: list, match: list):
+    """Per trajectory: decisions saved, decision complexity, penalty numerator."""
+    L = task.lengths
+    if not avail:
+        z = np.zeros(task.n)
+        return z, z, z
+    if len(avail) == 1:
+        # one option: every maximal run of reproduced steps becomes one decision
+        m = match[0]
+        prev = np.r_[False, m[:-1]]
+        prev[task.starts] = False
+        first = m & ~prev
+        saved = np.bincount(task.traj, m, task.n) - np.bincount(task.traj, first, task.n)
+        dc = np.zeros(task.n)
+    else:
+        run = np.max([_runs(m, task) for m in match], axis=0)
+        count = np.sum(avail, axis=0)
+        jump = np.arange(len(run)) + np.maximum(run, 1)
+        pos = task.starts.copy()
+        dec = np.zeros(task.n)
+        dc = np.zeros(task.n)
+        alive = pos < task.ends
+        while alive.any():
+            p = pos[alive]
+            dec[alive] += 1
+            dc[alive] += np.maximum(count[p] - 1, 0)
+            pos[alive] = jump[p]
+            alive = pos < task.ends
+        saved = L - dec
+    pen = np.zeros(task.n)
+    for a, m in zip(avail, match):
+        seen = np.bincount(task.traj, a, task.n) > 0
+        pen += seen * (1.0 - np.bincount(task.traj, m, task.n) / L)
+    return saved, dc, pen
+
+
+def utility(skills, tasks: list[TaskSample]) -> Utility:
+    """``U(π_1, …, π_n)`` of the general policies ``skills`` over the sampled ``tasks``.
+
+    ``U(π)`` is the one-element case; an empty set has utility 0.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> from polhom_logic.learning import value_iteration
+    >>> from polhom_logic.policy import policy_graph
+    >>> from polhom_logic.abstraction import abstract_policies
+    >>> graphs = [policy_graph(w, value_iteration(w)[1])
+    ...           for w in (GridWorld("e4_types_open", ReachDoor(goal=g)) for g in (0, 1))]
+    >>> gp = abstract_policies(graphs, max_states=20).general
+    >>> tasks = sample_tasks(graphs, 200, seed=0)
+    >>> u = utility([gp], tasks)
+    >>> u.value > 0, utility([], tasks).value
+    (True, 0.0)
+    >>> utility([gp, gp], tasks).value < u.value      # a duplicate only adds choices
+    True
+    """
+    if not tasks:
+        raise PolhomError("tasks: expected at least one sampled task")
+    e_dec = sum(t.weight * t.lengths.mean() for t in tasks)
+    value = var = saved_t = dc_t = pen_t = 0.0
+    per_task = {}
+    for t in tasks:
+        tables = [option_table(sk, t) for sk in skills]
+        avail = [a[t.states] for a, _ in tables]
+        match = [ok[t.states] for _, ok in tables]
+        saved, dc, pen = _terms(t, avail, match)
+        e_t = t.lengths.mean()
+        z = (saved - dc) / e_dec - pen / e_t
+        value += t.weight * z.mean()
+        var += t.weight ** 2 * (z.var(ddof=1) / t.n if t.n > 1 else 0.0)
+        saved_t += t.weight * saved.mean() / e_dec
+        dc_t += t.weight * dc.mean() / e_dec
+        pen_t += t.weight * pen.mean() / e_t
+        per_task[t.name] = {"utility": float(z.mean()), "decisions": float(e_t), "saved": float(saved.mean()),
+                            "complexity": float(dc.mean()), "penalty": float(pen.mean() / e_t)}
+    return Utility(float(value), float(np.sqrt(var)), float(saved_t), float(dc_t), float(pen_t), per_task,
+                   int(sum(t.n for t in tasks)))
+
+
+def incremental_utility(skill, current: list, tasks: list[TaskSample]) -> float:
+    """``U(D ∪ {π}) − U(D)`` for ``π = skill`` and ``D = current``."""
+    return utility(list(current) + [skill], tasks).value - utility(list(current), tasks).value

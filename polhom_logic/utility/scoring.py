@@ -1,0 +1,130 @@
+"""Utility gain as the abstraction search's score (SPEC §5: "each candidate is scored by the utility gain").
+
+During the search the general policy is available exactly on the states it maps
+(its rules are induced against every other state) and reproduces the policy there
+(C1), so for each base policy the option table is the set of mapped non-goal states.
+:class:`UtilityGain` keeps that set per policy and values a candidate extension by
+``U({GP + extension}) - U({GP})`` over the sampled trajectories, with the one-option
+terms of :mod:`polhom_logic.utility.estimate`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..exceptions import PolhomError
+from .estimate import TaskSample
+
+__all__ = ["UtilityGain"]
+
+
+class UtilityGain:
+    """Score candidate extensions by the utility they add.
+
+    Parameters
+    ----------
+    tasks : list of TaskSample
+        Trajectories of the policies being abstracted, in the order the search gets them
+        (from :func:`~polhom_logic.utility.sample_tasks`).
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> from polhom_logic.learning import value_iteration
+    >>> from polhom_logic.policy import policy_graph
+    >>> from polhom_logic.abstraction import abstract_policies
+    >>> from polhom_logic.utility import sample_tasks
+    >>> graphs = [policy_graph(w, value_iteration(w)[1])
+    ...           for w in (GridWorld("e4_types_open", ReachDoor(goal=g)) for g in (0, 1))]
+    >>> res = abstract_policies(graphs, scorer=UtilityGain(sample_tasks(graphs, seed=0)), max_states=3)
+    >>> [step["score"] > 0 for step in res.steps]    # one reproduced step saves no decision yet
+    [False, True, True]
+    """
+
+    def __init__(self, tasks: list[TaskSample]):
+        if not tasks:
+            raise PolhomError("tasks: expected at least one sampled task")
+        self.tasks = tasks
+        self.e_dec = float(sum(t.weight * t.lengths.mean() for t in tasks))
+        self.m = [np.zeros(len(t.states), dtype=bool) for t in tasks]      # reproduced, per position
+        self.matched = [np.zeros(t.n) for t in tasks]                     # per trajectory
+        self.runs = [np.zeros(t.n) for t in tasks]
+        self.seen = [np.zeros(t.n, dtype=bool) for t in tasks]
+        self.value = 0.0                                                  # U({GP}) so far
+        self._where = []
+        self._cap = []
+        for t in tasks:
+            order = np.argsort(t.states, kind="stable")
+            indptr = np.searchsorted(t.states[order], np.arange(t.base.n_states + 1))
+            self._where.append((order, indptr))
+            # an upper bound on the gain of reproducing a state: each visit saves at most 2
+            # decisions (it can join two runs) and lowers the penalty by at most 1 / (len(h) E[Dec|T])
+            L = t.lengths[t.traj].astype(float)
+            per_visit = t.weight / t.n * (2.0 / self.e_dec + 1.0 / (L * t.lengths.mean()))
+            self._cap.append(np.bincount(t.states, per_visit, t.base.n_states))
+
+    def check(self, bases) -> None:
+        if len(bases) != len(self.tasks) or any(b.n_states != t.base.n_states for b, t in zip(bases, self.tasks)):
+            raise PolhomError("scorer: UtilityGain's tasks must be sampled from the policies being abstracted, in the same order "
+                              f"(got {len(self.tasks)} tasks for {len(bases)} policies)")
+
+    def _contribution(self, i: int, h: np.ndarray, matched, runs, seen) -> np.ndarray:
+        t = self.tasks[i]
+        L = t.lengths[h]
+        return t.weight / t.n * ((matched - runs) / self.e_dec - seen * (1.0 - matched / L) / t.lengths.mean())
+
+    def _delta(self, i: int, states):
+        """Trajectories touched by reproducing ``states`` and their new statistics."""
+        t, m = self.tasks[i], self.m[i]
+        order, indptr = self._where[i]
+        states = np.asarray(states, dtype=np.int64)
+        if not len(states):
+            return None
+        pos = np.concatenate([order[indptr[s]:indptr[s + 1]] for s in states])
+        pos = pos[~m[pos]]
+        if not len(pos):
+            return None
+        nxt = pos + 1
+        q = np.unique(np.concatenate([pos, nxt[nxt < t.ends[t.traj[pos]]]]))
+        is_start = q == t.starts[t.traj[q]]
+        prev_old = np.where(is_start, False, m[np.maximum(q - 1, 0)])
+        first_old = m[q] & ~prev_old
+        m[pos] = True
+        prev_new = np.where(is_start, False, m[np.maximum(q - 1, 0)])
+        first_new = m[q] & ~prev_new
+        m[pos] = False
+        h = np.unique(t.traj[pos])
+        d_matched = np.bincount(t.traj[pos], minlength=t.n)[h]
+        d_runs = np.bincount(t.traj[q], first_new.astype(float) - first_old, minlength=t.n)[h]
+        return pos, h, self.matched[i][h] + d_matched, self.runs[i][h] + d_runs
+
+    def gain(self, covered: dict) -> float:
+        total = 0.0
+        for i, v in covered.items():
+            d = self._delta(i, v)
+            if d is None:
+                continue
+            _, h, matched, runs = d
+            old = self._contribution(i, h, self.matched[i][h], self.runs[i][h], self.seen[i][h])
+            total += float((self._contribution(i, h, matched, runs, True) - old).sum())
+        return total
+
+    def bound(self, groups: dict) -> float:
+        return float(sum(self._cap[i][np.asarray(v, dtype=np.int64)].sum() for i, v in groups.items()))
+
+    def commit(self, covered: dict, action: str) -> None:
+        self.value += self.gain(covered)
+        for i, v in covered.items():
+            d = self._delta(i, v)
+            if d is None:
+                continue
+            pos, h, matched, runs = d
+            self.m[i][pos] = True
+            self.matched[i][h], self.runs[i][h], self.seen[i][h] = matched, runs, True
+
+    def fork(self) -> "UtilityGain":
+        new = object.__new__(UtilityGain)
+        new.__dict__.update(self.__dict__)
+        for k in ("m", "matched", "runs", "seen"):
+            setattr(new, k, [a.copy() for a in getattr(self, k)])
+        return new

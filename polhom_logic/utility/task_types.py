@@ -1,0 +1,208 @@
+"""Task-type identification (thesis §5.3, SPEC §5–6): GP1, its split GP2, GP3, …, and the set utility keeps.
+
+1. The search abstracts one general policy GP1 from all the policies, scored by
+   :class:`~polhom_logic.utility.UtilityGain`.
+2. Where it stops because no extension covers every policy, the policies split. Two
+   policies *conflict* on a situation they cannot tell apart — the same feature vector,
+   on states the general policy does not cover yet — where their actions have nothing in
+   common: no general policy can hold both there. For each number of blocks ``k = 2 …
+   max_types`` the partition of the policies with the smallest within-block conflict
+   rate (exhaustively; ties broken by order) gives one child general policy per block,
+   carried on from GP1's abstract states by
+   :func:`~polhom_logic.abstraction.continue_search`. Children split again, to
+   ``max_depth``.
+3. Every way of cutting that tree — GP1 alone, its children for one partition, their
+   children, … — is a candidate set of general policies; each is scored by
+   :func:`~polhom_logic.utility.utility` on fresh trajectories of all the policies, and
+   the set with the highest utility is kept. Its blocks are the task types.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..abstraction import abstract_policies, continue_search, prepare
+from ..abstraction.search import SearchResult
+from ..exceptions import PolhomError
+from .estimate import Utility, sample_tasks, utility
+from .scoring import UtilityGain
+
+__all__ = ["TaskTypeNode", "TaskTypes", "identify_task_types", "conflicts", "set_partitions"]
+
+
+@dataclass
+class TaskTypeNode:
+    """One general policy of the split tree and the partitions it split into."""
+
+    name: str
+    result: SearchResult
+    policies: list                       # indices of the base policies it covers
+    splits: list = field(default_factory=list)   # list of lists of child nodes
+    conflicts: object = None                      # pairwise conflict rates where it stopped
+
+    @property
+    def general(self):
+        return self.result.general
+
+
+@dataclass
+class TaskTypes:
+    """What :func:`identify_task_types` found."""
+
+    root: TaskTypeNode
+    chosen: list                 # the nodes of the kept set
+    utility: Utility             # of the kept set
+    candidates: list             # [(names of the set's nodes, Utility)], best first
+    names: list                  # base-policy names, by index
+    seconds: float = 0.0
+
+    @property
+    def task_types(self) -> list:
+        """The base-policy names of each kept general policy."""
+        return [[self.names[i] for i in n.policies] for n in self.chosen]
+
+    def nodes(self) -> list:
+        out, todo = [], [self.root]
+        while todo:
+            n = todo.pop(0)
+            out.append(n)
+            for split in n.splits:
+                todo.extend(c for c in split if c not in out and c not in todo)
+        return out
+
+
+def set_partitions(items: list, k: int):
+    """Every partition of ``items`` into ``k`` non-empty blocks (in a fixed order).
+
+    >>> [p for p in set_partitions([0, 1, 2], 2)]
+    [[[0, 1], [2]], [[1], [0, 2]], [[0], [1, 2]]]
+    """
+    if k == 1:
+        yield [list(items)]
+        return
+    if len(items) == k:
+        yield [[x] for x in items]
+        return
+    if k < 1 or len(items) < k:
+        return
+    first, rest = items[0], items[1:]
+    for p in set_partitions(rest, k):
+        for i in range(len(p)):
+            yield [[first] + b if j == i else b for j, b in enumerate(p)]
+    for p in set_partitions(rest, k - 1):
+        yield [[first]] + p
+
+
+def conflicts(result: SearchResult) -> np.ndarray:
+    """Pairwise conflict rates of the policies of a search, on the states it leaves uncovered.
+
+    ``rates[i, j]`` is the share of the feature vectors that uncovered states of ``i``
+    and of ``j`` share at which every action of ``i`` differs from every action of ``j``
+    (0 where they share none).
+    """
+    st = result.state
+    if st is None:
+        raise PolhomError("conflicts: the result carries no search state")
+    n = len(st.bases)
+    seen = []
+    for i, b in enumerate(st.bases):
+        d: dict = {}
+        for s in range(b.n_states):
+            if not b.terminal[s] and s not in st.h[i]:
+                d.setdefault(st.X[i][s].tobytes(), set()).update(b.actions[s])
+        seen.append(d)
+    rates = np.zeros((n, n))
+    for i, j in itertools.combinations(range(n), 2):
+        shared = seen[i].keys() & seen[j].keys()
+        if shared:
+            clash = sum(1 for key in shared if not seen[i][key] & seen[j][key])
+            rates[i, j] = rates[j, i] = clash / len(shared)
+    return rates
+
+
+def _best_partitions(policies: list, rates: np.ndarray, max_types: int) -> list:
+    out = []
+    for k in range(2, min(max_types, len(policies)) + 1):
+        best = min(set_partitions(list(policies), k),
+                   key=lambda p: sum(rates[i, j] for b in p for i, j in itertools.combinations(b, 2)))
+        out.append(best)
+    return out
+
+
+def identify_task_types(policies, *, grammar="door", epsilon: float = 0.0, seed: int = 0,
+                        trajectories: int | None = None, eval_trajectories: int = 1000, max_depth: int = 1,
+                        max_types: int = 3, max_sets: int = 64, progress=None, **search) -> TaskTypes:
+    """Abstract, split and score: the task types of a set of policies.
+
+    Parameters
+    ----------
+    policies : list
+        Policy graphs, files or prepared base policies.
+    trajectories : int, optional
+        Trajectories per policy for the search's utility gain (default: one from every
+        state).
+    eval_trajectories : int
+        Trajectories per policy to score the candidate sets (a separate sample).
+    max_depth : int
+        How many times a general policy may split.
+    max_types : int
+        The largest number of blocks a split may have.
+    progress : callable, optional
+        Called with a short message as each search finishes.
+    **search
+        Passed to :func:`~polhom_logic.abstraction.abstract_policies` (``max_evaluations`` …).
+    """
+    tic = time.perf_counter()
+    bases = prepare(policies)
+    if len(bases) < 1:
+        raise PolhomError("policies: expected at least one policy")
+    if max_depth < 0:
+        raise PolhomError(f"max_depth: expected a number >= 0, got {max_depth!r}")
+    tasks = sample_tasks(bases, trajectories, seed=seed)
+    res = abstract_policies(bases, grammar=grammar, epsilon=epsilon, seed=seed, scorer=UtilityGain(tasks), **search)
+    root = TaskTypeNode("GP1", res, list(res.in_play))
+    if progress:
+        progress(f"GP1: {len(res.general.states)} abstract states ({res.stopped})")
+    counter = itertools.count(2)
+    memo: dict = {}
+
+    def expand(node: TaskTypeNode, depth: int) -> None:
+        if depth >= max_depth or len(node.policies) < 2 or not node.result.stopped.startswith("no extension covers"):
+            return
+        rates = conflicts(node.result)
+        node.conflicts = rates
+        for part in _best_partitions(node.policies, rates, max_types):
+            children = []
+            for block in part:
+                key = (id(node), tuple(block))
+                if key not in memo:
+                    r = continue_search(node.result, block, **{k: v for k, v in search.items() if k != "seed"})
+                    memo[key] = TaskTypeNode(f"GP{next(counter)}", r, block)
+                    if progress:
+                        progress(f"{memo[key].name} ({', '.join(bases[i].name for i in block)}): "
+                                 f"{len(r.general.states)} abstract states")
+                    expand(memo[key], depth + 1)
+                children.append(memo[key])
+            node.splits.append(children)
+
+    expand(root, 0)
+
+    def sets(node: TaskTypeNode) -> list:
+        out = [[node]]
+        for children in node.splits:
+            for combo in itertools.product(*[sets(c) for c in children]):
+                out.append([n for part in combo for n in part])
+                if len(out) >= max_sets:
+                    return out
+        return out
+
+    evaluation = sample_tasks(bases, eval_trajectories, seed=seed + 1)
+    scored = [(cand, utility([n.general for n in cand], evaluation)) for cand in sets(root)]
+    scored.sort(key=lambda cu: -cu[1].value)
+    best, u = scored[0]
+    return TaskTypes(root, best, u, [([n.name for n in c], v) for c, v in scored], [b.name for b in bases],
+                     time.perf_counter() - tic)
