@@ -258,14 +258,18 @@ def _cmd_rules_export(args) -> int:
 def _cmd_abstract(args) -> int:
     from .abstraction import abstract_policies, save_skill, verify_homomorphism
 
+    scorer = None
+    if args.score == "utility":
+        from .utility import UtilityGain, sample_tasks
+        scorer = UtilityGain(sample_tasks(args.policies, args.trajectories, seed=args.seed))
     res = abstract_policies(args.policies, grammar=args.grammar, epsilon=args.epsilon, seed=args.seed,
-                            max_states=args.max_states)
+                            max_states=args.max_states, scorer=scorer)
     save_skill(res.general, args.out)
     if args.regions:
         from .plots import save_region_plot
         save_region_plot(res.general, args.regions)
     rep = verify_homomorphism(res.general, args.policies)
-    summary = {"out": args.out, "abstract_states": len(res.general.states), "seconds": round(res.seconds, 3),
+    summary = {"out": args.out, "abstract_states": len(res.general.states), "seconds": round(res.seconds, 3), "score": args.score,
                "stopped": res.stopped, "maximal_subsets": res.maximal_subsets, "coverage": res.general.coverage(),
                "verified": rep.ok, "violations": rep.counts(), "rule_precision": rep.rule_precision}
     if args.json:
@@ -350,6 +354,19 @@ def _cmd_skills(args) -> int:
     from .memory import SkillStore
 
     store = SkillStore(args.store, create=args.skills_command == "add")
+    if args.skills_command == "choose":
+        from .utility import choose_action_set
+        aset = choose_action_set(store, args.policies, trajectories=args.trajectories, seed=args.seed, boost=args.boost)
+        if args.json:
+            print(json.dumps(aset.to_dict(), indent=1))
+            return 0
+        print(f"action set for {len(aset.history)} tasks: primitive actions"
+              + "".join(f" + {n}" for n in aset.chosen) + f"  (utility {aset.utility.value:.4f} ± {aset.utility.stderr:.4f})")
+        for n in aset.chosen:
+            print(f"  {n:<20} incremental utility {aset.gains[n]:+.4f}  exploration weight {aset.weights[n]:.3f}")
+        for n, g in aset.rejected.items():
+            print(f"  {n:<20} left out: incremental utility {g:+.4f}")
+        return 0
     if args.skills_command == "add":
         from pathlib import Path as _P
         name = args.name or _P(args.skill).stem
@@ -386,6 +403,28 @@ def _cmd_skills(args) -> int:
                 print(f"{r['name']:<20} {r['abstract_states']:>4} abstract states  grammar {r['grammar']}  "
                       f"epsilon {r['epsilon']}  from {len(r['policies'])} policies")
     return 0
+
+
+def _cmd_run(args) -> int:
+    from .experiments import run_task_types
+    from .experiments.common import check_jobs
+
+    check = check_jobs(args.jobs)
+    if args.experiment in ("E4", "E5"):
+        r = run_task_types(args.out, stochastic=args.experiment == "E5", seed=args.seed, jobs=check,
+                                       source=args.source, progress=not args.no_progress)
+        if args.json:
+            print(json.dumps({k: r[k] for k in ("experiment", "utility_single", "utility_split", "chosen", "task_types",
+                                                "task_types_match", "split_beats_single", "seconds")}, indent=1))
+            return 0
+        print(f"{r['experiment']}: {args.out}/results.json in {r['seconds']['total']:.1f} s")
+        for c in r["candidates"]:
+            print(f"  U({{{', '.join(c['set'])}}}) = {c['utility']:.4f} ± {c['stderr']:.4f}")
+        for name, t in zip(r["chosen"], r["task_types"]):
+            print(f"  task type {name}: {', '.join(t)}")
+        print(f"  task types are Task 1 / Task 2: {r['task_types_match']}; split beats GP1: {r['split_beats_single']}")
+        return 0
+    raise PolhomError(f"experiment: {args.experiment} is not built yet")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -459,6 +498,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--grammar", default="door")
     s.add_argument("--epsilon", type=float, default=0.0, help="0: partial homomorphism; > 0: approximate")
     s.add_argument("--max-states", type=int, help="stop after this many abstract states")
+    s.add_argument("--score", choices=["utility", "coverage"], default="utility",
+                   help="score extensions by utility gain (SPEC §5, default) or by states covered (faster)")
+    s.add_argument("--trajectories", type=int, help="trajectories per policy for the utility (default: one per state)")
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--out", required=True, help="skill JSON file to write")
     s.add_argument("--regions", help="also write a PNG of the covered states on each map (needs matplotlib)")
@@ -484,7 +526,8 @@ def build_parser() -> argparse.ArgumentParser:
     ksub = s.add_subparsers(dest="skills_command", required=True)
     for cmd, helptext in (("list", "the stored skills"), ("show", "one skill's abstract states"),
                           ("add", "store a skill file (creates the store)"), ("remove", "forget a skill"),
-                          ("concepts", "the features the stored rules use, and where")):
+                          ("concepts", "the features the stored rules use, and where"),
+                          ("choose", "choose the options for a new task by incremental utility over a history of tasks")):
         c = ksub.add_parser(cmd, help=helptext)
         c.add_argument("store", help="the store's folder")
         if cmd == "add":
@@ -493,8 +536,24 @@ def build_parser() -> argparse.ArgumentParser:
             c.add_argument("--replace", action="store_true")
         if cmd in ("show", "remove"):
             c.add_argument("name")
+        if cmd == "choose":
+            c.add_argument("policies", nargs="+", help="policy files of the tasks met so far")
+            c.add_argument("--trajectories", type=int, default=1000, help="trajectories sampled per task")
+            c.add_argument("--seed", type=int, default=0)
+            c.add_argument("--boost", type=float, default=2.0, help="exploration weight of the best option")
         c.add_argument("--json", action="store_true")
         c.set_defaults(func=_cmd_skills)
+
+    s = sub.add_parser("run", help="run one of the thesis' experiments (SPEC §8) into an output folder")
+    s.add_argument("experiment", choices=["E4", "E5"], type=str.upper)
+    s.add_argument("--out", required=True, help="output folder")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--jobs", type=int, default=1, help="processes (results do not depend on it)")
+    s.add_argument("--source", choices=["learned", "optimal"], default="learned",
+                   help="base policies by Q-learning (default) or value iteration")
+    s.add_argument("--no-progress", action="store_true", help="no progress bar")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_cmd_run)
     return p
 
 

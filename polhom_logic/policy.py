@@ -50,6 +50,9 @@ __all__ = [
     "policy_graph",
     "policy_matrix",
     "goal_binding",
+    "door_binding",
+    "object_binding",
+    "trash_binding",
     "save_policy",
     "load_policy",
     "world_of",
@@ -61,6 +64,25 @@ SCHEMA = "polhom_logic.policy"
 VERSION = 1
 
 
+def door_binding(grid, index: int) -> dict:
+    """The goal binding ``G`` of door ``index``: its position and passage axis ``ax, ay``."""
+    d = grid.doors[index]
+    ax, ay = grid.door_axis(d.index)
+    return {"kind": "door", "index": d.index, "x": d.x, "y": d.y, "floor": d.floor, "ax": ax, "ay": ay}
+
+
+def object_binding(grid, index: int) -> dict:
+    """The goal binding ``G`` of object ``index`` (where it lies at the start)."""
+    o = grid.objects[index]
+    return {"kind": "object", "index": o.index, "x": o.x, "y": o.y, "floor": o.floor}
+
+
+def trash_binding(grid, index: int = 0) -> dict:
+    """The goal binding ``G`` of trash can ``index``."""
+    tc = grid.trash[index]
+    return {"kind": "trash", "index": index, "x": tc.x, "y": tc.y, "floor": tc.floor}
+
+
 def goal_binding(world: GridWorld) -> dict:
     """The goal parameter ``G`` of the world's task: the position features are computed against.
 
@@ -70,14 +92,10 @@ def goal_binding(world: GridWorld) -> dict:
     """
     g, t = world.grid, world.task
     if t.kind == "reach_door":
-        d = g.doors[t.goal]
-        ax, ay = g.door_axis(d.index)
-        return {"kind": "door", "index": d.index, "x": d.x, "y": d.y, "floor": d.floor, "ax": ax, "ay": ay}
+        return door_binding(g, t.goal)
     if t.kind == "pick_object":
-        o = g.objects[t.obj]
-        return {"kind": "object", "index": o.index, "x": o.x, "y": o.y, "floor": o.floor}
-    tc = g.trash[0]
-    return {"kind": "trash", "index": 0, "x": tc.x, "y": tc.y, "floor": tc.floor}
+        return object_binding(g, t.obj)
+    return trash_binding(g, 0)
 
 
 def policy_graph(world: GridWorld, q: np.ndarray, *, tie_tol: float = 1e-6, gamma: float = 0.99) -> nx.MultiDiGraph:

@@ -66,14 +66,18 @@ def _from_graph(graph: nx.MultiDiGraph, name: str, file: str | None = None, sha:
 
 
 def prepare(policies) -> list[BasePolicy]:
-    """Read policy graphs or policy files (paths) into :class:`BasePolicy` objects."""
+    """Read policy graphs or policy files (paths) into :class:`BasePolicy` objects.
+
+    A policy is named by its file name, or its graph's ``policy_id`` attribute, or
+    ``WORLD#i`` (its position in the list).
+    """
     out = []
     for i, p in enumerate(policies):
         if isinstance(p, BasePolicy):
             out.append(p)
         elif isinstance(p, nx.MultiDiGraph):
             g = p.graph
-            out.append(_from_graph(p, f"{g.get('world', 'policy')}#{i}"))
+            out.append(_from_graph(p, g.get("policy_id") or f"{g.get('world', 'policy')}#{i}"))
         else:
             path = os.fspath(p)
             with open(path, "rb") as fh:

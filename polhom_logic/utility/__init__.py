@@ -7,6 +7,9 @@ from .estimate import TaskSample, Utility, incremental_utility, option_table, sa
 from .scoring import UtilityGain
 
 __all__ = ["UtilityGain", "TaskSample", "Utility", "incremental_utility", "option_table", "sample_tasks", "utility"]
-from .task_types import TaskTypeNode, TaskTypes, conflicts, identify_task_types, set_partitions
+from .task_types import TaskTypeNode, TaskTypes, candidate_splits, conflicts, identify_task_types
 
-__all__ += ["TaskTypeNode", "TaskTypes", "conflicts", "identify_task_types", "set_partitions"]
+__all__ += ["TaskTypeNode", "TaskTypes", "candidate_splits", "conflicts", "identify_task_types"]
+from .action_set import ActionSet, choose_action_set, exploration_weights
+
+__all__ += ["ActionSet", "choose_action_set", "exploration_weights"]

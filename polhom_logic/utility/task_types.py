@@ -5,9 +5,9 @@
 2. Where it stops because no extension covers every policy, the policies split. Two
    policies *conflict* on a situation they cannot tell apart — the same feature vector,
    on states the general policy does not cover yet — where their actions have nothing in
-   common: no general policy can hold both there. For each number of blocks ``k = 2 …
-   max_types`` the partition of the policies with the smallest within-block conflict
-   rate (exhaustively; ties broken by order) gives one child general policy per block,
+   common: no general policy can hold both there. Cutting the complete-linkage tree of
+   the conflict rates into ``k = 2 … max_types`` blocks (each of at least ``min_block``
+   policies) gives the candidate splits; each gives one child general policy per block,
    carried on from GP1's abstract states by
    :func:`~polhom_logic.abstraction.continue_search`. Children split again, to
    ``max_depth``.
@@ -31,7 +31,7 @@ from ..exceptions import PolhomError
 from .estimate import Utility, sample_tasks, utility
 from .scoring import UtilityGain
 
-__all__ = ["TaskTypeNode", "TaskTypes", "identify_task_types", "conflicts", "set_partitions"]
+__all__ = ["TaskTypeNode", "TaskTypes", "identify_task_types", "conflicts", "candidate_splits"]
 
 
 @dataclass
@@ -75,28 +75,6 @@ class TaskTypes:
         return out
 
 
-def set_partitions(items: list, k: int):
-    """Every partition of ``items`` into ``k`` non-empty blocks (in a fixed order).
-
-    >>> [p for p in set_partitions([0, 1, 2], 2)]
-    [[[0, 1], [2]], [[1], [0, 2]], [[0], [1, 2]]]
-    """
-    if k == 1:
-        yield [list(items)]
-        return
-    if len(items) == k:
-        yield [[x] for x in items]
-        return
-    if k < 1 or len(items) < k:
-        return
-    first, rest = items[0], items[1:]
-    for p in set_partitions(rest, k):
-        for i in range(len(p)):
-            yield [[first] + b if j == i else b for j, b in enumerate(p)]
-    for p in set_partitions(rest, k - 1):
-        yield [[first]] + p
-
-
 def conflicts(result: SearchResult) -> np.ndarray:
     """Pairwise conflict rates of the policies of a search, on the states it leaves uncovered.
 
@@ -124,18 +102,43 @@ def conflicts(result: SearchResult) -> np.ndarray:
     return rates
 
 
-def _best_partitions(policies: list, rates: np.ndarray, max_types: int) -> list:
+def candidate_splits(policies: list, rates: np.ndarray, max_types: int = 3, min_block: int = 2) -> list:
+    """The splits of ``policies`` into ``k = 2 … max_types`` blocks: cuts of the complete-linkage
+    tree of their conflict rates, keeping those whose blocks hold at least ``min_block``.
+
+    Complete linkage joins two groups at their largest pairwise conflict, so every block
+    of a cut is closer, pair by pair, than the level at which it would join another.
+
+    >>> import numpy as np
+    >>> r = np.array([[0, .01, .5, .6], [.01, 0, .55, .5], [.5, .55, 0, .02], [.6, .5, .02, 0]])
+    >>> candidate_splits([0, 1, 2, 3], r)
+    [[[0, 1], [2, 3]]]
+    >>> candidate_splits([0, 1, 2, 3], r, min_block=1)
+    [[[0, 1], [2, 3]], [[0, 1], [2], [3]]]
+    """
+    from scipy.cluster.hierarchy import fcluster, linkage
+    from scipy.spatial.distance import squareform
+
+    pol = list(policies)
+    if len(pol) < 2:
+        return []
+    sub = rates[np.ix_(pol, pol)]
+    tree = linkage(squareform(sub, checks=False), method="complete")
     out = []
-    for k in range(2, min(max_types, len(policies)) + 1):
-        best = min(set_partitions(list(policies), k),
-                   key=lambda p: sum(rates[i, j] for b in p for i, j in itertools.combinations(b, 2)))
-        out.append(best)
+    for k in range(2, min(max_types, len(pol)) + 1):
+        labels = fcluster(tree, k, criterion="maxclust")
+        blocks: dict = {}
+        for p_, lab in zip(pol, labels):
+            blocks.setdefault(lab, []).append(p_)
+        part = sorted(blocks.values())
+        if len(part) == k and min(len(b) for b in part) >= min_block and part not in out:
+            out.append(part)
     return out
 
 
 def identify_task_types(policies, *, grammar="door", epsilon: float = 0.0, seed: int = 0,
                         trajectories: int | None = None, eval_trajectories: int = 1000, max_depth: int = 1,
-                        max_types: int = 3, max_sets: int = 64, progress=None, **search) -> TaskTypes:
+                        max_types: int = 3, min_block: int = 2, max_sets: int = 64, progress=None, **search) -> TaskTypes:
     """Abstract, split and score: the task types of a set of policies.
 
     Parameters
@@ -151,6 +154,9 @@ def identify_task_types(policies, *, grammar="door", epsilon: float = 0.0, seed:
         How many times a general policy may split.
     max_types : int
         The largest number of blocks a split may have.
+    min_block : int
+        The fewest policies a block may hold. A general policy of one policy is that policy
+        itself, not a generalisation, so blocks hold at least two by default.
     progress : callable, optional
         Called with a short message as each search finishes.
     **search
@@ -175,7 +181,7 @@ def identify_task_types(policies, *, grammar="door", epsilon: float = 0.0, seed:
             return
         rates = conflicts(node.result)
         node.conflicts = rates
-        for part in _best_partitions(node.policies, rates, max_types):
+        for part in candidate_splits(node.policies, rates, max_types, min_block):
             children = []
             for block in part:
                 key = (id(node), tuple(block))

@@ -1,0 +1,162 @@
+"""General policies (and, for comparison, untransformed source policies) as options (SPEC §7).
+
+An :class:`Option` is a table over the states of one world: where it may start, which
+primitive action it takes there, and where it has arrived. A general policy gives one
+option per goal binding — "reach door 3" is the same option in every state:
+
+* **available** where ``φ(s, G)`` satisfies one of its non-goal abstract states' rules;
+* **acts** by that abstract state's action (a primitive action name; an action the world
+  does not have makes the state unavailable);
+* **ends** on arriving at ``G`` (its goal rule holds), where no rule holds, when it
+  makes no progress (a state repeats, or a move leaves the state unchanged), at the end
+  of the episode, or after ``bound`` steps (see :func:`run_option`).
+
+The naive-transfer baseline turns a situation-specific source policy into an option
+keyed on the raw state ``(floor, x, y, o, status)``: available where the source world
+has that state, acting as the source policy did there, ending at the source's goal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..domain import GridWorld
+from ..exceptions import PolhomError
+from ..features.observe import observations
+from ..policy import door_binding, object_binding, trash_binding, world_of
+
+__all__ = ["Option", "general_options", "source_options", "run_option", "bindings"]
+
+
+@dataclass
+class Option:
+    """One option over the states of one world.
+
+    Attributes
+    ----------
+    name : str
+        E.g. ``"reach_door[2]"``: the general policy's name and the goal binding.
+    available : ndarray of bool, shape (n_states,)
+    action : ndarray of int, shape (n_states,)
+        Primitive action index where available, -1 elsewhere.
+    arrived : ndarray of bool, shape (n_states,)
+        The option's own goal (it ends on reaching one).
+    weight : float
+        Exploration weight (primitive actions have 1).
+    """
+
+    name: str
+    available: np.ndarray
+    action: np.ndarray
+    arrived: np.ndarray
+    weight: float = 1.0
+    bound: int = 100
+
+
+def bindings(world: GridWorld, kind: str = "door") -> list[dict]:
+    """Every goal binding of a kind in the world: each door, object or trash can."""
+    g = world.grid
+    if kind == "door":
+        return [door_binding(g, d.index) for d in g.doors]
+    if kind == "object":
+        return [object_binding(g, o.index) for o in g.objects]
+    if kind == "trash":
+        return [trash_binding(g, i) for i in range(len(g.trash))]
+    raise PolhomError(f"kind: expected 'door', 'object' or 'trash', got {kind!r}")
+
+
+def general_options(general, world: GridWorld, *, name: str = "general", kind: str = "door", goals=None,
+                    weight: float = 1.0, bound: int = 100) -> list[Option]:
+    """One option per goal binding of ``kind`` (or per binding in ``goals``) from a general policy.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> from polhom_logic.learning import value_iteration
+    >>> from polhom_logic.policy import policy_graph
+    >>> from polhom_logic.abstraction import abstract_policies
+    >>> graphs = [policy_graph(w, value_iteration(w)[1])
+    ...           for w in (GridWorld("e4_types_open", ReachDoor(goal=g)) for g in (0, 1))]
+    >>> gp = abstract_policies(graphs, max_states=20).general
+    >>> novel = GridWorld("e1_novel_two_rooms")
+    >>> opts = general_options(gp, novel, name="reach_door")
+    >>> [o.name for o in opts], bool(opts[0].available.any())
+    (['reach_door[0]'], True)
+    """
+    attrs = world.attributes
+    names = world.action_names
+    goals = bindings(world, kind) if goals is None else list(goals)
+    act_of = np.array([names.index(b.action) if b.action in names else -1 for b in general.states])
+    out = []
+    for G in goals:
+        obs = observations(attrs, G)
+        held = general.holds(obs)
+        first = np.full(world.n_states, -1)
+        for k, b in enumerate(general.states):        # the first abstract state whose rule holds wins
+            if b.is_goal:
+                continue
+            first = np.where((first < 0) & held[b.id], k, first)
+        arrived = np.asarray(held[general.goal.id], dtype=bool)
+        action = np.where(first >= 0, act_of[np.maximum(first, 0)], -1)
+        available = (action >= 0) & ~arrived & ~world.goal_mask
+        action = np.where(available, action, -1)
+        out.append(Option(f"{name}[{G.get('index', len(out))}]", available, action, arrived, weight, bound))
+    return out
+
+
+def source_options(graphs, world: GridWorld, *, names=None, weight: float = 1.0, bound: int = 100) -> list[Option]:
+    """Untransformed source policies as options in ``world`` (the naive-transfer baseline)."""
+    out = []
+    acts = world.action_names
+    for k, graph in enumerate(graphs):
+        src = world_of(graph)
+        best = {}
+        for s, _, d in graph.edges(data=True):
+            a = d["action"]
+            if a in acts and (s not in best or d["pi"] > best[s][1] + 1e-12):
+                best[s] = (acts.index(a), d["pi"])
+        goal = {src.states[s] for s in graph.nodes if graph.nodes[s]["goal"]}
+        action = np.full(world.n_states, -1)
+        arrived = np.zeros(world.n_states, dtype=bool)
+        for i, st in enumerate(world.states):
+            j = src._index.get(st)
+            if st in goal:
+                arrived[i] = True
+            elif j is not None and j in best:
+                action[i] = best[j][0]
+        available = (action >= 0) & ~world.goal_mask
+        label = names[k] if names is not None else f"source[{graph.graph.get('policy_id') or k}]"
+        out.append(Option(label, available, np.where(available, action, -1), arrived, weight, bound))
+    return out
+
+
+def run_option(world: GridWorld, opt: Option, s: int, gamma: float, rng=None):
+    """Execute ``opt`` from ``s``: ``(s_end, discounted reward, steps, episode_done)``.
+
+    Deterministic worlds need no ``rng``; stochastic ones draw each outcome from it.
+    """
+    if not opt.available[s]:
+        raise PolhomError(f"option {opt.name!r} is not available in state {s}")
+    nxt, prob, rew, done = world.next_state, world.prob, world.reward, world.done
+    seen = {s}
+    total, disc, tau = 0.0, 1.0, 0
+    cur = s
+    while True:
+        a = int(opt.action[cur])
+        k = 0
+        if world.stochastic:
+            r = rng.random()
+            p = prob[cur, a]
+            k = 0 if r < p[0] else (1 if r < p[0] + p[1] else 2)
+        s2 = int(nxt[cur, a, k])
+        total += disc * float(rew[cur, a, k])
+        disc *= gamma
+        tau += 1
+        if done[cur, a, k]:
+            return s2, total, tau, True
+        if opt.arrived[s2] or not opt.available[s2] or s2 == cur or s2 in seen or tau >= opt.bound:
+            return s2, total, tau, False
+        seen.add(s2)
+        cur = s2

@@ -1,0 +1,300 @@
+"""SMDP Q-learning over primitive actions and options, with learning curves (SPEC §7).
+
+``Q(s,o) ← (1−α) Q(s,o) + α [r + γ^τ max_o' Q(s',o')]`` with ``r`` the discounted reward
+over the ``τ`` primitive steps of option ``o`` (``τ = 1`` for a primitive action). The
+maximum runs over the actions available in ``s'``: every primitive action and each
+option whose table says it is available there.
+
+Exploration is ε-greedy; the random choice is drawn in proportion to the actions'
+exploration weights (primitive actions 1, options their :class:`~polhom_logic.reuse.Option`
+weight, from action-set control). Greedy ties are broken at random. Episodes start in a
+uniformly drawn start state of the world and end at the goal or after
+``max_episode_steps`` primitive steps.
+
+The learning curve counts **primitive steps**. Every ``eval_every`` steps the greedy
+policy is evaluated from the world's start states: exactly in deterministic worlds (each
+state's greedy choice, primitive or option, is one known transition, so the return solves
+a sparse linear system), by Monte Carlo rollouts from a fixed sample of starts in
+stochastic ones. The hot loop is plain Python over integer state ids and lists, as in
+:func:`~polhom_logic.learning.q_learning`.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import sparse
+from scipy.sparse.linalg import spsolve
+
+from ..domain import GridWorld
+from ..exceptions import PolhomError
+from .options import Option, run_option
+
+__all__ = ["Curve", "SMDPResult", "smdp_q_learning", "macro_table", "curve_summary", "smdp_update"]
+
+NEG = -math.inf
+
+
+@dataclass
+class Curve:
+    """Greedy expected return after each ``eval_every`` primitive steps."""
+
+    steps: np.ndarray
+    returns: np.ndarray
+    optimal: float
+
+    def steps_to(self, share: float) -> float | None:
+        """Primitive steps until the greedy return first reaches ``share`` of the optimal one (None: never)."""
+        hit = np.flatnonzero(self.returns >= share * self.optimal)
+        return None if not len(hit) else float(self.steps[hit[0]])
+
+
+@dataclass
+class SMDPResult:
+    q: np.ndarray
+    curve: Curve
+    steps: int
+    episodes: int
+    option_calls: int
+    option_steps: int
+    seconds: float
+    names: list = field(default_factory=list)
+
+
+def smdp_update(q_so: float, reward: float, tau: int, q_next_max: float, alpha: float, gamma: float, done: bool) -> float:
+    """One SMDP backup: ``(1−α) q + α (r + γ^τ max Q(s', ·))`` (no bootstrap at the episode's end).
+
+    >>> smdp_update(0.0, -0.5, 2, 10.0, 0.5, 0.9, False)
+    3.8
+    """
+    target = reward + (0.0 if done else gamma ** tau * q_next_max)
+    return (1.0 - alpha) * q_so + alpha * target
+
+
+def macro_table(world: GridWorld, options: list[Option], gamma: float):
+    """Deterministic worlds: every state's outcome under every action, primitive and option.
+
+    Returns ``(next, reward, discount, done, steps)`` arrays of shape ``(n_states, A + K)``;
+    unavailable options have ``next = -1``.
+    """
+    if world.stochastic:
+        raise PolhomError("macro_table: the world is stochastic; options must be run step by step")
+    S, A = world.n_states, world.n_actions
+    K = len(options)
+    nxt = np.full((S, A + K), -1, dtype=np.int64)
+    rew = np.zeros((S, A + K))
+    disc = np.zeros((S, A + K))
+    done = np.zeros((S, A + K), dtype=bool)
+    taus = np.ones((S, A + K), dtype=np.int64)
+    nxt[:, :A] = world.next_state[:, :, 0]
+    rew[:, :A] = world.reward[:, :, 0]
+    disc[:, :A] = gamma
+    done[:, :A] = world.done[:, :, 0]
+    for k, opt in enumerate(options):
+        for s in np.flatnonzero(opt.available):
+            s2, r, tau, d = run_option(world, opt, int(s), gamma)
+            nxt[s, A + k], rew[s, A + k], disc[s, A + k], done[s, A + k], taus[s, A + k] = s2, r, gamma ** tau, d, tau
+    return nxt, rew, disc, done, taus
+
+
+def _exact_return(q: np.ndarray, table, starts: np.ndarray) -> float:
+    nxt, rew, disc, done = table[:4]
+    S = q.shape[0]
+    choice = np.argmax(q, axis=1)
+    rows = np.arange(S)
+    n2, r, d = nxt[rows, choice], rew[rows, choice], disc[rows, choice] * ~done[rows, choice]
+    A = sparse.identity(S, format="csr") - sparse.csr_matrix((d, (rows, n2)), shape=(S, S))
+    V = spsolve(A.tocsc(), r)
+    return float(V[starts].mean())
+
+
+def _rollout_return(world, q, options, A, gamma, starts, rng, cap) -> float:
+    total = 0.0
+    nxt, prob, rew, done = world.next_state, world.prob, world.reward, world.done
+    for s0 in starts:
+        s, g, ret, t = int(s0), 1.0, 0.0, 0
+        while t < cap:
+            b = int(np.argmax(q[s]))
+            if b < A:
+                p = prob[s, b]
+                u = rng.random()
+                k = 0 if u < p[0] else (1 if u < p[0] + p[1] else 2)
+                ret += g * rew[s, b, k]
+                g *= gamma
+                t += 1
+                d = done[s, b, k]
+                s = int(nxt[s, b, k])
+            else:
+                s, r, tau, d = run_option(world, options[b - A], s, gamma, rng)
+                ret += g * r
+                g *= gamma ** tau
+                t += tau
+            if d:
+                break
+        total += ret
+    return total / len(starts)
+
+
+def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma: float = 0.99,
+                    alpha: float | None = None, omega: float = 0.55, epsilon: float = 0.1, q_init: float = 0.0,
+                    seed: int | None = 0, eval_every: int = 5_000, eval_starts: int = 100, eval_cap: int = 500,
+                    max_episode_steps: int = 1000, v_star: np.ndarray | None = None, table=None) -> SMDPResult:
+    """SMDP Q-learning on ``world`` with primitive actions and ``options``.
+
+    Parameters
+    ----------
+    steps : int
+        Budget of primitive steps (an option's steps all count).
+    alpha : float, optional
+        Constant learning rate; default 1 in deterministic worlds, ``1/(1+n)^omega`` per
+        (state, action) in stochastic ones.
+    epsilon : float
+        Exploration rate of the ε-greedy choice.
+    q_init : float
+        Initial value of every available action.
+    eval_every : int
+        Primitive steps between evaluations of the greedy policy.
+    eval_starts, eval_cap : int
+        Stochastic worlds: rollouts per evaluation (from a fixed sample of start states)
+        and their step cap.
+    v_star : ndarray, optional
+        Optimal values (value iteration) for the curve's reference return.
+    table : tuple, optional
+        A precomputed :func:`macro_table` (deterministic worlds), shared across runs.
+    """
+    for nm, val in (("steps", steps), ("eval_every", eval_every), ("max_episode_steps", max_episode_steps)):
+        if not isinstance(val, (int, np.integer)) or val < 1:
+            raise PolhomError(f"{nm}: expected a positive int, got {val!r}")
+    if not 0.0 <= epsilon <= 1.0:
+        raise PolhomError(f"epsilon: expected a probability in [0, 1], got {epsilon!r}")
+    if alpha is not None and not 0.0 < alpha <= 1.0:
+        raise PolhomError(f"alpha: expected a learning rate in (0, 1] or None, got {alpha!r}")
+    options = list(options)
+    tic = time.perf_counter()
+    S, A, K = world.n_states, world.n_actions, len(options)
+    rng = np.random.default_rng(seed)
+    det = not world.stochastic
+    if v_star is None:
+        from ..learning import value_iteration
+        v_star = value_iteration(world, gamma=gamma)[0]
+    if det and table is None:
+        table = macro_table(world, options, gamma)
+
+    # per state: the available actions, their exploration weights (cumulative), and Q with -inf where unavailable
+    avail = np.ones((S, A + K), dtype=bool)
+    for k, o in enumerate(options):
+        avail[:, A + k] = o.available
+    avail[world.goal_mask] = False
+    weights = np.concatenate([np.ones(A), [o.weight for o in options]])
+    Q = [[q_init if avail[s, b] else NEG for b in range(A + K)] for s in range(S)]
+    acts = [np.flatnonzero(avail[s]).tolist() for s in range(S)]
+    cumw = []
+    for s in range(S):
+        c = np.cumsum(weights[acts[s]]) if acts[s] else np.array([1.0])
+        cumw.append((c / c[-1]).tolist())
+    visits = [[0] * (A + K) for _ in range(S)] if alpha is None and not det else None
+    const_alpha = 1.0 if (alpha is None and det) else alpha
+
+    if det:
+        tn, tr, _, tdone, tau_of = (x.tolist() for x in table)
+    else:
+        nxt_l = world.next_state.tolist()
+        rew_l = world.reward.tolist()
+        done_l = world.done.tolist()
+        cp = np.cumsum(world.prob, axis=2).tolist()
+    starts = world.start_states
+    eval_pts, eval_ret = [], []
+    if det:
+        optimal = float(v_star[starts].mean())
+        ev_starts = starts
+    else:
+        ev_starts = np.random.default_rng([0 if seed is None else seed, 7]).choice(starts, size=min(eval_starts, len(starts)), replace=False)
+        optimal = float(v_star[ev_starts].mean())
+
+    def evaluate(k: int) -> float:
+        q = np.array(Q)
+        if det:
+            return _exact_return(q, table, starts)
+        return _rollout_return(world, q, options, A, gamma, ev_starts, np.random.default_rng([0 if seed is None else seed, 11, k]), eval_cap)
+
+    buf = rng.random(65536).tolist()
+    bi = 0
+    t = 0
+    episodes = calls = opt_steps = 0
+    next_eval = eval_every
+    while t < steps:
+        s = int(starts[int(rng.integers(len(starts)))])
+        ep_t = 0
+        episodes += 1
+        while True:
+            if bi >= 65000:
+                buf = rng.random(65536).tolist()
+                bi = 0
+            row = Q[s]
+            if buf[bi] < epsilon:
+                b = acts[s][bisect.bisect_right(cumw[s], buf[bi + 1])] if len(acts[s]) > 1 else acts[s][0]
+            else:
+                m = max(row)
+                b = row.index(m)
+                if row.count(m) > 1:
+                    ties = [i for i, v in enumerate(row) if v == m]
+                    b = ties[int(buf[bi + 1] * len(ties))]
+            bi += 2
+            if b < A:
+                if det:
+                    s2, r, d, tau = tn[s][b], tr[s][b], tdone[s][b], 1
+                else:
+                    c = cp[s][b]
+                    u = buf[bi]
+                    bi += 1
+                    k = 0 if u < c[0] else (1 if u < c[1] else 2)
+                    s2, r, d, tau = nxt_l[s][b][k], rew_l[s][b][k], done_l[s][b][k], 1
+            else:
+                calls += 1
+                if det:
+                    s2, r, d, tau = tn[s][b], tr[s][b], tdone[s][b], tau_of[s][b]
+                else:
+                    s2, r, tau, d = run_option(world, options[b - A], s, gamma, rng)
+                opt_steps += tau
+            if visits is not None:
+                visits[s][b] += 1
+                a_ = 1.0 / (1.0 + visits[s][b]) ** omega
+            else:
+                a_ = const_alpha
+            target = r if d else r + gamma ** tau * max(Q[s2])
+            row[b] += a_ * (target - row[b])
+            t += tau
+            ep_t += tau
+            while t >= next_eval and next_eval <= steps:
+                eval_pts.append(next_eval)
+                eval_ret.append(evaluate(len(eval_pts)))
+                next_eval += eval_every
+            s = s2
+            if d or ep_t >= max_episode_steps or t >= steps:
+                break
+    curve = Curve(np.array(eval_pts, dtype=float), np.array(eval_ret), optimal)
+    names = list(world.action_names) + [o.name for o in options]
+    return SMDPResult(np.array(Q), curve, t, episodes, calls, opt_steps, time.perf_counter() - tic, names)
+
+
+def curve_summary(curves: list[Curve]) -> dict:
+    """Across runs: steps to 90% / 99% of the optimal return (mean over runs that got there), AUC, final return."""
+    if not curves:
+        raise PolhomError("curves: expected at least one learning curve")
+    def stat(vals):
+        got = [v for v in vals if v is not None]
+        return {"mean": float(np.mean(got)) if got else None, "std": float(np.std(got)) if got else None,
+                "median": float(np.median(got)) if got else None, "reached": len(got), "runs": len(vals)}
+    R = np.array([c.returns for c in curves])
+    opt = np.array([c.optimal for c in curves])
+    return {
+        "steps_to_90": stat([c.steps_to(0.9) for c in curves]),
+        "steps_to_99": stat([c.steps_to(0.99) for c in curves]),
+        "auc": float(np.mean(R / opt[:, None])),
+        "final_return": float(R[:, -1].mean()) if R.shape[1] else None,
+        "optimal_return": float(opt.mean()),
+    }

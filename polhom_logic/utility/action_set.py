@@ -1,0 +1,99 @@
+"""Action-set control (thesis §5.4, SPEC §6): which stored general policies join a new task's actions.
+
+Utility here is taken over the agent's whole history of tasks. Starting from the
+primitive actions alone, the general policy with the largest incremental utility
+``U(D ∪ {π}) − U(D)`` joins the set ``D`` while that gain is positive (forward
+selection); a policy that adds nothing — a duplicate, or one that reproduces none of
+the history — gets no place. Each chosen option gets an exploration weight from its
+gain: ``1 + (boost − 1) · gain / max gain`` (the best option ``boost``, primitive
+actions 1), which the SMDP learner uses as a prior on how often to try it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ..exceptions import PolhomError
+from .estimate import Utility, sample_tasks, utility
+
+__all__ = ["ActionSet", "choose_action_set", "exploration_weights"]
+
+
+@dataclass
+class ActionSet:
+    """The chosen options, in the order they joined, and why."""
+
+    chosen: list
+    gains: dict                    # name -> incremental utility when it joined
+    rejected: dict                 # name -> best incremental utility it could still add (<= 0)
+    weights: dict                  # name -> exploration weight (primitive actions: 1)
+    utility: Utility
+    history: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return {"chosen": self.chosen, "gains": self.gains, "rejected": self.rejected, "weights": self.weights,
+                "utility": self.utility.to_dict(), "history": self.history}
+
+
+def exploration_weights(gains: dict, boost: float = 2.0) -> dict:
+    """``1 + (boost − 1) · gain / max gain`` for each option with a positive gain.
+
+    >>> exploration_weights({"a": 0.4, "b": 0.1}, boost=3.0)
+    {'a': 3.0, 'b': 1.5}
+    """
+    if not boost >= 1.0:
+        raise PolhomError(f"boost: expected a number >= 1, got {boost!r}")
+    top = max(gains.values(), default=0.0)
+    return {k: 1.0 + (boost - 1.0) * g / top for k, g in gains.items() if g > 0 and top > 0}
+
+
+def _skills(skills) -> dict:
+    if hasattr(skills, "names") and hasattr(skills, "load"):      # a SkillStore
+        return {n: skills.load(n) for n in skills.names()}
+    if isinstance(skills, dict):
+        return dict(skills)
+    raise PolhomError(f"skills: expected a SkillStore or a dict of name -> GeneralPolicy, got {type(skills).__name__}")
+
+
+def choose_action_set(skills, history, *, trajectories: int = 1000, seed: int = 0, boost: float = 2.0,
+                      max_options: int | None = None) -> ActionSet:
+    """Choose the options for a new task from stored general policies and a history of tasks.
+
+    Parameters
+    ----------
+    skills : SkillStore or dict
+        The candidates, by name.
+    history : list
+        Policies of the tasks met so far (graphs, files or base policies), or their
+        sampled trajectories (a list of :class:`~polhom_logic.utility.TaskSample`).
+    trajectories, seed
+        Trajectories sampled per history task.
+    boost : float
+        Exploration weight of the best option (see :func:`exploration_weights`).
+    max_options : int, optional
+        At most this many options.
+    """
+    cands = _skills(skills)
+    if not cands:
+        raise PolhomError("skills: the store holds no general policy to choose from")
+    if not history:
+        raise PolhomError("history: expected at least one task")
+    tasks = history if all(hasattr(t, "states") and hasattr(t, "base") for t in history) else \
+        sample_tasks(history, trajectories, seed=seed)
+    chosen, gains = [], {}
+    current = utility([], tasks)
+    rejected = {}
+    while len(chosen) < (max_options if max_options is not None else len(cands)):
+        rest = [n for n in sorted(cands) if n not in chosen]
+        if not rest:
+            break
+        trial = {n: utility([cands[c] for c in chosen] + [cands[n]], tasks) for n in rest}
+        best = max(rest, key=lambda n: trial[n].value)       # ties: the first name
+        gain = trial[best].value - current.value
+        if gain <= 0:
+            rejected = {n: trial[n].value - current.value for n in rest}
+            break
+        chosen.append(best)
+        gains[best] = gain
+        current = trial[best]
+    return ActionSet(chosen, gains, rejected, exploration_weights(gains, boost), current, [t.name for t in tasks])
