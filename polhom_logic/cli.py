@@ -406,10 +406,23 @@ def _cmd_skills(args) -> int:
 
 
 def _cmd_run(args) -> int:
-    from .experiments import run_task_types
+    from .experiments import run_clean, run_reuse, run_task_types
     from .experiments.common import check_jobs
 
     check = check_jobs(args.jobs)
+    if args.experiment in ("E1", "E2", "E3", "E6"):
+        if args.experiment in ("E1", "E2"):
+            r = run_reuse(args.out, stochastic=args.experiment == "E2", runs=args.runs, seed=args.seed, jobs=check,
+                          steps=args.steps, source=args.source, progress=not args.no_progress)
+        else:
+            r = run_clean(args.out, experiment=args.experiment, runs=args.runs, seed=args.seed, jobs=check,
+                          steps=args.steps, source=args.source, progress=not args.no_progress)
+        if args.json:
+            print(json.dumps({k: r[k] for k in ("experiment", "runs", "worlds", "seconds")}, indent=1))
+            return 0
+        print(f"{r['experiment']}: {args.out}/results.json, results.md and curves_*.png in {r['seconds']['total']:.1f} s")
+        print((Path(args.out) / "results.md").read_text().split("\n\n", 3)[-1].rstrip())
+        return 0
     if args.experiment in ("E4", "E5"):
         r = run_task_types(args.out, stochastic=args.experiment == "E5", seed=args.seed, jobs=check,
                                        source=args.source, progress=not args.no_progress)
@@ -424,7 +437,6 @@ def _cmd_run(args) -> int:
             print(f"  task type {name}: {', '.join(t)}")
         print(f"  task types are Task 1 / Task 2: {r['task_types_match']}; split beats GP1: {r['split_beats_single']}")
         return 0
-    raise PolhomError(f"experiment: {args.experiment} is not built yet")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -545,8 +557,10 @@ def build_parser() -> argparse.ArgumentParser:
         c.set_defaults(func=_cmd_skills)
 
     s = sub.add_parser("run", help="run one of the thesis' experiments (SPEC §8) into an output folder")
-    s.add_argument("experiment", choices=["E4", "E5"], type=str.upper)
+    s.add_argument("experiment", choices=["E1", "E2", "E3", "E4", "E5", "E6"], type=str.upper)
     s.add_argument("--out", required=True, help="output folder")
+    s.add_argument("--runs", type=int, default=30, help="learning runs per condition (E1-E3, E6)")
+    s.add_argument("--steps", type=int, help="primitive steps per learning run (default: per experiment)")
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--jobs", type=int, default=1, help="processes (results do not depend on it)")
     s.add_argument("--source", choices=["learned", "optimal"], default="learned",

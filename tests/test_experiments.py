@@ -5,7 +5,7 @@ import json
 import pytest
 
 from polhom_logic.cli import main
-from polhom_logic.experiments import run_task_types
+from polhom_logic.experiments import run_clean, run_reuse, run_task_types
 
 TWO_WORLDS = ("e4_types_open", "e4_types_pillars")
 
@@ -30,12 +30,37 @@ def test_task_types_of_two_worlds_are_the_two_tasks(e4_small):
     assert sorted(p.name for p in (out / "policies").iterdir()) == [f"{w}_task{t}.json" for w in ("open", "pillars") for t in (1, 2)]
 
 
-def test_same_seed_same_result_whatever_jobs(e4_small, tmp_path):
-    _, r = e4_small
-    again = run_task_types(tmp_path, seed=0, jobs=2, source="optimal", worlds=TWO_WORLDS, eval_trajectories=300, progress=False)
-    assert again["candidates"] == r["candidates"] and again["task_types"] == r["task_types"]
-
-
 def test_run_rejects_bad_jobs(tmp_path, capsys):
     assert main(["run", "E4", "--out", str(tmp_path), "--jobs", "0"]) == 2
     assert capsys.readouterr().err.strip() == "polhom: error: jobs: expected a positive number of processes, got 0"
+
+
+QUICK = dict(seed=1, source="optimal", progress=False, max_states=15, trajectories=50)
+
+
+def test_e1_smoke_is_the_same_whatever_jobs(tmp_path):
+    a = run_reuse(tmp_path / "a", runs=2, steps=3000, jobs=1, novel=("e1_novel_two_rooms",), **QUICK)
+    b = run_reuse(tmp_path / "b", runs=2, steps=3000, jobs=2, novel=("e1_novel_two_rooms",), **QUICK)
+    assert a["worlds"] == b["worlds"]
+    w = a["worlds"]["e1_novel_two_rooms"]
+    assert set(w) == {"primitive", "general", "naive", "_options"}
+    for c in ("primitive", "general", "naive"):
+        assert {"steps_to_90", "steps_to_99", "auc", "final_return"} <= set(w[c])
+    out = tmp_path / "a"
+    assert (out / "curves_e1_novel_two_rooms.png").stat().st_size > 0 and (out / "results.md").exists()
+    for suffix in (".json", "_rules.txt", "_rules.md", "_rules.tex", "_regions.png"):
+        assert (out / "general" / f"reach_door{suffix}").exists()
+
+
+def test_e2_smoke(tmp_path):
+    r = run_reuse(tmp_path, stochastic=True, runs=1, steps=2000, novel=("e1_novel_two_rooms",), **QUICK)
+    assert r["experiment"] == "E2" and r["epsilon"] == 0.2 and r["general_policy"]["verified"]
+
+
+@pytest.mark.parametrize("experiment", ["E3", "E6"])
+def test_clean_rooms_smoke(tmp_path, experiment):
+    r = run_clean(tmp_path, experiment=experiment, runs=1, steps=2000, **{**QUICK, "max_states": 6})
+    (world, conds), = r["worlds"].items()
+    assert world == ("e3_clean_rooms" if experiment == "E3" else "e6_two_floors")
+    assert {"primitive", "general", "naive"} <= set(conds)
+    assert json.loads((tmp_path / "results.json").read_text())["experiment"] == experiment

@@ -7,8 +7,10 @@ action's outcome distribution, the role flags and the observations of ``(s, G)``
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import os
+import weakref
 from dataclasses import dataclass, field
 
 import networkx as nx
@@ -65,6 +67,11 @@ def _from_graph(graph: nx.MultiDiGraph, name: str, file: str | None = None, sha:
     return BasePolicy(name, graph, actions, terminal, goal, graph_observations(graph), file, sha, info)
 
 
+# prepared graphs, so the search, the verifier and the utility read a graph once (graphs are
+# not expected to change once learned; a changed graph is read again when its size changes)
+_PREPARED: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
 def prepare(policies) -> list[BasePolicy]:
     """Read policy graphs or policy files (paths) into :class:`BasePolicy` objects.
 
@@ -77,7 +84,12 @@ def prepare(policies) -> list[BasePolicy]:
             out.append(p)
         elif isinstance(p, nx.MultiDiGraph):
             g = p.graph
-            out.append(_from_graph(p, g.get("policy_id") or f"{g.get('world', 'policy')}#{i}"))
+            name = g.get("policy_id") or f"{g.get('world', 'policy')}#{i}"
+            hit = _PREPARED.get(p)
+            if hit is None or hit[0] != (p.number_of_nodes(), p.number_of_edges()):
+                hit = _PREPARED[p] = ((p.number_of_nodes(), p.number_of_edges()), _from_graph(p, name))
+            base = hit[1]
+            out.append(base if base.name == name else dataclasses.replace(base, name=name))
         else:
             path = os.fspath(p)
             with open(path, "rb") as fh:

@@ -1,5 +1,8 @@
 """Stage 8 — the thesis' experiments (SPEC §8), each one function and one ``polhom run`` command."""
 
+from .clean import run_clean
+from .reuse import E1_NOVEL, E1_TRAINING, LEARNER, reach_door_specs, run_conditions, run_reuse
 from .task_types import E4_WORLDS, run_task_types, task_type_specs
 
-__all__ = ["E4_WORLDS", "run_task_types", "task_type_specs"]
+__all__ = ["run_clean", "E1_NOVEL", "E1_TRAINING", "LEARNER", "reach_door_specs", "run_conditions", "run_reuse",
+           "E4_WORLDS", "run_task_types", "task_type_specs"]

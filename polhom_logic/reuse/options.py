@@ -5,15 +5,17 @@ primitive action it takes there, and where it has arrived. A general policy give
 option per goal binding — "reach door 3" is the same option in every state:
 
 * **available** where ``φ(s, G)`` satisfies one of its non-goal abstract states' rules;
-* **acts** by that abstract state's action (a primitive action name; an action the world
+* **acts** by that abstract state's action (a primitive action name; PICK and DROP act
+  as PICK-DROP in a world that has only the combined action; any other action the world
   does not have makes the state unavailable);
 * **ends** on arriving at ``G`` (its goal rule holds), where no rule holds, when it
   makes no progress (a state repeats, or a move leaves the state unchanged), at the end
   of the episode, or after ``bound`` steps (see :func:`run_option`).
 
 The naive-transfer baseline turns a situation-specific source policy into an option
-keyed on the raw state ``(floor, x, y, o, status)``: available where the source world
-has that state, acting as the source policy did there, ending at the source's goal.
+keyed on the raw state ``(floor, x, y, o, status)`` (only ``(floor, x, y, o)`` when the
+source task tracks other objects): available where the source world has that state,
+acting as the source policy did there, ending at the source's goal.
 """
 
 from __future__ import annotations
@@ -55,6 +57,17 @@ class Option:
     bound: int = 100
 
 
+ALIASES = {"PICK": "PICK-DROP", "DROP": "PICK-DROP"}
+
+
+def _action_index(name, names: list) -> int:
+    if name in names:
+        return names.index(name)
+    if ALIASES.get(name) in names:
+        return names.index(ALIASES[name])
+    return -1
+
+
 def bindings(world: GridWorld, kind: str = "door") -> list[dict]:
     """Every goal binding of a kind in the world: each door, object or trash can."""
     g = world.grid
@@ -83,12 +96,12 @@ def general_options(general, world: GridWorld, *, name: str = "general", kind: s
     >>> novel = GridWorld("e1_novel_two_rooms")
     >>> opts = general_options(gp, novel, name="reach_door")
     >>> [o.name for o in opts], bool(opts[0].available.any())
-    (['reach_door[0]'], True)
+    (['reach_door[0]', 'reach_door[1]'], True)
     """
     attrs = world.attributes
     names = world.action_names
     goals = bindings(world, kind) if goals is None else list(goals)
-    act_of = np.array([names.index(b.action) if b.action in names else -1 for b in general.states])
+    act_of = np.array([_action_index(b.action, names) for b in general.states])
     out = []
     for G in goals:
         obs = observations(attrs, G)
@@ -114,15 +127,19 @@ def source_options(graphs, world: GridWorld, *, names=None, weight: float = 1.0,
         src = world_of(graph)
         best = {}
         for s, _, d in graph.edges(data=True):
-            a = d["action"]
-            if a in acts and (s not in best or d["pi"] > best[s][1] + 1e-12):
-                best[s] = (acts.index(a), d["pi"])
-        goal = {src.states[s] for s in graph.nodes if graph.nodes[s]["goal"]}
+            a = _action_index(d["action"], acts)
+            if a >= 0 and (s not in best or d["pi"] > best[s][1] + 1e-12):
+                best[s] = (a, d["pi"])
+        # the raw state, or only (floor, x, y, o) when the source task's object status differs
+        same = len(src.states[0][4]) == len(world.states[0][4])
+        key = (lambda st: st) if same else (lambda st: st[:4])
+        index = {key(st): j for j, st in enumerate(src.states) if not src.goal_mask[j] or same}
+        goal = {key(src.states[s]) for s in graph.nodes if graph.nodes[s]["goal"]}
         action = np.full(world.n_states, -1)
         arrived = np.zeros(world.n_states, dtype=bool)
         for i, st in enumerate(world.states):
-            j = src._index.get(st)
-            if st in goal:
+            j = index.get(key(st))
+            if key(st) in goal:
                 arrived[i] = True
             elif j is not None and j in best:
                 action[i] = best[j][0]
@@ -132,10 +149,11 @@ def source_options(graphs, world: GridWorld, *, names=None, weight: float = 1.0,
     return out
 
 
-def run_option(world: GridWorld, opt: Option, s: int, gamma: float, rng=None):
+def run_option(world: GridWorld, opt: Option, s: int, gamma: float, rng=None, path: list | None = None):
     """Execute ``opt`` from ``s``: ``(s_end, discounted reward, steps, episode_done)``.
 
     Deterministic worlds need no ``rng``; stochastic ones draw each outcome from it.
+    With ``path`` (a list), every primitive step ``(s, a, r, s', done)`` is appended to it.
     """
     if not opt.available[s]:
         raise PolhomError(f"option {opt.name!r} is not available in state {s}")
@@ -151,6 +169,8 @@ def run_option(world: GridWorld, opt: Option, s: int, gamma: float, rng=None):
             p = prob[cur, a]
             k = 0 if r < p[0] else (1 if r < p[0] + p[1] else 2)
         s2 = int(nxt[cur, a, k])
+        if path is not None:
+            path.append((cur, a, float(rew[cur, a, k]), s2, bool(done[cur, a, k])))
         total += disc * float(rew[cur, a, k])
         disc *= gamma
         tau += 1

@@ -148,13 +148,21 @@ def option_table(skill, task: TaskSample) -> tuple[np.ndarray, np.ndarray]:
     """``(available, reproduces)`` of a general policy over the states of a task's policy.
 
     ``skill`` is a :class:`~polhom_logic.abstraction.GeneralPolicy` (bound to the task's
-    goal) or an ``(available, reproduces)`` pair of boolean arrays given directly.
+    goal; never available on a task whose goal is of another kind than its base
+    policies' — a door, an object, a trash can) or an ``(available, reproduces)`` pair of
+    boolean arrays given directly.
     """
     if isinstance(skill, tuple):
         avail, ok = (np.asarray(x, dtype=bool) for x in skill)
         if avail.shape != (task.base.n_states,) or ok.shape != avail.shape:
             raise PolhomError(f"skill: expected two boolean arrays over the {task.base.n_states} states of {task.name!r}")
         return avail, ok & avail
+    kinds = {(m.info.get("goal") or {}).get("kind") for m in skill.mappings} - {None}
+    task_kind = (task.base.info.get("goal") or {}).get("kind")
+    if kinds and task_kind is not None and task_kind not in kinds:
+        # a general policy binds goals of its own kind (doors, objects, trash cans) only
+        none = np.zeros(task.base.n_states, dtype=bool)
+        return none, none.copy()
     acts = skill.actions(task.base.observations)
     avail = np.array([a is not None for a in acts]) & ~task.base.terminal
     ok = np.array([a is not None and a in task.base.actions[s] for s, a in enumerate(acts)]) & avail

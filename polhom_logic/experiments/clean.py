@@ -1,0 +1,113 @@
+"""E3 and E6 (SPEC §8): CLEAN ROOMS with general policies as options.
+
+* **E3** — pick the blue and red objects and drop them into the trash can of
+  ``e3_clean_rooms`` (stochastic), with REACH DOOR (abstracted from the E1 training
+  policies, stochastic, ``epsilon = 0.2``) as one option per door, and PICK-DROP a
+  primitive action.
+* **E6** — REACH DOOR, PICK OBJECT and DROP OBJECT general policies are abstracted in
+  17×17 deterministic training worlds (objects at (8,3), (13,13) in
+  ``e6_objects_two_rooms`` and (4,4), (12,4), (4,12), (12,12) in
+  ``e6_objects_four_rooms``), then all three are reused to clean the two-floor
+  stochastic ``e6_two_floors`` (stairways, UP/DOWN): one option per door, per object
+  (pick) and per trash can (drop). PICK and DROP act as the world's PICK-DROP.
+
+Conditions, as in E1: primitive actions only, primitives plus the general policies, and
+primitives plus the untransformed training policies (naive transfer).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..abstraction import abstract_policies, verify_homomorphism
+from ..domain import CleanRooms, DropObject, GridWorld, PickObject, load_map
+from ..reuse import general_options, source_options
+from ..utility import UtilityGain, choose_action_set, sample_tasks
+from .common import PolicySpec, Timer, check_jobs, learn_policies, progress_bar, write_general, write_results
+from .reuse import LEARNER, _markdown, _plot_curves, _summaries, reach_door_specs, run_conditions
+
+__all__ = ["run_clean", "object_specs", "CLEAN_STEPS"]
+
+E6_TRAINING = ("e6_objects_two_rooms", "e6_objects_four_rooms")
+CLEAN_STEPS = 2_000_000
+
+
+def object_specs(kind: str, worlds=E6_TRAINING) -> list[PolicySpec]:
+    cls = PickObject if kind == "pick" else DropObject
+    return [PolicySpec(f"{w.removeprefix('e6_objects_')}_{kind}{k}", w, cls(obj=k), False)
+            for w in worlds for k in range(len(load_map(w).objects))]
+
+
+def _abstract(graphs, grammar, eps, seed, trajectories, max_states):
+    tasks = sample_tasks(graphs, trajectories, seed=seed)
+    res = abstract_policies(graphs, grammar=grammar, epsilon=eps, seed=seed, scorer=UtilityGain(tasks), max_states=max_states)
+    rep = verify_homomorphism(res.general, graphs, epsilon=eps)
+    return res, rep
+
+
+def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, jobs: int = 1, steps: int | None = None,
+              source: str = "learned", progress: bool = True, trajectories: int | None = None,
+              max_states: int | None = None) -> dict:
+    """Run E3 or E6 into ``out``; returns the content of ``results.json``.
+
+    ``max_states`` caps each general policy's abstract states (for quick runs).
+    """
+    from ..exceptions import PolhomError
+    if experiment not in ("E3", "E6"):
+        raise PolhomError(f"experiment: expected 'E3' or 'E6', got {experiment!r}")
+    if not isinstance(runs, int) or runs < 1:
+        raise PolhomError(f"runs: expected a positive number of runs, got {runs!r}")
+    jobs = check_jobs(jobs)
+    steps = steps or CLEAN_STEPS
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    timer = Timer()
+    bar = progress_bar(3 * runs, experiment, progress)
+    skills = {}
+    groups = {}
+    if experiment == "E3":
+        groups["reach_door"] = (reach_door_specs(stochastic=True), "door", 0.2, "door")
+        world = GridWorld(load_map("e3_clean_rooms"), CleanRooms(colours=("blue", "red")), stochastic=True)
+    else:
+        groups["reach_door"] = (reach_door_specs(stochastic=False), "door", 0.0, "door")
+        groups["pick_object"] = (object_specs("pick"), "object", 0.0, "object")
+        groups["drop_object"] = (object_specs("drop"), "object", 0.0, "trash")
+        world = GridWorld(load_map("e6_two_floors"), CleanRooms(), stochastic=True)
+    infos, all_graphs, general = [], [], {}
+    for name, (specs, grammar, eps, kind) in groups.items():
+        bar.set_postfix_str(f"learning {name}")
+        graphs, inf = learn_policies(specs, seed=seed, jobs=jobs, source=source, out=out)
+        infos += inf
+        all_graphs += graphs
+        bar.set_postfix_str(f"abstracting {name}")
+        res, rep = _abstract(graphs, grammar, eps, seed, trajectories, max_states)
+        skills[name] = (res.general, kind)
+        general[name] = {"abstract_states": len(res.general.states), "coverage": res.general.coverage(), "stopped": res.stopped,
+                         "verified": rep.ok, "violations": rep.counts(), "rule_precision": rep.rule_precision,
+                         "files": write_general(res.general, out / "general", name)}
+    timer.mark("learn_and_abstract")
+    aset = choose_action_set({n: gp for n, (gp, _) in skills.items()}, all_graphs, trajectories=300, seed=seed)
+    options = []
+    for n in aset.chosen:
+        gp, kind = skills[n]
+        options += general_options(gp, world, name=n, kind=kind, weight=aset.weights[n])
+    conditions = {"primitive": [], "general": options, "naive": source_options(all_graphs, world)}
+    settings = dict(LEARNER, steps=steps, eval_every=max(1000, steps // 30), eval_starts=30)
+    bar.set_postfix_str(world.grid.name)
+    r = run_conditions(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar)
+    bar.close()
+    timer.mark("reuse")
+    summary = _summaries(world.grid.name, r)
+    summary["_options"] = {c: [{"name": o.name, "available_states": int(o.available.sum())} for o in opts]
+                           for c, opts in conditions.items() if opts}
+    plot = _plot_curves(out / f"curves_{world.grid.name}.png", f"{experiment}: {world.grid.name} (clean rooms, stochastic)", r["curves"])
+    results = {
+        "experiment": experiment, "seed": seed, "runs": runs, "stochastic": True, "source": source, "learner": settings,
+        "policies": infos, "general_policies": general, "action_set": aset.to_dict(),
+        "worlds": {world.grid.name: summary}, "curve_plots": {world.grid.name: plot},
+        "seconds": {**timer.parts, "total": timer.total},
+    }
+    first = next(iter(general.values()))
+    results["general_policy"] = {**first, "verified": all(g["verified"] for g in general.values())}
+    write_results(out, results, _markdown(results))
+    return results

@@ -1,0 +1,204 @@
+"""E1 and E2 (SPEC §8): learn REACH DOOR policies, abstract REACH DOOR, reuse it in three novel worlds.
+
+Each novel world's task (reach its marked goal door) is learned by SMDP Q-learning under
+three conditions, with the same learner settings and the same run seeds:
+
+* ``primitive`` — primitive actions only (the thesis' baseline);
+* ``general`` — primitives plus the general policy as one option per door of the world,
+  with the exploration weight action-set control gives it;
+* ``naive`` — primitives plus the untransformed training policies as options (each keyed
+  on raw states, ``polhom_logic.reuse.source_options``): what transfer without
+  abstraction does.
+
+Runs are spread over processes with joblib; run ``r`` of every condition uses seed
+``seed * 100_000 + r``, so the figures do not depend on ``--jobs``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..abstraction import abstract_policies, verify_homomorphism
+from ..domain import GridWorld, ReachDoor, load_map
+from ..learning import value_iteration
+from ..reuse import curve_summary, general_options, macro_table, smdp_q_learning, source_options
+from ..utility import UtilityGain, choose_action_set, sample_tasks
+from .common import PolicySpec, Timer, check_jobs, learn_policies, progress_bar, write_general, write_results
+
+__all__ = ["E1_TRAINING", "E1_NOVEL", "LEARNER", "reach_door_specs", "run_reuse", "run_conditions"]
+
+E1_TRAINING = (("e1_two_rooms", (0,)), ("e1_four_rooms", (0, 1, 2, 3)))
+E1_NOVEL = ("e1_novel_two_rooms", "e1_novel_three_rooms", "e1_novel_four_rooms")
+
+# the learner's settings for every condition: chosen for the primitive-only baseline by
+# benchmarks/tune_baseline.py (docs/reuse.md has the grid and the figures)
+LEARNER = {"epsilon": 0.1, "q_init": 0.0, "alpha": None}
+
+
+def reach_door_specs(stochastic: bool = False, training=E1_TRAINING) -> list[PolicySpec]:
+    return [PolicySpec(f"{w.removeprefix('e1_')}_door{g}", w, ReachDoor(goal=g), stochastic)
+            for w, goals in training for g in goals]
+
+
+def _one_run(world, options, table, v_star, run_seed, settings):
+    res = smdp_q_learning(world, options, seed=run_seed, v_star=v_star, table=table, **settings)
+    return res.curve, res.option_calls, res.steps
+
+
+def run_conditions(world: GridWorld, conditions: dict, *, runs: int, seed: int, jobs: int, settings: dict,
+                   bar=None) -> dict:
+    """Learn ``world``'s task ``runs`` times under each condition (name -> options); curves per condition."""
+    v_star = value_iteration(world)[0]
+    tables = {c: (None if world.stochastic else macro_table(world, opts, 0.99)) for c, opts in conditions.items()}
+    tasks = [(c, r) for c in conditions for r in range(runs)]
+    args = [(world, conditions[c], tables[c], v_star, seed * 100_000 + r, settings) for c, r in tasks]
+    if jobs > 1:
+        from joblib import Parallel, delayed
+        gen = Parallel(n_jobs=jobs, return_as="generator")(delayed(_one_run)(*a) for a in args)
+    else:
+        gen = (_one_run(*a) for a in args)
+    out: dict = {c: [] for c in conditions}
+    calls: dict = {c: [] for c in conditions}
+    for (c, _), (curve, n_calls, _) in zip(tasks, gen):
+        out[c].append(curve)
+        calls[c].append(n_calls)
+        if bar is not None:
+            bar.update(1)
+    return {"curves": out, "option_calls": calls, "v_star": v_star}
+
+
+def _plot_curves(path, title: str, curves: dict) -> str | None:
+    try:
+        import matplotlib
+    except ImportError:        # the optional 'plot' extra
+        return None
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.0, 3.8))
+    colours = {"primitive": "#555555", "general": "#1f5f99", "naive": "#c0392b"}
+    for c, cs in curves.items():
+        x = cs[0].steps
+        R = np.array([k.returns for k in cs])
+        m, sd = R.mean(axis=0), R.std(axis=0)
+        ax.plot(x, m, label=f"{c} ({len(cs)} runs)", color=colours.get(c))
+        ax.fill_between(x, m - sd, m + sd, alpha=0.18, color=colours.get(c))
+    opt = next(iter(curves.values()))[0].optimal
+    ax.axhline(opt, ls=":", color="black", lw=0.8, label="optimal")
+    ax.axhline(0.9 * opt, ls="--", color="black", lw=0.5, label="90% of optimal")
+    ax.set_xlabel("primitive steps")
+    ax.set_ylabel("return of the greedy policy per trial")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return str(path)
+
+
+def _summaries(world_name, res) -> dict:
+    out = {}
+    base = curve_summary(res["curves"]["primitive"]) if "primitive" in res["curves"] else None
+    for c, cs in res["curves"].items():
+        s = curve_summary(cs)
+        s["option_calls_mean"] = float(np.mean(res["option_calls"][c]))
+        if base is not None and c != "primitive":
+            for key in ("steps_to_90", "steps_to_99"):
+                b, v = base[key]["mean"], s[key]["mean"]
+                s[f"{key}_ratio"] = None if (b is None or v is None) else v / b
+        out[c] = s
+    return out
+
+
+def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, jobs: int = 1, steps: int | None = None,
+              source: str = "learned", progress: bool = True, novel=E1_NOVEL, training=E1_TRAINING,
+              epsilon: float | None = None, trajectories: int | None = None, max_states: int | None = None) -> dict:
+    """Run E1 (``stochastic=False``) or E2 into ``out``; returns the content of ``results.json``.
+
+    ``max_states`` caps the general policy's abstract states (for quick runs).
+    """
+    name = "E2" if stochastic else "E1"
+    jobs = check_jobs(jobs)
+    if not isinstance(runs, int) or runs < 1:
+        from ..exceptions import PolhomError
+        raise PolhomError(f"runs: expected a positive number of runs, got {runs!r}")
+    eps = (0.2 if stochastic else 0.0) if epsilon is None else float(epsilon)
+    steps = steps or (400_000 if stochastic else 150_000)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    timer = Timer()
+    specs = reach_door_specs(stochastic, training)
+    bar = progress_bar(len(novel) * 3 * runs, name, progress)
+    bar.set_postfix_str(f"learning {len(specs)} policies")
+    graphs, infos = learn_policies(specs, seed=seed, jobs=jobs, source=source, out=out)
+    timer.mark("learn")
+    bar.set_postfix_str("abstracting REACH DOOR")
+    tasks = sample_tasks(graphs, trajectories, seed=seed)
+    res = abstract_policies(graphs, epsilon=eps, seed=seed, scorer=UtilityGain(tasks), max_states=max_states)
+    gp = res.general
+    rep = verify_homomorphism(gp, graphs, epsilon=eps)
+    files = write_general(gp, out / "general", "reach_door")
+    aset = choose_action_set({"reach_door": gp}, graphs, trajectories=1000, seed=seed)
+    weight = aset.weights.get("reach_door")
+    timer.mark("abstract")
+    settings = dict(LEARNER, steps=steps, eval_every=max(1000, steps // 30))
+    worlds, curve_files = {}, {}
+    for wname in novel:
+        grid = load_map(wname)
+        world = GridWorld(grid, ReachDoor(goal=grid.goal_door), stochastic=stochastic)
+        conditions = {"primitive": []}
+        if weight is not None:
+            conditions["general"] = general_options(gp, world, name="reach_door", weight=weight)
+        conditions["naive"] = source_options(graphs, world)
+        bar.set_postfix_str(wname)
+        r = run_conditions(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar)
+        worlds[wname] = _summaries(wname, r)
+        worlds[wname]["_options"] = {c: [{"name": o.name, "available_states": int(o.available.sum())} for o in opts]
+                                     for c, opts in conditions.items() if opts}
+        curve_files[wname] = _plot_curves(out / f"curves_{wname}.png", f"{name}: {wname} ({'stochastic' if stochastic else 'deterministic'})",
+                                          r["curves"])
+        np.savez_compressed(out / f"curves_{wname}.npz", **{f"{c}_steps": cs[0].steps for c, cs in r["curves"].items()},
+                            **{f"{c}_returns": np.array([k.returns for k in cs]) for c, cs in r["curves"].items()})
+    bar.close()
+    timer.mark("reuse")
+    results = {
+        "experiment": name, "seed": seed, "runs": runs, "stochastic": stochastic, "epsilon": eps, "source": source,
+        "learner": settings, "policies": infos,
+        "general_policy": {"abstract_states": len(gp.states), "coverage": gp.coverage(), "stopped": res.stopped,
+                           "verified": rep.ok, "violations": rep.counts(), "rule_precision": rep.rule_precision,
+                           "files": files, "action_set": aset.to_dict()},
+        "worlds": worlds, "curve_plots": curve_files,
+        "seconds": {**timer.parts, "total": timer.total},
+    }
+    write_results(out, results, _markdown(results))
+    return results
+
+
+def _fmt(v, scale=1.0, digits=0):
+    return "—" if v is None else f"{v / scale:,.{digits}f}"
+
+
+def _markdown(r: dict) -> str:
+    g = r["general_policy"]
+    lines = [f"# {r['experiment']}: REACH DOOR reused in novel worlds ({'stochastic' if r['stochastic'] else 'deterministic'})", "",
+             f"seed {r['seed']}, {r['runs']} runs per condition, {r['learner']['steps']:,} primitive steps per run, "
+             f"learner {dict((k, r['learner'][k]) for k in ('epsilon', 'q_init', 'alpha'))}; {r['seconds']['total']:.1f} s.", "",
+             f"General policy: {g['abstract_states']} abstract states, covering "
+             + ", ".join(f"{100 * c['share']:.0f}%" for c in g["coverage"])
+             + f" of the training policies; verifier: {'no violation' if g['verified'] else g['violations']}.", "",
+             "| novel world | condition | steps to 90% (mean ± sd) | reached | ratio | steps to 99% | reached | AUC | final return | optimal |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for w, conds in r["worlds"].items():
+        for c, s in conds.items():
+            if c.startswith("_"):
+                continue
+            s90, s99 = s["steps_to_90"], s["steps_to_99"]
+            ratio = s.get("steps_to_90_ratio")
+            lines.append(f"| {w} | {c} | {_fmt(s90['mean'])} ± {_fmt(s90['std'])} | {s90['reached']}/{s90['runs']} | "
+                         f"{'—' if ratio is None else f'{ratio:.2f}'} | {_fmt(s99['mean'])} | {s99['reached']}/{s99['runs']} | "
+                         f"{s['auc']:.3f} | {s['final_return']:.2f} | {s['optimal_return']:.2f} |")
+    lines += ["", "Steps are means over the runs that reached the level (reached = how many did); ratio = the "
+              "condition's mean steps to 90% over the primitive-only baseline's."]
+    return "\n".join(lines) + "\n"

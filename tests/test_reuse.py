@@ -1,0 +1,140 @@
+"""Reuse (SPEC §7): options on hand-made states, the SMDP backup by hand, learning curves."""
+
+import numpy as np
+import pytest
+
+from polhom_logic.abstraction import abstract_policies
+from polhom_logic.domain import GridWorld, ReachDoor, parse_map
+from polhom_logic.exceptions import PolhomError
+from polhom_logic.learning import value_iteration
+from polhom_logic.policy import policy_graph
+from polhom_logic.reuse import (Curve, Option, curve_summary, general_options, macro_table, run_option, smdp_q_learning,
+                                smdp_update, source_options)
+
+CORRIDOR = "floor 0:\n#######\n#.....D\n#######\n"
+E, S, W, N = 0, 1, 2, 3
+
+
+def _corridor(stochastic=False):
+    return GridWorld(parse_map(CORRIDOR, source="corridor.map"), ReachDoor(goal=0), stochastic=stochastic)
+
+
+def _forward_option(w, cells):
+    """Available facing east on ``cells``: FORWARD."""
+    avail = np.zeros(w.n_states, dtype=bool)
+    for x in cells:
+        avail[w.state_id(x, 1, E)] = True
+    action = np.where(avail, w.action_names.index("FORWARD"), -1)
+    return Option("forward", avail, action, w.goal_mask.copy())
+
+
+def test_option_runs_to_its_goal_and_stops_where_no_rule_holds():
+    w = _corridor()
+    opt = _forward_option(w, range(1, 6))
+    s2, r, tau, done = run_option(w, opt, w.state_id(2, 1, E), 0.9)
+    assert (tau, done) == (4, True) and w.goal_mask[s2]
+    assert r == pytest.approx(-0.25 * (1 + 0.9 + 0.81) + 0.729 * 99.75)
+    short = _forward_option(w, [1, 2])       # not available from (3,1) on: ends there
+    s2, r, tau, done = run_option(w, short, w.state_id(1, 1, E), 0.9)
+    assert (w.states[s2][1:3], tau, done) == ((3, 1), 2, False)
+    with pytest.raises(PolhomError, match=r"^option 'forward' is not available in state \d+$"):
+        run_option(w, short, w.state_id(4, 1, E), 0.9)
+
+
+def test_option_ends_on_a_blocked_move_and_on_a_repeated_state():
+    w = _corridor()
+    west = np.zeros(w.n_states, dtype=bool)
+    west[[w.state_id(x, 1, W) for x in range(1, 6)]] = True
+    blocked = Option("west", west, np.where(west, w.action_names.index("FORWARD"), -1), w.goal_mask.copy())
+    s2, _, tau, done = run_option(w, blocked, w.state_id(2, 1, W), 0.9)
+    assert (w.states[s2][1:4], tau, done) == ((1, 1, W), 2, False)      # moved to (1,1), then bumped the wall
+    spin = np.zeros(w.n_states, dtype=bool)
+    spin[[w.state_id(3, 1, o) for o in range(4)]] = True
+    turning = Option("spin", spin, np.where(spin, w.action_names.index("TURN-LEFT"), -1), w.goal_mask.copy())
+    s2, _, tau, _ = run_option(w, turning, w.state_id(3, 1, E), 0.9)
+    assert tau == 4 and s2 == w.state_id(3, 1, E)                       # back where it started: a repeat
+
+
+def test_option_step_bound():
+    w = _corridor()
+    opt = _forward_option(w, range(1, 6))
+    opt.bound = 2
+    _, _, tau, done = run_option(w, opt, w.state_id(1, 1, E), 0.9)
+    assert (tau, done) == (2, False)
+
+
+def test_smdp_update_by_hand():
+    # Q(s,o) = (1 - a) Q + a (r + g^tau max Q(s'))
+    assert smdp_update(2.0, -0.75, 3, 50.0, 0.25, 0.9, False) == pytest.approx(0.75 * 2.0 + 0.25 * (-0.75 + 0.729 * 50.0))
+    assert smdp_update(2.0, 99.0, 3, 50.0, 1.0, 0.9, True) == 99.0
+
+
+def test_one_option_call_is_the_smdp_backup():
+    w = _corridor()
+    opt = _forward_option(w, range(1, 6))
+    opt.weight = 1e12          # greedy ties go to the option
+    table = macro_table(w, [opt], 0.99)
+    A = w.n_actions
+    s = w.state_id(2, 1, E)
+    assert table[0][s, A] == w.state_id(6, 1, E) and table[4][s, A] == 4 and table[3][s, A]
+    for seed in range(50):      # one action only (a budget of one step); find a run whose first action is the option
+        res = smdp_q_learning(w, [opt], steps=1, seed=seed, epsilon=0.0, eval_every=1, table=table, intra_option=False)
+        if res.option_calls:
+            break
+    s0 = int(np.flatnonzero(np.isfinite(res.q[:, A]) & (res.q[:, A] != 0))[0])
+    R, tau, done = table[1][s0, A], int(table[4][s0, A]), bool(table[3][s0, A])
+    expected = smdp_update(0.0, R, tau, 0.0 if done else max(0.0, 0.0), 1.0, 0.99, done)
+    assert res.q[s0, A] == pytest.approx(expected) and res.steps == tau
+    assert np.count_nonzero(res.q[np.isfinite(res.q)]) == 1        # nothing else was touched
+
+
+def test_general_options_come_from_rules_and_keep_their_door():
+    graphs = [policy_graph(w, value_iteration(w)[1]) for w in (GridWorld("e4_types_open", ReachDoor(goal=g)) for g in (0, 1))]
+    gp = abstract_policies(graphs, max_states=25).general
+    novel = GridWorld("e1_novel_three_rooms")
+    opts = general_options(gp, novel, name="reach_door")
+    assert [o.name for o in opts] == ["reach_door[0]", "reach_door[1]", "reach_door[2]"]
+    for k, o in enumerate(opts):
+        d = novel.grid.doors[k]
+        arrived = np.flatnonzero(o.arrived)
+        assert len(arrived) and all(novel.states[s][1:3] == (d.x, d.y) for s in arrived)
+        assert not (o.available & o.arrived).any() and (o.action[o.available] >= 0).all() and (o.action[~o.available] == -1).all()
+    # the options differ only by their binding: the same rule tables, different states
+    assert not np.array_equal(opts[0].available, opts[1].available)
+    naive = source_options(graphs, novel)
+    assert len(naive) == 2 and all(o.available.any() for o in naive)
+
+
+def test_learning_curves_are_seeded_and_count_primitive_steps():
+    w = _corridor()
+    opt = _forward_option(w, range(1, 6))
+    a = smdp_q_learning(w, [opt], steps=600, seed=3, eval_every=100)
+    b = smdp_q_learning(w, [opt], steps=600, seed=3, eval_every=100)
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.curve.returns, b.curve.returns)
+    assert a.curve.steps.tolist() == [100, 200, 300, 400, 500, 600] and a.option_steps <= a.steps
+    assert a.curve.returns[-1] == pytest.approx(a.curve.optimal, abs=1e-6)     # the corridor is learned exactly
+    s = curve_summary([a.curve, b.curve])
+    assert s["steps_to_90"]["reached"] == 2 and 0 < s["auc"] <= 1.0 + 1e-9
+
+
+def test_stochastic_learning_and_its_monte_carlo_evaluation():
+    w = _corridor(stochastic=True)
+    res = smdp_q_learning(w, [_forward_option(w, range(1, 6))], steps=3000, seed=0, eval_every=1000, eval_starts=10)
+    assert len(res.curve.returns) == 3 and res.option_calls > 0
+
+
+def test_curve_levels():
+    c = Curve(np.array([1.0, 2.0, 3.0]), np.array([-25.0, 40.0, 95.0]), 100.0)
+    assert c.steps_to(0.9) == 3.0 and c.steps_to(0.99) is None
+    neg = Curve(np.array([1.0, 2.0]), np.array([-20.0, -8.0]), -7.0)       # a long task: optimum below 0
+    assert neg.level(0.9) == pytest.approx(-25 + 0.9 * 18) and neg.steps_to(0.9) == 2.0
+
+
+def test_learner_errors_name_the_parameter():
+    w = _corridor()
+    with pytest.raises(PolhomError, match=r"^epsilon: expected a probability in \[0, 1\], got 2$"):
+        smdp_q_learning(w, [], steps=10, epsilon=2)
+    with pytest.raises(PolhomError, match=r"^steps: expected a positive int, got 0$"):
+        smdp_q_learning(w, [], steps=0)
+    with pytest.raises(PolhomError, match=r"^macro_table: the world is stochastic"):
+        macro_table(_corridor(stochastic=True), [], 0.99)
