@@ -12,6 +12,8 @@ CASES = {
     "reach_door_rules.py": (["--steps", "300000"], "FORWARD"),
     "abstract_reach_door.py": (["--max-states", "8"], "Table 7.1"),
     "own_map_own_grammar.py": ([], "FORWARD, first rule found:"),
+    "reuse_stored_skill.py": (["--runs", "1", "--steps", "3000", "--max-states", "10"], "with REACH DOOR: steps to 90%"),
+    "clean_rooms.py": (["--steps", "3000", "--max-states", "5"], "option calls took"),
 }
 
 

@@ -59,7 +59,8 @@ def test_e2_smoke(tmp_path):
 
 @pytest.mark.parametrize("experiment", ["E3", "E6"])
 def test_clean_rooms_smoke(tmp_path, experiment):
-    r = run_clean(tmp_path, experiment=experiment, runs=1, steps=2000, **{**QUICK, "max_states": 6})
+    r = run_clean(tmp_path, experiment=experiment, runs=1, steps=2000, door_training=(("e1_two_rooms", (0,)),),
+                  object_training=("e6_objects_two_rooms",), **{**QUICK, "max_states": 6})
     (world, conds), = r["worlds"].items()
     assert world == ("e3_clean_rooms" if experiment == "E3" else "e6_two_floors")
     assert {"primitive", "general", "naive"} <= set(conds)

@@ -24,7 +24,7 @@ from ..domain import CleanRooms, DropObject, GridWorld, PickObject, load_map
 from ..reuse import general_options, source_options
 from ..utility import UtilityGain, choose_action_set, sample_tasks
 from .common import PolicySpec, Timer, check_jobs, learn_policies, progress_bar, write_general, write_results
-from .reuse import LEARNER, _markdown, _plot_curves, _summaries, reach_door_specs, run_conditions
+from .reuse import E1_TRAINING, LEARNER, _markdown, _plot_curves, _summaries, reach_door_specs, run_conditions
 
 __all__ = ["run_clean", "object_specs", "CLEAN_STEPS"]
 
@@ -47,10 +47,12 @@ def _abstract(graphs, grammar, eps, seed, trajectories, max_states):
 
 def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, jobs: int = 1, steps: int | None = None,
               source: str = "learned", progress: bool = True, trajectories: int | None = None,
-              max_states: int | None = None) -> dict:
+              max_states: int | None = None, door_training=None, object_training=E6_TRAINING) -> dict:
     """Run E3 or E6 into ``out``; returns the content of ``results.json``.
 
-    ``max_states`` caps each general policy's abstract states (for quick runs).
+    ``max_states`` caps each general policy's abstract states, and ``door_training`` /
+    ``object_training`` choose the training worlds (for quick runs; defaults: the E1 and
+    E6 training worlds).
     """
     from ..exceptions import PolhomError
     if experiment not in ("E3", "E6"):
@@ -66,12 +68,12 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     skills = {}
     groups = {}
     if experiment == "E3":
-        groups["reach_door"] = (reach_door_specs(stochastic=True), "door", 0.2, "door")
+        groups["reach_door"] = (reach_door_specs(True, door_training or E1_TRAINING), "door", 0.2, "door")
         world = GridWorld(load_map("e3_clean_rooms"), CleanRooms(colours=("blue", "red")), stochastic=True)
     else:
-        groups["reach_door"] = (reach_door_specs(stochastic=False), "door", 0.0, "door")
-        groups["pick_object"] = (object_specs("pick"), "object", 0.0, "object")
-        groups["drop_object"] = (object_specs("drop"), "object", 0.0, "trash")
+        groups["reach_door"] = (reach_door_specs(False, door_training or E1_TRAINING), "door", 0.0, "door")
+        groups["pick_object"] = (object_specs("pick", object_training), "object", 0.0, "object")
+        groups["drop_object"] = (object_specs("drop", object_training), "object", 0.0, "trash")
         world = GridWorld(load_map("e6_two_floors"), CleanRooms(), stochastic=True)
     infos, all_graphs, general = [], [], {}
     for name, (specs, grammar, eps, kind) in groups.items():

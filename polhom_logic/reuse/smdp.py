@@ -13,8 +13,8 @@ uniformly drawn start state of the world and end at the goal or after
 
 The learning curve counts **primitive steps**. Every ``eval_every`` steps the greedy
 policy is evaluated from the world's start states: exactly in deterministic worlds (each
-state's greedy choice, primitive or option, is one known transition, so the return solves
-a sparse linear system), by Monte Carlo rollouts from a fixed sample of starts in
+state's greedy choice, primitive or option, is one known transition, so the returns are
+sums along chains, computed by pointer doubling), by Monte Carlo rollouts from a fixed sample of starts in
 stochastic ones. The hot loop is plain Python over integer state ids and lists, as in
 :func:`~polhom_logic.learning.q_learning`.
 """
@@ -28,8 +28,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import sparse
-from scipy.sparse.linalg import spsolve
 
 from ..domain import GridWorld
 from ..domain.tasks import STEP_REWARD
@@ -124,15 +122,26 @@ def macro_table(world: GridWorld, options: list[Option], gamma: float):
     return nxt, rew, disc, done, taus, paths
 
 
-def _exact_return(q: np.ndarray, table, starts: np.ndarray) -> float:
+def _exact_return(q: np.ndarray, table, starts: np.ndarray, doublings: int = 12) -> float:
+    """The greedy policy's return from each start, averaged: exact on a deterministic world.
+
+    Each state's greedy choice is one known transition ``(next, reward, discount)``, so the
+    returns follow the chain of choices; pointer doubling sums ``2^doublings`` (4,096)
+    transitions in ``doublings`` vectorised steps — beyond that the discount left is
+    ``0.99^4096 < 1e-17`` (and 0 past the end of an episode).
+    """
     nxt, rew, disc, done = table[:4]
-    S = q.shape[0]
+    rows = np.arange(q.shape[0])
     choice = np.argmax(q, axis=1)
-    rows = np.arange(S)
-    n2, r, d = nxt[rows, choice], rew[rows, choice], disc[rows, choice] * ~done[rows, choice]
-    A = sparse.identity(S, format="csr") - sparse.csr_matrix((d, (rows, n2)), shape=(S, S))
-    V = spsolve(A.tocsc(), r)
-    return float(V[starts].mean())
+    N = nxt[rows, choice]
+    R = rew[rows, choice].astype(float)
+    D = disc[rows, choice] * ~done[rows, choice]
+    N = np.where(N < 0, rows, N)
+    for _ in range(doublings):
+        R = R + D * R[N]
+        D = D * D[N]
+        N = N[N]
+    return float(R[starts].mean())
 
 
 def _rollout_return(world, q, options, A, gamma, starts, rng, cap) -> float:
