@@ -121,10 +121,11 @@ def test_sampling_is_seeded_and_stratified():
     assert all(np.array_equal(x.states, y.states) for x, y in zip(a, b))
     assert not np.array_equal(a[0].states, sample_tasks(graphs, seed=4)[0].states)
     base = a[0].base
-    live = set(np.flatnonzero(~base.terminal))
-    assert set(a[0].states[a[0].starts].tolist()) == live          # one trajectory from every state
+    live = set(np.flatnonzero(base.initiation & ~base.terminal))
+    assert set(a[0].states[a[0].starts].tolist()) == live          # one trajectory from every start state
+    assert len(live) < int((~base.terminal).sum())                  # the other door's cell is no start
     assert not base.terminal[a[0].states].any()                     # decision states only
-    assert utility([], a).trajectories == sum(int((~t.base.terminal).sum()) for t in a)
+    assert utility([], a).trajectories == sum(int((t.base.initiation & ~t.base.terminal).sum()) for t in a)
     g = abstract_policies(graphs, max_states=10).general
     assert utility([g], a).value == utility([g], b).value
 

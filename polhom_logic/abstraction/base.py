@@ -46,6 +46,7 @@ class BasePolicy:
     file: str | None = None
     sha256: str | None = None
     info: dict = field(default_factory=dict)
+    initiation: np.ndarray | None = None     # the task's start states (where its episodes begin)
 
     @property
     def n_states(self) -> int:
@@ -62,9 +63,10 @@ def _from_graph(graph: nx.MultiDiGraph, name: str, file: str | None = None, sha:
         outs[s2] = outs.get(s2, 0.0) + d["T"]
     terminal = np.array([bool(graph.nodes[s]["termination"]) for s in range(n)])
     goal = np.array([bool(graph.nodes[s]["goal"]) for s in range(n)])
+    initiation = np.array([bool(graph.nodes[s].get("initiation", True)) for s in range(n)])
     info = {"world": graph.graph.get("world"), "task": graph.graph.get("task"), "goal": graph.graph.get("goal"),
             "stochastic": graph.graph.get("stochastic"), "map_text": graph.graph.get("map_text")}
-    return BasePolicy(name, graph, actions, terminal, goal, graph_observations(graph), file, sha, info)
+    return BasePolicy(name, graph, actions, terminal, goal, graph_observations(graph), file, sha, info, initiation)
 
 
 # prepared graphs, so the search, the verifier and the utility read a graph once (graphs are

@@ -98,10 +98,11 @@ def _jump_table(base: BasePolicy):
 def sample_tasks(policies, n: int | None = None, *, seed: int = 0, max_steps: int = 1000, weights=None) -> list[TaskSample]:
     """Sample ``n`` trajectories from each base policy (seeded).
 
-    Starts are stratified: each policy's non-terminal states in a seeded random order,
-    cycled, so ``n`` at least the number of states starts once from every state. ``n``
-    defaults to that number. Trajectories end at a terminal state or after ``max_steps``.
-    All trajectories of a policy are stepped together with numpy.
+    Starts are stratified: each policy's start states (its task's initiation states that
+    are not terminal) in a seeded random order, cycled, so ``n`` at least their number
+    starts once from each. ``n`` defaults to that number. Trajectories end at a terminal
+    state or after ``max_steps``. All trajectories of a policy are stepped together with
+    numpy.
     """
     bases = prepare(policies)
     if not bases:
@@ -117,7 +118,8 @@ def sample_tasks(policies, n: int | None = None, *, seed: int = 0, max_steps: in
     rng = np.random.default_rng(seed)
     out = []
     for b, w in zip(bases, weights):
-        live = np.flatnonzero(~b.terminal)
+        starts = ~b.terminal if b.initiation is None else (b.initiation & ~b.terminal)
+        live = np.flatnonzero(starts)
         if not len(live):
             raise PolhomError(f"policy {b.name!r}: no non-terminal state to start a trajectory from")
         k = len(live) if n is None else int(n)
