@@ -26,10 +26,13 @@ from ..utility import UtilityGain, choose_action_set, sample_tasks
 from .common import PolicySpec, Timer, check_jobs, learn_policies, progress_bar, write_general, write_results
 from .reuse import E1_TRAINING, LEARNER, _markdown, _plot_curves, _summaries, reach_door_specs, run_conditions
 
-__all__ = ["run_clean", "object_specs", "CLEAN_STEPS"]
+__all__ = ["run_clean", "object_specs", "CLEAN_STEPS", "CLEAN_LEARNER"]
 
 E6_TRAINING = ("e6_objects_two_rooms", "e6_objects_four_rooms")
-CLEAN_STEPS = 2_000_000
+CLEAN_STEPS = 10_000_000
+# chosen for the primitive-only baseline of E3 (docs/reuse.md): with the visit-count rate
+# nothing was learned in 6M steps; a constant 0.3 began to finish the task after 3.6M
+CLEAN_LEARNER = dict(LEARNER, alpha=0.3)
 
 
 def object_specs(kind: str, worlds=E6_TRAINING) -> list[PolicySpec]:
@@ -94,7 +97,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
         gp, kind = skills[n]
         options += general_options(gp, world, name=n, kind=kind, weight=aset.weights[n])
     conditions = {"primitive": [], "general": options, "naive": source_options(all_graphs, world)}
-    settings = dict(LEARNER, steps=steps, eval_every=max(1000, steps // 30), eval_starts=30)
+    settings = dict(CLEAN_LEARNER, steps=steps, eval_every=max(1000, steps // 30), eval_starts=30)
     bar.set_postfix_str(world.grid.name)
     r = run_conditions(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar)
     bar.close()

@@ -137,7 +137,7 @@ def candidate_splits(policies: list, rates: np.ndarray, max_types: int = 3, min_
 
 
 def identify_task_types(policies, *, grammar="door", epsilon: float = 0.0, seed: int = 0,
-                        trajectories: int | None = None, eval_trajectories: int = 1000, max_depth: int = 1,
+                        trajectories: int | None = None, eval_trajectories: int = 1000, max_depth: int = 2,
                         max_types: int = 3, min_block: int = 2, max_sets: int = 64, progress=None, **search) -> TaskTypes:
     """Abstract, split and score: the task types of a set of policies.
 
