@@ -104,3 +104,23 @@ def test_cli(tmp_path, skills, capsys):
     assert main(["skills", "remove", st, "reach"]) == 0
     assert main(["skills", "show", st, "reach"]) == 2
     assert "no skill called 'reach'" in capsys.readouterr().err
+
+
+def test_cli_choose_puts_one_of_two_duplicates_in_the_action_set(tmp_path, skills, capsys):
+    from polhom_logic.policy import save_policy
+    a, _ = skills
+    f = tmp_path / "reach.json"
+    save_skill(a, f)
+    st = str(tmp_path / "store")
+    assert main(["skills", "add", st, str(f)]) == 0
+    assert main(["skills", "add", st, str(f), "--name", "copy"]) == 0
+    pols = []
+    for g in (0, 1):
+        w = GridWorld("e4_types_open", ReachDoor(goal=g))
+        pols.append(str(tmp_path / f"p{g}.json"))
+        save_policy(policy_graph(w, value_iteration(w)[1]), pols[-1])
+    capsys.readouterr()
+    assert main(["skills", "choose", st, *pols, "--trajectories", "100", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert len(r["chosen"]) == 1 and len(r["rejected"]) == 1 and list(r["rejected"].values())[0] <= 0
+    assert r["weights"] == {r["chosen"][0]: 2.0}
