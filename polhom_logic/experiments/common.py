@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from dataclasses import dataclass
@@ -136,7 +135,3 @@ class Timer:
     @property
     def total(self) -> float:
         return round(time.perf_counter() - self.t0, 3)
-
-
-def dumps(obj) -> str:
-    return json.dumps(obj, indent=1)
