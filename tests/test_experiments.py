@@ -65,3 +65,11 @@ def test_clean_rooms_smoke(tmp_path, experiment):
     assert world == ("e3_clean_rooms" if experiment == "E3" else "e6_two_floors")
     assert {"primitive", "general", "naive"} <= set(conds)
     assert json.loads((tmp_path / "results.json").read_text())["experiment"] == experiment
+
+
+def test_cli_run_e1_prints_its_table(tmp_path, capsys):
+    assert main(["run", "e1", "--runs", "1", "--steps", "2000", "--source", "optimal", "--no-progress",
+                 "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f"E1: {tmp_path}/results.json") and "| e1_novel_four_rooms | naive |" in out
+    assert json.loads((tmp_path / "results.json").read_text())["runs"] == 1
