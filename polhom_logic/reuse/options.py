@@ -20,6 +20,8 @@ acting as the source policy did there, ending at the source's goal.
 
 from __future__ import annotations
 
+import functools
+import json
 from dataclasses import dataclass
 
 import numpy as np
@@ -119,12 +121,23 @@ def general_options(general, world: GridWorld, *, name: str = "general", kind: s
     return out
 
 
+@functools.lru_cache(maxsize=32)
+def _source_world(map_text: str, name: str, task: str, stochastic: bool) -> GridWorld:
+    from ..domain import Task, parse_map
+    return GridWorld(parse_map(map_text, source="<policy>", name=name), Task.from_dict(json.loads(task)), stochastic=stochastic)
+
+
 def source_options(graphs, world: GridWorld, *, names=None, weight: float = 1.0, bound: int = 100) -> list[Option]:
     """Untransformed source policies as options in ``world`` (the naive-transfer baseline)."""
     out = []
     acts = world.action_names
     for k, graph in enumerate(graphs):
-        src = world_of(graph)
+        g = graph.graph
+        if g.get("map_text") is not None and g.get("task") is not None:
+            # the same training world serves several policies: build it once
+            src = _source_world(g["map_text"], g.get("world"), json.dumps(g["task"], sort_keys=True), bool(g.get("stochastic")))
+        else:
+            src = world_of(graph)
         best = {}
         for s, _, d in graph.edges(data=True):
             a = _action_index(d["action"], acts)
