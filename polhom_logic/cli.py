@@ -557,7 +557,9 @@ def build_parser() -> argparse.ArgumentParser:
         c.set_defaults(func=_cmd_skills)
 
     s = sub.add_parser("run", help="run one of the thesis' experiments (SPEC §8) into an output folder")
-    s.add_argument("experiment", choices=["E1", "E2", "E3", "E4", "E5", "E6"], type=str.upper)
+    s.add_argument("experiment", choices=["E1", "E2", "E3", "E4", "E5", "E6"], type=str.upper,
+                   help="E1/E2: REACH DOOR reused in novel worlds (deterministic/stochastic); E3: clean rooms with "
+                        "REACH DOOR; E4/E5: task types (deterministic/stochastic); E6: clean rooms on two floors")
     s.add_argument("--out", required=True, help="output folder")
     s.add_argument("--runs", type=int, default=30, help="learning runs per condition (E1-E3, E6)")
     s.add_argument("--steps", type=int, help="primitive steps per learning run (default: per experiment)")
