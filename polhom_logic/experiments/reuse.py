@@ -42,30 +42,39 @@ def reach_door_specs(stochastic: bool = False, training=E1_TRAINING) -> list[Pol
             for w, goals in training for g in goals]
 
 
-def _one_run(world, options, table, v_star, run_seed, settings):
-    res = smdp_q_learning(world, options, seed=run_seed, v_star=v_star, table=table, **settings)
-    return res.curve, res.option_calls, res.steps
+def _runs(world, options, table, v_star, run_seeds, settings):
+    out = []
+    for run_seed in run_seeds:
+        res = smdp_q_learning(world, options, seed=run_seed, v_star=v_star, table=table, **settings)
+        out.append((res.curve, res.option_calls, res.steps))
+    return out
 
 
 def run_conditions(world: GridWorld, conditions: dict, *, runs: int, seed: int, jobs: int, settings: dict,
                    bar=None) -> dict:
-    """Learn ``world``'s task ``runs`` times under each condition (name -> options); curves per condition."""
+    """Learn ``world``'s task ``runs`` times under each condition (name -> options); curves per condition.
+
+    Runs go to the processes in chunks (a world and its option tables are sent once per
+    chunk, not once per run: per-run dispatch cost as much as the runs themselves).
+    """
     v_star = value_iteration(world)[0]
     tables = {c: (None if world.stochastic else macro_table(world, opts, 0.99)) for c, opts in conditions.items()}
-    tasks = [(c, r) for c in conditions for r in range(runs)]
-    args = [(world, conditions[c], tables[c], v_star, seed * 100_000 + r, settings) for c, r in tasks]
+    size = max(1, -(-runs // (2 * jobs))) if jobs > 1 else runs
+    chunks = [(c, list(range(r, min(runs, r + size)))) for c in conditions for r in range(0, runs, size)]
+    args = [(world, conditions[c], tables[c], v_star, [seed * 100_000 + r for r in rs], settings) for c, rs in chunks]
     if jobs > 1:
         from joblib import Parallel, delayed
-        gen = Parallel(n_jobs=jobs, return_as="generator")(delayed(_one_run)(*a) for a in args)
+        gen = Parallel(n_jobs=jobs, return_as="generator")(delayed(_runs)(*a) for a in args)
     else:
-        gen = (_one_run(*a) for a in args)
+        gen = (_runs(*a) for a in args)
     out: dict = {c: [] for c in conditions}
     calls: dict = {c: [] for c in conditions}
-    for (c, _), (curve, n_calls, _) in zip(tasks, gen):
-        out[c].append(curve)
-        calls[c].append(n_calls)
+    for (c, rs), results in zip(chunks, gen):
+        for curve, n_calls, _ in results:
+            out[c].append(curve)
+            calls[c].append(n_calls)
         if bar is not None:
-            bar.update(1)
+            bar.update(len(rs))
     return {"curves": out, "option_calls": calls, "v_star": v_star}
 
 
