@@ -113,12 +113,17 @@ class GeneralPolicy:
         return b, (None if b is None else self.state(b).action)
 
     def coverage(self) -> list[dict]:
-        """Per base policy: states mapped, non-terminal states, and the share covered."""
+        """Per base policy: states mapped (goal states apart), non-terminal states, and the share covered.
+
+        ``share`` is the non-goal mapped states over the non-terminal states: the part of
+        the policy where the general policy decides.
+        """
+        goal = self.goal.id
         out = []
         for m in self.mappings:
             n_live = m.info.get("live_states")
-            mapped = len(m.h)
-            out.append({"policy": m.name, "mapped": mapped, "live_states": n_live,
+            mapped = sum(1 for b in m.h.values() if b != goal)
+            out.append({"policy": m.name, "mapped": mapped, "goal_states": len(m.h) - mapped, "live_states": n_live,
                         "share": (mapped / n_live) if n_live else None})
         return out
 
