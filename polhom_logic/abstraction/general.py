@@ -83,28 +83,31 @@ class GeneralPolicy:
         """Each abstract state's rule on every observed state."""
         return self.ruleset.evaluate(observations)
 
-    def abstract_states(self, observations: dict, *, include_goal: bool = True) -> list:
-        """The abstract state holding at each observed state (``None`` where no rule holds).
+    def state_index(self, observations: dict, *, include_goal: bool = True, held: dict | None = None) -> np.ndarray:
+        """Index into :attr:`states` of the abstract state holding at each observed state (-1: none).
 
         When several rules hold — possible on states the search never saw — the state
-        created first (nearest the goal) wins.
+        created first (nearest the goal) wins. ``held`` is :meth:`holds` of the same
+        observations, when the caller has it already.
         """
-        held = self.holds(observations)
+        held = self.holds(observations) if held is None else held
         n = len(next(iter(observations.values())))
-        out = [None] * n
-        for b in self.states:
+        first = np.full(n, -1)
+        for k, b in enumerate(self.states):
             if b.is_goal and not include_goal:
                 continue
-            mask = held[b.id]
-            for i in np.flatnonzero(mask):
-                if out[i] is None:
-                    out[i] = b.id
-        return out
+            first = np.where((first < 0) & held[b.id], k, first)
+        return first
+
+    def abstract_states(self, observations: dict, *, include_goal: bool = True) -> list:
+        """The abstract state id holding at each observed state (``None`` where no rule holds); see :meth:`state_index`."""
+        ids = [b.id for b in self.states]
+        return [None if k < 0 else ids[k] for k in self.state_index(observations, include_goal=include_goal)]
 
     def actions(self, observations: dict) -> list:
         """The primitive action the general policy takes at each observed state (``None``: not available)."""
-        acts = {b.id: b.action for b in self.states}
-        return [None if b is None else acts[b] for b in self.abstract_states(observations, include_goal=False)]
+        acts = [b.action for b in self.states]
+        return [None if k < 0 else acts[k] for k in self.state_index(observations, include_goal=False)]
 
     def which(self, raw_state: dict, goal: dict) -> tuple[str | None, str | None]:
         """``(abstract state, action)`` for one raw state (a dict of raw attributes) and a goal binding."""

@@ -21,9 +21,10 @@ from pathlib import Path
 
 from ..abstraction import abstract_policies, verify_homomorphism
 from ..domain import CleanRooms, DropObject, GridWorld, PickObject, load_map
+from ..exceptions import PolhomError
 from ..reuse import general_options, source_options
 from ..utility import UtilityGain, choose_action_set, sample_tasks
-from .common import PolicySpec, Timer, check_jobs, learn_policies, progress_bar, write_general, write_results
+from .common import PolicySpec, Timer, check_jobs, check_runs, learn_policies, progress_bar, write_general, write_results
 from .reuse import E1_TRAINING, LEARNER, _markdown, _plot_curves, _summaries, reach_door_specs, run_conditions
 
 __all__ = ["run_clean", "object_specs", "CLEAN_STEPS", "CLEAN_LEARNER"]
@@ -57,12 +58,9 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     ``object_training`` choose the training worlds (for quick runs; defaults: the E1 and
     E6 training worlds).
     """
-    from ..exceptions import PolhomError
     if experiment not in ("E3", "E6"):
         raise PolhomError(f"experiment: expected 'E3' or 'E6', got {experiment!r}")
-    if not isinstance(runs, int) or runs < 1:
-        raise PolhomError(f"runs: expected a positive number of runs, got {runs!r}")
-    jobs = check_jobs(jobs)
+    jobs, runs = check_jobs(jobs), check_runs(runs)
     steps = steps or CLEAN_STEPS
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -102,7 +100,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     r = run_conditions(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar)
     bar.close()
     timer.mark("reuse")
-    summary = _summaries(world.grid.name, r)
+    summary = _summaries(r)
     summary["_options"] = {c: [{"name": o.name, "available_states": int(o.available.sum())} for o in opts]
                            for c, opts in conditions.items() if opts}
     plot = _plot_curves(out / f"curves_{world.grid.name}.png", f"{experiment}: {world.grid.name} (clean rooms, stochastic)", r["curves"])

@@ -16,7 +16,7 @@ from ..learning import q_learning, value_iteration
 from ..policy import policy_graph, save_policy
 from ..rules import export_ruleset
 
-__all__ = ["PolicySpec", "learn_policies", "write_general", "progress_bar", "check_jobs", "Timer"]
+__all__ = ["PolicySpec", "learn_policies", "write_general", "progress_bar", "check_jobs", "check_runs", "Timer"]
 
 
 @dataclass(frozen=True)
@@ -36,6 +36,12 @@ def check_jobs(jobs) -> int:
     if not isinstance(jobs, (int, np.integer)) or jobs < 1:
         raise PolhomError(f"jobs: expected a positive number of processes, got {jobs!r}")
     return int(jobs)
+
+
+def check_runs(runs) -> int:
+    if not isinstance(runs, (int, np.integer)) or runs < 1:
+        raise PolhomError(f"runs: expected a positive number of runs, got {runs!r}")
+    return int(runs)
 
 
 def _learn(spec: PolicySpec, seed: int, source: str, steps: int):

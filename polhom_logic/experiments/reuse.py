@@ -25,7 +25,7 @@ from ..domain import GridWorld, ReachDoor, load_map
 from ..learning import value_iteration
 from ..reuse import curve_summary, general_options, macro_table, smdp_q_learning, source_options
 from ..utility import UtilityGain, choose_action_set, sample_tasks
-from .common import PolicySpec, Timer, check_jobs, learn_policies, progress_bar, write_general, write_results
+from .common import PolicySpec, Timer, check_jobs, check_runs, learn_policies, progress_bar, write_general, write_results
 
 __all__ = ["E1_TRAINING", "E1_NOVEL", "LEARNER", "reach_door_specs", "run_reuse", "run_conditions"]
 
@@ -107,7 +107,7 @@ def _plot_curves(path, title: str, curves: dict) -> str | None:
     return str(path)
 
 
-def _summaries(world_name, res) -> dict:
+def _summaries(res) -> dict:
     out = {}
     base = curve_summary(res["curves"]["primitive"]) if "primitive" in res["curves"] else None
     for c, cs in res["curves"].items():
@@ -129,10 +129,7 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     ``max_states`` caps the general policy's abstract states (for quick runs).
     """
     name = "E2" if stochastic else "E1"
-    jobs = check_jobs(jobs)
-    if not isinstance(runs, int) or runs < 1:
-        from ..exceptions import PolhomError
-        raise PolhomError(f"runs: expected a positive number of runs, got {runs!r}")
+    jobs, runs = check_jobs(jobs), check_runs(runs)
     eps = (0.2 if stochastic else 0.0) if epsilon is None else float(epsilon)
     steps = steps or (400_000 if stochastic else 150_000)
     out = Path(out)
@@ -163,7 +160,7 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
         conditions["naive"] = source_options(graphs, world)
         bar.set_postfix_str(wname)
         r = run_conditions(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar)
-        worlds[wname] = _summaries(wname, r)
+        worlds[wname] = _summaries(r)
         worlds[wname]["_options"] = {c: [{"name": o.name, "available_states": int(o.available.sum())} for o in opts]
                                      for c, opts in conditions.items() if opts}
         curve_files[wname] = _plot_curves(out / f"curves_{wname}.png", f"{name}: {wname} ({'stochastic' if stochastic else 'deterministic'})",

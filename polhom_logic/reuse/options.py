@@ -20,7 +20,6 @@ acting as the source policy did there, ending at the source's goal.
 
 from __future__ import annotations
 
-import functools
 import json
 from dataclasses import dataclass
 
@@ -108,11 +107,7 @@ def general_options(general, world: GridWorld, *, name: str = "general", kind: s
     for G in goals:
         obs = observations(attrs, G)
         held = general.holds(obs)
-        first = np.full(world.n_states, -1)
-        for k, b in enumerate(general.states):        # the first abstract state whose rule holds wins
-            if b.is_goal:
-                continue
-            first = np.where((first < 0) & held[b.id], k, first)
+        first = general.state_index(obs, include_goal=False, held=held)
         arrived = np.asarray(held[general.goal.id], dtype=bool)
         action = np.where(first >= 0, act_of[np.maximum(first, 0)], -1)
         available = (action >= 0) & ~arrived & ~world.goal_mask
@@ -121,23 +116,17 @@ def general_options(general, world: GridWorld, *, name: str = "general", kind: s
     return out
 
 
-@functools.lru_cache(maxsize=32)
-def _source_world(map_text: str, name: str, task: str, stochastic: bool) -> GridWorld:
-    from ..domain import Task, parse_map
-    return GridWorld(parse_map(map_text, source="<policy>", name=name), Task.from_dict(json.loads(task)), stochastic=stochastic)
-
-
 def source_options(graphs, world: GridWorld, *, names=None, weight: float = 1.0, bound: int = 100) -> list[Option]:
     """Untransformed source policies as options in ``world`` (the naive-transfer baseline)."""
     out = []
     acts = world.action_names
+    built: dict = {}       # the same training world serves several policies: build it once
     for k, graph in enumerate(graphs):
         g = graph.graph
-        if g.get("map_text") is not None and g.get("task") is not None:
-            # the same training world serves several policies: build it once
-            src = _source_world(g["map_text"], g.get("world"), json.dumps(g["task"], sort_keys=True), bool(g.get("stochastic")))
-        else:
-            src = world_of(graph)
+        key = (g.get("map_text"), g.get("world"), json.dumps(g.get("task"), sort_keys=True), g.get("stochastic"))
+        src = built.get(key)
+        if src is None:
+            src = built[key] = world_of(graph)
         best = {}
         for s, _, d in graph.edges(data=True):
             a = _action_index(d["action"], acts)
@@ -162,6 +151,11 @@ def source_options(graphs, world: GridWorld, *, names=None, weight: float = 1.0,
     return out
 
 
+def outcome(p, u: float) -> int:
+    """Which of a transition's (up to three) outcomes a uniform draw ``u`` picks, for probabilities ``p``."""
+    return 0 if u < p[0] else (1 if u < p[0] + p[1] else 2)
+
+
 def run_option(world: GridWorld, opt: Option, s: int, gamma: float, rng=None, path: list | None = None):
     """Execute ``opt`` from ``s``: ``(s_end, discounted reward, steps, episode_done)``.
 
@@ -176,11 +170,7 @@ def run_option(world: GridWorld, opt: Option, s: int, gamma: float, rng=None, pa
     cur = s
     while True:
         a = int(opt.action[cur])
-        k = 0
-        if world.stochastic:
-            r = rng.random()
-            p = prob[cur, a]
-            k = 0 if r < p[0] else (1 if r < p[0] + p[1] else 2)
+        k = outcome(prob[cur, a], rng.random()) if world.stochastic else 0
         s2 = int(nxt[cur, a, k])
         if path is not None:
             path.append((cur, a, float(rew[cur, a, k]), s2, bool(done[cur, a, k])))

@@ -32,7 +32,7 @@ import numpy as np
 from ..domain import GridWorld
 from ..domain.tasks import STEP_REWARD
 from ..exceptions import PolhomError
-from .options import Option, run_option
+from .options import Option, outcome, run_option
 
 __all__ = ["Curve", "SMDPResult", "smdp_q_learning", "macro_table", "curve_summary", "smdp_update"]
 
@@ -152,9 +152,7 @@ def _rollout_return(world, q, options, A, gamma, starts, rng, cap) -> float:
         while t < cap:
             b = int(np.argmax(q[s]))
             if b < A:
-                p = prob[s, b]
-                u = rng.random()
-                k = 0 if u < p[0] else (1 if u < p[0] + p[1] else 2)
+                k = outcome(prob[s, b], rng.random())
                 ret += g * rew[s, b, k]
                 g *= gamma
                 t += 1

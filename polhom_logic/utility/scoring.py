@@ -98,27 +98,25 @@ class UtilityGain:
         d_runs = np.bincount(t.traj[q], first_new.astype(float) - first_old, minlength=t.n)[h]
         return pos, h, self.matched[i][h] + d_matched, self.runs[i][h] + d_runs
 
-    def gain(self, covered: dict) -> float:
-        total = 0.0
-        for i, v in covered.items():
-            d = self._delta(i, v)
-            if d is None:
-                continue
-            _, h, matched, runs = d
-            old = self._contribution(i, h, self.matched[i][h], self.runs[i][h], self.seen[i][h])
-            total += float((self._contribution(i, h, matched, runs, True) - old).sum())
-        return total
-
-    def bound(self, groups: dict) -> float:
-        return float(sum(self._cap[i][np.asarray(v, dtype=np.int64)].sum() for i, v in groups.items()))
-
-    def commit(self, covered: dict, action: str) -> None:
-        self.value += self.gain(covered)
+    def _deltas(self, covered: dict):
+        """Per policy: the touched positions and trajectories, their new statistics, and the gain."""
         for i, v in covered.items():
             d = self._delta(i, v)
             if d is None:
                 continue
             pos, h, matched, runs = d
+            old = self._contribution(i, h, self.matched[i][h], self.runs[i][h], self.seen[i][h])
+            yield i, pos, h, matched, runs, float((self._contribution(i, h, matched, runs, True) - old).sum())
+
+    def gain(self, covered: dict) -> float:
+        return float(sum(g for *_, g in self._deltas(covered)))
+
+    def bound(self, groups: dict) -> float:
+        return float(sum(self._cap[i][np.asarray(v, dtype=np.int64)].sum() for i, v in groups.items()))
+
+    def commit(self, covered: dict, action: str) -> None:
+        for i, pos, h, matched, runs, g in list(self._deltas(covered)):
+            self.value += g
             self.m[i][pos] = True
             self.matched[i][h], self.runs[i][h], self.seen[i][h] = matched, runs, True
 

@@ -34,7 +34,7 @@ from .scoring import UtilityGain
 __all__ = ["TaskTypeNode", "TaskTypes", "identify_task_types", "conflicts", "candidate_splits"]
 
 
-@dataclass
+@dataclass(eq=False)      # nodes are compared by identity (the tree is walked by membership)
 class TaskTypeNode:
     """One general policy of the split tree and the partitions it split into."""
 
