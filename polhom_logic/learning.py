@@ -3,14 +3,13 @@
 * :func:`value_iteration` and :func:`policy_evaluation` work on a world's explicit
   model with numpy, over all states at once.
 * :func:`q_learning` is tabular Q-learning with Boltzmann exploration. Its hot loop
-  is plain Python over integer state ids and flat lists (measured faster than numpy
-  one step at a time; see ``benchmarks/bench_learning.py``).
+  is the compiled kernel :func:`polhom_logic.kernels.q_block` over the world's arrays;
+  :func:`q_block_reference` is its readable twin (see ``benchmarks/bench_core.py``).
 
 Exploration, as the thesis has it: Boltzmann soft-max over Q with temperature
 ``rho_t = rho_0 * exp(-lambda * t)``, held at the floor where about 10% of choices
-are non-greedy. The soft-max is sampled exactly with the Gumbel-max trick
-(``argmax_a Q(s,a) + rho * g_a`` with ``g_a`` standard Gumbel noise, drawn in numpy
-batches), so no exponential is evaluated per step. Q starts optimistic (at the goal
+are non-greedy. The soft-max is sampled exactly by inverting its cumulative
+distribution at one uniform draw per step (drawn in numpy batches of 1,000). Q starts optimistic (at the goal
 reward, an upper bound on any return): SPEC §2 records that Q initialised to 0 gets
 stuck under Boltzmann exploration, because untried actions fall to negligible
 probability; see ``docs/learning.md`` for the evidence and the chosen defaults.
@@ -26,6 +25,7 @@ Examples
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from dataclasses import dataclass, field
@@ -37,6 +37,7 @@ from scipy.sparse.linalg import spsolve
 from .domain.tasks import GOAL_REWARD
 from .domain.world import GridWorld
 from .exceptions import PolhomError
+from .kernels import q_block
 
 __all__ = [
     "value_iteration",
@@ -48,7 +49,11 @@ __all__ = [
     "default_tolerance",
     "greedy_return",
     "sampled_return",
+    "q_block_reference",
+    "ENGINES",
 ]
+
+ENGINES = ("compiled", "reference")
 
 
 def _check_gamma(gamma: float) -> float:
@@ -216,7 +221,7 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
                q_init: float | None = None, temperature: float = 1.0, decay: float = 2e-5,
                nongreedy_target: float = 0.10, max_episode_steps: int = 1000, seed: int | None = 0,
                stop_when_optimal: bool = False, check_every: int = 20_000, tol: float | None = None,
-               v_star: np.ndarray | None = None, omega: float = 0.55) -> QLearningResult:
+               v_star: np.ndarray | None = None, omega: float = 0.55, engine: str = "compiled") -> QLearningResult:
     """Tabular Q-learning with Boltzmann exploration on ``world``.
 
     Parameters
@@ -242,6 +247,10 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
     stop_when_optimal : bool
         Every ``check_every`` steps, evaluate the greedy policy on the model and stop
         once its value gap is at most ``tol`` (:func:`default_tolerance`).
+    engine : {"compiled", "reference"}
+        ``"compiled"`` runs the numba kernel :func:`polhom_logic.kernels.q_block`;
+        ``"reference"`` its readable Python twin :func:`q_block_reference` (same
+        result, about 100x slower; for reading and testing).
 
     Returns
     -------
@@ -264,18 +273,20 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
     alpha_c = 1.0 if alpha is None else float(alpha)
     q0 = GOAL_REWARD if q_init is None else float(q_init)
 
+    if engine not in ENGINES:
+        raise PolhomError(f"engine: expected one of {', '.join(ENGINES)}, got {engine!r}")
+    block_fn = q_block if engine == "compiled" else q_block_reference
+
     rng = np.random.default_rng(seed)
     S, A = world.n_states, world.n_actions
-    goal = world.goal_mask
-    Q = [0.0 if goal[s] else q0 for s in range(S) for _ in range(A)]
-    N = [0] * (S * A)
-    # flat outcome tables: index (s * A + a) * 3 + k
-    nxt = world.next_state.ravel().tolist()
-    rew = world.reward.ravel().tolist()
-    dne = world.done.ravel().tolist()
-    cum = np.cumsum(world.prob, axis=2).reshape(S * A, 3)
-    c0, c1 = cum[:, 0].tolist(), cum[:, 1].tolist()
-    rates = (1.0 / (1.0 + np.arange(1 << 16)) ** omega).tolist() if visit_rate else None
+    Q = np.where(world.goal_mask[:, None], 0.0, q0) * np.ones((S, A))
+    N = np.zeros((S, A), dtype=np.int64)
+    nxt = np.ascontiguousarray(world.next_state, dtype=np.int64)
+    cum = world.cum_prob
+    rew = np.ascontiguousarray(world.reward, dtype=np.float64)
+    dne = np.ascontiguousarray(world.done, dtype=np.bool_)
+    rates = 1.0 / (1.0 + np.arange(1 << 16)) ** omega
+    alpha_k = 0.0 if visit_rate else alpha_c          # the kernel's "0: visit-count rate"
     starts = world.start_states
     if v_star is None and stop_when_optimal:
         v_star, _ = value_iteration(world, gamma=gamma)
@@ -284,19 +295,18 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
     rho = float(temperature)
     held = False
     t = 0
-    loop = _block3 if A == 3 else _block_n
-    st = _LoopState(s=int(starts[rng.integers(len(starts))]))
+    st = np.array([int(starts[rng.integers(len(starts))]), 0, 1], dtype=np.int64)
     checks = []
     gap = math.inf
     seconds = 0.0
     while t < steps:
         tic = time.perf_counter()
         n_block = min(block, steps - t)
-        noise = (rho * rng.gumbel(size=n_block * A)).tolist()
-        uni = rng.random(n_block).tolist()
-        restarts = starts[rng.integers(len(starts), size=n_block)].tolist()
-        nongreedy = loop(st, Q, N, nxt, rew, dne, c0, c1, noise, uni, restarts, A, gamma,
-                         None if visit_rate else alpha_c, rates, omega, max_episode_steps)
+        choose = rng.random(n_block)
+        uni = rng.random(n_block)
+        restarts = starts[rng.integers(len(starts), size=n_block)].astype(np.int64)
+        nongreedy = block_fn(Q, N, nxt, cum, rew, dne, choose, uni, restarts, rho, gamma, alpha_k, rates, omega,
+                             max_episode_steps, st)
         seconds += time.perf_counter() - tic
         t += n_block
         if not held:
@@ -305,135 +315,49 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
             else:
                 rho *= math.exp(-decay * n_block)
         if stop_when_optimal and (t % check_every == 0 or t >= steps):
-            gap = value_gap(world, np.asarray(Q).reshape(S, A), gamma=gamma, v_star=v_star)
+            gap = value_gap(world, Q, gamma=gamma, v_star=v_star)
             checks.append((t, gap))
             if gap <= tol:
                 break
-    q = np.asarray(Q).reshape(S, A)
+    q = Q
     if v_star is None:
         v_star, _ = value_iteration(world, gamma=gamma)
     if not checks or checks[-1][0] != t:
         gap = value_gap(world, q, gamma=gamma, v_star=v_star)
     return QLearningResult(q=q, steps=t, seconds=seconds, value_gap=gap, optimal=gap <= tol,
-                           temperature=rho, episodes=st.episodes, tol=tol, checks=checks)
+                           temperature=rho, episodes=int(st[2]), tol=tol, checks=checks)
 
 
-@dataclass
-class _LoopState:
-    s: int
-    ep_len: int = 0
-    episodes: int = 1
+def q_block_reference(Q, N, nxt, cum, rew, dne, choose, uni, restarts, rho, gamma, alpha, rates, omega, max_len, st):
+    """The readable twin of :func:`polhom_logic.kernels.q_block`: one block of Q-learning steps.
 
-
-def _block3(st, Q, N, nxt, rew, dne, c0, c1, noise, uni, restarts, A, gamma, alpha, rates, omega, max_len):
-    """One block of Q-learning steps, unrolled for three actions. Returns the non-greedy count.
-
-    The same update as :func:`_block_n`, written out for the three movement actions of the
-    REACH-DOOR tasks: measured 1.57x faster than the generic loop on the 20x20 stochastic world.
+    Same arguments, same result to the last bit (the tests compare them); the compiled
+    kernel is what :func:`q_learning` runs unless ``engine="reference"``.
     """
-    s, ep_len, episodes = st.s, st.ep_len, st.episodes
-    n_rates = len(rates) if rates is not None else 0
+    A = Q.shape[1]
+    s, ep_len, episodes = int(st[0]), int(st[1]), int(st[2])
+    restart = iter(restarts)
     nongreedy = 0
-    j = 0
-    r = 0
-    for u in uni:
-        base = 3 * s
-        q0 = Q[base]
-        q1 = Q[base + 1]
-        q2 = Q[base + 2]
-        v0 = q0 + noise[j]
-        v1 = q1 + noise[j + 1]
-        v2 = q2 + noise[j + 2]
-        j += 3
-        if v0 >= v1:
-            if v0 >= v2:
-                i, qa = base, q0
-            else:
-                i, qa = base + 2, q2
-        elif v1 >= v2:
-            i, qa = base + 1, q1
+    for i, u in enumerate(uni):
+        # Boltzmann exploration: invert the soft-max's cumulative distribution at choose[i]
+        best = max(Q[s])
+        weights = list(itertools.accumulate(math.exp((q - best) / rho) for q in Q[s]))
+        a = next((b for b, c in enumerate(weights) if choose[i] * weights[-1] < c), A - 1)
+        nongreedy += Q[s, a] < best
+        k = 0 if u < cum[s, a, 0] else (1 if u < cum[s, a, 1] else 2)
+        s2, r, end = int(nxt[s, a, k]), rew[s, a, k], bool(dne[s, a, k])
+        target = r if end else r + gamma * max(Q[s2])
+        if alpha > 0.0:
+            rate = alpha
         else:
-            i, qa = base + 2, q2
-        if qa < q0 or qa < q1 or qa < q2:
-            nongreedy += 1
-        k = 3 * i
-        if u >= c0[i]:
-            k += 1 if u < c1[i] else 2
-        s2 = nxt[k]
-        if dne[k]:
-            target = rew[k]
-            end = True
-        else:
-            b2 = 3 * s2
-            m = Q[b2]
-            m1 = Q[b2 + 1]
-            m2 = Q[b2 + 2]
-            if m1 > m:
-                m = m1
-            if m2 > m:
-                m = m2
-            target = rew[k] + gamma * m
-            end = False
-        if alpha is None:
-            n = N[i]
-            N[i] = n + 1
-            Q[i] = qa + (target - qa) * (rates[n] if n < n_rates else (1.0 + n) ** -omega)
-        else:
-            Q[i] = qa + alpha * (target - qa)
+            n = N[s, a]
+            N[s, a] += 1
+            rate = rates[n] if n < len(rates) else (1.0 + n) ** -omega
+        Q[s, a] += rate * (target - Q[s, a])
         ep_len += 1
         if end or ep_len >= max_len:
-            s = restarts[r]
-            r += 1
-            ep_len = 0
-            episodes += 1
+            s, ep_len, episodes = int(next(restart)), 0, episodes + 1
         else:
             s = s2
-    st.s, st.ep_len, st.episodes = s, ep_len, episodes
-    return nongreedy
-
-
-def _block_n(st, Q, N, nxt, rew, dne, c0, c1, noise, uni, restarts, A, gamma, alpha, rates, omega, max_len):
-    """One block of Q-learning steps for any number of actions. Returns the non-greedy count."""
-    s, ep_len, episodes = st.s, st.ep_len, st.episodes
-    n_rates = len(rates) if rates is not None else 0
-    nongreedy = 0
-    j = 0
-    acts = range(1, A)
-    for step in range(len(uni)):
-        base = A * s
-        qa = mq = Q[base]
-        bv = qa + noise[j]
-        i = base
-        for a in acts:
-            q = Q[base + a]
-            v = q + noise[j + a]
-            if v > bv:
-                bv, i, qa = v, base + a, q
-            if q > mq:
-                mq = q
-        j += A
-        if qa < mq:
-            nongreedy += 1
-        u = uni[step]
-        k = 3 * i if u < c0[i] else (3 * i + 1 if u < c1[i] else 3 * i + 2)
-        s2 = nxt[k]
-        if dne[k]:
-            target = rew[k]
-        else:
-            b2 = A * s2
-            target = rew[k] + gamma * max(Q[b2:b2 + A])
-        if alpha is None:
-            n = N[i]
-            N[i] = n + 1
-            Q[i] = qa + (target - qa) * (rates[n] if n < n_rates else (1.0 + n) ** -omega)
-        else:
-            Q[i] = qa + alpha * (target - qa)
-        ep_len += 1
-        if dne[k] or ep_len >= max_len:
-            s = restarts[step]
-            ep_len = 0
-            episodes += 1
-        else:
-            s = s2
-    st.s, st.ep_len, st.episodes = s, ep_len, episodes
-    return nongreedy
+    st[0], st[1], st[2] = s, ep_len, episodes
+    return int(nongreedy)

@@ -108,11 +108,13 @@ def test_general_options_come_from_rules_and_keep_their_door():
 def test_learning_curves_are_seeded_and_count_primitive_steps():
     w = _corridor()
     opt = _forward_option(w, range(1, 6))
-    a = smdp_q_learning(w, [opt], steps=600, seed=3, eval_every=100)
-    b = smdp_q_learning(w, [opt], steps=600, seed=3, eval_every=100)
+    a = smdp_q_learning(w, [opt], steps=3000, seed=3, eval_every=500)
+    b = smdp_q_learning(w, [opt], steps=3000, seed=3, eval_every=500)
     assert np.array_equal(a.q, b.q) and np.array_equal(a.curve.returns, b.curve.returns)
-    assert a.curve.steps.tolist() == [100, 200, 300, 400, 500, 600] and a.option_steps <= a.steps
-    assert a.curve.returns[-1] == pytest.approx(a.curve.optimal, abs=1e-6)     # the corridor is learned exactly
+    assert a.curve.steps.tolist() == [500, 1000, 1500, 2000, 2500, 3000] and a.option_steps <= a.steps
+    # the corridor is learned exactly (in 18 of the first 20 seeds within 3,000 steps: stale values of
+    # untried turns can keep a start state a few steps off for longer)
+    assert a.curve.returns[-1] == pytest.approx(a.curve.optimal, abs=1e-6)
     s = curve_summary([a.curve, b.curve])
     assert s["steps_to_90"]["reached"] == 2 and 0 < s["auc"] <= 1.0 + 1e-9
 

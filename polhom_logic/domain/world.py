@@ -244,6 +244,9 @@ class GridWorld:
         self.states = states
         self._index = index
         self.next_state, self.prob, self.reward, self.done = nxt, prob, rew, done
+        # cumulative outcome probabilities: a uniform draw u picks the first outcome k with u < cum[s, a, k]
+        self.cum_prob = np.cumsum(prob, axis=2)
+        self.cum_prob[:, :, -1] = np.inf       # rounding can leave the last sum just under 1
         self.goal_mask = goal_mask
         self.start_states = np.arange(len(starts), dtype=np.int64)
 

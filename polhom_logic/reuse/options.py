@@ -151,9 +151,13 @@ def source_options(graphs, world: GridWorld, *, names=None, weight: float = 1.0,
     return out
 
 
-def outcome(p, u: float) -> int:
-    """Which of a transition's (up to three) outcomes a uniform draw ``u`` picks, for probabilities ``p``."""
-    return 0 if u < p[0] else (1 if u < p[0] + p[1] else 2)
+def outcome(cum, u: float) -> int:
+    """Which of a transition's (up to three) outcomes a uniform draw ``u`` picks, for cumulative probabilities ``cum``.
+
+    >>> outcome([0.8, 0.9, 1.0], 0.85)
+    1
+    """
+    return 0 if u < cum[0] else (1 if u < cum[1] else 2)
 
 
 def run_option(world: GridWorld, opt: Option, s: int, gamma: float, rng=None, path: list | None = None):
@@ -164,13 +168,13 @@ def run_option(world: GridWorld, opt: Option, s: int, gamma: float, rng=None, pa
     """
     if not opt.available[s]:
         raise PolhomError(f"option {opt.name!r} is not available in state {s}")
-    nxt, prob, rew, done = world.next_state, world.prob, world.reward, world.done
+    nxt, cum, rew, done = world.next_state, world.cum_prob, world.reward, world.done
     seen = {s}
     total, disc, tau = 0.0, 1.0, 0
     cur = s
     while True:
         a = int(opt.action[cur])
-        k = outcome(prob[cur, a], rng.random()) if world.stochastic else 0
+        k = outcome(cum[cur, a], rng.random()) if world.stochastic else 0
         s2 = int(nxt[cur, a, k])
         if path is not None:
             path.append((cur, a, float(rew[cur, a, k]), s2, bool(done[cur, a, k])))

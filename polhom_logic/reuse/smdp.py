@@ -15,26 +15,27 @@ The learning curve counts **primitive steps**. Every ``eval_every`` steps the gr
 policy is evaluated from the world's start states: exactly in deterministic worlds (each
 state's greedy choice, primitive or option, is one known transition, so the returns are
 sums along chains, computed by pointer doubling), by Monte Carlo rollouts from a fixed sample of starts in
-stochastic ones. The hot loop is plain Python over integer state ids and lists, as in
-:func:`~polhom_logic.learning.q_learning`.
+stochastic ones. The hot loops (learning, option execution, rollouts) are the compiled
+kernels of :mod:`polhom_logic.kernels`; :func:`smdp_reference` is the learner's readable twin.
 """
 
 from __future__ import annotations
 
-import bisect
-import itertools
 import math
 import time
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from ..domain import GridWorld
 from ..domain.tasks import STEP_REWARD
 from ..exceptions import PolhomError
+from ..kernels import SMDP_STATE, macro_outcomes, rollout_return, smdp_buffer_need, smdp_run
 from .options import Option, outcome, run_option
 
-__all__ = ["Curve", "SMDPResult", "smdp_q_learning", "macro_table", "curve_summary", "smdp_update"]
+__all__ = ["Curve", "SMDPResult", "smdp_q_learning", "macro_table", "MacroTable", "curve_summary", "smdp_update",
+           "smdp_reference", "rollout_reference"]
 
 NEG = -math.inf
 
@@ -91,35 +92,66 @@ def smdp_update(q_so: float, reward: float, tau: int, q_next_max: float, alpha: 
     return (1.0 - alpha) * q_so + alpha * target
 
 
-def macro_table(world: GridWorld, options: list[Option], gamma: float):
-    """Deterministic worlds: every state's outcome under every action, primitive and option.
+class MacroTable(NamedTuple):
+    """Every state's outcome under every action, primitive and option, in a deterministic world.
 
-    Returns ``(next, reward, discount, done, steps, paths)``: arrays of shape
-    ``(n_states, A + K)`` (unavailable options have ``next = -1``) and, per option, a dict
-    from start state to the primitive steps ``(s, a, r, s', done)`` it takes.
+    Arrays of shape ``(n_states, A + K)``: ``next`` (``-1`` where the option is
+    unavailable), discounted ``reward``, ``discount`` (``γ^steps``), ``done`` and
+    ``steps``. The options' primitive steps are kept in CSR form: ``path_ptr`` over
+    ``s * K + k`` into the five arrays of ``path`` (``s, a, r, s', done`` of each step).
     """
+
+    next: np.ndarray
+    reward: np.ndarray
+    discount: np.ndarray
+    done: np.ndarray
+    steps: np.ndarray
+    path_ptr: np.ndarray
+    path: tuple
+
+    def option_path(self, k: int, s: int) -> list[tuple]:
+        """The primitive steps ``(s, a, r, s', done)`` option ``k`` takes from state ``s``."""
+        K = (len(self.path_ptr) - 1) // self.next.shape[0]
+        lo, hi = self.path_ptr[s * K + k], self.path_ptr[s * K + k + 1]
+        ps, pa, pr, ps2, pd = self.path
+        return [(int(ps[j]), int(pa[j]), float(pr[j]), int(ps2[j]), bool(pd[j])) for j in range(lo, hi)]
+
+
+def _option_arrays(world: GridWorld, options: list[Option]):
+    """The options' tables stacked for the kernels: action, available, arrived (``(K, S)``) and bounds."""
+    S, K = world.n_states, len(options)
+    act = np.full((K, S), -1, dtype=np.int64)
+    avail = np.zeros((K, S), dtype=np.bool_)
+    arrived = np.zeros((K, S), dtype=np.bool_)
+    for k, o in enumerate(options):
+        act[k], avail[k], arrived[k] = o.action, o.available, o.arrived
+    bound = np.array([o.bound for o in options], dtype=np.int64)
+    return act, avail, arrived, bound
+
+
+def _world_arrays(world: GridWorld):
+    return (np.ascontiguousarray(world.next_state, dtype=np.int64), world.cum_prob,
+            np.ascontiguousarray(world.reward, dtype=np.float64), np.ascontiguousarray(world.done, dtype=np.bool_))
+
+
+def _powers(gamma: float, n: int) -> np.ndarray:
+    return np.array([gamma ** k for k in range(n + 2)])
+
+
+def macro_table(world: GridWorld, options: list[Option], gamma: float) -> MacroTable:
+    """Deterministic worlds: every state's outcome under every action, primitive and option (a :class:`MacroTable`)."""
     if world.stochastic:
         raise PolhomError("macro_table: the world is stochastic; options must be run step by step")
     S, A = world.n_states, world.n_actions
     K = len(options)
-    nxt = np.full((S, A + K), -1, dtype=np.int64)
-    rew = np.zeros((S, A + K))
-    disc = np.zeros((S, A + K))
-    done = np.zeros((S, A + K), dtype=bool)
-    taus = np.ones((S, A + K), dtype=np.int64)
-    nxt[:, :A] = world.next_state[:, :, 0]
-    rew[:, :A] = world.reward[:, :, 0]
-    disc[:, :A] = gamma
-    done[:, :A] = world.done[:, :, 0]
-    paths = []
-    for k, opt in enumerate(options):
-        pk = {}
-        for s in np.flatnonzero(opt.available):
-            pk[int(s)] = path = []
-            s2, r, tau, d = run_option(world, opt, int(s), gamma, path=path)
-            nxt[s, A + k], rew[s, A + k], disc[s, A + k], done[s, A + k], taus[s, A + k] = s2, r, gamma ** tau, d, tau
-        paths.append(pk)
-    return nxt, rew, disc, done, taus, paths
+    act, avail, arrived, bound = _option_arrays(world, options)
+    nxt_w, cum, rew_w, done_w = _world_arrays(world)
+    on, orew, otau, odone, ptr, *path = macro_outcomes(act, avail, arrived, bound, nxt_w, cum, rew_w, done_w, gamma)
+    gpow = _powers(gamma, int(bound.max()) if K else 1)
+    taus = np.concatenate([np.ones((S, A), dtype=np.int64), otau.T], axis=1)
+    return MacroTable(np.concatenate([world.next_state[:, :, 0], on.T], axis=1),
+                      np.concatenate([world.reward[:, :, 0], orew.T], axis=1), gpow[taus],
+                      np.concatenate([world.done[:, :, 0], odone.T], axis=1), taus, ptr, tuple(path))
 
 
 def _exact_return(q: np.ndarray, table, starts: np.ndarray, doublings: int = 12) -> float:
@@ -144,57 +176,169 @@ def _exact_return(q: np.ndarray, table, starts: np.ndarray, doublings: int = 12)
     return float(R[starts].mean())
 
 
-def _rollout_return(world, q, options, A, gamma, starts, rng, cap) -> float:
-    total = 0.0
-    nxt, prob, rew, done = world.next_state, world.prob, world.reward, world.done
-    for s0 in starts:
-        s, g, ret, t = int(s0), 1.0, 0.0, 0
-        while t < cap:
-            b = int(np.argmax(q[s]))
-            if b < A:
-                k = outcome(prob[s, b], rng.random())
-                ret += g * rew[s, b, k]
-                g *= gamma
-                t += 1
-                d = done[s, b, k]
-                s = int(nxt[s, b, k])
+def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
+                   nxt, cum, rew, dne, stochastic,
+                   tn, tr, tdone, ttau, path_ptr, path_s, path_a, path_r, path_s2, path_d,
+                   opt_action, opt_avail, opt_arrived, bound,
+                   gamma, gpow, epsilon, alpha, omega, counting, intra, max_ep, steps, stop_t, buf, need, st, seen):
+    """The readable twin of :func:`polhom_logic.kernels.smdp_run` (same arguments, same result to the last bit).
+
+    It runs options with :func:`~polhom_logic.reuse.run_option`, reading the random
+    buffer through a small stream object, and keeps the kernel's state vector ``st``.
+    """
+    A = nxt.shape[1]
+    K = Q.shape[1] - A
+    s, ep_t, episodes, calls, opt_steps, t, bi, in_ep = (int(v) for v in st)
+    world = _ArrayWorld(nxt, cum, rew, dne, stochastic)
+    options = [Option("", opt_avail[k], opt_action[k], opt_arrived[k], 1.0, int(bound[k])) for k in range(K)]
+
+    def rate(ps, pa):
+        if not counting:
+            return alpha
+        visits[ps, pa] += 1
+        return (1.0 + visits[ps, pa]) ** -omega
+
+    def best(x):
+        return Q[x].max()
+
+    while t < stop_t and t < steps and bi + need <= len(buf):
+        if not in_ep:
+            s, ep_t, episodes, in_ep = int(starts[int(buf[bi] * len(starts))]), 0, episodes + 1, 1
+            bi += 1
+        acts = act_idx[act_ptr[s]:act_ptr[s + 1]]
+        if buf[bi] < epsilon:          # explore: an available action, in proportion to its weight
+            cw = act_cum[act_ptr[s]:act_ptr[s + 1]]
+            b = int(acts[min(np.searchsorted(cw, buf[bi + 1], side="right"), len(acts) - 1)])
+        else:                          # greedy; ties drawn in proportion to the weights
+            ties = np.flatnonzero(Q[s] == best(s))
+            if len(ties) == 1:
+                b = int(ties[0])
+            elif uniform_w:
+                b = int(ties[int(buf[bi + 1] * len(ties))])
             else:
-                s, r, tau, d = run_option(world, options[b - A], s, gamma, rng)
-                ret += g * r
-                g *= gamma ** tau
-                t += tau
+                cw = np.cumsum(weights[ties])
+                b = int(ties[min(np.searchsorted(cw, buf[bi + 1] * cw[-1], side="right"), len(ties) - 1)])
+        bi += 2
+        if b < A:
+            k = 0
+            if stochastic:
+                k = 0 if buf[bi] < cum[s, b, 0] else (1 if buf[bi] < cum[s, b, 1] else 2)
+                bi += 1
+            s2, r, d = int(nxt[s, b, k]), rew[s, b, k], bool(dne[s, b, k])
+            Q[s, b] += rate(s, b) * ((r if d else r + gamma * best(s2)) - Q[s, b])
+            tau = 1
+        else:
+            calls += 1
+            if stochastic:
+                stream = _Stream(buf, bi)
+                path = []
+                s2, r, tau, d = run_option(world, options[b - A], s, gamma, stream, path)
+                bi = stream.i
+            else:
+                s2, r, d, tau = int(tn[s, b]), tr[s, b], bool(tdone[s, b]), int(ttau[s, b])
+                lo, hi = path_ptr[s * K + b - A], path_ptr[s * K + b - A + 1]
+                path = list(zip(path_s[lo:hi], path_a[lo:hi], path_r[lo:hi], path_s2[lo:hi], path_d[lo:hi]))
+            opt_steps += tau
+            if intra and path:
+                # intra-option learning, last step first (see smdp_q_learning)
+                tail = 0.0 if d else best(s2)
+                ret = 0.0
+                for j in range(len(path) - 1, -1, -1):
+                    ps, pa, pr, ps2, pd = path[j]
+                    a_ = rate(ps, pa)
+                    Q[ps, pa] += a_ * ((pr if pd else pr + gamma * best(ps2)) - Q[ps, pa])
+                    ret = pr + gamma * ret
+                    if j > 0 and Q[ps, b] != NEG:
+                        Q[ps, b] += a_ * (ret + gpow[len(path) - j] * tail - Q[ps, b])
+            Q[s, b] += rate(s, b) * ((r if d else r + gpow[tau] * best(s2)) - Q[s, b])
+        t += tau
+        ep_t += tau
+        s = s2
+        if d or ep_t >= max_ep or t >= steps:
+            in_ep = 0
+    st[:] = (s, ep_t, episodes, calls, opt_steps, t, bi, in_ep)
+    return t
+
+
+def rollout_reference(choice, starts, nxt, cum, rew, dne, opt_action, opt_avail, opt_arrived, bound, gamma, gpow, cap, buf):
+    """The readable twin of :func:`polhom_logic.kernels.rollout_return` (same arguments, same result)."""
+    A = nxt.shape[1]
+    world = _ArrayWorld(nxt, cum, rew, dne, True)
+    stream = _Stream(buf, 0)
+    total = 0.0
+    for s in starts:
+        s, g, ret, t = int(s), 1.0, 0.0, 0
+        while t < cap:
+            b = int(choice[s])
+            if b < A:
+                k = outcome(cum[s, b], stream.random())
+                r, d, s, tau = rew[s, b, k], bool(dne[s, b, k]), int(nxt[s, b, k]), 1
+            else:
+                opt = Option("", opt_avail[b - A], opt_action[b - A], opt_arrived[b - A], 1.0, int(bound[b - A]))
+                s, r, tau, d = run_option(world, opt, s, gamma, stream)
+            ret += g * r
+            g *= gpow[tau]
+            t += tau
             if d:
                 break
         total += ret
     return total / len(starts)
 
 
+class _Stream:
+    """Uniform draws read off a buffer in order (the ``rng`` :func:`run_option` asks for)."""
+
+    def __init__(self, buf, i):
+        self.buf, self.i = buf, i
+
+    def random(self):
+        self.i += 1
+        return self.buf[self.i - 1]
+
+
+class _ArrayWorld:
+    """The few attributes of a world that :func:`run_option` reads, over the kernels' arrays."""
+
+    def __init__(self, nxt, cum, rew, dne, stochastic):
+        self.next_state, self.reward, self.done, self.stochastic = nxt, rew, dne, stochastic
+        self.cum_prob = cum
+
+
 def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma: float = 0.99,
                     alpha: float | None = None, omega: float = 0.55, epsilon: float = 0.1, q_init: float = 0.0,
                     seed: int | None = 0, eval_every: int = 5_000, eval_starts: int = 100, eval_cap: int = 500,
                     max_episode_steps: int = 1000, v_star: np.ndarray | None = None, table=None,
-                    intra_option: bool = True) -> SMDPResult:
+                    intra_option: bool = True, engine: str = "compiled") -> SMDPResult:
     """SMDP Q-learning on ``world`` with primitive actions and ``options``.
 
     Parameters
     ----------
+    world : GridWorld
+    options : sequence of Option
     steps : int
         Budget of primitive steps (an option's steps all count).
+    gamma : float
     alpha : float, optional
         Constant learning rate; default 1 in deterministic worlds, ``1/(1+n)^omega`` per
         (state, action) in stochastic ones.
+    omega : float
+        Exponent of the visit-count rate.
     epsilon : float
         Exploration rate of the ε-greedy choice.
     q_init : float
         Initial value of every available action.
+    seed : int or None
+        Seeds every random choice (episode starts, exploration, outcomes, evaluation).
     eval_every : int
         Primitive steps between evaluations of the greedy policy.
     eval_starts, eval_cap : int
         Stochastic worlds: rollouts per evaluation (from a fixed sample of start states)
         and their step cap.
+    max_episode_steps : int
+        An episode ends after this many primitive steps.
     v_star : ndarray, optional
         Optimal values (value iteration) for the curve's reference return.
-    table : tuple, optional
+    table : MacroTable, optional
         A precomputed :func:`macro_table` (deterministic worlds), shared across runs.
     intra_option : bool
         Also learn from the primitive steps inside each option: after an option ends,
@@ -202,6 +346,18 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
         last step first, and the option's value at each later state of its path is
         updated with the rest of the path's return (intra-option learning, Sutton, Precup
         & Singh 1999). The SMDP update of the option at its start state is unchanged.
+    engine : {"compiled", "reference"}
+        The numba kernel :func:`polhom_logic.kernels.smdp_run` or its readable twin
+        :func:`smdp_reference` (same result, for reading and testing).
+
+    Returns
+    -------
+    SMDPResult
+
+    References
+    ----------
+    .. [1] S. Rajendran, "Autonomous abstraction of policies based on policy
+       homomorphism", PhD thesis, UT Arlington, 2009, Section 7.1.
     """
     for nm, val in (("steps", steps), ("eval_every", eval_every), ("max_episode_steps", max_episode_steps)):
         if not isinstance(val, (int, np.integer)) or val < 1:
@@ -210,6 +366,9 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
         raise PolhomError(f"epsilon: expected a probability in [0, 1], got {epsilon!r}")
     if alpha is not None and not 0.0 < alpha <= 1.0:
         raise PolhomError(f"alpha: expected a learning rate in (0, 1] or None, got {alpha!r}")
+    if engine not in ("compiled", "reference"):
+        raise PolhomError(f"engine: expected 'compiled' or 'reference', got {engine!r}")
+    run = smdp_run if engine == "compiled" else smdp_reference
     options = list(options)
     tic = time.perf_counter()
     S, A, K = world.n_states, world.n_actions, len(options)
@@ -221,142 +380,74 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
     if det and table is None:
         table = macro_table(world, options, gamma)
 
-    # per state: the available actions, their exploration weights (cumulative), and Q with -inf where unavailable
+    # per state: the available actions and their normalised cumulative exploration weights
     avail = np.ones((S, A + K), dtype=bool)
     for k, o in enumerate(options):
         avail[:, A + k] = o.available
     avail[world.goal_mask] = False
     weights = np.concatenate([np.ones(A), [o.weight for o in options]])
-    weights_l = weights.tolist()
     uniform_w = bool(np.all(weights == 1.0))
-    Q = [[q_init if avail[s, b] else NEG for b in range(A + K)] for s in range(S)]
-    acts = [np.flatnonzero(avail[s]).tolist() for s in range(S)]
-    cumw = []
-    for s in range(S):
-        c = np.cumsum(weights[acts[s]]) if acts[s] else np.array([1.0])
-        cumw.append((c / c[-1]).tolist())
-    visits = [[0] * (A + K) for _ in range(S)] if alpha is None and not det else None
-    const_alpha = 1.0 if (alpha is None and det) else alpha
+    Q = np.where(avail, float(q_init), NEG)
+    rows, act_idx = np.nonzero(avail)
+    act_ptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=S))]).astype(np.int64)
+    w_of = weights[act_idx]
+    act_cum = np.empty(len(act_idx))
+    for x in np.flatnonzero(np.diff(act_ptr)):
+        c = np.cumsum(w_of[act_ptr[x]:act_ptr[x + 1]])
+        act_cum[act_ptr[x]:act_ptr[x + 1]] = c / c[-1]
+    counting = alpha is None and not det
+    visits = np.zeros((S, A + K), dtype=np.int64)
+    const_alpha = 1.0 if alpha is None else float(alpha)
 
+    opt_action, opt_avail, opt_arrived, bound = _option_arrays(world, options)
+    nxt_w, cum, rew_w, done_w = _world_arrays(world)
+    max_bound = int(bound.max()) if K else 1
+    gpow = _powers(gamma, max_bound)
     if det:
-        tn, tr, _, tdone, tau_of = (x.tolist() for x in table[:5])
-        opt_paths = table[5]
+        tn, tr, tdone, ttau = (np.ascontiguousarray(x) for x in (table.next, table.reward, table.done, table.steps))
+        path_ptr, path = table.path_ptr, table.path
     else:
-        nxt_l = world.next_state.tolist()
-        rew_l = world.reward.tolist()
-        done_l = world.done.tolist()
-        cp = np.cumsum(world.prob, axis=2).tolist()
-    starts = world.start_states
-    eval_pts, eval_ret = [], []
+        tn = ttau = np.zeros((1, 1), dtype=np.int64)
+        tr = np.zeros((1, 1))
+        tdone = np.zeros((1, 1), dtype=np.bool_)
+        path_ptr = np.zeros(1, dtype=np.int64)
+        path = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0, dtype=np.int64),
+                np.zeros(0, dtype=np.bool_))
+    starts = world.start_states.astype(np.int64)
     if det:
         optimal = float(v_star[starts].mean())
-        ev_starts = starts
     else:
         ev_starts = np.random.default_rng([0 if seed is None else seed, 7]).choice(starts, size=min(eval_starts, len(starts)), replace=False)
         optimal = float(v_star[ev_starts].mean())
 
     def evaluate(k: int) -> float:
-        q = np.array(Q)
         if det:
-            return _exact_return(q, table, starts)
-        return _rollout_return(world, q, options, A, gamma, ev_starts, np.random.default_rng([0 if seed is None else seed, 11, k]), eval_cap)
+            return _exact_return(Q, table, starts)
+        draws = np.random.default_rng([0 if seed is None else seed, 11, k]).random(len(ev_starts) * (eval_cap + max_bound))
+        return rollout_return(np.argmax(Q, axis=1), ev_starts, nxt_w, cum, rew_w, done_w, opt_action, opt_avail,
+                              opt_arrived, bound, gamma, gpow, eval_cap, draws)
 
-    buf = rng.random(65536).tolist()
-    bi = 0
-    t = 0
-    episodes = calls = opt_steps = 0
+    need = smdp_buffer_need(max_bound)
+    st = np.zeros(len(SMDP_STATE), dtype=np.int64)
+    seen = np.zeros(S, dtype=np.int64)
+    buf = rng.random(max(65536, 4 * need))
+    eval_pts, eval_ret = [], []
     next_eval = eval_every
-    gpow = [gamma ** k for k in range(max([o.bound for o in options], default=1) + 2)]
-    counting = visits is not None
-    n_starts = len(starts)
-    _max, _bisect = max, bisect.bisect_right
-    while t < steps:
-        s = int(starts[int(rng.integers(n_starts))])
-        ep_t = 0
-        episodes += 1
-        while True:
-            if bi >= 65000:
-                buf = rng.random(65536).tolist()
-                bi = 0
-            row = Q[s]
-            if buf[bi] < epsilon:
-                ac = acts[s]
-                b = ac[_bisect(cumw[s], buf[bi + 1])] if len(ac) > 1 else ac[0]
-            else:
-                m = _max(row)
-                b = row.index(m)
-                if row.count(m) > 1:
-                    ties = [i for i, v in enumerate(row) if v == m]
-                    if uniform_w:
-                        b = ties[int(buf[bi + 1] * len(ties))]
-                    else:   # ties are broken in proportion to the exploration weights too
-                        cw = list(itertools.accumulate(weights_l[i] for i in ties))
-                        b = ties[_bisect(cw, buf[bi + 1] * cw[-1])]
-            bi += 2
-            if b < A:
-                if det:
-                    s2, r, d = tn[s][b], tr[s][b], tdone[s][b]
-                else:
-                    c = cp[s][b]
-                    u = buf[bi]
-                    bi += 1
-                    k = 0 if u < c[0] else (1 if u < c[1] else 2)
-                    s2, r, d = nxt_l[s][b][k], rew_l[s][b][k], done_l[s][b][k]
-                if counting:
-                    visits[s][b] += 1
-                    a_ = 1.0 / (1.0 + visits[s][b]) ** omega
-                else:
-                    a_ = const_alpha
-                row[b] += a_ * ((r if d else r + gamma * _max(Q[s2])) - row[b])
-                t += 1
-                ep_t += 1
-            else:
-                calls += 1
-                if det:
-                    s2, r, d, tau = tn[s][b], tr[s][b], tdone[s][b], tau_of[s][b]
-                    path = opt_paths[b - A][s] if intra_option else None
-                else:
-                    path = [] if intra_option else None
-                    s2, r, tau, d = run_option(world, options[b - A], s, gamma, rng, path)
-                opt_steps += tau
-                if path:
-                    # intra-option learning, last step first: each primitive step, and the option's
-                    # own value at each later state of its path (the rest of the path is what the
-                    # option does from there)
-                    tail = 0.0 if d else _max(Q[s2])
-                    ret = 0.0
-                    n_path = len(path)
-                    for j in range(n_path - 1, -1, -1):
-                        ps, pa, pr, ps2, pd = path[j]
-                        if counting:
-                            visits[ps][pa] += 1
-                            pa_ = 1.0 / (1.0 + visits[ps][pa]) ** omega
-                        else:
-                            pa_ = const_alpha
-                        prow = Q[ps]
-                        prow[pa] += pa_ * ((pr if pd else pr + gamma * _max(Q[ps2])) - prow[pa])
-                        ret = pr + gamma * ret
-                        if j > 0 and prow[b] != NEG:
-                            prow[b] += pa_ * (ret + gpow[n_path - j] * tail - prow[b])
-                if counting:
-                    visits[s][b] += 1
-                    a_ = 1.0 / (1.0 + visits[s][b]) ** omega
-                else:
-                    a_ = const_alpha
-                row[b] += a_ * ((r if d else r + gpow[tau] * _max(Q[s2])) - row[b])
-                t += tau
-                ep_t += tau
-            if t >= next_eval:
-                while t >= next_eval and next_eval <= steps:
-                    eval_pts.append(next_eval)
-                    eval_ret.append(evaluate(len(eval_pts)))
-                    next_eval += eval_every
-            s = s2
-            if d or ep_t >= max_episode_steps or t >= steps:
-                break
+    while st[5] < steps:
+        if st[6] + need > len(buf):
+            buf = rng.random(len(buf))
+            st[6] = 0
+        run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts, nxt_w, cum, rew_w, done_w, not det,
+            tn, tr, tdone, ttau, path_ptr, *path, opt_action, opt_avail, opt_arrived, bound,
+            gamma, gpow, epsilon, const_alpha, omega, counting, intra_option, max_episode_steps, steps,
+            min(next_eval, steps), buf, need, st, seen)
+        while st[5] >= next_eval and next_eval <= steps:
+            eval_pts.append(next_eval)
+            eval_ret.append(evaluate(len(eval_pts)))
+            next_eval += eval_every
     curve = Curve(np.array(eval_pts, dtype=float), np.array(eval_ret), optimal, STEP_REWARD / (1.0 - gamma))
     names = list(world.action_names) + [o.name for o in options]
-    return SMDPResult(np.array(Q), curve, t, episodes, calls, opt_steps, time.perf_counter() - tic, names)
+    return SMDPResult(Q, curve, int(st[5]), int(st[2]), int(st[3]), int(st[4]), time.perf_counter() - tic, names)
 
 
 def curve_summary(curves: list[Curve]) -> dict:

@@ -1,0 +1,416 @@
+"""Compiled step-by-step loops: Q-learning, SMDP Q-learning with options, greedy rollouts.
+
+The learning stages hand these kernels a world's arrays (``next_state``, cumulative
+outcome probabilities, ``reward``, ``done``), the learner's tables and a buffer of random
+numbers drawn from the caller's seeded :class:`numpy.random.Generator`; the kernels draw
+nothing themselves, so the same seed gives the same result whatever runs the loop. Each
+kernel has a readable pure-Python twin beside the code that calls it
+(:func:`polhom_logic.learning.q_block_reference`, :func:`polhom_logic.reuse.smdp.smdp_reference`),
+and the tests pin every kernel to its twin exactly (same buffers in, same Q out).
+
+Compiled with numba (``cache=True``: a process loads the machine code a previous one
+wrote instead of compiling again; see ``docs/decisions.md`` for the first-call cost).
+
+State vectors
+-------------
+Kernels that stop and resume (at an evaluation point, or when the random buffer runs
+low) keep their position in a small int64 array ``st``:
+
+* Q-learning: ``[s, episode_length, episodes]``;
+* SMDP: ``[s, episode_steps, episodes, option_calls, option_steps, t, buffer_index,
+  in_episode]`` (see :data:`SMDP_STATE`).
+
+References
+----------
+.. [1] S. Rajendran, "Autonomous abstraction of policies based on policy homomorphism",
+   PhD thesis, University of Texas at Arlington, 2009, Section 2.3 (Q-learning) and
+   Section 7.1 (options and SMDP Q-learning).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["q_block", "smdp_run", "option_outcome", "rollout_return", "macro_outcomes", "SMDP_STATE", "smdp_buffer_need"]
+
+#: Names of the entries of the SMDP kernel's state vector, in order.
+SMDP_STATE = ("s", "ep_t", "episodes", "calls", "opt_steps", "t", "bi", "in_episode")
+
+
+def smdp_buffer_need(max_bound: int) -> int:
+    """Uniform draws one SMDP decision may consume: choice (2), a primitive's outcome or an option's steps, an episode start."""
+    return 4 + max(int(max_bound), 1)
+
+
+@njit(cache=True)
+def _outcome(cum_row, u):
+    # which of up to three outcomes a uniform u picks, for cumulative probabilities cum_row
+    if u < cum_row[0]:
+        return 0
+    if u < cum_row[1]:
+        return 1
+    return 2
+
+
+@njit(cache=True)
+def _rate(n, rates, omega):
+    if n < rates.shape[0]:
+        return rates[n]
+    return (1.0 + n) ** -omega
+
+
+@njit(cache=True)
+def q_block(Q, N, nxt, cum, rew, dne, choose, uni, restarts, rho, gamma, alpha, rates, omega, max_len, st):
+    """One block of tabular Q-learning steps with Boltzmann exploration at temperature ``rho``.
+
+    ``Q`` and ``N`` have shape ``(S, A)``; ``nxt``, ``cum``, ``rew``, ``dne`` shape
+    ``(S, A, 3)``. Step ``i`` of the block draws its action from the soft-max
+    ``p(a) ∝ exp((Q(s, a) − max Q(s, ·)) / rho)`` by inverting its distribution at
+    ``choose[i]``, draws the outcome with ``uni[i]``, and backs up
+    ``Q(s, a) += rate (r + γ max Q(s', ·) − Q(s, a))``; the rate is ``alpha`` when
+    ``alpha > 0``, else the visit-count rate ``rates[n]`` (``(1 + n)^−ω`` past the table).
+    An episode that ends or reaches ``max_len`` steps restarts at the next entry of
+    ``restarts``. Returns how many choices were not greedy.
+    """
+    A = Q.shape[1]
+    s, ep_len, episodes = st[0], st[1], st[2]
+    r_i = 0
+    nongreedy = 0
+    w = np.empty(A)
+    for i in range(uni.shape[0]):
+        mq = Q[s, 0]
+        for a in range(1, A):
+            if Q[s, a] > mq:
+                mq = Q[s, a]
+        total = 0.0
+        for a in range(A):
+            w[a] = math.exp((Q[s, a] - mq) / rho)
+            total += w[a]
+        target_w = choose[i] * total
+        best = A - 1
+        acc = 0.0
+        for a in range(A):
+            acc += w[a]
+            if target_w < acc:
+                best = a
+                break
+        qa = Q[s, best]
+        if qa < mq:
+            nongreedy += 1
+        k = _outcome(cum[s, best], uni[i])
+        s2 = nxt[s, best, k]
+        end = dne[s, best, k]
+        if end:
+            target = rew[s, best, k]
+        else:
+            m = Q[s2, 0]
+            for a in range(1, A):
+                if Q[s2, a] > m:
+                    m = Q[s2, a]
+            target = rew[s, best, k] + gamma * m
+        if alpha > 0.0:
+            rate = alpha
+        else:
+            n = N[s, best]
+            N[s, best] = n + 1
+            rate = _rate(n, rates, omega)
+        Q[s, best] = qa + rate * (target - qa)
+        ep_len += 1
+        if end or ep_len >= max_len:
+            s = restarts[r_i]
+            r_i += 1
+            ep_len = 0
+            episodes += 1
+        else:
+            s = s2
+    st[0], st[1], st[2] = s, ep_len, episodes
+    return nongreedy
+
+
+@njit(cache=True)
+def _row_max(Q, s):
+    m = Q[s, 0]
+    for b in range(1, Q.shape[1]):
+        if Q[s, b] > m:
+            m = Q[s, b]
+    return m
+
+
+@njit(cache=True)
+def option_outcome(s, k, opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne, stochastic,
+                   gamma, buf, bi, seen, stamp, path_s, path_a, path_r, path_s2, path_d):
+    """Run option ``k`` from ``s`` to its termination (the rules of :func:`~polhom_logic.reuse.run_option`).
+
+    Returns ``(s_end, discounted reward, steps, episode_done, buffer_index)``; each
+    primitive step is written to the ``path_*`` arrays (its length is the steps). ``seen``
+    is an int array over states; ``stamp`` marks the states this call has visited.
+    """
+    cur = s
+    seen[cur] = stamp
+    total = 0.0
+    disc = 1.0
+    tau = 0
+    while True:
+        a = opt_action[k, cur]
+        kk = 0
+        if stochastic:
+            kk = _outcome(cum[cur, a], buf[bi])
+            bi += 1
+        s2 = nxt[cur, a, kk]
+        r = rew[cur, a, kk]
+        d = dne[cur, a, kk]
+        path_s[tau], path_a[tau], path_r[tau], path_s2[tau], path_d[tau] = cur, a, r, s2, d
+        total += disc * r
+        disc *= gamma
+        tau += 1
+        if d:
+            return s2, total, tau, True, bi
+        if opt_arrived[k, s2] or not opt_avail[k, s2] or s2 == cur or seen[s2] == stamp or tau >= bound[k]:
+            return s2, total, tau, False, bi
+        seen[s2] = stamp
+        cur = s2
+
+
+@njit(cache=True)
+def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
+             nxt, cum, rew, dne, stochastic,
+             tn, tr, tdone, ttau, path_ptr, path_s, path_a, path_r, path_s2, path_d,
+             opt_action, opt_avail, opt_arrived, bound,
+             gamma, gpow, epsilon, alpha, omega, counting, intra, max_ep, steps, stop_t, buf, need, st, seen):
+    """SMDP Q-learning with ε-greedy exploration over primitive actions and options, until ``t ≥ stop_t``.
+
+    ``Q`` has shape ``(S, A + K)`` with ``-inf`` where an action is unavailable;
+    ``act_ptr``/``act_idx``/``act_cum`` list each state's available actions and their
+    normalised cumulative exploration weights. Deterministic worlds pass the options'
+    outcomes as a table (``tn``, ``tr``, ``tdone``, ``ttau``: shape ``(S, A + K)``) and their
+    primitive paths in CSR form (``path_ptr`` over ``s * K + k``); stochastic worlds pass
+    the options' arrays (``opt_action``, ``opt_avail``, ``opt_arrived``: shape ``(K, S)``)
+    and the kernel runs them step by step. Stops early, resumable, when fewer than
+    ``need`` entries of ``buf`` are left. ``st`` is the state vector of :data:`SMDP_STATE`;
+    ``gpow[k] = γ^k``, a table so that kernel and reference discount alike.
+    """
+    S, B = Q.shape
+    A = nxt.shape[1]
+    K = B - A
+    n_starts = starts.shape[0]
+    s, ep_t, episodes, calls, opt_steps, t, bi, in_ep = st[0], st[1], st[2], st[3], st[4], st[5], st[6], st[7]
+    nbuf = buf.shape[0]
+    max_bound = 1
+    for k in range(K):
+        if bound[k] > max_bound:
+            max_bound = bound[k]
+    ps = np.empty(max_bound + 1, dtype=np.int64)
+    pa = np.empty(max_bound + 1, dtype=np.int64)
+    pr = np.empty(max_bound + 1)
+    ps2 = np.empty(max_bound + 1, dtype=np.int64)
+    pd = np.empty(max_bound + 1, dtype=np.bool_)
+    stamp = 0
+    for x in range(S):
+        if seen[x] > stamp:
+            stamp = seen[x]
+    while t < stop_t and t < steps and bi + need <= nbuf:
+        if in_ep == 0:
+            s = starts[int(buf[bi] * n_starts)]
+            bi += 1
+            ep_t = 0
+            episodes += 1
+            in_ep = 1
+        # choose
+        lo, hi = act_ptr[s], act_ptr[s + 1]
+        if buf[bi] < epsilon:
+            u = buf[bi + 1]
+            b = act_idx[hi - 1]
+            for j in range(lo, hi):
+                if u < act_cum[j]:
+                    b = act_idx[j]
+                    break
+        else:
+            m = _row_max(Q, s)
+            b = -1
+            n_ties = 0
+            wsum = 0.0
+            for c in range(B):
+                if Q[s, c] == m:
+                    if b < 0:
+                        b = c
+                    n_ties += 1
+                    wsum += weights[c]
+            if n_ties > 1:
+                u = buf[bi + 1]
+                if uniform_w:
+                    pick = int(u * n_ties)
+                    for c in range(B):
+                        if Q[s, c] == m:
+                            if pick == 0:
+                                b = c
+                                break
+                            pick -= 1
+                else:        # ties broken in proportion to the exploration weights
+                    acc = 0.0
+                    target = u * wsum
+                    for c in range(B):
+                        if Q[s, c] == m:
+                            acc += weights[c]
+                            b = c
+                            if target < acc:
+                                break
+        bi += 2
+        if b < A:
+            if stochastic:
+                kk = _outcome(cum[s, b], buf[bi])
+                bi += 1
+            else:
+                kk = 0
+            s2, r, d = nxt[s, b, kk], rew[s, b, kk], dne[s, b, kk]
+            if counting:
+                visits[s, b] += 1
+                a_ = (1.0 + visits[s, b]) ** -omega
+            else:
+                a_ = alpha
+            tgt = r if d else r + gamma * _row_max(Q, s2)
+            Q[s, b] += a_ * (tgt - Q[s, b])
+            t += 1
+            ep_t += 1
+        else:
+            k = b - A
+            calls += 1
+            if stochastic:
+                stamp += 1
+                s2, r, tau, d, bi = option_outcome(s, k, opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne,
+                                                   True, gamma, buf, bi, seen, stamp, ps, pa, pr, ps2, pd)
+                n_path = tau
+                off = 0
+                src_s, src_a, src_r, src_s2, src_d = ps, pa, pr, ps2, pd
+            else:
+                s2, r, d, tau = tn[s, b], tr[s, b], tdone[s, b], ttau[s, b]
+                off = path_ptr[s * K + k]
+                n_path = path_ptr[s * K + k + 1] - off
+                src_s, src_a, src_r, src_s2, src_d = path_s, path_a, path_r, path_s2, path_d
+            opt_steps += tau
+            if intra and n_path > 0:
+                # intra-option learning, last step first: each primitive step, and the option's own
+                # value at each later state of its path (the rest of the path is what it does from there)
+                tail = 0.0 if d else _row_max(Q, s2)
+                ret = 0.0
+                for j in range(n_path - 1, -1, -1):
+                    qs, qa, qr, qs2, qd = src_s[off + j], src_a[off + j], src_r[off + j], src_s2[off + j], src_d[off + j]
+                    if counting:
+                        visits[qs, qa] += 1
+                        pa_ = (1.0 + visits[qs, qa]) ** -omega
+                    else:
+                        pa_ = alpha
+                    tgt = qr if qd else qr + gamma * _row_max(Q, qs2)
+                    Q[qs, qa] += pa_ * (tgt - Q[qs, qa])
+                    ret = qr + gamma * ret
+                    if j > 0 and Q[qs, b] != -np.inf:
+                        Q[qs, b] += pa_ * (ret + gpow[n_path - j] * tail - Q[qs, b])
+            if counting:
+                visits[s, b] += 1
+                a_ = (1.0 + visits[s, b]) ** -omega
+            else:
+                a_ = alpha
+            tgt = r if d else r + gpow[tau] * _row_max(Q, s2)
+            Q[s, b] += a_ * (tgt - Q[s, b])
+            t += tau
+            ep_t += tau
+        s = s2
+        if d or ep_t >= max_ep or t >= steps:
+            in_ep = 0
+    st[0], st[1], st[2], st[3], st[4], st[5], st[6], st[7] = s, ep_t, episodes, calls, opt_steps, t, bi, in_ep
+    return t
+
+
+@njit(cache=True)
+def rollout_return(choice, starts, nxt, cum, rew, dne, opt_action, opt_avail, opt_arrived, bound, gamma, gpow, cap, buf):
+    """Mean discounted return of fixed greedy choices (``choice[s]``: action or ``A + k`` for option ``k``) from ``starts``.
+
+    One rollout per start, each ``cap`` primitive steps at most (an option started
+    before the cap runs to its end); outcomes are drawn from ``buf`` in order, so it must
+    hold ``len(starts) * (cap + max(bound))`` entries. ``gpow[k] = γ^k``.
+    """
+    S = nxt.shape[0]
+    A = nxt.shape[1]
+    seen = np.zeros(S, dtype=np.int64)
+    max_bound = 1
+    for k in range(bound.shape[0]):
+        if bound[k] > max_bound:
+            max_bound = bound[k]
+    ps = np.empty(max_bound + 1, dtype=np.int64)
+    pa = np.empty(max_bound + 1, dtype=np.int64)
+    pr = np.empty(max_bound + 1)
+    ps2 = np.empty(max_bound + 1, dtype=np.int64)
+    pd = np.empty(max_bound + 1, dtype=np.bool_)
+    bi = 0
+    stamp = 0
+    total = 0.0
+    for i in range(starts.shape[0]):
+        s = starts[i]
+        g = 1.0
+        ret = 0.0
+        t = 0
+        while t < cap:
+            b = choice[s]
+            if b < A:
+                kk = _outcome(cum[s, b], buf[bi])
+                bi += 1
+                ret += g * rew[s, b, kk]
+                g *= gamma
+                t += 1
+                d = dne[s, b, kk]
+                s = nxt[s, b, kk]
+            else:
+                stamp += 1
+                s, r, tau, d, bi = option_outcome(s, b - A, opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne,
+                                                  True, gamma, buf, bi, seen, stamp, ps, pa, pr, ps2, pd)
+                ret += g * r
+                g *= gpow[tau]
+                t += tau
+            if d:
+                break
+        total += ret
+    return total / starts.shape[0]
+
+
+@njit(cache=True)
+def macro_outcomes(opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne, gamma):
+    """Deterministic worlds: every option's outcome from every state where it is available.
+
+    Returns ``(next, reward, steps, done)`` of shape ``(K, S)`` (``next = -1`` where the
+    option is unavailable) and its primitive paths in CSR form: ``ptr`` over
+    ``s * K + k`` and the arrays ``(s, a, r, s', done)`` of the steps.
+    """
+    K, S = opt_action.shape
+    out_n = np.full((K, S), -1, dtype=np.int64)
+    out_r = np.zeros((K, S))
+    out_t = np.ones((K, S), dtype=np.int64)
+    out_d = np.zeros((K, S), dtype=np.bool_)
+    total = 0
+    max_bound = 1
+    for k in range(K):
+        total += np.count_nonzero(opt_avail[k]) * bound[k]
+        if bound[k] > max_bound:
+            max_bound = bound[k]
+    ptr = np.zeros(S * K + 1, dtype=np.int64)
+    path_s = np.empty(total, dtype=np.int64)
+    path_a = np.empty(total, dtype=np.int64)
+    path_r = np.empty(total)
+    path_s2 = np.empty(total, dtype=np.int64)
+    path_d = np.empty(total, dtype=np.bool_)
+    seen = np.zeros(S, dtype=np.int64)
+    buf = np.zeros(1)
+    stamp = 0
+    n = 0
+    for s in range(S):
+        for k in range(K):
+            if opt_avail[k, s]:
+                stamp += 1
+                s2, r, tau, d, _ = option_outcome(s, k, opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne,
+                                                  False, gamma, buf, 0, seen, stamp, path_s[n:], path_a[n:], path_r[n:],
+                                                  path_s2[n:], path_d[n:])
+                out_n[k, s], out_r[k, s], out_t[k, s], out_d[k, s] = s2, r, tau, d
+                n += tau
+            ptr[s * K + k + 1] = n
+    return out_n, out_r, out_t, out_d, ptr, path_s[:n], path_a[:n], path_r[:n], path_s2[:n], path_d[:n]

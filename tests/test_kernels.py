@@ -1,0 +1,95 @@
+"""Compiled kernels = their readable twins, exactly (same seed, same Q, curves and option durations)."""
+
+import numpy as np
+import pytest
+
+from polhom_logic.domain import CleanRooms, GridWorld, ReachDoor, load_map, parse_map
+from polhom_logic.exceptions import PolhomError
+from polhom_logic.kernels import rollout_return
+from polhom_logic.learning import q_learning
+from polhom_logic.reuse import Option, macro_table, run_option, smdp_q_learning
+from polhom_logic.reuse.smdp import _option_arrays, _powers, rollout_reference
+
+ROOMS = "floor 0:\n#########\n#...#...#\n#...D...#\n#...#...#\n#########\n"
+
+
+def _rooms(stochastic):
+    return GridWorld(parse_map(ROOMS, source="rooms.map"), ReachDoor(goal=0), stochastic=stochastic)
+
+
+def _options(w, seed=0):
+    """Two options of random actions on random states (their own goal: the door's cells)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for k in range(2):
+        avail = (rng.random(w.n_states) < 0.6) & ~w.goal_mask
+        action = np.where(avail, rng.integers(w.n_actions, size=w.n_states), -1)
+        out.append(Option(f"o{k}", avail, action, w.goal_mask.copy(), weight=1.0 + k, bound=7))
+    return out
+
+
+@pytest.mark.parametrize("stochastic", [False, True])
+@pytest.mark.parametrize("alpha", [None, 0.3])
+def test_q_learning_kernel_equals_reference(stochastic, alpha):
+    w = _rooms(stochastic)
+    a = q_learning(w, steps=6000, seed=5, alpha=alpha, max_episode_steps=40)
+    b = q_learning(w, steps=6000, seed=5, alpha=alpha, max_episode_steps=40, engine="reference")
+    assert np.array_equal(a.q, b.q) and (a.episodes, a.temperature) == (b.episodes, b.temperature)
+    assert a.episodes > 100          # the restarts were exercised
+
+
+def test_q_learning_kernel_equals_reference_with_four_actions():
+    w = GridWorld(load_map("e3_clean_rooms"), CleanRooms(colours=("blue",)), stochastic=True)
+    assert w.n_actions == 4
+    a = q_learning(w, steps=3000, seed=1, max_episode_steps=200)
+    b = q_learning(w, steps=3000, seed=1, max_episode_steps=200, engine="reference")
+    assert np.array_equal(a.q, b.q)
+
+
+@pytest.mark.parametrize("stochastic", [False, True])
+@pytest.mark.parametrize("intra", [False, True])
+def test_smdp_kernel_equals_reference(stochastic, intra):
+    w = _rooms(stochastic)
+    opts = _options(w)
+    kw = dict(steps=4000, seed=2, eval_every=500, eval_starts=10, eval_cap=60, max_episode_steps=50, intra_option=intra)
+    a = smdp_q_learning(w, opts, **kw)
+    b = smdp_q_learning(w, opts, engine="reference", **kw)
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.curve.returns, b.curve.returns)
+    assert (a.steps, a.episodes, a.option_calls, a.option_steps) == (b.steps, b.episodes, b.option_calls, b.option_steps)
+    assert a.option_calls > 50 and a.episodes > 20
+
+
+def test_macro_table_durations_equal_run_option():
+    w = _rooms(False)
+    opts = _options(w, seed=3)
+    table = macro_table(w, opts, 0.9)
+    A = w.n_actions
+    for k, o in enumerate(opts):
+        for s in np.flatnonzero(o.available):
+            path = []
+            s2, r, tau, d = run_option(w, o, int(s), 0.9, path=path)
+            assert (table.next[s, A + k], table.steps[s, A + k], table.done[s, A + k]) == (s2, tau, d)
+            assert table.reward[s, A + k] == r and table.discount[s, A + k] == 0.9 ** tau
+            assert table.option_path(k, int(s)) == path
+        assert (table.next[~o.available, A + k] == -1).all()
+
+
+def test_rollout_kernel_equals_reference():
+    w = _rooms(True)
+    opts = _options(w, seed=4)
+    act, avail, arrived, bound = _option_arrays(w, opts)
+    rng = np.random.default_rng(0)
+    choice = np.where(avail[0], w.n_actions, rng.integers(w.n_actions, size=w.n_states))
+    starts = w.start_states[:20].astype(np.int64)
+    gpow = _powers(0.99, int(bound.max()))
+    buf = rng.random(len(starts) * (80 + int(bound.max())))
+    args = (choice, starts, w.next_state, w.cum_prob, w.reward, w.done, act, avail, arrived, bound, 0.99, gpow, 80, buf)
+    assert rollout_return(*args) == rollout_reference(*args)
+
+
+def test_unknown_engine_is_refused():
+    w = _rooms(False)
+    with pytest.raises(PolhomError, match=r"^engine: expected one of compiled, reference, got 'fast'$"):
+        q_learning(w, steps=10, engine="fast")
+    with pytest.raises(PolhomError, match=r"^engine: expected 'compiled' or 'reference', got 'fast'$"):
+        smdp_q_learning(w, [], steps=10, engine="fast")
