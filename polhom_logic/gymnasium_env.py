@@ -58,12 +58,14 @@ class GridWorldEnv(gymnasium.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        obs, info = self.world.reset(seed=seed, options=options)
+        if seed is not None or self.world._rng is not self.np_random:
+            self.world.seed_generator(self.np_random)      # every draw comes from the env's np_random
+        obs, info = self.world.reset(options=options)
         self._last = obs
         return obs, info
 
     def step(self, action):
-        obs, r, term, trunc, info = self.world.step(int(action))
+        obs, r, term, trunc, info = self.world.step(action)
         self._last = obs
         return obs, r, term, trunc, info
 

@@ -34,7 +34,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["q_block", "smdp_run", "option_outcome", "rollout_return", "macro_outcomes", "SMDP_STATE", "smdp_buffer_need"]
+__all__ = ["q_block", "smdp_run", "option_outcome", "rollout_return", "macro_outcomes", "first_rule", "SMDP_STATE", "smdp_buffer_need"]
 
 #: Names of the entries of the SMDP kernel's state vector, in order.
 SMDP_STATE = ("s", "ep_t", "episodes", "calls", "opt_steps", "t", "bi", "in_episode")
@@ -414,3 +414,26 @@ def macro_outcomes(opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne
                 n += tau
             ptr[s * K + k + 1] = n
     return out_n, out_r, out_t, out_d, ptr, path_s[:n], path_a[:n], path_r[:n], path_s2[:n], path_d[:n]
+
+
+@njit(cache=True)
+def first_rule(x, term_ptr, col, lo, hi, term_rule, allowed):
+    """The first rule (in order) one of whose conjunctions holds on the feature vector ``x``; -1: none.
+
+    Conjunction ``t`` is the literals ``term_ptr[t]:term_ptr[t + 1]``, each
+    ``lo ≤ x[col] ≤ hi``; conjunctions are ordered by their rule ``term_rule[t]``;
+    rules with ``allowed[r]`` false are skipped.
+    """
+    for t in range(term_ptr.shape[0] - 1):
+        r = term_rule[t]
+        if not allowed[r]:
+            continue
+        ok = True
+        for j in range(term_ptr[t], term_ptr[t + 1]):
+            v = x[col[j]]
+            if not (v >= lo[j] and v <= hi[j]):
+                ok = False
+                break
+        if ok:
+            return r
+    return -1

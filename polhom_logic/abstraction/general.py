@@ -25,10 +25,12 @@ import numpy as np
 
 from .._io import atomic_write_json, check_header, read_json
 from ..exceptions import SkillFormatError
-from ..features.observe import observations as _observations
+from ..features.observe import observe_one
+from ..features.space import feature_matrix
 from ..rules import RuleSet, ruleset_from_json, ruleset_to_json
+from ..rules.compiled import CompiledRules
 
-__all__ = ["AbstractState", "PolicyMapping", "GeneralPolicy", "save_skill", "load_skill", "SKILL_SCHEMA", "SKILL_VERSION"]
+__all__ = ["AbstractState", "PolicyMapping", "GeneralPolicy", "CompiledPolicy", "save_skill", "load_skill", "SKILL_SCHEMA", "SKILL_VERSION"]
 
 SKILL_SCHEMA = "polhom_logic.skill"
 SKILL_VERSION = 1
@@ -68,6 +70,7 @@ class GeneralPolicy:
     epsilon: float = 0.0
     grammar: str = "door"
     search: dict = field(default_factory=dict)
+    _compiled: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
     def state(self, sid: str) -> AbstractState:
         for b in self.states:
@@ -83,21 +86,27 @@ class GeneralPolicy:
         """Each abstract state's rule on every observed state."""
         return self.ruleset.evaluate(observations)
 
-    def state_index(self, observations: dict, *, include_goal: bool = True, held: dict | None = None) -> np.ndarray:
+    def compile(self) -> "CompiledPolicy":
+        """The rules compiled once, for fast decisions (a :class:`CompiledPolicy`).
+
+        The compiled form is kept with the policy and made again whenever the abstract
+        states (ids, actions), the rules or the features have changed since: it is
+        never stale.
+        """
+        key = (tuple((b.id, b.action, b.is_goal) for b in self.states), self.ruleset,
+               tuple(self.ruleset.rules.items()), tuple(self.ruleset.features))
+        cached = self._compiled
+        if cached is None or cached[0] != key:
+            cached = self._compiled = (key, CompiledPolicy(self))
+        return cached[1]
+
+    def state_index(self, observations: dict, *, include_goal: bool = True) -> np.ndarray:
         """Index into :attr:`states` of the abstract state holding at each observed state (-1: none).
 
         When several rules hold — possible on states the search never saw — the state
-        created first (nearest the goal) wins. ``held`` is :meth:`holds` of the same
-        observations, when the caller has it already.
+        created first (nearest the goal) wins.
         """
-        held = self.holds(observations) if held is None else held
-        n = len(next(iter(observations.values())))
-        first = np.full(n, -1)
-        for k, b in enumerate(self.states):
-            if b.is_goal and not include_goal:
-                continue
-            first = np.where((first < 0) & held[b.id], k, first)
-        return first
+        return self.compile().state_index(observations, include_goal=include_goal)
 
     def abstract_states(self, observations: dict, *, include_goal: bool = True) -> list:
         """The abstract state id holding at each observed state (``None`` where no rule holds); see :meth:`state_index`."""
@@ -110,10 +119,12 @@ class GeneralPolicy:
         return [None if k < 0 else acts[k] for k in self.state_index(observations, include_goal=False)]
 
     def which(self, raw_state: dict, goal: dict) -> tuple[str | None, str | None]:
-        """``(abstract state, action)`` for one raw state (a dict of raw attributes) and a goal binding."""
-        obs = _observations({k: np.array([v]) for k, v in raw_state.items()}, goal)
-        b = self.abstract_states(obs)[0]
-        return b, (None if b is None else self.state(b).action)
+        """``(abstract state, action)`` for one raw state (a dict of raw attributes) and a goal binding.
+
+        :meth:`CompiledPolicy.decide` of :meth:`compile` skips the check that the
+        compiled form is current.
+        """
+        return self.compile().decide(raw_state, goal)
 
     def coverage(self) -> list[dict]:
         """Per base policy: states mapped (goal states apart), non-terminal states, and the share covered.
@@ -129,6 +140,60 @@ class GeneralPolicy:
             out.append({"policy": m.name, "mapped": mapped, "goal_states": len(m.h) - mapped, "live_states": n_live,
                         "share": (mapped / n_live) if n_live else None})
         return out
+
+
+class CompiledPolicy:
+    """A general policy's rules compiled once (:class:`~polhom_logic.rules.compiled.CompiledRules`).
+
+    Derived from a :class:`GeneralPolicy` when made and never updated: make a new one
+    after editing the policy. Decides for one raw state in microseconds
+    (:meth:`decide`) or for many observed states in one vectorised pass
+    (:meth:`state_index`).
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> from polhom_logic.learning import value_iteration
+    >>> from polhom_logic.policy import door_binding, policy_graph
+    >>> from polhom_logic.abstraction import abstract_policies
+    >>> graphs = [policy_graph(w, value_iteration(w)[1])
+    ...           for w in (GridWorld("e4_types_open", ReachDoor(goal=g)) for g in (0, 1))]
+    >>> gp = abstract_policies(graphs, max_states=20).general
+    >>> fast = gp.compile()
+    >>> w = GridWorld("e4_types_open")
+    >>> s = w.start_states[0]
+    >>> raw = {k: v[s] for k, v in w.attributes.items()}
+    >>> fast.decide(raw, door_binding(w.grid, 0)) == gp.which(raw, door_binding(w.grid, 0))
+    True
+    """
+
+    def __init__(self, general: GeneralPolicy):
+        self.ids = [b.id for b in general.states]
+        self.actions = [b.action for b in general.states]
+        self.goal = next(k for k, b in enumerate(general.states) if b.is_goal)
+        rules = {b.id: general.ruleset.rules[b.id] for b in general.states}
+        self.rules = CompiledRules(rules, [f.name for f in general.ruleset.features], list(general.ruleset.features))
+        self._features = list(general.ruleset.features)
+        self._no_goal = np.ones(len(self.ids), dtype=bool)
+        self._no_goal[self.goal] = False
+        self._all = np.ones(len(self.ids), dtype=bool)
+
+    def holds(self, observations: dict) -> np.ndarray:
+        """Boolean ``(n_states, n_abstract_states)``: each abstract state's rule on each observed state."""
+        return self.rules.holds_matrix(feature_matrix(self._features, observations))
+
+    def state_index(self, observations: dict, *, include_goal: bool = True, held: np.ndarray | None = None) -> np.ndarray:
+        """Index of the first abstract state whose rule holds at each observed state (-1: none); ``held``: :meth:`holds`."""
+        H = self.holds(observations) if held is None else held
+        if not include_goal:
+            H = H & self._no_goal
+        first = np.argmax(H, axis=1)
+        return np.where(H[np.arange(len(first)), first], first, -1)
+
+    def decide(self, raw_state: dict, goal: dict) -> tuple[str | None, str | None]:
+        """``(abstract state, action)`` at one raw state (a dict of raw attributes) for a goal binding."""
+        k = self.rules.first_vector(self.rules.features_one(observe_one(raw_state, goal)), self._all)
+        return (self.ids[k], self.actions[k]) if k >= 0 else (None, None)
 
 
 # ---------------------------------------------------------------------- JSON

@@ -115,6 +115,8 @@ class GridWorld:
         self._penalty_cells = self._task2_cells()
         self._build()
         self._rng = np.random.default_rng()
+        self._u_buf, self._u_i = [], 0
+        self._step_tables = None
         self._state: int | None = None
         self._t = 0
 
@@ -377,7 +379,7 @@ class GridWorld:
         its ``(floor, x, y, o, status)`` tuple.
         """
         if seed is not None:
-            self._rng = np.random.default_rng(seed)
+            self.seed_generator(np.random.default_rng(seed))
         start = (options or {}).get("state")
         if start is None:
             s = int(self.start_states[self._rng.integers(len(self.start_states))])
@@ -392,19 +394,40 @@ class GridWorld:
         return s, {"state": self.states[s]}
 
     def step(self, action: int) -> tuple[int, float, bool, bool, dict]:
-        """Take the task's action number ``action``; returns ``(obs, reward, terminated, truncated, info)``."""
-        if self._state is None:
+        """Take the task's action number ``action``; returns ``(obs, reward, terminated, truncated, info)``.
+
+        Stochastic outcomes come from uniforms drawn from the world's generator in
+        blocks of 4,096 (deterministic worlds draw nothing).
+        """
+        s = self._state
+        if s is None:
             raise TaskError("step() called before reset()")
         if not isinstance(action, (int, np.integer)) or not 0 <= action < self.n_actions:
             raise TaskError(f"action: expected an int 0..{self.n_actions - 1} ({', '.join(self.action_names)}), got {action!r}")
-        s = self._state
-        k = int(self._rng.choice(3, p=self.prob[s, action]))
-        s2 = int(self.next_state[s, action, k])
-        r, term = float(self.reward[s, action, k]), bool(self.done[s, action, k])
+        tables = self._step_tables
+        if tables is None:
+            tables = self._step_tables = (self.next_state.tolist(), self.reward.tolist(), self.done.tolist(),
+                                          self.cum_prob[:, :, :2].tolist())
+        nxt, rew, done, cum = tables
+        k = 0
+        if self.stochastic:
+            if self._u_i >= len(self._u_buf):
+                self._u_buf, self._u_i = self._rng.random(4096).tolist(), 0
+            u = self._u_buf[self._u_i]
+            self._u_i += 1
+            c = cum[s][action]
+            k = 0 if u < c[0] else (1 if u < c[1] else 2)
+        s2 = nxt[s][action][k]
+        term = done[s][action][k]
         self._t += 1
         trunc = self.max_episode_steps is not None and self._t >= self.max_episode_steps and not term
         self._state = s2
-        return s2, r, term, trunc, {"state": self.states[s2]}
+        return s2, rew[s][action][k], term, trunc, {"state": self.states[s2]}
+
+    def seed_generator(self, rng: np.random.Generator) -> None:
+        """Draw this world's random outcomes and starts from ``rng`` from now on (e.g. a Gymnasium env's ``np_random``)."""
+        self._rng = rng
+        self._u_buf, self._u_i = [], 0
 
     def render_state(self, s: int) -> str:
         """The map as text with the agent drawn as an arrow (``> v < ^``)."""

@@ -30,7 +30,7 @@ import numpy as np
 from ..domain.world import N_NEAREST
 from ..exceptions import PolhomError
 
-__all__ = ["observations", "graph_observations", "FAR"]
+__all__ = ["observations", "observe_one", "graph_observations", "FAR"]
 
 FAR = 1000
 
@@ -71,6 +71,37 @@ def observations(attributes: dict[str, np.ndarray], goal: dict) -> dict[str, np.
         for i in range(N_NEAREST):
             if f"obj{i}_index" in out:
                 held |= ((out[f"obj{i}_index"] == goal.get("index")) & (out[f"obj{i}_held"] == 1)).astype(np.int64)
+    out["target_held"] = held
+    return out
+
+
+def observe_one(raw: dict, goal: dict) -> dict:
+    """:func:`observations` of a single state, over Python scalars (for one decision at a time).
+
+    ``raw`` maps raw attribute names to values; the result equals row ``s`` of
+    :func:`observations` (a test compares them on every state of the E1 worlds).
+    """
+    try:
+        gx, gy = int(goal["x"]), int(goal["y"])
+    except (KeyError, TypeError, ValueError):
+        raise PolhomError(f"goal: expected a mapping with integer 'x' and 'y', got {goal!r}") from None
+    gf = int(goal.get("floor", 0))
+    out = dict(raw)
+    floor = raw.get("floor", 0)
+    out.update(goal_x=gx, goal_y=gy, goal_floor=gf, goal_dfloor=gf - floor,
+               goal_ax=int(goal.get("ax", 0)), goal_ay=int(goal.get("ay", 0)),
+               other_x=raw["x"] + FAR, other_y=raw["y"], other_present=0)
+    for i in range(N_NEAREST):      # the nearest listed door on the agent's floor that is not the goal
+        if f"door{i}_x" not in raw:
+            continue
+        dx, dy, df = raw[f"door{i}_x"], raw[f"door{i}_y"], raw[f"door{i}_floor"]
+        if raw[f"door{i}_present"] == 1 and df == floor and not (dx == gx and dy == gy and df == gf):
+            out.update(other_x=dx, other_y=dy, other_present=1)
+            break
+    held = 0
+    if goal.get("kind") == "object":
+        held = int(any(raw.get(f"obj{i}_index") == goal.get("index") and raw.get(f"obj{i}_held") == 1
+                       for i in range(N_NEAREST)))
     out["target_held"] = held
     return out
 

@@ -103,12 +103,13 @@ def general_options(general, world: GridWorld, *, name: str = "general", kind: s
     names = world.action_names
     goals = bindings(world, kind) if goals is None else list(goals)
     act_of = np.array([_action_index(b.action, names) for b in general.states])
+    fast = general.compile()
     out = []
     for G in goals:
         obs = observations(attrs, G)
-        held = general.holds(obs)
-        first = general.state_index(obs, include_goal=False, held=held)
-        arrived = np.asarray(held[general.goal.id], dtype=bool)
+        held = fast.holds(obs)
+        first = fast.state_index(obs, include_goal=False, held=held)
+        arrived = held[:, fast.goal]
         action = np.where(first >= 0, act_of[np.maximum(first, 0)], -1)
         available = (action >= 0) & ~arrived & ~world.goal_mask
         action = np.where(available, action, -1)

@@ -1,0 +1,145 @@
+"""Rules compiled once: a rule matrix evaluated in one vectorised pass, for one state or many.
+
+A :class:`CompiledRules` turns a :class:`~polhom_logic.rules.RuleSet` into
+
+* the features as two functions made once by ``sympy.lambdify`` (with dummy symbol
+  names, so no name from a file reaches generated code): one over numpy columns for
+  many states, one over Python scalars (``math``) for a single state;
+* every literal of every rule as an interval ``lo ≤ x[col] ≤ hi`` (strict bounds moved
+  to the next float, ``is True`` as ``> 0.5``), each literal tagged with its
+  conjunction and each conjunction with its rule.
+
+A conjunction holds where none of its literals fails; a rule where one of its
+conjunctions holds. For a batch both steps are one matrix product.
+
+Examples
+--------
+>>> import numpy as np
+>>> from polhom_logic.rules import Literal, Rule
+>>> rules = {"a": Rule.conjunction([Literal("DTF", "==", 2, True), Literal("ALHG", "is", False)]),
+...          "b": Rule.conjunction([Literal("DTF", "<", 2, True)])}
+>>> c = CompiledRules.from_matrix_columns(rules, ["DTF", "ALHG"])
+>>> c.holds_matrix(np.array([[2.0, 0.0], [1.0, 1.0], [2.0, 1.0]])).tolist()
+[[True, False], [False, True], [False, False]]
+>>> c.holds_vector(np.array([2.0, 0.0])).tolist()
+[True, False]
+>>> c.first_vector(np.array([1.0, 1.0]))
+1
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import sympy
+
+from ..exceptions import RuleError
+from ..features.space import _free
+from ..kernels import first_rule
+
+__all__ = ["CompiledRules"]
+
+
+def _interval(lit) -> tuple[float, float]:
+    if lit.op == "is":
+        return (np.nextafter(0.5, np.inf), np.inf) if lit.value else (-np.inf, 0.5)
+    v = float(lit.value)
+    return {"<=": (-np.inf, v), "<": (-np.inf, np.nextafter(v, -np.inf)), ">=": (v, np.inf),
+            ">": (np.nextafter(v, np.inf), np.inf), "==": (v, v)}[lit.op]
+
+
+class CompiledRules:
+    """Named rules over named feature columns, compiled to interval arrays (see the module docstring).
+
+    Parameters
+    ----------
+    rules : dict of str to Rule
+        The rules, in the order their results are reported.
+    columns : list of str
+        The feature names, in the order of the feature vector or matrix columns.
+    features : list of Feature, optional
+        The features' expressions, in ``columns`` order; needed by :meth:`features_one`
+        (see :meth:`from_ruleset`).
+    """
+
+    def __init__(self, rules: dict, columns: list, features: list | None = None):
+        self.names = list(rules)
+        self.columns = list(columns)
+        index = {c: j for j, c in enumerate(self.columns)}
+        cols, lo, hi, lit_term, term_rule = [], [], [], [], []
+        for r_i, rid in enumerate(self.names):
+            for term in rules[rid].terms:
+                t_i = len(term_rule)
+                term_rule.append(r_i)
+                for lit in term.literals:
+                    if lit.feature not in index:
+                        raise RuleError(f"rule {rid!r} uses feature {lit.feature!r}, which the feature columns lack")
+                    a, b = _interval(lit)
+                    cols.append(index[lit.feature])
+                    lo.append(a)
+                    hi.append(b)
+                    lit_term.append(t_i)
+        self.col = np.array(cols, dtype=np.intp)
+        self.lo = np.array(lo, dtype=np.float64)
+        self.hi = np.array(hi, dtype=np.float64)
+        self.lit_term = np.array(lit_term, dtype=np.intp)
+        self.term_rule = np.array(term_rule, dtype=np.intp)
+        self.term_ptr = np.searchsorted(self.lit_term, np.arange(len(term_rule) + 1)).astype(np.intp)
+        n_terms, n_rules = len(term_rule), len(self.names)
+        # 0/1 incidence matrices: literal -> conjunction, conjunction -> rule
+        self._lt = np.zeros((len(cols), n_terms))
+        self._lt[np.arange(len(cols)), self.lit_term] = 1.0
+        self._tr = np.zeros((n_terms, n_rules))
+        self._tr[np.arange(n_terms), self.term_rule] = 1.0
+        self.features = features
+        self._one = None
+        self.symbols = [] if features is None else sorted({s for f in features for s in _free(f.expr)}, key=lambda s: s.name)
+
+    @classmethod
+    def from_ruleset(cls, ruleset) -> "CompiledRules":
+        """Compile a :class:`~polhom_logic.rules.RuleSet`: its rules over its features."""
+        return cls(ruleset.rules, [f.name for f in ruleset.features], list(ruleset.features))
+
+    @classmethod
+    def from_matrix_columns(cls, rules: dict, columns: list) -> "CompiledRules":
+        """Compile rules over an already computed feature matrix's columns (no feature functions)."""
+        return cls(rules, columns)
+
+    # ---------------------------------------------------------------- evaluation
+    def holds_matrix(self, X: np.ndarray) -> np.ndarray:
+        """Boolean ``(n_states, n_rules)``: each rule on each row of the feature matrix ``X``."""
+        X = np.asarray(X, dtype=np.float64)
+        if X.ndim != 2 or X.shape[1] != len(self.columns):
+            raise RuleError(f"X: expected a feature matrix with {len(self.columns)} columns, got shape {X.shape}")
+        vals = X[:, self.col]
+        fails = ~((vals >= self.lo) & (vals <= self.hi))
+        term_ok = (fails @ self._lt) == 0 if len(self.col) else np.ones((X.shape[0], self._lt.shape[1]), dtype=bool)
+        return (term_ok @ self._tr) > 0
+
+    def holds_vector(self, x: np.ndarray) -> np.ndarray:
+        """Boolean ``(n_rules,)``: each rule on one feature vector ``x``."""
+        vals = x[self.col]
+        failed = self.lit_term[~((vals >= self.lo) & (vals <= self.hi))]
+        term_ok = np.ones(len(self.term_rule), dtype=bool)
+        term_ok[failed] = False
+        out = np.zeros(len(self.names), dtype=bool)
+        out[self.term_rule[term_ok]] = True
+        return out
+
+    def first_vector(self, x: np.ndarray, allowed: np.ndarray | None = None) -> int:
+        """Index of the first rule (in order; only ``allowed`` ones) that holds on one feature vector ``x``; -1: none."""
+        if allowed is None:
+            allowed = np.ones(len(self.names), dtype=np.bool_)
+        return int(first_rule(x, self.term_ptr, self.col, self.lo, self.hi, self.term_rule, allowed))
+
+    def features_one(self, observation: dict) -> np.ndarray:
+        """The feature vector of one state from its scalar observation (a dict of raw attribute values)."""
+        if self.features is None:
+            raise RuleError("features_one: these rules were compiled without their features")
+        if self._one is None:     # made on first use: batches never need it
+            self._one = sympy.lambdify(self.symbols, [f.expr for f in self.features], modules="math", dummify=True, cse=True)
+        try:
+            args = [observation[s.name] for s in self.symbols]
+        except KeyError as exc:
+            raise RuleError(f"observation: raw attribute {exc.args[0]!r} is missing "
+                            f"(features need: {', '.join(s.name for s in self.symbols)})") from None
+        return np.array(self._one(*args), dtype=np.float64)

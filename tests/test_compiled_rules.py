@@ -1,0 +1,100 @@
+"""Rules compiled once = rules interpreted, on every state of the E1 worlds (batch and one state at a time)."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from polhom_logic.abstraction import abstract_policies
+from polhom_logic.domain import GridWorld, ReachDoor
+from polhom_logic.features import observations
+from polhom_logic.features.observe import observe_one
+from polhom_logic.learning import value_iteration
+from polhom_logic.policy import door_binding, policy_graph
+from polhom_logic.rules import Literal, Rule
+from polhom_logic.rules.compiled import CompiledRules
+
+E1_WORLDS = ["e1_two_rooms", "e1_four_rooms", "e1_novel_two_rooms", "e1_novel_three_rooms", "e1_novel_four_rooms"]
+
+
+@pytest.fixture(scope="module")
+def general():
+    graphs = [policy_graph(w, value_iteration(w)[1]) for w in (GridWorld("e4_types_open", ReachDoor(goal=g)) for g in (0, 1))]
+    return abstract_policies(graphs, max_states=40).general
+
+
+def _interpreted(gp, obs, include_goal=True):
+    """The first abstract state whose rule holds, rule by rule (the definition)."""
+    held = gp.ruleset.evaluate(obs)
+    first = np.full(len(obs["x"]), -1)
+    for k, b in enumerate(gp.states):
+        if include_goal or not b.is_goal:
+            first = np.where((first < 0) & held[b.id], k, first)
+    return first
+
+
+@pytest.mark.parametrize("name", E1_WORLDS)
+def test_compiled_equals_interpreted_on_every_state(general, name):
+    w = GridWorld(name)
+    fast = general.compile()
+    for d in w.grid.doors:
+        G = door_binding(w.grid, d.index)
+        obs = observations(w.attributes, G)
+        for include_goal in (True, False):
+            expected = _interpreted(general, obs, include_goal)
+            assert np.array_equal(fast.state_index(obs, include_goal=include_goal), expected)
+        batch = fast.state_index(obs)
+        assert (batch >= 0).any() and (batch < 0).any()      # both cases occur
+        for s in range(0, w.n_states, 7):                   # one state at a time, scalars only
+            raw = {k: int(v[s]) for k, v in w.attributes.items()}
+            b, a = fast.decide(raw, G)
+            k = batch[s]
+            assert (b, a) == ((None, None) if k < 0 else (general.states[k].id, general.states[k].action))
+
+
+@pytest.mark.parametrize("name", ["e1_four_rooms", "e6_two_floors"])
+def test_scalar_observation_equals_the_vectorised_row(name):
+    w = GridWorld(name)
+    for d in w.grid.doors[:3]:
+        G = door_binding(w.grid, d.index)
+        obs = observations(w.attributes, G)
+        for s in range(w.n_states):
+            one = observe_one({k: int(v[s]) for k, v in w.attributes.items()}, G)
+            assert {k: int(v[s]) for k, v in obs.items()} == one
+
+
+def test_the_compiled_form_follows_edits(general):
+    gp = abstract_policies([policy_graph(w, value_iteration(w)[1]) for w in
+                            (GridWorld("e4_types_open", ReachDoor(goal=g)) for g in (0, 1))], max_states=10).general
+    w = GridWorld("e4_types_open")
+    G = door_binding(w.grid, 0)
+    obs = observations(w.attributes, G)
+    before = gp.state_index(obs)
+    first = gp.states[0]
+    first.action = "TURN-LEFT" if first.action != "TURN-LEFT" else "TURN-RIGHT"
+    s = int(np.flatnonzero(before == 0)[0])
+    raw = {k: int(v[s]) for k, v in w.attributes.items()}
+    assert gp.which(raw, G) == (first.id, first.action)         # not the cached old action
+    gp.ruleset.rules[first.id] = Rule(())                       # a rule that never holds
+    assert not (gp.state_index(obs) == 0).any()
+
+
+literals = st.builds(lambda f, op, v: Literal(f, op, v, True) if op != "is" else Literal(f, "is", bool(v % 2)),
+                     st.sampled_from(["a", "b", "c"]), st.sampled_from(["<=", "<", ">=", ">", "==", "is"]),
+                     st.integers(-3, 3))
+rules = st.lists(st.lists(st.lists(literals, max_size=3), min_size=0, max_size=3), min_size=1, max_size=5)
+
+
+@settings(max_examples=60, deadline=None)
+@given(rules, st.lists(st.lists(st.integers(-4, 4), min_size=3, max_size=3), min_size=1, max_size=20))
+def test_rule_matrix_equals_rule_evaluation(terms, rows):
+    """Random DNF rules (empty conjunctions and empty rules included) on random feature rows."""
+    rs = {f"r{i}": Rule(tuple(Rule.conjunction(t).terms[0] for t in r)) for i, r in enumerate(terms)}
+    X = np.array(rows, dtype=float)
+    c = CompiledRules.from_matrix_columns(rs, ["a", "b", "c"])
+    expected = np.column_stack([r.evaluate(X, ["a", "b", "c"]) for r in rs.values()])
+    assert np.array_equal(c.holds_matrix(X), expected)
+    for i, x in enumerate(X):
+        assert np.array_equal(c.holds_vector(x), expected[i])
+        hits = np.flatnonzero(expected[i])
+        assert c.first_vector(x) == (int(hits[0]) if len(hits) else -1)
