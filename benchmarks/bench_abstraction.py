@@ -1,9 +1,10 @@
 """Benchmark: abstracting the five E1 policies, and how the search time grows with the worlds.
 
-Prints the figures and writes ``benchmarks/results/abstraction.json``. Targets (issue 5):
-abstracting the five E1 policies (all states, the door grammar) <= 2 s; time against
-world size for 17x17, 34x34 and 68x68 versions of the training worlds with a fitted growth
-exponent (time ~ states^k) <= 1.3. Not a test: targets are reported beside the figures.
+Prints the figures and writes ``benchmarks/results/abstraction.json``. Targets (issues 5
+and 12): abstracting the five E1 policies (all states, the door grammar) <= 2 s; time
+against world size for 17x17, 34x34 and 68x68 versions of the training worlds with a
+fitted growth exponent (time ~ states^k) <= 1.3, 68x68 <= 60 s, and each size's peak
+memory (its own process). Not a test: targets are reported beside the figures.
 
     python benchmarks/bench_abstraction.py [--sizes 17 34 68] [--budget SECONDS]
 """
@@ -12,7 +13,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
+import resource
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -62,6 +66,19 @@ def graphs_for(n: int | None):
     return out
 
 
+def _one_size(n: int) -> dict:
+    tic = time.perf_counter()
+    gs = graphs_for(n)
+    build = time.perf_counter() - tic
+    states = sum(g.number_of_nodes() for g in gs)
+    tic = time.perf_counter()
+    r = abstract_policies(gs, report_subsets=False)
+    sec = time.perf_counter() - tic
+    return {"size": n, "states": states, "seconds": round(sec, 3), "abstract_states": len(r.general.states),
+            "mapped": sum(len(m.h) for m in r.general.mappings), "build_seconds": round(build, 3),
+            "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)}
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="*", default=[17, 34, 68])
@@ -83,15 +100,13 @@ def main(argv=None) -> dict:
           f"verified {rep.ok}")
     growth = []
     for n in args.sizes:
-        gs = graphs_for(n)
-        states = sum(g.number_of_nodes() for g in gs)
-        tic = time.perf_counter()
-        r = abstract_policies(gs, report_subsets=False)
-        sec = time.perf_counter() - tic
-        growth.append({"size": n, "states": states, "seconds": round(sec, 3), "abstract_states": len(r.general.states),
-                       "mapped": sum(len(m.h) for m in r.general.mappings)})
-        print(f"  {n}x{n}: {states} states, {sec:.2f} s, {len(r.general.states)} abstract states", flush=True)
-        if sec > args.budget:
+        # each size in a fresh process, so its peak memory is its own
+        with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool:
+            g = pool.submit(_one_size, n).result()
+        growth.append(g)
+        print(f"  {n}x{n}: {g['states']} states, {g['seconds']:.2f} s, {g['abstract_states']} abstract states, "
+              f"peak memory {g['peak_rss_mb']:.0f} MB (policies built: {g['build_seconds']:.1f} s)", flush=True)
+        if g["seconds"] > args.budget:
             break
     exponent = None
     if len(growth) >= 2:
@@ -99,8 +114,10 @@ def main(argv=None) -> dict:
         y = np.log([g["seconds"] for g in growth])
         exponent = float(np.polyfit(x, y, 1)[0])
         print(f"fitted growth exponent (seconds ~ states^k): k = {exponent:.2f}  (target <= 1.3)")
+    largest = next((g for g in growth if g["size"] == 68), None)
     result = {"e1": e1, "growth": growth, "growth_exponent": exponent, "target_exponent": 1.3,
-              "exponent_met": exponent is not None and exponent <= 1.3}
+              "exponent_met": exponent is not None and exponent <= 1.3,
+              "target_68_seconds": 60.0, "met_68": largest is not None and largest["seconds"] <= 60.0}
     out = Path(__file__).parent / "results" / "abstraction.json"
     out.write_text(json.dumps(result, indent=1) + "\n")
     return result

@@ -410,13 +410,14 @@ def _cmd_run(args) -> int:
     from .experiments.common import check_jobs
 
     check = check_jobs(args.jobs)
+    where = dict(jobs=check, backend=args.backend, scheduler=args.scheduler)
     if args.experiment in ("E1", "E2", "E3", "E6"):
         if args.experiment in ("E1", "E2"):
-            r = run_reuse(args.out, stochastic=args.experiment == "E2", runs=args.runs, seed=args.seed, jobs=check,
-                          steps=args.steps, source=args.source, progress=not args.no_progress)
+            r = run_reuse(args.out, stochastic=args.experiment == "E2", runs=args.runs, seed=args.seed,
+                          steps=args.steps, source=args.source, progress=not args.no_progress, **where)
         else:
-            r = run_clean(args.out, experiment=args.experiment, runs=args.runs, seed=args.seed, jobs=check,
-                          steps=args.steps, source=args.source, progress=not args.no_progress)
+            r = run_clean(args.out, experiment=args.experiment, runs=args.runs, seed=args.seed,
+                          steps=args.steps, source=args.source, progress=not args.no_progress, **where)
         if args.json:
             print(json.dumps({k: r[k] for k in ("experiment", "runs", "worlds", "seconds")}, indent=1))
             return 0
@@ -424,8 +425,8 @@ def _cmd_run(args) -> int:
         print((Path(args.out) / "results.md").read_text().split("\n\n", 3)[-1].rstrip())
         return 0
     if args.experiment in ("E4", "E5"):
-        r = run_task_types(args.out, stochastic=args.experiment == "E5", seed=args.seed, jobs=check,
-                                       source=args.source, progress=not args.no_progress)
+        r = run_task_types(args.out, stochastic=args.experiment == "E5", seed=args.seed,
+                           source=args.source, progress=not args.no_progress, **where)
         if args.json:
             print(json.dumps({k: r[k] for k in ("experiment", "utility_single", "utility_split", "chosen", "task_types",
                                                 "task_types_match", "split_beats_single", "seconds")}, indent=1))
@@ -565,6 +566,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--steps", type=int, help="primitive steps per learning run (default: per experiment)")
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--jobs", type=int, default=1, help="processes (results do not depend on it)")
+    s.add_argument("--backend", choices=["loky", "dask", "ray"], default="loky",
+                   help="where the runs go: joblib's process pool (default), a Dask cluster, a Ray cluster")
+    s.add_argument("--scheduler", metavar="ADDRESS",
+                   help="the Dask scheduler or Ray cluster to connect to (default: a local one for this run)")
     s.add_argument("--source", choices=["learned", "optimal"], default="learned",
                    help="base policies by Q-learning (default) or value iteration")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")

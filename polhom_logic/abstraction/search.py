@@ -38,6 +38,7 @@ feature matrices, never the grid.
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from itertools import combinations
 
@@ -47,6 +48,7 @@ from constraint import BacktrackingSolver, Problem
 from ..exceptions import NoHomomorphism, PolhomError
 from ..features import FeatureSpace
 from ..rules import Rule, RuleInducer, RuleSet
+from ..rules.compiled import literal_interval
 from .base import BasePolicy, prepare
 from .general import GOAL_ID, AbstractState, GeneralPolicy, PolicyMapping
 
@@ -72,13 +74,18 @@ class CoverageScore:
     """The default scorer: the number of states a candidate newly maps.
 
     A scorer has ``bound(groups)`` (an upper bound on the score of any candidate drawn from
-    ``groups``, ``{policy index: [state ids]}``), ``gain(covered)`` (the score of mapping
+    ``groups``, ``{policy index: [state ids]}``; optionally ``bound_part(i, states)``, its
+    term for one policy, when the bound is a sum of fixed per-policy terms), ``gain(covered)`` (the score of mapping
     ``covered``), ``commit(covered, action)`` (the candidate was taken) and ``fork()`` (an
     independent copy, for :func:`continue_search`).
     """
 
     def bound(self, groups: dict) -> float:
         return float(sum(len(v) for v in groups.values()))
+
+    def bound_part(self, i: int, states) -> float:
+        """Policy ``i``'s term of :meth:`bound` (bounds add up over policies; the search caches the terms)."""
+        return len(states)
 
     def gain(self, covered: dict) -> float:
         return float(sum(len(v) for v in covered.values()))
@@ -108,9 +115,9 @@ class _State:
         self.evaluations = 0
         # a fixed sample of states to start each rule's negatives from (see induce)
         self.order = np.random.default_rng(seed).permutation(len(self.Xall))
-        # incremental frontier: mass of each (state, action) into mapped blocks, via predecessor lists
+        # incremental frontier: mass of each unmapped (state, action) into mapped blocks, via predecessor
+        # lists, and the frontier groups kept up to date as states are mapped (see map)
         self.pred = []
-        self.mass = []
         for base in bases:
             pred: dict = {}
             for s in range(base.n_states):
@@ -120,8 +127,18 @@ class _State:
                     for s2, t in outs.items():
                         pred.setdefault(s2, []).append((s, a, t))
             self.pred.append(pred)
-            self.mass.append({})
+        self._reset_frontier()
         self._compat: dict = {}
+        self._bounds: dict = {}
+        self.col_index = {n: j for j, n in enumerate(space.names_)}
+        self._sorted: dict = {}          # feature column -> (sorted values, row order), made on first use
+
+    def _reset_frontier(self) -> None:
+        n = len(self.bases)
+        self.mass = [{} for _ in range(n)]       # (s, a) -> {block: probability}, unmapped s only
+        self.key_of = [{} for _ in range(n)]     # (s, a) -> its frontier group (action, signature)
+        self.groups = [{} for _ in range(n)]     # group -> set of states
+        self._listed = [{} for _ in range(n)]    # group -> sorted list, while unchanged
 
     def fork(self) -> "_State":
         """An independent copy (rules found so far are shared; the mapping is copied)."""
@@ -131,6 +148,9 @@ class _State:
         new.rules = dict(self.rules)
         new.states = list(self.states)
         new.mass = [{k: dict(v) for k, v in m.items()} for m in self.mass]
+        new.key_of = [dict(k) for k in self.key_of]
+        new.groups = [{k: set(v) for k, v in g.items()} for g in self.groups]
+        new._listed = [dict(x) for x in self._listed]
         return new
 
     def truncate(self, n: int) -> None:
@@ -141,19 +161,51 @@ class _State:
             self.rules.pop(b, None)
         old = self.h
         self.h = [dict() for _ in old]
-        self.mass = [dict() for _ in old]
+        self._reset_frontier()
         for i, h in enumerate(old):
             for s, b in h.items():
                 if b not in gone:
                     self.map(i, s, b)
 
     def map(self, i: int, s: int, b: str) -> None:
-        """Map state ``s`` of policy ``i`` to ``b`` and update its predecessors' block masses."""
-        self.h[i][s] = b
-        mass = self.mass[i]
+        """Map state ``s`` of policy ``i`` to ``b``; update its unmapped predecessors' block masses and groups.
+
+        The work is local: ``s`` leaves the frontier, and each predecessor ``(s0, a)``
+        moves to the group of its new signature (when its outcomes now fall into mapped
+        blocks up to ``epsilon``).
+        """
+        h, mass = self.h[i], self.mass[i]
+        h[s] = b
+        for a in self.bases[i].actions[s]:
+            mass.pop((s, a), None)
+            self._regroup(i, s, a, None)
+        eps = self.eps
         for s0, a, t in self.pred[i].get(s, ()):
+            if s0 in h:
+                continue
             m = mass.setdefault((s0, a), {})
             m[b] = m.get(b, 0.0) + t
+            key = None
+            if 1.0 - sum(m.values()) <= eps + TOL:
+                key = (a, tuple(sorted((blk, round(p, 9)) for blk, p in m.items())))
+            self._regroup(i, s0, a, key)
+
+    def _regroup(self, i: int, s: int, a, key) -> None:
+        old = self.key_of[i].get((s, a))
+        if old == key:
+            return
+        groups, listed = self.groups[i], self._listed[i]
+        if old is not None:
+            members = groups[old]
+            members.discard(s)
+            listed.pop(old, None)
+            if not members:
+                del groups[old]
+            del self.key_of[i][(s, a)]
+        if key is not None:
+            groups.setdefault(key, set()).add(s)
+            listed.pop(key, None)
+            self.key_of[i][(s, a)] = key
 
     def compatible(self, ki, kj) -> bool:
         if ki[0] != kj[0]:
@@ -184,44 +236,87 @@ class _State:
         tree against every state each time is the search's main cost, so the negatives
         start as a fixed sample of ``start`` states and grow by every state a trial rule
         wrongly covers, until none is left (or, after ``rounds`` rounds, against all).
+        Where a trial rule holds is found through sorted feature columns (its most
+        selective literal first), so a check costs the rows the rule nearly holds on,
+        not every state.
         """
         key, rows_all, order = self.scope(range(len(self.bases)) if policies is None else policies)
-        ckey = (key, positives.tobytes())
+        pos_idx = np.flatnonzero(positives)
+        ckey = (key, pos_idx.tobytes())
         hit = self.cache.get(ckey)
-        if hit is not None:
-            return hit
-        self.evaluations += 1
-        sample = positives.copy()
-        sample[order[:start]] = True
-        names = self.space.names_
-        rule = None
-        X = self.Xall[rows_all]
-        for r in range(rounds + 1):
-            rows = np.flatnonzero(sample) if r < rounds else rows_all
-            ind = RuleInducer(random_state=self.seed).fit(self.Xall[rows], positives[rows], features=self.space.features_)
-            mask = np.zeros(len(self.Xall), dtype=bool)
-            mask[rows_all] = ind.rule_.evaluate(X, names)
-            wrong = mask & ~positives
-            if not wrong.any():
-                rule = ind.rule_
-                break
-            sample |= wrong
-        out = (rule, mask) if rule is not None else (None, np.zeros_like(positives))
-        self.cache[ckey] = out
-        return out
+        if hit is None:
+            hit = self.cache[ckey] = self._induce(positives, pos_idx, key, rows_all, order[:start], rounds)
+        rule, rows = hit
+        mask = np.zeros(len(self.Xall), dtype=bool)
+        mask[rows] = True
+        return rule, mask
 
-    def frontier(self, i: int) -> dict:
-        """Groups ``(action, signature) -> [state ids]`` of policy ``i``."""
-        h, eps = self.h[i], self.eps
-        groups: dict = {}
-        for (s, a), mass in self.mass[i].items():
-            if s in h or 1.0 - sum(mass.values()) > eps + TOL:
+    def _induce(self, positives, pos_idx, key, rows_all, first, rounds):
+        self.evaluations += 1
+        in_scope = self._scope_mask(key)
+        rows = np.union1d(pos_idx, first)
+        for r in range(rounds + 1):
+            if r == rounds:
+                rows = rows_all
+            ind = RuleInducer(random_state=self.seed).fit(self.Xall[rows], positives[rows], features=self.space.features_)
+            held = self._holds(ind.rule_, in_scope)
+            wrong = held[~positives[held]]
+            if not len(wrong):
+                return ind.rule_, held
+            rows = np.union1d(rows, wrong)
+        return None, np.zeros(0, dtype=np.intp)
+
+    def _scope_mask(self, key) -> np.ndarray:
+        m = np.zeros(len(self.Xall), dtype=bool)
+        for i in key:
+            m[self.offsets[i]:self.offsets[i + 1]] = True
+        return m
+
+    def _column(self, j: int):
+        hit = self._sorted.get(j)
+        if hit is None:
+            order = np.argsort(self.Xall[:, j], kind="stable")
+            hit = self._sorted[j] = (self.Xall[order, j], order)
+        return hit
+
+    def _holds(self, rule: Rule, in_scope: np.ndarray) -> np.ndarray:
+        """Sorted row indices (within ``in_scope``) where ``rule`` holds."""
+        index = self.col_index
+        parts = []
+        for term in rule.terms:
+            if not term.literals:
+                parts.append(np.flatnonzero(in_scope))
                 continue
-            sig = tuple(sorted((b, round(p, 9)) for b, p in mass.items()))
-            groups.setdefault((a, sig), []).append(s)
-        for v in groups.values():
-            v.sort()
-        return groups
+            # the most selective literal by binary search on its sorted column, then the others on those rows
+            best = None
+            for lit in term.literals:
+                vals, order = self._column(index[lit.feature])
+                lo, hi = literal_interval(lit)
+                a, b = np.searchsorted(vals, lo, "left"), np.searchsorted(vals, hi, "right")
+                if best is None or b - a < best[0]:
+                    best = (b - a, lit, order[a:b])
+            _, first, cand = best
+            cand = cand[in_scope[cand]]
+            for lit in term.literals:
+                if lit is not first and len(cand):
+                    cand = cand[lit.evaluate(self.Xall[cand, index[lit.feature]])]
+            parts.append(cand)
+        return np.unique(np.concatenate(parts)) if parts else np.zeros(0, dtype=np.intp)
+
+    def frontier(self, i: int) -> "_Frontier":
+        """Groups ``(action, signature) -> [state ids]`` of policy ``i`` (a read-only view; sorted lists, kept until changed)."""
+        return _Frontier(self.groups[i], self._listed[i])
+
+    def bound_of(self, scorer, i: int, key, states) -> float:
+        """Policy ``i``'s bound term for its group ``key``, cached while the group is unchanged."""
+        cache = self._bounds.get(id(scorer))
+        if cache is None or cache[0] is not scorer:
+            cache = self._bounds[id(scorer)] = (scorer, [{} for _ in self.bases])
+        part = cache[1][i]
+        hit = part.get(key)
+        if hit is None or hit[0] is not states:
+            hit = part[key] = (states, scorer.bound_part(i, states))
+        return hit[1]
 
     def candidates(self, in_play: list[int], groups: list[dict], max_solutions: int, scorer):
         """Solutions of the constraint problem with their scorer's bound, best bound first.
@@ -251,7 +346,10 @@ class _State:
                 sols.append(sol)
                 if len(sols) >= max_solutions:
                     break
-        scored = [(scorer.bound({i: groups[i][sol[i]] for i in in_play}), sol) for sol in sols]
+        if hasattr(scorer, "bound_part"):
+            scored = [(float(sum(self.bound_of(scorer, i, sol[i], groups[i][sol[i]]) for i in in_play)), sol) for sol in sols]
+        else:
+            scored = [(scorer.bound({i: groups[i][sol[i]] for i in in_play}), sol) for sol in sols]
         scored.sort(key=lambda bs: (-bs[0], [bs[1][i] for i in in_play]))
         return scored
 
@@ -277,6 +375,28 @@ class _State:
             if best is None or score > best[0]:
                 best = (score, sol, rule, covered)
         return best, tried
+
+
+class _Frontier(Mapping):
+    """Policy ``i``'s frontier groups as a mapping ``group -> sorted list of states`` (lists made on demand, kept)."""
+
+    def __init__(self, groups: dict, listed: dict):
+        self._groups, self._listed = groups, listed
+
+    def __getitem__(self, key):
+        v = self._listed.get(key)
+        if v is None:
+            v = self._listed[key] = sorted(self._groups[key])
+        return v
+
+    def __iter__(self):
+        return iter(self._groups)
+
+    def __len__(self):
+        return len(self._groups)
+
+    def __contains__(self, key):
+        return key in self._groups
 
 
 def abstract_policies(policies, *, grammar="door", epsilon: float = 0.0, max_states: int | None = None,

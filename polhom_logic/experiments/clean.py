@@ -24,7 +24,7 @@ from ..domain import CleanRooms, DropObject, GridWorld, PickObject, load_map
 from ..exceptions import PolhomError
 from ..reuse import general_options, source_options
 from ..utility import UtilityGain, choose_action_set, sample_tasks
-from .common import PolicySpec, Timer, check_jobs, check_runs, learn_policies, progress_bar, write_general, write_results
+from .common import PolicySpec, Timer, check_backend, check_jobs, check_runs, learn_policies, progress_bar, write_general, write_results
 from .reuse import E1_TRAINING, LEARNER, _markdown, _plot_curves, _summaries, reach_door_specs, run_conditions
 
 __all__ = ["run_clean", "object_specs", "CLEAN_STEPS", "CLEAN_LEARNER"]
@@ -51,17 +51,19 @@ def _abstract(graphs, grammar, eps, seed, trajectories, max_states):
 
 def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, jobs: int = 1, steps: int | None = None,
               source: str = "learned", progress: bool = True, trajectories: int | None = None,
-              max_states: int | None = None, door_training=None, object_training=E6_TRAINING) -> dict:
+              max_states: int | None = None, door_training=None, object_training=E6_TRAINING,
+              backend: str = "loky", scheduler: str | None = None) -> dict:
     """Run E3 or E6 into ``out``; returns the content of ``results.json``.
 
     ``max_states`` caps each general policy's abstract states, and ``door_training`` /
     ``object_training`` choose the training worlds (for quick runs; defaults: the E1 and
-    E6 training worlds).
+    E6 training worlds); ``jobs``, ``backend`` and ``scheduler`` say where the runs go (see
+    :func:`~polhom_logic.experiments.common.parallel_map`).
     """
     if experiment not in ("E3", "E6"):
         raise PolhomError(f"experiment: expected 'E3' or 'E6', got {experiment!r}")
-    jobs, runs = check_jobs(jobs), check_runs(runs)
-    steps = steps or CLEAN_STEPS
+    jobs, runs, backend = check_jobs(jobs), check_runs(runs), check_backend(backend)
+    steps = CLEAN_STEPS if steps is None else steps
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     timer = Timer()
@@ -79,7 +81,8 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     infos, all_graphs, general = [], [], {}
     for name, (specs, grammar, eps, kind) in groups.items():
         bar.set_postfix_str(f"learning {name}")
-        graphs, inf = learn_policies(specs, seed=seed, jobs=jobs, source=source, out=out)
+        graphs, inf = learn_policies(specs, seed=seed, jobs=jobs, source=source, out=out, backend=backend,
+                                     scheduler=scheduler)
         infos += inf
         all_graphs += graphs
         bar.set_postfix_str(f"abstracting {name}")
@@ -97,7 +100,8 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     conditions = {"primitive": [], "general": options, "naive": source_options(all_graphs, world)}
     settings = dict(CLEAN_LEARNER, steps=steps, eval_every=max(1000, steps // 30), eval_starts=30)
     bar.set_postfix_str(world.grid.name)
-    r = run_conditions(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar)
+    r = run_conditions(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
+                       backend=backend, scheduler=scheduler)
     bar.close()
     timer.mark("reuse")
     summary = _summaries(r)

@@ -16,7 +16,13 @@ from ..learning import q_learning, value_iteration
 from ..policy import policy_graph, save_policy
 from ..rules import export_ruleset
 
-__all__ = ["PolicySpec", "learn_policies", "write_general", "progress_bar", "check_jobs", "check_runs", "Timer"]
+__all__ = ["PolicySpec", "learn_policies", "write_general", "progress_bar", "check_jobs", "check_runs", "Timer",
+           "parallel_map", "check_backend", "BACKENDS", "MAX_RUNS", "MAX_JOBS"]
+
+#: Distributed engines the experiments run on, through joblib's backend mechanism.
+BACKENDS = ("loky", "dask", "ray")
+MAX_RUNS = 10_000
+MAX_JOBS = 1024
 
 
 @dataclass(frozen=True)
@@ -33,15 +39,91 @@ class PolicySpec:
 
 
 def check_jobs(jobs) -> int:
-    if not isinstance(jobs, (int, np.integer)) or jobs < 1:
-        raise PolhomError(f"jobs: expected a positive number of processes, got {jobs!r}")
+    if isinstance(jobs, bool) or not isinstance(jobs, (int, np.integer)) or not 1 <= jobs <= MAX_JOBS:
+        raise PolhomError(f"jobs: expected a number of processes from 1 to {MAX_JOBS}, got {jobs!r}")
     return int(jobs)
 
 
 def check_runs(runs) -> int:
-    if not isinstance(runs, (int, np.integer)) or runs < 1:
-        raise PolhomError(f"runs: expected a positive number of runs, got {runs!r}")
+    if isinstance(runs, bool) or not isinstance(runs, (int, np.integer)) or not 1 <= runs <= MAX_RUNS:
+        raise PolhomError(f"runs: expected a number of runs from 1 to {MAX_RUNS}, got {runs!r}")
     return int(runs)
+
+
+def check_backend(backend) -> str:
+    if backend not in BACKENDS:
+        raise PolhomError(f"backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
+    return backend
+
+
+def parallel_map(fn, tasks, *, jobs: int = 1, backend: str = "loky", scheduler: str | None = None):
+    """``fn(*t)`` for each tuple ``t`` of ``tasks``, yielded in order; in parallel through joblib's backends.
+
+    ``backend="loky"`` (joblib's process pool) with at most ``jobs`` processes, and
+    never more than there are tasks; ``jobs == 1`` runs in this process. ``"dask"``
+    runs on the current ``dask.distributed`` client, or connects to ``scheduler`` (an
+    address such as ``tcp://10.0.0.5:8786``), or starts a ``LocalCluster`` of
+    ``min(jobs, tasks)`` single-threaded worker processes for this call. ``"ray"``
+    runs on the Ray cluster at ``scheduler`` (or the one this process already joined,
+    or a local one). Results do not depend on the backend: every random choice is
+    seeded by the task itself.
+
+    Examples
+    --------
+    >>> list(parallel_map(pow, [(2, 3), (3, 2)]))
+    [8, 9]
+    """
+    check_backend(backend)
+    tasks = list(tasks)
+    n = min(check_jobs(jobs), max(len(tasks), 1))
+    if backend == "loky" and n <= 1:
+        yield from (fn(*t) for t in tasks)
+        return
+    from joblib import Parallel, delayed, parallel_config
+
+    with _engine(backend, n, scheduler):
+        with parallel_config(backend=backend, n_jobs=n if backend == "loky" else -1):
+            yield from Parallel(return_as="generator")(delayed(fn)(*t) for t in tasks)
+
+
+class _engine:
+    """Connect to (or start) the distributed engine for one :func:`parallel_map` call; shut down what it started."""
+
+    def __init__(self, backend: str, n: int, scheduler: str | None):
+        self.backend, self.n, self.scheduler = backend, n, scheduler
+        self._close = []
+
+    def __enter__(self):
+        if self.backend == "dask":
+            try:
+                from distributed import Client, LocalCluster, get_client
+            except ImportError:
+                raise PolhomError("backend: 'dask' needs the distributed package: pip install 'polhom_logic[dask]'") from None
+            if self.scheduler is not None:
+                self._close.append(Client(self.scheduler))
+            else:
+                try:
+                    get_client()
+                except ValueError:          # no client yet: a local cluster for this call
+                    cluster = LocalCluster(n_workers=self.n, threads_per_worker=1, processes=True,
+                                           dashboard_address=None)
+                    self._close += [Client(cluster), cluster]
+        elif self.backend == "ray":
+            try:
+                import ray
+                from ray.util.joblib import register_ray
+            except ImportError:
+                raise PolhomError("backend: 'ray' needs ray: pip install 'polhom_logic[ray]'") from None
+            register_ray()
+            if not ray.is_initialized():
+                ray.init(address=self.scheduler, num_cpus=None if self.scheduler else self.n, include_dashboard=False)
+                self._close.append(ray)
+        return self
+
+    def __exit__(self, *exc):
+        for obj in self._close:
+            obj.shutdown() if obj.__class__.__name__ == "module" else obj.close()
+        return False
 
 
 def _learn(spec: PolicySpec, seed: int, source: str, steps: int):
@@ -62,23 +144,21 @@ def _learn(spec: PolicySpec, seed: int, source: str, steps: int):
 
 
 def learn_policies(specs: list[PolicySpec], *, seed: int = 0, jobs: int = 1, source: str = "learned",
-                   steps: int = 10_000_000, out: str | os.PathLike | None = None):
+                   steps: int = 10_000_000, out: str | os.PathLike | None = None, backend: str = "loky",
+                   scheduler: str | None = None):
     """Learn every policy of ``specs`` (in parallel processes with ``jobs`` > 1).
 
     ``source`` is ``"learned"`` (Q-learning until the greedy policy is optimal, within
     the world's tolerance, or ``steps`` run out) or ``"optimal"`` (value iteration).
     Policy ``k`` is learned with seed ``seed * 1000 + k``, so the result does not depend
-    on ``jobs``. With ``out`` the policy files are written to ``out/policies/ID.json``.
+    on ``jobs`` or the ``backend`` (see :func:`parallel_map`). With ``out`` the policy files
+    are written to ``out/policies/ID.json``.
     """
     if source not in ("learned", "optimal"):
         raise PolhomError(f"source: expected 'learned' or 'optimal', got {source!r}")
-    jobs = check_jobs(jobs)
     seeds = [seed * 1000 + k for k in range(len(specs))]
-    if jobs > 1 and len(specs) > 1:
-        from joblib import Parallel, delayed
-        pairs = Parallel(n_jobs=min(jobs, len(specs)))(delayed(_learn)(s, k, source, steps) for s, k in zip(specs, seeds))
-    else:
-        pairs = [_learn(s, k, source, steps) for s, k in zip(specs, seeds)]
+    pairs = list(parallel_map(_learn, [(s, k, source, steps) for s, k in zip(specs, seeds)], jobs=jobs,
+                              backend=backend, scheduler=scheduler))
     graphs = [g for g, _ in pairs]
     infos = [i for _, i in pairs]
     if out is not None:

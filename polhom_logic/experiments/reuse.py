@@ -25,7 +25,8 @@ from ..domain import GridWorld, ReachDoor, load_map
 from ..learning import value_iteration
 from ..reuse import curve_summary, general_options, macro_table, smdp_q_learning, source_options
 from ..utility import UtilityGain, choose_action_set, sample_tasks
-from .common import PolicySpec, Timer, check_jobs, check_runs, learn_policies, progress_bar, write_general, write_results
+from .common import (PolicySpec, Timer, check_backend, check_jobs, check_runs, learn_policies, parallel_map, progress_bar,
+                     write_general, write_results)
 
 __all__ = ["E1_TRAINING", "E1_NOVEL", "LEARNER", "reach_door_specs", "run_reuse", "run_conditions"]
 
@@ -51,22 +52,20 @@ def _runs(world, options, table, v_star, run_seeds, settings):
 
 
 def run_conditions(world: GridWorld, conditions: dict, *, runs: int, seed: int, jobs: int, settings: dict,
-                   bar=None) -> dict:
+                   bar=None, backend: str = "loky", scheduler: str | None = None) -> dict:
     """Learn ``world``'s task ``runs`` times under each condition (name -> options); curves per condition.
 
     Runs go to the processes in chunks (a world and its option tables are sent once per
-    chunk, not once per run: per-run dispatch cost as much as the runs themselves).
+    chunk, not once per run: per-run dispatch cost as much as the runs themselves);
+    ``backend`` and ``scheduler`` choose the engine (see
+    :func:`~polhom_logic.experiments.common.parallel_map`).
     """
     v_star = value_iteration(world)[0]
     tables = {c: (None if world.stochastic else macro_table(world, opts, 0.99)) for c, opts in conditions.items()}
-    size = max(1, -(-runs // (2 * jobs))) if jobs > 1 else runs
+    size = max(1, -(-runs // (2 * jobs))) if jobs > 1 or backend != "loky" else runs
     chunks = [(c, list(range(r, min(runs, r + size)))) for c in conditions for r in range(0, runs, size)]
     args = [(world, conditions[c], tables[c], v_star, [seed * 100_000 + r for r in rs], settings) for c, rs in chunks]
-    if jobs > 1:
-        from joblib import Parallel, delayed
-        gen = Parallel(n_jobs=jobs, return_as="generator")(delayed(_runs)(*a) for a in args)
-    else:
-        gen = (_runs(*a) for a in args)
+    gen = parallel_map(_runs, args, jobs=jobs, backend=backend, scheduler=scheduler)
     out: dict = {c: [] for c in conditions}
     calls: dict = {c: [] for c in conditions}
     for (c, rs), results in zip(chunks, gen):
@@ -123,22 +122,25 @@ def _summaries(res) -> dict:
 
 def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, jobs: int = 1, steps: int | None = None,
               source: str = "learned", progress: bool = True, novel=E1_NOVEL, training=E1_TRAINING,
-              epsilon: float | None = None, trajectories: int | None = None, max_states: int | None = None) -> dict:
+              epsilon: float | None = None, trajectories: int | None = None, max_states: int | None = None,
+              backend: str = "loky", scheduler: str | None = None) -> dict:
     """Run E1 (``stochastic=False``) or E2 into ``out``; returns the content of ``results.json``.
 
-    ``max_states`` caps the general policy's abstract states (for quick runs).
+    ``max_states`` caps the general policy's abstract states (for quick runs); ``jobs``,
+    ``backend`` and ``scheduler`` say where the runs go (see
+    :func:`~polhom_logic.experiments.common.parallel_map`); the results do not depend on them.
     """
     name = "E2" if stochastic else "E1"
-    jobs, runs = check_jobs(jobs), check_runs(runs)
+    jobs, runs, backend = check_jobs(jobs), check_runs(runs), check_backend(backend)
     eps = (0.2 if stochastic else 0.0) if epsilon is None else float(epsilon)
-    steps = steps or (400_000 if stochastic else 150_000)
+    steps = (400_000 if stochastic else 150_000) if steps is None else steps
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     timer = Timer()
     specs = reach_door_specs(stochastic, training)
     bar = progress_bar(len(novel) * 3 * runs, name, progress)
     bar.set_postfix_str(f"learning {len(specs)} policies")
-    graphs, infos = learn_policies(specs, seed=seed, jobs=jobs, source=source, out=out)
+    graphs, infos = learn_policies(specs, seed=seed, jobs=jobs, source=source, out=out, backend=backend, scheduler=scheduler)
     timer.mark("learn")
     bar.set_postfix_str("abstracting REACH DOOR")
     tasks = sample_tasks(graphs, trajectories, seed=seed)
@@ -159,7 +161,8 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
             conditions["general"] = general_options(gp, world, name="reach_door", weight=weight)
         conditions["naive"] = source_options(graphs, world)
         bar.set_postfix_str(wname)
-        r = run_conditions(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar)
+        r = run_conditions(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
+                           backend=backend, scheduler=scheduler)
         worlds[wname] = _summaries(r)
         worlds[wname]["_options"] = {c: [{"name": o.name, "available_states": int(o.available.sum())} for o in opts]
                                      for c, opts in conditions.items() if opts}

@@ -33,10 +33,11 @@ def task_type_specs(stochastic: bool = False, worlds=E4_WORLDS) -> list[PolicySp
 
 def run_task_types(out, *, stochastic: bool = False, seed: int = 0, jobs: int = 1, source: str = "learned",
                    epsilon: float | None = None, trajectories: int | None = None, eval_trajectories: int = 1000,
-                   progress: bool = True, worlds=E4_WORLDS) -> dict:
+                   progress: bool = True, worlds=E4_WORLDS, backend: str = "loky", scheduler: str | None = None) -> dict:
     """Run E4 (``stochastic=False``) or E5 and write its outputs into ``out``.
 
-    Returns the content of ``results.json``.
+    Returns the content of ``results.json``. ``jobs``, ``backend`` and ``scheduler`` say
+    where the policies are learned (see :func:`~polhom_logic.experiments.common.parallel_map`).
     """
     name = "E5" if stochastic else "E4"
     eps = (0.2 if stochastic else 0.0) if epsilon is None else float(epsilon)
@@ -46,7 +47,7 @@ def run_task_types(out, *, stochastic: bool = False, seed: int = 0, jobs: int = 
     specs = task_type_specs(stochastic, worlds)
     bar = progress_bar(3, name, progress)
     bar.set_postfix_str("learning 6 policies")
-    graphs, infos = learn_policies(specs, seed=seed, jobs=jobs, source=source, out=out)
+    graphs, infos = learn_policies(specs, seed=seed, jobs=jobs, source=source, out=out, backend=backend, scheduler=scheduler)
     timer.mark("learn")
     bar.update(1)
     bar.set_postfix_str("abstracting GP1")

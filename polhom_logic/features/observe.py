@@ -108,8 +108,7 @@ def observe_one(raw: dict, goal: dict) -> dict:
 
 def graph_observations(graph: nx.MultiDiGraph, goal: dict | None = None) -> dict[str, np.ndarray]:
     """Observations of every node of a policy graph (in node-id order) under its own goal, or ``goal``."""
-    nodes = sorted(graph.nodes)
-    first = graph.nodes[nodes[0]]
+    data = [d for _, d in sorted(graph.nodes(data=True), key=lambda nd: nd[0])]
     skip = {"initiation", "termination", "goal", "q"}
-    attrs = {k: np.array([graph.nodes[s][k] for s in nodes]) for k in first if k not in skip}
+    attrs = {k: np.array([d[k] for d in data]) for k in data[0] if k not in skip}
     return observations(attrs, goal if goal is not None else graph.graph["goal"])

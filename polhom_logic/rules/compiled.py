@@ -36,10 +36,11 @@ from ..exceptions import RuleError
 from ..features.space import _free
 from ..kernels import first_rule
 
-__all__ = ["CompiledRules"]
+__all__ = ["CompiledRules", "literal_interval"]
 
 
-def _interval(lit) -> tuple[float, float]:
+def literal_interval(lit) -> tuple[float, float]:
+    """``(lo, hi)`` with ``lo ≤ x ≤ hi`` exactly where the literal holds on a finite float ``x`` (NaN: never)."""
     if lit.op == "is":
         return (np.nextafter(0.5, np.inf), np.inf) if lit.value else (-np.inf, 0.5)
     v = float(lit.value)
@@ -73,7 +74,7 @@ class CompiledRules:
                 for lit in term.literals:
                     if lit.feature not in index:
                         raise RuleError(f"rule {rid!r} uses feature {lit.feature!r}, which the feature columns lack")
-                    a, b = _interval(lit)
+                    a, b = literal_interval(lit)
                     cols.append(index[lit.feature])
                     lo.append(a)
                     hi.append(b)

@@ -29,6 +29,7 @@ Pruning kept ``DTF ≥ 2`` rather than ``DTF = 2``: no negative has ``DTF > 2`` 
 from __future__ import annotations
 
 import numpy as np
+import sklearn
 from sklearn.tree import DecisionTreeClassifier
 
 from ..exceptions import NotFittedError, RuleError
@@ -120,7 +121,10 @@ class RuleInducer:
         else:
             tree = DecisionTreeClassifier(max_depth=self.max_depth, min_samples_leaf=self.min_samples_leaf,
                                           criterion=self.criterion, random_state=self.random_state)
-            tree.fit(np.asfortranarray(X, dtype=np.float32), y)  # the tree's own layout: no copy inside sklearn
+            # the tree's own layout and dtype, checked above (finite, 2-D, labels): sklearn's own input and
+            # parameter checks are skipped, as they cost more than the fit on the search's small samples
+            with sklearn.config_context(skip_parameter_validation=True):
+                tree.fit(np.asfortranarray(X, dtype=np.float32), y, check_input=False)
             self.estimator_ = tree
             raw = [Rule.conjunction(lits) for lits in self._leaf_paths(tree)]
         self.raw_rules_ = raw

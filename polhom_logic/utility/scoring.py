@@ -112,7 +112,11 @@ class UtilityGain:
         return float(sum(g for *_, g in self._deltas(covered)))
 
     def bound(self, groups: dict) -> float:
-        return float(sum(self._cap[i][np.asarray(v, dtype=np.int64)].sum() for i, v in groups.items()))
+        return float(sum(self.bound_part(i, v) for i, v in groups.items()))
+
+    def bound_part(self, i: int, states) -> float:
+        """Policy ``i``'s term of :meth:`bound` (fixed caps: the search caches it per frontier group)."""
+        return self._cap[i][np.asarray(states, dtype=np.int64)].sum()
 
     def commit(self, covered: dict, action: str) -> None:
         for i, pos, h, matched, runs, g in list(self._deltas(covered)):

@@ -1,0 +1,41 @@
+"""Runs on an existing distributed engine give the same results as in one process; pools are sized by the work."""
+
+import pytest
+
+from polhom_logic.exceptions import PolhomError
+from polhom_logic.experiments import run_reuse
+from polhom_logic.experiments.common import parallel_map
+
+QUICK = dict(seed=1, source="optimal", progress=False, max_states=10, trajectories=40, steps=2000,
+             novel=("e1_novel_two_rooms",))
+
+
+def _pid(_):
+    import os
+    return os.getpid()
+
+
+def test_results_are_the_same_on_a_dask_cluster(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    serial = run_reuse(tmp_path / "serial", runs=3, jobs=1, **QUICK)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            on_dask = run_reuse(tmp_path / "dask", runs=3, jobs=2, backend="dask", **QUICK)
+            assert len(client.scheduler_info()["workers"]) == 2
+        # an address instead of a current client
+        by_address = run_reuse(tmp_path / "addr", runs=3, jobs=2, backend="dask", scheduler=cluster.scheduler_address, **QUICK)
+    assert serial["worlds"] == on_dask["worlds"] == by_address["worlds"]
+
+
+def test_loky_pool_is_sized_by_the_work():
+    pids = set(parallel_map(_pid, [(k,) for k in range(2)], jobs=12))
+    assert 1 <= len(pids) <= 2          # two tasks never start twelve processes
+
+
+def test_backend_and_limits_are_checked():
+    with pytest.raises(PolhomError, match=r"^backend: expected one of loky, dask, ray, got 'spark'$"):
+        list(parallel_map(_pid, [(1,)], backend="spark"))
+    with pytest.raises(PolhomError, match=r"^jobs: expected a number of processes from 1 to 1024, got 0$"):
+        list(parallel_map(_pid, [(1,)], jobs=0))
+    with pytest.raises(PolhomError, match=r"^runs: expected a number of runs from 1 to 10000, got 1000000000$"):
+        run_reuse("unused", runs=10**9)
