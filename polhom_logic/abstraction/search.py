@@ -127,6 +127,8 @@ class _State:
                     for s2, t in outs.items():
                         pred.setdefault(s2, []).append((s, a, t))
             self.pred.append(pred)
+        self._key_version: dict = {}     # group key -> changes in any policy (never reset: caches compare it)
+        self._kb: dict = {}
         self._reset_frontier()
         self._compat: dict = {}
         self._bounds: dict = {}
@@ -151,6 +153,8 @@ class _State:
         new.key_of = [dict(k) for k in self.key_of]
         new.groups = [{k: set(v) for k, v in g.items()} for g in self.groups]
         new._listed = [dict(x) for x in self._listed]
+        new._key_version = dict(self._key_version)
+        new._kb, new._bounds = {}, {}          # caches keyed on versions: each copy keeps its own
         return new
 
     def truncate(self, n: int) -> None:
@@ -195,6 +199,10 @@ class _State:
         if old == key:
             return
         groups, listed = self.groups[i], self._listed[i]
+        versions = self._key_version
+        for k in (old, key):
+            if k is not None:
+                versions[k] = versions.get(k, 0) + 1
         if old is not None:
             members = groups[old]
             members.discard(s)
@@ -307,6 +315,21 @@ class _State:
         """Groups ``(action, signature) -> [state ids]`` of policy ``i`` (a read-only view; sorted lists, kept until changed)."""
         return _Frontier(self.groups[i], self._listed[i])
 
+    def _key_bounds(self, scorer, in_play, keys, groups) -> list[float]:
+        """Each common group's bound over the policies in play, cached until one policy's group ``key`` changes."""
+        hit = self._kb.get(id(scorer))
+        if hit is None or hit[0] is not scorer:
+            hit = self._kb[id(scorer)] = (scorer, {})
+        cache, versions, tag = hit[1], self._key_version, tuple(in_play)
+        out = []
+        for k in keys:
+            ver = versions.get(k, 0)
+            c = cache.get(k)
+            if c is None or c[0] != ver or c[1] != tag:
+                c = cache[k] = (ver, tag, float(sum(scorer.bound_part(i, groups[i][k]) for i in in_play)))
+            out.append(c[2])
+        return out
+
     def bound_of(self, scorer, i: int, key, states) -> float:
         """Policy ``i``'s bound term for its group ``key``, cached while the group is unchanged."""
         cache = self._bounds.get(id(scorer))
@@ -329,7 +352,13 @@ class _State:
         """
         if self.eps == 0.0:
             common = set.intersection(*[set(groups[i]) for i in in_play])
-            sols = [{i: k for i in in_play} for k in sorted(common)[:max_solutions]]
+            keys = sorted(common)[:max_solutions]
+            if hasattr(scorer, "bound_part") and all(isinstance(groups[i], _Frontier) for i in in_play):
+                bounds = self._key_bounds(scorer, in_play, keys, groups)
+            else:
+                bounds = [scorer.bound({i: groups[i][k] for i in in_play}) for k in keys]
+            order = sorted(range(len(keys)), key=lambda j: (-bounds[j], keys[j]))
+            return [(bounds[j], {i: keys[j] for i in in_play}) for j in order]
         else:
             problem = Problem(BacktrackingSolver())
             # prune the domains before the solver sees them: a value's action must occur in every policy
