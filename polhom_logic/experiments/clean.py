@@ -24,7 +24,8 @@ from ..domain import CleanRooms, DropObject, GridWorld, PickObject, load_map
 from ..exceptions import PolhomError
 from ..reuse import general_options, source_options
 from ..utility import UtilityGain, choose_action_set, sample_tasks
-from .common import PolicySpec, Timer, check_backend, check_jobs, check_runs, learn_policies, progress_bar, write_general, write_results
+from .common import (PolicySpec, Timer, check_backend, check_jobs, check_runs, learn_policies, on_engine,
+                     progress_bar, write_general, write_results)
 from .reuse import E1_TRAINING, LEARNER, _markdown, _plot_curves, _summaries, reach_door_specs, run_conditions
 
 __all__ = ["run_clean", "object_specs", "CLEAN_STEPS", "CLEAN_LEARNER"]
@@ -49,6 +50,7 @@ def _abstract(graphs, grammar, eps, seed, trajectories, max_states):
     return res, rep
 
 
+@on_engine
 def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, jobs: int = 1, steps: int | None = None,
               source: str = "learned", progress: bool = True, trajectories: int | None = None,
               max_states: int | None = None, door_training=None, object_training=E6_TRAINING,

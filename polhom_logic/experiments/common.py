@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import time
 from dataclasses import dataclass
@@ -17,7 +18,7 @@ from ..policy import policy_graph, save_policy
 from ..rules import export_ruleset
 
 __all__ = ["PolicySpec", "learn_policies", "write_general", "progress_bar", "check_jobs", "check_runs", "Timer",
-           "parallel_map", "check_backend", "BACKENDS", "MAX_RUNS", "MAX_JOBS"]
+           "parallel_map", "on_engine", "check_backend", "BACKENDS", "MAX_RUNS", "MAX_JOBS"]
 
 #: Distributed engines the experiments run on, through joblib's backend mechanism.
 BACKENDS = ("loky", "dask", "ray")
@@ -83,28 +84,44 @@ def parallel_map(fn, tasks, *, jobs: int = 1, backend: str = "loky", scheduler: 
 
     with _engine(backend, n, scheduler):
         with parallel_config(backend=backend, n_jobs=n if backend == "loky" else -1):
-            yield from Parallel(return_as="generator")(delayed(fn)(*t) for t in tasks)
+            # Ray's joblib backend returns results only all at once
+            yield from Parallel(return_as="list" if backend == "ray" else "generator")(delayed(fn)(*t) for t in tasks)
+
+
+def on_engine(fn):
+    """Run an experiment function inside one engine context (a Dask or Ray cluster started once, not per call)."""
+    @functools.wraps(fn)
+    def wrapper(*args, jobs: int = 1, backend: str = "loky", scheduler: str | None = None, **kw):
+        with _engine(check_backend(backend), check_jobs(jobs), scheduler):
+            return fn(*args, jobs=jobs, backend=backend, scheduler=scheduler, **kw)
+    return wrapper
 
 
 class _engine:
-    """Connect to (or start) the distributed engine for one :func:`parallel_map` call; shut down what it started."""
+    """Connect to (or start) a distributed engine while the context lasts; shut down only what it started.
+
+    Nested uses find the engine the outer one connected to (a current Dask client, an
+    initialised Ray) and start nothing.
+    """
 
     def __init__(self, backend: str, n: int, scheduler: str | None):
         self.backend, self.n, self.scheduler = backend, n, scheduler
         self._close = []
 
     def __enter__(self):
+        if self.backend == "loky":
+            return self
         if self.backend == "dask":
             try:
                 from distributed import Client, LocalCluster, get_client
             except ImportError:
                 raise PolhomError("backend: 'dask' needs the distributed package: pip install 'polhom_logic[dask]'") from None
-            if self.scheduler is not None:
-                self._close.append(Client(self.scheduler))
-            else:
-                try:
-                    get_client()
-                except ValueError:          # no client yet: a local cluster for this call
+            try:
+                get_client()                # a client of this process's already: use it
+            except ValueError:
+                if self.scheduler is not None:
+                    self._close.append(Client(self.scheduler))
+                else:                       # no client yet: a local cluster while this lasts
                     cluster = LocalCluster(n_workers=self.n, threads_per_worker=1, processes=True,
                                            dashboard_address=None)
                     self._close += [Client(cluster), cluster]

@@ -25,8 +25,8 @@ from ..domain import GridWorld, ReachDoor, load_map
 from ..learning import value_iteration
 from ..reuse import curve_summary, general_options, macro_table, smdp_q_learning, source_options
 from ..utility import UtilityGain, choose_action_set, sample_tasks
-from .common import (PolicySpec, Timer, check_backend, check_jobs, check_runs, learn_policies, parallel_map, progress_bar,
-                     write_general, write_results)
+from .common import (PolicySpec, Timer, check_backend, check_jobs, check_runs, learn_policies, on_engine,
+                     parallel_map, progress_bar, write_general, write_results)
 
 __all__ = ["E1_TRAINING", "E1_NOVEL", "LEARNER", "reach_door_specs", "run_reuse", "run_conditions"]
 
@@ -120,6 +120,7 @@ def _summaries(res) -> dict:
     return out
 
 
+@on_engine
 def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, jobs: int = 1, steps: int | None = None,
               source: str = "learned", progress: bool = True, novel=E1_NOVEL, training=E1_TRAINING,
               epsilon: float | None = None, trajectories: int | None = None, max_states: int | None = None,

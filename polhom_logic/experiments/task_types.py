@@ -13,7 +13,7 @@ from pathlib import Path
 
 from ..domain import ReachDoor, load_map
 from ..utility import identify_task_types
-from .common import PolicySpec, Timer, learn_policies, progress_bar, write_general, write_results
+from .common import PolicySpec, Timer, learn_policies, on_engine, progress_bar, write_general, write_results
 
 __all__ = ["E4_WORLDS", "task_type_specs", "run_task_types"]
 
@@ -31,6 +31,7 @@ def task_type_specs(stochastic: bool = False, worlds=E4_WORLDS) -> list[PolicySp
     return specs
 
 
+@on_engine
 def run_task_types(out, *, stochastic: bool = False, seed: int = 0, jobs: int = 1, source: str = "learned",
                    epsilon: float | None = None, trajectories: int | None = None, eval_trajectories: int = 1000,
                    progress: bool = True, worlds=E4_WORLDS, backend: str = "loky", scheduler: str | None = None) -> dict:
