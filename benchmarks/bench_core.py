@@ -11,7 +11,7 @@ printed beside the figures, never asserted:
 * the Gymnasium adapter >= 200k steps/s through ``env.step``;
 * with ``--experiments``: E1 (30 runs) end to end <= 20 s, E3 and E6 (30 runs each) <= 10 min.
 
-    python benchmarks/bench_core.py [--experiments] [--jobs 2]
+    python benchmarks/bench_core.py [--experiments [--out runs]] [--jobs 2]
 """
 
 from __future__ import annotations
@@ -172,11 +172,12 @@ def first_call() -> dict:
     return {"compile_s": round(runs[0], 2), "cached_s": round(runs[1], 2)}
 
 
-def experiments(jobs: int) -> dict:
+def experiments(jobs: int, keep: str | None) -> dict:
     from polhom_logic.experiments import run_clean, run_reuse
 
     out = {}
-    with tempfile.TemporaryDirectory() as d:
+    with tempfile.TemporaryDirectory() as tmp:
+        d = keep or tmp
         for name, fn in (("E1", lambda: run_reuse(Path(d) / "E1", runs=30, jobs=jobs, progress=False)),
                          ("E3", lambda: run_clean(Path(d) / "E3", experiment="E3", runs=30, jobs=jobs, progress=False)),
                          ("E6", lambda: run_clean(Path(d) / "E6", experiment="E6", runs=30, jobs=jobs, progress=False))):
@@ -194,6 +195,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--experiments", action="store_true", help="also E1, E3 and E6 with 30 runs each")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--steps", type=int, default=3_000_000)
+    ap.add_argument("--out", help="keep the experiments' output folders here (OUT/E1, OUT/E3, OUT/E6)")
     a = ap.parse_args(argv)
     result = {"learning": learning(a.steps)}
     gp = e1_general()
@@ -202,7 +204,7 @@ def main(argv=None) -> dict:
     result["gymnasium"] = gym_step(200_000)
     result["first_call"] = first_call()
     if a.experiments:
-        result["experiments"] = experiments(a.jobs)
+        result["experiments"] = experiments(a.jobs, a.out)
     path = Path(__file__).parent / "results" / "core.json"
     path.write_text(json.dumps(result, indent=1) + "\n")
     return result

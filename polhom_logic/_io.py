@@ -8,7 +8,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-__all__ = ["atomic_write_text", "atomic_write_json", "read_json", "read_user_file", "check_header"]
+__all__ = ["atomic_write_text", "atomic_write_json", "read_json", "loads_json", "read_user_file", "check_header", "MAX_INT_DIGITS"]
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
@@ -51,17 +51,68 @@ def atomic_write_json(path: str | os.PathLike, data: Any) -> Path:
     return atomic_write_text(path, json.dumps(data, indent=1, sort_keys=True, allow_nan=False) + "\n")
 
 
+#: Largest number of digits of an integer in a file (int64 holds 18 safely).
+MAX_INT_DIGITS = 18
+
+
+class _Refused(Exception):
+    pass
+
+
+def _int(text: str) -> int:
+    if len(text.lstrip("-")) > MAX_INT_DIGITS:
+        raise _Refused(f"an integer of {len(text.lstrip('-'))} digits (at most {MAX_INT_DIGITS})")
+    return int(text)
+
+
+def _float(text: str) -> float:
+    v = float(text)
+    if v in (float("inf"), float("-inf")):
+        raise _Refused(f"the number {text[:40]} is out of range (finite numbers only)")
+    return v
+
+
+def _constant(text: str):
+    raise _Refused(f"{text} is not a number JSON allows (finite numbers only)")
+
+
+def loads_json(data: bytes | str, error: type[Exception], source: str) -> Any:
+    """Parse JSON strictly: UTF-8, finite numbers, integers of at most 18 digits, bounded nesting.
+
+    Every fault raises ``error`` with ``source`` (and the line and column where JSON's
+    parser knows them): invalid UTF-8, syntax, ``NaN``/``Infinity``, numbers out of
+    range, nesting too deep for the parser.
+
+    >>> loads_json('{"a": [1, 2.5]}', ValueError, "x.json")
+    {'a': [1, 2.5]}
+    >>> loads_json('{"a": NaN}', ValueError, "x.json")
+    Traceback (most recent call last):
+    ...
+    ValueError: x.json: NaN is not a number JSON allows (finite numbers only)
+    """
+    if isinstance(data, bytes):
+        try:
+            data = data.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise error(f"{source}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
+    try:
+        return json.loads(data, parse_int=_int, parse_float=_float, parse_constant=_constant)
+    except json.JSONDecodeError as exc:
+        raise error(f"{source}:{exc.lineno}:{exc.colno}: not valid JSON ({exc.msg})") from None
+    except _Refused as exc:
+        raise error(f"{source}: {exc}") from None
+    except RecursionError:
+        raise error(f"{source}: JSON nested too deeply to read") from None
+
+
 def read_json(path: str | os.PathLike, error: type[Exception]) -> Any:
-    """Read a JSON file, raising ``error`` with the file name on any I/O or syntax fault."""
+    """Read a JSON file with :func:`loads_json`, raising ``error`` with the file name on any I/O or syntax fault."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        data = path.read_bytes()
     except OSError as exc:
         raise error(f"{path}: cannot read file ({exc.strerror or exc})") from None
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise error(f"{path}:{exc.lineno}:{exc.colno}: not valid JSON ({exc.msg})") from None
+    return loads_json(data, error, str(path))
 
 
 def read_user_file(name_or_path, suffix: str, error: type[Exception], what: str) -> tuple[str, str] | None:
@@ -74,20 +125,22 @@ def read_user_file(name_or_path, suffix: str, error: type[Exception], what: str)
     if not (p.suffix == suffix or "/" in str(name_or_path) or p.exists()):
         return None
     try:
-        return p.read_text(encoding="utf-8"), str(p)
+        return p.read_bytes().decode("utf-8"), str(p)
     except OSError as exc:
         raise error(f"{p}: cannot read {what} ({exc.strerror or exc})") from None
+    except UnicodeDecodeError as exc:
+        raise error(f"{p}: cannot read {what}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
 
 
-def check_header(data, *, schema: str, version: int, error: type[Exception], source) -> dict:
+def check_header(data, *, schema: str, version: int, error: type[Exception], source, root: str = "$") -> dict:
     """Check that a loaded JSON document is an object with the expected ``schema`` and ``version``.
 
     Raises ``error`` naming ``source`` and the JSON path (``$``, ``$.schema``, ``$.version``).
     """
     if not isinstance(data, dict):
-        raise error(f"{source}: $: expected an object, got {type(data).__name__}")
+        raise error(f"{source}: {root}: expected an object, got {type(data).__name__}")
     if data.get("schema") != schema:
-        raise error(f"{source}: $.schema: expected {schema!r}, got {data.get('schema')!r}")
-    if data.get("version") != version:
-        raise error(f"{source}: $.version: expected {version}, got {data.get('version')!r}")
+        raise error(f"{source}: {root}.schema: expected {schema!r}, got {data.get('schema')!r:.80}")
+    if isinstance(data.get("version"), bool) or data.get("version") != version:
+        raise error(f"{source}: {root}.version: expected {version}, got {data.get('version')!r:.80}")
     return data

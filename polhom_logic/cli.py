@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -16,11 +17,55 @@ from pathlib import Path
 from .domain import CleanRooms, DropObject, GridWorld, PickObject, ReachDoor, list_worlds, load_map
 from .domain.maps import GridMap
 from .exceptions import PolhomError, TaskError
+from .experiments.common import MAX_JOBS, MAX_RUNS
 from .learning import q_learning
 from .policy import policy_graph, save_policy
 from .rules import FORMATS
 
 __all__ = ["main", "build_parser"]
+
+MAX_STEPS = 10**10          # primitive steps of one learning run
+MAX_SEED = 2**32 - 1
+MAX_COUNT = 10**6           # trajectories, abstract states
+
+
+def _int_in(lo: int, hi: int, what: str):
+    """An argparse type: an integer from ``lo`` to ``hi`` (argparse names the flag in its error)."""
+    def parse(text: str) -> int:
+        try:
+            v = int(text, 10)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what} (an integer from {lo:,} to {hi:,}), got {text!r:.40}") from None
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"expected {what} (an integer from {lo:,} to {hi:,}), got {v:,}")
+        return v
+    return parse
+
+
+def _float_in(lo: float, hi: float, what: str, *, open_lo=False, open_hi=False):
+    """An argparse type: a finite number in the interval (the ends open or closed)."""
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            v = float("nan")
+        ok = math.isfinite(v) and (v > lo if open_lo else v >= lo) and (v < hi if open_hi else v <= hi)
+        if not ok:
+            interval = f"{'(' if open_lo else '['}{lo}, {hi}{')' if open_hi else ']'}"
+            raise argparse.ArgumentTypeError(f"expected {what} in {interval}, got {text!r:.40}")
+        return v
+    return parse
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors as one line (``polhom CMD: error: ...``, exit status 2) and no usage dump."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+SEED = _int_in(0, MAX_SEED, "a seed")
+STEPS = _int_in(1, MAX_STEPS, "a number of steps")
 
 
 def _door_arg(grid: GridMap, text: str) -> int:
@@ -43,6 +88,13 @@ def _door_arg(grid: GridMap, text: str) -> int:
                             + ", ".join(f"{e.index}=({e.x},{e.y})" for e in grid.doors) + ")")
         return d.index
     raise TaskError(f"--goal: expected a door index or X,Y, got {text!r}")
+
+
+def _inside(folder: Path, name: str, flag: str) -> Path:
+    """``folder / name``, refused unless it is a plain file name inside ``folder`` (no separators, no '..')."""
+    if not name or name != Path(name).name or name in (".", "..") or "\\" in name or "\0" in name:
+        raise TaskError(f"{flag}: the output file name {name!r} would leave {str(folder)!r}")
+    return folder / name
 
 
 def _cmd_worlds(args) -> int:
@@ -84,6 +136,8 @@ def _tasks_for(args, grid: GridMap) -> list[tuple[str, object]]:
     if args.task == "reach_door":
         if args.all_doors:
             goals = [d.index for d in grid.doors]
+            if not goals:
+                raise TaskError(f"--all-doors: world {grid.name!r} has no doors")
         elif args.goal is not None:
             goals = [_door_arg(grid, args.goal)]
         elif grid.goal_door is not None:
@@ -96,6 +150,8 @@ def _tasks_for(args, grid: GridMap) -> list[tuple[str, object]]:
         return [(f"door{k}{suffix}", ReachDoor(goal=k, avoid_other_doors=args.task2)) for k in goals]
     if args.task in ("pick_object", "drop_object"):
         cls = PickObject if args.task == "pick_object" else DropObject
+        if not grid.objects:
+            raise TaskError(f"--task {args.task}: world {grid.name!r} has no objects")
         objs = range(len(grid.objects)) if args.all_objects else [args.object if args.object is not None else 0]
         return [(f"{args.task.split('_')[0]}{k}", cls(obj=k)) for k in objs]
     return [("clean", CleanRooms(colours=tuple(args.colours.split(",")) if args.colours else None))]
@@ -106,7 +162,7 @@ def _learn_one(grid: GridMap, label: str, task, args) -> dict:
     world = GridWorld(grid, task, stochastic=args.stochastic)
     res = q_learning(world, steps=args.steps, seed=args.seed, gamma=args.gamma, stop_when_optimal=True)
     graph = policy_graph(world, res.q, gamma=args.gamma)
-    out = Path(args.out) / f"{grid.name}_{label}{'_stochastic' if args.stochastic else ''}.json"
+    out = _inside(Path(args.out), f"{grid.name}_{label}{'_stochastic' if args.stochastic else ''}.json", "--out")
     save_policy(graph, out)
     return {"world": grid.name, "task": task.to_dict(), "stochastic": args.stochastic, "seed": args.seed,
             "states": world.n_states, "steps": res.steps, "seconds": round(res.seconds, 4),
@@ -367,9 +423,20 @@ def _cmd_skills(args) -> int:
         for n, g in aset.rejected.items():
             print(f"  {n:<20} left out: incremental utility {g:+.4f}")
         return 0
+    if args.skills_command == "check":
+        report = store.check(repair=args.repair)
+        if args.json:
+            print(json.dumps({**report, "repaired": args.repair}, indent=1))
+        else:
+            for kind, paths in report.items():
+                for p in paths:
+                    fixed = " (deleted)" if args.repair and kind in ("orphans", "temporary") else ""
+                    print(f"{kind[:-1] if kind.endswith('s') else kind}: {p}{fixed}")
+            if not any(report.values()):
+                print(f"{args.store}: {len(store.names())} skills, nothing to repair")
+        return 1 if report["missing"] or report["mismatched"] else 0
     if args.skills_command == "add":
-        from pathlib import Path as _P
-        name = args.name or _P(args.skill).stem
+        name = args.name or Path(args.skill).stem
         store.add(name, args.skill, replace=args.replace)
         print(f"{args.store}: added {name}")
     elif args.skills_command == "remove":
@@ -443,7 +510,7 @@ def _cmd_run(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
-    p = argparse.ArgumentParser(prog="polhom", description="Policy homomorphism with readable rules.")
+    p = _Parser(prog="polhom", description="Policy homomorphism with readable rules.")
     p.add_argument("--version", action="version", version=f"polhom_logic {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
@@ -463,14 +530,14 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--goal", help="goal door: index or X,Y (default: the map's marked goal door)")
     g.add_argument("--all-doors", action="store_true", help="one policy per door")
     s.add_argument("--task2", action="store_true", help="Task 2: keep away from the goal room's other doors")
-    s.add_argument("--object", type=int, help="object index for pick_object / drop_object")
+    s.add_argument("--object", type=_int_in(0, 10**6, "an object index"), help="object index for pick_object / drop_object")
     s.add_argument("--all-objects", action="store_true", help="one policy per object")
     s.add_argument("--colours", help="clean_rooms: comma-separated colours to clean (default all)")
     s.add_argument("--stochastic", action="store_true", help="80/20 dynamics (SPEC §1)")
-    s.add_argument("--seed", type=int, default=0)
-    s.add_argument("--steps", type=int, default=10_000_000, help="budget of primitive steps (stops early once optimal)")
-    s.add_argument("--gamma", type=float, default=0.99)
-    s.add_argument("--jobs", type=int, default=1, help="processes for several policies (results do not depend on it)")
+    s.add_argument("--seed", type=SEED, default=0)
+    s.add_argument("--steps", type=STEPS, default=10_000_000, help="budget of primitive steps (stops early once optimal)")
+    s.add_argument("--gamma", type=_float_in(0, 1, "a discount", open_lo=True, open_hi=True), default=0.99)
+    s.add_argument("--jobs", type=_int_in(1, MAX_JOBS, "a number of processes"), default=1, help="processes for several policies (results do not depend on it)")
     s.add_argument("--out", required=True, help="output folder")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_learn)
@@ -500,7 +567,7 @@ def build_parser() -> argparse.ArgumentParser:
     c = rsub.add_parser("induce", help="for each action, the rule of the states where a policy takes only that action")
     c.add_argument("policy", help="a policy JSON file (from polhom learn)")
     c.add_argument("--grammar", default="door")
-    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--seed", type=SEED, default=0)
     c.add_argument("--dnf", action="store_true", help="write the union of the tree's rules where one conjunction is not enough")
     c.add_argument("--out", required=True, help="rules JSON file to write")
     c.add_argument("--json", action="store_true")
@@ -509,12 +576,12 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("abstract", help="abstract a general policy from situation-specific policies")
     s.add_argument("policies", nargs="+", help="policy JSON files")
     s.add_argument("--grammar", default="door")
-    s.add_argument("--epsilon", type=float, default=0.0, help="0: partial homomorphism; > 0: approximate")
-    s.add_argument("--max-states", type=int, help="stop after this many abstract states")
+    s.add_argument("--epsilon", type=_float_in(0, 1, "an approximation bound", open_hi=True), default=0.0, help="0: partial homomorphism; > 0: approximate")
+    s.add_argument("--max-states", type=_int_in(1, MAX_COUNT, "a number of abstract states"), help="stop after this many abstract states")
     s.add_argument("--score", choices=["utility", "coverage"], default="utility",
                    help="score extensions by utility gain (SPEC §5, default) or by states covered (faster)")
-    s.add_argument("--trajectories", type=int, help="trajectories per policy for the utility (default: one per state)")
-    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--trajectories", type=_int_in(1, MAX_COUNT, "a number of trajectories"), help="trajectories per policy for the utility (default: one per state)")
+    s.add_argument("--seed", type=SEED, default=0)
     s.add_argument("--out", required=True, help="skill JSON file to write")
     s.add_argument("--regions", help="also write a PNG of the covered states on each map (needs matplotlib)")
     s.add_argument("--json", action="store_true")
@@ -523,7 +590,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("verify", help="check a general policy against base policies (exit 1 on any violation)")
     s.add_argument("skill")
     s.add_argument("policies", nargs="+")
-    s.add_argument("--epsilon", type=float, help="default: the skill's own epsilon")
+    s.add_argument("--epsilon", type=_float_in(0, 1, "an approximation bound", open_hi=True), help="default: the skill's own epsilon")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_verify)
 
@@ -532,7 +599,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--format", default="text", choices=["text", "markdown", "latex", "json"])
     s.add_argument("--trajectory", help="a policy file: follow one of its trajectories and show its abstract states")
     s.add_argument("--start", default="6,5,0", help="X,Y,O start of the trajectory")
-    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--seed", type=SEED, default=0)
     s.set_defaults(func=_cmd_inspect)
 
     s = sub.add_parser("skills", help="the skills and concepts memory: a store of general policies")
@@ -540,6 +607,7 @@ def build_parser() -> argparse.ArgumentParser:
     for cmd, helptext in (("list", "the stored skills"), ("show", "one skill's abstract states"),
                           ("add", "store a skill file (creates the store)"), ("remove", "forget a skill"),
                           ("concepts", "the features the stored rules use, and where"),
+                          ("check", "report (and with --repair delete) orphan and temporary files; exit 1 on missing or altered skills"),
                           ("choose", "choose the options for a new task by incremental utility over a history of tasks")):
         c = ksub.add_parser(cmd, help=helptext)
         c.add_argument("store", help="the store's folder")
@@ -549,11 +617,13 @@ def build_parser() -> argparse.ArgumentParser:
             c.add_argument("--replace", action="store_true")
         if cmd in ("show", "remove"):
             c.add_argument("name")
+        if cmd == "check":
+            c.add_argument("--repair", action="store_true", help="delete orphan and temporary files")
         if cmd == "choose":
             c.add_argument("policies", nargs="+", help="policy files of the tasks met so far")
-            c.add_argument("--trajectories", type=int, default=1000, help="trajectories sampled per task")
-            c.add_argument("--seed", type=int, default=0)
-            c.add_argument("--boost", type=float, default=2.0, help="exploration weight of the best option")
+            c.add_argument("--trajectories", type=_int_in(1, MAX_COUNT, "a number of trajectories"), default=1000, help="trajectories sampled per task")
+            c.add_argument("--seed", type=SEED, default=0)
+            c.add_argument("--boost", type=_float_in(1, 1000, "an exploration weight"), default=2.0, help="exploration weight of the best option")
         c.add_argument("--json", action="store_true")
         c.set_defaults(func=_cmd_skills)
 
@@ -562,10 +632,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="E1/E2: REACH DOOR reused in novel worlds (deterministic/stochastic); E3: clean rooms with "
                         "REACH DOOR; E4/E5: task types (deterministic/stochastic); E6: clean rooms on two floors")
     s.add_argument("--out", required=True, help="output folder")
-    s.add_argument("--runs", type=int, default=30, help="learning runs per condition (E1-E3, E6)")
-    s.add_argument("--steps", type=int, help="primitive steps per learning run (default: per experiment)")
-    s.add_argument("--seed", type=int, default=0)
-    s.add_argument("--jobs", type=int, default=1, help="processes (results do not depend on it)")
+    s.add_argument("--runs", type=_int_in(1, MAX_RUNS, "a number of runs"), default=30, help="learning runs per condition (E1-E3, E6)")
+    s.add_argument("--steps", type=STEPS, help="primitive steps per learning run (default: per experiment)")
+    s.add_argument("--seed", type=SEED, default=0)
+    s.add_argument("--jobs", type=_int_in(1, MAX_JOBS, "a number of processes"), default=1, help="processes (results do not depend on it)")
     s.add_argument("--backend", choices=["loky", "dask", "ray"], default="loky",
                    help="where the runs go: joblib's process pool (default), a Dask cluster, a Ray cluster")
     s.add_argument("--scheduler", metavar="ADDRESS",
@@ -578,13 +648,25 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _one_line(exc: BaseException) -> str:
+    text = str(exc)
+    return text if "\n" not in text and "\r" not in text else " ".join(text.split())
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:       # --help, --version, or a bad argument (reported on one line)
+        return int(exc.code or 0)
     try:
         return args.func(args)
     except PolhomError as exc:
-        print(f"polhom: error: {exc}", file=sys.stderr)
+        print(f"polhom: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except OSError as exc:            # the file system said no: name the file, never a traceback
+        where = exc.filename if exc.filename is not None else ""
+        print(f"polhom: error: {where}{': ' if where else ''}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # output piped into head & co.
         sys.stderr.close()

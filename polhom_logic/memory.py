@@ -37,8 +37,8 @@ import os
 import re
 from pathlib import Path
 
-from ._io import atomic_write_json, atomic_write_text, check_header, read_json
-from .abstraction.general import GeneralPolicy, load_skill, skill_from_json, skill_to_json
+from ._io import atomic_write_json, atomic_write_text, check_header, loads_json, read_json
+from .abstraction.general import GeneralPolicy, skill_from_json, skill_to_json
 from .exceptions import PolhomError, SkillFormatError
 
 __all__ = ["SkillStore", "STORE_SCHEMA", "STORE_VERSION"]
@@ -46,6 +46,13 @@ __all__ = ["SkillStore", "STORE_SCHEMA", "STORE_VERSION"]
 STORE_SCHEMA = "polhom_logic.store"
 STORE_VERSION = 1
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
+_SHA = re.compile(r"^[0-9a-f]{64}$")
+_ENTRY = {"file": str, "sha256": str, "grammar": str, "epsilon": (int, float), "abstract_states": int, "policies": list}
+_KIND_NAMES = {str: "a string", (int, float): "a number", int: "an integer", list: "a list"}
+
+
+def _loads(data: bytes, path: Path):
+    return loads_json(data, SkillFormatError, str(path))
 
 
 class SkillStore:
@@ -64,7 +71,8 @@ class SkillStore:
         self._index_path = self.path / "index.json"
         if not self._index_path.exists():
             if not create:
-                raise PolhomError(f"{self.path}: no skill store here (expected {self._index_path}); create one with create=True")
+                raise PolhomError(f"{self.path}: no skill store here (expected {self._index_path}); "
+                                  "'polhom skills add' creates one, as does SkillStore(path, create=True)")
             atomic_write_json(self._index_path, {"schema": STORE_SCHEMA, "version": STORE_VERSION, "skills": {}, "concepts": {}})
         self._index = self._read_index()
 
@@ -76,8 +84,37 @@ class SkillStore:
         if not isinstance(data.get("skills"), dict) or not isinstance(data.get("concepts"), dict):
             raise SkillFormatError(f"{src}: $: expected 'skills' and 'concepts' objects")
         for name, entry in data["skills"].items():
-            if not _NAME.match(name) or not isinstance(entry, dict) or not isinstance(entry.get("file"), str):
-                raise SkillFormatError(f"{src}: $.skills.{name}: expected a skill entry with a file")
+            where = f"{src}: $.skills[{json.dumps(name)}]"
+            if not _NAME.match(name):
+                raise SkillFormatError(f"{where}: expected a skill name of letters, digits, '_', '-' or '.'")
+            if not isinstance(entry, dict):
+                raise SkillFormatError(f"{where}: expected an object, got {type(entry).__name__}")
+            for key, kind in _ENTRY.items():
+                if not isinstance(entry.get(key), kind) or isinstance(entry.get(key), bool):
+                    raise SkillFormatError(f"{where}.{key}: expected {_KIND_NAMES[kind]}, got {entry.get(key)!r:.60}")
+            if entry["file"] != f"skills/{name}.json":
+                raise SkillFormatError(f"{where}.file: expected 'skills/{name}.json' (a stored skill's file is inside "
+                                       f"the store), got {entry['file']!r:.80}")
+            if not _SHA.match(entry["sha256"]):
+                raise SkillFormatError(f"{where}.sha256: expected 64 hex digits, got {entry['sha256']!r:.80}")
+        return data
+
+    def _file(self, name: str) -> Path:
+        """The stored skill's file: always ``STORE/skills/NAME.json`` (the index cannot point elsewhere)."""
+        p = self.path / "skills" / f"{name}.json"
+        if p.is_symlink() or not p.resolve().is_relative_to((self.path / "skills").resolve()):
+            raise SkillFormatError(f"{p}: the stored skill file leads outside the store (a symbolic link)")
+        return p
+
+    def _read(self, name: str) -> bytes:
+        """A stored skill file's bytes, checked against the SHA-256 the index records."""
+        p = self._file(name)
+        try:
+            data = p.read_bytes()
+        except OSError as exc:
+            raise SkillFormatError(f"{p}: cannot read stored skill ({exc.strerror or exc})") from None
+        if hashlib.sha256(data).hexdigest() != self._index["skills"][name]["sha256"]:
+            raise SkillFormatError(f"{p}: the file does not match the SHA-256 recorded in {self._index_path}")
         return data
 
     def _write_index(self) -> None:
@@ -88,7 +125,7 @@ class SkillStore:
         concepts: dict = {}
         by_tree: dict = {}
         for name in sorted(self._index["skills"]):
-            doc = read_json(self.path / self._index["skills"][name]["file"], SkillFormatError)
+            doc = skill_to_json(skill_from_json(_loads(self._read(name), self._file(name)), source=str(self._file(name))))
             rules = doc["rules"]
             for feat in rules["features"]:
                 tree = json.dumps(feat["expr"], sort_keys=True)
@@ -139,25 +176,54 @@ class SkillStore:
     def remove(self, name: str) -> None:
         """Forget a skill (its file is deleted after the index no longer lists it)."""
         self._need(name)
-        entry = self._index["skills"].pop(name)
+        p = self._file(name)
+        self._index["skills"].pop(name)
         self._write_index()
         try:
-            (self.path / entry["file"]).unlink()
+            p.unlink()
         except FileNotFoundError:
             pass
 
     def load(self, name: str) -> GeneralPolicy:
         """The stored general policy ``name`` (its file is checked against the recorded SHA-256)."""
         self._need(name)
-        entry = self._index["skills"][name]
-        p = self.path / entry["file"]
-        try:
-            data = p.read_bytes()
-        except OSError as exc:
-            raise SkillFormatError(f"{p}: cannot read stored skill ({exc.strerror or exc})") from None
-        if hashlib.sha256(data).hexdigest() != entry["sha256"]:
-            raise SkillFormatError(f"{p}: the file does not match the SHA-256 recorded in {self._index_path}")
-        return load_skill(p)
+        p = self._file(name)
+        return skill_from_json(_loads(self._read(name), p), source=str(p))
+
+    def check(self, *, repair: bool = False) -> dict:
+        """What is wrong with the store: ``{"orphans", "temporary", "missing", "mismatched"}`` (lists of paths).
+
+        *Orphans* are files in ``skills/`` that the index does not list (a killed
+        ``add`` leaves one), *temporary* files are the hidden ``.*.tmp`` files of
+        interrupted atomic writes, *missing* and *mismatched* are listed skills whose file
+        is gone or no longer matches its SHA-256. With ``repair=True`` orphans and
+        temporary files are deleted (nothing outside the store is ever touched; a listed
+        skill is never deleted).
+        """
+        listed = {f"{name}.json" for name in self._index["skills"]}
+        report: dict = {"orphans": [], "temporary": [], "missing": [], "mismatched": []}
+        for folder in (self.path, self.path / "skills"):
+            if not folder.is_dir() or folder.is_symlink():
+                continue
+            for p in sorted(folder.iterdir()):
+                if p.name.startswith(".") and p.name.endswith(".tmp"):
+                    report["temporary"].append(p)
+                elif folder.name == "skills" and folder != self.path and p.name not in listed:
+                    report["orphans"].append(p)
+        for name in self.names():
+            p = self.path / "skills" / f"{name}.json"
+            if not p.is_file():
+                report["missing"].append(p)
+            else:
+                try:
+                    self._read(name)
+                except SkillFormatError:
+                    report["mismatched"].append(p)
+        if repair:
+            for p in report["orphans"] + report["temporary"]:
+                if p.is_file() or p.is_symlink():
+                    p.unlink()
+        return {k: [str(p) for p in v] for k, v in report.items()}
 
     def concepts(self) -> dict:
         """Every concept (feature) the stored skills' rules use, with where: ``{name: {text, kind, expr, used_by}}``."""

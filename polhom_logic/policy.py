@@ -204,6 +204,14 @@ def _fail(path, where: str, msg: str) -> PolicyFormatError:
     return PolicyFormatError(f"{path}: {where}: {msg}")
 
 
+#: Raw state attributes every policy file must give for each state.
+REQUIRED_ATTRIBUTES = ("x", "y", "o", "floor")
+
+#: The graph attributes a policy file may carry (``save_policy`` writes these).
+GRAPH_KEYS = frozenset({"world", "map_text", "map_source", "stochastic", "task", "actions", "gamma", "goal", "tie_tol",
+                        "policy_id"})
+
+
 def load_policy(path: str | os.PathLike) -> nx.MultiDiGraph:
     """Read a policy graph written by :func:`save_policy`, validating every field.
 
@@ -220,6 +228,11 @@ def load_policy(path: str | os.PathLike) -> nx.MultiDiGraph:
     for key, typ in (("world", str), ("map_text", str), ("stochastic", bool), ("task", dict), ("actions", list), ("goal", dict)):
         if not isinstance(meta.get(key), typ):
             raise _fail(path, f"$.graph.{key}", f"expected {typ.__name__}, got {type(meta.get(key)).__name__}")
+    extra = sorted(set(meta) - GRAPH_KEYS)
+    if extra:
+        raise _fail(path, f"$.graph.{extra[0]}", f"unknown key (expected: {', '.join(sorted(GRAPH_KEYS))})")
+    if not meta["actions"] or not all(isinstance(a, str) for a in meta["actions"]) or len(set(meta["actions"])) != len(meta["actions"]):
+        raise _fail(path, "$.graph.actions", "expected a list of distinct action names")
     n = data.get("n_states")
     if not isinstance(n, int) or isinstance(n, bool) or n < 1:
         raise _fail(path, "$.n_states", f"expected a positive int, got {n!r}")
@@ -229,6 +242,10 @@ def load_policy(path: str | os.PathLike) -> nx.MultiDiGraph:
     for k, col in attrs.items():
         if not isinstance(col, list) or len(col) != n or not all(isinstance(v, int) and not isinstance(v, bool) for v in col):
             raise _fail(path, f"$.attributes.{k}", f"expected a list of {n} ints")
+    missing = [k for k in REQUIRED_ATTRIBUTES if k not in attrs]
+    if missing:
+        raise _fail(path, "$.attributes", f"missing the raw attribute {missing[0]!r} (a policy's states need "
+                                           f"{', '.join(REQUIRED_ATTRIBUTES)})")
     roles = data.get("roles")
     if not isinstance(roles, dict) or set(roles) != {"initiation", "termination", "goal"}:
         raise _fail(path, "$.roles", "expected an object with initiation, termination and goal")
@@ -242,7 +259,8 @@ def load_policy(path: str | os.PathLike) -> nx.MultiDiGraph:
     for s, row in enumerate(q):
         if not isinstance(row, list) or len(row) != n_a or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in row):
             raise _fail(path, f"$.q[{s}]", f"expected {n_a} finite numbers")
-    g = nx.MultiDiGraph(**meta)
+    g = nx.MultiDiGraph()
+    g.graph.update(meta)                 # never as keyword arguments: a key could name a constructor parameter
     role_sets = {r: set(ids) for r, ids in roles.items()}
     for s in range(n):
         node = {k: col[s] for k, col in attrs.items()}

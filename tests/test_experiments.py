@@ -32,7 +32,8 @@ def test_task_types_of_two_worlds_are_the_two_tasks(e4_small):
 
 def test_run_rejects_bad_jobs(tmp_path, capsys):
     assert main(["run", "E4", "--out", str(tmp_path), "--jobs", "0"]) == 2
-    assert capsys.readouterr().err.strip() == "polhom: error: jobs: expected a number of processes from 1 to 1024, got 0"
+    assert capsys.readouterr().err.strip() == ("polhom run: error: argument --jobs: expected a number of processes "
+                                               "(an integer from 1 to 1,024), got 0 (see polhom run --help)")
 
 
 QUICK = dict(seed=1, source="optimal", progress=False, max_states=15, trajectories=50)

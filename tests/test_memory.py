@@ -43,7 +43,7 @@ def test_add_list_load_remove(tmp_path, skills):
 
 def test_errors(tmp_path, skills):
     a, _ = skills
-    with pytest.raises(PolhomError, match=r"no skill store here \(expected .*index.json\); create one with create=True"):
+    with pytest.raises(PolhomError, match=r"no skill store here \(expected .*index.json\); .polhom skills add. creates one"):
         SkillStore(tmp_path / "none")
     store = SkillStore(tmp_path / "s", create=True)
     store.add("x", a)

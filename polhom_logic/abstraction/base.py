@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import networkx as nx
 import numpy as np
 
+from ..exceptions import PolicyFormatError
 from ..features.observe import graph_observations
 from ..policy import load_policy
 
@@ -94,7 +95,10 @@ def prepare(policies) -> list[BasePolicy]:
             out.append(base if base.name == name else dataclasses.replace(base, name=name))
         else:
             path = os.fspath(p)
-            with open(path, "rb") as fh:
-                sha = hashlib.sha256(fh.read()).hexdigest()
+            try:
+                with open(path, "rb") as fh:
+                    sha = hashlib.sha256(fh.read()).hexdigest()
+            except OSError as exc:
+                raise PolicyFormatError(f"{path}: cannot read policy file ({exc.strerror or exc})") from None
             out.append(_from_graph(load_policy(path), os.path.basename(path), path, sha))
     return out

@@ -231,7 +231,7 @@ def skill_from_json(data, *, source: str = "<json>") -> GeneralPolicy:
     grammar = data.get("grammar")
     if not isinstance(grammar, str):
         raise _fail(source, "$.grammar", "expected a string")
-    ruleset = ruleset_from_json(data.get("rules"), source=f"{source}: $.rules")
+    ruleset = ruleset_from_json(data.get("rules"), source=source, root="$.rules")
     states_in = data.get("states")
     if not isinstance(states_in, list) or not states_in:
         raise _fail(source, "$.states", "expected a non-empty list")
@@ -268,7 +268,7 @@ def skill_from_json(data, *, source: str = "<json>") -> GeneralPolicy:
         p = f"$.policies[{i}]"
         if not isinstance(m, dict) or set(m) != {"name", "file", "sha256", "info", "g", "h"}:
             raise _fail(source, p, "expected an object with name, file, sha256, info, g, h")
-        if not isinstance(m["name"], str) or not isinstance(m["info"], dict):
+        if not isinstance(m["name"], str) or not isinstance(m["info"], dict) or any(not isinstance(k, str) for k in m["info"]):
             raise _fail(source, p, "name must be a string and info an object")
         for k in ("file", "sha256"):
             if m[k] is not None and not isinstance(m[k], str):
@@ -281,13 +281,14 @@ def skill_from_json(data, *, source: str = "<json>") -> GeneralPolicy:
             raise _fail(source, p + ".h", "expected a list of [state, abstract state] pairs")
         where = {}
         for j, pair in enumerate(m["h"]):
-            if (not isinstance(pair, list) or len(pair) not in (2, 6) or not isinstance(pair[0], int) or isinstance(pair[0], bool)
-                    or pair[0] < 0 or pair[1] not in ids
+            if (not isinstance(pair, list) or len(pair) != 6 or not isinstance(pair[0], int) or isinstance(pair[0], bool)
+                    or pair[0] < 0 or not isinstance(pair[1], str) or pair[1] not in ids
                     or not all(isinstance(v, int) and not isinstance(v, bool) for v in pair[2:])):
                 raise _fail(source, f"{p}.h[{j}]", f"expected [state id, abstract state id, x, y, o, floor], got {pair!r}")
+            if pair[0] in h:
+                raise _fail(source, f"{p}.h[{j}]", f"state {pair[0]} is mapped twice")
             h[pair[0]] = pair[1]
-            if len(pair) == 6:
-                where[pair[0]] = tuple(pair[2:])
+            where[pair[0]] = tuple(pair[2:])
         mappings.append(PolicyMapping(m["name"], h, dict(g), m["file"], m["sha256"], m["info"], where))
     search = data.get("search", {})
     if not isinstance(search, dict):

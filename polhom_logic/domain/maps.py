@@ -250,6 +250,12 @@ def _strip_comment(line: str) -> str:
     return line if i < 0 else line[:i]
 
 
+_MAP_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
+#: The largest map: cells per side of a floor, and floors (checked before any work on the cells).
+MAX_SIDE = 256
+MAX_FLOORS = 8
+
+
 def parse_map(text: str, *, source: str = "<map>", name: str | None = None) -> GridMap:
     """Parse and validate map text.
 
@@ -280,13 +286,19 @@ def parse_map(text: str, *, source: str = "<map>", name: str | None = None) -> G
     def err(line: int, col: int, msg: str) -> MapError:
         return MapError(f"{source}:{line}:{col}: {msg}")
 
-    for lineno, raw in enumerate(text.splitlines(), start=1):
+    if text.startswith("\ufeff"):        # a byte-order mark (some editors write one): not part of the map
+        text = text[1:]
+    # only "\n" ends a line ("\r\n" too): str.splitlines would also split at U+001C-U+001E, U+2028, ...
+    for lineno, raw in enumerate(text.split("\n"), start=1):
+        raw = raw.removesuffix("\r")
         line = _strip_comment(raw).rstrip()
         if not line.strip():
             continue
         m = _FLOOR_RE.match(line)
         if m:
             want = len(floors)
+            if want >= MAX_FLOORS:
+                raise err(lineno, 1, f"more than {MAX_FLOORS} floors")
             if m.group(1) != str(want):
                 raise err(lineno, 7, f"floor number {m.group(1)!r}: expected {want} (floors are numbered 0, 1, ... in order)")
             floors.append([])
@@ -294,6 +306,9 @@ def parse_map(text: str, *, source: str = "<map>", name: str | None = None) -> G
             in_floor = True
             continue
         if in_floor:
+            if len(line) > MAX_SIDE or len(floors[-1]) >= MAX_SIDE:
+                raise err(lineno, 1, f"map rows longer than {MAX_SIDE} cells, or more than {MAX_SIDE} of them on a floor "
+                                     f"(at most {MAX_SIDE}x{MAX_SIDE} cells)")
             floors[-1].append((line, lineno))
             continue
         m = _HEADER_RE.match(line.strip())
@@ -320,6 +335,9 @@ def parse_map(text: str, *, source: str = "<map>", name: str | None = None) -> G
         elif key in ("name", "title", "goal"):
             if key in header:
                 raise err(lineno, 1, f"{key!r} given twice (first at line {header[key][1]})")
+            if key == "name" and not _MAP_NAME.match(value):
+                raise err(lineno, col, f"name {value!r}: expected letters, digits, '_', '-' or '.' "
+                                       "(at most 64, starting with a letter or digit; it names output files)")
             header[key] = (value, lineno, col)
         else:
             raise err(lineno, 1, f"unknown key {key!r} (known: name, title, legend, goal)")
@@ -340,6 +358,9 @@ def parse_map(text: str, *, source: str = "<map>", name: str | None = None) -> G
         if len(rows) != height:
             raise err(floor_lines[f], 1, f"floor {f} has {len(rows)} rows, expected {height} like floor 0")
     assert width is not None and height is not None
+    if width > MAX_SIDE or height > MAX_SIDE or len(floors) > MAX_FLOORS:
+        raise err(floors[0][0][1], 1, f"map is {width}x{height} with {len(floors)} floors; at most {MAX_SIDE}x{MAX_SIDE} "
+                                      f"cells and {MAX_FLOORS} floors")
     if width < 3 or height < 3:
         raise err(floors[0][0][1], 1, f"map is {width}x{height}; expected at least 3x3 (a wall border around free cells)")
 

@@ -158,6 +158,10 @@ class ReachDoor(Task):
     def validate(self, grid: GridMap) -> None:
         if not isinstance(self.goal, int) or not 0 <= self.goal < len(grid.doors):
             raise TaskError(f"goal: expected a door index 0..{len(grid.doors) - 1} of world {grid.name!r}, got {self.goal!r}")
+        if grid.door_rooms and not grid.door_rooms[self.goal]:
+            d = grid.doors[self.goal]
+            raise TaskError(f"goal: door {self.goal} of world {grid.name!r} at ({d.x}, {d.y}) touches no room, "
+                            "so no state can reach it")
 
     def penalised_doors(self, grid: GridMap) -> tuple:
         """Doors whose neighbourhood Task 2 penalises (empty for Task 1)."""

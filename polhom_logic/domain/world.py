@@ -62,6 +62,7 @@ VIEW_CELLS = {
 N_NEAREST = 4
 
 _BLOCKING = (Cell.WALL, Cell.OBSTACLE, Cell.TRASH)
+_UP, _DOWN = int(Cell.UP), int(Cell.DOWN)
 
 
 class GridWorld:
@@ -113,6 +114,9 @@ class GridWorld:
         self._trash_at = {(t.floor, t.x, t.y) for t in self.grid.trash}
         self._is_goal = task.goal_test(self.grid)
         self._penalty_cells = self._task2_cells()
+        cells = self.grid.cells
+        self._cells = cells.tolist()
+        self._wall = np.pad(np.isin(cells, [int(c) for c in _BLOCKING]), ((0, 0), (1, 1), (1, 1)), constant_values=True).tolist()
         self._build()
         self._rng = np.random.default_rng()
         self._u_buf, self._u_i = [], 0
@@ -134,8 +138,8 @@ class GridWorld:
         return cells
 
     def _blocked(self, f: int, x: int, y: int, status: tuple) -> bool:
-        c = self.grid.cell(f, x, y)
-        if c in _BLOCKING:
+        # the blocking cells as nested lists with a one-cell wall margin: outside the map is wall
+        if self._wall[f][y + 1][x + 1]:
             return True
         k = self._object_at.get((f, x, y))
         return k is not None and status[k] == LYING
@@ -155,8 +159,8 @@ class GridWorld:
             pick = (f, x, y, o, st[:k] + (HELD,) + st[k + 1:])
         if held is not None and (f, fx, fy) in self._trash_at:
             drop = (f, x, y, o, st[:held] + (DISPOSED,) + st[held + 1:])
-        cell = self.grid.cell(f, x, y)
-        updown = (f + 1, x, y, o, st) if cell == Cell.UP else (f - 1, x, y, o, st) if cell == Cell.DOWN else state
+        cell = self._cells[f][y][x]
+        updown = (f + 1, x, y, o, st) if cell == _UP else (f - 1, x, y, o, st) if cell == _DOWN else state
         return {"fwd": fwd, "left": left, "right": right, "pick": pick, "drop": drop,
                 "pick_drop": drop if drop != state else pick, "updown": updown}
 

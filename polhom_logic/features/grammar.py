@@ -38,9 +38,14 @@ from pathlib import Path
 
 from .._io import read_user_file
 from ..exceptions import GrammarError
+from .latex import unsafe_latex
 from .operators import BUILTINS, KINDS
 
 __all__ = ["Grammar", "Ref", "Lit", "App", "parse_grammar", "load_grammar", "list_grammars", "LIMITS"]
+
+#: Deepest nesting of operator applications in a rule, and the most digits of an integer.
+MAX_NESTING = 64
+MAX_INT_DIGITS = 9
 
 #: limit name -> (default, maximum)
 LIMITS = {"depth": (4, 12), "size": (9, 64), "features": (200, 10_000), "candidates": (50_000, 2_000_000)}
@@ -221,18 +226,22 @@ class _Parser:
         # only \" and \\ are escapes; every other backslash stays (LaTeX printers need them)
         return re.sub(r'\\(["\\])', r"\1", t.text[1:-1])
 
-    def term(self):
+    def term(self, depth: int = 0):
         t = self.peek()
         if t is None:
             self.fail("a term (attribute, rule, name, integer or operator application)")
+        if depth > MAX_NESTING:
+            raise self.err(t.line, t.col, f"terms nested more than {MAX_NESTING} deep")
         if t.kind == "int":
+            if len(t.text) > MAX_INT_DIGITS:
+                raise self.err(t.line, t.col, f"an integer of {len(t.text)} digits (at most {MAX_INT_DIGITS})")
             self.i += 1
             return Lit(int(t.text), t.line, t.col)
         name = self.ident("a term (attribute, rule, name, integer or operator application)")
         if self.accept("punct", "("):
-            args = [self.term()]
+            args = [self.term(depth + 1)]
             while self.accept("punct", ","):
-                args.append(self.term())
+                args.append(self.term(depth + 1))
             self.take("punct", ")", "',' or ')'")
             return App(name.text, tuple(args), name.line, name.col)
         return Ref(name.text, name.line, name.col)
@@ -261,8 +270,10 @@ def parse_grammar(text: str, *, source: str = "<grammar>") -> Grammar:
 
     # join continuation lines (starting with '|') onto the statement before them
     statements: list[list[Tok]] = []
-    for lineno, raw in enumerate(text.splitlines(), start=1):
-        toks = _tokenize(raw, lineno, err)
+    if text.startswith("\ufeff"):        # a byte-order mark: not part of the grammar
+        text = text[1:]
+    for lineno, raw in enumerate(text.split("\n"), start=1):
+        toks = _tokenize(raw.removesuffix("\r"), lineno, err)
         if not toks:
             continue
         if toks[0].text == "|" and toks[0].kind == "punct":
@@ -352,6 +363,9 @@ def parse_grammar(text: str, *, source: str = "<grammar>") -> Grammar:
                     if opt.text == "text":
                         text_t = tmpl
                     else:
+                        why = unsafe_latex(tmpl.replace("$$", "").replace("$", ""))
+                        if why is not None:
+                            raise err(opt.line, opt.col, f"latex template {tmpl!r}: {why}")
                         latex_t = tmpl
                 else:
                     raise err(opt.line, opt.col, f"unknown operator option {opt.text!r} (known: commutative, text, latex)")
@@ -386,6 +400,8 @@ def parse_grammar(text: str, *, source: str = "<grammar>") -> Grammar:
                 raise err(which.line, which.col, f"unknown limit {which.text!r} (known: {', '.join(LIMITS)})")
             val = p.take("int", expected="a positive integer")
             p.done()
+            if len(val.text) > MAX_INT_DIGITS:
+                raise err(val.line, val.col, f"limit {which.text} {val.text[:20]}...: at most {LIMITS[which.text][1]}")
             n, hi = int(val.text), LIMITS[which.text][1]
             if which.text in seen_limits:
                 raise err(which.line, which.col, f"limit {which.text!r} is given twice")

@@ -34,6 +34,8 @@ import sympy
 
 from .._io import atomic_write_json, check_header, read_json
 from ..exceptions import RuleError, SkillFormatError
+from ..features.latex import latex_escape as _latex_escape
+from ..features.latex import unsafe_latex
 from ..features.operators import BUILTINS
 from ..features.space import Expr, Feature, _key, feature_matrix
 from .model import NUMBER_OPS, Conjunction, Literal, Rule
@@ -112,13 +114,6 @@ def _latex_name(name: str, features: dict | None) -> str:
     return r"\mathit{%s}" % _latex_escape(name) if _IDENT.match(name) else r"\text{%s}" % _latex_escape(name)
 
 
-def _latex_escape(text: str) -> str:
-    out = text.replace("\\", r"\textbackslash{}")
-    for c in "_&%$#{}":
-        out = out.replace(c, "\\" + c)
-    return out
-
-
 def _num(v) -> str:
     f = float(v)
     return str(int(f)) if f.is_integer() else repr(f)
@@ -181,8 +176,11 @@ def to_python(rule: Rule, name: str = "rule") -> str:
         return " and ".join(lit(l) for l in c.literals) if c.literals else "True"
 
     body = " or ".join(f"({conj(t)})" for t in rule.terms) if rule.terms else "False"
-    doc = rule.text().replace("\\", "\\\\").replace('"""', "'''")
-    return f'def {name}(f):\n    """{doc}"""\n    return bool({body})\n'
+    text = rule.text()
+    plain = '"' not in text and "\\" not in text and text.isprintable()
+    # a name with quotes, backslashes or line breaks goes into a repr literal, where it cannot end the docstring
+    doc = f'"""{text}"""' if plain else repr(text)
+    return f"def {name}(f):\n    {doc}\n    return bool({body})\n"
 
 
 def to_sympy(rule: Rule, features: list[Feature] | None = None):
@@ -240,11 +238,11 @@ def ruleset_to_json(rs: RuleSet) -> dict:
 
 
 class _Reader:
-    def __init__(self, source: str):
-        self.source = source
+    def __init__(self, source: str, root: str = "$"):
+        self.source, self.root = source, root
 
     def fail(self, path: str, msg: str) -> SkillFormatError:
-        return SkillFormatError(f"{self.source}: {path}: {msg}")
+        return SkillFormatError(f"{self.source}: {self.root + path[1:] if path.startswith('$') else path}: {msg}")
 
     def obj(self, v, path, keys: set, optional: set = frozenset()):
         if not isinstance(v, dict):
@@ -260,21 +258,23 @@ class _Reader:
     def string(self, v, path, *, ident: bool = False, max_len: int = 200) -> str:
         if not isinstance(v, str):
             raise self.fail(path, f"expected a string, got {type(v).__name__}")
-        if len(v) > max_len or any(ord(c) < 32 for c in v):
-            raise self.fail(path, f"expected a printable string of at most {max_len} characters")
+        if len(v) > max_len or any(ord(c) < 32 or 0xD800 <= ord(c) <= 0xDFFF for c in v):
+            raise self.fail(path, f"expected a printable string of at most {max_len} characters "
+                                  "(no control characters, no lone surrogates)")
         if ident and (not _IDENT.match(v) or keyword.iskeyword(v)):
             raise self.fail(path, f"expected an identifier (letters, digits, '_'), got {v!r}")
         return v
 
 
-def ruleset_from_json(data, *, source: str = "<json>") -> RuleSet:
+def ruleset_from_json(data, *, source: str = "<json>", root: str = "$") -> RuleSet:
     """Rebuild a :class:`RuleSet` from :func:`ruleset_to_json` output, validating every field.
 
     Feature expressions are rebuilt from the operator allowlist and validated names;
-    nothing in the document is evaluated.
+    nothing in the document is evaluated. Errors name ``source`` and the JSON path,
+    starting at ``root`` (``"$.rules"`` for the rules inside a skill file).
     """
-    rd = _Reader(source)
-    check_header(data, schema=SCHEMA, version=VERSION, error=SkillFormatError, source=source)
+    rd = _Reader(source, root)
+    check_header(data, schema=SCHEMA, version=VERSION, error=SkillFormatError, source=source, root=root)
     rd.obj(data, "$", {"schema", "version", "attributes", "features", "rules"}, {"title"})
     title = rd.string(data.get("title", ""), "$.title", max_len=2000)
     attrs_in = data["attributes"]
@@ -350,6 +350,9 @@ def ruleset_from_json(data, *, source: str = "<json>") -> RuleSet:
             raise rd.fail(p + ".named", "expected true or false")
         text = rd.string(f.get("text", name), p + ".text", max_len=2000)
         latex = rd.string(f.get("latex", name), p + ".latex", max_len=2000)
+        why = unsafe_latex(latex)
+        if why is not None:
+            raise rd.fail(p + ".latex", f"unsafe LaTeX label: {why}")
         doc = rd.string(f.get("doc", ""), p + ".doc", max_len=2000)
         features.append(Feature(name, f["kind"], e.value, text, latex, e, named, doc))
     kinds = {f.name: f.kind for f in features}
