@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import functools
+import glob
 import json
 import os
 import tempfile
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
-__all__ = ["atomic_write_text", "atomic_write_json", "read_json", "loads_json", "read_user_file", "check_header", "MAX_INT_DIGITS"]
+__all__ = ["atomic_write_text", "remove_stale_temporaries", "validate_schema", "SCHEMAS", "atomic_write_json", "read_json", "loads_json", "read_user_file", "check_header", "MAX_INT_DIGITS"]
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
@@ -27,7 +30,8 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    remove_stale_temporaries(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
             fh.write(text)
@@ -44,6 +48,33 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
             pass
         raise
     return path
+
+
+def remove_stale_temporaries(path: str | os.PathLike) -> list[Path]:
+    """Delete the temporary files that killed writers of ``path`` left (``.NAME.PID.*.tmp`` whose PID is gone).
+
+    A writer that is still running keeps its file; so does any file not of that form.
+    Returns the files deleted.
+    """
+    path = Path(path)
+    gone = []
+    for p in path.parent.glob(f".{glob.escape(path.name)}.*.tmp"):
+        parts = p.name[len(path.name) + 2:].split(".")
+        if len(parts) < 3 or not parts[0].isdigit():
+            continue
+        try:
+            os.kill(int(parts[0]), 0)          # signal 0: is that process alive?
+            continue
+        except ProcessLookupError:
+            pass
+        except (PermissionError, OverflowError):  # alive but another user's, or not a real pid
+            continue
+        try:
+            p.unlink()
+            gone.append(p)
+        except FileNotFoundError:
+            pass
+    return gone
 
 
 def atomic_write_json(path: str | os.PathLike, data: Any) -> Path:
@@ -130,6 +161,39 @@ def read_user_file(name_or_path, suffix: str, error: type[Exception], what: str)
         raise error(f"{p}: cannot read {what} ({exc.strerror or exc})") from None
     except UnicodeDecodeError as exc:
         raise error(f"{p}: cannot read {what}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
+
+
+@functools.lru_cache(maxsize=None)
+def _validator(kind: str):
+    import jsonschema
+    import referencing
+
+    files = resources.files("polhom_logic.schemas")
+    docs = {n: json.loads((files / f"{n}.schema.json").read_text(encoding="utf-8")) for n in SCHEMAS}
+    registry = referencing.Registry().with_resources(
+        [(d["$id"], referencing.Resource.from_contents(d)) for d in docs.values()])
+    return jsonschema.Draft202012Validator(docs[kind], registry=registry)
+
+
+#: The file formats with a JSON Schema in ``polhom_logic/schemas/``.
+SCHEMAS = ("policy", "skill", "rules", "store")
+
+
+def validate_schema(doc, kind: str, error: type[Exception], source, root: str = "$") -> None:
+    """Check ``doc`` against the shipped JSON Schema of ``kind``; raise ``error`` naming the JSON path.
+
+    >>> validate_schema({"schema": "polhom_logic.store", "version": 1, "skills": [], "concepts": {}},
+    ...                 "store", ValueError, "index.json")
+    Traceback (most recent call last):
+    ...
+    ValueError: index.json: $.skills: [] is not of type 'object'
+    """
+    from jsonschema.exceptions import best_match
+
+    err = best_match(_validator(kind).iter_errors(doc))
+    if err is not None:
+        msg = " ".join(err.message.split())
+        raise error(f"{source}: {root}{err.json_path[1:]}: {msg if len(msg) <= 200 else msg[:200] + '...'}")
 
 
 def check_header(data, *, schema: str, version: int, error: type[Exception], source, root: str = "$") -> dict:

@@ -37,7 +37,7 @@ import os
 import re
 from pathlib import Path
 
-from ._io import atomic_write_json, atomic_write_text, check_header, loads_json, read_json
+from ._io import atomic_write_json, atomic_write_text, check_header, loads_json, read_json, validate_schema
 from .abstraction.general import GeneralPolicy, skill_from_json, skill_to_json
 from .exceptions import PolhomError, SkillFormatError
 
@@ -81,6 +81,7 @@ class SkillStore:
         src = str(self._index_path)
         data = check_header(read_json(self._index_path, SkillFormatError), schema=STORE_SCHEMA, version=STORE_VERSION,
                             error=SkillFormatError, source=src)
+        validate_schema(data, "store", SkillFormatError, src)
         if not isinstance(data.get("skills"), dict) or not isinstance(data.get("concepts"), dict):
             raise SkillFormatError(f"{src}: $: expected 'skills' and 'concepts' objects")
         for name, entry in data["skills"].items():

@@ -38,7 +38,7 @@ from collections.abc import Iterator
 import networkx as nx
 import numpy as np
 
-from ._io import atomic_write_json, check_header, read_json
+from ._io import validate_schema, atomic_write_json, check_header, read_json
 from .domain.maps import parse_map
 from .domain.tasks import Task
 from .domain.world import GridWorld
@@ -222,6 +222,7 @@ def load_policy(path: str | os.PathLike) -> nx.MultiDiGraph:
     """
     data = check_header(read_json(path, PolicyFormatError), schema=SCHEMA, version=VERSION,
                         error=PolicyFormatError, source=path)
+    validate_schema(data, "policy", PolicyFormatError, path)
     meta = data.get("graph")
     if not isinstance(meta, dict):
         raise _fail(path, "$.graph", "expected an object")

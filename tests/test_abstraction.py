@@ -148,10 +148,10 @@ def test_skill_round_trip_and_refusals(tmp_path, e1):
     doc = skill_to_json(res.general)
     for edit, msg in [
         (lambda d: d.update(schema="x"), r"\$\.schema: expected 'polhom_logic.skill', got 'x'"),
-        (lambda d: d.update(epsilon=2), r"\$\.epsilon: expected a number in \[0, 1\), got 2"),
+        (lambda d: d.update(epsilon=2), r"\$\.epsilon: 2 is greater than or equal to the maximum of 1"),
         (lambda d: d["states"][1].update(id="nope"), r"\$\.states\[1\]\.id: expected the id of a rule in \$\.rules, got 'nope'"),
-        (lambda d: d["states"][1]["transitions"].update(S1="0.5"), r"\$\.states\[1\]\.transitions: expected an object"),
-        (lambda d: d["policies"][0]["h"].__setitem__(0, ["0", "goal"]), r"\$\.policies\[0\]\.h\[0\]: expected \[state id, abstract state id"),
+        (lambda d: d["states"][1]["transitions"].update(S1="0.5"), r"\$\.states\[1\]\.transitions\.S1: '0.5' is not of type 'number'"),
+        (lambda d: d["policies"][0]["h"].__setitem__(0, ["0", "goal"]), r"\$\.policies\[0\]\.h\[0\]: \['0', 'goal'\] is too short"),
         (lambda d: d["rules"]["features"][0]["expr"].update(op="__import__"), r"unknown operator '__import__'"),
     ]:
         bad = json.loads(json.dumps(doc))

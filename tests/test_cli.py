@@ -114,4 +114,4 @@ def test_rules_induce_and_export(tmp_path, capsys):
     bad = tmp_path / "bad.json"
     bad.write_text('{"schema": "polhom_logic.rules", "version": 1, "attributes": {}, "features": [], "rules": [{"id": "x", "any": "all"}]}')
     assert main(["rules", "export", str(bad)]) == 2
-    assert capsys.readouterr().err == f"polhom: error: {bad}: $.rules[0].any: expected a list of conjunctions\n"
+    assert capsys.readouterr().err == f"polhom: error: {bad}: $.rules[0].any: 'all' is not of type 'array'\n"

@@ -211,7 +211,7 @@ limit depth 6
 limit size 64
 limit candidates 500
 """
-    with pytest.raises(GrammarError, match=r"t.grammar:9:\d+: enumeration passed limit candidates = 500"):
+    with pytest.raises(GrammarError, match=r"t.grammar:9:\d+: enumeration passed limit candidates = 500 "):
         FeatureSpace(parse_grammar(text, source="t.grammar")).fit({"p": np.arange(5), "q": np.arange(5) ** 2})
 
 

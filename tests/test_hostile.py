@@ -515,3 +515,34 @@ def test_worlds_without_doors_or_objects(tmp_path, capsys):
                                   ["learn", "e1_two_rooms", "--object", "-1", "--task", "pick_object", "--out", "O"]])
 def test_malformed_arguments(tmp_path, capsys, argv):
     _cli([a.replace("O", str(tmp_path / "o")) if a == "O" else a for a in argv], capsys)
+
+
+def test_a_killed_writer_leaves_nothing_behind_the_next_write(tmp_path):
+    import subprocess
+    import sys
+
+    from polhom_logic._io import atomic_write_text
+    target = tmp_path / "policy.json"
+    code = ("import os, sys; from polhom_logic import _io; _io.os.replace = lambda a, b: os.kill(os.getpid(), 9); "
+            f"_io.atomic_write_text({str(target)!r}, 'x' * 1000)")
+    assert subprocess.run([sys.executable, "-c", code]).returncode == -9           # SIGKILLed mid-write
+    left = list(tmp_path.glob(".policy.json.*.tmp"))
+    assert len(left) == 1 and not target.exists()
+    mine = tmp_path / f".policy.json.{__import__('os').getpid()}.live.tmp"       # a live writer's file stays
+    mine.write_text("in progress")
+    atomic_write_text(target, "done")
+    assert target.read_text() == "done" and not left[0].exists() and mine.exists()
+
+
+def test_a_grammar_at_its_limits_stops_at_its_candidate_limit():
+    """Depth 12 and size 64, the largest allowed: the enumeration stops at the candidate limit (work bounded by it)."""
+    text = ("grammar big\nsort num: number\nattribute a: num = x\nattribute b: num = y\nattribute c: num = goal_x\n"
+            "operator add(num, num) -> num\noperator sub(num, num) -> num\noperator mul(num, num) -> num\n"
+            "rule e: num = a | b | c | add(e, e) | sub(e, e) | mul(e, e)\nfeatures e\n"
+            "limit depth 12\nlimit size 64\nlimit candidates 2000\n")
+    from polhom_logic.features.space import enumerate_expressions
+    g = parse_grammar(text, source="big.grammar")
+    msg = refused(enumerate_expressions, g, names="big.grammar")
+    assert "limit candidates = 2,000" in msg and "about 1 ms each" in msg
+    with pytest.raises(PolhomError, match=r"limit candidates 2000000 is outside 1\.\.50000"):
+        parse_grammar(text.replace("candidates 2000", "candidates 2000000"), source="big.grammar")

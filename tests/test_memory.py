@@ -56,7 +56,7 @@ def test_errors(tmp_path, skills):
         store.load("y")
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"schema": "polhom_logic.skill", "version": 1, "epsilon": 5}))
-    with pytest.raises(SkillFormatError, match=r"bad.json: \$\.epsilon"):
+    with pytest.raises(SkillFormatError, match=r"bad.json: \$: 'grammar' is a required property"):
         store.add("bad", bad)
     assert store.names() == ["x"]                            # nothing stored
 

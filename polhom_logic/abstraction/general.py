@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._io import atomic_write_json, check_header, read_json
+from .._io import atomic_write_json, check_header, read_json, validate_schema
 from ..exceptions import SkillFormatError
 from ..features.observe import observe_one
 from ..features.space import feature_matrix
@@ -225,6 +225,7 @@ def _fail(src, where, msg):
 def skill_from_json(data, *, source: str = "<json>") -> GeneralPolicy:
     """Rebuild a :class:`GeneralPolicy`, validating every field; nothing is evaluated."""
     check_header(data, schema=SKILL_SCHEMA, version=SKILL_VERSION, error=SkillFormatError, source=source)
+    validate_schema(data, "skill", SkillFormatError, source)
     eps = data.get("epsilon")
     if isinstance(eps, bool) or not isinstance(eps, (int, float)) or not 0 <= eps < 1:
         raise _fail(source, "$.epsilon", f"expected a number in [0, 1), got {eps!r}")

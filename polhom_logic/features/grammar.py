@@ -48,7 +48,9 @@ MAX_NESTING = 64
 MAX_INT_DIGITS = 9
 
 #: limit name -> (default, maximum)
-LIMITS = {"depth": (4, 12), "size": (9, 64), "features": (200, 10_000), "candidates": (50_000, 2_000_000)}
+#: (enumerating one candidate builds a sympy expression, about 1 ms: the largest candidate limit
+#: is about a minute; the enumeration also stops after examining 100 combinations per candidate)
+LIMITS = {"depth": (4, 12), "size": (9, 64), "features": (200, 10_000), "candidates": (50_000, 50_000)}
 
 _TOKEN = re.compile(r"""
     (?P<ws>[ \t]+)

@@ -104,7 +104,7 @@ class _Enumerator:
                 if keyword.iskeyword(r):
                     raise GrammarError(f"{g.source}:{a.line}:{a.col}: raw attribute name {r!r} is a Python keyword")
                 self.symbols.setdefault(r, sympy.Symbol(r, integer=True))
-        self.count = 0
+        self.count = self.examined = 0
         self.limit = g.limits["candidates"]
         self.named: dict[str, Expr] = {}
         self.max_size = 10**9  # names are given, not enumerated: no size limit
@@ -144,6 +144,11 @@ class _Enumerator:
         else:
             combos = ((a, c) for a in pools[0] for c in pools[1])
         for args in combos:
+            self.examined += 1
+            if self.examined > 100 * self.limit:
+                raise GrammarError(f"{g.source}:{term.line}:{term.col}: enumeration examined {100 * self.limit:,} combinations "
+                                   f"(expanding {term.op}) for {self.count:,} candidates; lower 'limit depth' or 'limit size', "
+                                   "or narrow the rules")
             if len(args) == 2:
                 if b.self_trivial and args[0].key == args[1].key:
                     continue
@@ -157,8 +162,9 @@ class _Enumerator:
                 continue
             self.count += 1
             if self.count > self.limit:
-                raise GrammarError(f"{g.source}:{term.line}:{term.col}: enumeration passed limit candidates = {self.limit} "
-                                   f"(expanding {term.op}); lower 'limit depth' or 'limit size', or narrow the rules")
+                raise GrammarError(f"{g.source}:{term.line}:{term.col}: enumeration passed limit candidates = {self.limit:,} "
+                                   f"(expanding {term.op}; about 1 ms each); lower 'limit depth' or 'limit size', "
+                                   "or narrow the rules")
             value = b.build(*[a.value for a in args])
             out.append(Expr(term.op, args, None, op.result, 1 + max(a.depth for a in args), size, value, _key(value)))
         return out

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy
 
-from .._io import atomic_write_json, check_header, read_json
+from .._io import atomic_write_json, check_header, read_json, validate_schema
 from ..exceptions import RuleError, SkillFormatError
 from ..features.latex import latex_escape as _latex_escape
 from ..features.latex import unsafe_latex
@@ -275,6 +275,8 @@ def ruleset_from_json(data, *, source: str = "<json>", root: str = "$") -> RuleS
     """
     rd = _Reader(source, root)
     check_header(data, schema=SCHEMA, version=VERSION, error=SkillFormatError, source=source, root=root)
+    if root == "$":          # inside a skill file, the skill's schema has checked the rules already
+        validate_schema(data, "rules", SkillFormatError, source)
     rd.obj(data, "$", {"schema", "version", "attributes", "features", "rules"}, {"title"})
     title = rd.string(data.get("title", ""), "$.title", max_len=2000)
     attrs_in = data["attributes"]
