@@ -140,6 +140,17 @@ def _row_max(Q, s):
 
 
 @njit(cache=True)
+def _path_buffers(bound):
+    """Scratch arrays ``(s, a, r, s', done)`` for the longest option path the bounds allow."""
+    n = 2
+    for k in range(bound.shape[0]):
+        if bound[k] + 1 > n:
+            n = bound[k] + 1
+    return (np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64), np.empty(n),
+            np.empty(n, dtype=np.int64), np.empty(n, dtype=np.bool_))
+
+
+@njit(cache=True)
 def option_outcome(s, k, opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne, stochastic,
                    gamma, buf, bi, seen, stamp, path_s, path_a, path_r, path_s2, path_d):
     """Run option ``k`` from ``s`` to its termination (the rules of :func:`~polhom_logic.reuse.run_option`).
@@ -198,15 +209,7 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
     n_starts = starts.shape[0]
     s, ep_t, episodes, calls, opt_steps, t, bi, in_ep = st[0], st[1], st[2], st[3], st[4], st[5], st[6], st[7]
     nbuf = buf.shape[0]
-    max_bound = 1
-    for k in range(K):
-        if bound[k] > max_bound:
-            max_bound = bound[k]
-    ps = np.empty(max_bound + 1, dtype=np.int64)
-    pa = np.empty(max_bound + 1, dtype=np.int64)
-    pr = np.empty(max_bound + 1)
-    ps2 = np.empty(max_bound + 1, dtype=np.int64)
-    pd = np.empty(max_bound + 1, dtype=np.bool_)
+    ps, pa, pr, ps2, pd = _path_buffers(bound)
     stamp = 0
     for x in range(S):
         if seen[x] > stamp:
@@ -334,15 +337,7 @@ def rollout_return(choice, starts, nxt, cum, rew, dne, opt_action, opt_avail, op
     S = nxt.shape[0]
     A = nxt.shape[1]
     seen = np.zeros(S, dtype=np.int64)
-    max_bound = 1
-    for k in range(bound.shape[0]):
-        if bound[k] > max_bound:
-            max_bound = bound[k]
-    ps = np.empty(max_bound + 1, dtype=np.int64)
-    pa = np.empty(max_bound + 1, dtype=np.int64)
-    pr = np.empty(max_bound + 1)
-    ps2 = np.empty(max_bound + 1, dtype=np.int64)
-    pd = np.empty(max_bound + 1, dtype=np.bool_)
+    ps, pa, pr, ps2, pd = _path_buffers(bound)
     bi = 0
     stamp = 0
     total = 0.0
