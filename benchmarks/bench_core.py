@@ -203,9 +203,12 @@ def main(argv=None) -> dict:
     result["decision"] = decision(gp)
     result["gymnasium"] = gym_step(200_000)
     result["first_call"] = first_call()
+    path = Path(__file__).parent / "results" / "core.json"
     if a.experiments:
         result["experiments"] = experiments(a.jobs, a.out)
-    path = Path(__file__).parent / "results" / "core.json"
+    elif path.exists() and "experiments" in json.loads(path.read_text()):
+        # keep the end-to-end figures of the last --experiments run (they take minutes)
+        result["experiments"] = json.loads(path.read_text())["experiments"]
     path.write_text(json.dumps(result, indent=1) + "\n")
     return result
 

@@ -219,14 +219,23 @@ def test_fuzzed_documents_raise_only_polhom_errors(tmp_path, good, kind, key, va
             assert "\n" not in str(exc) and str(p) in str(exc)
 
 
+def _store_reader(p):
+    p.rename(p.parent / "index.json")
+    try:
+        return SkillStore(p.parent)
+    finally:
+        (p.parent / "index.json").rename(p)
+
+
 @settings(max_examples=60, deadline=None)
-@given(st.binary(max_size=200))
+@given(st.binary(max_size=200) | json_values.map(lambda v: json.dumps(
+    {"schema": "polhom_logic.store", "version": 1, "skills": v, "concepts": {}}).encode()))
 def test_fuzzed_bytes_raise_only_polhom_errors(data):
     import tempfile
     with tempfile.TemporaryDirectory() as d:
         p = Path(d) / "x.json"
         p.write_bytes(data)
-        for reader in READERS.values():
+        for reader in [*READERS.values(), _store_reader]:
             with bounded():
                 try:
                     reader(p)
