@@ -9,12 +9,16 @@ Examples
 >>> from polhom_logic.exceptions import MapError, PolhomError
 >>> issubclass(MapError, PolhomError) and issubclass(MapError, ValueError)
 True
+>>> from polhom_logic.exceptions import ParameterError
+>>> issubclass(ParameterError, PolhomError) and issubclass(ParameterError, ValueError)
+True
 """
 
 from __future__ import annotations
 
 __all__ = [
     "PolhomError",
+    "ParameterError",
     "MapError",
     "TaskError",
     "GrammarError",
@@ -28,6 +32,10 @@ __all__ = [
 
 class PolhomError(Exception):
     """Root of every error raised by polhom_logic."""
+
+
+class ParameterError(PolhomError, ValueError):
+    """A function was given a parameter value it does not accept; the message starts with the parameter's name."""
 
 
 class MapError(PolhomError, ValueError):

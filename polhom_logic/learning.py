@@ -36,7 +36,7 @@ from scipy.sparse.linalg import spsolve
 
 from .domain.tasks import GOAL_REWARD
 from .domain.world import GridWorld
-from .exceptions import PolhomError
+from .exceptions import ParameterError
 from .kernels import q_block
 
 __all__ = [
@@ -58,7 +58,7 @@ ENGINES = ("compiled", "reference")
 
 def _check_gamma(gamma: float) -> float:
     if not isinstance(gamma, (int, float)) or not 0.0 < gamma < 1.0:
-        raise PolhomError(f"gamma: expected a discount in (0, 1), got {gamma!r}")
+        raise ParameterError(f"gamma: expected a discount in (0, 1), got {gamma!r}")
     return float(gamma)
 
 
@@ -88,7 +88,7 @@ def value_iteration(world: GridWorld, *, gamma: float = 0.99, tol: float = 1e-10
         if np.max(np.abs(V_new - V)) <= tol:
             return V_new, _backup(world, V_new, gamma)
         V = V_new
-    raise PolhomError(f"value_iteration: no convergence to tol={tol} within max_iter={max_iter} sweeps")
+    raise ParameterError(f"value_iteration: no convergence to tol={tol} within max_iter={max_iter} sweeps")
 
 
 def policy_evaluation(world: GridWorld, pi: np.ndarray, *, gamma: float = 0.99) -> np.ndarray:
@@ -100,7 +100,7 @@ def policy_evaluation(world: GridWorld, pi: np.ndarray, *, gamma: float = 0.99) 
     gamma = _check_gamma(gamma)
     pi = np.asarray(pi, dtype=float)
     if pi.shape != (world.n_states, world.n_actions):
-        raise PolhomError(f"pi: expected shape {(world.n_states, world.n_actions)}, got {pi.shape}")
+        raise ParameterError(f"pi: expected shape {(world.n_states, world.n_actions)}, got {pi.shape}")
     n = world.n_states
     w = pi[:, :, None] * world.prob                      # weight of outcome k of action a in s
     r_pi = np.einsum("sak,sak->s", w, world.reward)
@@ -155,7 +155,7 @@ def sampled_return(world: GridWorld, q: np.ndarray, *, episodes: int = 100, gamm
     uniformly at random.
     """
     if not isinstance(episodes, int) or episodes < 1:
-        raise PolhomError(f"episodes: expected a positive int, got {episodes!r}")
+        raise ParameterError(f"episodes: expected a positive int, got {episodes!r}")
     rng = np.random.default_rng(seed)
     q = np.asarray(q, dtype=float)
     returns = []
@@ -259,22 +259,22 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
     gamma = _check_gamma(gamma)
     for name, val in (("steps", steps), ("check_every", check_every), ("max_episode_steps", max_episode_steps)):
         if not isinstance(val, (int, np.integer)) or val < 1:
-            raise PolhomError(f"{name}: expected a positive int, got {val!r}")
+            raise ParameterError(f"{name}: expected a positive int, got {val!r}")
     if alpha is not None and not 0.0 < alpha <= 1.0:
-        raise PolhomError(f"alpha: expected a learning rate in (0, 1] or None, got {alpha!r}")
+        raise ParameterError(f"alpha: expected a learning rate in (0, 1] or None, got {alpha!r}")
     if temperature <= 0 or decay < 0:
-        raise PolhomError(f"temperature, decay: expected temperature > 0 and decay >= 0, got {temperature!r}, {decay!r}")
+        raise ParameterError(f"temperature, decay: expected temperature > 0 and decay >= 0, got {temperature!r}, {decay!r}")
     if not 0.5 < omega <= 1.0:
-        raise PolhomError(f"omega: expected a visit-count exponent in (0.5, 1], got {omega!r}")
+        raise ParameterError(f"omega: expected a visit-count exponent in (0.5, 1], got {omega!r}")
     if not 0.0 <= nongreedy_target < 1.0:
-        raise PolhomError(f"nongreedy_target: expected a share in [0, 1), got {nongreedy_target!r}")
+        raise ParameterError(f"nongreedy_target: expected a share in [0, 1), got {nongreedy_target!r}")
     tol = default_tolerance(world) if tol is None else float(tol)
     visit_rate = alpha is None and world.stochastic
     alpha_c = 1.0 if alpha is None else float(alpha)
     q0 = GOAL_REWARD if q_init is None else float(q_init)
 
     if engine not in ENGINES:
-        raise PolhomError(f"engine: expected one of {', '.join(ENGINES)}, got {engine!r}")
+        raise ParameterError(f"engine: expected one of {', '.join(ENGINES)}, got {engine!r}")
     block_fn = q_block if engine == "compiled" else q_block_reference
 
     rng = np.random.default_rng(seed)

@@ -39,7 +39,7 @@ from pathlib import Path
 
 from ._io import atomic_write_json, atomic_write_text, check_header, loads_json, read_json, validate_schema
 from .abstraction.general import GeneralPolicy, skill_from_json, skill_to_json
-from .exceptions import PolhomError, SkillFormatError
+from .exceptions import ParameterError, SkillFormatError
 
 __all__ = ["SkillStore", "STORE_SCHEMA", "STORE_VERSION"]
 
@@ -71,7 +71,7 @@ class SkillStore:
         self._index_path = self.path / "index.json"
         if not self._index_path.exists():
             if not create:
-                raise PolhomError(f"{self.path}: no skill store here (expected {self._index_path}); "
+                raise ParameterError(f"{self.path}: no skill store here (expected {self._index_path}); "
                                   "'polhom skills add' creates one, as does SkillStore(path, create=True)")
             atomic_write_json(self._index_path, {"schema": STORE_SCHEMA, "version": STORE_VERSION, "skills": {}, "concepts": {}})
         self._index = self._read_index()
@@ -156,9 +156,9 @@ class SkillStore:
     def add(self, name: str, skill, *, replace: bool = False) -> None:
         """Store ``skill`` (a :class:`GeneralPolicy` or a skill file's path) under ``name``."""
         if not isinstance(name, str) or not _NAME.match(name):
-            raise PolhomError(f"name: expected letters, digits, '_', '-' or '.' (at most 64, starting with a letter or digit), got {name!r}")
+            raise ParameterError(f"name: expected letters, digits, '_', '-' or '.' (at most 64, starting with a letter or digit), got {name!r}")
         if name in self._index["skills"] and not replace:
-            raise PolhomError(f"{self.path}: a skill called {name!r} is stored already (pass replace=True to overwrite it)")
+            raise ParameterError(f"{self.path}: a skill called {name!r} is stored already (pass replace=True to overwrite it)")
         if isinstance(skill, GeneralPolicy):
             doc = skill_to_json(skill)
         else:
@@ -232,4 +232,4 @@ class SkillStore:
 
     def _need(self, name: str) -> None:
         if name not in self._index["skills"]:
-            raise PolhomError(f"{self.path}: no skill called {name!r} (stored: {', '.join(self.names()) or 'none'})")
+            raise ParameterError(f"{self.path}: no skill called {name!r} (stored: {', '.join(self.names()) or 'none'})")

@@ -42,7 +42,7 @@ from ._io import validate_schema, atomic_write_json, check_header, read_json
 from .domain.maps import parse_map
 from .domain.tasks import Task
 from .domain.world import GridWorld
-from .exceptions import PolicyFormatError, PolhomError
+from .exceptions import ParameterError, PolicyFormatError
 
 __all__ = [
     "SCHEMA",
@@ -113,9 +113,9 @@ def policy_graph(world: GridWorld, q: np.ndarray, *, tie_tol: float = 1e-6, gamm
     """
     q = np.asarray(q, dtype=float)
     if q.shape != (world.n_states, world.n_actions):
-        raise PolhomError(f"q: expected shape {(world.n_states, world.n_actions)}, got {q.shape}")
+        raise ParameterError(f"q: expected shape {(world.n_states, world.n_actions)}, got {q.shape}")
     if not tie_tol >= 0:
-        raise PolhomError(f"tie_tol: expected a tolerance >= 0, got {tie_tol!r}")
+        raise ParameterError(f"tie_tol: expected a tolerance >= 0, got {tie_tol!r}")
     names = world.action_names
     g = nx.MultiDiGraph(
         world=world.grid.name,
@@ -181,7 +181,7 @@ def save_policy(graph: nx.MultiDiGraph, path: str | os.PathLike) -> None:
     """
     n = graph.number_of_nodes()
     if sorted(graph.nodes) != list(range(n)):
-        raise PolhomError("save_policy: node ids must be the state ids 0..n-1")
+        raise ParameterError("save_policy: node ids must be the state ids 0..n-1")
     skip = {"initiation", "termination", "goal", "q"}
     first = graph.nodes[0]
     attr_names = [k for k in first if k not in skip]
@@ -328,7 +328,7 @@ def sample_trajectories(graph: nx.MultiDiGraph, n: int, *, seed: int | None = 0,
     table = _tables(graph)
     pool = starts if starts is not None else [s for s in graph.nodes if graph.nodes[s]["initiation"]]
     if not pool:
-        raise PolhomError("sample_trajectories: the policy has no initiation state")
+        raise ParameterError("sample_trajectories: the policy has no initiation state")
     for _ in range(n):
         s = pool[int(rng.integers(len(pool)))]
         traj = []

@@ -272,3 +272,16 @@ def test_rules_export_reads_a_skill_file(tmp_path, e1, capsys):
     assert main(["rules", "export", str(p), "--format", "text"]) == 0
     out = capsys.readouterr().out.splitlines()
     assert out[0] == "goal: ADFG ≤ 0" and out[1] == "S1: ADFG ≤ 1 ∧ AFHG" and len(out) == len(res.general.states)
+
+
+def test_an_edited_graph_is_read_as_it_is_now():
+    """No cache between the search and the verifier: an action edited in place is seen by the next reader."""
+    from polhom_logic.abstraction.base import prepare
+    w = GridWorld("e4_types_open", ReachDoor(goal=0))
+    g = policy_graph(w, value_iteration(w)[1])
+    before = prepare([g])[0]
+    s = next(s for s in g.nodes if set(before.actions[s]) == {"FORWARD"})
+    for _, _, d in g.out_edges(s, data=True):
+        d["action"] = "TURN-LEFT"                   # same node and edge counts
+    after = prepare([g])[0]
+    assert set(after.actions[s]) == {"TURN-LEFT"}

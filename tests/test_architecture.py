@@ -77,3 +77,28 @@ def test_every_subpackage_ships_in_the_wheel():
     found = {"polhom_logic." + ".".join(p.parent.relative_to(PKG).parts) if p.parent != PKG else "polhom_logic"
              for p in PKG.rglob("__init__.py")}
     assert found <= listed, f"subpackages missing from pyproject.toml [tool.setuptools] packages: {sorted(found - listed)}"
+
+
+def test_every_raised_error_is_also_a_builtin_error():
+    """No bare PolhomError: each error the package raises is a subclass that also derives from a built-in."""
+    import polhom_logic.exceptions as ex
+    bare = []
+    for path in PKG.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Raise) and isinstance(node.exc, ast.Call) and isinstance(node.exc.func, ast.Name):
+                name = node.exc.func.id
+                if name == "PolhomError" or name in ("ValueError", "TypeError"):
+                    bare.append(f"{path.relative_to(PKG)}:{node.lineno} raises {name}")
+    assert not bare, "; ".join(bare)
+    for name in ex.__all__:
+        cls = getattr(ex, name)
+        assert cls is ex.PolhomError or any(b.__module__ == "builtins" and b is not Exception for b in cls.__mro__[1:-2]), name
+
+
+def test_parameter_errors_are_value_errors():
+    import pytest
+
+    from polhom_logic.domain import GridWorld
+    from polhom_logic.learning import q_learning
+    with pytest.raises(ValueError, match=r"^gamma: expected a discount in \(0, 1\), got 2$"):
+        q_learning(GridWorld("e1_two_rooms"), gamma=2)

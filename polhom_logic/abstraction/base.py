@@ -7,16 +7,14 @@ action's outcome distribution, the role flags and the observations of ``(s, G)``
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import os
-import weakref
 from dataclasses import dataclass, field
 
 import networkx as nx
 import numpy as np
 
-from ..exceptions import PolicyFormatError
+from ..exceptions import ParameterError, PolicyFormatError
 from ..features.observe import graph_observations
 from ..policy import load_policy
 
@@ -57,7 +55,7 @@ class BasePolicy:
 def _from_graph(graph: nx.MultiDiGraph, name: str, file: str | None = None, sha: str | None = None) -> BasePolicy:
     n = graph.number_of_nodes()
     if sorted(graph.nodes) != list(range(n)):
-        raise ValueError("policy graph nodes must be the state ids 0..n-1")
+        raise ParameterError("policy graph nodes must be the state ids 0..n-1")
     actions = [dict() for _ in range(n)]
     for s, s2, d in graph.edges(data=True):
         outs = actions[s].setdefault(d["action"], {})
@@ -70,16 +68,14 @@ def _from_graph(graph: nx.MultiDiGraph, name: str, file: str | None = None, sha:
     return BasePolicy(name, graph, actions, terminal, goal, graph_observations(graph), file, sha, info, initiation)
 
 
-# prepared graphs, so the search, the verifier and the utility read a graph once (graphs are
-# not expected to change once learned; a changed graph is read again when its size changes)
-_PREPARED: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-
-
 def prepare(policies) -> list[BasePolicy]:
     """Read policy graphs or policy files (paths) into :class:`BasePolicy` objects.
 
     A policy is named by its file name, or its graph's ``policy_id`` attribute, or
-    ``WORLD#i`` (its position in the list).
+    ``WORLD#i`` (its position in the list). Nothing is cached between calls: a graph is
+    read as it is now (the verifier must never see what the search saw of an older
+    version); to read a graph once for several stages, pass them the prepared
+    :class:`BasePolicy` objects this returns.
     """
     out = []
     for i, p in enumerate(policies):
@@ -88,11 +84,7 @@ def prepare(policies) -> list[BasePolicy]:
         elif isinstance(p, nx.MultiDiGraph):
             g = p.graph
             name = g.get("policy_id") or f"{g.get('world', 'policy')}#{i}"
-            hit = _PREPARED.get(p)
-            if hit is None or hit[0] != (p.number_of_nodes(), p.number_of_edges()):
-                hit = _PREPARED[p] = ((p.number_of_nodes(), p.number_of_edges()), _from_graph(p, name))
-            base = hit[1]
-            out.append(base if base.name == name else dataclasses.replace(base, name=name))
+            out.append(_from_graph(p, name))
         else:
             path = os.fspath(p)
             try:

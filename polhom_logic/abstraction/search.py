@@ -45,7 +45,7 @@ from itertools import combinations
 import numpy as np
 from constraint import BacktrackingSolver, Problem
 
-from ..exceptions import NoHomomorphism, PolhomError
+from ..exceptions import NoHomomorphism, ParameterError
 from ..features import FeatureSpace
 from ..rules import Rule, RuleInducer, RuleSet
 from ..rules.compiled import literal_interval
@@ -455,11 +455,11 @@ def abstract_policies(policies, *, grammar="door", epsilon: float = 0.0, max_sta
     SearchResult
     """
     if not 0 <= epsilon < 1:
-        raise PolhomError(f"epsilon: expected a number in [0, 1), got {epsilon!r}")
+        raise ParameterError(f"epsilon: expected a number in [0, 1), got {epsilon!r}")
     tic = time.perf_counter()
     bases = prepare(policies)
     if not bases:
-        raise PolhomError("policies: expected at least one policy")
+        raise ParameterError("policies: expected at least one policy")
     if scorer is None:
         scorer = CoverageScore()
     elif hasattr(scorer, "check"):
@@ -494,21 +494,21 @@ def continue_search(result: SearchResult, subset, *, scorer=None, max_states: in
     returned covers the subset's policies only.
     """
     if result.state is None:
-        raise PolhomError("continue_search: the result carries no search state")
+        raise ParameterError("continue_search: the result carries no search state")
     st0 = result.state
     names = [b.name for b in st0.bases]
     idx = []
     for p in subset:
         if isinstance(p, str):
             if p not in names:
-                raise PolhomError(f"subset: no policy named {p!r}; expected one of {names}")
+                raise ParameterError(f"subset: no policy named {p!r}; expected one of {names}")
             p = names.index(p)
         if not isinstance(p, (int, np.integer)) or not 0 <= p < len(names) or p not in result.in_play:
-            raise PolhomError(f"subset: {p!r} is not a policy of this search (in play: {result.in_play})")
+            raise ParameterError(f"subset: {p!r} is not a policy of this search (in play: {result.in_play})")
         idx.append(int(p))
     idx = sorted(set(idx))
     if not idx:
-        raise PolhomError("subset: expected at least one policy")
+        raise ParameterError("subset: expected at least one policy")
     tic = time.perf_counter()
     st = st0.fork()
     scorer = scorer if scorer is not None else st0.scorer.fork()

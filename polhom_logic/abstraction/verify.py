@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..exceptions import PolhomError
+from ..exceptions import ParameterError
 from .base import prepare
 from .general import GeneralPolicy
 
@@ -87,10 +87,10 @@ def verify_homomorphism(general: GeneralPolicy, policies, *, epsilon: float | No
     """Check C1–C5 for ``general`` against ``policies`` (graphs, files or prepared base policies, in mapping order)."""
     eps = general.epsilon if epsilon is None else float(epsilon)
     if not 0 <= eps < 1:
-        raise PolhomError(f"epsilon: expected a number in [0, 1), got {epsilon!r}")
+        raise ParameterError(f"epsilon: expected a number in [0, 1), got {epsilon!r}")
     bases = prepare(policies)
     if len(bases) != len(general.mappings):
-        raise PolhomError(f"policies: the general policy maps {len(general.mappings)} base policies, got {len(bases)}")
+        raise ParameterError(f"policies: the general policy maps {len(general.mappings)} base policies, got {len(bases)}")
     rep = VerificationReport(epsilon=eps)
     by_id = {b.id: b for b in general.states}
     goal_id = general.goal.id

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from ..abstraction import abstract_policies, verify_homomorphism
 from ..domain import CleanRooms, DropObject, GridWorld, PickObject, load_map
-from ..exceptions import PolhomError
+from ..exceptions import ParameterError
 from ..reuse import general_options, source_options
 from ..utility import UtilityGain, choose_action_set, sample_tasks
 from .common import (PolicySpec, Timer, check_backend, check_jobs, check_runs, learn_policies, on_engine,
@@ -63,7 +63,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     :func:`~polhom_logic.experiments.common.parallel_map`).
     """
     if experiment not in ("E3", "E6"):
-        raise PolhomError(f"experiment: expected 'E3' or 'E6', got {experiment!r}")
+        raise ParameterError(f"experiment: expected 'E3' or 'E6', got {experiment!r}")
     jobs, runs, backend = check_jobs(jobs), check_runs(runs), check_backend(backend)
     steps = CLEAN_STEPS if steps is None else steps
     out = Path(out)

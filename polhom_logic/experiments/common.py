@@ -12,7 +12,7 @@ import numpy as np
 
 from .._io import atomic_write_json, atomic_write_text
 from ..domain import GridWorld, load_map
-from ..exceptions import PolhomError
+from ..exceptions import ParameterError
 from ..learning import q_learning, value_iteration
 from ..policy import policy_graph, save_policy
 from ..rules import export_ruleset
@@ -41,19 +41,19 @@ class PolicySpec:
 
 def check_jobs(jobs) -> int:
     if isinstance(jobs, bool) or not isinstance(jobs, (int, np.integer)) or not 1 <= jobs <= MAX_JOBS:
-        raise PolhomError(f"jobs: expected a number of processes from 1 to {MAX_JOBS}, got {jobs!r}")
+        raise ParameterError(f"jobs: expected a number of processes from 1 to {MAX_JOBS}, got {jobs!r}")
     return int(jobs)
 
 
 def check_runs(runs) -> int:
     if isinstance(runs, bool) or not isinstance(runs, (int, np.integer)) or not 1 <= runs <= MAX_RUNS:
-        raise PolhomError(f"runs: expected a number of runs from 1 to {MAX_RUNS}, got {runs!r}")
+        raise ParameterError(f"runs: expected a number of runs from 1 to {MAX_RUNS}, got {runs!r}")
     return int(runs)
 
 
 def check_backend(backend) -> str:
     if backend not in BACKENDS:
-        raise PolhomError(f"backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
+        raise ParameterError(f"backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
     return backend
 
 
@@ -115,7 +115,7 @@ class _engine:
             try:
                 from distributed import Client, LocalCluster, get_client
             except ImportError:
-                raise PolhomError("backend: 'dask' needs the distributed package: pip install 'polhom_logic[dask]'") from None
+                raise ParameterError("backend: 'dask' needs the distributed package: pip install 'polhom_logic[dask]'") from None
             try:
                 get_client()                # a client of this process's already: use it
             except ValueError:
@@ -130,7 +130,7 @@ class _engine:
                 import ray
                 from ray.util.joblib import register_ray
             except ImportError:
-                raise PolhomError("backend: 'ray' needs ray: pip install 'polhom_logic[ray]'") from None
+                raise ParameterError("backend: 'ray' needs ray: pip install 'polhom_logic[ray]'") from None
             register_ray()
             if not ray.is_initialized():
                 ray.init(address=self.scheduler, num_cpus=None if self.scheduler else self.n, include_dashboard=False)
@@ -172,7 +172,7 @@ def learn_policies(specs: list[PolicySpec], *, seed: int = 0, jobs: int = 1, sou
     are written to ``out/policies/ID.json``.
     """
     if source not in ("learned", "optimal"):
-        raise PolhomError(f"source: expected 'learned' or 'optimal', got {source!r}")
+        raise ParameterError(f"source: expected 'learned' or 'optimal', got {source!r}")
     seeds = [seed * 1000 + k for k in range(len(specs))]
     pairs = list(parallel_map(_learn, [(s, k, source, steps) for s, k in zip(specs, seeds)], jobs=jobs,
                               backend=backend, scheduler=scheduler))

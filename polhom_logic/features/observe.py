@@ -28,7 +28,7 @@ import networkx as nx
 import numpy as np
 
 from ..domain.world import N_NEAREST
-from ..exceptions import PolhomError
+from ..exceptions import ParameterError
 
 __all__ = ["observations", "observe_one", "graph_observations", "FAR"]
 
@@ -40,7 +40,7 @@ def observations(attributes: dict[str, np.ndarray], goal: dict) -> dict[str, np.
     try:
         gx, gy = int(goal["x"]), int(goal["y"])
     except (KeyError, TypeError, ValueError):
-        raise PolhomError(f"goal: expected a mapping with integer 'x' and 'y', got {goal!r}") from None
+        raise ParameterError(f"goal: expected a mapping with integer 'x' and 'y', got {goal!r}") from None
     gf = int(goal.get("floor", 0))
     x = np.asarray(attributes["x"])
     n = len(x)
@@ -84,7 +84,7 @@ def observe_one(raw: dict, goal: dict) -> dict:
     try:
         gx, gy = int(goal["x"]), int(goal["y"])
     except (KeyError, TypeError, ValueError):
-        raise PolhomError(f"goal: expected a mapping with integer 'x' and 'y', got {goal!r}") from None
+        raise ParameterError(f"goal: expected a mapping with integer 'x' and 'y', got {goal!r}") from None
     gf = int(goal.get("floor", 0))
     out = dict(raw)
     floor = raw.get("floor", 0)

@@ -31,7 +31,7 @@ from functools import lru_cache
 import numpy as np
 import sympy
 
-from ..exceptions import GrammarError, NotFittedError, PolhomError
+from ..exceptions import GrammarError, NotFittedError, ParameterError
 from .grammar import App, Grammar, Lit, Ref, load_grammar
 from .operators import BUILTINS, NUMPY
 
@@ -286,7 +286,7 @@ def feature_matrix(features: list[Feature], observations: dict) -> np.ndarray:
     symbols = tuple(sorted({s for f in features for s in _free(f.expr)}, key=lambda s: s.name))
     missing = [s.name for s in symbols if s.name not in observations]
     if missing:
-        raise PolhomError(f"observations: raw attribute {missing[0]!r} is missing (features need: {', '.join(s.name for s in symbols)})")
+        raise ParameterError(f"observations: raw attribute {missing[0]!r} is missing (features need: {', '.join(s.name for s in symbols)})")
     fn = _compile(tuple(f.expr for f in features), symbols)
     args = [np.asarray(observations[s.name]) for s in symbols]
     n = len(args[0]) if args else len(next(iter(observations.values())))
@@ -403,7 +403,7 @@ class FeatureSpace:
         try:
             return self._index[name]
         except KeyError:
-            raise PolhomError(f"unknown feature {name!r} (named features: {', '.join(f.name for f in self.features_ if f.named)})") from None
+            raise ParameterError(f"unknown feature {name!r} (named features: {', '.join(f.name for f in self.features_ if f.named)})") from None
 
     def transform(self, observations: dict) -> np.ndarray:
         """All features of all observed states: a float matrix ``(n_states, n_features)``; booleans are 0/1."""
@@ -421,7 +421,7 @@ def _free(expr):
 
 def _check_observations(observations, g: Grammar) -> int:
     if not isinstance(observations, dict):
-        raise PolhomError(f"observations: expected a dict of raw-attribute arrays, got {type(observations).__name__}")
+        raise ParameterError(f"observations: expected a dict of raw-attribute arrays, got {type(observations).__name__}")
     missing = [r for r in g.raw_attributes() if r not in observations]
     if missing:
         attr = next(a for a in g.attributes.values() if missing[0] in a.raw)
@@ -429,8 +429,8 @@ def _check_observations(observations, g: Grammar) -> int:
                            f"which the observations do not supply (they have: {', '.join(sorted(observations)[:12])}, ...)")
     lengths = {len(np.asarray(observations[r])) for r in g.raw_attributes()}
     if len(lengths) != 1:
-        raise PolhomError(f"observations: raw attribute arrays differ in length ({sorted(lengths)})")
+        raise ParameterError(f"observations: raw attribute arrays differ in length ({sorted(lengths)})")
     n = lengths.pop()
     if n == 0:
-        raise PolhomError("observations: no states to observe")
+        raise ParameterError("observations: no states to observe")
     return n

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..domain import GridWorld
-from ..exceptions import PolhomError
+from ..exceptions import ParameterError
 from ..features.observe import observations
 from ..policy import door_binding, object_binding, trash_binding, world_of
 
@@ -78,7 +78,7 @@ def bindings(world: GridWorld, kind: str = "door") -> list[dict]:
         return [object_binding(g, o.index) for o in g.objects]
     if kind == "trash":
         return [trash_binding(g, i) for i in range(len(g.trash))]
-    raise PolhomError(f"kind: expected 'door', 'object' or 'trash', got {kind!r}")
+    raise ParameterError(f"kind: expected 'door', 'object' or 'trash', got {kind!r}")
 
 
 def general_options(general, world: GridWorld, *, name: str = "general", kind: str = "door", goals=None,
@@ -168,7 +168,7 @@ def run_option(world: GridWorld, opt: Option, s: int, gamma: float, rng=None, pa
     With ``path`` (a list), every primitive step ``(s, a, r, s', done)`` is appended to it.
     """
     if not opt.available[s]:
-        raise PolhomError(f"option {opt.name!r} is not available in state {s}")
+        raise ParameterError(f"option {opt.name!r} is not available in state {s}")
     nxt, cum, rew, done = world.next_state, world.cum_prob, world.reward, world.done
     seen = {s}
     total, disc, tau = 0.0, 1.0, 0

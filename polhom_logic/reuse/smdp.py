@@ -30,7 +30,7 @@ import numpy as np
 
 from ..domain import GridWorld
 from ..domain.tasks import STEP_REWARD
-from ..exceptions import PolhomError
+from ..exceptions import ParameterError
 from ..kernels import SMDP_STATE, macro_outcomes, rollout_return, smdp_buffer_need, smdp_run
 from .options import Option, outcome, run_option
 
@@ -141,7 +141,7 @@ def _powers(gamma: float, n: int) -> np.ndarray:
 def macro_table(world: GridWorld, options: list[Option], gamma: float) -> MacroTable:
     """Deterministic worlds: every state's outcome under every action, primitive and option (a :class:`MacroTable`)."""
     if world.stochastic:
-        raise PolhomError("macro_table: the world is stochastic; options must be run step by step")
+        raise ParameterError("macro_table: the world is stochastic; options must be run step by step")
     S, A = world.n_states, world.n_actions
     K = len(options)
     act, avail, arrived, bound = _option_arrays(world, options)
@@ -361,13 +361,13 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
     """
     for nm, val in (("steps", steps), ("eval_every", eval_every), ("max_episode_steps", max_episode_steps)):
         if not isinstance(val, (int, np.integer)) or val < 1:
-            raise PolhomError(f"{nm}: expected a positive int, got {val!r}")
+            raise ParameterError(f"{nm}: expected a positive int, got {val!r}")
     if not 0.0 <= epsilon <= 1.0:
-        raise PolhomError(f"epsilon: expected a probability in [0, 1], got {epsilon!r}")
+        raise ParameterError(f"epsilon: expected a probability in [0, 1], got {epsilon!r}")
     if alpha is not None and not 0.0 < alpha <= 1.0:
-        raise PolhomError(f"alpha: expected a learning rate in (0, 1] or None, got {alpha!r}")
+        raise ParameterError(f"alpha: expected a learning rate in (0, 1] or None, got {alpha!r}")
     if engine not in ("compiled", "reference"):
-        raise PolhomError(f"engine: expected 'compiled' or 'reference', got {engine!r}")
+        raise ParameterError(f"engine: expected 'compiled' or 'reference', got {engine!r}")
     run = smdp_run if engine == "compiled" else smdp_reference
     options = list(options)
     tic = time.perf_counter()
@@ -453,7 +453,7 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
 def curve_summary(curves: list[Curve]) -> dict:
     """Across runs: steps to 90% / 99% of the optimal return (mean over runs that got there), AUC, final return."""
     if not curves:
-        raise PolhomError("curves: expected at least one learning curve")
+        raise ParameterError("curves: expected at least one learning curve")
     def stat(vals):
         got = [v for v in vals if v is not None]
         return {"mean": float(np.mean(got)) if got else None, "std": float(np.std(got)) if got else None,

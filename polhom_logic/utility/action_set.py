@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ..exceptions import PolhomError
+from ..exceptions import ParameterError
 from .estimate import Utility, sample_tasks, utility
 
 __all__ = ["ActionSet", "choose_action_set", "exploration_weights"]
@@ -42,7 +42,7 @@ def exploration_weights(gains: dict, boost: float = 2.0) -> dict:
     {'a': 3.0, 'b': 1.5}
     """
     if not boost >= 1.0:
-        raise PolhomError(f"boost: expected a number >= 1, got {boost!r}")
+        raise ParameterError(f"boost: expected a number >= 1, got {boost!r}")
     top = max(gains.values(), default=0.0)
     return {k: 1.0 + (boost - 1.0) * g / top for k, g in gains.items() if g > 0 and top > 0}
 
@@ -52,7 +52,7 @@ def _skills(skills) -> dict:
         return {n: skills.load(n) for n in skills.names()}
     if isinstance(skills, dict):
         return dict(skills)
-    raise PolhomError(f"skills: expected a SkillStore or a dict of name -> GeneralPolicy, got {type(skills).__name__}")
+    raise ParameterError(f"skills: expected a SkillStore or a dict of name -> GeneralPolicy, got {type(skills).__name__}")
 
 
 def choose_action_set(skills, history, *, trajectories: int = 1000, seed: int = 0, boost: float = 2.0,
@@ -75,9 +75,9 @@ def choose_action_set(skills, history, *, trajectories: int = 1000, seed: int = 
     """
     cands = _skills(skills)
     if not cands:
-        raise PolhomError("skills: the store holds no general policy to choose from")
+        raise ParameterError("skills: the store holds no general policy to choose from")
     if not history:
-        raise PolhomError("history: expected at least one task")
+        raise ParameterError("history: expected at least one task")
     tasks = history if all(hasattr(t, "states") and hasattr(t, "base") for t in history) else \
         sample_tasks(history, trajectories, seed=seed)
     chosen, gains = [], {}

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..abstraction.base import BasePolicy, prepare
-from ..exceptions import PolhomError
+from ..exceptions import ParameterError
 
 __all__ = ["TaskSample", "sample_tasks", "Utility", "utility", "incremental_utility", "option_table"]
 
@@ -106,14 +106,14 @@ def sample_tasks(policies, n: int | None = None, *, seed: int = 0, max_steps: in
     """
     bases = prepare(policies)
     if not bases:
-        raise PolhomError("policies: expected at least one policy")
+        raise ParameterError("policies: expected at least one policy")
     if n is not None and (not isinstance(n, (int, np.integer)) or n < 1):
-        raise PolhomError(f"n: expected a positive number of trajectories per policy, got {n!r}")
+        raise ParameterError(f"n: expected a positive number of trajectories per policy, got {n!r}")
     if weights is None:
         weights = [1.0] * len(bases)
     weights = np.asarray(weights, dtype=float)
     if weights.shape != (len(bases),) or (weights < 0).any() or weights.sum() <= 0:
-        raise PolhomError(f"weights: expected {len(bases)} non-negative task weights with a positive sum, got {weights.tolist()}")
+        raise ParameterError(f"weights: expected {len(bases)} non-negative task weights with a positive sum, got {weights.tolist()}")
     weights = weights / weights.sum()
     rng = np.random.default_rng(seed)
     out = []
@@ -121,7 +121,7 @@ def sample_tasks(policies, n: int | None = None, *, seed: int = 0, max_steps: in
         starts = ~b.terminal if b.initiation is None else (b.initiation & ~b.terminal)
         live = np.flatnonzero(starts)
         if not len(live):
-            raise PolhomError(f"policy {b.name!r}: no non-terminal state to start a trajectory from")
+            raise ParameterError(f"policy {b.name!r}: no non-terminal state to start a trajectory from")
         k = len(live) if n is None else int(n)
         order = rng.permutation(live)
         cur = order[np.arange(k) % len(order)]
@@ -157,7 +157,7 @@ def option_table(skill, task: TaskSample) -> tuple[np.ndarray, np.ndarray]:
     if isinstance(skill, tuple):
         avail, ok = (np.asarray(x, dtype=bool) for x in skill)
         if avail.shape != (task.base.n_states,) or ok.shape != avail.shape:
-            raise PolhomError(f"skill: expected two boolean arrays over the {task.base.n_states} states of {task.name!r}")
+            raise ParameterError(f"skill: expected two boolean arrays over the {task.base.n_states} states of {task.name!r}")
         return avail, ok & avail
     kinds = {(m.info.get("goal") or {}).get("kind") for m in skill.mappings} - {None}
     task_kind = (task.base.info.get("goal") or {}).get("kind")
@@ -257,7 +257,7 @@ def utility(skills, tasks: list[TaskSample]) -> Utility:
     True
     """
     if not tasks:
-        raise PolhomError("tasks: expected at least one sampled task")
+        raise ParameterError("tasks: expected at least one sampled task")
     e_dec = sum(t.weight * t.lengths.mean() for t in tasks)
     value = var = saved_t = dc_t = pen_t = 0.0
     per_task = {}

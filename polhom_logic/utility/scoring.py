@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..exceptions import PolhomError
+from ..exceptions import ParameterError
 from .estimate import TaskSample
 
 __all__ = ["UtilityGain"]
@@ -43,7 +43,7 @@ class UtilityGain:
 
     def __init__(self, tasks: list[TaskSample]):
         if not tasks:
-            raise PolhomError("tasks: expected at least one sampled task")
+            raise ParameterError("tasks: expected at least one sampled task")
         self.tasks = tasks
         self.e_dec = float(sum(t.weight * t.lengths.mean() for t in tasks))
         self.m = [np.zeros(len(t.states), dtype=bool) for t in tasks]      # reproduced, per position
@@ -65,7 +65,7 @@ class UtilityGain:
 
     def check(self, bases) -> None:
         if len(bases) != len(self.tasks) or any(b.n_states != t.base.n_states for b, t in zip(bases, self.tasks)):
-            raise PolhomError("scorer: UtilityGain's tasks must be sampled from the policies being abstracted, in the same order "
+            raise ParameterError("scorer: UtilityGain's tasks must be sampled from the policies being abstracted, in the same order "
                               f"(got {len(self.tasks)} tasks for {len(bases)} policies)")
 
     def _contribution(self, i: int, h: np.ndarray, matched, runs, seen) -> np.ndarray:

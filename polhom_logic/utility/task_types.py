@@ -27,7 +27,7 @@ import numpy as np
 
 from ..abstraction import abstract_policies, continue_search, prepare
 from ..abstraction.search import SearchResult
-from ..exceptions import PolhomError
+from ..exceptions import ParameterError
 from .estimate import Utility, sample_tasks, utility
 from .scoring import UtilityGain
 
@@ -84,7 +84,7 @@ def conflicts(result: SearchResult) -> np.ndarray:
     """
     st = result.state
     if st is None:
-        raise PolhomError("conflicts: the result carries no search state")
+        raise ParameterError("conflicts: the result carries no search state")
     n = len(st.bases)
     seen = []
     for i, b in enumerate(st.bases):
@@ -165,9 +165,9 @@ def identify_task_types(policies, *, grammar="door", epsilon: float = 0.0, seed:
     tic = time.perf_counter()
     bases = prepare(policies)
     if len(bases) < 1:
-        raise PolhomError("policies: expected at least one policy")
+        raise ParameterError("policies: expected at least one policy")
     if max_depth < 0:
-        raise PolhomError(f"max_depth: expected a number >= 0, got {max_depth!r}")
+        raise ParameterError(f"max_depth: expected a number >= 0, got {max_depth!r}")
     tasks = sample_tasks(bases, trajectories, seed=seed)
     res = abstract_policies(bases, grammar=grammar, epsilon=epsilon, seed=seed, scorer=UtilityGain(tasks), **search)
     root = TaskTypeNode("GP1", res, list(res.in_play))
