@@ -222,7 +222,7 @@ def test_region_plot(tmp_path, e1):
     assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     m = res.general.mappings[0]
     img = region_image(m.info["map_text"], [m.where[s] for s in m.h if m.h[s] != "goal"])
-    assert img[8, 8] == -1 + 0 or img[8, 8] >= 0      # the door cell is no wall
+    assert img[8, 8] >= 0                               # the door cell is no wall
     assert img[0, 0] == -1 and img[7, 8] >= 1           # (8, 7) is covered in some orientation
     assert img.max() <= 4
 

@@ -102,3 +102,16 @@ def test_parameter_errors_are_value_errors():
     from polhom_logic.learning import q_learning
     with pytest.raises(ValueError, match=r"^gamma: expected a discount in \(0, 1\), got 2$"):
         q_learning(GridWorld("e1_two_rooms"), gamma=2)
+
+
+def test_the_suite_collects_without_the_gym_extra(tmp_path):
+    import os
+    import subprocess
+    import sys
+    (tmp_path / "gymnasium.py").write_text("raise ImportError('gymnasium is not installed (simulated)')\n")
+    env = dict(os.environ, PYTHONPATH=str(tmp_path) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    r = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:xdist", "-o", "addopts=",
+                        "--doctest-modules", "--doctest-glob=*.md", "-p", "no:cacheprovider"],
+                       cwd=PKG.parent, env=env, capture_output=True, text=True)
+    assert r.returncode == 0 and "errors during collection" not in r.stdout, r.stdout[-2000:] + r.stderr[-2000:]
+    assert "gymnasium_env.py" not in r.stdout          # its doctests are left out, not failed

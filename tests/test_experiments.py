@@ -74,3 +74,11 @@ def test_cli_run_e1_prints_its_table(tmp_path, capsys):
     out = capsys.readouterr().out
     assert out.startswith(f"E1: {tmp_path}/results.json") and "| e1_novel_four_rooms | naive |" in out
     assert json.loads((tmp_path / "results.json").read_text())["runs"] == 1
+
+
+def test_the_general_policy_speeds_up_learning_in_a_novel_world(tmp_path):
+    """Not just keys: with the general REACH DOOR policy the novel two-room task reaches 90% of optimal sooner."""
+    r = run_reuse(tmp_path, runs=4, steps=80_000, novel=("e1_novel_two_rooms",), source="optimal", seed=0, progress=False)
+    w = r["worlds"]["e1_novel_two_rooms"]
+    assert w["primitive"]["steps_to_90"]["reached"] == w["general"]["steps_to_90"]["reached"] == 4
+    assert w["general"]["steps_to_90_ratio"] < 0.8        # 0.64 here; 0.61 over 30 runs (docs/results.md)

@@ -58,7 +58,9 @@ def test_table_7_1_rules_hold_on_their_states():
 def test_default_grammar_feature_count_and_names(e1_space):
     space, _ = e1_space
     n = len(space.features_)
-    assert 50 <= n <= 160, n          # "on the order of 100"; the figure is reported in docs/grammar.md
+    # the figure docs/grammar.md reports (66 kept of 67 distinct; the constant DZ dropped): pinned, so a
+    # change of the grammar or of the deduplication shows here and in the docs together
+    assert (n, space.n_candidates_, space.dropped_["constant"]) == (66, 67, 1), (n, space.n_candidates_, space.dropped_)
     named = {f.name for f in space.features_ if f.named}
     assert {"DTF", "DTR", "DTB", "DTL", "ADFG", "AFHG", "ALHG", "ADFO", "GCTO", "FADA"} <= named
     assert {"BF", "BFL", "BFR", "BL", "BR"} <= {f.name for f in space.features_}   # the local view

@@ -2,7 +2,7 @@
 
 import pytest
 
-gym = pytest.importorskip("gymnasium")
+gym = pytest.importorskip("gymnasium", exc_type=ImportError)
 
 
 def test_env_checker_and_determinism():

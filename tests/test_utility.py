@@ -60,23 +60,32 @@ def test_worked_example_by_hand():
 
 
 def _brute_decisions(match: list, avail: list) -> tuple[int, int]:
-    """Fewest decisions for one trajectory, over every way to use the options (stretches of any length)."""
+    """Fewest decisions for one trajectory, over every way to use the options (stretches of any length), and
+    the decision complexity of the fewest-decision decomposition that takes the longest stretch first: at
+    each decision point, every available option beyond the first is a redundant choice."""
     L = len(match[0]) if match else 0
-    best = [None] * (L + 1)
-    best[L] = 0
-    for t in range(L - 1, -1, -1):
-        options = [1 + best[t + 1]]
+
+    def all_ways(t):                        # every decomposition of [t, L): list of (decision points)
+        if t == L:
+            return [[]]
+        out = [[t] + rest for rest in all_ways(t + 1)]          # a primitive step
         for m in match:
             k = 0
             while t + k < L and m[t + k]:
                 k += 1
-                options.append(1 + best[t + k])
-        best[t] = min(options)
-    return best[0]
+                out += [[t] + rest for rest in all_ways(t + k)]  # the option, for k of its steps
+        return out
+
+    ways = all_ways(0)
+    fewest = min(len(w) for w in ways)
+    # longest stretch first: the lexicographically largest sequence of stretch lengths
+    chosen = max((w for w in ways if len(w) == fewest), key=lambda w: [b - a for a, b in zip(w, w[1:] + [L])])
+    dc = sum(max(sum(bool(a[t]) for a in avail) - 1, 0) for t in chosen) if len(match) > 1 else 0
+    return fewest, dc
 
 
 @settings(max_examples=150, deadline=None)
-@given(st.integers(1, 3), st.lists(st.integers(1, 12), min_size=1, max_size=4), st.data())
+@given(st.integers(1, 3), st.lists(st.integers(1, 8), min_size=1, max_size=4), st.data())
 def test_decisions_match_a_brute_force_oracle(n_opts, lengths, data):
     w, base = _corridor()
     total = sum(lengths)
@@ -87,9 +96,9 @@ def test_decisions_match_a_brute_force_oracle(n_opts, lengths, data):
     avail = [m | np.array(data.draw(st.lists(st.booleans(), min_size=total, max_size=total))) for m in match]
     saved, dc, _ = _terms(task, avail, match)
     for h, (a, b) in enumerate(zip(task.starts, task.ends)):
-        dec = _brute_decisions([m[a:b] for m in match], [x[a:b] for x in avail])
+        dec, complexity = _brute_decisions([m[a:b] for m in match], [x[a:b] for x in avail])
         assert saved[h] == lengths[h] - dec
-        assert dc[h] >= 0
+        assert dc[h] == complexity
 
 
 def test_duplicate_and_empty_general_policies_add_nothing():
@@ -173,7 +182,7 @@ def test_conflicts_are_symmetric_and_zero_for_one_world_two_goals_far_apart():
     res = abstract_policies(graphs, max_states=5)
     rates = conflicts(res)
     assert rates.shape == (2, 2) and rates[0, 1] == rates[1, 0] and np.all(np.diag(rates) == 0)
-    assert 0 <= rates[0, 1] <= 1
+    assert rates[0, 1] == 0.0          # the same task twice, goals in different rooms: nothing conflicts
 
 
 def test_action_set_gives_a_duplicate_no_place():

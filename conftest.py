@@ -1,0 +1,7 @@
+"""Collection of the doctests: modules of optional extras are skipped when the extra is not installed."""
+
+collect_ignore = []
+try:
+    import gymnasium  # noqa: F401
+except ImportError:
+    collect_ignore.append("polhom_logic/gymnasium_env.py")
