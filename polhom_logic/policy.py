@@ -47,6 +47,10 @@ from .exceptions import ParameterError, PolicyFormatError
 __all__ = [
     "SCHEMA",
     "VERSION",
+    "policy_to_json",
+    "policy_from_json",
+    "to_node_link",
+    "from_node_link",
     "policy_graph",
     "policy_matrix",
     "goal_binding",
@@ -173,20 +177,20 @@ def world_of(graph: nx.MultiDiGraph) -> GridWorld:
 
 
 # ---------------------------------------------------------------------- JSON
-def save_policy(graph: nx.MultiDiGraph, path: str | os.PathLike) -> None:
-    """Write a policy graph as versioned JSON, atomically.
+def policy_to_json(graph: nx.MultiDiGraph) -> dict:
+    """The versioned, columnar JSON document of a policy graph (what :func:`save_policy` writes).
 
-    The file is columnar: the raw attributes of all nodes as one list per
-    attribute, and the edges as rows ``[s, s', action, pi, T, reward]``.
+    The raw attributes of all nodes as one list per attribute, and the edges as rows
+    ``[s, s', action, pi, T, reward]``.
     """
     n = graph.number_of_nodes()
     if sorted(graph.nodes) != list(range(n)):
-        raise ParameterError("save_policy: node ids must be the state ids 0..n-1")
+        raise ParameterError("graph: node ids must be the state ids 0..n-1")
     skip = {"initiation", "termination", "goal", "q"}
     first = graph.nodes[0]
     attr_names = [k for k in first if k not in skip]
     names = graph.graph["actions"]
-    data = {
+    return {
         "schema": SCHEMA,
         "version": VERSION,
         "graph": {k: graph.graph[k] for k in ("world", "map_text", "map_source", "stochastic", "task", "actions", "gamma", "goal", "tie_tol")},
@@ -197,7 +201,68 @@ def save_policy(graph: nx.MultiDiGraph, path: str | os.PathLike) -> None:
         "edges": [[s, s2, names.index(d["action"]), d["pi"], d["T"], d["reward"]]
                   for s, s2, d in sorted(graph.edges(data=True), key=lambda e: (e[0], names.index(e[2]["action"]), e[1]))],
     }
-    atomic_write_json(path, data)
+
+
+def save_policy(graph: nx.MultiDiGraph, path: str | os.PathLike) -> None:
+    """Write a policy graph as versioned JSON (:func:`policy_to_json`), atomically."""
+    atomic_write_json(path, policy_to_json(graph))
+
+
+def to_node_link(graph: nx.MultiDiGraph) -> dict:
+    """The policy graph as networkx node-link JSON (``nx.node_link_data``), for tools that read that format.
+
+    Nodes carry their raw attributes, roles and Q-values; edges their ``action``,
+    ``pi``, ``T`` and ``reward``; the graph its world, task and map.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> from polhom_logic.learning import value_iteration
+    >>> w = GridWorld("e1_two_rooms")
+    >>> g = policy_graph(w, value_iteration(w)[1])
+    >>> data = to_node_link(g)
+    >>> back = from_node_link(data)
+    >>> sorted(back.edges(keys=True)) == sorted(g.edges(keys=True)), back.graph["world"]
+    (True, 'e1_two_rooms')
+    """
+    policy_to_json(graph)                  # the same checks as a policy file
+    return nx.node_link_data(graph, edges="edges")
+
+
+def from_node_link(data, *, source: str = "<node-link>") -> nx.MultiDiGraph:
+    """Read node-link JSON (:func:`to_node_link`) back into a policy graph, with every check of :func:`load_policy`.
+
+    The document is turned into the columnar form and read by the same strict reader,
+    so a node-link file is trusted no more than a policy file; no value in it is
+    evaluated.
+    """
+    if not isinstance(data, dict) or not isinstance(data.get("nodes"), list) or not isinstance(data.get("edges"), list):
+        raise PolicyFormatError(f"{source}: $: expected node-link JSON with 'nodes' and 'edges' lists")
+    if not data.get("directed", True) is True or not data.get("multigraph", True) is True:
+        raise PolicyFormatError(f"{source}: $: expected a directed multigraph")
+    meta = data.get("graph")
+    nodes = data["nodes"]
+    if not isinstance(meta, dict) or not isinstance(meta.get("actions"), list):
+        raise PolicyFormatError(f"{source}: $.graph: expected an object with the policy's actions")
+    if not all(isinstance(v, dict) and isinstance(v.get("id"), int) and not isinstance(v.get("id"), bool) for v in nodes):
+        raise PolicyFormatError(f"{source}: $.nodes: expected objects with integer ids")
+    order = sorted(range(len(nodes)), key=lambda i: nodes[i]["id"])
+    if [nodes[i]["id"] for i in order] != list(range(len(nodes))):
+        raise PolicyFormatError(f"{source}: $.nodes: expected the state ids 0..n-1")
+    nodes = [nodes[i] for i in order]
+    roles = ("initiation", "termination", "goal")
+    attr_names = [k for k in (nodes[0] if nodes else {}) if k not in set(roles) | {"id", "q"}]
+    names = meta["actions"]
+    edges = []
+    for i, e in enumerate(data["edges"]):
+        if not isinstance(e, dict) or e.get("action") not in names:
+            raise PolicyFormatError(f"{source}: $.edges[{i}]: expected an edge with an action of $.graph.actions")
+        edges.append([e.get("source"), e.get("target"), names.index(e["action"]), e.get("pi"), e.get("T"), e.get("reward")])
+    doc = {"schema": SCHEMA, "version": VERSION, "graph": meta, "n_states": len(nodes),
+           "attributes": {k: [v.get(k) for v in nodes] for k in attr_names},
+           "roles": {r: [v["id"] for v in nodes if v.get(r) is True] for r in roles},
+           "q": [v.get("q") for v in nodes], "edges": edges}
+    return policy_from_json(doc, source=source)
 
 
 def _fail(path, where: str, msg: str) -> PolicyFormatError:
@@ -220,8 +285,13 @@ def load_policy(path: str | os.PathLike) -> nx.MultiDiGraph:
     PolicyFormatError
         Naming the file and the JSON path of the fault.
     """
-    data = check_header(read_json(path, PolicyFormatError), schema=SCHEMA, version=VERSION,
-                        error=PolicyFormatError, source=path)
+    return policy_from_json(read_json(path, PolicyFormatError), source=path)
+
+
+def policy_from_json(data, *, source="<json>") -> nx.MultiDiGraph:
+    """Rebuild a policy graph from :func:`policy_to_json` output, validating every field (nothing is evaluated)."""
+    path = source
+    data = check_header(data, schema=SCHEMA, version=VERSION, error=PolicyFormatError, source=path)
     validate_schema(data, "policy", PolicyFormatError, path)
     meta = data.get("graph")
     if not isinstance(meta, dict):

@@ -132,3 +132,23 @@ def test_atomic_write_keeps_old_file_on_failure(tmp_path, graph, monkeypatch):
     with pytest.raises(OSError):
         save_policy(graph, p)
     assert p.read_bytes() == before and [f.name for f in tmp_path.iterdir()] == ["p.json"]
+
+
+def test_node_link_round_trip_and_refusals():
+    import json
+
+    from polhom_logic.exceptions import PolhomError
+    from polhom_logic.policy import from_node_link, policy_to_json, to_node_link
+    w = GridWorld("e1_two_rooms", ReachDoor(goal=0), stochastic=True)
+    g = policy_graph(w, value_iteration(w)[1])
+    data = json.loads(json.dumps(to_node_link(g)))                 # through text, as a file would be
+    assert policy_to_json(from_node_link(data)) == policy_to_json(g)
+    bad = [None, {}, {"nodes": [], "edges": "x"}, {**data, "directed": False},
+           {**data, "nodes": [{**data["nodes"][0], "id": "0"}] + data["nodes"][1:]},
+           {**data, "nodes": data["nodes"][1:]},
+           {**data, "edges": [{**data["edges"][0], "action": "JUMP"}] + data["edges"][1:]},
+           {**data, "edges": [{**data["edges"][0], "pi": "1"}] + data["edges"][1:]},
+           {**data, "graph": {**data["graph"], "incoming_graph_data": [[0, 1]]}}]
+    for doc in bad:
+        with pytest.raises(PolhomError, match=r"^nl\.json: \$"):
+            from_node_link(doc, source="nl.json")
