@@ -1,6 +1,9 @@
 """Pictures: the states a general policy covers, shaded on the map (as the thesis' Figs. 7.12–7.18).
 
-Needs the ``plot`` extra (matplotlib). Nothing in the pipeline imports this module.
+Needs the ``plot`` extra (matplotlib). Every ``plot_*`` function returns a matplotlib
+``Figure`` and takes ``ax=``/``axes=`` to draw into the caller's; the figures are made with
+the object-oriented API, so the user's backend is never switched. The experiments call
+the ``save_*`` forms.
 """
 
 from __future__ import annotations
@@ -10,8 +13,9 @@ import os
 import numpy as np
 
 from .domain.maps import Cell, parse_map
+from .exceptions import ParameterError
 
-__all__ = ["region_image", "save_region_plot"]
+__all__ = ["region_image", "plot_regions", "save_region_plot", "plot_curves", "save_curves_plot"]
 
 
 def region_image(map_text: str, where: dict, floor: int = 0) -> np.ndarray:
@@ -27,18 +31,58 @@ def region_image(map_text: str, where: dict, floor: int = 0) -> np.ndarray:
     return img
 
 
-def save_region_plot(general, path: str | os.PathLike, *, title: str | None = None) -> None:
-    """One panel per base policy: its map, with each cell shaded by how many of its four orientations are covered."""
-    import matplotlib
+def _figure(figsize):
+    # the object-oriented API: no pyplot, so the user's backend and pyplot's figure list are left alone
+    from matplotlib.figure import Figure
+    return Figure(figsize=figsize)
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+
+def plot_regions(general, *, axes=None, title: str | None = None):
+    """Draw the states a general policy covers: one panel per base policy, each cell shaded by how many of its
+    four orientations are covered, the goal starred.
+
+    Parameters
+    ----------
+    general : GeneralPolicy
+    axes : sequence of matplotlib Axes, optional
+        One per base policy; by default a new figure with one row of panels.
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure the panels are on. The user's backend is never changed.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> from polhom_logic.learning import value_iteration
+    >>> from polhom_logic.policy import policy_graph
+    >>> from polhom_logic.abstraction import abstract_policies
+    >>> w = GridWorld("e4_types_open", ReachDoor(goal=0))
+    >>> gp = abstract_policies([policy_graph(w, value_iteration(w)[1])], max_states=5).general
+    >>> fig = plot_regions(gp)
+    >>> len(fig.axes)
+    1
+
+    References
+    ----------
+    .. [1] S. Rajendran, "Autonomous abstraction of policies based on policy homomorphism",
+       PhD thesis, UT Arlington, 2009, Figs. 7.12-7.18.
+    """
     from matplotlib.colors import ListedColormap
 
     maps = general.mappings
-    fig, axes = plt.subplots(1, len(maps), figsize=(3.2 * len(maps), 3.6), squeeze=False)
+    if axes is None:
+        fig = _figure((3.2 * len(maps), 3.6))
+        axes = fig.subplots(1, len(maps), squeeze=False)[0]
+    else:
+        axes = list(axes)
+        if len(axes) != len(maps):
+            raise ParameterError(f"axes: expected {len(maps)} axes (one per base policy), got {len(axes)}")
+        fig = axes[0].figure
     cmap = ListedColormap(["#8c6d46", "#303030", "#ffffff", "#d9e8f5", "#a6c8e6", "#5b9bd1", "#1f5f99"])
-    for ax, m in zip(axes[0], maps):
+    for ax, m in zip(axes, maps):
         text = m.info.get("map_text")
         if text is None:
             ax.set_axis_off()
@@ -54,6 +98,66 @@ def save_region_plot(general, path: str | os.PathLike, *, title: str | None = No
         ax.set_yticks([])
     fig.suptitle(title or f"states covered by the general policy ({len(general.states)} abstract states); "
                  "darker = more orientations", fontsize=9)
+    return fig
+
+
+def save_region_plot(general, path: str | os.PathLike, *, title: str | None = None) -> None:
+    """:func:`plot_regions` written to ``path`` (PNG)."""
+    fig = plot_regions(general, title=title)
     fig.tight_layout(rect=(0, 0, 1, 0.88))
     fig.savefig(path, dpi=110)
-    plt.close(fig)
+
+
+CONDITION_COLOURS = {"primitive": "#555555", "general": "#1f5f99", "naive": "#c0392b"}
+
+
+def plot_curves(curves: dict, *, ax=None, title: str = ""):
+    """Learning curves, mean ± 1 s.d. over runs, per condition, with the optimal return and its 90% level.
+
+    Parameters
+    ----------
+    curves : dict of str to list of Curve
+        Per condition, the curves of its runs (:func:`polhom_logic.reuse.smdp_q_learning`).
+    ax : matplotlib Axes, optional
+        Where to draw; by default a new figure.
+    title : str
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from polhom_logic.reuse import Curve
+    >>> c = Curve(np.array([1.0, 2.0]), np.array([10.0, 90.0]), 100.0)
+    >>> fig = plot_curves({"primitive": [c, c]})
+    >>> fig.axes[0].get_xlabel()
+    'primitive steps'
+    """
+    if ax is None:
+        fig = _figure((6.0, 3.8))
+        ax = fig.subplots()
+    else:
+        fig = ax.figure
+    for c, cs in curves.items():
+        x = cs[0].steps
+        R = np.array([k.returns for k in cs])
+        m, sd = R.mean(axis=0), R.std(axis=0)
+        ax.plot(x, m, label=f"{c} ({len(cs)} runs)", color=CONDITION_COLOURS.get(c))
+        ax.fill_between(x, m - sd, m + sd, alpha=0.18, color=CONDITION_COLOURS.get(c))
+    first = next(iter(curves.values()))[0]
+    ax.axhline(first.optimal, ls=":", color="black", lw=0.8, label="optimal")
+    ax.axhline(first.level(0.9), ls="--", color="black", lw=0.5, label="90% of optimal")
+    ax.set_xlabel("primitive steps")
+    ax.set_ylabel("return of the greedy policy per trial")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7, loc="lower right")
+    return fig
+
+
+def save_curves_plot(curves: dict, path: str | os.PathLike, *, title: str = "") -> None:
+    """:func:`plot_curves` written to ``path`` (PNG)."""
+    fig = plot_curves(curves, title=title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)

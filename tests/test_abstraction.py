@@ -285,3 +285,24 @@ def test_an_edited_graph_is_read_as_it_is_now():
         d["action"] = "TURN-LEFT"                   # same node and edge counts
     after = prepare([g])[0]
     assert set(after.actions[s]) == {"TURN-LEFT"}
+
+
+def test_plots_return_figures_draw_into_given_axes_and_keep_the_backend(e1):
+    matplotlib = pytest.importorskip("matplotlib")
+    from matplotlib.figure import Figure
+
+    from polhom_logic.plots import plot_curves, plot_regions
+    from polhom_logic.reuse import Curve
+    backend = matplotlib.get_backend()
+    _, res = e1
+    fig = plot_regions(res.general)
+    assert isinstance(fig, Figure) and len(fig.axes) == len(res.general.mappings)
+    mine = Figure()
+    ax = mine.subplots()
+    c = Curve(np.array([1.0, 2.0]), np.array([10.0, 90.0]), 100.0)
+    assert plot_curves({"general": [c]}, ax=ax) is mine and len(ax.lines) == 3     # the mean and two levels
+    axes = mine.subplots(1, len(res.general.mappings), squeeze=False)[0]
+    assert plot_regions(res.general, axes=axes) is mine
+    with pytest.raises(ValueError, match=r"^axes: expected 5 axes \(one per base policy\), got 1$"):
+        plot_regions(res.general, axes=[ax])
+    assert matplotlib.get_backend() == backend

@@ -79,30 +79,10 @@ def run_conditions(world: GridWorld, conditions: dict, *, runs: int, seed: int, 
 
 def _plot_curves(path, title: str, curves: dict) -> str | None:
     try:
-        import matplotlib
-    except ImportError:        # the optional 'plot' extra
+        from ..plots import save_curves_plot
+        save_curves_plot(curves, path, title=title)
+    except ImportError:        # matplotlib is the optional 'plot' extra
         return None
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6.0, 3.8))
-    colours = {"primitive": "#555555", "general": "#1f5f99", "naive": "#c0392b"}
-    for c, cs in curves.items():
-        x = cs[0].steps
-        R = np.array([k.returns for k in cs])
-        m, sd = R.mean(axis=0), R.std(axis=0)
-        ax.plot(x, m, label=f"{c} ({len(cs)} runs)", color=colours.get(c))
-        ax.fill_between(x, m - sd, m + sd, alpha=0.18, color=colours.get(c))
-    opt = next(iter(curves.values()))[0].optimal
-    ax.axhline(opt, ls=":", color="black", lw=0.8, label="optimal")
-    ax.axhline(0.9 * opt, ls="--", color="black", lw=0.5, label="90% of optimal")
-    ax.set_xlabel("primitive steps")
-    ax.set_ylabel("return of the greedy policy per trial")
-    ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=7, loc="lower right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
     return str(path)
 
 
