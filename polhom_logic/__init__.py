@@ -6,12 +6,17 @@ The pipeline: domain → learning → policy graphs → features → rules → a
 → utility → reuse; see ``docs/architecture.md``.
 """
 
-from .exceptions import (GrammarError, MapError, NoHomomorphism, NotFittedError, PolhomError, PolicyFormatError,
-                         RuleError, SkillFormatError, TaskError)
+from .exceptions import (GrammarError, MapError, NoHomomorphism, NotFittedError, ParameterError, PolhomError,
+                         PolicyFormatError, RuleError, SkillFormatError, TaskError)
 
 __version__ = "0.1.0"
 
+import logging as _logging
+
+# the library logs through "polhom_logic.*" loggers and leaves the handlers to the application
+_logging.getLogger(__name__).addHandler(_logging.NullHandler())
+
 __all__ = [
     "__version__", "PolhomError", "MapError", "TaskError", "GrammarError", "RuleError", "SkillFormatError",
-    "PolicyFormatError", "NoHomomorphism", "NotFittedError",
+    "PolicyFormatError", "NoHomomorphism", "NotFittedError", "ParameterError",
 ]

@@ -512,6 +512,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = _Parser(prog="polhom", description="Policy homomorphism with readable rules.")
     p.add_argument("--version", action="version", version=f"polhom_logic {__version__}")
+    loud = p.add_mutually_exclusive_group()
+    loud.add_argument("-v", "--verbose", action="store_true", help="report each stage's progress on stderr")
+    loud.add_argument("-q", "--quiet", action="store_true", help="no progress bars, and only errors on stderr")
     sub = p.add_subparsers(dest="command", required=True)
 
     s = sub.add_parser("worlds", help="list the built-in worlds")
@@ -648,6 +651,21 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _configure_logging(args) -> None:
+    """The library logs through ``polhom_logic.*`` loggers; the CLI shows them on stderr (warnings by default)."""
+    import logging
+    level = logging.INFO if args.verbose else logging.ERROR if args.quiet else logging.WARNING
+    logger = logging.getLogger("polhom_logic")
+    logger.setLevel(level)
+    if not any(getattr(h, "_polhom", False) for h in logger.handlers):
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("polhom: %(message)s"))
+        handler._polhom = True
+        logger.addHandler(handler)
+    if args.quiet and hasattr(args, "no_progress"):
+        args.no_progress = True
+
+
 def _one_line(exc: BaseException) -> str:
     text = str(exc)
     return text if "\n" not in text and "\r" not in text else " ".join(text.split())
@@ -659,6 +677,7 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:       # --help, --version, or a bad argument (reported on one line)
         return int(exc.code or 0)
+    _configure_logging(args)
     try:
         return args.func(args)
     except PolhomError as exc:

@@ -115,3 +115,27 @@ def test_rules_induce_and_export(tmp_path, capsys):
     bad.write_text('{"schema": "polhom_logic.rules", "version": 1, "attributes": {}, "features": [], "rules": [{"id": "x", "any": "all"}]}')
     assert main(["rules", "export", str(bad)]) == 2
     assert capsys.readouterr().err == f"polhom: error: {bad}: $.rules[0].any: 'all' is not of type 'array'\n"
+
+
+def test_verbose_reports_stages_and_quiet_only_errors(tmp_path, capsys):
+    assert main(["-q", "learn", "e1_two_rooms", "--steps", "2000", "--out", str(tmp_path)]) == 0
+    assert capsys.readouterr().err == ""
+    pol = next(tmp_path.glob("*.json"))
+    assert main(["-v", "abstract", str(pol), "--max-states", "3", "--score", "coverage", "--out", str(tmp_path / "s.json")]) == 0
+    err = capsys.readouterr().err
+    assert err.startswith("polhom: general policy of 1 policies: 4 abstract states in ") and err.endswith("(reached max_states = 3)\n")
+    assert main(["abstract", str(pol), "--max-states", "3", "--score", "coverage", "--out", str(tmp_path / "t.json")]) == 0
+    assert capsys.readouterr().err == ""                 # by default: warnings only
+
+
+def test_a_policy_that_did_not_converge_is_a_logged_warning(caplog):
+    import logging
+
+    from polhom_logic.domain import ReachDoor
+    from polhom_logic.experiments.common import PolicySpec, learn_policies
+    with caplog.at_level(logging.INFO, logger="polhom_logic"):
+        _, infos = learn_policies([PolicySpec("short", "e1_two_rooms", ReachDoor(goal=0))], steps=1000)
+    assert not infos[0]["optimal"]
+    warn = [r for r in caplog.records if r.levelno == logging.WARNING]
+    assert len(warn) == 1 and warn[0].getMessage().startswith("policy short did not converge: value gap")
+    assert any(r.getMessage().startswith("policy short: q-learning, 1000 steps") for r in caplog.records)

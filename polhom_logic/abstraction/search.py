@@ -37,6 +37,7 @@ feature matrices, never the grid.
 
 from __future__ import annotations
 
+import logging
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -55,6 +56,7 @@ from .general import GOAL_ID, AbstractState, GeneralPolicy, PolicyMapping
 __all__ = ["abstract_policies", "continue_search", "SearchResult", "CoverageScore"]
 
 TOL = 1e-9
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -587,7 +589,9 @@ def _grow(st: _State, in_play: list[int], scorer, steps: list, tic: float, *, ma
     search = {"stopped": stopped, "steps": len(steps), "rule_evaluations": st.evaluations,
               "maximal_subsets": named, "features": len(space.features_), "scorer": type(scorer).__name__}
     gp = GeneralPolicy(list(st.states), ruleset, mappings, float(st.eps), st.grammar, search)
-    return SearchResult(gp, steps, stopped, named, time.perf_counter() - tic, list(in_play), st)
+    seconds = time.perf_counter() - tic
+    log.info("general policy of %d policies: %d abstract states in %.1f s (%s)", len(in_play), len(gp.states), seconds, stopped)
+    return SearchResult(gp, steps, stopped, named, seconds, list(in_play), st)
 
 
 def _maximal_subsets(st: _State, in_play, groups, max_solutions, max_evaluations, scorer) -> list:

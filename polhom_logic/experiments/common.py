@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import logging
 import os
 import time
 from dataclasses import dataclass
@@ -19,6 +20,8 @@ from ..rules import export_ruleset
 
 __all__ = ["PolicySpec", "learn_policies", "write_general", "progress_bar", "check_jobs", "check_runs", "Timer",
            "parallel_map", "on_engine", "check_backend", "BACKENDS", "MAX_RUNS", "MAX_JOBS"]
+
+log = logging.getLogger(__name__)
 
 #: Distributed engines the experiments run on, through joblib's backend mechanism.
 BACKENDS = ("loky", "dask", "ray")
@@ -178,6 +181,10 @@ def learn_policies(specs: list[PolicySpec], *, seed: int = 0, jobs: int = 1, sou
                               backend=backend, scheduler=scheduler))
     graphs = [g for g, _ in pairs]
     infos = [i for _, i in pairs]
+    for i in infos:
+        log.info("policy %s: %s, %d steps, value gap %.3g, %.2f s", i["id"], i["source"], i["steps"], i["value_gap"], i["seconds"])
+        if not i["optimal"]:
+            log.warning("policy %s did not converge: value gap %.3g after %d steps", i["id"], i["value_gap"], i["steps"])
     if out is not None:
         folder = Path(out) / "policies"
         folder.mkdir(parents=True, exist_ok=True)
@@ -234,6 +241,7 @@ class Timer:
         now = time.perf_counter()
         self.parts[name] = round(now - self._last, 3)
         self._last = now
+        log.info("%s: %.1f s", name.replace("_", " "), self.parts[name])
 
     @property
     def total(self) -> float:
