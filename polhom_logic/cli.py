@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import math
 import sys
 import time
@@ -477,14 +478,25 @@ def _cmd_run(args) -> int:
     from .experiments.common import check_jobs
 
     check = check_jobs(args.jobs)
-    where = dict(jobs=check, backend=args.backend, scheduler=args.scheduler)
+    where = dict(jobs=check, backend=args.backend, scheduler=args.scheduler, progress=not args.no_progress)
+    given = {k: getattr(args, k) for k in ("runs", "seed", "steps", "source") if getattr(args, k) is not None}
+    settings: dict = {}
+    if args.config is not None:
+        from .experiments.config import load_config
+        name, settings = load_config(args.config)
+        if args.experiment is not None and args.experiment != name:
+            raise TaskError(f"--config: {args.config} describes {name}, not {args.experiment}")
+        args.experiment = name
+    elif args.experiment is None:
+        raise TaskError("run: expected an experiment (E1-E6) or --config FILE")
+    settings.update(given)                      # flags given on the command line win over the file
+    if args.experiment in ("E4", "E5"):
+        settings.pop("runs", None), settings.pop("steps", None)
     if args.experiment in ("E1", "E2", "E3", "E6"):
         if args.experiment in ("E1", "E2"):
-            r = run_reuse(args.out, stochastic=args.experiment == "E2", runs=args.runs, seed=args.seed,
-                          steps=args.steps, source=args.source, progress=not args.no_progress, **where)
+            r = run_reuse(args.out, stochastic=args.experiment == "E2", **settings, **where)
         else:
-            r = run_clean(args.out, experiment=args.experiment, runs=args.runs, seed=args.seed,
-                          steps=args.steps, source=args.source, progress=not args.no_progress, **where)
+            r = run_clean(args.out, experiment=args.experiment, **settings, **where)
         if args.json:
             print(json.dumps({k: r[k] for k in ("experiment", "runs", "worlds", "seconds")}, indent=1))
             return 0
@@ -492,8 +504,7 @@ def _cmd_run(args) -> int:
         print((Path(args.out) / "results.md").read_text().split("\n\n", 3)[-1].rstrip())
         return 0
     if args.experiment in ("E4", "E5"):
-        r = run_task_types(args.out, stochastic=args.experiment == "E5", seed=args.seed,
-                           source=args.source, progress=not args.no_progress, **where)
+        r = run_task_types(args.out, stochastic=args.experiment == "E5", **settings, **where)
         if args.json:
             print(json.dumps({k: r[k] for k in ("experiment", "utility_single", "utility_split", "chosen", "task_types",
                                                 "task_types_match", "split_beats_single", "seconds")}, indent=1))
@@ -631,19 +642,21 @@ def build_parser() -> argparse.ArgumentParser:
         c.set_defaults(func=_cmd_skills)
 
     s = sub.add_parser("run", help="run one of the thesis' experiments (SPEC §8) into an output folder")
-    s.add_argument("experiment", choices=["E1", "E2", "E3", "E4", "E5", "E6"], type=str.upper,
+    s.add_argument("experiment", nargs="?", choices=["E1", "E2", "E3", "E4", "E5", "E6"], type=str.upper,
                    help="E1/E2: REACH DOOR reused in novel worlds (deterministic/stochastic); E3: clean rooms with "
                         "REACH DOOR; E4/E5: task types (deterministic/stochastic); E6: clean rooms on two floors")
     s.add_argument("--out", required=True, help="output folder")
-    s.add_argument("--runs", type=_int_in(1, MAX_RUNS, "a number of runs"), default=30, help="learning runs per condition (E1-E3, E6)")
+    s.add_argument("--config", metavar="FILE.toml", help="the experiment and its settings from a TOML file "
+                   "(worlds, grammar, epsilon, budgets, conditions, runs; see docs/reuse.md); flags given here win")
+    s.add_argument("--runs", type=_int_in(1, MAX_RUNS, "a number of runs"), help="learning runs per condition (E1-E3, E6; default 30)")
     s.add_argument("--steps", type=STEPS, help="primitive steps per learning run (default: per experiment)")
-    s.add_argument("--seed", type=SEED, default=0)
+    s.add_argument("--seed", type=SEED, help="default 0")
     s.add_argument("--jobs", type=_int_in(1, MAX_JOBS, "a number of processes"), default=1, help="processes (results do not depend on it)")
     s.add_argument("--backend", choices=["loky", "dask", "ray"], default="loky",
                    help="where the runs go: joblib's process pool (default), a Dask cluster, a Ray cluster")
     s.add_argument("--scheduler", metavar="ADDRESS",
                    help="the Dask scheduler or Ray cluster to connect to (default: a local one for this run)")
-    s.add_argument("--source", choices=["learned", "optimal"], default="learned",
+    s.add_argument("--source", choices=["learned", "optimal"],
                    help="base policies by Q-learning (default) or value iteration")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     s.add_argument("--json", action="store_true")
@@ -651,16 +664,26 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+class _StderrHandler(logging.StreamHandler):
+    """Writes to whatever ``sys.stderr`` is when a record comes (not the stream of the first call)."""
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value):
+        pass
+
+
 def _configure_logging(args) -> None:
     """The library logs through ``polhom_logic.*`` loggers; the CLI shows them on stderr (warnings by default)."""
-    import logging
     level = logging.INFO if args.verbose else logging.ERROR if args.quiet else logging.WARNING
     logger = logging.getLogger("polhom_logic")
     logger.setLevel(level)
-    if not any(getattr(h, "_polhom", False) for h in logger.handlers):
-        handler = logging.StreamHandler(sys.stderr)
+    if not any(isinstance(h, _StderrHandler) for h in logger.handlers):
+        handler = _StderrHandler()
         handler.setFormatter(logging.Formatter("polhom: %(message)s"))
-        handler._polhom = True
         logger.addHandler(handler)
     if args.quiet and hasattr(args, "no_progress"):
         args.no_progress = True

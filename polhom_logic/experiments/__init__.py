@@ -1,8 +1,9 @@
 """Stage 8 — the thesis' experiments (SPEC §8), each one function and one ``polhom run`` command."""
 
 from .clean import run_clean
+from .config import load_config, run_config
 from .reuse import E1_NOVEL, E1_TRAINING, LEARNER, reach_door_specs, run_conditions, run_reuse
 from .task_types import E4_WORLDS, run_task_types, task_type_specs
 
-__all__ = ["run_clean", "E1_NOVEL", "E1_TRAINING", "LEARNER", "reach_door_specs", "run_conditions", "run_reuse",
+__all__ = ["run_clean", "load_config", "run_config", "E1_NOVEL", "E1_TRAINING", "LEARNER", "reach_door_specs", "run_conditions", "run_reuse",
            "E4_WORLDS", "run_task_types", "task_type_specs"]

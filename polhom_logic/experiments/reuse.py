@@ -22,16 +22,19 @@ import numpy as np
 
 from ..abstraction import abstract_policies, verify_homomorphism
 from ..domain import GridWorld, ReachDoor, load_map
+from ..exceptions import ParameterError
 from ..learning import value_iteration
 from ..reuse import curve_summary, general_options, macro_table, smdp_q_learning, source_options
 from ..utility import UtilityGain, choose_action_set, sample_tasks
 from .common import (PolicySpec, Timer, check_backend, check_jobs, check_runs, learn_policies, on_engine,
                      parallel_map, progress_bar, write_general, write_results)
 
-__all__ = ["E1_TRAINING", "E1_NOVEL", "LEARNER", "reach_door_specs", "run_reuse", "run_conditions"]
+__all__ = ["E1_TRAINING", "E1_NOVEL", "CONDITIONS", "LEARNER", "reach_door_specs", "run_reuse", "run_conditions"]
 
 E1_TRAINING = (("e1_two_rooms", (0,)), ("e1_four_rooms", (0, 1, 2, 3)))
 E1_NOVEL = ("e1_novel_two_rooms", "e1_novel_three_rooms", "e1_novel_four_rooms")
+#: The learning conditions of E1-E3 and E6, in the order they are reported.
+CONDITIONS = ("primitive", "general", "naive")
 
 # the learner's settings for every condition: chosen for the primitive-only baseline by
 # benchmarks/tune_baseline.py (docs/reuse.md has the grid and the figures)
@@ -104,28 +107,34 @@ def _summaries(res) -> dict:
 def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, jobs: int = 1, steps: int | None = None,
               source: str = "learned", progress: bool = True, novel=E1_NOVEL, training=E1_TRAINING,
               epsilon: float | None = None, trajectories: int | None = None, max_states: int | None = None,
-              backend: str = "loky", scheduler: str | None = None) -> dict:
+              backend: str = "loky", scheduler: str | None = None, grammar="door",
+              conditions=CONDITIONS) -> dict:
     """Run E1 (``stochastic=False``) or E2 into ``out``; returns the content of ``results.json``.
 
+    ``grammar`` is the feature grammar of the abstraction, ``conditions`` the conditions
+    learned (a subset of :data:`CONDITIONS`; ratios need ``"primitive"``).
     ``max_states`` caps the general policy's abstract states (for quick runs); ``jobs``,
     ``backend`` and ``scheduler`` say where the runs go (see
     :func:`~polhom_logic.experiments.common.parallel_map`); the results do not depend on them.
     """
     name = "E2" if stochastic else "E1"
     jobs, runs, backend = check_jobs(jobs), check_runs(runs), check_backend(backend)
+    conditions = tuple(conditions)
+    if not conditions or any(c not in CONDITIONS for c in conditions) or len(set(conditions)) != len(conditions):
+        raise ParameterError(f"conditions: expected distinct names of {', '.join(CONDITIONS)}, got {list(conditions)}")
     eps = (0.2 if stochastic else 0.0) if epsilon is None else float(epsilon)
     steps = (400_000 if stochastic else 150_000) if steps is None else steps
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     timer = Timer()
     specs = reach_door_specs(stochastic, training)
-    bar = progress_bar(len(novel) * 3 * runs, name, progress)
+    bar = progress_bar(len(novel) * len(conditions) * runs, name, progress)
     bar.set_postfix_str(f"learning {len(specs)} policies")
     graphs, infos = learn_policies(specs, seed=seed, jobs=jobs, source=source, out=out, backend=backend, scheduler=scheduler)
     timer.mark("learn")
     bar.set_postfix_str("abstracting REACH DOOR")
     tasks = sample_tasks(graphs, trajectories, seed=seed)
-    res = abstract_policies(graphs, epsilon=eps, seed=seed, scorer=UtilityGain(tasks), max_states=max_states)
+    res = abstract_policies(graphs, grammar=grammar, epsilon=eps, seed=seed, scorer=UtilityGain(tasks), max_states=max_states)
     gp = res.general
     rep = verify_homomorphism(gp, graphs, epsilon=eps)
     files = write_general(gp, out / "general", "reach_door")
@@ -137,16 +146,19 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     for wname in novel:
         grid = load_map(wname)
         world = GridWorld(grid, ReachDoor(goal=grid.goal_door), stochastic=stochastic)
-        conditions = {"primitive": []}
-        if weight is not None:
-            conditions["general"] = general_options(gp, world, name="reach_door", weight=weight)
-        conditions["naive"] = source_options(graphs, world)
+        conds = {}
+        if "primitive" in conditions:
+            conds["primitive"] = []
+        if "general" in conditions and weight is not None:
+            conds["general"] = general_options(gp, world, name="reach_door", weight=weight)
+        if "naive" in conditions:
+            conds["naive"] = source_options(graphs, world)
         bar.set_postfix_str(wname)
-        r = run_conditions(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
+        r = run_conditions(world, conds, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
                            backend=backend, scheduler=scheduler)
         worlds[wname] = _summaries(r)
         worlds[wname]["_options"] = {c: [{"name": o.name, "available_states": int(o.available.sum())} for o in opts]
-                                     for c, opts in conditions.items() if opts}
+                                     for c, opts in conds.items() if opts}
         curve_files[wname] = _plot_curves(out / f"curves_{wname}.png", f"{name}: {wname} ({'stochastic' if stochastic else 'deterministic'})",
                                           r["curves"])
         np.savez_compressed(out / f"curves_{wname}.npz", **{f"{c}_steps": cs[0].steps for c, cs in r["curves"].items()},

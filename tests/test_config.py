@@ -1,0 +1,70 @@
+"""Experiments configured from TOML files: every setting reaches the runner; bad files are one clear line."""
+
+import json
+
+import pytest
+
+from polhom_logic.cli import main
+from polhom_logic.exceptions import PolhomError
+from polhom_logic.experiments import run_reuse
+from polhom_logic.experiments.config import load_config
+
+SMALL = """experiment = "E1"
+runs = 2
+steps = 3000
+seed = 4
+source = "optimal"
+max_states = 8
+trajectories = 40
+epsilon = 0.0
+grammar = "door"
+conditions = ["primitive", "general"]
+novel = ["e1_novel_two_rooms"]
+
+[[training]]
+world = "e1_two_rooms"
+goals = [0]
+"""
+
+
+def test_a_config_runs_what_it_says(tmp_path, capsys):
+    cfg = tmp_path / "exp.toml"
+    cfg.write_text(SMALL)
+    assert main(["run", "--config", str(cfg), "--no-progress", "--json", "--out", str(tmp_path / "a")]) == 0
+    got = json.loads(capsys.readouterr().out)
+    direct = run_reuse(tmp_path / "b", runs=2, steps=3000, seed=4, source="optimal", max_states=8, trajectories=40,
+                       conditions=("primitive", "general"), novel=("e1_novel_two_rooms",),
+                       training=(("e1_two_rooms", (0,)),), progress=False)
+    assert got["runs"] == 2 and set(got["worlds"]["e1_novel_two_rooms"]) == {"primitive", "general", "_options"}
+    assert got["worlds"] == json.loads(json.dumps(direct["worlds"]))
+    # a flag given on the command line wins over the file
+    assert main(["run", "--config", str(cfg), "--runs", "1", "--no-progress", "--json", "--out", str(tmp_path / "c")]) == 0
+    assert json.loads(capsys.readouterr().out)["runs"] == 1
+
+
+@pytest.mark.parametrize("text, message", [
+    ('experiment = "E9"\n', r"experiment: expected one of E1, E2, E3, E4, E5, E6, got 'E9'"),
+    ('experiment = "E1"\nrunz = 3\n', r"runz: not a setting of E1 \(known: .*runs.*\)"),
+    ('experiment = "E1"\nruns = 0\n', r"runs: expected an integer from 1 to 10,000, got 0"),
+    ('experiment = "E1"\nruns = true\n', r"runs: expected an integer"),
+    ('experiment = "E1"\nepsilon = 1.5\n', r"epsilon: expected a number in \[0, 1\), got 1.5"),
+    ('experiment = "E1"\nconditions = ["general", "general"]\n', r"conditions: expected a list of distinct conditions"),
+    ('experiment = "E1"\nnovel = []\n', r"novel: expected a non-empty list of strings"),
+    ('experiment = "E1"\n[[training]]\nworld = "w"\n', r"training: expected \[\[training\]\] tables"),
+    ('experiment = "E4"\nruns = 3\n', r"runs: not a setting of E4"),
+    ("experiment = \n", r"not valid TOML \(Invalid value \(at line 1, column 14\)\)"),
+])
+def test_bad_configs_name_the_file_and_the_key(tmp_path, text, message):
+    cfg = tmp_path / "exp.toml"
+    cfg.write_text(text)
+    with pytest.raises(PolhomError, match=rf"^{tmp_path}/exp\.toml: {message}"):
+        load_config(cfg)
+
+
+def test_config_and_experiment_must_agree(tmp_path, capsys):
+    cfg = tmp_path / "exp.toml"
+    cfg.write_text(SMALL)
+    assert main(["run", "E4", "--config", str(cfg), "--out", str(tmp_path / "o")]) == 2
+    assert capsys.readouterr().err == f"polhom: error: --config: {cfg} describes E1, not E4\n"
+    assert main(["run", "--out", str(tmp_path / "o")]) == 2
+    assert "expected an experiment (E1-E6) or --config FILE" in capsys.readouterr().err
