@@ -31,8 +31,10 @@ score is positive (no extension raises utility); the result then says which maxi
 subsets of policies could have gone on, and :func:`continue_search` carries a subset on
 from the shared prefix (task-type identification, ``polhom_logic.utility``).
 
-Label meaning stays out of the search: it sees action names, outcome distributions and
-feature matrices, never the grid.
+Label meaning stays out of the search: it decides with action names, outcome
+distributions and feature matrices only. The raw ``x, y, o, floor`` of each mapped state
+are copied into the skill file afterwards, for a reader of the mapping (region plots, the
+thesis' Table 7.1), and play no part in any choice.
 """
 
 from __future__ import annotations
@@ -69,7 +71,27 @@ class SearchResult:
     maximal_subsets: list = field(default_factory=list)
     seconds: float = 0.0
     in_play: list = field(default_factory=list)      # indices of the policies this general policy covers
-    state: object = field(default=None, repr=False)  # the search state, for continue_search
+    _state: object = field(default=None, repr=False, compare=False)   # the search's own state, for continue_search
+
+    @property
+    def scorer(self):
+        """The scorer as the search left it (its running total is the general policy's score)."""
+        return None if self._state is None else self._state.scorer
+
+    def uncovered(self) -> list[tuple]:
+        """Per policy of the search: ``(base policy, uncovered live state ids, their feature rows)``.
+
+        What the general policy leaves to be learned — e.g. for the conflicts between
+        policies that identify task types (:func:`polhom_logic.utility.conflicts`).
+        """
+        if self._state is None:
+            raise ParameterError("result: the search result carries no search state")
+        st = self._state
+        out = []
+        for i, b in enumerate(st.bases):
+            live = np.array([s for s in range(b.n_states) if not b.terminal[s] and s not in st.h[i]], dtype=np.int64)
+            out.append((b, live, st.X[i][live]))
+        return out
 
 
 class CoverageScore:
@@ -104,8 +126,9 @@ def _linf(a: dict, b: dict) -> float:
 
 
 class _State:
-    def __init__(self, bases: list[BasePolicy], space: FeatureSpace, eps: float, seed: int):
-        self.bases, self.space, self.eps, self.seed = bases, space, eps, seed
+    def __init__(self, bases: list[BasePolicy], space: FeatureSpace, eps: float, seed: int, grammar: str):
+        self.bases, self.space, self.eps, self.seed, self.grammar = bases, space, eps, seed, grammar
+        self.scorer = None               # the scorer of the last growth (continue_search forks it)
         self.X = [space.transform(b.observations) for b in bases]
         self.offsets = np.cumsum([0] + [b.n_states for b in bases])
         self.Xall = np.vstack(self.X)
@@ -468,8 +491,7 @@ def abstract_policies(policies, *, grammar="door", epsilon: float = 0.0, max_sta
         scorer.check(bases)
     obs = {k: np.concatenate([b.observations[k] for b in bases]) for k in bases[0].observations}
     space = FeatureSpace(grammar).fit(obs)
-    st = _State(bases, space, float(epsilon), seed)
-    st.grammar = grammar if isinstance(grammar, str) else space.grammar_.name
+    st = _State(bases, space, float(epsilon), seed, grammar if isinstance(grammar, str) else space.grammar_.name)
 
     goal_pos = np.concatenate([b.goal for b in bases])
     if not goal_pos.any():
@@ -495,9 +517,9 @@ def continue_search(result: SearchResult, subset, *, scorer=None, max_states: in
     subset's policies, whose states alone their rules must tell apart. The general policy
     returned covers the subset's policies only.
     """
-    if result.state is None:
-        raise ParameterError("continue_search: the result carries no search state")
-    st0 = result.state
+    if result._state is None:
+        raise ParameterError("result: the search result carries no search state to continue from")
+    st0 = result._state
     names = [b.name for b in st0.bases]
     idx = []
     for p in subset:

@@ -287,6 +287,7 @@ def parse_grammar(text: str, *, source: str = "<grammar>") -> Grammar:
 
     g = Grammar(name="", title="", source=source, text=text)
     seen_limits: set = set()
+    feature_toks: list = []          # the rule names after 'features', checked once every rule is known
     defined: dict[str, tuple[str, int]] = {}
 
     def define(tok: Tok, what: str):
@@ -395,7 +396,7 @@ def parse_grammar(text: str, *, source: str = "<grammar>") -> Grammar:
                 refs.append(p.ident("a rule name"))
             p.done()
             g.features.extend(r.text for r in refs)
-            g._feature_toks = getattr(g, "_feature_toks", []) + refs
+            feature_toks += refs
         elif k == "limit":
             which = p.ident(f"a limit ({', '.join(LIMITS)})")
             if which.text not in LIMITS:
@@ -431,13 +432,11 @@ def parse_grammar(text: str, *, source: str = "<grammar>") -> Grammar:
             if got != r.sort:
                 line, col = _pos(alt)
                 raise err(line, col, f"sort mismatch: rule {r.name!r} is of sort {r.sort!r}, this alternative is {got!r}")
-    for tok in getattr(g, "_feature_toks", []):
+    for tok in feature_toks:
         if tok.text not in g.rules:
             raise err(tok.line, tok.col, f"features: {tok.text!r} is not a rule (rules: {', '.join(g.rules) or 'none'})")
         if g.sorts[g.rules[tok.text].sort].kind == "vector":
             raise err(tok.line, tok.col, f"features: rule {tok.text!r} is of a vector sort; features are numbers or booleans")
-    if hasattr(g, "_feature_toks"):
-        del g._feature_toks
     return g
 
 

@@ -35,7 +35,7 @@ from ..exceptions import GrammarError, NotFittedError, ParameterError
 from .grammar import App, Grammar, Lit, Ref, load_grammar
 from .operators import BUILTINS, NUMPY
 
-__all__ = ["Expr", "Feature", "FeatureSpace", "enumerate_expressions", "evaluate_reference", "feature_matrix"]
+__all__ = ["Expr", "Feature", "FeatureSpace", "enumerate_expressions", "evaluate_reference", "feature_matrix", "canonical_key"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,8 +90,10 @@ def _canon(v):
     return sympy.Integer(v)
 
 
-def _key(v) -> str:
+def canonical_key(v) -> str:
+    """The canonical form of a feature's sympy value (a pair for vectors): equal keys, equal features."""
     return sympy.srepr(_canon(v))
+
 
 
 # ---------------------------------------------------------------------- enumeration
@@ -116,10 +118,10 @@ class _Enumerator:
         a = self.g.attributes[name]
         syms = tuple(self.symbols[r] for r in a.raw)
         value = syms if len(syms) == 2 else syms[0]
-        return Expr(None, (), name, a.sort, 0, 1, value, _key(value))
+        return Expr(None, (), name, a.sort, 0, 1, value, canonical_key(value))
 
     def leaf_lit(self, value: int, sort: str) -> Expr:
-        return Expr(None, (), value, sort, 0, 1, sympy.Integer(value), _key(sympy.Integer(value)))
+        return Expr(None, (), value, sort, 0, 1, sympy.Integer(value), canonical_key(sympy.Integer(value)))
 
     def expand(self, term, depth: int, table: dict, expected: str | None) -> list[Expr]:
         g = self.g
@@ -166,7 +168,7 @@ class _Enumerator:
                                    f"(expanding {term.op}; about 1 ms each); lower 'limit depth' or 'limit size', "
                                    "or narrow the rules")
             value = b.build(*[a.value for a in args])
-            out.append(Expr(term.op, args, None, op.result, 1 + max(a.depth for a in args), size, value, _key(value)))
+            out.append(Expr(term.op, args, None, op.result, 1 + max(a.depth for a in args), size, value, canonical_key(value)))
         return out
 
     def run(self) -> dict[str, dict[str, Expr]]:
@@ -244,27 +246,21 @@ def _print(e: Expr, g: Grammar, names: dict[str, str], latex: bool, top: bool = 
 
 
 # ---------------------------------------------------------------------- evaluation
-def _np_eval(e: Expr, obs: dict, cache: dict):
+def _np_eval(e: Expr, obs: dict, cache: dict, raw: dict):
+    """The value of ``e`` on every observed state; ``raw`` maps the grammar's attributes to their raw names."""
     v = cache.get(e.key)
     if v is not None:
         return v
     if e.op is None:
         if isinstance(e.leaf, str):
-            a = e._grammar_attr
+            a = raw[e.leaf]
             v = tuple(obs[r] for r in a) if len(a) == 2 else obs[a[0]]
         else:
             v = e.leaf
     else:
-        v = NUMPY[e.op](*[_np_eval(a, obs, cache) for a in e.args])
+        v = NUMPY[e.op](*[_np_eval(a, obs, cache, raw) for a in e.args])
     cache[e.key] = v
     return v
-
-
-def _attach_raw(e: Expr, g: Grammar):
-    if e.op is None and isinstance(e.leaf, str):
-        object.__setattr__(e, "_grammar_attr", g.attributes[e.leaf].raw)
-    for a in e.args:
-        _attach_raw(a, g)
 
 
 def _column(v, n: int) -> np.ndarray:
@@ -347,9 +343,9 @@ class FeatureSpace:
         groups: dict[bytes, Expr] = {}
         constant = duplicate = 0
         order = sorted(exprs, key=lambda e: (e.key not in names_by_key, e.size, e.depth, e.key))
+        raw = {name: a.raw for name, a in g.attributes.items()}
         for e in order:
-            _attach_raw(e, g)
-            col = _column(_np_eval(e, observations, cache), n)
+            col = _column(_np_eval(e, observations, cache, raw), n)
             if np.all(col == col[0]):
                 constant += 1
                 continue

@@ -37,7 +37,7 @@ from ..exceptions import RuleError, SkillFormatError
 from ..features.latex import latex_escape as _latex_escape
 from ..features.latex import unsafe_latex
 from ..features.operators import BUILTINS
-from ..features.space import Expr, Feature, _key, feature_matrix
+from ..features.space import Expr, Feature, canonical_key, feature_matrix
 from .model import NUMBER_OPS, Conjunction, Literal, Rule
 
 __all__ = ["RuleSet", "to_text", "to_markdown", "to_latex", "to_python", "to_sql", "to_sympy",
@@ -309,12 +309,12 @@ def ruleset_from_json(data, *, source: str = "<json>", root: str = "$") -> RuleS
             a = attributes[name]
             syms = tuple(symbols[r] for r in a["raw"])
             value = syms if len(syms) == 2 else syms[0]
-            return Expr(None, (), name, a["kind"], 0, 1, value, _key(value))
+            return Expr(None, (), name, a["kind"], 0, 1, value, canonical_key(value))
         if set(t) == {"int"}:
             v = t["int"]
             if not isinstance(v, int) or isinstance(v, bool) or abs(v) > 10**9:
                 raise rd.fail(path + ".int", f"expected an integer, got {v!r}")
-            return Expr(None, (), v, "number", 0, 1, sympy.Integer(v), _key(sympy.Integer(v)))
+            return Expr(None, (), v, "number", 0, 1, sympy.Integer(v), canonical_key(sympy.Integer(v)))
         if set(t) != {"op", "args"}:
             raise rd.fail(path, "expected {\"attr\": NAME}, {\"int\": N} or {\"op\": NAME, \"args\": [...]}")
         op = t["op"]
@@ -329,7 +329,7 @@ def ruleset_from_json(data, *, source: str = "<json>", root: str = "$") -> RuleS
         if kinds != b.args:
             raise rd.fail(path, f"operator {op!r} takes ({', '.join(b.args)}), got ({', '.join(kinds)})")
         value = b.build(*[a.value for a in args])
-        return Expr(op, args, None, b.result, 1 + max(a.depth for a in args), 1 + sum(a.size for a in args), value, _key(value))
+        return Expr(op, args, None, b.result, 1 + max(a.depth for a in args), 1 + sum(a.size for a in args), value, canonical_key(value))
 
     feats_in = data["features"]
     if not isinstance(feats_in, list):

@@ -82,16 +82,13 @@ def conflicts(result: SearchResult) -> np.ndarray:
     and of ``j`` share at which every action of ``i`` differs from every action of ``j``
     (0 where they share none).
     """
-    st = result.state
-    if st is None:
-        raise ParameterError("conflicts: the result carries no search state")
-    n = len(st.bases)
+    parts = result.uncovered()
+    n = len(parts)
     seen = []
-    for i, b in enumerate(st.bases):
+    for b, live, X in parts:
         d: dict = {}
-        for s in range(b.n_states):
-            if not b.terminal[s] and s not in st.h[i]:
-                d.setdefault(st.X[i][s].tobytes(), set()).update(b.actions[s])
+        for s, row in zip(live, X):
+            d.setdefault(row.tobytes(), set()).update(b.actions[int(s)])
         seen.append(d)
     rates = np.zeros((n, n))
     for i, j in itertools.combinations(range(n), 2):
