@@ -358,6 +358,7 @@ def _cmd_verify(args) -> int:
 
 def _cmd_inspect(args) -> int:
     from .abstraction import load_skill
+    from .features.latex import latex_escape
     from .rules import to_latex
 
     gp = load_skill(args.skill)
@@ -398,7 +399,7 @@ def _cmd_inspect(args) -> int:
     elif args.format == "latex":
         print("\\begin{tabular}{lll}\n\\hline\nid & rule & action \\\\\n\\hline")
         for r in rows:
-            print(f"{r['id']} & ${r['latex']}$ & {r['action'] or 'goal'} \\\\")
+            print(f"{latex_escape(r['id'])} & ${r['latex']}$ & {latex_escape(r['action'] or 'goal')} \\\\")
         print("\\hline\n\\end{tabular}")
     else:
         for r in rows:
