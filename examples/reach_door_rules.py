@@ -10,10 +10,9 @@ from __future__ import annotations
 import argparse
 
 from polhom_logic.domain import GridWorld, ReachDoor
-from polhom_logic.features import FeatureSpace, graph_observations
 from polhom_logic.learning import q_learning
-from polhom_logic.policy import policy_graph, policy_matrix
-from polhom_logic.rules import RuleInducer
+from polhom_logic.policy import policy_graph
+from polhom_logic.rules import action_rules
 
 
 def main(argv=None) -> None:
@@ -28,18 +27,10 @@ def main(argv=None) -> None:
     res = q_learning(world, steps=args.steps, seed=args.seed, stop_when_optimal=True)
     print(f"{world}: {res.steps:,} steps, value gap {res.value_gap:.2g} ({'optimal' if res.optimal else 'not optimal'})")
 
-    graph = policy_graph(world, res.q)
-    obs = graph_observations(graph)
-    space = FeatureSpace("door").fit(obs)
-    X = space.transform(obs)
-    pi = policy_matrix(graph)
-    live = ~world.goal_mask
-    for j, action in enumerate(graph.graph["actions"]):
-        y = pi[live, j] == 1.0
-        ind = RuleInducer(random_state=args.seed).fit(X[live], y, features=space.features_)
-        best = ind.rules_[0] if ind.rules_ else ind.rule_
-        share = best.evaluate(X[live], space.names_)[y].mean()
-        print(f"{action:<10} ({y.sum():3d} states): {best}   [covers {100 * share:.0f}% of them]")
+    # the same rules `polhom rules induce` writes: one conjunction per action where one covers its states exactly
+    for r in action_rules(policy_graph(world, res.q), seed=args.seed).report:
+        exact = "exactly its states" if r["consistent"] else "not all of them: `polhom rules induce --dnf` keeps the union"
+        print(f"{r['action']:<10} ({r['positives']:3d} states): {r['rule']}   [{exact}]")
 
 
 if __name__ == "__main__":

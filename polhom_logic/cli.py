@@ -263,32 +263,15 @@ def _cmd_grammar_check(args) -> int:
 
 
 def _cmd_rules_induce(args) -> int:
-    import numpy as np
+    from .policy import load_policy
+    from .rules import save_ruleset
+    from .rules.actions import action_rules
 
-    from .features import FeatureSpace, graph_observations
-    from .policy import load_policy, policy_matrix
-    from .rules import Rule, RuleInducer, RuleSet, save_ruleset
-
-    graph = load_policy(args.policy)
-    obs = graph_observations(graph)
-    space = FeatureSpace(args.grammar).fit(obs)
-    X = space.transform(obs)
-    pi = policy_matrix(graph)
-    live = np.array([not graph.nodes[s]["termination"] for s in sorted(graph.nodes)])
-    rules, report = {}, []
-    for j, name in enumerate(graph.graph["actions"]):
-        y = pi[live, j] == 1.0
-        if not y.any():
-            continue
-        ind = RuleInducer(random_state=args.seed).fit(X[live], y, features=space.features_)
-        rid = name.replace("-", "_").replace("/", "_")
-        rules[rid] = Rule(tuple(t for r in ind.rules_ for t in r.terms)) if args.dnf and not ind.consistent_ else ind.rule_
-        report.append({"id": rid, "action": name, "rule": str(rules[rid]), "positives": int(y.sum()),
-                       "consistent": ind.consistent_, "leaf_rules": len(ind.rules_)})
-    rs = RuleSet.from_space(space, rules, title=f"where {graph.graph['world']} door policy takes each action alone")
-    save_ruleset(rs, args.out)
+    res = action_rules(load_policy(args.policy), grammar=args.grammar, seed=args.seed, dnf=args.dnf)
+    save_ruleset(res.ruleset, args.out)
+    report = res.report
     if args.json:
-        print(json.dumps({"out": args.out, "features": len(space.features_), "rules": report}, indent=1))
+        print(json.dumps({"out": args.out, "features": res.features, "rules": report}, indent=1))
     else:
         for r in report:
             flag = "" if r["consistent"] or args.dnf else "  (one conjunction does not cover them all: --dnf writes the union of the tree's rules)"

@@ -271,3 +271,20 @@ def test_hostile_json_is_refused_and_runs_nothing(ruleset, edit, message, monkey
 def test_python_export_function_name_is_checked():
     with pytest.raises(RuleError, match=r"name: expected a Python identifier for the function, got 'not ok'"):
         to_python(Rule.conjunction(S1_RAW), "not ok")
+
+
+def test_the_cli_and_the_library_give_the_same_action_rules(tmp_path, capsys):
+    import json as _json
+
+    from polhom_logic.cli import main
+    from polhom_logic.domain import GridWorld, ReachDoor
+    from polhom_logic.learning import value_iteration
+    from polhom_logic.policy import policy_graph, save_policy
+    from polhom_logic.rules import action_rules, load_ruleset
+    w = GridWorld("e1_two_rooms", ReachDoor(goal=0))
+    g = policy_graph(w, value_iteration(w)[1])
+    save_policy(g, tmp_path / "p.json")
+    assert main(["rules", "induce", str(tmp_path / "p.json"), "--out", str(tmp_path / "r.json"), "--json"]) == 0
+    cli = _json.loads(capsys.readouterr().out)
+    lib = action_rules(g)
+    assert cli["rules"] == lib.report and load_ruleset(tmp_path / "r.json").rules == lib.ruleset.rules

@@ -2,10 +2,11 @@
 
 from .export import (FORMATS, RuleSet, export_ruleset, load_ruleset, ruleset_from_json, ruleset_to_json,
                      save_ruleset, to_latex, to_markdown, to_python, to_sql, to_sympy, to_text)
+from .actions import ActionRules, action_rules
 from .induce import RuleInducer
 from .model import NUMBER_OPS, Conjunction, Literal, Rule
 from .simplify import merge_intervals, simplify_conjunction, simplify_rule
 
 __all__ = ["FORMATS", "RuleSet", "export_ruleset", "load_ruleset", "ruleset_from_json", "ruleset_to_json", "save_ruleset",
-           "to_latex", "to_markdown", "to_python", "to_sql", "to_sympy", "to_text", "RuleInducer", "NUMBER_OPS",
+           "to_latex", "to_markdown", "to_python", "to_sql", "to_sympy", "to_text", "RuleInducer", "ActionRules", "action_rules", "NUMBER_OPS",
            "Conjunction", "Literal", "Rule", "merge_intervals", "simplify_conjunction", "simplify_rule"]
