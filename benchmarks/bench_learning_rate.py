@@ -1,6 +1,6 @@
 """Evidence for the default visit-count exponent ``omega`` of stochastic Q-learning.
 
-SPEC §2 asks for ``alpha_n = 1 / (1 + visits(s, a))`` in stochastic worlds. That is
+The thesis' rate is ``alpha_n = 1 / (1 + visits(s, a))`` in stochastic worlds. That is
 ``omega = 1`` of the family ``1 / (1 + visits) ** omega``. This sweep learns three
 stochastic E1 policies with omega in {0.55, 0.6, 0.7, 1.0} and two seeds each, stops when
 the greedy policy's value gap is <= 0.5 (the stochastic tolerance) or after 6M steps, and

@@ -1,6 +1,6 @@
 """How the learner's settings were chosen: a grid for the primitive-only baseline of E1.
 
-SPEC/issue 7: the baseline gets its own best settings; every condition then uses them.
+A project decision (docs/decisions.md): the baseline gets its own best settings; every condition then uses them.
 For each novel world of E1 (deterministic), SMDP Q-learning with primitive actions only
 is run with epsilon in {0.02, 0.05, 0.1, 0.2} and initial Q in {0, 100} (``alpha`` 1,
 the deterministic default), ``--runs`` seeds each, 150,000 steps. Prints mean steps to

@@ -531,7 +531,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--object", type=_int_in(0, 10**6, "an object index"), help="object index for pick_object / drop_object")
     s.add_argument("--all-objects", action="store_true", help="one policy per object")
     s.add_argument("--colours", help="clean_rooms: comma-separated colours to clean (default all)")
-    s.add_argument("--stochastic", action="store_true", help="80/20 dynamics (SPEC §1)")
+    s.add_argument("--stochastic", action="store_true", help="80/20 dynamics (thesis Section 7.1)")
     s.add_argument("--seed", type=SEED, default=0)
     s.add_argument("--steps", type=STEPS, default=10_000_000, help="budget of primitive steps (stops early once optimal)")
     s.add_argument("--gamma", type=_float_in(0, 1, "a discount", open_lo=True, open_hi=True), default=0.99)
@@ -577,7 +577,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--epsilon", type=_float_in(0, 1, "an approximation bound", open_hi=True), default=0.0, help="0: partial homomorphism; > 0: approximate")
     s.add_argument("--max-states", type=_int_in(1, MAX_COUNT, "a number of abstract states"), help="stop after this many abstract states")
     s.add_argument("--score", choices=["utility", "coverage"], default="utility",
-                   help="score extensions by utility gain (SPEC §5, default) or by states covered (faster)")
+                   help="score extensions by utility gain (thesis Chapter 4 and Section 6.3, default) or by states covered (faster)")
     s.add_argument("--trajectories", type=_int_in(1, MAX_COUNT, "a number of trajectories"), help="trajectories per policy for the utility (default: one per state)")
     s.add_argument("--seed", type=SEED, default=0)
     s.add_argument("--out", required=True, help="skill JSON file to write")
@@ -625,7 +625,7 @@ def build_parser() -> argparse.ArgumentParser:
         c.add_argument("--json", action="store_true")
         c.set_defaults(func=_cmd_skills)
 
-    s = sub.add_parser("run", help="run one of the thesis' experiments (SPEC §8) into an output folder")
+    s = sub.add_parser("run", help="run one of the thesis' experiments (thesis Chapter 7) into an output folder")
     s.add_argument("experiment", nargs="?", choices=["E1", "E2", "E3", "E4", "E5", "E6"], type=str.upper,
                    help="E1/E2: REACH DOOR reused in novel worlds (deterministic/stochastic); E3: clean rooms with "
                         "REACH DOOR; E4/E5: task types (deterministic/stochastic); E6: clean rooms on two floors")

@@ -1,4 +1,4 @@
-"""Stage 2 — learning situation-specific policies (SPEC §2).
+"""Stage 2 — learning situation-specific policies (thesis Section 3.1).
 
 * :func:`value_iteration` and :func:`policy_evaluation` work on a world's explicit
   model with numpy, over all states at once.
@@ -10,7 +10,7 @@ Exploration, as the thesis has it: Boltzmann soft-max over Q with temperature
 ``rho_t = rho_0 * exp(-lambda * t)``, held at the floor where about 10% of choices
 are non-greedy. The soft-max is sampled exactly by inverting its cumulative
 distribution at one uniform draw per step (drawn in numpy batches of 1,000). Q starts optimistic (at the goal
-reward, an upper bound on any return): SPEC §2 records that Q initialised to 0 gets
+reward, an upper bound on any return): Q initialised to 0, as in the thesis, gets
 stuck under Boltzmann exploration, because untried actions fall to negligible
 probability; see ``docs/learning.md`` for the evidence and the chosen defaults.
 

@@ -1,4 +1,4 @@
-"""Stage 2b — goal-based policies (Def. 1) as networkx graphs (SPEC §2).
+"""Stage 2b — goal-based policies (Def. 1) as networkx graphs (thesis Section 3.1).
 
 A policy graph is a :class:`networkx.MultiDiGraph`:
 

@@ -1,4 +1,4 @@
-"""The abstraction search and its verifier (SPEC §5)."""
+"""The abstraction search and its verifier (thesis Chapter 4 and Section 6.3)."""
 
 import copy
 import json

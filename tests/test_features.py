@@ -1,4 +1,4 @@
-"""The feature grammar (SPEC §3): hand checks, pinned errors, safety, deduplication, vectorised evaluation."""
+"""The feature grammar (thesis Sections 6.3.1 and 7.1): hand checks, pinned errors, safety, deduplication, vectorised evaluation."""
 
 import builtins
 

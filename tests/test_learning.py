@@ -1,4 +1,4 @@
-"""Value iteration, policy evaluation and Q-learning (SPEC §2)."""
+"""Value iteration, policy evaluation and Q-learning (thesis Section 3.1)."""
 
 import numpy as np
 import pytest
@@ -50,7 +50,7 @@ def test_q_learning_stochastic_small_world():
 
 
 def test_visit_count_rate_one_over_n_is_the_slow_choice():
-    """SPEC §2's 1/(1+n) rate (omega=1) against the default omega: documented in docs/learning.md."""
+    """The thesis' 1/(1+n) rate (omega=1) against the default omega: documented in docs/learning.md."""
     m = parse_map("floor 0:\n#########\n#.......#\n#.......D\n#.......#\n#########\n", source="room.map")
     w = GridWorld(m, stochastic=True)
     slow = q_learning(w, steps=150_000, seed=0, omega=1.0)

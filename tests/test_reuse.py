@@ -1,4 +1,4 @@
-"""Reuse (SPEC §7): options on hand-made states, the SMDP backup by hand, learning curves."""
+"""Reuse (thesis Sections 3.2 and 6.1): options on hand-made states, the SMDP backup by hand, learning curves."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Rules (SPEC §4): induction, simplification, export and safe import."""
+"""Rules (thesis Section 6.3): induction, simplification, export and safe import."""
 
 import builtins
 import json

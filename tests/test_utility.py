@@ -1,4 +1,4 @@
-"""Utility (SPEC §6): the worked example, an oracle for decisions, the properties the thesis asks for."""
+"""Utility (thesis Chapter 5): the worked example, an oracle for decisions, the properties the thesis asks for."""
 
 from functools import lru_cache
 

@@ -1,4 +1,4 @@
-"""The grid-world dynamics and model (SPEC §1), with hand-checked golden values."""
+"""The grid-world dynamics and model (thesis Section 7.1), with hand-checked golden values."""
 
 import numpy as np
 import pytest

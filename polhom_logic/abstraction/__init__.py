@@ -1,4 +1,4 @@
-"""Stage 5 — abstraction: the constraint search for maximal goal-based homomorphic subgraphs, and its verifier (SPEC §5)."""
+"""Stage 5 — abstraction: the constraint search for maximal goal-based homomorphic subgraphs, and its verifier (thesis Chapter 4 and Section 6.3)."""
 
 from .base import BasePolicy, prepare
 from .general import AbstractState, GeneralPolicy, PolicyMapping, load_skill, save_skill, skill_from_json, skill_to_json

@@ -22,7 +22,7 @@ backwards, one abstract state per step:
    growing backwards makes every abstract state reach the goal (C4).
 4. **Score.** A *scorer* values each candidate: by default the number of states it
    newly covers; :class:`polhom_logic.utility.UtilityGain` scores the utility gain
-   instead (SPEC §5–6). Candidates are tried in order of their scorer's bound (the score
+   instead (thesis Chapters 4–5). Candidates are tried in order of their scorer's bound (the score
    if every state of their groups were covered) and the search stops trying once no
    remaining candidate could beat the best found.
 

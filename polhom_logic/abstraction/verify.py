@@ -1,7 +1,7 @@
 """The verifier: checks a general policy against base policy graphs, independently of the search.
 
 It recomputes every feature from the general policy's own rule set, reads transitions
-from the base graphs, and reports every violation of (SPEC §5):
+from the base graphs, and reports every violation of (thesis Chapter 4 and Section 6.3):
 
 * **C1 actions** — the abstract action of ``h_i(s)`` is ``g_i`` of one of the policy's
   actions at ``s`` (a policy carries all its equally good actions; the general policy

@@ -1,4 +1,4 @@
-"""Stage 1 — the domain: map files, tasks and orientation grid worlds (SPEC §1)."""
+"""Stage 1 — the domain: map files, tasks and orientation grid worlds (thesis Section 7.1)."""
 
 from .maps import COLOURS, Cell, Door, GridMap, MapObject, TrashCan, list_worlds, load_map, parse_map
 from .tasks import (DISPOSED, GOAL_REWARD, HELD, LYING, STEP_REWARD, Action, CleanRooms, DropObject, PickObject,

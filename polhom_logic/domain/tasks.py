@@ -1,4 +1,4 @@
-"""Primitive actions and the tasks of the orientation grid worlds (SPEC §1).
+"""Primitive actions and the tasks of the orientation grid worlds (thesis Section 7.1).
 
 A task says which states are goals, which actions the agent has, where episodes
 start and whether the Task 2 penalty applies. Tasks are small frozen dataclasses;

@@ -1,4 +1,4 @@
-"""Orientation grid worlds as MDPs with an explicit model (SPEC §1).
+"""Orientation grid worlds as MDPs with an explicit model (thesis Section 7.1).
 
 :class:`GridWorld` joins a :class:`~polhom_logic.domain.maps.GridMap` and a
 :class:`~polhom_logic.domain.tasks.Task`. It enumerates every state reachable from
@@ -75,7 +75,7 @@ class GridWorld:
     task : Task, optional
         Defaults to reaching the map's marked goal door (or door 0).
     stochastic : bool, default False
-        SPEC §1 dynamics: FORWARD moves with 0.8 and turns left/right with 0.1 each;
+        The thesis' stochastic dynamics (Section 7.2): FORWARD moves with 0.8 and turns left/right with 0.1 each;
         TURN-LEFT turns left 0.8, moves forward 0.1, turns right 0.1 (TURN-RIGHT
         mirrored). PICK, DROP, PICK-DROP and UP/DOWN always succeed.
     max_episode_steps : int, optional
@@ -301,7 +301,7 @@ class GridWorld:
         return model
 
     def raw_state(self, s: int) -> dict:
-        """The raw attributes of state ``s`` (SPEC §1) as a dict of scalars."""
+        """The raw attributes of state ``s`` (thesis Section 7.1) as a dict of scalars."""
         attrs = self.attributes
         return {k: v[s].item() for k, v in attrs.items()}
 

@@ -1,4 +1,4 @@
-"""Stage 8 — the thesis' experiments (SPEC §8), each one function and one ``polhom run`` command."""
+"""Stage 8 — the thesis' experiments (thesis Chapter 7), each one function and one ``polhom run`` command."""
 
 from .clean import run_clean
 from .config import load_config, run_config

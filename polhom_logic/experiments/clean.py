@@ -1,4 +1,4 @@
-"""E3 and E6 (SPEC §8): CLEAN ROOMS with general policies as options.
+"""E3 and E6 (thesis Chapter 7): CLEAN ROOMS with general policies as options.
 
 * **E3** — pick the blue and red objects and drop them into the trash can of
   ``e3_clean_rooms`` (stochastic), with REACH DOOR (abstracted from the E1 training

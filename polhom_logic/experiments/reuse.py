@@ -1,4 +1,4 @@
-"""E1 and E2 (SPEC §8): learn REACH DOOR policies, abstract REACH DOOR, reuse it in three novel worlds.
+"""E1 and E2 (thesis Chapter 7): learn REACH DOOR policies, abstract REACH DOOR, reuse it in three novel worlds.
 
 Each novel world's task (reach its marked goal door) is learned by SMDP Q-learning under
 three conditions, with the same learner settings and the same run seeds:

@@ -1,4 +1,4 @@
-"""E4 and E5 (SPEC §8): task types from Task 1 and Task 2 policies in three worlds.
+"""E4 and E5 (thesis Chapter 7): task types from Task 1 and Task 2 policies in three worlds.
 
 Six base policies — REACH DOOR G (Task 1) and REACH DOOR G while keeping away from the
 room's other door (Task 2) in ``e4_types_open``, ``e4_types_pillars`` and

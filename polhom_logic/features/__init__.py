@@ -1,4 +1,4 @@
-"""Stage 3 — attribute enhancement: the feature grammar (SPEC §3).
+"""Stage 3 — attribute enhancement: the feature grammar (thesis Sections 6.3.1 and 7.1).
 
 A grammar (``grammar/*.grammar``) declares sorts, base attributes, operators and typed
 production rules; :class:`FeatureSpace` enumerates its expressions as sympy objects,

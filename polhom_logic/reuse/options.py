@@ -1,4 +1,4 @@
-"""General policies (and, for comparison, untransformed source policies) as options (SPEC §7).
+"""General policies (and, for comparison, untransformed source policies) as options (thesis Sections 3.2 and 6.1).
 
 An :class:`Option` is a table over the states of one world: where it may start, which
 primitive action it takes there, and where it has arrived. A general policy gives one

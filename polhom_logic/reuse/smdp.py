@@ -1,4 +1,4 @@
-"""SMDP Q-learning over primitive actions and options, with learning curves (SPEC §7).
+"""SMDP Q-learning over primitive actions and options, with learning curves (thesis Sections 3.2 and 6.1).
 
 ``Q(s,o) ← (1−α) Q(s,o) + α [r + γ^τ max_o' Q(s',o')]`` with ``r`` the discounted reward
 over the ``τ`` primitive steps of option ``o`` (``τ = 1`` for a primitive action). The
@@ -46,7 +46,7 @@ class Curve:
 
     ``floor`` is the return of never finishing (every step's cost, forever:
     ``-0.25 / (1 - γ)``). Where the optimal return is positive, "90% of optimal" is
-    ``0.9 · optimal`` (SPEC §7); where it is not (a long task whose discounted goal reward
+    ``0.9 · optimal`` (as the thesis' curves, Chapter 7); where it is not (a long task whose discounted goal reward
     does not outweigh its step costs, as in E6), it is 90% of the way from ``floor`` to
     the optimum. The AUC is always the mean of ``(return − floor) / (optimal − floor)``.
     """

@@ -1,4 +1,4 @@
-"""Stage 4 — rules: conjunctions found by tree induction, simplified, inspected and exported (SPEC §4)."""
+"""Stage 4 — rules: conjunctions found by tree induction, simplified, inspected and exported (thesis Section 6.3)."""
 
 from .export import (FORMATS, RuleSet, export_ruleset, load_ruleset, ruleset_from_json, ruleset_to_json,
                      save_ruleset, to_latex, to_markdown, to_python, to_sql, to_sympy, to_text)

@@ -1,4 +1,4 @@
-"""Stage 6 — utility: decision-reduction utility of policies and policy sets (SPEC §6, thesis Ch. 5).
+"""Stage 6 — utility: decision-reduction utility of policies and policy sets (thesis Chapter 5).
 
 It scores the abstraction search, identifies task types, and chooses the action set.
 """

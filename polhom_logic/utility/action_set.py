@@ -1,4 +1,4 @@
-"""Action-set control (thesis §5.4, SPEC §6): which stored general policies join a new task's actions.
+"""Action-set control (thesis Section 5.4): which stored general policies join a new task's actions.
 
 Utility here is taken over the agent's whole history of tasks. Starting from the
 primitive actions alone, the general policy with the largest incremental utility

@@ -1,4 +1,4 @@
-"""The utility of a policy and of a policy set (thesis Ch. 5, SPEC §6), estimated from trajectories.
+"""The utility of a policy and of a policy set (thesis Chapter 5), estimated from trajectories.
 
 The decision model (``docs/utility.md``):
 

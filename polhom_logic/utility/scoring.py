@@ -1,4 +1,4 @@
-"""Utility gain as the abstraction search's score (SPEC §5: "each candidate is scored by the utility gain").
+"""Utility gain as the abstraction search's score (thesis Section 7.1: states are added while they increase the general policy's expected utility).
 
 During the search the general policy is available exactly on the states it maps
 (its rules are induced against every other state) and reproduces the policy there

@@ -1,4 +1,4 @@
-"""Task-type identification (thesis §5.3, SPEC §5–6): GP1, its split GP2, GP3, …, and the set utility keeps.
+"""Task-type identification (thesis Section 5.3): GP1, its split GP2, GP3, …, and the set utility keeps.
 
 1. The search abstracts one general policy GP1 from all the policies, scored by
    :class:`~polhom_logic.utility.UtilityGain`.
