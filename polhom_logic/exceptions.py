@@ -16,6 +16,8 @@ True
 
 from __future__ import annotations
 
+from sklearn.exceptions import NotFittedError as _SklearnNotFittedError
+
 __all__ = [
     "PolhomError",
     "ParameterError",
@@ -66,5 +68,5 @@ class NoHomomorphism(PolhomError, LookupError):
     """No homomorphic abstraction exists for the given policies."""
 
 
-class NotFittedError(PolhomError, AttributeError):
-    """An estimator was used before ``fit`` was called."""
+class NotFittedError(PolhomError, _SklearnNotFittedError):
+    """An estimator was used before ``fit`` was called (also scikit-learn's ``NotFittedError``)."""

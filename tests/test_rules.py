@@ -288,3 +288,20 @@ def test_the_cli_and_the_library_give_the_same_action_rules(tmp_path, capsys):
     cli = _json.loads(capsys.readouterr().out)
     lib = action_rules(g)
     assert cli["rules"] == lib.report and load_ruleset(tmp_path / "r.json").rules == lib.ruleset.rules
+
+
+def test_rule_inducer_is_a_scikit_learn_estimator():
+    """clone works and scikit-learn's own estimator checks pass (binary-only, declared through its tags)."""
+    import warnings
+
+    from sklearn.base import clone
+    from sklearn.utils.estimator_checks import check_estimator
+
+    from polhom_logic.rules import RuleInducer
+    ind = RuleInducer(max_depth=3, random_state=2)
+    assert clone(ind).get_params() == ind.get_params()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        results = check_estimator(RuleInducer(), on_fail=None)
+    failed = [(r["check_name"], str(r["exception"])[:200]) for r in results if r["status"] == "failed"]
+    assert not failed and len(results) >= 50, failed

@@ -291,7 +291,8 @@ class _State:
         for r in range(rounds + 1):
             if r == rounds:
                 rows = rows_all
-            ind = RuleInducer(random_state=self.seed).fit(self.Xall[rows], positives[rows], features=self.space.features_)
+            ind = RuleInducer(random_state=self.seed).fit(self.Xall[rows], positives[rows], features=self.space.features_,
+                                                          check_input=False)
             held = self._holds(ind.rule_, in_scope)
             wrong = held[~positives[held]]
             if not len(wrong):

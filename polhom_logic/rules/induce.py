@@ -30,7 +30,10 @@ from __future__ import annotations
 
 import numpy as np
 import sklearn
+from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.tree import DecisionTreeClassifier
+from sklearn.utils.multiclass import type_of_target
+from sklearn.utils.validation import check_is_fitted, validate_data
 
 from ..exceptions import NotFittedError, RuleError
 from .model import Conjunction, Literal, Rule
@@ -39,8 +42,14 @@ from .simplify import simplify_conjunction
 __all__ = ["RuleInducer"]
 
 
-class RuleInducer:
-    """Induce conjunctive rules separating positive from negative states.
+class RuleInducer(ClassifierMixin, BaseEstimator):
+    """Induce conjunctive rules separating positive from negative states (a scikit-learn binary classifier).
+
+    The labels are two classes: the positive states are the greater class (``True``, 1,
+    or the second in sorted order); ``predict`` says where ``rule_`` holds. It passes
+    scikit-learn's ``check_estimator``; it declares itself binary-only through its tags
+    (a rule separates one set of states from the rest; several actions are several
+    inducers, as :func:`polhom_logic.rules.action_rules` does).
 
     Parameters
     ----------
@@ -63,7 +72,12 @@ class RuleInducer:
     rule_ : Rule
         One conjunction for all positives (see the module docstring).
     consistent_ : bool
-    feature_names_in_ : ndarray of str
+    feature_names_ : ndarray of str
+        The names the rules use for the columns (``feature_names``, the features' names,
+        or ``x0, x1, ...``); ``feature_names_in_`` is set, as scikit-learn does, only when
+        ``X`` is a DataFrame.
+    classes_ : ndarray
+        The two classes (negative, positive).
     n_features_in_ : int
     """
 
@@ -76,27 +90,51 @@ class RuleInducer:
         self.random_state = random_state
 
     # ---------------------------------------------------------------- fit
-    def fit(self, X, y, *, feature_names=None, feature_kinds=None, features=None) -> "RuleInducer":
-        """Fit on feature matrix ``X`` (n_states, n_features) and boolean labels ``y``.
+    def fit(self, X, y, *, feature_names=None, feature_kinds=None, features=None, check_input: bool = True) -> "RuleInducer":
+        """Fit on feature matrix ``X`` (n_states, n_features) and the labels ``y`` of two classes.
 
         Name the columns with ``feature_names`` (and ``feature_kinds``: ``"number"`` or
         ``"boolean"`` per column), or pass the :class:`~polhom_logic.features.Feature`
-        objects of a fitted ``FeatureSpace`` as ``features``.
+        objects of a fitted ``FeatureSpace`` as ``features``. ``check_input=False`` skips
+        scikit-learn's input validation, for callers that pass a finite float64 matrix
+        and boolean labels with at least one positive (the abstraction search does, some
+        ten thousand times per large world: the validation cost as much as the tree).
         """
-        X = np.asarray(X, dtype=float)
-        if X.ndim != 2:
-            raise RuleError(f"X: expected a 2-D feature matrix, got shape {X.shape}")
-        y = np.asarray(y)
-        if y.shape != (X.shape[0],):
-            raise RuleError(f"y: expected {X.shape[0]} labels (one per row of X), got shape {y.shape}")
-        if y.dtype != bool:
-            if not np.isin(y, (0, 1)).all():
-                raise RuleError("y: expected boolean labels (positive / negative states)")
-            y = y.astype(bool)
-        if not y.any():
-            raise RuleError("y: no positive state to find a rule for")
-        if not np.all(np.isfinite(X)):
-            raise RuleError("X: contains NaN or infinite values")
+        if not check_input:
+            X, y = np.asarray(X, dtype=np.float64), np.asarray(y, dtype=bool)
+            if X.ndim != 2 or y.shape != (X.shape[0],) or not y.any():
+                raise RuleError(f"X, y: check_input=False needs a 2-D matrix and boolean labels with a positive, "
+                                f"got shapes {X.shape}, {y.shape}")
+            self.n_features_in_ = X.shape[1]
+            self.classes_ = np.array([False, True])
+            return self._fit(X, y, feature_names, feature_kinds, features)
+        if not hasattr(X, "tocsr") and y is not None:   # the usual faults, in our words; the rest in scikit-learn's
+            Xa, ya = np.asarray(X), np.asarray(y)
+            if Xa.ndim == 2 and Xa.dtype.kind in "fiub":
+                if ya.shape not in ((Xa.shape[0],), (Xa.shape[0], 1)):
+                    raise RuleError(f"y: expected {Xa.shape[0]} labels (one per row of X), got shape {ya.shape}")
+                if not np.all(np.isfinite(Xa)):
+                    raise RuleError("X: contains NaN or infinite values")
+        try:
+            X, y = validate_data(self, X, y, dtype=np.float64, ensure_min_samples=1)
+        except ValueError as exc:
+            raise RuleError(f"X, y: {' '.join(str(exc).split())}") from None
+        try:
+            y_type = type_of_target(y, input_name="y", raise_unknown=True)
+        except ValueError as exc:
+            raise RuleError(f"y: {' '.join(str(exc).split())}") from None
+        if y_type.startswith("continuous"):
+            raise RuleError(f"y: Unknown label type: {y_type} (expected the labels of positive and negative states)")
+        if y_type not in ("binary", "unknown") and len(np.unique(y)) > 1:
+            raise RuleError(f"y: Only binary classification is supported (positive and negative states). "
+                            f"The type of the target is {y_type}.")
+        classes = np.unique(y)
+        if len(classes) == 1 and not (classes[0] is True or classes[0] == 1 or classes[0] is np.True_):
+            raise RuleError("y: no positive state to find a rule for (only one class)")
+        self.classes_ = classes if len(classes) == 2 else np.array([False, classes[0]], dtype=object if classes.dtype == object else None)
+        return self._fit(X, y == self.classes_[-1], feature_names, feature_kinds, features)
+
+    def _fit(self, X, y, feature_names, feature_kinds, features) -> "RuleInducer":
         if self.max_depth is not None and (not isinstance(self.max_depth, int) or self.max_depth < 1):
             raise RuleError(f"max_depth: expected a positive int or None, got {self.max_depth!r}")
         if features is not None:
@@ -110,9 +148,8 @@ class RuleInducer:
         if len(kinds) != X.shape[1] or any(k not in ("number", "boolean") for k in kinds):
             raise RuleError(f"feature_kinds: expected {X.shape[1]} entries, each 'number' or 'boolean'")
         integer = np.all(X == np.round(X), axis=0)
-        self.feature_names_in_ = np.asarray(feature_names, dtype=object)
-        self.n_features_in_ = X.shape[1]
-        self._kinds, self._integer = kinds, integer
+        self.feature_names_ = np.asarray(feature_names, dtype=object)
+        self._names, self._kinds, self._integer = list(feature_names), kinds, integer
         cols = list(feature_names)
 
         if y.all():
@@ -153,7 +190,7 @@ class RuleInducer:
         return self
 
     def _literal(self, j: int, op: str, thr: float) -> Literal:
-        name = self.feature_names_in_[j]
+        name = self.feature_names_[j]
         if self._kinds[j] == "boolean":
             return Literal(name, "is", op == ">")
         return Literal(name, op, float(thr), bool(self._integer[j]))
@@ -201,16 +238,25 @@ class RuleInducer:
 
     # ---------------------------------------------------------------- use
     def _check_fitted(self):
-        if not hasattr(self, "rule_"):
-            raise NotFittedError("this RuleInducer is not fitted yet: call fit(X, y, ...) first")
+        try:
+            check_is_fitted(self, "rule_")
+        except sklearn.exceptions.NotFittedError:
+            raise NotFittedError("this RuleInducer is not fitted yet: call fit(X, y, ...) first") from None
 
     def predict(self, X) -> np.ndarray:
-        """Where ``rule_`` holds."""
+        """The positive class where ``rule_`` holds, the negative one elsewhere."""
         self._check_fitted()
-        X = np.asarray(X, dtype=float)
-        if X.ndim != 2 or X.shape[1] != self.n_features_in_:
-            raise RuleError(f"X: expected {self.n_features_in_} feature columns, got shape {X.shape}")
-        return self.rule_.evaluate(X, list(self.feature_names_in_))
+        try:
+            X = validate_data(self, X, dtype=np.float64, reset=False)
+        except ValueError as exc:
+            raise RuleError(f"X: {' '.join(str(exc).split())}") from None
+        held = self.rule_.evaluate(X, list(self._names))
+        return self.classes_[held.astype(int)] if len(self.classes_) == 2 else np.full(len(X), self.classes_[-1])
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.classifier_tags.multi_class = False      # a rule separates one class of states from the rest
+        return tags
 
 
 def _prune(lits: list[Literal], X: np.ndarray, cols, pos: np.ndarray, neg: np.ndarray) -> list[Literal]:
