@@ -11,6 +11,7 @@ import argparse
 import json
 import logging
 import math
+import re
 import sys
 import time
 from pathlib import Path
@@ -304,6 +305,8 @@ def _cmd_abstract(args) -> int:
         scorer = UtilityGain(sample_tasks(args.policies, args.trajectories, seed=args.seed))
     res = abstract_policies(args.policies, grammar=args.grammar, epsilon=args.epsilon, seed=args.seed,
                             max_states=args.max_states, scorer=scorer)
+    stem = Path(args.out).stem
+    res.general.name = stem if re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}", stem) else ""
     save_skill(res.general, args.out)
     if args.regions:
         from .plots import save_region_plot

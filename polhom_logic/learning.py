@@ -29,6 +29,7 @@ import itertools
 import math
 import time
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from scipy import sparse
@@ -41,6 +42,7 @@ from .kernels import q_block
 
 __all__ = [
     "value_iteration",
+    "ValueIterationResult",
     "policy_evaluation",
     "greedy_policy",
     "value_gap",
@@ -67,9 +69,40 @@ def _backup(world: GridWorld, V: np.ndarray, gamma: float) -> np.ndarray:
     return np.einsum("sak,sak->sa", world.prob, world.reward + gamma * np.where(world.done, 0.0, V[world.next_state]))
 
 
+class ValueIterationResult(NamedTuple):
+    """What :func:`value_iteration` returns: ``v`` (``V*``, shape ``(n_states,)``) and ``q``
+    (``Q*``, ``(n_states, n_actions)``); it unpacks as ``V, Q``, like the tuple it used to be."""
+
+    v: np.ndarray
+    q: np.ndarray
+
+    def __repr__(self) -> str:
+        return f"ValueIterationResult(v=<{self.v.shape[0]} values>, q=<{self.q.shape[0]}x{self.q.shape[1]}>)"
+
+
 def value_iteration(world: GridWorld, *, gamma: float = 0.99, tol: float = 1e-10,
-                    max_iter: int = 100_000) -> tuple[np.ndarray, np.ndarray]:
+                    max_iter: int = 100_000) -> ValueIterationResult:
     """Optimal values ``V*`` and action values ``Q*`` of ``world`` by value iteration.
+
+    Parameters
+    ----------
+    world : GridWorld
+    gamma : float, default 0.99
+        The discount.
+    tol : float
+        Stop once no value changes by more than this in a sweep.
+    max_iter : int
+        Sweeps at most (more is an error: no convergence).
+
+    Returns
+    -------
+    ValueIterationResult
+        ``.v`` and ``.q`` (``V, Q = value_iteration(w)`` unpacks them).
+
+    References
+    ----------
+    .. [1] S. Rajendran, "Autonomous abstraction of policies based on policy homomorphism",
+       PhD thesis, UT Arlington, 2009, Section 3.1.
 
     Examples
     --------
@@ -79,6 +112,8 @@ def value_iteration(world: GridWorld, *, gamma: float = 0.99, tol: float = 1e-10
     >>> s = w.state_id(8, 7, 1)           # one FORWARD from the door
     >>> round(float(V[s]), 2)
     99.75
+    >>> value_iteration(w).q.shape
+    (834, 3)
     """
     gamma = _check_gamma(gamma)
     V = np.zeros(world.n_states)
@@ -86,7 +121,7 @@ def value_iteration(world: GridWorld, *, gamma: float = 0.99, tol: float = 1e-10
         Q = _backup(world, V, gamma)
         V_new = Q.max(axis=1)
         if np.max(np.abs(V_new - V)) <= tol:
-            return V_new, _backup(world, V_new, gamma)
+            return ValueIterationResult(V_new, _backup(world, V_new, gamma))
         V = V_new
     raise ParameterError(f"value_iteration: no convergence to tol={tol} within max_iter={max_iter} sweeps")
 

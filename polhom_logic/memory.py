@@ -164,6 +164,7 @@ class SkillStore:
         else:
             doc = read_json(skill, SkillFormatError)
             skill_from_json(doc, source=str(skill))      # validate before storing
+        doc["name"] = name                               # a stored skill knows the name it is stored under
         text = json.dumps(doc, indent=1, sort_keys=True, allow_nan=False) + "\n"
         rel = f"skills/{name}.json"
         atomic_write_text(self.path / rel, text)

@@ -70,6 +70,7 @@ class GeneralPolicy:
     epsilon: float = 0.0
     grammar: str = "door"
     search: dict = field(default_factory=dict)
+    name: str = ""                    # what the skill is called ("reach_door"); "" until it is named
     _compiled: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
     def state(self, sid: str) -> AbstractState:
@@ -210,6 +211,7 @@ def skill_to_json(gp: GeneralPolicy) -> dict:
                       "g": dict(sorted(m.g.items())),
                       "h": [[s, m.h[s]] + list(m.where.get(s, ())) for s in sorted(m.h)]} for m in gp.mappings],
         "search": gp.search,
+        "name": gp.name,
     }
 
 
@@ -294,7 +296,7 @@ def skill_from_json(data, *, source: str = "<json>") -> GeneralPolicy:
     search = data.get("search", {})
     if not isinstance(search, dict):
         raise _fail(source, "$.search", "expected an object")
-    return GeneralPolicy(states, ruleset, mappings, float(eps), grammar, search)
+    return GeneralPolicy(states, ruleset, mappings, float(eps), grammar, search, data.get("name", ""))
 
 
 def load_skill(path: str | os.PathLike) -> GeneralPolicy:

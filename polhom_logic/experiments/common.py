@@ -199,8 +199,11 @@ def write_general(general, out: str | os.PathLike, name: str, *, regions: bool =
     """Write a general policy (``NAME.json``), its rules (``.txt``, ``.md``, ``.tex``) and region plot."""
     from ..abstraction import save_skill
 
+    import dataclasses
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    general = dataclasses.replace(general, name=name)
     paths = {"skill": str(out / f"{name}.json")}
     save_skill(general, paths["skill"])
     for fmt, ext in (("text", "txt"), ("markdown", "md"), ("latex", "tex")):

@@ -81,9 +81,12 @@ def bindings(world: GridWorld, kind: str = "door") -> list[dict]:
     raise ParameterError(f"kind: expected 'door', 'object' or 'trash', got {kind!r}")
 
 
-def general_options(general, world: GridWorld, *, name: str = "general", kind: str = "door", goals=None,
+def general_options(general, world: GridWorld, *, name: str | None = None, kind: str = "door", goals=None,
                     weight: float = 1.0, bound: int = 100) -> list[Option]:
     """One option per goal binding of ``kind`` (or per binding in ``goals``) from a general policy.
+
+    Options are named ``NAME[binding]``, ``NAME`` the policy's own name (or ``"general"``)
+    unless ``name`` is given.
 
     Examples
     --------
@@ -99,6 +102,7 @@ def general_options(general, world: GridWorld, *, name: str = "general", kind: s
     >>> [o.name for o in opts], bool(opts[0].available.any())
     (['reach_door[0]', 'reach_door[1]'], True)
     """
+    name = name if name is not None else (general.name or "general")
     attrs = world.attributes
     names = world.action_names
     goals = bindings(world, kind) if goals is None else list(goals)
