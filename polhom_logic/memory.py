@@ -18,8 +18,8 @@ Examples
 >>> from polhom_logic.learning import value_iteration
 >>> from polhom_logic.policy import policy_graph
 >>> from polhom_logic.abstraction import abstract_policies
->>> graphs = [policy_graph(w, value_iteration(w)[1])
-...           for w in (GridWorld("e4_types_open", ReachDoor(goal=g)) for g in (0, 1))]
+>>> from polhom_logic.datasets import load_reach_door_policies
+>>> graphs = load_reach_door_policies()      # the two doors of e4_types_open, optimal
 >>> gp = abstract_policies(graphs, max_states=5).general
 >>> store = SkillStore(tempfile.mkdtemp() + "/store", create=True)
 >>> store.add("reach_door", gp)

@@ -18,6 +18,7 @@ RANK = {
     "memory": 7,
     "reuse": 8,
     "experiments": 9,
+    "datasets": 9,
     "plots": 9,
     "gymnasium_env": 10,
     "cli": 11,

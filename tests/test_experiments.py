@@ -49,6 +49,10 @@ def test_e1_smoke_is_the_same_whatever_jobs(tmp_path):
         assert {"steps_to_90", "steps_to_99", "auc", "final_return"} <= set(w[c])
     out = tmp_path / "a"
     assert (out / "curves_e1_novel_two_rooms.png").stat().st_size > 0 and (out / "results.md").exists()
+    import csv
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    assert [(r["world"], r["condition"]) for r in rows] == [("e1_novel_two_rooms", c) for c in ("primitive", "general", "naive")]
+    assert float(rows[0]["optimal_return"]) == pytest.approx(w["primitive"]["optimal_return"]) and rows[0]["steps_to_90_ratio"] == ""
     for suffix in (".json", "_rules.txt", "_rules.md", "_rules.tex", "_regions.png"):
         assert (out / "general" / f"reach_door{suffix}").exists()
 

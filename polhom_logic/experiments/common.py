@@ -19,7 +19,7 @@ from ..policy import policy_graph, save_policy
 from ..rules import export_ruleset
 
 __all__ = ["PolicySpec", "learn_policies", "write_general", "progress_bar", "check_jobs", "check_runs", "Timer",
-           "parallel_map", "on_engine", "check_backend", "BACKENDS", "MAX_RUNS", "MAX_JOBS"]
+           "parallel_map", "on_engine", "check_backend", "tidy_rows", "BACKENDS", "MAX_RUNS", "MAX_JOBS"]
 
 log = logging.getLogger(__name__)
 
@@ -221,10 +221,44 @@ def write_general(general, out: str | os.PathLike, name: str, *, regions: bool =
     return paths
 
 
+def tidy_rows(results: dict) -> list[dict]:
+    """The results as a tidy table: one row per (world, condition), or per candidate set of task types.
+
+    Columns are plain numbers and strings (``results.csv``; ``pandas.read_csv`` reads it).
+    """
+    rows = []
+    for world, conds in results.get("worlds", {}).items():
+        for cond, s in conds.items():
+            if cond.startswith("_"):
+                continue
+            row = {"experiment": results["experiment"], "seed": results["seed"], "world": world, "condition": cond}
+            for level in ("steps_to_90", "steps_to_99"):
+                for k in ("mean", "std", "median", "reached", "runs"):
+                    row[f"{level}_{k}"] = s[level][k]
+                row[f"{level}_ratio"] = s.get(f"{level}_ratio")
+            row.update(auc=s["auc"], final_return=s["final_return"], optimal_return=s["optimal_return"])
+            rows.append(row)
+    for c in results.get("candidates", []):
+        rows.append({"experiment": results["experiment"], "seed": results["seed"], "set": " ".join(c["set"]),
+                     **{k: c[k] for k in ("utility", "stderr", "saved", "complexity", "penalty")}})
+    return rows
+
+
 def write_results(out: str | os.PathLike, results: dict, markdown: str) -> None:
+    """``results.json``, ``results.md`` and the tidy ``results.csv`` (:func:`tidy_rows`), each written atomically."""
+    import csv
+    import io
+
     out = Path(out)
     atomic_write_json(out / "results.json", results)
     atomic_write_text(out / "results.md", markdown)
+    rows = tidy_rows(results)
+    if rows:
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+        writer.writeheader()
+        writer.writerows({k: ("" if v is None else v) for k, v in r.items()} for r in rows)
+        atomic_write_text(out / "results.csv", buf.getvalue())
 
 
 def progress_bar(total: int, desc: str, enabled: bool = True):

@@ -34,8 +34,8 @@ class UtilityGain:
     >>> from polhom_logic.policy import policy_graph
     >>> from polhom_logic.abstraction import abstract_policies
     >>> from polhom_logic.utility import sample_tasks
-    >>> graphs = [policy_graph(w, value_iteration(w)[1])
-    ...           for w in (GridWorld("e4_types_open", ReachDoor(goal=g)) for g in (0, 1))]
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> graphs = load_reach_door_policies()      # the two doors of e4_types_open, optimal
     >>> res = abstract_policies(graphs, scorer=UtilityGain(sample_tasks(graphs, seed=0)), max_states=3)
     >>> [step["score"] > 0 for step in res.steps]    # one reproduced step saves no decision yet
     [False, True, True]

@@ -1,0 +1,72 @@
+"""Small example policies and skills, loadable in one call (as ``sklearn.datasets`` does).
+
+They are built on first use from the shipped worlds — value iteration, then the
+abstraction search — and kept for the process, so examples and doctests need not
+rebuild them; every call returns fresh copies, so a caller may change what it gets.
+
+Examples
+--------
+>>> from polhom_logic.datasets import load_reach_door_policies, load_reach_door_skill
+>>> graphs = load_reach_door_policies()
+>>> [g.graph["policy_id"] for g in graphs]
+['open_door0', 'open_door1']
+>>> skill = load_reach_door_skill()
+>>> skill.name, len(skill.states) > 10
+('reach_door', True)
+"""
+
+from __future__ import annotations
+
+import copy
+from functools import lru_cache
+
+from .abstraction import abstract_policies
+from .domain import GridWorld, ReachDoor
+from .learning import value_iteration
+from .policy import policy_graph
+
+__all__ = ["load_reach_door_policies", "load_reach_door_skill"]
+
+
+@lru_cache(maxsize=None)
+def _policies(world: str) -> tuple:
+    out = []
+    for g in range(len(GridWorld(world).grid.doors)):
+        w = GridWorld(world, ReachDoor(goal=g))
+        graph = policy_graph(w, value_iteration(w).q)
+        graph.graph["policy_id"] = f"{world.removeprefix('e4_types_')}_door{g}"
+        out.append(graph)
+    return tuple(out)
+
+
+def load_reach_door_policies(world: str = "e4_types_open") -> list:
+    """The optimal REACH DOOR policy graphs of every door of a shipped world (default: two doors, one room).
+
+    Parameters
+    ----------
+    world : str
+        A built-in world (``polhom worlds`` lists them).
+
+    Returns
+    -------
+    list of networkx.MultiDiGraph
+    """
+    return [copy.deepcopy(g) for g in _policies(world)]
+
+
+@lru_cache(maxsize=None)
+def _skill(world: str, max_states: int):
+    gp = abstract_policies(list(_policies(world)), max_states=max_states).general
+    gp.name = "reach_door"
+    return gp
+
+
+def load_reach_door_skill(world: str = "e4_types_open", *, max_states: int = 30):
+    """A general REACH DOOR policy abstracted from :func:`load_reach_door_policies` (at most ``max_states`` states).
+
+    Returns
+    -------
+    GeneralPolicy
+        Named ``"reach_door"``.
+    """
+    return copy.deepcopy(_skill(world, max_states))
