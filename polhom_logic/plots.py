@@ -55,15 +55,10 @@ def plot_regions(general, *, axes=None, title: str | None = None):
 
     Examples
     --------
-    >>> from polhom_logic.domain import GridWorld, ReachDoor
-    >>> from polhom_logic.learning import value_iteration
-    >>> from polhom_logic.policy import policy_graph
-    >>> from polhom_logic.abstraction import abstract_policies
-    >>> w = GridWorld("e4_types_open", ReachDoor(goal=0))
-    >>> gp = abstract_policies([policy_graph(w, value_iteration(w)[1])], max_states=5).general
-    >>> fig = plot_regions(gp)
-    >>> len(fig.axes)
-    1
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> fig = plot_regions(load_reach_door_skill())
+    >>> len(fig.axes)                  # one panel per base policy
+    2
 
     References
     ----------
