@@ -140,19 +140,6 @@ def _row_max(Q, s):
 
 
 @njit(cache=True)
-def _backup(Q, visits, s, a, r, done, s2, gamma, alpha, omega, counting):
-    """One-step Q-learning backup of ``Q[s, a]``; the rate is ``alpha`` or the visit-count rate. Returns the rate."""
-    if counting:
-        visits[s, a] += 1
-        rate = (1.0 + visits[s, a]) ** -omega
-    else:
-        rate = alpha
-    target = r if done else r + gamma * _row_max(Q, s2)
-    Q[s, a] += rate * (target - Q[s, a])
-    return rate
-
-
-@njit(cache=True)
 def _path_buffers(bound):
     """Scratch arrays ``(s, a, r, s', done)`` for the longest option path the bounds allow."""
     n = 2
@@ -281,7 +268,13 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
             else:
                 kk = 0
             s2, r, d = nxt[s, b, kk], rew[s, b, kk], dne[s, b, kk]
-            _backup(Q, visits, s, b, r, d, s2, gamma, alpha, omega, counting)
+            if counting:
+                visits[s, b] += 1
+                a_ = (1.0 + visits[s, b]) ** -omega
+            else:
+                a_ = alpha
+            tgt = r if d else r + gamma * _row_max(Q, s2)
+            Q[s, b] += a_ * (tgt - Q[s, b])
             t += 1
             ep_t += 1
         else:
@@ -307,7 +300,15 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
                 ret = 0.0
                 for j in range(n_path - 1, -1, -1):
                     qs, qa, qr, qs2, qd = src_s[off + j], src_a[off + j], src_r[off + j], src_s2[off + j], src_d[off + j]
-                    pa_ = _backup(Q, visits, qs, qa, qr, qd, qs2, gamma, alpha, omega, counting)
+                    # the same backup as a primitive step's, written out: a shared helper made the
+                    # deterministic loop 20-30% slower (measured with bench_core.py)
+                    if counting:
+                        visits[qs, qa] += 1
+                        pa_ = (1.0 + visits[qs, qa]) ** -omega
+                    else:
+                        pa_ = alpha
+                    tgt = qr if qd else qr + gamma * _row_max(Q, qs2)
+                    Q[qs, qa] += pa_ * (tgt - Q[qs, qa])
                     ret = qr + gamma * ret
                     if j > 0 and Q[qs, b] != -np.inf:
                         Q[qs, b] += pa_ * (ret + gpow[n_path - j] * tail - Q[qs, b])
