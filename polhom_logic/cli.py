@@ -344,8 +344,7 @@ def _cmd_verify(args) -> int:
 
 def _cmd_inspect(args) -> int:
     from .abstraction import load_skill
-    from .features.latex import latex_escape
-    from .rules import to_latex
+    from .abstraction.tables import abstract_state_table
 
     gp = load_skill(args.skill)
     if args.trajectory:
@@ -367,30 +366,7 @@ def _cmd_inspect(args) -> int:
             rule = "" if b is None else str(gp.ruleset.rules[b])
             print(f"({n['x']}, {n['y']}, {n['o']})  {b or '-':>5}  {rule}")
         return 0
-    rows = []
-    for b in gp.states:
-        mapped = {m.name: [list(m.where.get(s, (s,))[:3]) for s, bb in sorted(m.h.items()) if bb == b.id] for m in gp.mappings}
-        rows.append({"id": b.id, "rule": str(gp.ruleset.rules[b.id]), "latex": to_latex(gp.ruleset.rules[b.id]),
-                     "action": b.action, "goal": b.is_goal, "transitions": b.transitions, "states": mapped})
-    if args.format == "json":
-        print(json.dumps(rows, indent=1))
-    elif args.format == "markdown":
-        names = [m.name for m in gp.mappings]
-        print("| id | rule | action | " + " | ".join(names) + " |")
-        print("|---|---|---|" + "---|" * len(names))
-        for r in rows:
-            cells = [" ".join(f"({a},{b_},{c})" for a, b_, c in r["states"][n][:3]) + (" …" if len(r["states"][n]) > 3 else "")
-                     for n in names]
-            print(f"| {r['id']} | {r['rule'].replace('|', chr(92) + '|')} | {r['action'] or 'goal'} | " + " | ".join(cells) + " |")
-    elif args.format == "latex":
-        print("\\begin{tabular}{lll}\n\\hline\nid & rule & action \\\\\n\\hline")
-        for r in rows:
-            print(f"{latex_escape(r['id'])} & ${r['latex']}$ & {latex_escape(r['action'] or 'goal')} \\\\")
-        print("\\hline\n\\end{tabular}")
-    else:
-        for r in rows:
-            counts = ", ".join(f"{n}: {len(v)}" for n, v in r["states"].items())
-            print(f"{r['id']:>5}  {r['action'] or 'goal':<10}  {r['rule']}    [{counts}]")
+    print(abstract_state_table(gp, args.format))
     return 0
 
 

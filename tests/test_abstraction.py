@@ -306,3 +306,13 @@ def test_plots_return_figures_draw_into_given_axes_and_keep_the_backend(e1):
     with pytest.raises(ValueError, match=r"^axes: expected 5 axes \(one per base policy\), got 1$"):
         plot_regions(res.general, axes=[ax])
     assert matplotlib.get_backend() == backend
+
+
+@pytest.mark.parametrize("fmt", ["text", "markdown", "latex", "json"])
+def test_inspect_prints_the_librarys_table(tmp_path, capsys, fmt):
+    from polhom_logic.abstraction.tables import abstract_state_table
+    from polhom_logic.datasets import load_reach_door_skill
+    gp = load_reach_door_skill()
+    save_skill(gp, tmp_path / "s.json")
+    assert main(["inspect", str(tmp_path / "s.json"), "--format", fmt]) == 0
+    assert capsys.readouterr().out == abstract_state_table(gp, fmt) + "\n"

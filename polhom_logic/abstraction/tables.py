@@ -1,0 +1,66 @@
+"""A general policy's abstract states as tables (the thesis' Table 7.1): text, Markdown, LaTeX or JSON rows.
+
+``polhom inspect`` prints these; they are the library's, so a script gets the same table.
+
+Examples
+--------
+>>> from polhom_logic.datasets import load_reach_door_skill
+>>> print(abstract_state_table(load_reach_door_skill(), "text").splitlines()[1])
+   S1  FORWARD     ADFG ≤ 1 ∧ AFHG    [open_door0: 2, open_door1: 2]
+"""
+
+from __future__ import annotations
+
+import json
+
+from ..exceptions import ParameterError
+from ..features.latex import latex_escape
+from ..rules import to_latex
+
+__all__ = ["abstract_state_rows", "abstract_state_table", "TABLE_FORMATS"]
+
+TABLE_FORMATS = ("text", "markdown", "latex", "json")
+
+
+def abstract_state_rows(general) -> list[dict]:
+    """One row per abstract state: id, rule (text and LaTeX), action, goal, transitions, mapped states per policy."""
+    rows = []
+    for b in general.states:
+        mapped = {m.name: [list(m.where.get(s, (s,))[:3]) for s, bb in sorted(m.h.items()) if bb == b.id]
+                  for m in general.mappings}
+        rule = general.ruleset.rules[b.id]
+        rows.append({"id": b.id, "rule": str(rule), "latex": to_latex(rule), "action": b.action, "goal": b.is_goal,
+                     "transitions": b.transitions, "states": mapped})
+    return rows
+
+
+def abstract_state_table(general, fmt: str = "text") -> str:
+    """The abstract states as a table in ``fmt`` (one of :data:`TABLE_FORMATS`).
+
+    References
+    ----------
+    .. [1] S. Rajendran, "Autonomous abstraction of policies based on policy homomorphism",
+       PhD thesis, UT Arlington, 2009, Table 7.1.
+    """
+    if fmt not in TABLE_FORMATS:
+        raise ParameterError(f"fmt: expected one of {', '.join(TABLE_FORMATS)}, got {fmt!r}")
+    rows = abstract_state_rows(general)
+    if fmt == "json":
+        return json.dumps(rows, indent=1)
+    if fmt == "markdown":
+        names = [m.name for m in general.mappings]
+        out = ["| id | rule | action | " + " | ".join(names) + " |", "|---|---|---|" + "---|" * len(names)]
+        for r in rows:
+            cells = [" ".join(f"({a},{b},{c})" for a, b, c in r["states"][n][:3]) + (" …" if len(r["states"][n]) > 3 else "")
+                     for n in names]
+            out.append(f"| {r['id']} | {r['rule'].replace('|', chr(92) + '|')} | {r['action'] or 'goal'} | " + " | ".join(cells) + " |")
+        return "\n".join(out)
+    if fmt == "latex":
+        out = ["\\begin{tabular}{lll}", "\\hline", "id & rule & action \\\\", "\\hline"]
+        out += [f"{latex_escape(r['id'])} & ${r['latex']}$ & {latex_escape(r['action'] or 'goal')} \\\\" for r in rows]
+        return "\n".join(out + ["\\hline", "\\end{tabular}"])
+    out = []
+    for r in rows:
+        counts = ", ".join(f"{n}: {len(v)}" for n, v in r["states"].items())
+        out.append(f"{r['id']:>5}  {r['action'] or 'goal':<10}  {r['rule']}    [{counts}]")
+    return "\n".join(out)
