@@ -30,8 +30,8 @@ def one(world_name: str, eps: float, q0: float, runs: int, steps: int) -> dict:
     curves = [smdp_q_learning(w, [], steps=steps, seed=r, v_star=v, epsilon=eps, q_init=q0, eval_every=5000).curve
               for r in range(runs)]
     s = curve_summary(curves)
-    return {"world": world_name, "epsilon": eps, "q_init": q0, "steps_to_90": s["steps_to_90"]["mean"],
-            "reached": s["steps_to_90"]["reached"], "auc": s["auc"]}
+    return {"world": world_name, "epsilon": eps, "q_init": q0, "steps_to_90": s.steps_to_90.mean,
+            "reached": s.steps_to_90.reached, "auc": s.auc}
 
 
 def main(runs: int, jobs: int, steps: int = 150_000) -> list:

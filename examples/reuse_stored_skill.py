@@ -43,10 +43,10 @@ def main(runs: int, steps: int, max_states: int | None) -> None:
         curves = [smdp_q_learning(world, opts, steps=steps, seed=r, v_star=v_star, eval_every=max(1000, steps // 30)).curve
                   for r in range(runs)]
         s = curve_summary(curves)
-        s90 = s["steps_to_90"]
-        reached = "never" if s90["mean"] is None else f"{s90['mean']:,.0f}"
-        print(f"{label:>18}: steps to 90% of optimal {reached} ({s90['reached']}/{runs} runs), "
-              f"final return {s['final_return']:.1f} of {s['optimal_return']:.1f}, AUC {s['auc']:.3f}")
+        s90 = s.steps_to_90
+        reached = "never" if s90.mean is None else f"{s90.mean:,.0f}"
+        print(f"{label:>18}: steps to 90% of optimal {reached} ({s90.reached}/{runs} runs), "
+              f"final return {s.final_return:.1f} of {s.optimal_return:.1f}, AUC {s.auc:.3f}")
     print("mean final returns:", np.round([c.returns[-1] for c in curves], 1).tolist()[:5])
 
 

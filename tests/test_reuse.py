@@ -116,7 +116,8 @@ def test_learning_curves_are_seeded_and_count_primitive_steps():
     # untried turns can keep a start state a few steps off for longer)
     assert a.curve.returns[-1] == pytest.approx(a.curve.optimal, abs=1e-6)
     s = curve_summary([a.curve, b.curve])
-    assert s["steps_to_90"]["reached"] == 2 and 0 < s["auc"] <= 1.0 + 1e-9
+    assert s.steps_to_90.reached == 2 and 0 < s.auc <= 1.0 + 1e-9
+    assert s.to_dict()["steps_to_90"]["runs"] == 2 and s.to_row()["steps_to_90_reached"] == 2
 
 
 def test_stochastic_learning_and_its_monte_carlo_evaluation():

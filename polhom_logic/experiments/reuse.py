@@ -91,9 +91,9 @@ def _plot_curves(path, title: str, curves: dict) -> str | None:
 
 def _summaries(res) -> dict:
     out = {}
-    base = curve_summary(res["curves"]["primitive"]) if "primitive" in res["curves"] else None
+    base = curve_summary(res["curves"]["primitive"]).to_dict() if "primitive" in res["curves"] else None
     for c, cs in res["curves"].items():
-        s = curve_summary(cs)
+        s = curve_summary(cs).to_dict()
         s["option_calls_mean"] = float(np.mean(res["option_calls"][c]))
         if base is not None and c != "primitive":
             for key in ("steps_to_90", "steps_to_99"):

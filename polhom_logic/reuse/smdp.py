@@ -34,7 +34,8 @@ from ..exceptions import ParameterError
 from ..kernels import SMDP_STATE, macro_outcomes, rollout_return, smdp_buffer_need, smdp_run
 from .options import Option, outcome, run_option
 
-__all__ = ["Curve", "SMDPResult", "smdp_q_learning", "macro_table", "MacroTable", "curve_summary", "smdp_update",
+__all__ = ["Curve", "SMDPResult", "smdp_q_learning", "macro_table", "MacroTable", "curve_summary", "CurveSummary",
+           "LevelStats", "smdp_update",
            "smdp_reference", "rollout_reference"]
 
 NEG = -math.inf
@@ -450,20 +451,58 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
     return SMDPResult(Q, curve, int(st[5]), int(st[2]), int(st[3]), int(st[4]), time.perf_counter() - tic, names)
 
 
-def curve_summary(curves: list[Curve]) -> dict:
-    """Across runs: steps to 90% / 99% of the optimal return (mean over runs that got there), AUC, final return."""
+@dataclass(frozen=True)
+class LevelStats:
+    """Steps to a level of the optimal return, over runs: ``mean``, ``std``, ``median`` over the runs that
+    reached it (``None`` if none did), how many ``reached`` it, of how many ``runs``."""
+
+    mean: float | None
+    std: float | None
+    median: float | None
+    reached: int
+    runs: int
+
+
+@dataclass(frozen=True)
+class CurveSummary:
+    """What a set of learning curves shows (:func:`curve_summary`).
+
+    ``to_dict()`` gives the JSON form written to ``results.json``; ``to_row()`` one flat row
+    of a tidy table.
+    """
+
+    steps_to_90: LevelStats
+    steps_to_99: LevelStats
+    auc: float
+    final_return: float | None
+    optimal_return: float
+
+    def to_dict(self) -> dict:
+        return {"steps_to_90": vars(self.steps_to_90).copy(), "steps_to_99": vars(self.steps_to_99).copy(),
+                "auc": self.auc, "final_return": self.final_return, "optimal_return": self.optimal_return}
+
+    def to_row(self) -> dict:
+        row = {f"{level}_{k}": v for level in ("steps_to_90", "steps_to_99") for k, v in vars(getattr(self, level)).items()}
+        return {**row, "auc": self.auc, "final_return": self.final_return, "optimal_return": self.optimal_return}
+
+
+def curve_summary(curves: list[Curve]) -> CurveSummary:
+    """Across runs: steps to 90% / 99% of the optimal return (mean over runs that got there), AUC, final return.
+
+    >>> c = Curve(np.array([1.0, 2.0, 3.0]), np.array([-25.0, 40.0, 95.0]), 100.0)
+    >>> s = curve_summary([c, c])
+    >>> s.steps_to_90.mean, s.steps_to_90.reached, s.steps_to_99.reached
+    (3.0, 2, 0)
+    """
     if not curves:
         raise ParameterError("curves: expected at least one learning curve")
+
     def stat(vals):
         got = [v for v in vals if v is not None]
-        return {"mean": float(np.mean(got)) if got else None, "std": float(np.std(got)) if got else None,
-                "median": float(np.median(got)) if got else None, "reached": len(got), "runs": len(vals)}
+        return LevelStats(float(np.mean(got)) if got else None, float(np.std(got)) if got else None,
+                          float(np.median(got)) if got else None, len(got), len(vals))
     R = np.array([c.returns for c in curves])
     opt = np.array([c.optimal for c in curves])
-    return {
-        "steps_to_90": stat([c.steps_to(0.9) for c in curves]),
-        "steps_to_99": stat([c.steps_to(0.99) for c in curves]),
-        "auc": float(np.mean([c.normalised().mean() for c in curves])),
-        "final_return": float(R[:, -1].mean()) if R.shape[1] else None,
-        "optimal_return": float(opt.mean()),
-    }
+    return CurveSummary(stat([c.steps_to(0.9) for c in curves]), stat([c.steps_to(0.99) for c in curves]),
+                        float(np.mean([c.normalised().mean() for c in curves])),
+                        float(R[:, -1].mean()) if R.shape[1] else None, float(opt.mean()))
