@@ -254,3 +254,28 @@ def test_user_grammar_file(tmp_path):
     assert space.names_ == ["DIST"] and space.transform(obs)[w.state_id(6, 5, 0), 0] == 5
     with pytest.raises(GrammarError, match=r"unknown grammar 'nope': expected one of door, object or a path to a .grammar file"):
         load_grammar("nope")
+
+
+def test_feature_space_is_a_scikit_learn_transformer(e1_space):
+    """clone, parameters, fit returning self, fit_transform, NotFittedError (also scikit-learn's); its tags say
+    it reads named attributes, not a matrix, and check_estimator passes the checks that apply."""
+    import warnings
+
+    from sklearn.base import clone
+    from sklearn.exceptions import NotFittedError as SkNotFitted
+    from sklearn.utils.estimator_checks import check_estimator
+    from sklearn.utils import get_tags
+
+    _, obs = e1_space
+    space = FeatureSpace("door")
+    assert clone(space).get_params() == {"grammar": "door"} and space.set_params(grammar="door") is space
+    with pytest.raises(SkNotFitted):
+        space.transform(obs)
+    assert space.fit(obs) is space
+    assert np.array_equal(FeatureSpace("door").fit_transform(obs), space.transform(obs))
+    tags = get_tags(space)
+    assert tags.input_tags.dict and not tags.input_tags.two_d_array
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        results = check_estimator(FeatureSpace(), on_fail=None)
+    assert results and not [r for r in results if r["status"] == "failed"]

@@ -30,6 +30,7 @@ from functools import lru_cache
 
 import numpy as np
 import sympy
+from sklearn.base import BaseEstimator, TransformerMixin
 
 from ..exceptions import GrammarError, NotFittedError, ParameterError
 from .grammar import App, Grammar, Lit, Ref, load_grammar
@@ -303,8 +304,15 @@ def evaluate_reference(features: list[Feature], state: dict) -> list[float]:
     return out
 
 
-class FeatureSpace:
-    """The features a grammar yields on observed states.
+class FeatureSpace(TransformerMixin, BaseEstimator):
+    """The features a grammar yields on observed states (a scikit-learn transformer over observations).
+
+    Its input is a mapping of raw attribute names to equal-length arrays (what
+    :func:`~polhom_logic.features.observations` gives), not an anonymous 2-D array: the
+    grammar reads attributes by name. Its tags declare that (``input_tags.dict``, no
+    ``two_d_array``), so scikit-learn's ``check_estimator`` runs the checks that apply to
+    such an estimator (cloning, parameters, fit returning self) and skips those that
+    need a numeric matrix.
 
     Parameters
     ----------
@@ -324,6 +332,13 @@ class FeatureSpace:
 
     def __init__(self, grammar="door"):
         self.grammar = grammar
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.input_tags.two_d_array = False      # named raw attributes, not a numeric matrix
+        tags.input_tags.dict = True
+        tags.requires_fit = True
+        return tags
 
     def _grammar(self) -> Grammar:
         return self.grammar if isinstance(self.grammar, Grammar) else load_grammar(self.grammar)
