@@ -316,10 +316,7 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
     S, A = world.n_states, world.n_actions
     Q = np.where(world.goal_mask[:, None], 0.0, q0) * np.ones((S, A))
     N = np.zeros((S, A), dtype=np.int64)
-    nxt = np.ascontiguousarray(world.next_state, dtype=np.int64)
-    cum = world.cum_prob
-    rew = np.ascontiguousarray(world.reward, dtype=np.float64)
-    dne = np.ascontiguousarray(world.done, dtype=np.bool_)
+    nxt, cum, rew, dne = world.kernel_arrays
     rates = 1.0 / (1.0 + np.arange(1 << 16)) ** omega
     alpha_k = 0.0 if visit_rate else alpha_c          # the kernel's "0: visit-count rate"
     starts = world.start_states
@@ -354,12 +351,11 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
             checks.append((t, gap))
             if gap <= tol:
                 break
-    q = Q
     if v_star is None:
         v_star, _ = value_iteration(world, gamma=gamma)
     if not checks or checks[-1][0] != t:
-        gap = value_gap(world, q, gamma=gamma, v_star=v_star)
-    return QLearningResult(q=q, steps=t, seconds=seconds, value_gap=gap, optimal=gap <= tol,
+        gap = value_gap(world, Q, gamma=gamma, v_star=v_star)
+    return QLearningResult(q=Q, steps=t, seconds=seconds, value_gap=gap, optimal=gap <= tol,
                            temperature=rho, episodes=int(st[2]), tol=tol, checks=checks)
 
 

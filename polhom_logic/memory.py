@@ -126,7 +126,9 @@ class SkillStore:
         concepts: dict = {}
         by_tree: dict = {}
         for name in sorted(self._index["skills"]):
-            doc = skill_to_json(skill_from_json(_loads(self._read(name), self._file(name)), source=str(self._file(name))))
+            path = self._file(name)
+            doc = _loads(self._read(name), path)
+            skill_from_json(doc, source=str(path))      # the neighbour is checked before its rules are read
             rules = doc["rules"]
             for feat in rules["features"]:
                 tree = json.dumps(feat["expr"], sort_keys=True)

@@ -252,14 +252,14 @@ class _State:
         return hit
 
     def scope(self, policies) -> tuple:
-        """(rows, negatives sample order) of the states a rule for ``policies`` must tell apart."""
+        """(key, mask, rows, negatives sample order) of the states a rule for ``policies`` must tell apart."""
         key = tuple(sorted(policies))
         hit = self._scopes.get(key)
         if hit is None:
             keep = np.zeros(len(self.Xall), dtype=bool)
             for i in key:
                 keep[self.offsets[i]:self.offsets[i + 1]] = True
-            hit = self._scopes[key] = (key, np.flatnonzero(keep), self.order[keep[self.order]])
+            hit = self._scopes[key] = (key, keep, np.flatnonzero(keep), self.order[keep[self.order]])
         return hit
 
     def induce(self, positives: np.ndarray, policies=None, start: int = 400, rounds: int = 6):
@@ -273,20 +273,19 @@ class _State:
         selective literal first), so a check costs the rows the rule nearly holds on,
         not every state.
         """
-        key, rows_all, order = self.scope(range(len(self.bases)) if policies is None else policies)
+        key, in_scope, rows_all, order = self.scope(range(len(self.bases)) if policies is None else policies)
         pos_idx = np.flatnonzero(positives)
         ckey = (key, pos_idx.tobytes())
         hit = self.cache.get(ckey)
         if hit is None:
-            hit = self.cache[ckey] = self._induce(positives, pos_idx, key, rows_all, order[:start], rounds)
+            hit = self.cache[ckey] = self._induce(positives, pos_idx, in_scope, rows_all, order[:start], rounds)
         rule, rows = hit
         mask = np.zeros(len(self.Xall), dtype=bool)
         mask[rows] = True
         return rule, mask
 
-    def _induce(self, positives, pos_idx, key, rows_all, first, rounds):
+    def _induce(self, positives, pos_idx, in_scope, rows_all, first, rounds):
         self.evaluations += 1
-        in_scope = self._scope_mask(key)
         rows = np.union1d(pos_idx, first)
         for r in range(rounds + 1):
             if r == rounds:
@@ -299,12 +298,6 @@ class _State:
                 return ind.rule_, held
             rows = np.union1d(rows, wrong)
         return None, np.zeros(0, dtype=np.intp)
-
-    def _scope_mask(self, key) -> np.ndarray:
-        m = np.zeros(len(self.Xall), dtype=bool)
-        for i in key:
-            m[self.offsets[i]:self.offsets[i + 1]] = True
-        return m
 
     def _column(self, j: int):
         hit = self._sorted.get(j)

@@ -433,6 +433,12 @@ class GridWorld:
         self._rng = rng
         self._u_buf, self._u_i = [], 0
 
+    @cached_property
+    def kernel_arrays(self) -> tuple:
+        """``(next_state, cum_prob, reward, done)`` as the compiled kernels take them (int64, float64, bool)."""
+        return (np.ascontiguousarray(self.next_state, dtype=np.int64), self.cum_prob,
+                np.ascontiguousarray(self.reward, dtype=np.float64), np.ascontiguousarray(self.done, dtype=np.bool_))
+
     def render_state(self, s: int) -> str:
         """The map as text with the agent drawn as an arrow (``> v < ^``)."""
         f, x, y, o, st = self.states[s]

@@ -123,11 +123,11 @@ class _engine:
                 get_client()                # a client of this process's already: use it
             except ValueError:
                 if self.scheduler is not None:
-                    self._close.append(Client(self.scheduler))
+                    self._close.append(Client(self.scheduler).close)
                 else:                       # no client yet: a local cluster while this lasts
                     cluster = LocalCluster(n_workers=self.n, threads_per_worker=1, processes=True,
                                            dashboard_address=None)
-                    self._close += [Client(cluster), cluster]
+                    self._close += [Client(cluster).close, cluster.close]
         elif self.backend == "ray":
             try:
                 import ray
@@ -137,12 +137,12 @@ class _engine:
             register_ray()
             if not ray.is_initialized():
                 ray.init(address=self.scheduler, num_cpus=None if self.scheduler else self.n, include_dashboard=False)
-                self._close.append(ray)
+                self._close.append(ray.shutdown)
         return self
 
     def __exit__(self, *exc):
-        for obj in self._close:
-            obj.shutdown() if obj.__class__.__name__ == "module" else obj.close()
+        for close in self._close:          # what this context started, in the order it started it
+            close()
         return False
 
 

@@ -130,11 +130,6 @@ def _option_arrays(world: GridWorld, options: list[Option]):
     return act, avail, arrived, bound
 
 
-def _world_arrays(world: GridWorld):
-    return (np.ascontiguousarray(world.next_state, dtype=np.int64), world.cum_prob,
-            np.ascontiguousarray(world.reward, dtype=np.float64), np.ascontiguousarray(world.done, dtype=np.bool_))
-
-
 def _powers(gamma: float, n: int) -> np.ndarray:
     return np.array([gamma ** k for k in range(n + 2)])
 
@@ -146,7 +141,7 @@ def macro_table(world: GridWorld, options: list[Option], gamma: float) -> MacroT
     S, A = world.n_states, world.n_actions
     K = len(options)
     act, avail, arrived, bound = _option_arrays(world, options)
-    nxt_w, cum, rew_w, done_w = _world_arrays(world)
+    nxt_w, cum, rew_w, done_w = world.kernel_arrays
     on, orew, otau, odone, ptr, *path = macro_outcomes(act, avail, arrived, bound, nxt_w, cum, rew_w, done_w, gamma)
     gpow = _powers(gamma, int(bound.max()) if K else 1)
     taus = np.concatenate([np.ones((S, A), dtype=np.int64), otau.T], axis=1)
@@ -401,7 +396,7 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
     const_alpha = 1.0 if alpha is None else float(alpha)
 
     opt_action, opt_avail, opt_arrived, bound = _option_arrays(world, options)
-    nxt_w, cum, rew_w, done_w = _world_arrays(world)
+    nxt_w, cum, rew_w, done_w = world.kernel_arrays
     max_bound = int(bound.max()) if K else 1
     gpow = _powers(gamma, max_bound)
     if det:
