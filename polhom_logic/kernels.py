@@ -34,7 +34,8 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["q_block", "smdp_run", "option_outcome", "rollout_return", "macro_outcomes", "first_rule", "SMDP_STATE", "smdp_buffer_need"]
+__all__ = ["q_block", "smdp_run", "option_outcome", "rollout_return", "macro_outcomes", "first_rule", "SMDP_STATE", "SLIP_VISITS",
+           "smdp_buffer_need"]
 
 #: Names of the entries of the SMDP kernel's state vector, in order.
 SMDP_STATE = ("s", "ep_t", "episodes", "calls", "opt_steps", "t", "bi", "in_episode")
@@ -150,6 +151,12 @@ def _path_buffers(bound):
             np.empty(n, dtype=np.int64), np.empty(n, dtype=np.bool_))
 
 
+#: How often an option may visit one state in one call before it ends (it makes no
+#: progress): once in deterministic worlds (any repeat is a cycle), three times in
+#: stochastic ones (a slip and the corrective turn revisit a state; see run_option).
+SLIP_VISITS = 3
+
+
 @njit(cache=True)
 def option_outcome(s, k, opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne, stochastic,
                    gamma, buf, bi, seen, stamp, path_s, path_a, path_r, path_s2, path_d):
@@ -157,10 +164,13 @@ def option_outcome(s, k, opt_action, opt_avail, opt_arrived, bound, nxt, cum, re
 
     Returns ``(s_end, discounted reward, steps, episode_done, buffer_index)``; each
     primitive step is written to the ``path_*`` arrays (its length is the steps). ``seen``
-    is an int array over states; ``stamp`` marks the states this call has visited.
+    is an int array of shape ``(n_states, 2)``: ``seen[x, 0] == stamp`` marks the states
+    this call has visited, ``seen[x, 1]`` counts the visits.
     """
+    limit = SLIP_VISITS if stochastic else 1
     cur = s
-    seen[cur] = stamp
+    seen[cur, 0] = stamp
+    seen[cur, 1] = 1
     total = 0.0
     disc = 1.0
     tau = 0
@@ -179,9 +189,14 @@ def option_outcome(s, k, opt_action, opt_avail, opt_arrived, bound, nxt, cum, re
         tau += 1
         if d:
             return s2, total, tau, True, bi
-        if opt_arrived[k, s2] or not opt_avail[k, s2] or s2 == cur or seen[s2] == stamp or tau >= bound[k]:
+        if opt_arrived[k, s2] or not opt_avail[k, s2] or tau >= bound[k]:
             return s2, total, tau, False, bi
-        seen[s2] = stamp
+        if seen[s2, 0] != stamp:
+            seen[s2, 0] = stamp
+            seen[s2, 1] = 0
+        seen[s2, 1] += 1
+        if seen[s2, 1] > limit:
+            return s2, total, tau, False, bi
         cur = s2
 
 
@@ -212,8 +227,8 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
     ps, pa, pr, ps2, pd = _path_buffers(bound)
     stamp = 0
     for x in range(S):
-        if seen[x] > stamp:
-            stamp = seen[x]
+        if seen[x, 0] > stamp:
+            stamp = seen[x, 0]
     while t < stop_t and t < steps and bi + need <= nbuf:
         if in_ep == 0:
             s = starts[int(buf[bi] * n_starts)]
@@ -338,7 +353,7 @@ def rollout_return(choice, starts, nxt, cum, rew, dne, opt_action, opt_avail, op
     """
     S = nxt.shape[0]
     A = nxt.shape[1]
-    seen = np.zeros(S, dtype=np.int64)
+    seen = np.zeros((S, 2), dtype=np.int64)
     ps, pa, pr, ps2, pd = _path_buffers(bound)
     bi = 0
     stamp = 0
@@ -396,7 +411,7 @@ def macro_outcomes(opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne
     path_r = np.empty(total)
     path_s2 = np.empty(total, dtype=np.int64)
     path_d = np.empty(total, dtype=np.bool_)
-    seen = np.zeros(S, dtype=np.int64)
+    seen = np.zeros((S, 2), dtype=np.int64)
     buf = np.zeros(1)
     stamp = 0
     n = 0

@@ -13,6 +13,20 @@ Applied to a raw state and a goal binding, it says which abstract state holds (t
 first, in the order the states were created — nearest the goal first — whose rule
 holds) and which primitive action to take. Saved as versioned JSON
 (``schema: "polhom_logic.skill"``), written atomically; loading evaluates no code.
+
+A general policy may carry a **generalisation lattice** (:attr:`GeneralPolicy.levels`):
+less general policies over subsets of its base policies, each continuing the search from
+its parent's abstract states (a :class:`LatticeNode` holds only what it adds). It then
+decides by the most general node whose rule holds: its own states first, then each
+node's added states, parents before children (:attr:`GeneralPolicy.decision_states`).
+:meth:`GeneralPolicy.node` rebuilds any node as a general policy of its own, for the
+verifier; :meth:`GeneralPolicy.lattice` gives the lattice as a networkx DiGraph.
+
+References
+----------
+S. Rajendran, *Autonomous abstraction of policies based on policy homomorphism*,
+PhD thesis, UT Arlington, 2009: Chapter 4 (Definitions 3 and 4), Section 6.1 (maximal
+subsets of policies and the general policies over them).
 """
 
 from __future__ import annotations
@@ -21,20 +35,25 @@ import math
 import os
 from dataclasses import dataclass, field
 
+import networkx as nx
 import numpy as np
 
 from .._io import atomic_write_json, check_header, read_json, validate_schema
-from ..exceptions import SkillFormatError
+from ..exceptions import ParameterError, SkillFormatError
 from ..features.observe import observe_one
 from ..features.space import feature_matrix
 from ..rules import RuleSet, ruleset_from_json, ruleset_to_json
 from ..rules.compiled import CompiledRules
 
-__all__ = ["AbstractState", "PolicyMapping", "GeneralPolicy", "CompiledPolicy", "save_skill", "load_skill", "SKILL_SCHEMA", "SKILL_VERSION"]
+__all__ = ["AbstractState", "PolicyMapping", "LatticeNode", "GeneralPolicy", "CompiledPolicy", "save_skill", "load_skill", "SKILL_SCHEMA",
+           "SKILL_VERSION", "SKILL_VERSIONS", "TOP"]
 
 SKILL_SCHEMA = "polhom_logic.skill"
-SKILL_VERSION = 1
+SKILL_VERSION = 2
+#: skill file versions this library reads (version 1: one general policy, no lattice)
+SKILL_VERSIONS = (1, 2)
 GOAL_ID = "goal"
+TOP = "top"
 
 
 @dataclass
@@ -61,8 +80,66 @@ class PolicyMapping:
 
 
 @dataclass
+class LatticeNode:
+    """A less general policy of a lattice: what it adds to its parent's abstract states.
+
+    Attributes
+    ----------
+    id : str
+        ``"n1"``, ``"n2"``, ...; its added abstract states are named ``ID_S...``.
+    parent : str
+        The node it continues (``"top"``: the general policy itself).
+    policies : list of str
+        Names of the base policies it covers (a subset of its parent's).
+    states : list of AbstractState
+        The abstract states it adds; their rules are in the general policy's rule set.
+    h : dict
+        Policy name -> ``{state id: abstract state id}`` for the states it adds.
+    where : dict
+        Policy name -> ``{state id: (x, y, o, floor)}`` of those states.
+    gain : float or None
+        Its utility beyond its parent on its policies' tasks (``None``: not measured).
+    search : dict
+        How its search stopped.
+    """
+
+    id: str
+    parent: str
+    policies: list
+    states: list
+    h: dict = field(default_factory=dict)
+    where: dict = field(default_factory=dict)
+    gain: float | None = None
+    search: dict = field(default_factory=dict)
+
+
+@dataclass
 class GeneralPolicy:
-    """A general policy (see the module docstring)."""
+    """A general policy (see the module docstring).
+
+    Parameters
+    ----------
+    states : list of AbstractState
+        Its abstract states, the goal first, in the order they were found.
+    ruleset : RuleSet
+        The rule of every abstract state (of the lattice's nodes too) over its features.
+    mappings : list of PolicyMapping
+        ``h_i`` and ``g_i`` of each base policy.
+    epsilon : float
+        0 for a partial homomorphism, > 0 for an approximate one.
+    grammar : str
+        The feature grammar's name.
+    search : dict
+        How the search went and stopped.
+    name : str
+        What the skill is called (``"reach_door"``); ``""`` until it is named.
+    levels : list of LatticeNode
+        The generalisation lattice below it, parents before children (empty: none).
+
+    References
+    ----------
+    Rajendran (2009), Chapter 4 (Definitions 3 and 4) and Section 6.1.
+    """
 
     states: list
     ruleset: RuleSet
@@ -71,7 +148,72 @@ class GeneralPolicy:
     grammar: str = "door"
     search: dict = field(default_factory=dict)
     name: str = ""                    # what the skill is called ("reach_door"); "" until it is named
+    levels: list = field(default_factory=list)
     _compiled: tuple | None = field(default=None, init=False, repr=False, compare=False)
+
+    @property
+    def decision_states(self) -> list:
+        """The abstract states in the order they decide: its own, then each lattice node's added ones.
+
+        Without a lattice, :attr:`states`.
+        """
+        return list(self.states) + [b for n in self.levels for b in n.states]
+
+    def _level(self, node_id: str) -> LatticeNode:
+        for n in self.levels:
+            if n.id == node_id:
+                return n
+        raise ParameterError(f"node: expected {TOP!r} or a node of the lattice "
+                             f"({', '.join(n.id for n in self.levels) or 'it has none'}), got {node_id!r}")
+
+    def chain(self, node_id: str) -> list:
+        """The lattice nodes from the top's first child down to ``node_id`` (``[]`` for the top)."""
+        out = []
+        while node_id != TOP:
+            n = self._level(node_id)
+            out.append(n)
+            node_id = n.parent
+        return out[::-1]
+
+    def node(self, node_id: str) -> "GeneralPolicy":
+        """The lattice node ``node_id`` as a general policy of its own (over its policies only).
+
+        Its abstract states are its ancestors' and its own; its mappings join them. ``"top"``
+        is this policy without its lattice.
+        """
+        chain = self.chain(node_id)
+        states = list(self.states) + [b for n in chain for b in n.states]
+        rules = {b.id: self.ruleset.rules[b.id] for b in states}
+        ruleset = RuleSet(list(self.ruleset.features), rules, dict(self.ruleset.attributes), self.ruleset.title)
+        names = chain[-1].policies if chain else [m.name for m in self.mappings]
+        by_name = {m.name: m for m in self.mappings}
+        mappings = []
+        for nm in names:
+            m = by_name[nm]
+            h, where = dict(m.h), dict(m.where)
+            for n in chain:
+                h.update(n.h.get(nm, {}))
+                where.update(n.where.get(nm, {}))
+            mappings.append(PolicyMapping(m.name, h, dict(m.g), m.file, m.sha256, dict(m.info), where))
+        search = chain[-1].search if chain else self.search
+        return GeneralPolicy(states, ruleset, mappings, self.epsilon, self.grammar, dict(search),
+                             self.name if not chain else f"{self.name or 'general'}[{node_id}]")
+
+    def lattice(self) -> nx.DiGraph:
+        """The generalisation lattice: nodes ``"top"``, ``"n1"``, ...; an edge ``parent -> child`` reads "generalises".
+
+        Node attributes: ``policies`` (names), ``level`` (0 at the top), ``abstract_states``
+        (its own and its ancestors'), ``added`` (its own), ``gain`` (utility beyond its parent).
+        """
+        g = nx.DiGraph(name=self.name)
+        g.add_node(TOP, policies=[m.name for m in self.mappings], level=0, abstract_states=len(self.states),
+                   added=len(self.states), gain=None)
+        for n in self.levels:
+            par = g.nodes[n.parent]
+            g.add_node(n.id, policies=list(n.policies), level=par["level"] + 1,
+                       abstract_states=par["abstract_states"] + len(n.states), added=len(n.states), gain=n.gain)
+            g.add_edge(n.parent, n.id)
+        return g
 
     def state(self, sid: str) -> AbstractState:
         for b in self.states:
@@ -94,7 +236,7 @@ class GeneralPolicy:
         states (ids, actions), the rules or the features have changed since: it is
         never stale.
         """
-        key = (tuple((b.id, b.action, b.is_goal) for b in self.states), self.ruleset,
+        key = (tuple((b.id, b.action, b.is_goal) for b in self.decision_states), self.ruleset,
                tuple(self.ruleset.rules.items()), tuple(self.ruleset.features))
         cached = self._compiled
         if cached is None or cached[0] != key:
@@ -102,21 +244,21 @@ class GeneralPolicy:
         return cached[1]
 
     def state_index(self, observations: dict, *, include_goal: bool = True) -> np.ndarray:
-        """Index into :attr:`states` of the abstract state holding at each observed state (-1: none).
+        """Index into :attr:`decision_states` of the abstract state holding at each observed state (-1: none).
 
         When several rules hold — possible on states the search never saw — the state
-        created first (nearest the goal) wins.
+        created first (nearest the goal; the most general lattice node) wins.
         """
         return self.compile().state_index(observations, include_goal=include_goal)
 
     def abstract_states(self, observations: dict, *, include_goal: bool = True) -> list:
         """The abstract state id holding at each observed state (``None`` where no rule holds); see :meth:`state_index`."""
-        ids = [b.id for b in self.states]
+        ids = [b.id for b in self.decision_states]
         return [None if k < 0 else ids[k] for k in self.state_index(observations, include_goal=include_goal)]
 
     def actions(self, observations: dict) -> list:
         """The primitive action the general policy takes at each observed state (``None``: not available)."""
-        acts = [b.action for b in self.states]
+        acts = [b.action for b in self.decision_states]
         return [None if k < 0 else acts[k] for k in self.state_index(observations, include_goal=False)]
 
     def which(self, raw_state: dict, goal: dict) -> tuple[str | None, str | None]:
@@ -146,6 +288,9 @@ class GeneralPolicy:
 class CompiledPolicy:
     """A general policy's rules compiled once (:class:`~polhom_logic.rules.compiled.CompiledRules`).
 
+    It decides by :attr:`GeneralPolicy.decision_states` (with a lattice: the most
+    general node whose rule holds).
+
     Derived from a :class:`GeneralPolicy` when made and never updated: make a new one
     after editing the policy. Decides for one raw state in microseconds
     (:meth:`decide`) or for many observed states in one vectorised pass
@@ -169,10 +314,11 @@ class CompiledPolicy:
     """
 
     def __init__(self, general: GeneralPolicy):
-        self.ids = [b.id for b in general.states]
-        self.actions = [b.action for b in general.states]
-        self.goal = next(k for k, b in enumerate(general.states) if b.is_goal)
-        rules = {b.id: general.ruleset.rules[b.id] for b in general.states}
+        states = general.decision_states
+        self.ids = [b.id for b in states]
+        self.actions = [b.action for b in states]
+        self.goal = next(k for k, b in enumerate(states) if b.is_goal)
+        rules = {b.id: general.ruleset.rules[b.id] for b in states}
         self.rules = CompiledRules(rules, [f.name for f in general.ruleset.features], list(general.ruleset.features))
         self._features = list(general.ruleset.features)
         self._no_goal = np.ones(len(self.ids), dtype=bool)
@@ -205,14 +351,21 @@ def skill_to_json(gp: GeneralPolicy) -> dict:
         "grammar": gp.grammar,
         "epsilon": gp.epsilon,
         "rules": ruleset_to_json(gp.ruleset),
-        "states": [{"id": b.id, "action": b.action, "goal": b.is_goal,
-                    "transitions": {k: b.transitions[k] for k in sorted(b.transitions)}} for b in gp.states],
+        "states": [_state_json(b) for b in gp.states],
         "policies": [{"name": m.name, "file": m.file, "sha256": m.sha256, "info": m.info,
                       "g": dict(sorted(m.g.items())),
                       "h": [[s, m.h[s]] + list(m.where.get(s, ())) for s in sorted(m.h)]} for m in gp.mappings],
         "search": gp.search,
         "name": gp.name,
+        "lattice": [{"id": n.id, "parent": n.parent, "policies": list(n.policies), "gain": n.gain, "search": n.search,
+                     "states": [_state_json(b) for b in n.states],
+                     "h": {nm: [[s, h[s]] + list(n.where.get(nm, {}).get(s, ())) for s in sorted(h)]
+                           for nm, h in sorted(n.h.items())}} for n in gp.levels],
     }
+
+
+def _state_json(b: AbstractState) -> dict:
+    return {"id": b.id, "action": b.action, "goal": b.is_goal, "transitions": {k: b.transitions[k] for k in sorted(b.transitions)}}
 
 
 def save_skill(gp: GeneralPolicy, path: str | os.PathLike) -> None:
@@ -224,10 +377,58 @@ def _fail(src, where, msg):
     return SkillFormatError(f"{src}: {where}: {msg}")
 
 
+def _read_state(source, p, b, ruleset, ids) -> AbstractState:
+    if not isinstance(b, dict) or set(b) != {"id", "action", "goal", "transitions"}:
+        raise _fail(source, p, "expected an object with id, action, goal, transitions")
+    if not isinstance(b["id"], str) or b["id"] not in ruleset.rules:
+        raise _fail(source, p + ".id", f"expected the id of a rule in $.rules, got {b['id']!r}")
+    if b["id"] in ids:
+        raise _fail(source, p + ".id", f"abstract state {b['id']!r} appears twice")
+    ids.add(b["id"])
+    if not isinstance(b["goal"], bool):
+        raise _fail(source, p + ".goal", "expected true or false")
+    if not (b["action"] is None if b["goal"] else isinstance(b["action"], str)):
+        raise _fail(source, p + ".action", "expected an action name (null for the goal)")
+    tr = b["transitions"]
+    if not isinstance(tr, dict) or not all(isinstance(k, str) and not isinstance(v, bool) and isinstance(v, (int, float))
+                                           and math.isfinite(v) and 0 <= v <= 1 for k, v in tr.items()):
+        raise _fail(source, p + ".transitions", "expected an object of abstract state ids to probabilities in [0, 1]")
+    return AbstractState(b["id"], b["action"], dict(tr), b["goal"])
+
+
+def _read_h(source, p, pairs, ids) -> tuple[dict, dict]:
+    h, where = {}, {}
+    if not isinstance(pairs, list):
+        raise _fail(source, p, "expected a list of [state, abstract state] pairs")
+    for j, pair in enumerate(pairs):
+        if (not isinstance(pair, list) or len(pair) != 6 or not isinstance(pair[0], int) or isinstance(pair[0], bool)
+                or pair[0] < 0 or not isinstance(pair[1], str) or pair[1] not in ids
+                or not all(isinstance(v, int) and not isinstance(v, bool) for v in pair[2:])):
+            raise _fail(source, f"{p}[{j}]", f"expected [state id, abstract state id, x, y, o, floor], got {pair!r}")
+        if pair[0] in h:
+            raise _fail(source, f"{p}[{j}]", f"state {pair[0]} is mapped twice")
+        h[pair[0]] = pair[1]
+        where[pair[0]] = tuple(pair[2:])
+    return h, where
+
+
 def skill_from_json(data, *, source: str = "<json>") -> GeneralPolicy:
-    """Rebuild a :class:`GeneralPolicy`, validating every field; nothing is evaluated."""
-    check_header(data, schema=SKILL_SCHEMA, version=SKILL_VERSION, error=SkillFormatError, source=source)
+    """Rebuild a :class:`GeneralPolicy`, validating every field; nothing is evaluated.
+
+    Reads skill files of every version in :data:`SKILL_VERSIONS` (a version 1 file is a
+    general policy without a lattice).
+    """
+    if isinstance(data, dict) and data.get("version") in SKILL_VERSIONS and not isinstance(data.get("version"), bool):
+        version = data["version"]
+    else:
+        version = SKILL_VERSION
+        if isinstance(data, dict) and data.get("schema") == SKILL_SCHEMA:
+            raise _fail(source, "$.version", f"expected one of {', '.join(map(str, SKILL_VERSIONS))} "
+                        f"(the skill file versions this library reads), got {data.get('version')!r:.80}")
+    check_header(data, schema=SKILL_SCHEMA, version=version, error=SkillFormatError, source=source)
     validate_schema(data, "skill", SkillFormatError, source)
+    if version == 1 and "lattice" in data:
+        raise _fail(source, "$.lattice", "a version 1 skill file has no lattice (version 2 files do)")
     eps = data.get("epsilon")
     if isinstance(eps, bool) or not isinstance(eps, (int, float)) or not 0 <= eps < 1:
         raise _fail(source, "$.epsilon", f"expected a number in [0, 1), got {eps!r}")
@@ -238,65 +439,61 @@ def skill_from_json(data, *, source: str = "<json>") -> GeneralPolicy:
     states_in = data.get("states")
     if not isinstance(states_in, list) or not states_in:
         raise _fail(source, "$.states", "expected a non-empty list")
-    states, ids = [], set()
-    for i, b in enumerate(states_in):
-        p = f"$.states[{i}]"
-        if not isinstance(b, dict) or set(b) != {"id", "action", "goal", "transitions"}:
-            raise _fail(source, p, "expected an object with id, action, goal, transitions")
-        if not isinstance(b["id"], str) or b["id"] not in ruleset.rules:
-            raise _fail(source, p + ".id", f"expected the id of a rule in $.rules, got {b['id']!r}")
-        if b["id"] in ids:
-            raise _fail(source, p + ".id", f"abstract state {b['id']!r} appears twice")
-        ids.add(b["id"])
-        if not isinstance(b["goal"], bool):
-            raise _fail(source, p + ".goal", "expected true or false")
-        if not (b["action"] is None if b["goal"] else isinstance(b["action"], str)):
-            raise _fail(source, p + ".action", "expected an action name (null for the goal)")
-        tr = b["transitions"]
-        if not isinstance(tr, dict) or not all(isinstance(k, str) and not isinstance(v, bool) and isinstance(v, (int, float))
-                                               and math.isfinite(v) and 0 <= v <= 1 for k, v in tr.items()):
-            raise _fail(source, p + ".transitions", "expected an object of abstract state ids to probabilities in [0, 1]")
-        states.append(AbstractState(b["id"], b["action"], dict(tr), b["goal"]))
+    ids: set = set()
+    states = [_read_state(source, f"$.states[{i}]", b, ruleset, ids) for i, b in enumerate(states_in)]
     if sum(b.is_goal for b in states) != 1:
         raise _fail(source, "$.states", "expected exactly one goal state")
-    for i, b in enumerate(states):
-        bad = [k for k in b.transitions if k not in ids]
-        if bad:
-            raise _fail(source, f"$.states[{i}].transitions", f"unknown abstract state {bad[0]!r}")
     pols_in = data.get("policies")
     if not isinstance(pols_in, list):
         raise _fail(source, "$.policies", "expected a list")
-    mappings = []
+    mappings, names = [], set()
+    top_ids = set(ids)
     for i, m in enumerate(pols_in):
         p = f"$.policies[{i}]"
         if not isinstance(m, dict) or set(m) != {"name", "file", "sha256", "info", "g", "h"}:
             raise _fail(source, p, "expected an object with name, file, sha256, info, g, h")
         if not isinstance(m["name"], str) or not isinstance(m["info"], dict) or any(not isinstance(k, str) for k in m["info"]):
             raise _fail(source, p, "name must be a string and info an object")
+        if m["name"] in names:
+            raise _fail(source, p + ".name", f"policy {m['name']!r} appears twice")
+        names.add(m["name"])
         for k in ("file", "sha256"):
             if m[k] is not None and not isinstance(m[k], str):
                 raise _fail(source, f"{p}.{k}", "expected a string or null")
         g = m["g"]
         if not isinstance(g, dict) or not all(isinstance(k, str) and isinstance(v, str) for k, v in g.items()):
             raise _fail(source, p + ".g", "expected an object of action names to abstract action names")
-        h = {}
-        if not isinstance(m["h"], list):
-            raise _fail(source, p + ".h", "expected a list of [state, abstract state] pairs")
-        where = {}
-        for j, pair in enumerate(m["h"]):
-            if (not isinstance(pair, list) or len(pair) != 6 or not isinstance(pair[0], int) or isinstance(pair[0], bool)
-                    or pair[0] < 0 or not isinstance(pair[1], str) or pair[1] not in ids
-                    or not all(isinstance(v, int) and not isinstance(v, bool) for v in pair[2:])):
-                raise _fail(source, f"{p}.h[{j}]", f"expected [state id, abstract state id, x, y, o, floor], got {pair!r}")
-            if pair[0] in h:
-                raise _fail(source, f"{p}.h[{j}]", f"state {pair[0]} is mapped twice")
-            h[pair[0]] = pair[1]
-            where[pair[0]] = tuple(pair[2:])
+        h, where = _read_h(source, p + ".h", m["h"], top_ids)
         mappings.append(PolicyMapping(m["name"], h, dict(g), m["file"], m["sha256"], m["info"], where))
+    levels, node_policies = [], {TOP: names}
+    for i, n in enumerate(data.get("lattice", [])):
+        p = f"$.lattice[{i}]"
+        if n["id"] in node_policies:
+            raise _fail(source, p + ".id", f"node {n['id']!r} appears twice (or is named {TOP!r})")
+        if n["parent"] not in node_policies:
+            raise _fail(source, p + ".parent", f"expected {TOP!r} or a node listed before it, got {n['parent']!r}")
+        pols = list(n["policies"])
+        if len(set(pols)) != len(pols) or not set(pols) <= node_policies[n["parent"]]:
+            raise _fail(source, p + ".policies", f"expected distinct policies of its parent {n['parent']!r}, got {pols}")
+        node_policies[n["id"]] = set(pols)
+        nstates = [_read_state(source, f"{p}.states[{j}]", b, ruleset, ids) for j, b in enumerate(n["states"])]
+        if any(b.is_goal for b in nstates):
+            raise _fail(source, p + ".states", "a lattice node adds no goal state (the goal is the top's)")
+        h, where = {}, {}
+        for nm, pairs in n["h"].items():
+            if nm not in node_policies[n["id"]]:
+                raise _fail(source, f"{p}.h", f"maps policy {nm!r}, which is not one of the node's policies")
+            h[nm], where[nm] = _read_h(source, f"{p}.h.{nm}", pairs, {b.id for b in nstates})
+        levels.append(LatticeNode(n["id"], n["parent"], pols, nstates, h, where, n["gain"], dict(n["search"])))
+    for i, b in enumerate(states + [b for n in levels for b in n.states]):
+        bad = [k for k in b.transitions if k not in ids]
+        if bad:
+            raise _fail(source, f"$.states[{i}].transitions" if i < len(states) else "$.lattice",
+                        f"abstract state {b.id!r} moves into unknown abstract state {bad[0]!r}")
     search = data.get("search", {})
     if not isinstance(search, dict):
         raise _fail(source, "$.search", "expected an object")
-    return GeneralPolicy(states, ruleset, mappings, float(eps), grammar, search, data.get("name", ""))
+    return GeneralPolicy(states, ruleset, mappings, float(eps), grammar, search, data.get("name", ""), levels)
 
 
 def load_skill(path: str | os.PathLike) -> GeneralPolicy:

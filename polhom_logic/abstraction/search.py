@@ -74,6 +74,11 @@ class SearchResult:
     _state: object = field(default=None, repr=False, compare=False)   # the search's own state, for continue_search
 
     @property
+    def space(self):
+        """The feature space the search fitted (shared by every search continued from it)."""
+        return None if self._state is None else self._state.space
+
+    @property
     def scorer(self):
         """The scorer as the search left it (its running total is the general policy's score)."""
         return None if self._state is None else self._state.scorer
@@ -271,7 +276,8 @@ class _State:
         wrongly covers, until none is left (or, after ``rounds`` rounds, against all).
         Where a trial rule holds is found through sorted feature columns (its most
         selective literal first), so a check costs the rows the rule nearly holds on,
-        not every state.
+        not every state. A scope of at most ``3 * start`` states (one policy, say) is
+        fitted whole at once: sampling would save no fit there.
         """
         key, in_scope, rows_all, order = self.scope(range(len(self.bases)) if policies is None else policies)
         pos_idx = np.flatnonzero(positives)
@@ -287,8 +293,9 @@ class _State:
     def _induce(self, positives, pos_idx, in_scope, rows_all, first, rounds):
         self.evaluations += 1
         rows = np.union1d(pos_idx, first)
+        small = len(rows_all) <= 3 * len(first)
         for r in range(rounds + 1):
-            if r == rounds:
+            if r == rounds or small:
                 rows = rows_all
             ind = RuleInducer(random_state=self.seed).fit(self.Xall[rows], positives[rows], features=self.space.features_,
                                                           check_input=False)
@@ -401,11 +408,18 @@ class _State:
         scored.sort(key=lambda bs: (-bs[0], [bs[1][i] for i in in_play]))
         return scored
 
-    def best(self, in_play: list[int], groups: list[dict], max_solutions: int, max_evaluations: int, scorer):
+    def best(self, in_play: list[int], groups: list[dict], max_solutions: int, max_evaluations: int, scorer,
+             keep_all: bool = False):
+        """The best-scoring candidate ``(score, solution, rule, covered)`` (or ``None``) and how many were tried.
+
+        With ``keep_all`` the third item is every candidate that had a rule, best first,
+        and candidates are tried up to ``max_evaluations`` whatever their bound.
+        """
         best = None
+        found = []
         tried = 0
         for bound, sol in self.candidates(in_play, groups, max_solutions, scorer):
-            if best is not None and bound <= best[0]:
+            if best is not None and bound <= best[0] and not keep_all:
                 break
             if tried >= max_evaluations:
                 break
@@ -420,8 +434,12 @@ class _State:
             if any(not covered[i] for i in in_play):
                 continue
             score = scorer.gain(covered)
+            found.append((score, sol, rule, covered))
             if best is None or score > best[0]:
-                best = (score, sol, rule, covered)
+                best = found[-1]
+        if keep_all:
+            found.sort(key=lambda c: -c[0])       # stable: ties keep the order they were tried in
+            return best, tried, found
         return best, tried
 
 
@@ -503,7 +521,8 @@ def abstract_policies(policies, *, grammar="door", epsilon: float = 0.0, max_sta
 
 
 def continue_search(result: SearchResult, subset, *, scorer=None, max_states: int | None = None,
-                    max_solutions: int = 5000, max_evaluations: int = 25, report_subsets: bool = True) -> SearchResult:
+                    max_solutions: int = 5000, max_evaluations: int = 25, report_subsets: bool = True,
+                    batch: bool = False) -> SearchResult:
     """Carry the search of ``result`` on with a subset of its policies, from the shared prefix.
 
     ``subset`` lists policy indices (into the policies given to :func:`abstract_policies`)
@@ -531,11 +550,11 @@ def continue_search(result: SearchResult, subset, *, scorer=None, max_states: in
     st = st0.fork()
     scorer = scorer if scorer is not None else st0.scorer.fork()
     return _grow(st, idx, scorer, list(result.steps), tic, max_states=max_states,
-                 max_solutions=max_solutions, max_evaluations=max_evaluations, report_subsets=report_subsets)
+                 max_solutions=max_solutions, max_evaluations=max_evaluations, report_subsets=report_subsets, batch=batch)
 
 
 def _grow(st: _State, in_play: list[int], scorer, steps: list, tic: float, *, max_states, max_solutions,
-          max_evaluations, report_subsets, patience: int = 10) -> SearchResult:
+          max_evaluations, report_subsets, patience: int = 10, batch: bool = False) -> SearchResult:
     """Grow the general policy over ``in_play`` while an extension raises the score.
 
     Each step takes the best candidate even when its score is not positive (a utility
@@ -543,26 +562,19 @@ def _grow(st: _State, in_play: list[int], scorer, steps: list, tic: float, *, ma
     no decision). The search stops when no extension exists, or when ``patience`` steps
     in a row have not raised the total score above its best, and then returns the
     prefix with the best total.
+
+    With ``batch``, a step also takes every other candidate it tried whose states are
+    disjoint from those taken and whose score, given those taken, is still positive.
+    Their rules were each fitted against every other state in scope, so each holds on its
+    own states only (C5 holds as before), and their signatures point into blocks mapped
+    before the step; the order of the abstract states is then a step's, not one at a time.
     """
     bases = st.bases
     stopped, subsets = "", []
     total = best_total = 0.0
     best_len, best_scorer = len(st.states), scorer.fork()
-    while True:
-        if max_states is not None and len(st.states) - 1 >= max_states:
-            stopped = f"reached max_states = {max_states}"
-            break
-        if len(st.states) - best_len > patience:
-            stopped = f"no extension raised the score in {patience} steps"
-            break
-        groups = [st.frontier(i) if i in in_play else {} for i in range(len(bases))]
-        found, tried = st.best(in_play, groups, max_solutions, max_evaluations, scorer)
-        if found is None:
-            stopped = "no extension covers every policy in play"
-            if report_subsets and len(in_play) > 1:
-                subsets = _maximal_subsets(st, in_play, groups, max_solutions, max_evaluations, scorer)
-            break
-        score, sol, rule, covered = found
+
+    def take(score, sol, rule, covered):
         bid = f"S{len(st.states)}"
         action = sol[in_play[0]][0]
         sigs = []
@@ -575,9 +587,42 @@ def _grow(st: _State, in_play: list[int], scorer, steps: list, tic: float, *, ma
         trans = {k: float(np.mean([sg.get(k, 0.0) for sg in sigs])) for k in keys}
         st.rules[bid] = rule
         st.states.append(AbstractState(bid, action, trans, False))
-        total += score
         steps.append({"id": bid, "action": action, "rule": str(rule), "mapped": {bases[i].name: len(covered[i]) for i in in_play},
                       "candidates_tried": tried, "score": round(float(score), 9)})
+
+    while True:
+        if max_states is not None and len(st.states) - 1 >= max_states:
+            stopped = f"reached max_states = {max_states}"
+            break
+        if len(st.states) - best_len > patience:
+            stopped = f"no extension raised the score in {patience} steps"
+            break
+        groups = [st.frontier(i) if i in in_play else {} for i in range(len(bases))]
+        if batch:
+            found, tried, others = st.best(in_play, groups, max_solutions, max_evaluations, scorer, keep_all=True)
+        else:
+            found, tried = st.best(in_play, groups, max_solutions, max_evaluations, scorer)
+            others = []
+        if found is None:
+            stopped = "no extension covers every policy in play"
+            if report_subsets and len(in_play) > 1:
+                subsets = _maximal_subsets(st, in_play, groups, max_solutions, max_evaluations, scorer)
+            break
+        take(*found)
+        total += found[0]
+        used = {(i, s) for i in in_play for s in found[3][i]}
+        for cand in others:
+            if cand is found or (max_states is not None and len(st.states) - 1 >= max_states):
+                continue
+            cov = cand[3]
+            if any((i, s) in used for i in in_play for s in cov[i]):
+                continue
+            score = scorer.gain(cov)
+            if score <= TOL:
+                continue
+            take(score, *cand[1:])
+            total += score
+            used.update((i, s) for i in in_play for s in cov[i])
         if total > best_total + TOL:
             best_total, best_len, best_scorer = total, len(st.states), scorer.fork()
     if best_len < len(st.states):

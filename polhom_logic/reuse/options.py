@@ -9,8 +9,12 @@ option per goal binding — "reach door 3" is the same option in every state:
   as PICK-DROP in a world that has only the combined action; any other action the world
   does not have makes the state unavailable);
 * **ends** on arriving at ``G`` (its goal rule holds), where no rule holds, when it
-  makes no progress (a state repeats, or a move leaves the state unchanged), at the end
-  of the episode, or after ``bound`` steps (see :func:`run_option`).
+  makes no progress, at the end of the episode, or after ``bound`` steps (see
+  :func:`run_option`). No progress: in a deterministic world a state repeats (or a move
+  leaves the state unchanged); in a stochastic one a state is visited a fourth time in
+  the call — a slip and the corrective turn revisit a state, and ending there would end
+  most options of a long path (a path of n FORWARD moves runs without a slip with
+  probability 0.8ⁿ).
 
 The naive-transfer baseline turns a situation-specific source policy into an option
 keyed on the raw state ``(floor, x, y, o, status)`` (only ``(floor, x, y, o)`` when the
@@ -28,6 +32,7 @@ import numpy as np
 from ..domain import GridWorld
 from ..exceptions import ParameterError
 from ..features.observe import observations
+from ..kernels import SLIP_VISITS
 from ..policy import door_binding, object_binding, trash_binding, world_of
 
 __all__ = ["Option", "general_options", "source_options", "run_option", "bindings"]
@@ -106,7 +111,7 @@ def general_options(general, world: GridWorld, *, name: str | None = None, kind:
     attrs = world.attributes
     names = world.action_names
     goals = bindings(world, kind) if goals is None else list(goals)
-    act_of = np.array([_action_index(b.action, names) for b in general.states])
+    act_of = np.array([_action_index(b.action, names) for b in general.decision_states])
     fast = general.compile()
     out = []
     for G in goals:
@@ -170,11 +175,14 @@ def run_option(world: GridWorld, opt: Option, s: int, gamma: float, rng=None, pa
 
     Deterministic worlds need no ``rng``; stochastic ones draw each outcome from it.
     With ``path`` (a list), every primitive step ``(s, a, r, s', done)`` is appended to it.
+    The option ends when it visits one state more than once (deterministic worlds) or
+    more than :data:`~polhom_logic.kernels.SLIP_VISITS` times (stochastic ones).
     """
     if not opt.available[s]:
         raise ParameterError(f"option {opt.name!r} is not available in state {s}")
     nxt, cum, rew, done = world.next_state, world.cum_prob, world.reward, world.done
-    seen = {s}
+    limit = SLIP_VISITS if world.stochastic else 1
+    visits = {s: 1}
     total, disc, tau = 0.0, 1.0, 0
     cur = s
     while True:
@@ -188,7 +196,9 @@ def run_option(world: GridWorld, opt: Option, s: int, gamma: float, rng=None, pa
         tau += 1
         if done[cur, a, k]:
             return s2, total, tau, True
-        if opt.arrived[s2] or not opt.available[s2] or s2 == cur or s2 in seen or tau >= opt.bound:
+        if opt.arrived[s2] or not opt.available[s2] or tau >= opt.bound:
             return s2, total, tau, False
-        seen.add(s2)
+        visits[s2] = visits.get(s2, 0) + 1
+        if visits[s2] > limit:
+            return s2, total, tau, False
         cur = s2

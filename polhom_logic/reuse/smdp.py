@@ -425,7 +425,7 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
 
     need = smdp_buffer_need(max_bound)
     st = np.zeros(len(SMDP_STATE), dtype=np.int64)
-    seen = np.zeros(S, dtype=np.int64)
+    seen = np.zeros((S, 2), dtype=np.int64)
     buf = rng.random(max(65536, 4 * need))
     eval_pts, eval_ret = [], []
     next_eval = eval_every

@@ -13,3 +13,6 @@ __all__ += ["TaskTypeNode", "TaskTypes", "candidate_splits", "conflicts", "ident
 from .action_set import ActionSet, choose_action_set, exploration_weights
 
 __all__ += ["ActionSet", "choose_action_set", "exploration_weights"]
+from .lattice import LatticeResult, abstract_lattice
+
+__all__ += ["LatticeResult", "abstract_lattice"]
