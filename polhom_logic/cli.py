@@ -299,30 +299,53 @@ def _cmd_rules_export(args) -> int:
 def _cmd_abstract(args) -> int:
     from .abstraction import abstract_policies, save_skill, verify_homomorphism
 
-    scorer = None
-    if args.score == "utility":
-        from .utility import UtilityGain, sample_tasks
-        scorer = UtilityGain(sample_tasks(args.policies, args.trajectories, seed=args.seed))
-    res = abstract_policies(args.policies, grammar=args.grammar, epsilon=args.epsilon, seed=args.seed,
-                            max_states=args.max_states, scorer=scorer)
+    lattice = None
+    if args.depth is not None:
+        from .utility import abstract_lattice
+        lattice = abstract_lattice(args.policies, grammar=args.grammar, epsilon=args.epsilon, seed=args.seed,
+                                   trajectories=args.trajectories, depth=args.depth, max_states=args.max_states,
+                                   allow_unconverged=args.allow_unconverged)
+        general, res, seconds = lattice.general, lattice.searches["top"], lattice.seconds
+    else:
+        scorer = None
+        if args.score == "utility":
+            from .utility import UtilityGain, sample_tasks
+            scorer = UtilityGain(sample_tasks(args.policies, args.trajectories, seed=args.seed))
+        res = abstract_policies(args.policies, grammar=args.grammar, epsilon=args.epsilon, seed=args.seed,
+                                max_states=args.max_states, scorer=scorer, allow_unconverged=args.allow_unconverged)
+        general, seconds = res.general, res.seconds
     stem = Path(args.out).stem
-    res.general.name = stem if re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}", stem) else ""
-    save_skill(res.general, args.out)
+    general.name = stem if re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}", stem) else ""
+    save_skill(general, args.out)
     if args.regions:
         from .plots import save_region_plot
-        save_region_plot(res.general, args.regions)
-    rep = verify_homomorphism(res.general, args.policies)
-    summary = {"out": args.out, "abstract_states": len(res.general.states), "seconds": round(res.seconds, 3), "score": args.score,
-               "stopped": res.stopped, "maximal_subsets": res.maximal_subsets, "coverage": res.general.coverage(),
-               "verified": rep.ok, "violations": rep.counts(), "rule_precision": rep.rule_precision}
+        save_region_plot(general, args.regions)
+    rep = verify_homomorphism(general, args.policies, allow_unconverged=args.allow_unconverged)
+    summary = {"out": args.out, "abstract_states": len(general.states), "seconds": round(seconds, 3),
+               "score": "utility" if lattice is not None else args.score, "stopped": res.stopped,
+               "maximal_subsets": res.maximal_subsets, "coverage": general.coverage(),
+               "verified": rep.ok, "violations": rep.counts(), "rule_precision": rep.rule_precision,
+               "unconverged": general.search.get("unconverged", [])}
+    if lattice is not None:
+        g = general.lattice()
+        summary["lattice"] = [{"node": n, "level": d["level"], "policies": d["policies"], "abstract_states": d["abstract_states"],
+                               "gain": d["gain"]} for n, d in g.nodes(data=True)]
+        summary["lattice_dropped"] = lattice.dropped
     if args.json:
         print(json.dumps(summary, indent=1))
         return 0
-    print(f"{args.out}: {len(res.general.states)} abstract states in {res.seconds:.2f} s; stopped: {res.stopped}")
+    print(f"{args.out}: {len(general.states)} abstract states in {seconds:.2f} s; stopped: {res.stopped}")
     for c in summary["coverage"]:
         print(f"  {c['policy']}: {c['mapped']} of {c['live_states']} states covered ({100 * c['share']:.1f}%)")
     if res.maximal_subsets:
         print("  maximal subsets that could go on: " + "; ".join(", ".join(s) for s in res.maximal_subsets))
+    for row in summary.get("lattice", [])[1:]:
+        print(f"  lattice node {row['node']} (level {row['level']}): {row['abstract_states']} abstract states over "
+              f"{', '.join(row['policies'])}; utility gain {row['gain']:.4f}")
+    if summary.get("lattice_dropped"):
+        print(f"  dropped by utility: {', '.join(summary['lattice_dropped'])}")
+    if summary["unconverged"]:
+        print(f"  WARNING: used policies that did not converge: {', '.join(summary['unconverged'])}")
     print(f"  verifier: {'no violation' if rep.ok else rep.counts()}; rule precision {rep.rule_precision:.3f}")
     return 0
 
@@ -330,7 +353,8 @@ def _cmd_abstract(args) -> int:
 def _cmd_verify(args) -> int:
     from .abstraction import load_skill, verify_homomorphism
 
-    rep = verify_homomorphism(load_skill(args.skill), args.policies, epsilon=args.epsilon)
+    rep = verify_homomorphism(load_skill(args.skill), args.policies, epsilon=args.epsilon,
+                              allow_unconverged=args.allow_unconverged)
     if args.json:
         print(json.dumps(rep.to_dict(), indent=1))
     else:
@@ -366,7 +390,28 @@ def _cmd_inspect(args) -> int:
             rule = "" if b is None else str(gp.ruleset.rules[b])
             print(f"({n['x']}, {n['y']}, {n['o']})  {b or '-':>5}  {rule}")
         return 0
-    print(abstract_state_table(gp, args.format))
+    if gp.levels and args.format in ("text", "markdown"):
+        g = gp.lattice()
+        print(f"lattice of {len(g)} general policies (most general first):")
+        for n, d in g.nodes(data=True):
+            gain = "" if d["gain"] is None else f", utility gain {d['gain']:.4f}"
+            print(f"  {'  ' * d['level']}{n} (level {d['level']}): {d['abstract_states']} abstract states "
+                  f"({d['added']} its own) over {', '.join(d['policies'])}{gain}")
+        print()
+    print(abstract_state_table(gp if args.node is None else gp.node(args.node), args.format))
+    return 0
+
+
+def _cmd_reuse(args) -> int:
+    from .experiments.reuse import reuse_skill
+
+    conds = tuple(args.conditions.split(",")) if args.conditions else ("primitive", "general", "general_bound")
+    r = reuse_skill(args.skill, args.map, args.out, goal=args.goal, stochastic=args.stochastic, runs=args.runs,
+                    seed=args.seed, jobs=args.jobs, steps=args.steps, conditions=conds, progress=not args.no_progress)
+    if args.json:
+        print(json.dumps(r["worlds"], indent=1, default=str))
+        return 0
+    sys.stdout.write((Path(args.out) / "results.md").read_text())
     return 0
 
 
@@ -561,6 +606,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=SEED, default=0)
     s.add_argument("--out", required=True, help="skill JSON file to write")
     s.add_argument("--regions", help="also write a PNG of the covered states on each map (needs matplotlib)")
+    s.add_argument("--depth", type=_int_in(0, 8, "a number of lattice levels"), default=1,
+                   help="levels of maximal subsets in the generalisation lattice below the top (default 1); "
+                        "each policy alone is the lowest level")
+    s.add_argument("--no-lattice", dest="depth", action="store_const", const=None,
+                   help="one general policy, no lattice (then --score applies)")
+    s.add_argument("--allow-unconverged", action="store_true",
+                   help="use policies their learner recorded as not converged (flagged in the skill)")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_abstract)
 
@@ -568,6 +620,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("skill")
     s.add_argument("policies", nargs="+")
     s.add_argument("--epsilon", type=_float_in(0, 1, "an approximation bound", open_hi=True), help="default: the skill's own epsilon")
+    s.add_argument("--allow-unconverged", action="store_true", help="check policies their learner recorded as not converged")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_verify)
 
@@ -577,7 +630,24 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--trajectory", help="a policy file: follow one of its trajectories and show its abstract states")
     s.add_argument("--start", default="6,5,0", help="X,Y,O start of the trajectory")
     s.add_argument("--seed", type=SEED, default=0)
+    s.add_argument("--node", help="the abstract states of one lattice node (e.g. n3) as a general policy of its own")
     s.set_defaults(func=_cmd_inspect)
+
+    s = sub.add_parser("reuse", help="learn a door of your own map with a stored skill as options, against primitive actions only")
+    s.add_argument("skill", help="a skill JSON file (from polhom abstract or polhom run)")
+    s.add_argument("map", help="a .map file or a built-in world name")
+    s.add_argument("--goal", type=_int_in(0, 255, "a door number"), help="the door to reach (default: the map's goal door, else 0)")
+    s.add_argument("--stochastic", action="store_true", help="the 80/20 dynamics")
+    s.add_argument("--runs", type=_int_in(1, MAX_RUNS, "a number of runs"), default=30)
+    s.add_argument("--steps", type=STEPS, help="primitive steps per run (default 150,000; 400,000 stochastic)")
+    s.add_argument("--seed", type=SEED, default=0)
+    s.add_argument("--jobs", type=_int_in(1, MAX_JOBS, "a number of processes"), default=1)
+    s.add_argument("--conditions", help="comma-separated, of primitive, general (an option per door), general_bound "
+                   "(the goal door's option only); default all three")
+    s.add_argument("--out", required=True, help="output folder")
+    s.add_argument("--no-progress", action="store_true")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_cmd_reuse)
 
     s = sub.add_parser("skills", help="the skills and concepts memory: a store of general policies")
     ksub = s.add_subparsers(dest="skills_command", required=True)

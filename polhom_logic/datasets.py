@@ -25,7 +25,7 @@ from .domain import GridWorld, ReachDoor
 from .learning import value_iteration
 from .policy import policy_graph
 
-__all__ = ["load_reach_door_policies", "load_reach_door_skill"]
+__all__ = ["load_reach_door_policies", "load_reach_door_skill", "load_reach_door_lattice"]
 
 
 @lru_cache(maxsize=None)
@@ -70,3 +70,29 @@ def load_reach_door_skill(world: str = "e4_types_open", *, max_states: int = 30)
         Named ``"reach_door"``.
     """
     return copy.deepcopy(_skill(world, max_states))
+
+
+@lru_cache(maxsize=None)
+def _lattice(world: str, max_states: int):
+    from .utility import abstract_lattice         # utility comes after abstraction in the pipeline
+
+    gp = abstract_lattice(list(_policies(world)), max_states=max_states).general
+    gp.name = "reach_door"
+    return gp
+
+
+def load_reach_door_lattice(world: str = "e4_types_open", *, max_states: int = 15):
+    """A REACH DOOR skill with a generalisation lattice (its top and each policy alone; ``max_states`` per node).
+
+    Examples
+    --------
+    >>> gp = load_reach_door_lattice()
+    >>> [(n, d["policies"]) for n, d in gp.lattice().nodes(data=True)]
+    [('top', ['open_door0', 'open_door1']), ('n1', ['open_door0']), ('n2', ['open_door1'])]
+
+    Returns
+    -------
+    GeneralPolicy
+        Named ``"reach_door"``, with :attr:`~polhom_logic.abstraction.GeneralPolicy.levels`.
+    """
+    return copy.deepcopy(_lattice(world, max_states))

@@ -15,7 +15,8 @@ import numpy as np
 from .domain.maps import Cell, parse_map
 from .exceptions import ParameterError
 
-__all__ = ["region_image", "plot_regions", "save_region_plot", "plot_curves", "save_curves_plot"]
+__all__ = ["region_image", "plot_regions", "plot_lattice_regions", "level_mappings", "save_region_plot", "plot_curves",
+           "save_curves_plot"]
 
 
 def region_image(map_text: str, where: dict, floor: int = 0) -> np.ndarray:
@@ -96,14 +97,65 @@ def plot_regions(general, *, axes=None, title: str | None = None):
     return fig
 
 
+def level_mappings(general) -> list[list]:
+    """Per lattice level (0 = the top): each base policy's mapping at that level.
+
+    At level ``k`` a policy's mapping is that of the deepest node of level at most ``k``
+    that covers it (the states the skill decides for it with the nodes down to ``k``).
+    """
+    g = general.lattice()
+    depth = max(d for _, d in g.nodes(data="level"))
+    names = [m.name for m in general.mappings]
+    out = []
+    for k in range(depth + 1):
+        row = []
+        for nm in names:
+            holders = [n for n, d in g.nodes(data=True) if d["level"] <= k and nm in d["policies"]]
+            node = max(holders, key=lambda n: g.nodes[n]["level"])        # ties: the first found
+            row.append(next(m for m in general.node(node).mappings if m.name == nm))
+        out.append(row)
+    return out
+
+
+class _Mappings:
+    def __init__(self, mappings, states):
+        self.mappings, self.states = mappings, states
+
+
+def plot_lattice_regions(general, *, title: str | None = None):
+    """The states each level of a skill's lattice covers: one row of :func:`plot_regions` panels per level.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> fig = plot_lattice_regions(load_reach_door_skill())     # no lattice: one level
+    >>> len(fig.axes)
+    2
+    """
+    rows = level_mappings(general)
+    fig = _figure((3.2 * len(general.mappings), 3.4 * len(rows)))
+    grid = fig.subplots(len(rows), len(general.mappings), squeeze=False)
+    for k, (axes, maps) in enumerate(zip(grid, rows)):
+        plot_regions(_Mappings(maps, general.states), axes=axes)
+        for ax in axes:
+            ax.set_title(f"level {k}: " + ax.get_title(), fontsize=8)
+    fig.suptitle(title or f"states covered at each level of the lattice ({len(general.decision_states)} abstract states); "
+                 "darker = more orientations", fontsize=9)
+    return fig
+
+
 def save_region_plot(general, path: str | os.PathLike, *, title: str | None = None) -> None:
-    """:func:`plot_regions` written to ``path`` (PNG)."""
-    fig = plot_regions(general, title=title)
-    fig.tight_layout(rect=(0, 0, 1, 0.88))
+    """:func:`plot_regions` (or, for a skill with a lattice, :func:`plot_lattice_regions`) written to ``path`` (PNG)."""
+    fig = plot_lattice_regions(general, title=title) if general.levels else plot_regions(general, title=title)
+    fig.tight_layout(rect=(0, 0, 1, 0.88 if not general.levels else 0.95))
     fig.savefig(path, dpi=110)
 
 
-CONDITION_COLOURS = {"primitive": "#555555", "general": "#1f5f99", "naive": "#c0392b"}
+CONDITION_COLOURS = {"primitive": "#555555", "general": "#1f5f99", "general_bound": "#27ae60", "naive": "#c0392b"}
 
 
 def plot_curves(curves: dict, *, ax=None, title: str = ""):

@@ -274,7 +274,7 @@ REQUIRED_ATTRIBUTES = ("x", "y", "o", "floor")
 
 #: The graph attributes a policy file may carry (``save_policy`` writes these).
 GRAPH_KEYS = frozenset({"world", "map_text", "map_source", "stochastic", "task", "actions", "gamma", "goal", "tie_tol",
-                        "policy_id"})
+                        "policy_id", "converged", "value_gap"})
 
 
 def load_policy(path: str | os.PathLike) -> nx.MultiDiGraph:

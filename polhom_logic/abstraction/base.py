@@ -18,7 +18,7 @@ from ..exceptions import ParameterError, PolicyFormatError
 from ..features.observe import graph_observations
 from ..policy import load_policy
 
-__all__ = ["BasePolicy", "prepare"]
+__all__ = ["BasePolicy", "prepare", "check_converged"]
 
 
 @dataclass
@@ -65,6 +65,9 @@ def _from_graph(graph: nx.MultiDiGraph, name: str, file: str | None = None, sha:
     initiation = np.array([bool(graph.nodes[s].get("initiation", True)) for s in range(n)])
     info = {"world": graph.graph.get("world"), "task": graph.graph.get("task"), "goal": graph.graph.get("goal"),
             "stochastic": graph.graph.get("stochastic"), "map_text": graph.graph.get("map_text")}
+    for k in ("converged", "value_gap"):           # recorded by the learner; absent: not known
+        if k in graph.graph:
+            info[k] = graph.graph[k]
     return BasePolicy(name, graph, actions, terminal, goal, graph_observations(graph), file, sha, info, initiation)
 
 
@@ -94,3 +97,20 @@ def prepare(policies) -> list[BasePolicy]:
                 raise PolicyFormatError(f"{path}: cannot read policy file ({exc.strerror or exc})") from None
             out.append(_from_graph(load_policy(path), os.path.basename(path), path, sha))
     return out
+
+
+def check_converged(bases: list[BasePolicy], allow: bool = False) -> list[str]:
+    """Names of the policies their learner recorded as not converged; an error unless ``allow``.
+
+    A policy graph records ``converged`` and ``value_gap`` when a learner made it
+    (:func:`polhom_logic.experiments.common.learn_policies`); a graph without them is taken
+    as it is.
+    """
+    bad = [b for b in bases if b.info.get("converged") is False]
+    if bad and not allow:
+        b = bad[0]
+        raise ParameterError(f"policies: {b.name!r} did not converge (value gap {b.info.get('value_gap', float('nan')):.3g}); "
+                             f"abstracting it would generalise a wrong policy — learn it longer, or pass "
+                             f"allow_unconverged=True to use it anyway (flagged in the skill)"
+                             + (f"; {len(bad) - 1} more did not converge" if len(bad) > 1 else ""))
+    return [b.name for b in bad]

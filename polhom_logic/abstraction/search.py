@@ -52,7 +52,7 @@ from ..exceptions import NoHomomorphism, ParameterError
 from ..features import FeatureSpace
 from ..rules import Rule, RuleInducer, RuleSet
 from ..rules.compiled import literal_interval
-from .base import BasePolicy, prepare
+from .base import BasePolicy, check_converged, prepare
 from .general import GOAL_ID, AbstractState, GeneralPolicy, PolicyMapping
 
 __all__ = ["abstract_policies", "continue_search", "SearchResult", "CoverageScore"]
@@ -134,6 +134,7 @@ class _State:
     def __init__(self, bases: list[BasePolicy], space: FeatureSpace, eps: float, seed: int, grammar: str):
         self.bases, self.space, self.eps, self.seed, self.grammar = bases, space, eps, seed, grammar
         self.scorer = None               # the scorer of the last growth (continue_search forks it)
+        self.unconverged: list = []      # policies used although their learner said they had not converged
         self.X = [space.transform(b.observations) for b in bases]
         self.offsets = np.cumsum([0] + [b.n_states for b in bases])
         self.Xall = np.vstack(self.X)
@@ -467,7 +468,7 @@ class _Frontier(Mapping):
 
 def abstract_policies(policies, *, grammar="door", epsilon: float = 0.0, max_states: int | None = None,
                       seed: int = 0, max_solutions: int = 5000, max_evaluations: int = 25,
-                      report_subsets: bool = True, scorer=None) -> SearchResult:
+                      report_subsets: bool = True, scorer=None, allow_unconverged: bool = False) -> SearchResult:
     """Abstract one general policy from several situation-specific ones.
 
     Parameters
@@ -486,10 +487,18 @@ def abstract_policies(policies, *, grammar="door", epsilon: float = 0.0, max_sta
         Values candidate extensions (see :class:`CoverageScore`, the default, and
         :class:`polhom_logic.utility.UtilityGain`, whose tasks must be these policies in
         this order).
+    allow_unconverged : bool
+        A policy its learner recorded as not converged is refused (a ``ParameterError``
+        naming it) unless this is set; it is then listed in the skill's
+        ``search["unconverged"]``.
 
     Returns
     -------
     SearchResult
+
+    References
+    ----------
+    Rajendran (2009), Tables 6.1 and 6.2 (the search), Chapter 4 (Definitions 3 and 4).
     """
     if not 0 <= epsilon < 1:
         raise ParameterError(f"epsilon: expected a number in [0, 1), got {epsilon!r}")
@@ -497,6 +506,7 @@ def abstract_policies(policies, *, grammar="door", epsilon: float = 0.0, max_sta
     bases = prepare(policies)
     if not bases:
         raise ParameterError("policies: expected at least one policy")
+    unconverged = check_converged(bases, allow_unconverged)
     if scorer is None:
         scorer = CoverageScore()
     elif hasattr(scorer, "check"):
@@ -504,6 +514,7 @@ def abstract_policies(policies, *, grammar="door", epsilon: float = 0.0, max_sta
     obs = {k: np.concatenate([b.observations[k] for b in bases]) for k in bases[0].observations}
     space = FeatureSpace(grammar).fit(obs)
     st = _State(bases, space, float(epsilon), seed, grammar if isinstance(grammar, str) else space.grammar_.name)
+    st.unconverged = unconverged
 
     goal_pos = np.concatenate([b.goal for b in bases])
     if not goal_pos.any():
@@ -643,12 +654,18 @@ def _grow(st: _State, in_play: list[int], scorer, steps: list, tic: float, *, ma
         info = dict(b.info)
         info["live_states"] = int((~b.terminal).sum())
         info["states"] = b.n_states
+        # mapped states where the policy had several equally good actions (the search took one of them)
+        info["tied_states"] = sum(1 for s in st.h[i] if len(b.actions[s]) > 1)
         o = b.observations
         where = {s: (int(o["x"][s]), int(o["y"][s]), int(o["o"][s]), int(o["floor"][s])) for s in st.h[i]}
         mappings.append(PolicyMapping(b.name, dict(st.h[i]), {a: a for a in acts}, b.file, b.sha256, info, where))
     named = [[bases[i].name for i in sub] for sub in subsets]
     search = {"stopped": stopped, "steps": len(steps), "rule_evaluations": st.evaluations,
-              "maximal_subsets": named, "features": len(space.features_), "scorer": type(scorer).__name__}
+              "maximal_subsets": named, "features": len(space.features_), "scorer": type(scorer).__name__,
+              "ties": "where a policy has several equally good actions, the abstract action is the one its state's "
+                      "frontier group was formed with (groups are (action, signature) pairs, tried best bound first, "
+                      "then in sorted order); info.tied_states counts such mapped states per policy",
+              "unconverged": [n for n in st.unconverged if n in {bases[i].name for i in in_play}]}
     gp = GeneralPolicy(list(st.states), ruleset, mappings, float(st.eps), st.grammar, search)
     seconds = time.perf_counter() - tic
     log.info("general policy of %d policies: %d abstract states in %.1f s (%s)", len(in_play), len(gp.states), seconds, stopped)

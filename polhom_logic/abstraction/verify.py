@@ -16,6 +16,18 @@ from the base graphs, and reports every violation of (thesis Chapter 4 and Secti
 * **C5 rules are functions** — each mapped state satisfies its own abstract state's rule
   and no other.
 
+Beside the stored mapping it checks **the rule-based mapping** — what an option executes:
+at every state of every base policy where some rule holds, the first that holds (the goal
+first, then in the order the states were found) names the abstract state. At a state the
+stored mapping leaves out, that abstract state must satisfy C1–C3 too (the blocks read
+through the rules), and the goal's rule must hold at goal states only (C4): a rule that
+also holds where it was never fitted is checked where it acts.
+
+Policies are paired with the skill's mappings by their recorded name (or the SHA-256 of
+their file), not by position; a missing or extra policy is an error. A general policy
+with a lattice is checked node by node, each node against its own policies
+(:meth:`~polhom_logic.abstraction.GeneralPolicy.node`); violations name the node.
+
 Beside the violations it reports **rule precision**: of the base-policy states where
 some non-goal rule holds (mapped or not), the share at which every such rule's action is
 one of the policy's own actions there.
@@ -29,25 +41,28 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..exceptions import ParameterError
-from .base import prepare
-from .general import GeneralPolicy
+from .base import check_converged, prepare
+from .general import TOP, GeneralPolicy
 
-__all__ = ["Violation", "VerificationReport", "verify_homomorphism", "is_homomorphic"]
+__all__ = ["Violation", "VerificationReport", "verify_homomorphism", "is_homomorphic", "pair_policies"]
 
 TOL = 1e-9
 
 
 @dataclass(frozen=True)
 class Violation:
+    """One violated condition: which, where (policy, state, abstract state, lattice node) and how."""
+
     condition: str                 # "C1" .. "C5"
     policy: str | None
     state: int | None
     abstract: str | None
     detail: str
     amount: float | None = None
+    node: str | None = None        # the lattice node checked (None: a general policy without a lattice)
 
     def __str__(self) -> str:
-        where = ", ".join(x for x in (self.policy and f"policy {self.policy}",
+        where = ", ".join(x for x in (self.node and f"node {self.node}", self.policy and f"policy {self.policy}",
                                       self.state is not None and f"state {self.state}",
                                       self.abstract and f"abstract state {self.abstract}") if x)
         return f"{self.condition} [{where}]: {self.detail}"
@@ -55,6 +70,8 @@ class Violation:
 
 @dataclass
 class VerificationReport:
+    """Every violation found, the states checked, and rule precision (see the module docstring)."""
+
     violations: list = field(default_factory=list)
     precision_correct: int = 0
     precision_total: int = 0
@@ -79,19 +96,87 @@ class VerificationReport:
         return {"ok": self.ok, "epsilon": self.epsilon, "checked_states": self.checked_states,
                 "violations": self.counts(), "rule_precision": self.rule_precision,
                 "precision_counts": [self.precision_correct, self.precision_total],
-                "details": [{"condition": v.condition, "policy": v.policy, "state": v.state, "abstract": v.abstract,
-                             "detail": v.detail, "amount": v.amount} for v in self.violations]}
+                "details": [{"condition": v.condition, "node": v.node, "policy": v.policy, "state": v.state,
+                             "abstract": v.abstract, "detail": v.detail, "amount": v.amount} for v in self.violations]}
 
 
-def verify_homomorphism(general: GeneralPolicy, policies, *, epsilon: float | None = None) -> VerificationReport:
-    """Check C1–C5 for ``general`` against ``policies`` (graphs, files or prepared base policies, in mapping order)."""
+def pair_policies(general: GeneralPolicy, bases: list) -> list:
+    """The base policies in the order of ``general.mappings``, paired by name (or file SHA-256).
+
+    Raises ``ParameterError`` naming every policy the skill maps that is missing and every
+    policy given that the skill does not map.
+    """
+    by_name: dict = {}
+    for b in bases:
+        if b.name in by_name:
+            raise ParameterError(f"policies: {b.name!r} is given twice")
+        by_name[b.name] = b
+    out, used, missing = [], set(), []
+    for m in general.mappings:
+        b = by_name.get(m.name)
+        if b is None and m.sha256:
+            b = next((x for x in bases if x.sha256 == m.sha256 and x.name not in used), None)
+        if b is None:
+            missing.append(m.name)
+            continue
+        used.add(b.name)
+        out.append(b)
+    extra = [b.name for b in bases if b.name not in used]
+    if missing or extra:
+        parts = [f"the skill maps {', '.join(map(repr, missing))}, not given" if missing else "",
+                 f"{', '.join(map(repr, extra))} {'is' if len(extra) == 1 else 'are'} not the skill's" if extra else ""]
+        raise ParameterError(f"policies: expected the skill's {len(general.mappings)} base policies "
+                             f"({', '.join(m.name for m in general.mappings)}); " + "; ".join(p for p in parts if p))
+    return out
+
+
+def verify_homomorphism(general: GeneralPolicy, policies, *, epsilon: float | None = None,
+                        allow_unconverged: bool = False) -> VerificationReport:
+    """Check C1–C5 for ``general`` (and every node of its lattice) against its base policies.
+
+    Parameters
+    ----------
+    general : GeneralPolicy
+    policies : list
+        Policy graphs, files or prepared base policies: exactly the skill's, in any order.
+    epsilon : float, optional
+        The tolerance (default: the skill's own).
+    allow_unconverged : bool
+        A policy its learner recorded as not converged is refused unless this is set.
+
+    Returns
+    -------
+    VerificationReport
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies, load_reach_door_skill
+    >>> rep = verify_homomorphism(load_reach_door_skill(), load_reach_door_policies()[::-1])
+    >>> rep.ok, rep.counts()["C1"]
+    (True, 0)
+
+    References
+    ----------
+    Rajendran (2009), Chapter 4 (the conditions of a goal-based policy homomorphism) and Section 6.3.
+    """
     eps = general.epsilon if epsilon is None else float(epsilon)
     if not 0 <= eps < 1:
         raise ParameterError(f"epsilon: expected a number in [0, 1), got {epsilon!r}")
-    bases = prepare(policies)
-    if len(bases) != len(general.mappings):
-        raise ParameterError(f"policies: the general policy maps {len(general.mappings)} base policies, got {len(bases)}")
+    bases = pair_policies(general, prepare(policies))
+    check_converged(bases, allow_unconverged)
     rep = VerificationReport(epsilon=eps)
+    by_name = {b.name: b for b in bases}
+    nodes = [TOP] + [n.id for n in general.levels]
+    for nid in nodes:
+        gp = general.node(nid) if general.levels else general
+        _check(gp, [by_name[m.name] for m in gp.mappings], eps, rep, nid if general.levels else None)
+    return rep
+
+
+def _check(general: GeneralPolicy, bases: list, eps: float, rep: VerificationReport, node: str | None) -> None:
+    def flag(*args, **kw):
+        rep.violations.append(Violation(*args, **kw, node=node))
+
     by_id = {b.id: b for b in general.states}
     goal_id = general.goal.id
     # C4, abstract part: every non-goal abstract state reaches the goal under T'
@@ -110,21 +195,48 @@ def verify_homomorphism(general: GeneralPolicy, policies, *, epsilon: float | No
                 queue.append(y)
     for b in general.states:
         if b.id not in reach:
-            rep.violations.append(Violation("C4", None, None, b.id, "does not reach the goal under the abstract transitions"))
+            flag("C4", None, None, b.id, "does not reach the goal under the abstract transitions")
 
+    order = [b.id for b in general.states]
     for base, m in zip(bases, general.mappings):
         held = general.holds(base.observations)
+        H = np.column_stack([held[bid] for bid in order])
+        first = np.where(H.any(axis=1), np.argmax(H, axis=1), -1)      # the rule-based mapping
         inv_g: dict = {}
         for a, alpha in m.g.items():
             inv_g.setdefault(alpha, []).append(a)
         n = base.n_states
         for s, b in m.h.items():
             if not 0 <= s < n:
-                rep.violations.append(Violation("C4", m.name, s, b, f"state id {s} is not a state of the policy ({n} states)"))
+                flag("C4", m.name, s, b, f"state id {s} is not a state of the policy ({n} states)")
         for s in np.flatnonzero(base.goal):
             s = int(s)
             if m.h.get(s) != goal_id:
-                rep.violations.append(Violation("C4", m.name, s, m.h.get(s), "a goal state is not mapped to the abstract goal"))
+                flag("C4", m.name, s, m.h.get(s), "a goal state is not mapped to the abstract goal")
+
+        def transitions(s, ab, block_of, how):
+            acts = [a for a in inv_g.get(ab.action, []) if a in base.actions[s]]
+            if not acts:
+                flag("C1", m.name, s, ab.id, f"abstract action {ab.action} but the policy takes "
+                     f"{', '.join(sorted(base.actions[s])) or 'nothing'}{how}")
+                return
+            mass: dict = {}
+            out_mass = 0.0
+            for s2, t in base.actions[s][acts[0]].items():
+                b2 = block_of(s2)
+                if b2 is None:
+                    out_mass += t
+                else:
+                    mass[b2] = mass.get(b2, 0.0) + t
+            if out_mass > eps + TOL:
+                flag("C3", m.name, s, ab.id, f"{out_mass:.3g} of the probability leaves the covered part "
+                     f"(allowed {eps:g}){how}", out_mass)
+            for b2 in sorted(set(mass) | set(ab.transitions)):
+                diff = abs(mass.get(b2, 0.0) - ab.transitions.get(b2, 0.0))
+                if diff > eps + TOL:
+                    flag("C2", m.name, s, ab.id, f"moves into {b2} with {mass.get(b2, 0.0):.3g}, "
+                         f"the abstract transition says {ab.transitions.get(b2, 0.0):.3g}{how}", diff)
+
         for s, b in sorted(m.h.items()):
             if not 0 <= s < n:
                 continue
@@ -132,40 +244,35 @@ def verify_homomorphism(general: GeneralPolicy, policies, *, epsilon: float | No
             ab = by_id[b]
             # C5: own rule holds, no other rule holds
             if not held[b][s]:
-                rep.violations.append(Violation("C5", m.name, s, b, "the state does not satisfy its abstract state's rule"))
+                flag("C5", m.name, s, b, "the state does not satisfy its abstract state's rule")
             others = [x.id for x in general.states if x.id != b and held[x.id][s]]
             if others:
-                rep.violations.append(Violation("C5", m.name, s, b, f"the rules of {', '.join(others)} hold here too"))
+                flag("C5", m.name, s, b, f"the rules of {', '.join(others)} hold here too")
             if ab.is_goal:
                 if not base.goal[s]:
-                    rep.violations.append(Violation("C4", m.name, s, b, "a non-goal state is mapped to the abstract goal"))
+                    flag("C4", m.name, s, b, "a non-goal state is mapped to the abstract goal")
                 continue
-            if base.goal[s]:
-                continue  # reported above
+            if base.goal[s] or base.terminal[s]:
+                continue  # a goal state (reported above) or a boundary state: nothing to check
+            transitions(s, ab, m.h.get, "")
+        # the rule-based mapping on the states the stored mapping leaves out
+        def by_rules(s2):
+            return order[first[s2]] if first[s2] >= 0 else None
+
+        for s in np.flatnonzero(first >= 0):
+            s = int(s)
+            if s in m.h:
+                continue
+            ab = general.states[first[s]]
+            rep.checked_states += 1
+            if ab.is_goal:
+                if not base.goal[s]:
+                    flag("C4", m.name, s, ab.id, "the goal's rule holds at a non-goal state the mapping leaves out "
+                         "(an option would stop here)")
+                continue
             if base.terminal[s]:
-                continue  # a boundary state: terminal, nothing to check
-            acts = [a for a in inv_g.get(ab.action, []) if a in base.actions[s]]
-            if not acts:
-                rep.violations.append(Violation("C1", m.name, s, b, f"abstract action {ab.action} but the policy takes "
-                                                f"{', '.join(sorted(base.actions[s])) or 'nothing'}"))
                 continue
-            outs = base.actions[s][acts[0]]
-            mass: dict = {}
-            out_mass = 0.0
-            for s2, t in outs.items():
-                b2 = m.h.get(s2)
-                if b2 is None:
-                    out_mass += t
-                else:
-                    mass[b2] = mass.get(b2, 0.0) + t
-            if out_mass > eps + TOL:
-                rep.violations.append(Violation("C3", m.name, s, b, f"{out_mass:.3g} of the probability leaves the covered part "
-                                                f"(allowed {eps:g})", out_mass))
-            for b2 in sorted(set(mass) | set(ab.transitions)):
-                diff = abs(mass.get(b2, 0.0) - ab.transitions.get(b2, 0.0))
-                if diff > eps + TOL:
-                    rep.violations.append(Violation("C2", m.name, s, b, f"moves into {b2} with {mass.get(b2, 0.0):.3g}, "
-                                                    f"the abstract transition says {ab.transitions.get(b2, 0.0):.3g}", diff))
+            transitions(s, ab, by_rules, " (at a state the mapping leaves out, where this rule holds)")
         # rule precision over every state of the policy
         acts_of = {x.id: x.action for x in general.states if not x.is_goal}
         for s in range(n):
@@ -175,9 +282,8 @@ def verify_homomorphism(general: GeneralPolicy, policies, *, epsilon: float | No
             rep.precision_total += 1
             ok = not base.terminal[s] and all(any(a in base.actions[s] for a in inv_g.get(acts_of[bid], [])) for bid in holding)
             rep.precision_correct += int(ok)
-    return rep
 
 
-def is_homomorphic(general: GeneralPolicy, policies, *, epsilon: float | None = None) -> bool:
+def is_homomorphic(general: GeneralPolicy, policies, *, epsilon: float | None = None, allow_unconverged: bool = False) -> bool:
     """True when :func:`verify_homomorphism` finds no violation."""
-    return verify_homomorphism(general, policies, epsilon=epsilon).ok
+    return verify_homomorphism(general, policies, epsilon=epsilon, allow_unconverged=allow_unconverged).ok

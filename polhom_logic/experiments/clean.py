@@ -45,8 +45,10 @@ def object_specs(kind: str, worlds=E6_TRAINING) -> list[PolicySpec]:
 
 def _abstract(graphs, grammar, eps, seed, trajectories, max_states):
     tasks = sample_tasks(graphs, trajectories, seed=seed)
-    res = abstract_policies(graphs, grammar=grammar, epsilon=eps, seed=seed, scorer=UtilityGain(tasks), max_states=max_states)
-    rep = verify_homomorphism(res.general, graphs, epsilon=eps)
+    # a policy its learner did not finish is used, and flagged in results.json ("unconverged")
+    res = abstract_policies(graphs, grammar=grammar, epsilon=eps, seed=seed, scorer=UtilityGain(tasks), max_states=max_states,
+                            allow_unconverged=True)
+    rep = verify_homomorphism(res.general, graphs, epsilon=eps, allow_unconverged=True)
     return res, rep
 
 
@@ -92,6 +94,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
         skills[name] = (res.general, kind)
         general[name] = {"abstract_states": len(res.general.states), "coverage": res.general.coverage(), "stopped": res.stopped,
                          "verified": rep.ok, "violations": rep.counts(), "rule_precision": rep.rule_precision,
+                         "unconverged": res.general.search.get("unconverged", []),
                          "files": write_general(res.general, out / "general", name)}
     timer.mark("learn_and_abstract")
     aset = choose_action_set({n: gp for n, (gp, _) in skills.items()}, all_graphs, trajectories=300, seed=seed)

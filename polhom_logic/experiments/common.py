@@ -158,6 +158,8 @@ def _learn(spec: PolicySpec, seed: int, source: str, steps: int):
         info = {"source": "q-learning", "steps": int(res.steps), "value_gap": float(res.value_gap), "optimal": bool(res.optimal)}
     graph = policy_graph(world, q)
     graph.graph["policy_id"] = spec.id
+    graph.graph["converged"] = bool(info["optimal"])
+    graph.graph["value_gap"] = float(info["value_gap"])
     info.update({"id": spec.id, "world": world.grid.name, "task": spec.task.to_dict(), "stochastic": spec.stochastic,
                  "states": world.n_states, "seconds": round(time.perf_counter() - tic, 3)})
     return graph, info

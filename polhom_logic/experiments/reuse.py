@@ -1,14 +1,21 @@
 """E1 and E2 (thesis Chapter 7): learn REACH DOOR policies, abstract REACH DOOR, reuse it in three novel worlds.
 
+The general policy is a generalisation lattice (:func:`polhom_logic.utility.abstract_lattice`):
+the general policy of all training policies, then of their maximal subsets, then of each
+policy alone, kept by utility; its options act by the most general node whose rule holds.
+
 Each novel world's task (reach its marked goal door) is learned by SMDP Q-learning under
-three conditions, with the same learner settings and the same run seeds:
+four conditions, with the same learner settings and the same run seeds:
 
 * ``primitive`` — primitive actions only (the thesis' baseline);
-* ``general`` — primitives plus the general policy as one option per door of the world,
-  with the exploration weight action-set control gives it;
+* ``general`` — *goal-agnostic*: primitives plus the general policy as one option per
+  door of the world, with the exploration weight action-set control gives it; the
+  learner finds which helps;
+* ``general_bound`` — *task-bound*: the task names its goal ("REACH DOOR X", as in the
+  thesis), and only the option for that binding is offered (same weight);
 * ``naive`` — primitives plus the untransformed training policies as options (each keyed
-  on raw states, ``polhom_logic.reuse.source_options``): what transfer without
-  abstraction does.
+  on raw states, ``polhom_logic.reuse.source_options``, in the order of their ids): what
+  transfer without abstraction does.
 
 Runs are spread over processes with joblib; run ``r`` of every condition uses seed
 ``seed * 100_000 + r``, so the figures do not depend on ``--jobs``.
@@ -20,21 +27,22 @@ from pathlib import Path
 
 import numpy as np
 
-from ..abstraction import abstract_policies, verify_homomorphism
+from ..abstraction import GeneralPolicy, load_skill, verify_homomorphism
 from ..domain import GridWorld, ReachDoor, load_map
 from ..exceptions import ParameterError
 from ..learning import value_iteration
 from ..reuse import curve_summary, general_options, macro_table, smdp_q_learning, source_options
-from ..utility import UtilityGain, choose_action_set, sample_tasks
+from ..utility import abstract_lattice, choose_action_set
 from .common import (PolicySpec, Timer, check_backend, check_jobs, check_runs, learn_policies, on_engine,
                      parallel_map, progress_bar, write_general, write_results)
 
-__all__ = ["E1_TRAINING", "E1_NOVEL", "CONDITIONS", "LEARNER", "reach_door_specs", "run_reuse", "run_conditions"]
+__all__ = ["E1_TRAINING", "E1_NOVEL", "CONDITIONS", "LEARNER", "reach_door_specs", "run_reuse", "run_conditions",
+           "reuse_skill", "reuse_conditions"]
 
 E1_TRAINING = (("e1_two_rooms", (0,)), ("e1_four_rooms", (0, 1, 2, 3)))
 E1_NOVEL = ("e1_novel_two_rooms", "e1_novel_three_rooms", "e1_novel_four_rooms")
-#: The learning conditions of E1-E3 and E6, in the order they are reported.
-CONDITIONS = ("primitive", "general", "naive")
+#: The learning conditions of E1 and E2, in the order they are reported (E3 and E6 have no task-bound one).
+CONDITIONS = ("primitive", "general", "general_bound", "naive")
 
 # the learner's settings for every condition: chosen for the primitive-only baseline by
 # benchmarks/tune_baseline.py (docs/reuse.md has the grid and the figures)
@@ -133,10 +141,10 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     graphs, infos = learn_policies(specs, seed=seed, jobs=jobs, source=source, out=out, backend=backend, scheduler=scheduler)
     timer.mark("learn")
     bar.set_postfix_str("abstracting REACH DOOR")
-    tasks = sample_tasks(graphs, trajectories, seed=seed)
-    res = abstract_policies(graphs, grammar=grammar, epsilon=eps, seed=seed, scorer=UtilityGain(tasks), max_states=max_states)
-    gp = res.general
-    rep = verify_homomorphism(gp, graphs, epsilon=eps)
+    lat = abstract_lattice(graphs, grammar=grammar, epsilon=eps, seed=seed, trajectories=trajectories,
+                           max_states=max_states, allow_unconverged=True)
+    gp = lat.general
+    rep = verify_homomorphism(gp, graphs, epsilon=eps, allow_unconverged=True)
     files = write_general(gp, out / "general", "reach_door")
     aset = choose_action_set({"reach_door": gp}, graphs, trajectories=1000, seed=seed)
     weight = aset.weights.get("reach_door")
@@ -146,34 +154,149 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     for wname in novel:
         grid = load_map(wname)
         world = GridWorld(grid, ReachDoor(goal=grid.goal_door), stochastic=stochastic)
-        conds = {}
-        if "primitive" in conditions:
-            conds["primitive"] = []
-        if "general" in conditions and weight is not None:
-            conds["general"] = general_options(gp, world, name="reach_door", weight=weight)
-        if "naive" in conditions:
-            conds["naive"] = source_options(graphs, world)
-        bar.set_postfix_str(wname)
+        conds = reuse_conditions(world, gp if weight is not None else None, grid.goal_door, conditions,
+                                 weight=weight, sources=graphs)
+        label = _label(wname)
+        bar.set_postfix_str(label)
         r = run_conditions(world, conds, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
                            backend=backend, scheduler=scheduler)
-        worlds[wname] = _summaries(r)
-        worlds[wname]["_options"] = {c: [{"name": o.name, "available_states": int(o.available.sum())} for o in opts]
-                                     for c, opts in conds.items() if opts}
-        curve_files[wname] = _plot_curves(out / f"curves_{wname}.png", f"{name}: {wname} ({'stochastic' if stochastic else 'deterministic'})",
-                                          r["curves"])
-        np.savez_compressed(out / f"curves_{wname}.npz", **{f"{c}_steps": cs[0].steps for c, cs in r["curves"].items()},
-                            **{f"{c}_returns": np.array([k.returns for k in cs]) for c, cs in r["curves"].items()})
+        worlds[label], curve_files[label] = _world_outputs(out, label, r, conds,
+                                                           f"{name}: {label} ({'stochastic' if stochastic else 'deterministic'})")
     bar.close()
     timer.mark("reuse")
     results = {
         "experiment": name, "seed": seed, "runs": runs, "stochastic": stochastic, "epsilon": eps, "source": source,
         "learner": settings, "policies": infos,
-        "general_policy": {"abstract_states": len(gp.states), "coverage": gp.coverage(), "stopped": res.stopped,
+        "general_policy": {"abstract_states": len(gp.states), "coverage": gp.coverage(), "stopped": gp.search["stopped"],
                            "verified": rep.ok, "violations": rep.counts(), "rule_precision": rep.rule_precision,
-                           "files": files, "action_set": aset.to_dict()},
+                           "files": files, "action_set": aset.to_dict(), "lattice": lattice_summary(gp),
+                           "lattice_dropped": lat.dropped, "lattice_seconds": round(lat.seconds, 3),
+                           "unconverged": gp.search.get("unconverged", [])},
         "worlds": worlds, "curve_plots": curve_files,
         "seconds": {**timer.parts, "total": timer.total},
     }
+    write_results(out, results, _markdown(results))
+    return results
+
+
+def _label(world) -> str:
+    """A novel world's name for files and tables: its own name, or a map file's stem."""
+    text = str(world)
+    return Path(text).stem if ("/" in text or "\\" in text or text.endswith(".map")) else text
+
+
+def lattice_summary(gp: GeneralPolicy) -> list[dict]:
+    """One row per lattice node: id, parent, level, policies, abstract states (own and added), utility gain."""
+    g = gp.lattice()
+    return [{"node": n, "parent": next(iter(g.predecessors(n)), None), "level": d["level"], "policies": d["policies"],
+             "abstract_states": d["abstract_states"], "added": d["added"], "gain": d["gain"]} for n, d in g.nodes(data=True)]
+
+
+def reuse_conditions(world: GridWorld, skill, goal: int, conditions=CONDITIONS, *, weight: float = 2.0,
+                     sources=None, name: str = "reach_door") -> dict:
+    """The options of each learning condition in ``world`` (name -> list of options).
+
+    ``skill`` gives ``general`` (one option per door) and ``general_bound`` (the option of
+    door ``goal`` only), both with exploration weight ``weight``; ``sources`` (policy
+    graphs) give ``naive``, ordered by their ids. A condition whose ingredients are
+    missing is left out.
+    """
+    conds = {}
+    for c in conditions:
+        if c == "primitive":
+            conds[c] = []
+        elif c in ("general", "general_bound") and skill is not None:
+            opts = general_options(skill, world, name=name, weight=weight)
+            conds[c] = opts if c == "general" else [o for o in opts if o.name == f"{name}[{goal}]"]
+        elif c == "naive" and sources is not None:
+            ordered = sorted(sources, key=lambda g: str(g.graph.get("policy_id") or ""))
+            conds[c] = source_options(ordered, world)
+    return conds
+
+
+def _world_outputs(out: Path, label: str, r: dict, conds: dict, title: str):
+    summary = _summaries(r)
+    summary["_options"] = {c: [{"name": o.name, "available_states": int(o.available.sum())} for o in opts]
+                           for c, opts in conds.items() if opts}
+    plot = _plot_curves(out / f"curves_{label}.png", title, r["curves"])
+    np.savez_compressed(out / f"curves_{label}.npz", **{f"{c}_steps": cs[0].steps for c, cs in r["curves"].items()},
+                        **{f"{c}_returns": np.array([k.returns for k in cs]) for c, cs in r["curves"].items()})
+    return summary, plot
+
+
+@on_engine
+def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: bool = False, runs: int = 30,
+                seed: int = 0, jobs: int = 1, steps: int | None = None, weight: float = 2.0,
+                conditions=("primitive", "general", "general_bound"), progress: bool = True,
+                backend: str = "loky", scheduler: str | None = None) -> dict:
+    """How much faster a stored REACH DOOR skill learns a door of the user's own map; writes ``out``.
+
+    Parameters
+    ----------
+    skill : GeneralPolicy or path
+        A skill (a general policy, with or without a lattice) or its file.
+    world_map : str or path
+        A built-in map name or a ``.map`` file.
+    out : path
+        Where ``results.json``, ``results.md``, ``results.csv`` and the curves go.
+    goal : int, optional
+        The door to reach (default: the map's marked goal door, else door 0).
+    stochastic : bool
+        The 80/20 dynamics.
+    runs, seed, jobs, steps, backend, scheduler
+        As for :func:`run_reuse`.
+    weight : float
+        The options' exploration weight (primitives have 1). Action-set control gives a
+        lone skill that pays the boost weight, 2.
+    conditions : sequence of str
+        Of ``primitive``, ``general`` (an option per door), ``general_bound`` (the goal
+        door's option only).
+
+    Returns
+    -------
+    dict
+        The content of ``results.json``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     r = reuse_skill(load_reach_door_skill(), "e1_novel_two_rooms", d, runs=2, steps=4000, progress=False)
+    >>> sorted(r["worlds"]["e1_novel_two_rooms"])[:3]
+    ['_options', 'general', 'general_bound']
+    """
+    jobs, runs, backend = check_jobs(jobs), check_runs(runs), check_backend(backend)
+    bad = [c for c in conditions if c not in ("primitive", "general", "general_bound")]
+    if bad or not conditions:
+        raise ParameterError(f"conditions: expected some of primitive, general, general_bound, got {list(conditions)}")
+    gp = skill if isinstance(skill, GeneralPolicy) else load_skill(skill)
+    grid = load_map(world_map)
+    if not grid.doors:
+        raise ParameterError(f"{world_map}: the map has no door to reach")
+    if goal is None:
+        goal = grid.goal_door if grid.goal_door is not None else 0
+    if isinstance(goal, bool) or not isinstance(goal, (int, np.integer)) or not 0 <= goal < len(grid.doors):
+        raise ParameterError(f"goal: expected a door of {world_map} (0..{len(grid.doors) - 1}), got {goal!r}")
+    world = GridWorld(grid, ReachDoor(goal=int(goal)), stochastic=stochastic)
+    steps = (400_000 if stochastic else 150_000) if steps is None else steps
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    timer = Timer()
+    conds = reuse_conditions(world, gp, int(goal), conditions, weight=weight, name=gp.name or "skill")
+    settings = dict(LEARNER, steps=steps, eval_every=max(1000, steps // 30))
+    label = _label(world_map)
+    bar = progress_bar(len(conds) * runs, f"reuse {label}", progress)
+    r = run_conditions(world, conds, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
+                       backend=backend, scheduler=scheduler)
+    bar.close()
+    summary, plot = _world_outputs(out, label, r, conds, f"{gp.name or 'skill'} in {label}, door {goal} "
+                                   f"({'stochastic' if stochastic else 'deterministic'})")
+    timer.mark("reuse")
+    results = {"experiment": "reuse", "seed": seed, "runs": runs, "stochastic": stochastic, "goal": int(goal),
+               "map": str(world_map), "skill": gp.name, "learner": settings, "weight": weight,
+               "general_policy": {"abstract_states": len(gp.decision_states), "lattice": lattice_summary(gp)},
+               "worlds": {label: summary}, "curve_plots": {label: plot}, "seconds": {**timer.parts, "total": timer.total}}
     write_results(out, results, _markdown(results))
     return results
 
@@ -186,12 +309,20 @@ def _markdown(r: dict) -> str:
     g = r["general_policy"]
     lines = [f"# {r['experiment']}: REACH DOOR reused in novel worlds ({'stochastic' if r['stochastic'] else 'deterministic'})", "",
              f"seed {r['seed']}, {r['runs']} runs per condition, {r['learner']['steps']:,} primitive steps per run, "
-             f"learner {dict((k, r['learner'][k]) for k in ('epsilon', 'q_init', 'alpha'))}; {r['seconds']['total']:.1f} s.", "",
-             f"General policy: {g['abstract_states']} abstract states, covering "
-             + ", ".join(f"{100 * c['share']:.0f}%" for c in g["coverage"])
-             + f" of the training policies; verifier: {'no violation' if g['verified'] else g['violations']}.", "",
-             "| novel world | condition | steps to 90% (mean ± sd) | reached | ratio | steps to 99% | reached | AUC | final return | optimal |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             f"learner {dict((k, r['learner'][k]) for k in ('epsilon', 'q_init', 'alpha'))}; {r['seconds']['total']:.1f} s.", ""]
+    if "coverage" in g:
+        lines += [f"General policy: {g['abstract_states']} abstract states, covering "
+                  + ", ".join(f"{100 * c['share']:.0f}%" for c in g["coverage"])
+                  + f" of the training policies; verifier: {'no violation' if g['verified'] else g['violations']}."
+                  + (f" Policies that did not converge (used, flagged): {', '.join(g['unconverged'])}." if g.get("unconverged") else ""), ""]
+    if len(g.get("lattice", [])) > 1:
+        lines += ["Lattice (most general first): " + "; ".join(
+            f"{n['node']} ({n['level']}) {len(n['policies'])} polic{'y' if len(n['policies']) == 1 else 'ies'}, "
+            f"{n['abstract_states']} abstract states" + ("" if n["gain"] is None else f", gain {n['gain']:.3f}")
+            for n in g["lattice"]) + ".", ""]
+    lines += [
+              "| novel world | condition | steps to 90% (mean ± sd) | reached | ratio | steps to 99% | reached | AUC | final return | optimal |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     for w, conds in r["worlds"].items():
         for c, s in conds.items():
             if c.startswith("_"):

@@ -66,15 +66,17 @@ class LatticeResult:
 
 def abstract_lattice(policies, *, grammar="door", epsilon: float = 0.0, seed: int = 0, trajectories: int | None = None,
                      depth: int = 1, singletons: bool = True, min_gain: float = 0.0, max_states: int | None = None,
-                     **search) -> LatticeResult:
+                     allow_unconverged: bool = False, **search) -> LatticeResult:
     """Abstract a lattice of general policies from several situation-specific ones.
 
     Parameters
     ----------
     policies : list
         Policy graphs, policy files, or prepared base policies.
-    grammar, epsilon, seed, max_states
-        As for :func:`~polhom_logic.abstraction.abstract_policies` (``max_states`` caps every node).
+    grammar, epsilon, seed
+        As for :func:`~polhom_logic.abstraction.abstract_policies`.
+    max_states : int, optional
+        Caps the top's abstract states, and the states each node adds to its parent's.
     trajectories : int, optional
         Trajectories sampled per policy for the utility that scores the search and the nodes
         (default: one from every start state).
@@ -84,6 +86,8 @@ def abstract_lattice(policies, *, grammar="door", epsilon: float = 0.0, seed: in
         Whether each policy alone continues, from the deepest node that holds it.
     min_gain : float
         A node must raise utility above its parent's by more than this to be kept.
+    allow_unconverged : bool
+        Use policies their learner recorded as not converged (refused otherwise).
     **search
         Passed to the searches (``max_evaluations``, ``max_solutions``).
 
@@ -116,7 +120,7 @@ def abstract_lattice(policies, *, grammar="door", epsilon: float = 0.0, seed: in
         raise ParameterError(f"policies: expected distinct policy names, got {names}")
     tasks = sample_tasks(bases, trajectories, seed=seed)
     top = abstract_policies(bases, grammar=grammar, epsilon=epsilon, seed=seed, scorer=UtilityGain(tasks),
-                            max_states=max_states, **search)
+                            max_states=max_states, allow_unconverged=allow_unconverged, **search)
     searches = {TOP: top}
     parent_of, level_of, subset_of = {}, {TOP: 0}, {TOP: tuple(top.in_play)}
     seen = {subset_of[TOP]}
@@ -128,7 +132,8 @@ def abstract_lattice(policies, *, grammar="door", epsilon: float = 0.0, seed: in
             return None
         seen.add(sub)
         nid = f"n{next(counter)}"
-        searches[nid] = continue_search(searches[parent], list(sub), max_states=max_states, report_subsets=more,
+        cap = None if max_states is None else len(searches[parent].general.states) - 1 + max_states
+        searches[nid] = continue_search(searches[parent], list(sub), max_states=cap, report_subsets=more,
                                         batch=batch, **search)
         parent_of[nid], level_of[nid], subset_of[nid] = parent, level_of[parent] + 1, sub
         return nid

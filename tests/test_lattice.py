@@ -1,0 +1,196 @@
+"""The generalisation lattice, its options, and the verifier of what an option executes (issue: reuse that pays)."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import numpy as np
+import pytest
+
+from polhom_logic.abstraction import (abstract_policies, load_skill, save_skill, skill_from_json, skill_to_json,
+                                      verify_homomorphism)
+from polhom_logic.abstraction.general import TOP
+from polhom_logic.datasets import load_reach_door_lattice, load_reach_door_policies, load_reach_door_skill
+from polhom_logic.domain import GridWorld, ReachDoor
+from polhom_logic.exceptions import ParameterError, SkillFormatError
+from polhom_logic.features.observe import observations
+from polhom_logic.reuse import general_options, bindings
+from polhom_logic.rules import Literal, Rule
+from polhom_logic.rules.model import Conjunction
+from polhom_logic.utility import abstract_lattice
+
+
+@pytest.fixture(scope="module")
+def lattice():
+    return load_reach_door_lattice()
+
+
+@pytest.fixture(scope="module")
+def graphs():
+    return load_reach_door_policies()
+
+
+def test_every_node_passes_the_verifier(lattice, graphs):
+    by_id = {g.graph["policy_id"]: g for g in graphs}
+    for n in lattice.lattice():
+        node = lattice.node(n)
+        rep = verify_homomorphism(node, [by_id[m.name] for m in node.mappings])
+        assert rep.ok, (n, rep.counts())
+    assert verify_homomorphism(lattice, graphs).ok
+
+
+def test_a_child_covers_what_its_parent_covers(lattice):
+    g = lattice.lattice()
+    assert g.has_edge(TOP, "n1") and g.has_edge(TOP, "n2")
+    for parent, child in g.edges:
+        p, c = lattice.node(parent), lattice.node(child)
+        assert set(g.nodes[child]["policies"]) < set(g.nodes[parent]["policies"])
+        pm = {m.name: m.h for m in p.mappings}
+        for m in c.mappings:
+            assert set(pm[m.name].items()) <= set(m.h.items())
+            assert len(m.h) > len(pm[m.name])              # and more: the node was kept for what it adds
+        assert [b.id for b in p.states] == [b.id for b in c.states[:len(p.states)]]
+
+
+def test_nodes_utility_keeps_and_drops(graphs):
+    res = abstract_lattice(graphs, max_states=15, min_gain=10.0)     # no node can gain that much
+    assert res.dropped == ["n1", "n2"] and not res.general.levels
+    assert all(v > 0 for v in res.gains.values())
+
+
+def _oracle_actions(gp, obs):
+    """Brute force: the top's rules in order, then each node's added states in order; the first that holds decides."""
+    held = gp.ruleset.evaluate(obs)
+    n = len(next(iter(obs.values())))
+    out = []
+    for s in range(n):
+        act = None
+        for node in [TOP] + [lv.id for lv in gp.levels]:
+            states = gp.states if node == TOP else gp._level(node).states
+            hit = next((b for b in states if not b.is_goal and held[b.id][s]), None)
+            if hit is not None:
+                act = hit.action
+                break
+        out.append(act)
+    return out
+
+
+@pytest.mark.parametrize("world", ["e1_novel_two_rooms", "e4_types_open"])
+def test_an_option_acts_by_the_most_general_node_that_holds(lattice, world):
+    w = GridWorld(world, ReachDoor(goal=0))
+    names = w.action_names
+    for G, opt in zip(bindings(w), general_options(lattice, w, name="reach_door")):
+        expect = _oracle_actions(lattice, observations(w.attributes, G))
+        goal_rule = lattice.ruleset.rules[lattice.goal.id]
+        at_goal = goal_rule.evaluate(lattice.ruleset.transform(observations(w.attributes, G)),
+                                     [f.name for f in lattice.ruleset.features])
+        for s in range(w.n_states):
+            want = -1 if (expect[s] is None or at_goal[s] or w.goal_mask[s]) else names.index(expect[s])
+            assert opt.action[s] == want, (s, expect[s])
+    # the lattice covers more than its top: options are available in more states
+    top = lattice.node(TOP)
+    assert sum(o.available.sum() for o in general_options(lattice, w)) > sum(o.available.sum() for o in general_options(top, w))
+
+
+def test_skill_file_holds_the_lattice(lattice, tmp_path):
+    path = tmp_path / "lat.json"
+    save_skill(lattice, path)
+    back = load_skill(path)
+    assert skill_to_json(back) == skill_to_json(lattice)
+    assert [b.id for b in back.decision_states] == [b.id for b in lattice.decision_states]
+    assert json.loads(path.read_text())["version"] == 2
+
+
+def test_version_1_files_still_load_and_unknown_versions_fail_clearly(lattice):
+    doc = skill_to_json(load_reach_door_skill())
+    doc["version"] = 1
+    del doc["lattice"]
+    gp = skill_from_json(doc, source="old.json")
+    assert not gp.levels and len(gp.states) > 10
+    doc["version"] = 3
+    with pytest.raises(SkillFormatError, match=r"old\.json: \$\.version: expected one of 1, 2 .*got 3"):
+        skill_from_json(doc, source="old.json")
+    bad = skill_to_json(lattice)
+    bad["lattice"][1]["parent"] = "n7"
+    with pytest.raises(SkillFormatError, match=r"\$\.lattice\[1\]\.parent: expected 'top' or a node listed before it"):
+        skill_from_json(bad, source="x.json")
+    bad = skill_to_json(lattice)
+    bad["lattice"][0]["policies"] = ["nobody"]
+    with pytest.raises(SkillFormatError, match=r"\$\.lattice\[0\]\.policies: expected distinct policies of its parent"):
+        skill_from_json(bad, source="x.json")
+
+
+def _loosened(gp, graphs):
+    """The skill with one threshold of one rule loosened so the rule holds at a state the mapping leaves out."""
+    feats = [f.name for f in gp.ruleset.features]
+    for b in gp.states[1:]:
+        rule = gp.ruleset.rules[b.id]
+        for j, lit in enumerate(rule.terms[0].literals):
+            if lit.op not in ("<=", ">"):
+                continue
+            for step in (1, 2):
+                new = Literal(lit.feature, lit.op, lit.value + (step if lit.op == "<=" else -step), lit.integer)
+                lits = list(rule.terms[0].literals)
+                lits[j] = new
+                cand = copy.deepcopy(gp)
+                cand.ruleset.rules[b.id] = Rule((Conjunction(tuple(lits)),))
+                cand._compiled = None
+                for g, m in zip(graphs, cand.mappings):
+                    from polhom_logic.abstraction import prepare
+                    base = prepare([g])[0]
+                    X = cand.ruleset.transform(base.observations)
+                    held = cand.ruleset.rules[b.id].evaluate(X, feats)
+                    extra = [s for s in np.flatnonzero(held) if s not in m.h and not base.terminal[s]]
+                    if extra:
+                        return cand, b.id, m.name, int(extra[0])
+    raise AssertionError("no loosening found")
+
+
+def test_a_loosened_rule_is_caught_where_it_acts(graphs):
+    gp = load_reach_door_skill()
+    assert verify_homomorphism(gp, graphs).ok
+    bad, bid, policy, state = _loosened(gp, graphs)
+    rep = verify_homomorphism(bad, graphs)
+    assert not rep.ok
+    hits = [v for v in rep.violations if v.policy == policy and v.state == state]
+    assert hits and all("leaves out" in v.detail for v in hits)
+
+
+def test_policy_order_does_not_change_the_report(graphs):
+    gp = load_reach_door_skill()
+    bad, *_ = _loosened(gp, graphs)
+    a = verify_homomorphism(bad, graphs).to_dict()
+    b = verify_homomorphism(bad, graphs[::-1]).to_dict()
+    assert a == b and not a["ok"]
+
+
+def test_missing_and_extra_policies_are_named(graphs):
+    gp = load_reach_door_skill()
+    with pytest.raises(ParameterError, match=r"policies: expected the skill's 2 base policies \(open_door0, open_door1\); "
+                                             r"the skill maps 'open_door1', not given"):
+        verify_homomorphism(gp, graphs[:1])
+    other = copy.deepcopy(graphs[1])
+    other.graph["policy_id"] = "stranger"
+    with pytest.raises(ParameterError, match=r"'stranger' is not the skill's"):
+        verify_homomorphism(gp, [graphs[0], other])
+
+
+def test_a_policy_that_did_not_converge_is_refused_by_name(graphs):
+    g = copy.deepcopy(graphs)
+    g[1].graph["converged"] = False
+    g[1].graph["value_gap"] = 0.61
+    msg = r"policies: 'open_door1' did not converge \(value gap 0\.61\)"
+    with pytest.raises(ParameterError, match=msg):
+        abstract_policies(g, max_states=3)
+    with pytest.raises(ParameterError, match=msg):
+        verify_homomorphism(load_reach_door_skill(), g)
+    res = abstract_policies(g, max_states=3, allow_unconverged=True)
+    assert res.general.search["unconverged"] == ["open_door1"]
+    assert verify_homomorphism(res.general, g, allow_unconverged=True).ok
+
+
+def test_skill_records_how_ties_were_resolved():
+    gp = load_reach_door_skill()
+    assert "equally good actions" in gp.search["ties"]
+    assert all(isinstance(m.info["tied_states"], int) for m in gp.mappings)
