@@ -86,11 +86,12 @@ class CompiledRules:
         self.term_rule = np.array(term_rule, dtype=np.intp)
         self.term_ptr = np.searchsorted(self.lit_term, np.arange(len(term_rule) + 1)).astype(np.intp)
         n_terms, n_rules = len(term_rule), len(self.names)
-        # 0/1 incidence matrices: literal -> conjunction, conjunction -> rule
-        self._lt = np.zeros((len(cols), n_terms))
-        self._lt[np.arange(len(cols)), self.lit_term] = 1.0
-        self._tr = np.zeros((n_terms, n_rules))
-        self._tr[np.arange(n_terms), self.term_rule] = 1.0
+        # literals are grouped by conjunction and conjunctions by rule, in order: a conjunction fails
+        # where any of its literals fails, a rule holds where any of its conjunctions holds (segment
+        # reductions over the columns; empty segments are set apart, as reduceat does not skip them)
+        self._empty_term = np.diff(self.term_ptr) == 0
+        self._rule_ptr = np.searchsorted(self.term_rule, np.arange(n_rules + 1)).astype(np.intp)
+        self._no_term = np.diff(self._rule_ptr) == 0
         self.features = features
         self._one = None
         self.symbols = [] if features is None else sorted({s for f in features for s in _free(f.expr)}, key=lambda s: s.name)
@@ -111,10 +112,20 @@ class CompiledRules:
         X = np.asarray(X, dtype=np.float64)
         if X.ndim != 2 or X.shape[1] != len(self.columns):
             raise RuleError(f"X: expected a feature matrix with {len(self.columns)} columns, got shape {X.shape}")
+        n, n_terms = X.shape[0], len(self.term_rule)
+        if not n_terms:
+            return np.zeros((n, len(self.names)), dtype=bool)
+        # one padding column each, so that every segment start is a valid index
         vals = X[:, self.col]
-        fails = ~((vals >= self.lo) & (vals <= self.hi))
-        term_ok = (fails @ self._lt) == 0 if len(self.col) else np.ones((X.shape[0], self._lt.shape[1]), dtype=bool)
-        return (term_ok @ self._tr) > 0
+        fails = np.zeros((n, len(self.col) + 1), dtype=bool)
+        fails[:, :-1] = ~((vals >= self.lo) & (vals <= self.hi))
+        term_ok = np.ones((n, n_terms + 1), dtype=bool)
+        term_ok[:, :-1] = ~np.logical_or.reduceat(fails, self.term_ptr[:-1], axis=1)
+        term_ok[:, :-1][:, self._empty_term] = True
+        term_ok[:, -1] = False
+        out = np.logical_or.reduceat(term_ok, self._rule_ptr[:-1], axis=1)
+        out[:, self._no_term] = False
+        return out
 
     def holds_vector(self, x: np.ndarray) -> np.ndarray:
         """Boolean ``(n_rules,)``: each rule on one feature vector ``x``."""
