@@ -390,7 +390,7 @@ def _cmd_inspect(args) -> int:
             rule = "" if b is None else str(gp.ruleset.rules[b])
             print(f"({n['x']}, {n['y']}, {n['o']})  {b or '-':>5}  {rule}")
         return 0
-    if gp.levels and args.format in ("text", "markdown"):
+    if gp.levels and args.format == "text":
         g = gp.lattice()
         print(f"lattice of {len(g)} general policies (most general first):")
         for n, d in g.nodes(data=True):

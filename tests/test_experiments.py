@@ -44,14 +44,14 @@ def test_e1_smoke_is_the_same_whatever_jobs(tmp_path):
     b = run_reuse(tmp_path / "b", runs=2, steps=3000, jobs=2, novel=("e1_novel_two_rooms",), **QUICK)
     assert a["worlds"] == b["worlds"]
     w = a["worlds"]["e1_novel_two_rooms"]
-    assert set(w) == {"primitive", "general", "naive", "_options"}
+    assert set(w) == {"primitive", "general", "general_bound", "naive", "_options"}
     for c in ("primitive", "general", "naive"):
         assert {"steps_to_90", "steps_to_99", "auc", "final_return"} <= set(w[c])
     out = tmp_path / "a"
     assert (out / "curves_e1_novel_two_rooms.png").stat().st_size > 0 and (out / "results.md").exists()
     import csv
     rows = list(csv.DictReader((out / "results.csv").open()))
-    assert [(r["world"], r["condition"]) for r in rows] == [("e1_novel_two_rooms", c) for c in ("primitive", "general", "naive")]
+    assert [(r["world"], r["condition"]) for r in rows] == [("e1_novel_two_rooms", c) for c in ("primitive", "general", "general_bound", "naive")]
     assert float(rows[0]["optimal_return"]) == pytest.approx(w["primitive"]["optimal_return"]) and rows[0]["steps_to_90_ratio"] == ""
     for suffix in (".json", "_rules.txt", "_rules.md", "_rules.tex", "_regions.png"):
         assert (out / "general" / f"reach_door{suffix}").exists()

@@ -194,3 +194,86 @@ def test_skill_records_how_ties_were_resolved():
     gp = load_reach_door_skill()
     assert "equally good actions" in gp.search["ties"]
     assert all(isinstance(m.info["tied_states"], int) for m in gp.mappings)
+
+
+# ---------------------------------------------------------------------- the command line
+@pytest.fixture(scope="module")
+def policy_files(tmp_path_factory, graphs):
+    from polhom_logic.policy import save_policy
+    d = tmp_path_factory.mktemp("pols")
+    out = []
+    for g in graphs:
+        p = d / f"{g.graph['policy_id']}.json"
+        save_policy(g, p)
+        out.append(str(p))
+    return out
+
+
+def test_cli_abstract_writes_a_lattice_that_inspect_and_verify_read(policy_files, tmp_path, capsys):
+    from polhom_logic.cli import main
+    skill = tmp_path / "reach_door.json"
+    assert main(["abstract", *policy_files, "--max-states", "8", "--out", str(skill), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert [r["node"] for r in summary["lattice"]] == ["top", "n1", "n2"] and summary["verified"]
+    assert main(["inspect", str(skill)]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("lattice of 3 general policies (most general first):")
+    assert "n1 (level 1): 17 abstract states (8 its own) over open_door0.json" in out
+    assert main(["inspect", str(skill), "--node", "n2", "--format", "json"]) == 0
+    assert len(json.loads(capsys.readouterr().out)) == 17
+    assert main(["verify", str(skill), *policy_files[::-1]]) == 0       # any order
+    assert main(["verify", str(skill), policy_files[0]]) == 2
+    assert "the skill maps 'open_door1.json', not given" in capsys.readouterr().err
+
+
+def test_cli_reuse_on_a_users_map(tmp_path, capsys):
+    from polhom_logic.cli import main
+    skill = tmp_path / "s.json"
+    save_skill(load_reach_door_lattice(), skill)
+    mp = tmp_path / "mine.map"
+    import shutil
+    from pathlib import Path
+    import polhom_logic
+    shutil.copy(Path(polhom_logic.__file__).parent / "domain" / "worlds" / "e1_novel_two_rooms.map", mp)
+    out = tmp_path / "out"
+    assert main(["reuse", str(skill), str(mp), "--goal", "1", "--runs", "2", "--steps", "3000", "--no-progress",
+                 "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "| mine | general_bound |" in text and (out / "curves_mine.npz").exists()
+    r = json.loads((out / "results.json").read_text())
+    assert r["goal"] == 1 and set(r["worlds"]["mine"]) >= {"primitive", "general", "general_bound"}
+    assert main(["reuse", str(skill), str(mp), "--goal", "7", "--out", str(out)]) == 2
+    assert "goal: expected a door of" in capsys.readouterr().err
+
+
+def test_an_option_survives_a_slip_in_a_stochastic_world():
+    """A corridor: FORWARD, a slip turns the agent, the corrective turn revisits a state; the option goes on."""
+    from polhom_logic.kernels import SLIP_VISITS
+    from polhom_logic.reuse import run_option
+
+    w = GridWorld("e4_types_open", ReachDoor(goal=0), stochastic=True)
+    opt = next(o for o in general_options(load_reach_door_lattice(), w) if o.name.endswith("[0]"))
+
+    class Draws:            # uniforms read in order: below 0.8 the intended outcome, 0.85 the first slip
+        def __init__(self, us):
+            self.us = list(us)
+
+        def random(self):
+            return self.us.pop(0) if self.us else 0.0
+
+    # from every available state, a slip at the first step: the old rule ended the option on the revisit
+    ended_old = ended_now = 0
+    import polhom_logic.reuse.options as om
+    for s in np.flatnonzero(opt.available)[:200]:
+        for limit in (1, SLIP_VISITS):
+            om.SLIP_VISITS = limit
+            try:
+                s2, _, _, _ = run_option(w, opt, int(s), 0.99, Draws([0.85]))
+            finally:
+                om.SLIP_VISITS = SLIP_VISITS
+            if opt.arrived[s2]:
+                if limit == 1:
+                    ended_old += 1
+                else:
+                    ended_now += 1
+    assert ended_now > ended_old
