@@ -193,7 +193,9 @@ def policy_to_json(graph: nx.MultiDiGraph) -> dict:
     return {
         "schema": SCHEMA,
         "version": VERSION,
-        "graph": {k: graph.graph[k] for k in ("world", "map_text", "map_source", "stochastic", "task", "actions", "gamma", "goal", "tie_tol")},
+        "graph": {**{k: graph.graph[k] for k in ("world", "map_text", "map_source", "stochastic", "task", "actions", "gamma", "goal", "tie_tol")},
+                  # optional: who the policy is, and whether its learner converged (the abstraction refuses one that did not)
+                  **{k: graph.graph[k] for k in ("policy_id", "converged", "value_gap") if graph.graph.get(k) is not None}},
         "n_states": n,
         "attributes": {k: [graph.nodes[s][k] for s in range(n)] for k in attr_names},
         "roles": {r: [s for s in range(n) if graph.nodes[s][r]] for r in ("initiation", "termination", "goal")},

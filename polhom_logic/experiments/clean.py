@@ -31,10 +31,12 @@ from .reuse import E1_TRAINING, LEARNER, _markdown, _plot_curves, _summaries, re
 __all__ = ["run_clean", "object_specs", "CLEAN_STEPS", "CLEAN_LEARNER"]
 
 E6_TRAINING = ("e6_objects_two_rooms", "e6_objects_four_rooms")
-CLEAN_STEPS = 10_000_000
-# chosen for the primitive-only baseline of E3 (docs/reuse.md): with the visit-count rate
-# nothing was learned in 6M steps; a constant 0.3 began to finish the task after 3.6M
-CLEAN_LEARNER = dict(LEARNER, alpha=0.3)
+CLEAN_STEPS = 20_000_000
+# chosen for the primitive-only baseline of E3 (docs/reuse.md): the visit-count rate with
+# ω = 0.55 decays before the goal's value reaches the start (nothing finished in 14M steps),
+# a constant 0.3 never settles (the greedy return swings between -21 and 8 over 20M steps);
+# (1 + n)^-0.3 reached 90% of the optimal return by 10M steps in 10/10 runs
+CLEAN_LEARNER = dict(LEARNER, alpha=None, omega=0.3)
 
 
 def object_specs(kind: str, worlds=E6_TRAINING) -> list[PolicySpec]:
@@ -103,7 +105,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
         gp, kind = skills[n]
         options += general_options(gp, world, name=n, kind=kind, weight=aset.weights[n])
     conditions = {"primitive": [], "general": options, "naive": source_options(all_graphs, world)}
-    settings = dict(CLEAN_LEARNER, steps=steps, eval_every=max(1000, steps // 30), eval_starts=30)
+    settings = dict(CLEAN_LEARNER, steps=steps, eval_every=max(1000, steps // 30), eval_starts=100)
     bar.set_postfix_str(world.grid.name)
     r = run_conditions(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
                        backend=backend, scheduler=scheduler)

@@ -304,7 +304,7 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
                     alpha: float | None = None, omega: float = 0.55, epsilon: float = 0.1, q_init: float = 0.0,
                     seed: int | None = 0, eval_every: int = 5_000, eval_starts: int = 100, eval_cap: int = 500,
                     max_episode_steps: int = 1000, v_star: np.ndarray | None = None, table=None,
-                    intra_option: bool = True, engine: str = "compiled") -> SMDPResult:
+                    intra_option: bool = True, engine: str = "compiled", episode_starts: str = "task") -> SMDPResult:
     """SMDP Q-learning on ``world`` with primitive actions and ``options``.
 
     Parameters
@@ -345,6 +345,10 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
     engine : {"compiled", "reference"}
         The numba kernel :func:`polhom_logic.kernels.smdp_run` or its readable twin
         :func:`smdp_reference` (same result, for reading and testing).
+    episode_starts : {"task", "any"}
+        Where learning episodes begin: the task's start states, or any state that is not
+        terminal (exploring starts). The greedy policy is evaluated from the task's start
+        states either way.
 
     Returns
     -------
@@ -409,7 +413,10 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
         path_ptr = np.zeros(1, dtype=np.int64)
         path = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0, dtype=np.int64),
                 np.zeros(0, dtype=np.bool_))
+    if episode_starts not in ("task", "any"):
+        raise ParameterError(f"episode_starts: expected 'task' or 'any', got {episode_starts!r}")
     starts = world.start_states.astype(np.int64)
+    learn_from = starts if episode_starts == "task" else np.flatnonzero(~world.goal_mask).astype(np.int64)
     if det:
         optimal = float(v_star[starts].mean())
     else:
@@ -433,7 +440,7 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
         if st[6] + need > len(buf):
             buf = rng.random(len(buf))
             st[6] = 0
-        run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts, nxt_w, cum, rew_w, done_w, not det,
+        run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, learn_from, nxt_w, cum, rew_w, done_w, not det,
             tn, tr, tdone, ttau, path_ptr, *path, opt_action, opt_avail, opt_arrived, bound,
             gamma, gpow, epsilon, const_alpha, omega, counting, intra_option, max_episode_steps, steps,
             min(next_eval, steps), buf, need, st, seen)
