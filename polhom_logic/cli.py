@@ -164,6 +164,7 @@ def _learn_one(grid: GridMap, label: str, task, args) -> dict:
     world = GridWorld(grid, task, stochastic=args.stochastic)
     res = q_learning(world, steps=args.steps, seed=args.seed, gamma=args.gamma, stop_when_optimal=True)
     graph = policy_graph(world, res.q, gamma=args.gamma)
+    graph.graph["converged"], graph.graph["value_gap"] = bool(res.optimal), float(res.value_gap)   # polhom abstract checks
     out = _inside(Path(args.out), f"{grid.name}_{label}{'_stochastic' if args.stochastic else ''}.json", "--out")
     save_policy(graph, out)
     return {"world": grid.name, "task": task.to_dict(), "stochastic": args.stochastic, "seed": args.seed,

@@ -22,9 +22,9 @@ low) keep their position in a small int64 array ``st``:
 
 References
 ----------
-.. [1] S. Rajendran, "Autonomous abstraction of policies based on policy homomorphism",
-   PhD thesis, University of Texas at Arlington, 2009, Section 2.3 (Q-learning) and
-   Section 7.1 (options and SMDP Q-learning).
+S. Rajendran, "Autonomous abstraction of policies based on policy homomorphism",
+PhD thesis, University of Texas at Arlington, 2009, Section 2.3 (Q-learning) and
+Section 7.1 (options and SMDP Q-learning).
 """
 
 from __future__ import annotations

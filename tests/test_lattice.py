@@ -277,3 +277,31 @@ def test_an_option_survives_a_slip_in_a_stochastic_world():
                 else:
                     ended_now += 1
     assert ended_now > ended_old
+
+
+def test_policy_files_keep_convergence_and_the_cli_refuses(tmp_path, graphs, capsys):
+    from polhom_logic.cli import main
+    from polhom_logic.policy import load_policy, save_policy
+    g = copy.deepcopy(graphs[0])
+    g.graph.update(converged=False, value_gap=0.61)
+    p = tmp_path / "late.json"
+    save_policy(g, p)
+    back = load_policy(p)
+    assert (back.graph["converged"], back.graph["value_gap"], back.graph["policy_id"]) == (False, 0.61, "open_door0")
+    assert main(["abstract", str(p), "--out", str(tmp_path / "s.json")]) == 2
+    assert "policies: 'late.json' did not converge (value gap 0.61)" in capsys.readouterr().err
+    assert main(["abstract", str(p), "--max-states", "3", "--allow-unconverged", "--json", "--out", str(tmp_path / "s.json")]) == 0
+    assert json.loads(capsys.readouterr().out)["unconverged"] == ["late.json"]
+
+
+def test_smdp_episode_starts_and_reuse_errors(tmp_path):
+    from polhom_logic.experiments.reuse import reuse_skill
+    from polhom_logic.reuse import smdp_q_learning
+    w = GridWorld("e1_novel_two_rooms", ReachDoor(goal=0))
+    a = smdp_q_learning(w, steps=3000, eval_every=1000, episode_starts="any")
+    b = smdp_q_learning(w, steps=3000, eval_every=1000)
+    assert a.episodes != b.episodes             # episodes begin elsewhere
+    with pytest.raises(ParameterError, match=r"episode_starts: expected 'task' or 'any', got 'all'"):
+        smdp_q_learning(w, steps=10, episode_starts="all")
+    with pytest.raises(ParameterError, match=r"conditions: expected some of primitive, general, general_bound, got \['naive'\]"):
+        reuse_skill(load_reach_door_skill(), "e1_novel_two_rooms", tmp_path, conditions=("naive",))

@@ -16,8 +16,8 @@ True
 
 References
 ----------
-.. [1] S. Rajendran, "Autonomous abstraction of policies based on policy homomorphism",
-   PhD thesis, UT Arlington, 2009, Section 4.2 (rules of abstract states by decision-tree induction).
+S. Rajendran, "Autonomous abstraction of policies based on policy homomorphism",
+PhD thesis, UT Arlington, 2009, Section 4.2 (rules of abstract states by decision-tree induction).
 """
 
 from __future__ import annotations
