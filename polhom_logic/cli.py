@@ -301,7 +301,7 @@ def _cmd_abstract(args) -> int:
     from .abstraction import abstract_policies, save_skill, verify_homomorphism
 
     lattice = None
-    if args.depth is not None:
+    if args.depth is not None and args.score == "utility":
         from .utility import abstract_lattice
         lattice = abstract_lattice(args.policies, grammar=args.grammar, epsilon=args.epsilon, seed=args.seed,
                                    trajectories=args.trajectories, depth=args.depth, max_states=args.max_states,
@@ -602,7 +602,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--epsilon", type=_float_in(0, 1, "an approximation bound", open_hi=True), default=0.0, help="0: partial homomorphism; > 0: approximate")
     s.add_argument("--max-states", type=_int_in(1, MAX_COUNT, "a number of abstract states"), help="stop after this many abstract states")
     s.add_argument("--score", choices=["utility", "coverage"], default="utility",
-                   help="score extensions by utility gain (thesis Chapter 4 and Section 6.3, default) or by states covered (faster)")
+                   help="score extensions by utility gain (thesis Chapter 4 and Section 6.3, default) or by states covered "
+                        "(faster; one general policy, no lattice: its nodes are kept by utility)")
     s.add_argument("--trajectories", type=_int_in(1, MAX_COUNT, "a number of trajectories"), help="trajectories per policy for the utility (default: one per state)")
     s.add_argument("--seed", type=SEED, default=0)
     s.add_argument("--out", required=True, help="skill JSON file to write")

@@ -121,10 +121,12 @@ def test_verbose_reports_stages_and_quiet_only_errors(tmp_path, capsys):
     assert main(["-q", "learn", "e1_two_rooms", "--steps", "2000", "--out", str(tmp_path)]) == 0
     assert capsys.readouterr().err == ""
     pol = next(tmp_path.glob("*.json"))
-    assert main(["-v", "abstract", str(pol), "--max-states", "3", "--score", "coverage", "--out", str(tmp_path / "s.json")]) == 0
+    assert main(["-v", "abstract", str(pol), "--max-states", "3", "--score", "coverage", "--allow-unconverged",
+                 "--out", str(tmp_path / "s.json")]) == 0
     err = capsys.readouterr().err
     assert err.startswith("polhom: general policy of 1 policies: 4 abstract states in ") and err.endswith("(reached max_states = 3)\n")
-    assert main(["abstract", str(pol), "--max-states", "3", "--score", "coverage", "--out", str(tmp_path / "t.json")]) == 0
+    assert main(["abstract", str(pol), "--max-states", "3", "--score", "coverage", "--allow-unconverged",
+                 "--out", str(tmp_path / "t.json")]) == 0
     assert capsys.readouterr().err == ""                 # by default: warnings only
 
 
