@@ -25,15 +25,32 @@ __all__ = ["BasePolicy", "prepare", "check_converged"]
 class BasePolicy:
     """One situation-specific policy, ready for the search and the verifier.
 
-    Attributes
+    Parameters
     ----------
     name : str
-        How the policy is referred to (its file name, or ``policy{i}``).
+        How the policy is referred to (its file name, its graph's ``policy_id``, or ``WORLD#i``).
+    graph : networkx.MultiDiGraph
+        The policy graph it was read from.
     actions : list of dict
         ``actions[s] = {action: {s': T}}`` for every action with ``pi(s, a) > 0``.
     terminal, goal : ndarray of bool
+        Which states end an episode, and which are the task's goal.
     observations : dict of ndarray
         Raw attributes of every state under the policy's goal binding.
+    file, sha256 : str, optional
+        The policy file and its SHA-256, when it was read from one.
+    info : dict
+        World, task, goal binding, dynamics and map text; ``converged`` and ``value_gap``
+        when its learner recorded them.
+    initiation : ndarray of bool, optional
+        The task's start states.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> base = prepare(load_reach_door_policies())[0]
+    >>> base.name, base.n_states, int(base.goal.sum()) > 0
+    ('open_door0', 846, True)
     """
 
     name: str
@@ -79,6 +96,27 @@ def prepare(policies) -> list[BasePolicy]:
     read as it is now (the verifier must never see what the search saw of an older
     version); to read a graph once for several stages, pass them the prepared
     :class:`BasePolicy` objects this returns.
+
+    Parameters
+    ----------
+    policies : iterable
+        Policy graphs (``networkx.MultiDiGraph``), policy file paths, or :class:`BasePolicy`
+        objects (passed through).
+
+    Returns
+    -------
+    list of BasePolicy
+
+    Raises
+    ------
+    PolicyFormatError
+        A file that cannot be read or is not a valid policy file (naming it).
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> [b.name for b in prepare(load_reach_door_policies())]
+    ['open_door0', 'open_door1']
     """
     out = []
     for i, p in enumerate(policies):
@@ -103,8 +141,32 @@ def check_converged(bases: list[BasePolicy], allow: bool = False) -> list[str]:
     """Names of the policies their learner recorded as not converged; an error unless ``allow``.
 
     A policy graph records ``converged`` and ``value_gap`` when a learner made it
-    (:func:`polhom_logic.experiments.common.learn_policies`); a graph without them is taken
-    as it is.
+    (:func:`polhom_logic.experiments.common.learn_policies`, ``polhom learn``); a graph
+    without them is taken as it is.
+
+    Parameters
+    ----------
+    bases : list of BasePolicy
+    allow : bool
+        Return the names instead of raising.
+
+    Returns
+    -------
+    list of str
+        The policies that did not converge (empty when all did or none says).
+
+    Raises
+    ------
+    ParameterError
+        When one did not converge and ``allow`` is false, naming it and its value gap.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> g = load_reach_door_policies()
+    >>> g[1].graph.update(converged=False, value_gap=0.5)
+    >>> check_converged(prepare(g), allow=True)
+    ['open_door1']
     """
     bad = [b for b in bases if b.info.get("converged") is False]
     if bad and not allow:

@@ -58,7 +58,25 @@ TOP = "top"
 
 @dataclass
 class AbstractState:
-    """One abstract state: its id (the key of its rule in the rule set), action and transitions."""
+    """One abstract state: its id (the key of its rule in the rule set), action and transitions.
+
+    Parameters
+    ----------
+    id : str
+        ``"goal"``, ``"S1"``, ``"S2"``, ... (lattice nodes' own: ``"n1_S160"``, ...).
+    action : str or None
+        The abstract action, a primitive action name; ``None`` for the goal.
+    transitions : dict
+        Abstract state id -> probability of moving into it under the action (``T'``).
+    is_goal : bool
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> b = load_reach_door_skill().states[1]
+    >>> b.id, b.action, b.transitions
+    ('S1', 'FORWARD', {'goal': 1.0})
+    """
 
     id: str
     action: str | None
@@ -68,7 +86,30 @@ class AbstractState:
 
 @dataclass
 class PolicyMapping:
-    """``h_i`` and ``g_i`` of one base policy, and where the policy came from."""
+    """``h_i`` and ``g_i`` of one base policy, and where the policy came from.
+
+    Parameters
+    ----------
+    name : str
+        The base policy's name (what the verifier pairs policies by).
+    h : dict
+        State id -> abstract state id, on the covered part.
+    g : dict
+        Action -> abstract action (the identity on this library's grid-world actions).
+    file, sha256 : str, optional
+        The policy file and its SHA-256, when it was read from one.
+    info : dict
+        World, task, goal, dynamics, map text, state counts, ``tied_states``.
+    where : dict
+        State id -> ``(x, y, o, floor)``, for reading the mapping.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> m = load_reach_door_skill().mappings[0]
+    >>> m.name, m.g["FORWARD"], "goal" in m.h.values()
+    ('open_door0', 'FORWARD', True)
+    """
 
     name: str
     h: dict                      # state id -> abstract state id
@@ -83,7 +124,7 @@ class PolicyMapping:
 class LatticeNode:
     """A less general policy of a lattice: what it adds to its parent's abstract states.
 
-    Attributes
+    Parameters
     ----------
     id : str
         ``"n1"``, ``"n2"``, ...; its added abstract states are named ``ID_S...``.
@@ -101,6 +142,13 @@ class LatticeNode:
         Its utility beyond its parent on its policies' tasks (``None``: not measured).
     search : dict
         How its search stopped.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_lattice
+    >>> n = load_reach_door_lattice().levels[0]
+    >>> n.id, n.parent, n.policies, n.states[0].id.startswith("n1_S")
+    ('n1', 'top', ['open_door0'], True)
     """
 
     id: str
@@ -135,6 +183,13 @@ class GeneralPolicy:
         What the skill is called (``"reach_door"``); ``""`` until it is named.
     levels : list of LatticeNode
         The generalisation lattice below it, parents before children (empty: none).
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> gp = load_reach_door_skill()
+    >>> gp.goal.id, [m.name for m in gp.mappings], gp.epsilon
+    ('goal', ['open_door0', 'open_door1'], 0.0)
 
     References
     ----------
@@ -296,6 +351,11 @@ class CompiledPolicy:
     (:meth:`decide`) or for many observed states in one vectorised pass
     (:meth:`state_index`).
 
+    Parameters
+    ----------
+    general : GeneralPolicy
+        The policy to compile (``general.compile()`` keeps one current).
+
     Examples
     --------
     >>> from polhom_logic.domain import GridWorld, ReachDoor
@@ -369,7 +429,23 @@ def _state_json(b: AbstractState) -> dict:
 
 
 def save_skill(gp: GeneralPolicy, path: str | os.PathLike) -> None:
-    """Write a general policy as versioned JSON, atomically (equal policies give byte-identical files)."""
+    """Write a general policy as versioned JSON, atomically (equal policies give byte-identical files).
+
+    Parameters
+    ----------
+    gp : GeneralPolicy
+        With its lattice, if it has one (skill file version 2).
+    path : str or os.PathLike
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     save_skill(load_reach_door_skill(), os.path.join(d, "reach_door.json"))
+    ...     load_skill(os.path.join(d, "reach_door.json")).name
+    'reach_door'
+    """
     atomic_write_json(path, skill_to_json(gp))
 
 
@@ -497,5 +573,28 @@ def skill_from_json(data, *, source: str = "<json>") -> GeneralPolicy:
 
 
 def load_skill(path: str | os.PathLike) -> GeneralPolicy:
-    """Read a general policy written by :func:`save_skill`."""
+    """Read a general policy written by :func:`save_skill` (skill file versions 1 and 2).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    GeneralPolicy
+
+    Raises
+    ------
+    SkillFormatError
+        Naming the file and the JSON path of the first fault; nothing in the file is evaluated.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from polhom_logic.datasets import load_reach_door_lattice
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     save_skill(load_reach_door_lattice(), os.path.join(d, "s.json"))
+    ...     [n.id for n in load_skill(os.path.join(d, "s.json")).levels]
+    ['n1', 'n2']
+    """
     return skill_from_json(read_json(path, SkillFormatError), source=str(path))

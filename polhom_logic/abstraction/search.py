@@ -63,7 +63,31 @@ log = logging.getLogger(__name__)
 
 @dataclass
 class SearchResult:
-    """What :func:`abstract_policies` found and why it stopped."""
+    """What :func:`abstract_policies` found and why it stopped.
+
+    Parameters
+    ----------
+    general : GeneralPolicy
+        The general policy of the policies in play.
+    steps : list of dict
+        One record per abstract state added: id, action, rule, states mapped per policy,
+        candidates tried, score.
+    stopped : str
+        Why the search stopped.
+    maximal_subsets : list of list of str
+        Where no extension covered every policy: the largest subsets of policies that could
+        go on (names), for :func:`continue_search`.
+    seconds : float
+    in_play : list of int
+        Indices of the policies this general policy covers.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> res = abstract_policies(load_reach_door_policies(), max_states=5)
+    >>> len(res.general.states), res.stopped, res.in_play
+    (6, 'reached max_states = 5', [0, 1])
+    """
 
     general: GeneralPolicy
     steps: list = field(default_factory=list)
@@ -107,6 +131,12 @@ class CoverageScore:
     term for one policy, when the bound is a sum of fixed per-policy terms), ``gain(covered)`` (the score of mapping
     ``covered``), ``commit(covered, action)`` (the candidate was taken) and ``fork()`` (an
     independent copy, for :func:`continue_search`).
+
+    Examples
+    --------
+    >>> sc = CoverageScore()
+    >>> sc.bound({0: [1, 2, 3], 1: [4]}), sc.gain({0: [1, 2]})
+    (4.0, 2.0)
     """
 
     def bound(self, groups: dict) -> float:
@@ -483,6 +513,13 @@ def abstract_policies(policies, *, grammar="door", epsilon: float = 0.0, max_sta
         Stop after this many non-goal abstract states.
     seed : int
         Seeds the rule inducer's trees.
+    max_solutions : int
+        At most this many solutions of each step's constraint problem are listed.
+    max_evaluations : int
+        At most this many candidates get a rule induced per step (best bound first).
+    report_subsets : bool
+        Where the search stops for want of an extension covering every policy, find the
+        maximal subsets that could go on (``SearchResult.maximal_subsets``).
     scorer : object, optional
         Values candidate extensions (see :class:`CoverageScore`, the default, and
         :class:`polhom_logic.utility.UtilityGain`, whose tasks must be these policies in
@@ -495,6 +532,18 @@ def abstract_policies(policies, *, grammar="door", epsilon: float = 0.0, max_sta
     Returns
     -------
     SearchResult
+
+    Raises
+    ------
+    NoHomomorphism
+        When no rule tells the goal states from the others.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> res = abstract_policies(load_reach_door_policies(), max_states=3)
+    >>> [(b.id, b.action) for b in res.general.states]
+    [('goal', None), ('S1', 'FORWARD'), ('S2', 'FORWARD'), ('S3', 'FORWARD')]
 
     References
     ----------
@@ -536,10 +585,37 @@ def continue_search(result: SearchResult, subset, *, scorer=None, max_states: in
                     batch: bool = False) -> SearchResult:
     """Carry the search of ``result`` on with a subset of its policies, from the shared prefix.
 
-    ``subset`` lists policy indices (into the policies given to :func:`abstract_policies`)
-    or names. The abstract states found so far are kept; new ones need only hold on the
-    subset's policies, whose states alone their rules must tell apart. The general policy
-    returned covers the subset's policies only.
+    The abstract states found so far are kept; new ones need only hold on the subset's
+    policies, whose states alone their rules must tell apart. The general policy returned
+    covers the subset's policies only.
+
+    Parameters
+    ----------
+    result : SearchResult
+        A result of :func:`abstract_policies` or of this function.
+    subset : list of int or str
+        Policy indices (into the policies given to :func:`abstract_policies`) or names.
+    scorer : object, optional
+        Default: a fork of the scorer the search left.
+    max_states : int, optional
+        Stop when the general policy has this many non-goal abstract states in all.
+    max_solutions, max_evaluations, report_subsets
+        As for :func:`abstract_policies`.
+    batch : bool
+        Take, per step, every candidate tried whose states are disjoint from those taken
+        and whose score is still positive (C5 holds as before); the lattice uses it for single policies.
+
+    Returns
+    -------
+    SearchResult
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> res = abstract_policies(load_reach_door_policies(), max_states=3)
+    >>> more = continue_search(res, ["open_door0"], max_states=6)
+    >>> len(more.general.states), [m.name for m in more.general.mappings]
+    (7, ['open_door0'])
     """
     if result._state is None:
         raise ParameterError("result: the search result carries no search state to continue from")
