@@ -23,7 +23,25 @@ TABLE_FORMATS = ("text", "markdown", "latex", "json")
 
 
 def abstract_state_rows(general) -> list[dict]:
-    """One row per abstract state: id, rule (text and LaTeX), action, goal, transitions, mapped states per policy."""
+    """One row per abstract state: id, rule (text and LaTeX), action, goal, transitions, mapped states per policy.
+
+    Parameters
+    ----------
+    general : GeneralPolicy
+
+    Returns
+    -------
+    list of dict
+        Keys ``id``, ``rule``, ``latex``, ``action``, ``goal``, ``transitions``, ``mapped``
+        (policy name -> the ``[x, y, o]`` of its states mapped there).
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> row = abstract_state_rows(load_reach_door_skill())[1]
+    >>> row["id"], row["action"], sorted(row["states"])
+    ('S1', 'FORWARD', ['open_door0', 'open_door1'])
+    """
     rows = []
     for b in general.states:
         mapped = {m.name: [list(m.where.get(s, (s,))[:3]) for s, bb in sorted(m.h.items()) if bb == b.id]
@@ -35,12 +53,28 @@ def abstract_state_rows(general) -> list[dict]:
 
 
 def abstract_state_table(general, fmt: str = "text") -> str:
-    """The abstract states as a table in ``fmt`` (one of :data:`TABLE_FORMATS`).
+    """The abstract states as a table in ``fmt`` (the thesis' Table 7.1).
+
+    Parameters
+    ----------
+    general : GeneralPolicy
+    fmt : {"text", "markdown", "latex", "json"}
+        One of :data:`TABLE_FORMATS`.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> abstract_state_table(load_reach_door_skill(), "markdown").splitlines()[0]
+    '| id | rule | action | open_door0 | open_door1 |'
 
     References
     ----------
-    .. [1] S. Rajendran, "Autonomous abstraction of policies based on policy homomorphism",
-       PhD thesis, UT Arlington, 2009, Table 7.1.
+    S. Rajendran, "Autonomous abstraction of policies based on policy homomorphism",
+    PhD thesis, UT Arlington, 2009, Table 7.1.
     """
     if fmt not in TABLE_FORMATS:
         raise ParameterError(f"fmt: expected one of {', '.join(TABLE_FORMATS)}, got {fmt!r}")

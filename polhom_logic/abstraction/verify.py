@@ -51,7 +51,30 @@ TOL = 1e-9
 
 @dataclass(frozen=True)
 class Violation:
-    """One violated condition: which, where (policy, state, abstract state, lattice node) and how."""
+    """One violated condition: which, where (policy, state, abstract state, lattice node) and how.
+
+    Parameters
+    ----------
+    condition : str
+        ``"C1"`` .. ``"C5"``.
+    policy : str or None
+        The base policy's name.
+    state : int or None
+        The state id in that policy.
+    abstract : str or None
+        The abstract state.
+    detail : str
+        What is wrong, in words.
+    amount : float, optional
+        By how much (C2, C3).
+    node : str, optional
+        The lattice node checked (``None``: a general policy without a lattice).
+
+    Examples
+    --------
+    >>> print(Violation("C1", "open_door0", 12, "S3", "abstract action FORWARD but the policy takes TURN-LEFT"))
+    C1 [policy open_door0, state 12, abstract state S3]: abstract action FORWARD but the policy takes TURN-LEFT
+    """
 
     condition: str                 # "C1" .. "C5"
     policy: str | None
@@ -70,7 +93,26 @@ class Violation:
 
 @dataclass
 class VerificationReport:
-    """Every violation found, the states checked, and rule precision (see the module docstring)."""
+    """Every violation found, the states checked, and rule precision (see the module docstring).
+
+    Parameters
+    ----------
+    violations : list of Violation
+    precision_correct, precision_total : int
+        States where every rule that holds names one of the policy's actions, of those where
+        some rule holds.
+    checked_states : int
+        States checked (mapped, and left out but covered by a rule).
+    epsilon : float
+        The tolerance used.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies, load_reach_door_skill
+    >>> rep = verify_homomorphism(load_reach_door_skill(), load_reach_door_policies())
+    >>> rep.ok, rep.counts(), rep.rule_precision
+    (True, {'C1': 0, 'C2': 0, 'C3': 0, 'C4': 0, 'C5': 0}, 1.0)
+    """
 
     violations: list = field(default_factory=list)
     precision_correct: int = 0
@@ -103,8 +145,28 @@ class VerificationReport:
 def pair_policies(general: GeneralPolicy, bases: list) -> list:
     """The base policies in the order of ``general.mappings``, paired by name (or file SHA-256).
 
-    Raises ``ParameterError`` naming every policy the skill maps that is missing and every
-    policy given that the skill does not map.
+    Parameters
+    ----------
+    general : GeneralPolicy
+    bases : list of BasePolicy
+
+    Returns
+    -------
+    list of BasePolicy
+        ``bases`` reordered to match ``general.mappings``.
+
+    Raises
+    ------
+    ParameterError
+        Naming every policy the skill maps that is missing and every policy given that the
+        skill does not map.
+
+    Examples
+    --------
+    >>> from polhom_logic.abstraction import prepare
+    >>> from polhom_logic.datasets import load_reach_door_policies, load_reach_door_skill
+    >>> [b.name for b in pair_policies(load_reach_door_skill(), prepare(load_reach_door_policies()[::-1]))]
+    ['open_door0', 'open_door1']
     """
     by_name: dict = {}
     for b in bases:
@@ -285,5 +347,26 @@ def _check(general: GeneralPolicy, bases: list, eps: float, rep: VerificationRep
 
 
 def is_homomorphic(general: GeneralPolicy, policies, *, epsilon: float | None = None, allow_unconverged: bool = False) -> bool:
-    """True when :func:`verify_homomorphism` finds no violation."""
+    """True when :func:`verify_homomorphism` finds no violation.
+
+    Parameters
+    ----------
+    general : GeneralPolicy
+    policies : list
+        Exactly the skill's base policies, in any order.
+    epsilon : float, optional
+        Default: the skill's own.
+    allow_unconverged : bool
+        Check policies their learner recorded as not converged.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies, load_reach_door_lattice
+    >>> is_homomorphic(load_reach_door_lattice(), load_reach_door_policies())
+    True
+    """
     return verify_homomorphism(general, policies, epsilon=epsilon, allow_unconverged=allow_unconverged).ok
