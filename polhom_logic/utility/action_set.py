@@ -21,7 +21,30 @@ __all__ = ["ActionSet", "choose_action_set", "exploration_weights"]
 
 @dataclass
 class ActionSet:
-    """The chosen options, in the order they joined, and why."""
+    """The chosen options, in the order they joined, and why.
+
+    Parameters
+    ----------
+    chosen : list of str
+        The skills chosen, in the order they joined.
+    gains : dict
+        Name -> its incremental utility when it joined.
+    rejected : dict
+        Name -> the best incremental utility it could still add (≤ 0).
+    weights : dict
+        Name -> exploration weight (primitive actions have 1).
+    utility : Utility
+        The utility of the chosen set.
+    history : list of str
+        The tasks it was chosen for.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies, load_reach_door_skill
+    >>> aset = choose_action_set({"reach_door": load_reach_door_skill()}, load_reach_door_policies(), trajectories=50)
+    >>> aset.chosen, aset.weights
+    (['reach_door'], {'reach_door': 2.0})
+    """
 
     chosen: list
     gains: dict                    # name -> incremental utility when it joined
@@ -38,6 +61,20 @@ class ActionSet:
 def exploration_weights(gains: dict, boost: float = 2.0) -> dict:
     """``1 + (boost − 1) · gain / max gain`` for each option with a positive gain.
 
+    Parameters
+    ----------
+    gains : dict
+        Name -> incremental utility.
+    boost : float
+        The best option's weight (≥ 1).
+
+    Returns
+    -------
+    dict
+        Name -> exploration weight.
+
+    Examples
+    --------
     >>> exploration_weights({"a": 0.4, "b": 0.1}, boost=3.0)
     {'a': 3.0, 'b': 1.5}
     """
@@ -59,6 +96,10 @@ def choose_action_set(skills, history, *, trajectories: int = 1000, seed: int = 
                       max_options: int | None = None) -> ActionSet:
     """Choose the options for a new task from stored general policies and a history of tasks.
 
+    Forward selection by incremental utility over the whole history: the skill that adds
+    the most joins while it adds something; a duplicate or a skill that reproduces nothing
+    never joins (thesis Chapter 5, action-set control).
+
     Parameters
     ----------
     skills : SkillStore or dict
@@ -66,12 +107,24 @@ def choose_action_set(skills, history, *, trajectories: int = 1000, seed: int = 
     history : list
         Policies of the tasks met so far (graphs, files or base policies), or their
         sampled trajectories (a list of :class:`~polhom_logic.utility.TaskSample`).
-    trajectories, seed
-        Trajectories sampled per history task.
+    trajectories, seed : int
+        Trajectories sampled per history task, and their seed.
     boost : float
         Exploration weight of the best option (see :func:`exploration_weights`).
     max_options : int, optional
         At most this many options.
+
+    Returns
+    -------
+    ActionSet
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies, load_reach_door_skill
+    >>> skill = load_reach_door_skill()
+    >>> aset = choose_action_set({"a": skill, "b": skill}, load_reach_door_policies(), trajectories=50)
+    >>> aset.chosen, sorted(aset.rejected)         # the duplicate adds nothing
+    (['a'], ['b'])
     """
     cands = _skills(skills)
     if not cands:

@@ -40,7 +40,7 @@ __all__ = ["TaskSample", "sample_tasks", "Utility", "utility", "incremental_util
 class TaskSample:
     """Trajectories sampled from one base policy, as flat arrays.
 
-    Attributes
+    Parameters
     ----------
     base : BasePolicy
     states : ndarray of int
@@ -49,6 +49,13 @@ class TaskSample:
         Where each trajectory begins and ends (exclusive) in ``states``.
     weight : float
         ``p(T)``, normalised over the tasks of one utility.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> t = sample_tasks(load_reach_door_policies(), 10, seed=0)[0]
+    >>> t.name, t.n, int(t.lengths.min()) >= 1
+    ('open_door0', 10, True)
     """
 
     base: BasePolicy
@@ -100,9 +107,31 @@ def sample_tasks(policies, n: int | None = None, *, seed: int = 0, max_steps: in
 
     Starts are stratified: each policy's start states (its task's initiation states that
     are not terminal) in a seeded random order, cycled, so ``n`` at least their number
-    starts once from each. ``n`` defaults to that number. Trajectories end at a terminal
-    state or after ``max_steps``. All trajectories of a policy are stepped together with
-    numpy.
+    starts once from each. Trajectories end at a terminal state or after ``max_steps``. All
+    trajectories of a policy are stepped together with numpy.
+
+    Parameters
+    ----------
+    policies : list
+        Policy graphs, files or prepared base policies.
+    n : int, optional
+        Trajectories per policy (default: one from each start state).
+    seed : int
+    max_steps : int
+        A trajectory's longest run.
+    weights : sequence of float, optional
+        ``p(T)`` of each policy's task (default: equal); normalised.
+
+    Returns
+    -------
+    list of TaskSample
+        One per policy, in order.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> [t.n for t in sample_tasks(load_reach_door_policies(), 50, seed=1)]
+    [50, 50]
     """
     bases = prepare(policies)
     if not bases:
@@ -149,10 +178,27 @@ def sample_tasks(policies, n: int | None = None, *, seed: int = 0, max_steps: in
 def option_table(skill, task: TaskSample) -> tuple[np.ndarray, np.ndarray]:
     """``(available, reproduces)`` of a general policy over the states of a task's policy.
 
-    ``skill`` is a :class:`~polhom_logic.abstraction.GeneralPolicy` (bound to the task's
-    goal; never available on a task whose goal is of another kind than its base
-    policies' — a door, an object, a trash can) or an ``(available, reproduces)`` pair of
-    boolean arrays given directly.
+    Parameters
+    ----------
+    skill : GeneralPolicy or tuple of ndarray
+        A general policy (bound to the task's goal; never available on a task whose goal
+        is of another kind than its base policies' — a door, an object, a trash can), or an
+        ``(available, reproduces)`` pair of boolean arrays given directly.
+    task : TaskSample
+
+    Returns
+    -------
+    available, reproduces : ndarray of bool
+        Per state of the task's policy: the skill decides there; its action is one of the
+        policy's.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies, load_reach_door_skill
+    >>> task = sample_tasks(load_reach_door_policies(), 5, seed=0)[0]
+    >>> avail, ok = option_table(load_reach_door_skill(), task)
+    >>> bool((ok <= avail).all()), bool(avail.any())
+    (True, True)
     """
     if isinstance(skill, tuple):
         avail, ok = (np.asarray(x, dtype=bool) for x in skill)
@@ -173,7 +219,28 @@ def option_table(skill, task: TaskSample) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass
 class Utility:
-    """A utility estimate and its parts (each averaged over tasks with ``p(T)``)."""
+    """A utility estimate and its parts (each averaged over tasks with ``p(T)``).
+
+    Parameters
+    ----------
+    value : float
+        ``U``: decisions saved minus decision complexity, minus the penalty.
+    stderr : float
+        Its standard error over the sampled trajectories.
+    saved, complexity, penalty : float
+        The parts of ``value``.
+    per_task : dict
+        Task name -> its utility, expected decisions, saved decisions, complexity, penalty.
+    trajectories : int
+        Trajectories behind the estimate.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> u = utility([], sample_tasks(load_reach_door_policies(), 20, seed=0))
+    >>> float(u), u.to_dict()["trajectories"]
+    (0.0, 40)
+    """
 
     value: float
     stderr: float
@@ -240,11 +307,19 @@ def utility(skills, tasks: list[TaskSample]) -> Utility:
 
     ``U(π)`` is the one-element case; an empty set has utility 0.
 
+    Parameters
+    ----------
+    skills : list
+        General policies (with or without a lattice), or ``(available, reproduces)`` array
+        pairs (see :func:`option_table`).
+    tasks : list of TaskSample
+
+    Returns
+    -------
+    Utility
+
     Examples
     --------
-    >>> from polhom_logic.domain import GridWorld, ReachDoor
-    >>> from polhom_logic.learning import value_iteration
-    >>> from polhom_logic.policy import policy_graph
     >>> from polhom_logic.abstraction import abstract_policies
     >>> from polhom_logic.datasets import load_reach_door_policies
     >>> graphs = load_reach_door_policies()      # the two doors of e4_types_open, optimal
@@ -255,6 +330,10 @@ def utility(skills, tasks: list[TaskSample]) -> Utility:
     (True, 0.0)
     >>> utility([gp, gp], tasks).value < u.value      # a duplicate only adds choices
     True
+
+    References
+    ----------
+    Rajendran (2009), Chapter 5 (the utility of a policy and of a set of policies).
     """
     if not tasks:
         raise ParameterError("tasks: expected at least one sampled task")
@@ -280,5 +359,24 @@ def utility(skills, tasks: list[TaskSample]) -> Utility:
 
 
 def incremental_utility(skill, current: list, tasks: list[TaskSample]) -> float:
-    """``U(D ∪ {π}) − U(D)`` for ``π = skill`` and ``D = current``."""
+    """``U(D ∪ {π}) − U(D)`` for ``π = skill`` and ``D = current``.
+
+    Parameters
+    ----------
+    skill : GeneralPolicy
+    current : list
+        The skills already chosen.
+    tasks : list of TaskSample
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies, load_reach_door_skill
+    >>> tasks = sample_tasks(load_reach_door_policies(), 100, seed=0)
+    >>> incremental_utility(load_reach_door_skill(), [], tasks) > 0
+    True
+    """
     return utility(list(current) + [skill], tasks).value - utility(list(current), tasks).value

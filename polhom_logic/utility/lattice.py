@@ -44,10 +44,10 @@ __all__ = ["LatticeResult", "abstract_lattice"]
 class LatticeResult:
     """What :func:`abstract_lattice` found.
 
-    Attributes
+    Parameters
     ----------
     general : GeneralPolicy
-        The top general policy, with the kept nodes as its :attr:`~GeneralPolicy.levels`.
+        The top general policy, with the kept nodes as its ``levels``.
     searches : dict
         Node id -> the :class:`~polhom_logic.abstraction.SearchResult` that made it (dropped nodes too).
     dropped : list of str
@@ -55,6 +55,13 @@ class LatticeResult:
     gains : dict
         Node id -> its utility beyond its parent.
     seconds : float
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> res = abstract_lattice(load_reach_door_policies(), max_states=5)
+    >>> sorted(res.searches), res.dropped
+    (['n1', 'n2', 'top'], [])
     """
 
     general: GeneralPolicy

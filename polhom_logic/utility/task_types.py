@@ -36,7 +36,28 @@ __all__ = ["TaskTypeNode", "TaskTypes", "identify_task_types", "conflicts", "can
 
 @dataclass(eq=False)      # nodes are compared by identity (the tree is walked by membership)
 class TaskTypeNode:
-    """One general policy of the split tree and the partitions it split into."""
+    """One general policy of the split tree and the partitions it split into.
+
+    Parameters
+    ----------
+    name : str
+        ``"GP1"``, ``"GP2"``, ...
+    result : SearchResult
+        The search that made it.
+    policies : list of int
+        Indices of its base policies.
+    splits : list
+        The candidate partitions tried below it, each a list of child nodes.
+    conflicts : ndarray, optional
+        Its policies' pairwise conflict rates (:func:`conflicts`).
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> tt = identify_task_types(load_reach_door_policies(), max_depth=0, eval_trajectories=50, max_states=5)
+    >>> tt.root.name, tt.root.policies, tt.root.general.goal.id
+    ('GP1', [0, 1], 'goal')
+    """
 
     name: str
     result: SearchResult
@@ -51,7 +72,29 @@ class TaskTypeNode:
 
 @dataclass
 class TaskTypes:
-    """What :func:`identify_task_types` found."""
+    """What :func:`identify_task_types` found.
+
+    Parameters
+    ----------
+    root : TaskTypeNode
+        GP1, the general policy of every policy, and the split tree below it.
+    chosen : list of TaskTypeNode
+        The set of general policies with the highest utility: one per task type.
+    utility : Utility
+        Its utility.
+    candidates : list
+        Every candidate set scored, with its utility.
+    names : list of str
+        The base policies' names.
+    seconds : float
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> tt = identify_task_types(load_reach_door_policies(), max_depth=0, eval_trajectories=50, max_states=5)
+    >>> [n.name for n in tt.chosen], tt.task_types
+    (['GP1'], [['open_door0', 'open_door1']])
+    """
 
     root: TaskTypeNode
     chosen: list                 # the nodes of the kept set
@@ -81,6 +124,22 @@ def conflicts(result: SearchResult) -> np.ndarray:
     ``rates[i, j]`` is the share of the feature vectors that uncovered states of ``i``
     and of ``j`` share at which every action of ``i`` differs from every action of ``j``
     (0 where they share none).
+
+    Parameters
+    ----------
+    result : SearchResult
+
+    Returns
+    -------
+    ndarray of float, shape (n_policies, n_policies)
+
+    Examples
+    --------
+    >>> from polhom_logic.abstraction import abstract_policies
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> r = conflicts(abstract_policies(load_reach_door_policies(), max_states=5))
+    >>> r.shape, float(r[0, 0])
+    ((2, 2), 0.0)
     """
     parts = result.uncovered()
     n = len(parts)
@@ -106,6 +165,24 @@ def candidate_splits(policies: list, rates: np.ndarray, max_types: int = 3, min_
     Complete linkage joins two groups at their largest pairwise conflict, so every block
     of a cut is closer, pair by pair, than the level at which it would join another.
 
+    Parameters
+    ----------
+    policies : list
+        The policies (any labels), in the order of ``rates``.
+    rates : ndarray, shape (n, n)
+        Pairwise conflict rates (:func:`conflicts`).
+    max_types : int
+        The most blocks a split may have.
+    min_block : int
+        The fewest policies a block may hold.
+
+    Returns
+    -------
+    list
+        Each split a sorted list of blocks (lists of policies).
+
+    Examples
+    --------
     >>> import numpy as np
     >>> r = np.array([[0, .01, .5, .6], [.01, 0, .55, .5], [.5, .55, 0, .02], [.6, .5, .02, 0]])
     >>> candidate_splits([0, 1, 2, 3], r)
@@ -142,6 +219,11 @@ def identify_task_types(policies, *, grammar="door", epsilon: float = 0.0, seed:
     ----------
     policies : list
         Policy graphs, files or prepared base policies.
+    grammar : str, Path or Grammar
+        The feature grammar.
+    epsilon : float
+        0 for a partial homomorphism, > 0 for an approximate one.
+    seed : int
     trajectories : int, optional
         Trajectories per policy for the search's utility gain (default: one from every
         state).
@@ -154,10 +236,27 @@ def identify_task_types(policies, *, grammar="door", epsilon: float = 0.0, seed:
     min_block : int
         The fewest policies a block may hold. A general policy of one policy is that policy
         itself, not a generalisation, so blocks hold at least two by default.
+    max_sets : int
+        At most this many candidate sets are scored.
     progress : callable, optional
         Called with a short message as each search finishes.
     **search
         Passed to :func:`~polhom_logic.abstraction.abstract_policies` (``max_evaluations`` …).
+
+    Returns
+    -------
+    TaskTypes
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> tt = identify_task_types(load_reach_door_policies(), max_depth=0, eval_trajectories=50, max_states=5)
+    >>> tt.task_types
+    [['open_door0', 'open_door1']]
+
+    References
+    ----------
+    Rajendran (2009), Section 7.3 (task types) and Chapter 5 (utility).
     """
     tic = time.perf_counter()
     bases = prepare(policies)
