@@ -42,17 +42,27 @@ __all__ = ["Option", "general_options", "source_options", "run_option", "binding
 class Option:
     """One option over the states of one world.
 
-    Attributes
+    Parameters
     ----------
     name : str
         E.g. ``"reach_door[2]"``: the general policy's name and the goal binding.
     available : ndarray of bool, shape (n_states,)
+        Where it may start (and go on).
     action : ndarray of int, shape (n_states,)
         Primitive action index where available, -1 elsewhere.
     arrived : ndarray of bool, shape (n_states,)
         The option's own goal (it ends on reaching one).
     weight : float
         Exploration weight (primitive actions have 1).
+    bound : int
+        It ends after this many primitive steps.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> o = Option("stay", np.array([True, False]), np.array([0, -1]), np.array([False, True]))
+    >>> o.weight, o.bound
+    (1.0, 100)
     """
 
     name: str
@@ -75,7 +85,24 @@ def _action_index(name, names: list) -> int:
 
 
 def bindings(world: GridWorld, kind: str = "door") -> list[dict]:
-    """Every goal binding of a kind in the world: each door, object or trash can."""
+    """Every goal binding of a kind in the world: each door, object or trash can.
+
+    Parameters
+    ----------
+    world : GridWorld
+    kind : {"door", "object", "trash"}
+
+    Returns
+    -------
+    list of dict
+        The bindings (``polhom_logic.policy.door_binding`` and friends), in index order.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> [b["index"] for b in bindings(GridWorld("e1_novel_three_rooms"))]
+    [0, 1, 2]
+    """
     g = world.grid
     if kind == "door":
         return [door_binding(g, d.index) for d in g.doors]
@@ -91,13 +118,31 @@ def general_options(general, world: GridWorld, *, name: str | None = None, kind:
     """One option per goal binding of ``kind`` (or per binding in ``goals``) from a general policy.
 
     Options are named ``NAME[binding]``, ``NAME`` the policy's own name (or ``"general"``)
-    unless ``name`` is given.
+    unless ``name`` is given. With a lattice, the most general node whose rule holds decides
+    (:attr:`~polhom_logic.abstraction.GeneralPolicy.decision_states`).
+
+    Parameters
+    ----------
+    general : GeneralPolicy
+    world : GridWorld
+        The world the options act in (any map: the rules read features of ``(s, G)``).
+    name : str, optional
+    kind : {"door", "object", "trash"}
+        What the goal binds to.
+    goals : list of dict, optional
+        The bindings to make options for (default: every one of ``kind``).
+    weight : float
+        Their exploration weight.
+    bound : int
+        Their step cap.
+
+    Returns
+    -------
+    list of Option
 
     Examples
     --------
-    >>> from polhom_logic.domain import GridWorld, ReachDoor
-    >>> from polhom_logic.learning import value_iteration
-    >>> from polhom_logic.policy import policy_graph
+    >>> from polhom_logic.domain import GridWorld
     >>> from polhom_logic.abstraction import abstract_policies
     >>> from polhom_logic.datasets import load_reach_door_policies
     >>> graphs = load_reach_door_policies()      # the two doors of e4_types_open, optimal
@@ -127,7 +172,34 @@ def general_options(general, world: GridWorld, *, name: str | None = None, kind:
 
 
 def source_options(graphs, world: GridWorld, *, names=None, weight: float = 1.0, bound: int = 100) -> list[Option]:
-    """Untransformed source policies as options in ``world`` (the naive-transfer baseline)."""
+    """Untransformed source policies as options in ``world`` (the naive-transfer baseline).
+
+    Each is keyed on the raw state ``(floor, x, y, o, status)`` (only ``(floor, x, y, o)``
+    when the source task tracks other objects): available where the source world has that
+    state, acting as the source policy did there, ending at the source's goal.
+
+    Parameters
+    ----------
+    graphs : list of networkx.MultiDiGraph
+        The source policies.
+    world : GridWorld
+    names : list of str, optional
+        Option names (default ``source[POLICY_ID]``).
+    weight : float
+    bound : int
+
+    Returns
+    -------
+    list of Option
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> w = GridWorld("e4_types_open", ReachDoor(goal=0))
+    >>> [o.name for o in source_options(load_reach_door_policies(), w)]
+    ['source[open_door0]', 'source[open_door1]']
+    """
     out = []
     acts = world.action_names
     built: dict = {}       # the same training world serves several policies: build it once
@@ -171,12 +243,46 @@ def outcome(cum, u: float) -> int:
 
 
 def run_option(world: GridWorld, opt: Option, s: int, gamma: float, rng=None, path: list | None = None):
-    """Execute ``opt`` from ``s``: ``(s_end, discounted reward, steps, episode_done)``.
+    """Execute ``opt`` from ``s`` until it terminates.
 
     Deterministic worlds need no ``rng``; stochastic ones draw each outcome from it.
-    With ``path`` (a list), every primitive step ``(s, a, r, s', done)`` is appended to it.
-    The option ends when it visits one state more than once (deterministic worlds) or
-    more than :data:`~polhom_logic.kernels.SLIP_VISITS` times (stochastic ones).
+    The option ends on arriving, where it is not available, at the episode's end, after
+    ``opt.bound`` steps, or when it visits one state more than once (deterministic worlds)
+    or more than :data:`~polhom_logic.kernels.SLIP_VISITS` times (stochastic ones).
+
+    Parameters
+    ----------
+    world : GridWorld
+    opt : Option
+    s : int
+        The start state (the option must be available there).
+    gamma : float
+        The discount of the reward it collects.
+    rng : numpy.random.Generator, optional
+        Stochastic worlds: the outcomes' draws.
+    path : list, optional
+        Every primitive step ``(s, a, r, s', done)`` is appended to it.
+
+    Returns
+    -------
+    s_end : int
+    reward : float
+        The discounted reward collected.
+    steps : int
+    done : bool
+        Whether the episode ended.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> w = GridWorld("e4_types_open", ReachDoor(goal=0))
+    >>> door0 = general_options(load_reach_door_skill(), w)[0]
+    >>> s = int(np.flatnonzero(door0.available)[0])
+    >>> end, reward, steps, done = run_option(w, door0, s, 0.99)
+    >>> done, bool(w.goal_mask[end])
+    (True, True)
     """
     if not opt.available[s]:
         raise ParameterError(f"option {opt.name!r} is not available in state {s}")

@@ -50,6 +50,22 @@ class Curve:
     ``0.9 · optimal`` (as the thesis' curves, Chapter 7); where it is not (a long task whose discounted goal reward
     does not outweigh its step costs, as in E6), it is 90% of the way from ``floor`` to
     the optimum. The AUC is always the mean of ``(return − floor) / (optimal − floor)``.
+
+    Parameters
+    ----------
+    steps : ndarray of float
+        Primitive steps at each evaluation.
+    returns : ndarray of float
+        The greedy policy's expected return there.
+    optimal : float
+        The optimal return from the same starts.
+    floor : float
+
+    Examples
+    --------
+    >>> c = Curve(np.array([1000.0, 2000.0]), np.array([10.0, 95.0]), 100.0)
+    >>> c.steps_to(0.9), c.level(0.9)
+    (2000.0, 90.0)
     """
 
     steps: np.ndarray
@@ -73,6 +89,28 @@ class Curve:
 
 @dataclass
 class SMDPResult:
+    """What :func:`smdp_q_learning` learned.
+
+    Parameters
+    ----------
+    q : ndarray, shape (n_states, n_actions + n_options)
+        The Q-table (``-inf`` where an action is not available).
+    curve : Curve
+    steps, episodes : int
+        Primitive steps taken and episodes begun.
+    option_calls, option_steps : int
+        How often options ran, and their primitive steps in all.
+    seconds : float
+    names : list of str
+        The columns of ``q``: primitive actions, then options.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> r = smdp_q_learning(GridWorld("e1_two_rooms", ReachDoor(goal=0)), steps=2000, eval_every=1000)
+    >>> r.q.shape[1] == len(r.names), r.steps
+    (True, 2000)
+    """
     q: np.ndarray
     curve: Curve
     steps: int
@@ -86,6 +124,26 @@ class SMDPResult:
 def smdp_update(q_so: float, reward: float, tau: int, q_next_max: float, alpha: float, gamma: float, done: bool) -> float:
     """One SMDP backup: ``(1−α) q + α (r + γ^τ max Q(s', ·))`` (no bootstrap at the episode's end).
 
+    Parameters
+    ----------
+    q_so : float
+        ``Q(s, o)`` before.
+    reward : float
+        The discounted reward the option collected.
+    tau : int
+        Its primitive steps.
+    q_next_max : float
+        ``max Q(s', ·)`` where it ended.
+    alpha, gamma : float
+    done : bool
+        The episode ended.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
     >>> round(smdp_update(0.0, -0.5, 2, 10.0, 0.5, 0.9, False), 6)
     3.8
     """
@@ -100,6 +158,19 @@ class MacroTable(NamedTuple):
     unavailable), discounted ``reward``, ``discount`` (``γ^steps``), ``done`` and
     ``steps``. The options' primitive steps are kept in CSR form: ``path_ptr`` over
     ``s * K + k`` into the five arrays of ``path`` (``s, a, r, s', done`` of each step).
+
+    Parameters
+    ----------
+    next, reward, discount, done, steps : ndarray, shape (n_states, A + K)
+    path_ptr : ndarray of int
+    path : tuple of ndarray
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> t = macro_table(GridWorld("e1_two_rooms", ReachDoor(goal=0)), [], 0.99)
+    >>> t.next.shape[1], int(t.steps.max())
+    (3, 1)
     """
 
     next: np.ndarray
@@ -135,7 +206,29 @@ def _powers(gamma: float, n: int) -> np.ndarray:
 
 
 def macro_table(world: GridWorld, options: list[Option], gamma: float) -> MacroTable:
-    """Deterministic worlds: every state's outcome under every action, primitive and option (a :class:`MacroTable`)."""
+    """Deterministic worlds: every state's outcome under every action, primitive and option.
+
+    Parameters
+    ----------
+    world : GridWorld
+        A deterministic world.
+    options : list of Option
+    gamma : float
+
+    Returns
+    -------
+    MacroTable
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> from polhom_logic.reuse import general_options
+    >>> w = GridWorld("e4_types_open", ReachDoor(goal=0))
+    >>> t = macro_table(w, general_options(load_reach_door_skill(), w), 0.99)
+    >>> t.next.shape == (w.n_states, w.n_actions + 2), int(t.steps.max()) > 1
+    (True, True)
+    """
     if world.stochastic:
         raise ParameterError("macro_table: the world is stochastic; options must be run step by step")
     S, A = world.n_states, world.n_actions
@@ -181,6 +274,63 @@ def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, sta
 
     It runs options with :func:`~polhom_logic.reuse.run_option`, reading the random
     buffer through a small stream object, and keeps the kernel's state vector ``st``.
+    ``smdp_q_learning(..., engine="reference")`` runs it; ``tests/test_kernels.py`` pins the
+    kernel to it.
+
+    Parameters
+    ----------
+    Q, visits : ndarray, shape (S, A + K)
+        The Q-table and the visit counts (updated in place).
+    act_ptr, act_idx, act_cum : ndarray
+        Each state's available actions (CSR) and their cumulative exploration weights.
+    weights : ndarray
+        Every action's exploration weight.
+    uniform_w : bool
+        All weights are 1.
+    starts : ndarray of int
+        Where episodes begin.
+    nxt, cum, rew, dne : ndarray, shape (S, A, 3)
+        The world's outcomes, cumulative probabilities, rewards and episode ends.
+    stochastic : bool
+    tn, tr, tdone, ttau : ndarray
+        Deterministic worlds: the options' macro table.
+    path_ptr, path_s, path_a, path_r, path_s2, path_d : ndarray
+        Deterministic worlds: the options' primitive paths (CSR).
+    opt_action, opt_avail, opt_arrived : ndarray, shape (K, S)
+        Stochastic worlds: the options' tables.
+    bound : ndarray of int
+        The options' step caps.
+    gamma : float
+    gpow : ndarray
+        ``γ^k``.
+    epsilon, alpha, omega : float
+        Exploration rate, constant rate, visit-count exponent.
+    counting, intra : bool
+        Visit-count rate; intra-option updates.
+    max_ep, steps, stop_t : int
+        Episode cap, budget, and where to stop this call.
+    buf : ndarray
+        Uniform draws.
+    need : int
+        Draws one decision may use.
+    st : ndarray of int
+        The state vector (:data:`polhom_logic.kernels.SMDP_STATE`).
+    seen : ndarray of int, shape (S, 2)
+        Visit stamps and counts of the option being run.
+
+    Returns
+    -------
+    None
+        ``Q``, ``visits``, ``st`` and ``seen`` are updated in place.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> w = GridWorld("e1_two_rooms", ReachDoor(goal=0))
+    >>> a = smdp_q_learning(w, steps=1500, eval_every=500, engine="reference")
+    >>> b = smdp_q_learning(w, steps=1500, eval_every=500)
+    >>> bool((a.q == b.q).all())
+    True
     """
     A = nxt.shape[1]
     K = Q.shape[1] - A
@@ -257,7 +407,41 @@ def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, sta
 
 
 def rollout_reference(choice, starts, nxt, cum, rew, dne, opt_action, opt_avail, opt_arrived, bound, gamma, gpow, cap, buf):
-    """The readable twin of :func:`polhom_logic.kernels.rollout_return` (same arguments, same result)."""
+    """The readable twin of :func:`polhom_logic.kernels.rollout_return` (same arguments, same result).
+
+    Parameters
+    ----------
+    choice : ndarray of int
+        The greedy choice at each state: a primitive action, or ``A + k`` for option ``k``.
+    starts : ndarray of int
+    nxt, cum, rew, dne : ndarray, shape (S, A, 3)
+    opt_action, opt_avail, opt_arrived : ndarray, shape (K, S)
+    bound : ndarray of int
+    gamma : float
+    gpow : ndarray
+        ``γ^k``.
+    cap : int
+        Primitive steps per rollout (an option started before it runs to its end).
+    buf : ndarray
+        Uniform draws, ``len(starts) * (cap + max(bound))`` of them.
+
+    Returns
+    -------
+    float
+        The mean discounted return.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> from polhom_logic.kernels import rollout_return
+    >>> w = GridWorld("e1_two_rooms", ReachDoor(goal=0), stochastic=True)
+    >>> nxt, cum, rew, dne = w.kernel_arrays
+    >>> K0 = np.zeros((0, w.n_states), dtype=np.int64)
+    >>> args = (np.zeros(w.n_states, dtype=np.int64), w.start_states[:3], nxt, cum, rew, dne, K0, K0.astype(bool),
+    ...         K0.astype(bool), np.ones(0, dtype=np.int64), 0.99, 0.99 ** np.arange(2), 20, np.full(60, 0.5))
+    >>> bool(rollout_reference(*args) == rollout_return(*args))
+    True
+    """
     A = nxt.shape[1]
     world = _ArrayWorld(nxt, cum, rew, dne, True)
     stream = _Stream(buf, 0)
@@ -455,8 +639,21 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
 
 @dataclass(frozen=True)
 class LevelStats:
-    """Steps to a level of the optimal return, over runs: ``mean``, ``std``, ``median`` over the runs that
-    reached it (``None`` if none did), how many ``reached`` it, of how many ``runs``."""
+    """Steps to a level of the optimal return, over runs.
+
+    Parameters
+    ----------
+    mean, std, median : float or None
+        Over the runs that reached it (``None`` if none did).
+    reached : int
+        How many runs reached it.
+    runs : int
+
+    Examples
+    --------
+    >>> LevelStats(1500.0, 0.0, 1500.0, 3, 3).reached
+    3
+    """
 
     mean: float | None
     std: float | None
@@ -471,6 +668,21 @@ class CurveSummary:
 
     ``to_dict()`` gives the JSON form written to ``results.json``; ``to_row()`` one flat row
     of a tidy table.
+
+    Parameters
+    ----------
+    steps_to_90, steps_to_99 : LevelStats
+    auc : float
+        Mean normalised area under the curves.
+    final_return : float or None
+        Mean return at the last evaluation.
+    optimal_return : float
+
+    Examples
+    --------
+    >>> c = Curve(np.array([1.0, 2.0]), np.array([50.0, 99.5]), 100.0)
+    >>> curve_summary([c]).to_row()["steps_to_99_mean"]
+    2.0
     """
 
     steps_to_90: LevelStats
@@ -491,6 +703,17 @@ class CurveSummary:
 def curve_summary(curves: list[Curve]) -> CurveSummary:
     """Across runs: steps to 90% / 99% of the optimal return (mean over runs that got there), AUC, final return.
 
+    Parameters
+    ----------
+    curves : list of Curve
+        One per run, evaluated at the same steps.
+
+    Returns
+    -------
+    CurveSummary
+
+    Examples
+    --------
     >>> c = Curve(np.array([1.0, 2.0, 3.0]), np.array([-25.0, 40.0, 95.0]), 100.0)
     >>> s = curve_summary([c, c])
     >>> s.steps_to_90.mean, s.steps_to_90.reached, s.steps_to_99.reached
