@@ -39,7 +39,7 @@ __all__ = ["ActionRules", "action_rules"]
 class ActionRules:
     """The rules of a policy's actions.
 
-    Attributes
+    Parameters
     ----------
     ruleset : RuleSet
         One rule per action the policy takes alone somewhere (ids: the action names with
@@ -49,6 +49,13 @@ class ActionRules:
         (one conjunction holds on exactly those states) and ``leaf_rules`` (the tree's).
     features : int
         How many features the grammar gave.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> ar = action_rules(load_reach_door_policies()[0])
+    >>> sorted(ar.ruleset.rules), ar.features > 50
+    (['FORWARD', 'TURN_LEFT', 'TURN_RIGHT'], True)
     """
 
     ruleset: RuleSet
@@ -74,6 +81,13 @@ def action_rules(graph, *, grammar="door", seed: int = 0, dnf: bool = False) -> 
     Returns
     -------
     ActionRules
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> ar = action_rules(load_reach_door_policies()[1])
+    >>> [r["action"] for r in ar.report]
+    ['FORWARD', 'TURN-LEFT', 'TURN-RIGHT']
     """
     obs = graph_observations(graph)
     space = FeatureSpace(grammar).fit(obs)

@@ -40,7 +40,22 @@ __all__ = ["CompiledRules", "literal_interval"]
 
 
 def literal_interval(lit) -> tuple[float, float]:
-    """``(lo, hi)`` with ``lo ≤ x ≤ hi`` exactly where the literal holds on a finite float ``x`` (NaN: never)."""
+    """``(lo, hi)`` with ``lo ≤ x ≤ hi`` exactly where the literal holds on a finite float ``x`` (NaN: never).
+
+    Parameters
+    ----------
+    lit : Literal
+
+    Returns
+    -------
+    tuple of float
+
+    Examples
+    --------
+    >>> from polhom_logic.rules import Literal
+    >>> literal_interval(Literal("DTF", "<=", 2.0, True))
+    (-inf, 2.0)
+    """
     if lit.op == "is":
         return (np.nextafter(0.5, np.inf), np.inf) if lit.value else (-np.inf, 0.5)
     v = float(lit.value)
@@ -60,6 +75,14 @@ class CompiledRules:
     features : list of Feature, optional
         The features' expressions, in ``columns`` order; needed by :meth:`features_one`
         (see :meth:`from_ruleset`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from polhom_logic.rules import Literal, Rule
+    >>> c = CompiledRules({"near": Rule.conjunction([Literal("DTF", "<=", 2.0, True)])}, ["DTF"])
+    >>> c.holds_matrix(np.array([[1.0], [3.0]]))[:, 0].tolist(), c.first_vector(np.array([1.0]))
+    ([True, False], 0)
     """
 
     def __init__(self, rules: dict, columns: list, features: list | None = None):

@@ -53,7 +53,24 @@ _SQL_OPS = {"<=": "<=", "<": "<", ">=": ">=", ">": ">", "==": "="}
 
 @dataclass
 class RuleSet:
-    """Features and the named rules over them (e.g. one rule per abstract state)."""
+    """Features and the named rules over them (e.g. one rule per abstract state).
+
+    Parameters
+    ----------
+    features : list of Feature
+        The features the rules use, with their expressions.
+    rules : dict of str to Rule
+    attributes : dict
+        Raw attribute name -> ``{"kind": ..., "raw": [...]}``.
+    title : str
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> rs = load_reach_door_skill().ruleset
+    >>> str(rs.rules["S1"]), rs.feature("DTF").kind
+    ('ADFG ≤ 1 ∧ AFHG', 'number')
+    """
 
     features: list[Feature]
     rules: dict[str, Rule]
@@ -104,7 +121,25 @@ def _leaves(e: Expr):
 
 # ---------------------------------------------------------------------- printers
 def to_text(rule: Rule, *, ascii: bool = False) -> str:
-    """``DTF = 2 ∧ ADFG = 5 ∧ ¬ALHG`` (or ``DTF = 2 and ADFG = 5 and not ALHG``)."""
+    """``DTF = 2 ∧ ADFG = 5 ∧ ¬ALHG`` (or ``DTF = 2 and ADFG = 5 and not ALHG``).
+
+    Parameters
+    ----------
+    rule : Rule
+    ascii : bool
+        Words instead of logic symbols.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from polhom_logic.rules import Literal, Rule
+    >>> r = Rule.conjunction([Literal("DTF", "<=", 2.0, True), Literal("AFHG", "is", True)])
+    >>> to_text(r), to_text(r, ascii=True)
+    ('DTF ≤ 2 ∧ AFHG', 'DTF <= 2 and AFHG')
+    """
     return rule.text(ascii=ascii)
 
 
@@ -120,7 +155,26 @@ def _num(v) -> str:
 
 
 def to_latex(rule: Rule, features: dict | None = None) -> str:
-    """LaTeX math (without ``$``); unnamed features print as their expressions."""
+    r"""LaTeX math (without ``$``); unnamed features print as their expressions.
+
+    Parameters
+    ----------
+    rule : Rule
+    features : dict, optional
+        Feature name -> Feature, to print unnamed features as their expressions.
+
+    Returns
+    -------
+    str
+        Compiles with a plain LaTeX engine (``tests/test_latex.py``).
+
+    Examples
+    --------
+    >>> from polhom_logic.rules import Literal, Rule
+    >>> r = Rule.conjunction([Literal("DTF", "<=", 2.0, True), Literal("AFHG", "is", True)])
+    >>> to_latex(r)
+    '\\mathit{DTF} \\le 2 \\land \\mathit{AFHG}'
+    """
     def lit(l: Literal) -> str:
         n = _latex_name(l.feature, features)
         if l.boolean:
@@ -154,6 +208,21 @@ def to_sql(rule: Rule | dict[str, Rule]) -> str:
     """An SQL ``CASE WHEN`` expression over feature columns (booleans as 0/1).
 
     One rule gives 1 or 0; a dict of rules gives the id of the first rule that holds, or NULL.
+
+    Parameters
+    ----------
+    rule : Rule or dict of str to Rule
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from polhom_logic.rules import Literal, Rule
+    >>> r = Rule.conjunction([Literal("DTF", "<=", 2.0, True), Literal("AFHG", "is", True)])
+    >>> to_sql(r)
+    'CASE WHEN ("DTF" <= 2 AND "AFHG" = 1) THEN 1 ELSE 0 END'
     """
     if isinstance(rule, Rule):
         return f"CASE WHEN {_sql_cond(rule)} THEN 1 ELSE 0 END"
@@ -162,7 +231,27 @@ def to_sql(rule: Rule | dict[str, Rule]) -> str:
 
 
 def to_python(rule: Rule, name: str = "rule") -> str:
-    """Source of a Python function ``name(f)`` where ``f`` maps feature names to values."""
+    """Source of a Python function ``name(f)`` where ``f`` maps feature names to values.
+
+    Parameters
+    ----------
+    rule : Rule
+    name : str
+        The function's name (a Python identifier).
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from polhom_logic.rules import Literal, Rule
+    >>> r = Rule.conjunction([Literal("DTF", "<=", 2.0, True), Literal("AFHG", "is", True)])
+    >>> ns = {}
+    >>> exec(to_python(r, "near"), ns)
+    >>> ns["near"]({"DTF": 1, "AFHG": True}), ns["near"]({"DTF": 3, "AFHG": True})
+    (True, False)
+    """
     if not _IDENT.match(name) or keyword.iskeyword(name):
         raise RuleError(f"name: expected a Python identifier for the function, got {name!r}")
 
@@ -184,7 +273,24 @@ def to_python(rule: Rule, name: str = "rule") -> str:
 
 
 def to_sympy(rule: Rule, features: list[Feature] | None = None):
-    """The rule as a sympy boolean: over feature symbols, or — given ``features`` — over the raw attributes."""
+    """The rule as a sympy boolean: over feature symbols, or — given ``features`` — over the raw attributes.
+
+    Parameters
+    ----------
+    rule : Rule
+    features : list of Feature, optional
+
+    Returns
+    -------
+    sympy.logic.boolalg.Boolean
+
+    Examples
+    --------
+    >>> from polhom_logic.rules import Literal, Rule
+    >>> r = Rule.conjunction([Literal("DTF", "<=", 2.0, True), Literal("AFHG", "is", True)])
+    >>> str(to_sympy(r))
+    'AFHG & (DTF <= 2)'
+    """
     subs = {f.name: f.expr for f in features} if features else {}
 
     def sym(name, boolean):
@@ -203,7 +309,22 @@ def to_sympy(rule: Rule, features: list[Feature] | None = None):
 
 
 def to_markdown(ruleset: RuleSet) -> str:
-    """A Markdown table: rule id, rule, and the features it uses."""
+    """A Markdown table: rule id, rule, and the features it uses.
+
+    Parameters
+    ----------
+    ruleset : RuleSet
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> to_markdown(load_reach_door_skill().ruleset).splitlines()[0]
+    '| id | rule | features |'
+    """
     lines = ["| id | rule | features |", "|---|---|---|"]
     for rid, r in ruleset.rules.items():
         text = r.text().replace("|", "\\|")
@@ -226,6 +347,23 @@ def _lit_json(l: Literal) -> dict:
 
 
 def ruleset_to_json(rs: RuleSet) -> dict:
+    """The versioned JSON document of a rule set (what :func:`save_ruleset` writes).
+
+    Parameters
+    ----------
+    rs : RuleSet
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> doc = ruleset_to_json(load_reach_door_skill().ruleset)
+    >>> doc["schema"], doc["rules"][0]["id"]
+    ('polhom_logic.rules', 'goal')
+    """
     return {
         "schema": SCHEMA,
         "version": VERSION,
@@ -270,8 +408,31 @@ def ruleset_from_json(data, *, source: str = "<json>", root: str = "$") -> RuleS
     """Rebuild a :class:`RuleSet` from :func:`ruleset_to_json` output, validating every field.
 
     Feature expressions are rebuilt from the operator allowlist and validated names;
-    nothing in the document is evaluated. Errors name ``source`` and the JSON path,
-    starting at ``root`` (``"$.rules"`` for the rules inside a skill file).
+    nothing in the document is evaluated.
+
+    Parameters
+    ----------
+    data : dict
+    source : str
+        Named in errors.
+    root : str
+        The JSON path errors start at (``"$.rules"`` for the rules inside a skill file).
+
+    Returns
+    -------
+    RuleSet
+
+    Raises
+    ------
+    SkillFormatError
+        Naming ``source`` and the JSON path of the fault.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> rs = load_reach_door_skill().ruleset
+    >>> ruleset_from_json(ruleset_to_json(rs)).rules == rs.rules
+    True
     """
     rd = _Reader(source, root)
     check_header(data, schema=SCHEMA, version=VERSION, error=SkillFormatError, source=source, root=root)
@@ -411,12 +572,50 @@ def _kind(e: Expr) -> str:
 
 
 def save_ruleset(rs: RuleSet, path: str | os.PathLike) -> None:
-    """Write a rule set as JSON, atomically."""
+    """Write a rule set as JSON, atomically.
+
+    Parameters
+    ----------
+    rs : RuleSet
+    path : str or os.PathLike
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     save_ruleset(load_reach_door_skill().ruleset, os.path.join(d, "rules.json"))
+    ...     sorted(load_ruleset(os.path.join(d, "rules.json")).rules)[:2]
+    ['S1', 'S10']
+    """
     atomic_write_json(path, ruleset_to_json(rs))
 
 
 def load_ruleset(path: str | os.PathLike) -> RuleSet:
-    """Read a rule set written by :func:`save_ruleset`; a bad file is a ``SkillFormatError`` naming the JSON path."""
+    """Read a rule set written by :func:`save_ruleset`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    RuleSet
+
+    Raises
+    ------
+    SkillFormatError
+        A bad file, naming the JSON path of the fault.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     save_ruleset(load_reach_door_skill().ruleset, os.path.join(d, "rules.json"))
+    ...     len(load_ruleset(os.path.join(d, "rules.json")).rules) > 10
+    True
+    """
     return ruleset_from_json(read_json(path, SkillFormatError), source=str(path))
 
 
@@ -424,7 +623,24 @@ FORMATS = ("text", "ascii", "markdown", "latex", "python", "sql", "sympy", "json
 
 
 def export_ruleset(rs: RuleSet, fmt: str) -> str:
-    """The whole rule set in one of :data:`FORMATS`."""
+    """The whole rule set in one of :data:`FORMATS`.
+
+    Parameters
+    ----------
+    rs : RuleSet
+    fmt : str
+        ``text``, ``markdown``, ``latex``, ``python``, ``sql``, ``sympy`` or ``json``.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> export_ruleset(load_reach_door_skill().ruleset, "text").splitlines()[1]
+    'S1: ADFG ≤ 1 ∧ AFHG'
+    """
     import json
 
     feats = {f.name: f for f in rs.features}

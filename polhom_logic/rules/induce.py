@@ -79,6 +79,14 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
     classes_ : ndarray
         The two classes (negative, positive).
     n_features_in_ : int
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> X = np.array([[0.0], [1.0], [2.0], [3.0]])
+    >>> ind = RuleInducer().fit(X, np.array([True, True, False, False]), feature_names=["DTF"])
+    >>> str(ind.rule_), ind.predict(X).tolist()
+    ('DTF ≤ 1', [True, True, False, False])
     """
 
     def __init__(self, *, max_depth: int | None = None, min_samples_leaf: int = 1, criterion: str = "gini",

@@ -36,6 +36,22 @@ class Literal:
 
     ``integer`` marks a feature whose values are integers (for interval arithmetic and
     printing: ``DTF > 1.5`` on an integer feature is ``DTF ≥ 2``).
+
+    Parameters
+    ----------
+    feature : str
+        The feature's name.
+    op : str
+        ``"<="``, ``">"``, ``"<"``, ``">="``, ``"=="`` or ``"is"``.
+    value : float or bool
+    integer : bool
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> lit = Literal("DTF", "<=", 2.0, True)
+    >>> str(lit), lit.evaluate(np.array([1.0, 3.0])).tolist()
+    ('DTF ≤ 2', [True, False])
     """
 
     feature: str
@@ -83,7 +99,18 @@ def _num(v) -> str:
 
 @dataclass(frozen=True)
 class Conjunction:
-    """A conjunction of literals (the empty conjunction is ``True``)."""
+    """A conjunction of literals (the empty conjunction is ``True``).
+
+    Parameters
+    ----------
+    literals : tuple of Literal
+
+    Examples
+    --------
+    >>> c = Conjunction((Literal("DTF", "<=", 2.0, True), Literal("AFHG", "is", True)))
+    >>> str(c), c.features
+    ('DTF ≤ 2 ∧ AFHG', ['DTF', 'AFHG'])
+    """
 
     literals: tuple[Literal, ...]
 
@@ -115,7 +142,19 @@ class Conjunction:
 
 @dataclass(frozen=True)
 class Rule:
-    """A union of conjunctions. ``Rule.conjunction(literals)`` makes the one-term case."""
+    """A union of conjunctions. ``Rule.conjunction(literals)`` makes the one-term case.
+
+    Parameters
+    ----------
+    terms : tuple of Conjunction
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> r = Rule.conjunction([Literal("DTF", "<=", 2.0, True), Literal("AFHG", "is", True)])
+    >>> r.is_conjunction, r.evaluate(np.array([[1.0, 1.0], [3.0, 1.0]]), ["DTF", "AFHG"]).tolist()
+    (True, [True, False])
+    """
 
     terms: tuple[Conjunction, ...]
 

@@ -44,6 +44,22 @@ def merge_intervals(literals) -> list[Literal] | None:
     """Merge literals feature by feature into intervals; ``None`` if the conjunction is unsatisfiable.
 
     Features keep the order of their first literal.
+
+    Parameters
+    ----------
+    literals : iterable of Literal
+
+    Returns
+    -------
+    list of Literal or None
+
+    Examples
+    --------
+    >>> from polhom_logic.rules import Literal
+    >>> [str(l) for l in merge_intervals([Literal("DTF", "<=", 3.0, True), Literal("DTF", "<=", 2.0, True)])]
+    ['DTF ≤ 2']
+    >>> merge_intervals([Literal("DTF", "<=", 1.0, True), Literal("DTF", ">", 2.0, True)]) is None
+    True
     """
     order: list[str] = []
     lo: dict = {}
@@ -121,7 +137,24 @@ def _drop_implied(literals: list[Literal], X: np.ndarray, columns) -> list[Liter
 def simplify_conjunction(conj: Conjunction, *, training: tuple | None = None) -> Conjunction | None:
     """Interval-merge a conjunction and (given ``training=(X, columns)``) drop implied literals.
 
-    Returns ``None`` when the conjunction can never hold.
+    Parameters
+    ----------
+    conj : Conjunction
+    training : (X, columns), optional
+        Training states; a literal is dropped only where that keeps the conjunction's value
+        on every one of them.
+
+    Returns
+    -------
+    Conjunction or None
+        ``None`` when the conjunction can never hold.
+
+    Examples
+    --------
+    >>> from polhom_logic.rules import Literal
+    >>> from polhom_logic.rules.model import Conjunction
+    >>> str(simplify_conjunction(Conjunction((Literal("DTF", "<=", 3.0, True), Literal("DTF", "<=", 2.0, True)))))
+    'DTF ≤ 2'
     """
     merged = merge_intervals(conj.literals)
     if merged is None:
@@ -144,10 +177,22 @@ def simplify_rule(rule: Rule, *, training: tuple | None = None, force: bool = Fa
     force : bool
         Allow ``simplify_logic`` on more than 8 atoms (it is exponential in the atoms).
 
+    Returns
+    -------
+    Rule
+
     Raises
     ------
     RuleError
         When the union has more than 8 atoms and ``force`` is not set.
+
+    Examples
+    --------
+    >>> from polhom_logic.rules import Literal, Rule
+    >>> from polhom_logic.rules.model import Conjunction
+    >>> a, b = Literal("DTF", "<=", 2.0, True), Literal("AFHG", "is", True)
+    >>> str(simplify_rule(Rule((Conjunction((a, b)), Conjunction((a,))))))      # (a ∧ b) ∨ a = a
+    'DTF ≤ 2'
     """
     terms = []
     for t in rule.terms:
