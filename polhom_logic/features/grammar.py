@@ -73,7 +73,19 @@ class Tok:
 
 @dataclass(frozen=True)
 class Ref:
-    """A reference to an attribute, rule or name."""
+    """A reference to an attribute, rule or name (a node of a parsed grammar term).
+
+    Parameters
+    ----------
+    name : str
+    line, col : int
+        Where it is in the grammar text.
+
+    Examples
+    --------
+    >>> Ref("A", 3, 10).name
+    'A'
+    """
 
     name: str
     line: int
@@ -82,7 +94,18 @@ class Ref:
 
 @dataclass(frozen=True)
 class Lit:
-    """An integer literal (a constant of a number sort)."""
+    """An integer literal (a constant of a number sort).
+
+    Parameters
+    ----------
+    value : int
+    line, col : int
+
+    Examples
+    --------
+    >>> Lit(1, 4, 2).value
+    1
+    """
 
     value: int
     line: int
@@ -91,7 +114,21 @@ class Lit:
 
 @dataclass(frozen=True)
 class App:
-    """An operator applied to terms."""
+    """An operator applied to terms.
+
+    Parameters
+    ----------
+    op : str
+        The operator's name.
+    args : tuple
+        Its argument terms (:class:`Ref`, :class:`Lit`, :class:`App`).
+    line, col : int
+
+    Examples
+    --------
+    >>> App("norm1", (Ref("A", 1, 7),), 1, 1).op
+    'norm1'
+    """
 
     op: str
     args: tuple
@@ -146,7 +183,37 @@ class Named:
 
 @dataclass
 class Grammar:
-    """A parsed and checked grammar. Build it with :func:`parse_grammar` or :func:`load_grammar`."""
+    """A parsed and checked grammar. Build it with :func:`parse_grammar` or :func:`load_grammar`.
+
+    Parameters
+    ----------
+    name, title : str
+        From its ``grammar`` and ``title`` lines.
+    source : str
+        Where it was read from (named in errors).
+    text : str
+        Its text.
+    sorts : dict
+        Sort name -> kind (number, boolean, vector).
+    attributes : dict
+        Attribute name -> its sort and raw state attributes.
+    operators : dict
+        The operators it allows, from the built-in allowlist.
+    rules : dict
+        Rule name -> its productions.
+    features : list
+        The rules whose expansions are features.
+    limits : dict
+        Depth, size and count limits.
+    names : dict
+        Named features: name -> expression.
+
+    Examples
+    --------
+    >>> g = load_grammar("door")
+    >>> g.name, sorted(g.sorts), "A" in g.attributes
+    ('door', ['bool', 'num', 'vec'], True)
+    """
 
     name: str
     title: str
@@ -260,11 +327,28 @@ def _template_ok(tmpl: str, arity: int) -> bool:
 def parse_grammar(text: str, *, source: str = "<grammar>") -> Grammar:
     """Parse and check grammar text.
 
+    Parameters
+    ----------
+    text : str
+        The grammar (``docs/grammar.md`` describes the language).
+    source : str
+        Named in errors.
+
+    Returns
+    -------
+    Grammar
+
     Raises
     ------
     GrammarError
         With ``source:line:column`` for syntax errors, unknown operators,
         attributes or rules, sort mismatches, names defined twice and bad limits.
+
+    Examples
+    --------
+    >>> g = parse_grammar(load_grammar("door").text, source="copy.grammar")
+    >>> g.name, g.source
+    ('door', 'copy.grammar')
     """
 
     def err(line: int, col: int, msg: str) -> GrammarError:
@@ -496,6 +580,12 @@ def _shipped() -> dict:
 def list_grammars() -> list[str]:
     """Names of the shipped grammars.
 
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
     >>> list_grammars()
     ['door', 'object']
     """
@@ -503,7 +593,26 @@ def list_grammars() -> list[str]:
 
 
 def load_grammar(name_or_path: str | Path = "door") -> Grammar:
-    """Load a shipped grammar by name (``door``, ``object``) or a grammar file by path."""
+    """Load a shipped grammar by name (``door``, ``object``) or a grammar file by path.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+
+    Returns
+    -------
+    Grammar
+
+    Raises
+    ------
+    GrammarError
+        An unknown name, an unreadable file, or a grammar with errors.
+
+    Examples
+    --------
+    >>> load_grammar("object").name
+    'object'
+    """
     user = read_user_file(name_or_path, ".grammar", GrammarError, "grammar file")
     if user is not None:
         return parse_grammar(user[0], source=user[1])

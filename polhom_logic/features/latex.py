@@ -22,7 +22,21 @@ _TEXT_CHARS = {"−": "-", "∧": r"\ensuremath{\land}", "∨": r"\ensuremath{\l
 
 
 def latex_escape(text: str) -> str:
-    """Plain text as LaTeX text-mode source: specials escaped, the printers' Unicode as math, anything else '?'."""
+    r"""Plain text as LaTeX text-mode source: specials escaped, the printers' Unicode as math, anything else '?'.
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> print(latex_escape("a_b & 50% ≤"))
+    a\_b \& 50\% \ensuremath{\le}
+    """
     out = []
     for c in text:
         if c == "\\":
@@ -56,6 +70,17 @@ _CONTROL = re.compile(r"\\([A-Za-z]+|.?)")
 def unsafe_latex(label: str) -> str | None:
     r"""Why ``label`` is not safe to paste into a LaTeX document, or ``None`` when it is.
 
+    Parameters
+    ----------
+    label : str
+        A feature's LaTeX label (from a grammar file).
+
+    Returns
+    -------
+    str or None
+
+    Examples
+    --------
     >>> unsafe_latex(r"\lVert \vec{x} \rVert_1") is None
     True
     >>> print(unsafe_latex(r"\write18{rm -rf ~}"))

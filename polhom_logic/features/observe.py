@@ -36,7 +36,29 @@ FAR = 1000
 
 
 def observations(attributes: dict[str, np.ndarray], goal: dict) -> dict[str, np.ndarray]:
-    """Raw attributes of states plus the goal binding ``goal`` (keys ``x, y`` and optionally ``floor``, ``kind``, ``index``)."""
+    """Raw attributes of states plus the goal binding ``goal`` (keys ``x, y`` and optionally ``floor``, ``kind``, ``index``).
+
+    Parameters
+    ----------
+    attributes : dict of ndarray
+        Raw attributes of states (``GridWorld.attributes``).
+    goal : dict
+        The goal binding (``polhom_logic.policy.door_binding`` and friends).
+
+    Returns
+    -------
+    dict of ndarray
+        Every raw attribute a grammar may read, one array per name.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> from polhom_logic.policy import door_binding
+    >>> w = GridWorld("e4_types_open")
+    >>> obs = observations(w.attributes, door_binding(w.grid, 0))
+    >>> len(obs["x"]) == w.n_states, int(obs["goal_x"][0]) == w.grid.doors[0].x
+    (True, True)
+    """
     try:
         gx, gy = int(goal["x"]), int(goal["y"])
     except (KeyError, TypeError, ValueError):
@@ -80,6 +102,26 @@ def observe_one(raw: dict, goal: dict) -> dict:
 
     ``raw`` maps raw attribute names to values; the result equals row ``s`` of
     :func:`observations` (a test compares them on every state of the E1 worlds).
+
+    Parameters
+    ----------
+    raw : dict
+        One state's raw attributes.
+    goal : dict
+        The goal binding.
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> from polhom_logic.policy import door_binding
+    >>> w = GridWorld("e4_types_open")
+    >>> one = observe_one({k: v[5] for k, v in w.attributes.items()}, door_binding(w.grid, 0))
+    >>> bool(one["goal_x"] == observations(w.attributes, door_binding(w.grid, 0))["goal_x"][5])
+    True
     """
     try:
         gx, gy = int(goal["x"]), int(goal["y"])
@@ -107,7 +149,26 @@ def observe_one(raw: dict, goal: dict) -> dict:
 
 
 def graph_observations(graph: nx.MultiDiGraph, goal: dict | None = None) -> dict[str, np.ndarray]:
-    """Observations of every node of a policy graph (in node-id order) under its own goal, or ``goal``."""
+    """Observations of every node of a policy graph (in node-id order) under its own goal, or ``goal``.
+
+    Parameters
+    ----------
+    graph : networkx.MultiDiGraph
+        A policy graph.
+    goal : dict, optional
+        Another goal binding (default: the graph's own).
+
+    Returns
+    -------
+    dict of ndarray
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> g = load_reach_door_policies()[0]
+    >>> len(graph_observations(g)["x"]) == g.number_of_nodes()
+    True
+    """
     data = [d for _, d in sorted(graph.nodes(data=True), key=lambda nd: nd[0])]
     skip = {"initiation", "termination", "goal", "q"}
     attrs = {k: np.array([d[k] for d in data]) for k in data[0] if k not in skip}

@@ -33,7 +33,29 @@ KINDS = ("number", "boolean", "vector")
 
 @dataclass(frozen=True)
 class Builtin:
-    """One allowed operator: kind signature, algebraic flags and its sympy builder."""
+    """One allowed operator: kind signature, algebraic flags and its sympy builder.
+
+    Parameters
+    ----------
+    name : str
+    args : tuple of str
+        The kinds of its arguments (``number``, ``boolean``, ``vector``).
+    result : str
+        The kind of its value.
+    build : callable
+        Makes its sympy value from its arguments'.
+    commutative : bool
+        Argument order does not matter (the enumeration tries one order).
+    self_trivial : bool
+        ``op(a, a)`` says nothing ``a`` does not (skipped).
+    doc : str
+
+    Examples
+    --------
+    >>> b = BUILTINS["add"]
+    >>> b.args, b.result, b.commutative
+    (('number', 'number'), 'number', True)
+    """
 
     name: str
     args: tuple[str, ...]

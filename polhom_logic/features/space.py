@@ -46,6 +46,23 @@ class Expr:
     ``op`` is an operator name (``None`` for leaves); a leaf's ``leaf`` is an attribute
     name or an integer. ``value`` is the sympy value (a pair for vectors) and ``key``
     its canonical form.
+
+    Parameters
+    ----------
+    op : str or None
+    args : tuple of Expr
+    leaf : str, int or None
+    sort : str
+    depth, size : int
+    value : object
+    key : str
+
+    Examples
+    --------
+    >>> from polhom_logic.features.grammar import load_grammar
+    >>> e = enumerate_expressions(load_grammar("door"))[0]
+    >>> e.op is None, e.depth
+    (True, 0)
     """
 
     op: str | None
@@ -60,7 +77,35 @@ class Expr:
 
 @dataclass(frozen=True)
 class Feature:
-    """One feature: its name, sympy expression, printed forms and expression tree."""
+    """One feature: its name, sympy expression, printed forms and expression tree.
+
+    Parameters
+    ----------
+    name : str
+        Its name in the grammar, or a generated one.
+    kind : str
+        ``number`` or ``boolean``.
+    expr : sympy.Expr
+        Over the raw attributes.
+    text, latex : str
+        Printed forms.
+    tree : Expr
+    named : bool
+        Named in the grammar.
+    doc : str
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> from polhom_logic.features import observations
+    >>> from polhom_logic.policy import door_binding
+    >>> w = GridWorld("e4_types_open")
+    >>> obs = observations(w.attributes, door_binding(w.grid, 0))
+    >>> space = FeatureSpace("door").fit(obs)
+    >>> f = space.features_[0]
+    >>> f.name, f.kind, f.text
+    ('ADFG', 'number', '‖(G − A)‖₁')
+    """
 
     name: str
     kind: str          # "number" or "boolean"
@@ -92,7 +137,23 @@ def _canon(v):
 
 
 def canonical_key(v) -> str:
-    """The canonical form of a feature's sympy value (a pair for vectors): equal keys, equal features."""
+    """The canonical form of a feature's sympy value (a pair for vectors): equal keys, equal features.
+
+    Parameters
+    ----------
+    v : sympy.Expr or tuple of sympy.Expr
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> import sympy
+    >>> x, y = sympy.symbols("x y")
+    >>> canonical_key(x + y) == canonical_key(y + x)
+    True
+    """
     return sympy.srepr(_canon(v))
 
 
@@ -196,6 +257,20 @@ def enumerate_expressions(grammar: Grammar) -> list[Expr]:
 
     The features are the expansions of the rules named in ``features``, plus every
     name of a number or boolean sort.
+
+    Parameters
+    ----------
+    grammar : Grammar
+
+    Returns
+    -------
+    list of Expr
+
+    Examples
+    --------
+    >>> from polhom_logic.features.grammar import load_grammar
+    >>> len(enumerate_expressions(load_grammar("door"))) > 50
+    True
     """
     return _enumerate(grammar)[0]
 
@@ -278,7 +353,26 @@ def _compile(exprs: tuple, symbols: tuple):
 def feature_matrix(features: list[Feature], observations: dict) -> np.ndarray:
     """Evaluate ``features`` on every observed state at once (compiled once per feature list, then cached).
 
-    Returns a float matrix ``(n_states, n_features)``; booleans are 0/1.
+    Parameters
+    ----------
+    features : list of Feature
+    observations : dict of ndarray
+
+    Returns
+    -------
+    ndarray of float, shape (n_states, n_features)
+        Booleans as 0/1.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> from polhom_logic.features import observations
+    >>> from polhom_logic.policy import door_binding
+    >>> w = GridWorld("e4_types_open")
+    >>> obs = observations(w.attributes, door_binding(w.grid, 0))
+    >>> space = FeatureSpace("door").fit(obs)
+    >>> feature_matrix(space.features_[:3], obs).shape
+    (846, 3)
     """
     symbols = tuple(sorted({s for f in features for s in _free(f.expr)}, key=lambda s: s.name))
     missing = [s.name for s in symbols if s.name not in observations]
@@ -295,7 +389,30 @@ def feature_matrix(features: list[Feature], observations: dict) -> np.ndarray:
 
 
 def evaluate_reference(features: list[Feature], state: dict) -> list[float]:
-    """Slow reference: substitute one state's raw attributes into each sympy expression."""
+    """Slow reference: substitute one state's raw attributes into each sympy expression.
+
+    Parameters
+    ----------
+    features : list of Feature
+    state : dict
+        One state's raw attributes (Python numbers).
+
+    Returns
+    -------
+    list of float
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> from polhom_logic.features import observations
+    >>> from polhom_logic.policy import door_binding
+    >>> w = GridWorld("e4_types_open")
+    >>> obs = observations(w.attributes, door_binding(w.grid, 0))
+    >>> space = FeatureSpace("door").fit(obs)
+    >>> s0 = {k: int(v[0]) for k, v in obs.items()}
+    >>> evaluate_reference(space.features_[:3], s0) == feature_matrix(space.features_[:3], obs)[0].tolist()
+    True
+    """
     out = []
     for f in features:
         subs = {s: state[s.name] for s in f.expr.free_symbols}
@@ -328,6 +445,16 @@ class FeatureSpace(TransformerMixin, BaseEstimator):
     dropped_ : dict
         ``{"duplicate": n, "constant": n, "limit": n}``: what value deduplication and
         ``limit features`` removed.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> from polhom_logic.features import observations
+    >>> from polhom_logic.policy import door_binding
+    >>> w = GridWorld("e4_types_open")
+    >>> X = FeatureSpace("door").fit_transform(observations(w.attributes, door_binding(w.grid, 0)))
+    >>> X.shape
+    (846, 66)
     """
 
     def __init__(self, grammar="door"):
