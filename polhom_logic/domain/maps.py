@@ -62,7 +62,18 @@ __all__ = [
 
 
 class Cell(IntEnum):
-    """Kinds of grid cells. Objects lie on ``EMPTY`` cells and are kept apart."""
+    """Kinds of grid cells. Objects lie on ``EMPTY`` cells and are kept apart.
+
+    Parameters
+    ----------
+    value : int
+        The cell code stored in :attr:`GridMap.cells`.
+
+    Examples
+    --------
+    >>> Cell.WALL, Cell(3)
+    (<Cell.WALL: 0>, <Cell.DOOR: 3>)
+    """
 
     WALL = 0
     EMPTY = 1
@@ -113,7 +124,17 @@ _CELL_SYMBOL = {Cell.WALL: "#", Cell.EMPTY: ".", Cell.OBSTACLE: "X", Cell.DOOR: 
 
 @dataclass(frozen=True)
 class Door:
-    """A doorway; ``index`` numbers doors in reading order (floor, row, column)."""
+    """A doorway; ``index`` numbers doors in reading order (floor, row, column).
+
+    Parameters
+    ----------
+    index, floor, x, y : int
+
+    Examples
+    --------
+    >>> load_map("e3_clean_rooms").doors[0]
+    Door(index=0, floor=0, x=7, y=5)
+    """
 
     index: int
     floor: int
@@ -123,7 +144,18 @@ class Door:
 
 @dataclass(frozen=True)
 class MapObject:
-    """An object that can be picked up; ``index`` numbers objects in reading order."""
+    """An object that can be picked up; ``index`` numbers objects in reading order.
+
+    Parameters
+    ----------
+    index, floor, x, y : int
+    colour : str
+
+    Examples
+    --------
+    >>> load_map("e3_clean_rooms").objects[0]
+    MapObject(index=0, floor=0, x=3, y=3, colour='blue')
+    """
 
     index: int
     floor: int
@@ -134,7 +166,18 @@ class MapObject:
 
 @dataclass(frozen=True)
 class TrashCan:
-    """A trash can: an impassable cell into which a held object is dropped."""
+    """A trash can: an impassable cell into which a held object is dropped.
+
+    Parameters
+    ----------
+    floor, x, y : int
+    colour : str
+
+    Examples
+    --------
+    >>> load_map("e3_clean_rooms").trash[0]
+    TrashCan(floor=0, x=15, y=3, colour='grey')
+    """
 
     floor: int
     x: int
@@ -144,10 +187,12 @@ class TrashCan:
 
 @dataclass(frozen=True, eq=False)
 class GridMap:
-    """A validated world map.
+    """A validated world map (make one with :func:`parse_map` or :func:`load_map`).
 
-    Attributes
+    Parameters
     ----------
+    name, title, source : str
+        Its name, its title line, and where it was read from.
     cells : ndarray of shape (n_floors, height, width)
         :class:`Cell` codes; ``cells[f, y, x]``.
     doors, objects, trash : tuple
@@ -161,6 +206,12 @@ class GridMap:
         as walls), ``-1`` elsewhere.
     door_rooms : tuple of frozenset
         The rooms each door touches.
+
+    Examples
+    --------
+    >>> m = load_map("e3_clean_rooms")
+    >>> m.cells.shape, len(m.doors), len(m.door_rooms[0])
+    ((1, 20, 20), 3, 2)
     """
 
     name: str
@@ -257,7 +308,7 @@ MAX_FLOORS = 8
 
 
 def parse_map(text: str, *, source: str = "<map>", name: str | None = None) -> GridMap:
-    """Parse and validate map text.
+    r"""Parse and validate map text.
 
     Parameters
     ----------
@@ -276,6 +327,16 @@ def parse_map(text: str, *, source: str = "<map>", name: str | None = None) -> G
     ------
     MapError
         On any fault, naming ``source:line:column`` and what was expected.
+
+    Examples
+    --------
+    >>> m = parse_map("floor 0:\n#######\n#..#..#\n#..D..#\n#######\n", name="tiny")
+    >>> m.doors, m.name
+    ((Door(index=0, floor=0, x=3, y=2),), 'tiny')
+    >>> parse_map("floor 0:\n#D#\n#..\n###\n", source="bad.map")
+    Traceback (most recent call last):
+    ...
+    polhom_logic.exceptions.MapError: bad.map:3:3: border cell (2, 1) is '.' (empty); expected a wall '#' (or a doorway)
     """
     legend = dict(DEFAULT_LEGEND)
     header: dict[str, tuple[str, int, int]] = {}
@@ -483,13 +544,31 @@ def _rooms(cells: np.ndarray, doors: tuple[Door, ...], objects: tuple[MapObject,
 
 
 def world_path(name: str) -> Path:
-    """Path of a built-in world's map file."""
+    """Path of a built-in world's map file.
+
+    Parameters
+    ----------
+    name : str
+
+    Returns
+    -------
+    pathlib.Path
+
+    Examples
+    --------
+    >>> world_path("e1_two_rooms").name
+    'e1_two_rooms.map'
+    """
     res = resources.files("polhom_logic.domain") / "worlds" / f"{name}.map"
     return Path(str(res))
 
 
 def list_worlds() -> list[str]:
     """Names of the built-in worlds, sorted.
+
+    Returns
+    -------
+    list of str
 
     Examples
     --------
@@ -502,6 +581,20 @@ def list_worlds() -> list[str]:
 
 def load_map(name_or_path: str | Path) -> GridMap:
     """Load a built-in world by name, or a map file by path.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A built-in world (``polhom worlds`` lists them) or a ``.map`` file.
+
+    Returns
+    -------
+    GridMap
+
+    Raises
+    ------
+    MapError
+        An unknown name, an unreadable file, or a map with faults.
 
     Examples
     --------

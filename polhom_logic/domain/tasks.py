@@ -46,7 +46,17 @@ LYING, HELD, DISPOSED = 0, 1, 2
 
 
 class Action(IntEnum):
-    """Primitive actions; a task enables a subset (:meth:`Task.default_actions`)."""
+    """Primitive actions; a task enables a subset (:meth:`Task.default_actions`).
+
+    Parameters
+    ----------
+    value : int
+
+    Examples
+    --------
+    >>> Action.FORWARD, action_name(Action.PICK_DROP)
+    (<Action.FORWARD: 0>, 'PICK-DROP')
+    """
 
     FORWARD = 0
     TURN_LEFT = 1
@@ -58,7 +68,21 @@ class Action(IntEnum):
 
 
 def action_name(action: Action | int) -> str:
-    """The thesis' spelling of an action: ``TURN-LEFT``, ``PICK-DROP``, ``UP/DOWN``."""
+    """The thesis' spelling of an action: ``TURN-LEFT``, ``PICK-DROP``, ``UP/DOWN``.
+
+    Parameters
+    ----------
+    action : Action or int
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> action_name(Action.TURN_LEFT)
+    'TURN-LEFT'
+    """
     a = Action(action)
     return "UP/DOWN" if a is Action.UP_DOWN else a.name.replace("_", "-")
 
@@ -66,8 +90,23 @@ def action_name(action: Action | int) -> str:
 def parse_action(text: str) -> Action:
     """Inverse of :func:`action_name` (also accepts the enum names).
 
-    >>> parse_action("TURN-RIGHT")
-    <Action.TURN_RIGHT: 2>
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    Action
+
+    Raises
+    ------
+    TaskError
+        An unknown action name.
+
+    Examples
+    --------
+    >>> parse_action("TURN-RIGHT"), parse_action("PICK_DROP")
+    (<Action.TURN_RIGHT: 2>, <Action.PICK_DROP: 5>)
     """
     key = text.strip().upper().replace("-", "_").replace("/", "_")
     try:
@@ -84,7 +123,17 @@ def _movement(n_floors: int) -> tuple[Action, ...]:
 
 @dataclass(frozen=True, kw_only=True)
 class Task:
-    """Base class. ``actions`` overrides the task's default action set."""
+    """Base class of the tasks. ``actions`` overrides the task's default action set.
+
+    Parameters
+    ----------
+    actions : tuple of Action, optional
+
+    Examples
+    --------
+    >>> Task.from_dict({"kind": "reach_door", "goal": 1})
+    ReachDoor(actions=None, goal=1, avoid_other_doors=False, penalty=-5.0, radius=4)
+    """
 
     actions: tuple[Action, ...] | None = None
 
@@ -146,6 +195,21 @@ class ReachDoor(Task):
 
     Task 2 adds ``penalty`` after any action that leaves the agent within Manhattan
     distance ``radius`` of a door, other than the goal, of the goal door's rooms.
+
+    Parameters
+    ----------
+    actions : tuple of Action, optional
+    goal : int
+    avoid_other_doors : bool
+    penalty : float
+    radius : int
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> w = GridWorld("e1_two_rooms", ReachDoor(goal=0))
+    >>> w.action_names, int(w.goal_mask.sum())
+    (['FORWARD', 'TURN-LEFT', 'TURN-RIGHT'], 2)
     """
 
     goal: int = 0
@@ -178,7 +242,19 @@ class ReachDoor(Task):
 
 @dataclass(frozen=True, kw_only=True)
 class PickObject(Task):
-    """Pick up object ``obj`` (PICK while facing it)."""
+    """Pick up object ``obj`` (PICK while facing it).
+
+    Parameters
+    ----------
+    actions : tuple of Action, optional
+    obj : int
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> GridWorld("e3_clean_rooms", PickObject(obj=0)).action_names
+    ['FORWARD', 'TURN-LEFT', 'TURN-RIGHT', 'PICK']
+    """
 
     obj: int = 0
 
@@ -198,7 +274,18 @@ class PickObject(Task):
 
 @dataclass(frozen=True, kw_only=True)
 class DropObject(Task):
-    """Holding object ``obj`` from the start, drop it into a trash can (DROP while facing it)."""
+    """Holding object ``obj`` from the start, drop it into a trash can (DROP while facing it).
+
+    Parameters
+    ----------
+    actions : tuple of Action, optional
+    obj : int
+
+    Examples
+    --------
+    >>> DropObject(obj=1).to_dict()
+    {'kind': 'drop_object', 'obj': 1}
+    """
 
     obj: int = 0
 
@@ -222,7 +309,20 @@ class DropObject(Task):
 
 @dataclass(frozen=True, kw_only=True)
 class CleanRooms(Task):
-    """Drop every object (or every object of ``colours``) into a trash can."""
+    """Drop every object (or every object of ``colours``) into a trash can.
+
+    Parameters
+    ----------
+    actions : tuple of Action, optional
+    colours : tuple of str, optional
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> w = GridWorld("e3_clean_rooms", CleanRooms(colours=("blue", "red")))
+    >>> w.n_states, w.action_names[-1]
+    (8240, 'PICK-DROP')
+    """
 
     colours: tuple[str, ...] | None = None
 

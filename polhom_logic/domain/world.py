@@ -94,6 +94,13 @@ class GridWorld:
         Start states (uniform over free non-door cells and orientations).
     goal_mask : ndarray of bool
         Goal states (terminal and absorbing).
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import ReachDoor
+    >>> w = GridWorld("e1_two_rooms", ReachDoor(goal=0), stochastic=True)
+    >>> w.n_states, w.action_names, w.prob[0, 0].tolist()
+    (834, ['FORWARD', 'TURN-LEFT', 'TURN-RIGHT'], [0.8, 0.1, 0.1])
     """
 
     def __init__(self, grid: GridMap | str, task: Task | None = None, *, stochastic: bool = False,
