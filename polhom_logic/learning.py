@@ -70,8 +70,24 @@ def _backup(world: GridWorld, V: np.ndarray, gamma: float) -> np.ndarray:
 
 
 class ValueIterationResult(NamedTuple):
-    """What :func:`value_iteration` returns: ``v`` (``V*``, shape ``(n_states,)``) and ``q``
-    (``Q*``, ``(n_states, n_actions)``); it unpacks as ``V, Q``, like the tuple it used to be."""
+    """What :func:`value_iteration` returns; it unpacks as ``V, Q``, like the tuple it used to be.
+
+    Parameters
+    ----------
+    v : ndarray of shape (n_states,)
+        ``V*``.
+    q : ndarray of shape (n_states, n_actions)
+        ``Q*``.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> w = GridWorld("e1_two_rooms")
+    >>> V, Q = value_iteration(w)
+    >>> res = value_iteration(w)
+    >>> bool((res.v == V).all()), res.q.shape == (w.n_states, w.n_actions)
+    (True, True)
+    """
 
     v: np.ndarray
     q: np.ndarray
@@ -131,6 +147,24 @@ def policy_evaluation(world: GridWorld, pi: np.ndarray, *, gamma: float = 0.99) 
 
     Solves the linear system ``(I - gamma P_pi) V = r_pi`` with a sparse LU
     factorisation, so the values are exact up to rounding and cost milliseconds.
+
+    Parameters
+    ----------
+    world : GridWorld
+    pi : ndarray of shape (n_states, n_actions)
+    gamma : float
+
+    Returns
+    -------
+    ndarray of shape (n_states,)
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> w = GridWorld("e1_two_rooms")
+    >>> V, Q = value_iteration(w)
+    >>> bool(np.allclose(policy_evaluation(w, greedy_policy(Q)), V))
+    True
     """
     gamma = _check_gamma(gamma)
     pi = np.asarray(pi, dtype=float)
@@ -148,6 +182,17 @@ def policy_evaluation(world: GridWorld, pi: np.ndarray, *, gamma: float = 0.99) 
 def greedy_policy(q: np.ndarray, *, tie_tol: float = 1e-9) -> np.ndarray:
     """The greedy policy of ``q``; actions within ``tie_tol`` of the best share its probability evenly.
 
+    Parameters
+    ----------
+    q : ndarray of shape (n_states, n_actions)
+    tie_tol : float
+
+    Returns
+    -------
+    ndarray of shape (n_states, n_actions)
+
+    Examples
+    --------
     >>> greedy_policy(np.array([[1.0, 1.0, 0.0]]))
     array([[0.5, 0.5, 0. ]])
     """
@@ -158,7 +203,29 @@ def greedy_policy(q: np.ndarray, *, tie_tol: float = 1e-9) -> np.ndarray:
 
 def value_gap(world: GridWorld, q: np.ndarray, *, gamma: float = 0.99, v_star: np.ndarray | None = None,
               tie_tol: float = 1e-9) -> float:
-    """Largest ``V*(s) - V^pi(s)`` over start states, ``pi`` the greedy policy of ``q``."""
+    """Largest ``V*(s) - V^pi(s)`` over start states, ``pi`` the greedy policy of ``q``.
+
+    Parameters
+    ----------
+    world : GridWorld
+    q : ndarray of shape (n_states, n_actions)
+    gamma : float
+    v_star : ndarray, optional
+        ``V*`` (computed when not given).
+    tie_tol : float
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> w = GridWorld("e1_two_rooms")
+    >>> V, Q = value_iteration(w)
+    >>> value_gap(w, Q) < 1e-9, value_gap(w, np.zeros_like(Q)) > 1
+    (True, True)
+    """
     if v_star is None:
         v_star, _ = value_iteration(world, gamma=gamma)
     v_pi = policy_evaluation(world, greedy_policy(q, tie_tol=tie_tol), gamma=gamma)
@@ -171,10 +238,22 @@ def greedy_return(world: GridWorld, q: np.ndarray, *, gamma: float = 0.99, tie_t
 
     This is the y value of a learning curve: cheap and free of sampling noise.
 
+    Parameters
+    ----------
+    world : GridWorld
+    q : ndarray of shape (n_states, n_actions)
+    gamma, tie_tol : float
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
     >>> from polhom_logic.domain import GridWorld
     >>> w = GridWorld("e1_two_rooms")
-    >>> _, q = value_iteration(w)
-    >>> round(greedy_return(w, q), 3) == round(float(value_iteration(w)[0][w.start_states].mean()), 3)
+    >>> V, Q = value_iteration(w)
+    >>> round(greedy_return(w, Q), 3) == round(float(V[w.start_states].mean()), 3)
     True
     """
     v = policy_evaluation(world, greedy_policy(q, tie_tol=tie_tol), gamma=gamma)
@@ -188,6 +267,28 @@ def sampled_return(world: GridWorld, q: np.ndarray, *, episodes: int = 100, gamm
     For worlds whose model is not used; episodes start uniformly over the start states
     and run through the Gymnasium API (``reset`` / ``step``). Greedy ties are broken
     uniformly at random.
+
+    Parameters
+    ----------
+    world : GridWorld
+    q : ndarray of shape (n_states, n_actions)
+    episodes : int
+    gamma : float
+    max_steps : int
+    seed : int or None
+
+    Returns
+    -------
+    mean, stderr : float
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> w = GridWorld("e1_two_rooms")
+    >>> V, Q = value_iteration(w)
+    >>> mean, se = sampled_return(w, Q, episodes=20)
+    >>> abs(mean - greedy_return(w, Q)) < 20, se >= 0
+    (True, True)
     """
     if not isinstance(episodes, int) or episodes < 1:
         raise ParameterError(f"episodes: expected a positive int, got {episodes!r}")
@@ -216,6 +317,20 @@ def default_tolerance(world: GridWorld) -> float:
     ``1e-6`` (exact up to rounding) in deterministic worlds; ``0.5`` in stochastic
     ones, where tabular Q-learning with visit-count step sizes converges slowly and
     0.5 is two primitive steps' cost (see ``docs/learning.md``).
+
+    Parameters
+    ----------
+    world : GridWorld
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> default_tolerance(GridWorld("e1_two_rooms")), default_tolerance(GridWorld("e1_two_rooms", stochastic=True))
+    (1e-06, 0.5)
     """
     return 0.5 if world.stochastic else 1e-6
 
@@ -224,7 +339,7 @@ def default_tolerance(world: GridWorld) -> float:
 class QLearningResult:
     """Outcome of :func:`q_learning`.
 
-    Attributes
+    Parameters
     ----------
     q : ndarray of shape (n_states, n_actions)
     steps : int
@@ -239,6 +354,17 @@ class QLearningResult:
     temperature : float
         The final temperature.
     episodes : int
+    tol : float
+        The tolerance ``optimal`` was judged by.
+    checks : list
+        ``(steps, value gap)`` at each check.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> res = q_learning(GridWorld("e1_two_rooms"), steps=2000, seed=0)
+    >>> res.steps, res.q.shape
+    (2000, (834, 3))
     """
 
     q: np.ndarray
@@ -267,7 +393,7 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
     gamma : float, default 0.99
     alpha : float, optional
         Constant learning rate; by default 1.0 in deterministic worlds and the
-        visit-count rate ``1 / (1 + visits(s, a))`` in stochastic ones.
+        visit-count rate ``(1 + visits(s, a))^-omega`` in stochastic ones.
     q_init : float, optional
         Initial Q (default: the goal reward, an optimistic upper bound).
     temperature, decay : float
@@ -282,6 +408,13 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
     stop_when_optimal : bool
         Every ``check_every`` steps, evaluate the greedy policy on the model and stop
         once its value gap is at most ``tol`` (:func:`default_tolerance`).
+    check_every : int
+    tol : float, optional
+        Default :func:`default_tolerance`.
+    v_star : ndarray, optional
+        ``V*`` for the checks (computed when not given).
+    omega : float
+        Exponent of the visit-count rate.
     engine : {"compiled", "reference"}
         ``"compiled"`` runs the numba kernel :func:`polhom_logic.kernels.q_block`;
         ``"reference"`` its readable Python twin :func:`q_block_reference` (same
@@ -290,6 +423,17 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
     Returns
     -------
     QLearningResult
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> res = q_learning(GridWorld("e1_two_rooms"), steps=400_000, seed=0, stop_when_optimal=True)
+    >>> res.optimal, res.value_gap < 1e-6
+    (True, True)
+
+    References
+    ----------
+    Rajendran (2009), Section 2.3 (Q-learning) and Section 7.1 (Boltzmann exploration).
     """
     gamma = _check_gamma(gamma)
     for name, val in (("steps", steps), ("check_every", check_every), ("max_episode_steps", max_episode_steps)):
@@ -364,6 +508,40 @@ def q_block_reference(Q, N, nxt, cum, rew, dne, choose, uni, restarts, rho, gamm
 
     Same arguments, same result to the last bit (the tests compare them); the compiled
     kernel is what :func:`q_learning` runs unless ``engine="reference"``.
+
+    Parameters
+    ----------
+    Q, N : ndarray of shape (n_states, n_actions)
+        Action values and visit counts (updated in place).
+    nxt, cum, rew, dne : ndarray of shape (n_states, n_actions, 3)
+        The world's outcomes, cumulative probabilities, rewards, episode ends.
+    choose, uni : ndarray
+        Uniform draws for the action choice and the outcome of each step.
+    restarts : ndarray of int
+        Start states of the episodes that begin in this block.
+    rho, gamma, alpha : float
+        Temperature, discount, constant rate (``<= 0``: the visit-count rate).
+    rates : ndarray
+        ``(1 + n)^-omega`` for small ``n``.
+    omega : float
+    max_len : int
+        Episode cap.
+    st : ndarray of int
+        ``[s, episode_length, episodes]`` (updated in place).
+
+    Returns
+    -------
+    int
+        How many choices were not greedy.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> w = GridWorld("e1_two_rooms")
+    >>> a = q_learning(w, steps=3000, seed=1, engine="reference")
+    >>> b = q_learning(w, steps=3000, seed=1)
+    >>> bool((a.q == b.q).all())
+    True
     """
     A = Q.shape[1]
     s, ep_len, episodes = int(st[0]), int(st[1]), int(st[2])

@@ -69,20 +69,71 @@ VERSION = 1
 
 
 def door_binding(grid, index: int) -> dict:
-    """The goal binding ``G`` of door ``index``: its position and passage axis ``ax, ay``."""
+    """The goal binding ``G`` of door ``index``: its position and passage axis ``ax, ay``.
+
+    Parameters
+    ----------
+    grid : GridMap
+    index : int
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import load_map
+    >>> b = door_binding(load_map("e3_clean_rooms"), 0)
+    >>> b["kind"], b["index"], (b["x"], b["y"])
+    ('door', 0, (7, 5))
+    """
     d = grid.doors[index]
     ax, ay = grid.door_axis(d.index)
     return {"kind": "door", "index": d.index, "x": d.x, "y": d.y, "floor": d.floor, "ax": ax, "ay": ay}
 
 
 def object_binding(grid, index: int) -> dict:
-    """The goal binding ``G`` of object ``index`` (where it lies at the start)."""
+    """The goal binding ``G`` of object ``index`` (where it lies at the start).
+
+    Parameters
+    ----------
+    grid : GridMap
+    index : int
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import load_map
+    >>> b = object_binding(load_map("e3_clean_rooms"), 1)
+    >>> b["kind"], (b["x"], b["y"])
+    ('object', (16, 15))
+    """
     o = grid.objects[index]
     return {"kind": "object", "index": o.index, "x": o.x, "y": o.y, "floor": o.floor}
 
 
 def trash_binding(grid, index: int = 0) -> dict:
-    """The goal binding ``G`` of trash can ``index``."""
+    """The goal binding ``G`` of trash can ``index``.
+
+    Parameters
+    ----------
+    grid : GridMap
+    index : int
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import load_map
+    >>> b = trash_binding(load_map("e3_clean_rooms"))
+    >>> b["kind"], (b["x"], b["y"])
+    ('trash', (15, 3))
+    """
     tc = grid.trash[index]
     return {"kind": "trash", "index": index, "x": tc.x, "y": tc.y, "floor": tc.floor}
 
@@ -93,6 +144,20 @@ def goal_binding(world: GridWorld) -> dict:
     Reach-door tasks bind the goal door (with its passage axis ``ax, ay``, see
     :meth:`~polhom_logic.domain.GridMap.door_axis`), object tasks the object (pick) or
     the nearest trash can (drop, clean rooms).
+
+    Parameters
+    ----------
+    world : GridWorld
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> goal_binding(GridWorld("e1_two_rooms", ReachDoor(goal=0)))["kind"]
+    'door'
     """
     g, t = world.grid, world.task
     if t.kind == "reach_door":
@@ -114,6 +179,26 @@ def policy_graph(world: GridWorld, q: np.ndarray, *, tie_tol: float = 1e-6, gamm
         Actions within ``tie_tol`` of the best value share the choice evenly.
     gamma : float
         Recorded in the graph (the discount ``q`` was computed with).
+
+    Returns
+    -------
+    networkx.MultiDiGraph
+        Nodes are state ids with raw attributes, roles (``initiation``, ``termination``,
+        ``goal``) and Q-values; an edge per action with ``pi > 0`` and outcome, with
+        ``action``, ``pi``, ``T`` and ``reward``.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> from polhom_logic.learning import value_iteration
+    >>> w = GridWorld("e1_two_rooms", ReachDoor(goal=0))
+    >>> g = policy_graph(w, value_iteration(w).q)
+    >>> g.number_of_nodes() == w.n_states, sorted(g.graph)[:3]
+    (True, ['actions', 'gamma', 'goal'])
+
+    References
+    ----------
+    Rajendran (2009), Chapter 4, Definition 1 (a goal-based policy).
     """
     q = np.asarray(q, dtype=float)
     if q.shape != (world.n_states, world.n_actions):
@@ -161,7 +246,24 @@ def policy_matrix_from_q(q: np.ndarray, goal_mask: np.ndarray, tie_tol: float) -
 
 
 def policy_matrix(graph: nx.MultiDiGraph) -> np.ndarray:
-    """``pi[s, a]`` from a policy graph (rows of terminal states are zero)."""
+    """``pi[s, a]`` from a policy graph (rows of terminal states are zero).
+
+    Parameters
+    ----------
+    graph : networkx.MultiDiGraph
+
+    Returns
+    -------
+    ndarray of shape (n_states, n_actions)
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> g = load_reach_door_policies()[0]
+    >>> pi = policy_matrix(g)
+    >>> pi.shape, bool(abs(pi.sum(axis=1).max() - 1) < 1e-12)
+    ((846, 3), True)
+    """
     names = graph.graph["actions"]
     col = {n: i for i, n in enumerate(names)}
     pi = np.zeros((graph.number_of_nodes(), len(names)))
@@ -171,7 +273,24 @@ def policy_matrix(graph: nx.MultiDiGraph) -> np.ndarray:
 
 
 def world_of(graph: nx.MultiDiGraph) -> GridWorld:
-    """Rebuild the :class:`GridWorld` a policy graph was learned in (from the embedded map)."""
+    """Rebuild the :class:`~polhom_logic.domain.GridWorld` a policy graph was learned in (from the embedded map).
+
+    Parameters
+    ----------
+    graph : networkx.MultiDiGraph
+
+    Returns
+    -------
+    GridWorld
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> g = load_reach_door_policies()[0]
+    >>> w = world_of(g)
+    >>> w.grid.name, w.n_states
+    ('e4_types_open', 846)
+    """
     gr = parse_map(graph.graph["map_text"], source=graph.graph.get("map_source", "<policy>"), name=graph.graph["world"])
     return GridWorld(gr, Task.from_dict(graph.graph["task"]), stochastic=graph.graph["stochastic"])
 
@@ -182,6 +301,22 @@ def policy_to_json(graph: nx.MultiDiGraph) -> dict:
 
     The raw attributes of all nodes as one list per attribute, and the edges as rows
     ``[s, s', action, pi, T, reward]``.
+
+    Parameters
+    ----------
+    graph : networkx.MultiDiGraph
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> g = load_reach_door_policies()[0]
+    >>> doc = policy_to_json(g)
+    >>> doc["schema"], doc["n_states"], doc["graph"]["policy_id"]
+    ('polhom_logic.policy', 846, 'open_door0')
     """
     n = graph.number_of_nodes()
     if sorted(graph.nodes) != list(range(n)):
@@ -206,7 +341,23 @@ def policy_to_json(graph: nx.MultiDiGraph) -> dict:
 
 
 def save_policy(graph: nx.MultiDiGraph, path: str | os.PathLike) -> None:
-    """Write a policy graph as versioned JSON (:func:`policy_to_json`), atomically."""
+    """Write a policy graph as versioned JSON (:func:`policy_to_json`), atomically.
+
+    Parameters
+    ----------
+    graph : networkx.MultiDiGraph
+    path : str or os.PathLike
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> g = load_reach_door_policies()[0]
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     save_policy(g, os.path.join(d, "p.json"))
+    ...     load_policy(os.path.join(d, "p.json")).number_of_nodes()
+    846
+    """
     atomic_write_json(path, policy_to_json(graph))
 
 
@@ -215,6 +366,14 @@ def to_node_link(graph: nx.MultiDiGraph) -> dict:
 
     Nodes carry their raw attributes, roles and Q-values; edges their ``action``,
     ``pi``, ``T`` and ``reward``; the graph its world, task and map.
+
+    Parameters
+    ----------
+    graph : networkx.MultiDiGraph
+
+    Returns
+    -------
+    dict
 
     Examples
     --------
@@ -237,6 +396,23 @@ def from_node_link(data, *, source: str = "<node-link>") -> nx.MultiDiGraph:
     The document is turned into the columnar form and read by the same strict reader,
     so a node-link file is trusted no more than a policy file; no value in it is
     evaluated.
+
+    Parameters
+    ----------
+    data : dict
+    source : str
+        Named in errors.
+
+    Returns
+    -------
+    networkx.MultiDiGraph
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> g = load_reach_door_policies()[0]
+    >>> from_node_link(to_node_link(g)).graph["policy_id"]
+    'open_door0'
     """
     if not isinstance(data, dict) or not isinstance(data.get("nodes"), list) or not isinstance(data.get("edges"), list):
         raise PolicyFormatError(f"{source}: $: expected node-link JSON with 'nodes' and 'edges' lists")
@@ -282,16 +458,58 @@ GRAPH_KEYS = frozenset({"world", "map_text", "map_source", "stochastic", "task",
 def load_policy(path: str | os.PathLike) -> nx.MultiDiGraph:
     """Read a policy graph written by :func:`save_policy`, validating every field.
 
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    networkx.MultiDiGraph
+
     Raises
     ------
     PolicyFormatError
         Naming the file and the JSON path of the fault.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> g = load_reach_door_policies()[0]
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     save_policy(g, os.path.join(d, "p.json"))
+    ...     load_policy(os.path.join(d, "p.json")).graph["world"]
+    'e4_types_open'
     """
     return policy_from_json(read_json(path, PolicyFormatError), source=path)
 
 
 def policy_from_json(data, *, source="<json>") -> nx.MultiDiGraph:
-    """Rebuild a policy graph from :func:`policy_to_json` output, validating every field (nothing is evaluated)."""
+    """Rebuild a policy graph from :func:`policy_to_json` output, validating every field (nothing is evaluated).
+
+    Parameters
+    ----------
+    data : dict
+    source : str
+        Named in errors.
+
+    Returns
+    -------
+    networkx.MultiDiGraph
+
+    Raises
+    ------
+    PolicyFormatError
+        Naming ``source`` and the JSON path of the fault.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> g = load_reach_door_policies()[0]
+    >>> back = policy_from_json(policy_to_json(g))
+    >>> back.number_of_edges() == g.number_of_edges()
+    True
+    """
     path = source
     data = check_header(data, schema=SCHEMA, version=VERSION, error=PolicyFormatError, source=path)
     validate_schema(data, "policy", PolicyFormatError, path)
@@ -388,6 +606,20 @@ def sample_trajectories(graph: nx.MultiDiGraph, n: int, *, seed: int | None = 0,
     Each starts at a uniformly drawn initiation state (or one of ``starts``) and
     ends at a terminal state or after ``max_steps`` steps.
 
+    Parameters
+    ----------
+    graph : networkx.MultiDiGraph
+    n : int
+    seed : int or None
+    max_steps : int
+    starts : list of int, optional
+
+    Yields
+    ------
+    list of tuple
+
+    Examples
+    --------
     >>> from polhom_logic.domain import GridWorld
     >>> from polhom_logic.learning import value_iteration
     >>> w = GridWorld("e1_two_rooms")
@@ -429,5 +661,27 @@ def sample_trajectories(graph: nx.MultiDiGraph, n: int, *, seed: int | None = 0,
 
 def sample_trajectory(graph: nx.MultiDiGraph, *, seed: int | None = 0, start: int | None = None,
                       max_steps: int = 1000) -> list[tuple[int, str, int]]:
-    """One trajectory; see :func:`sample_trajectories`."""
+    """One trajectory; see :func:`sample_trajectories`.
+
+    Parameters
+    ----------
+    graph : networkx.MultiDiGraph
+    seed : int or None
+    start : int, optional
+        The start state (default: a uniformly drawn initiation state).
+    max_steps : int
+
+    Returns
+    -------
+    list of tuple
+        ``(s, action, s')`` per step.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> g = load_reach_door_policies()[0]
+    >>> traj = sample_trajectory(g, seed=0)
+    >>> g.nodes[traj[-1][2]]["goal"]
+    True
+    """
     return next(sample_trajectories(graph, 1, seed=seed, max_steps=max_steps, starts=None if start is None else [start]))
