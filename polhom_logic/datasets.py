@@ -50,6 +50,11 @@ def load_reach_door_policies(world: str = "e4_types_open") -> list:
     Returns
     -------
     list of networkx.MultiDiGraph
+
+    Examples
+    --------
+    >>> [g.graph["task"]["goal"] for g in load_reach_door_policies()]
+    [0, 1]
     """
     return [copy.deepcopy(g) for g in _policies(world)]
 
@@ -64,10 +69,23 @@ def _skill(world: str, max_states: int):
 def load_reach_door_skill(world: str = "e4_types_open", *, max_states: int = 30):
     """A general REACH DOOR policy abstracted from :func:`load_reach_door_policies` (at most ``max_states`` states).
 
+    Parameters
+    ----------
+    world : str
+        A built-in world.
+    max_states : int
+        Non-goal abstract states at most.
+
     Returns
     -------
     GeneralPolicy
         Named ``"reach_door"``.
+
+    Examples
+    --------
+    >>> gp = load_reach_door_skill(max_states=10)
+    >>> gp.name, len(gp.states)
+    ('reach_door', 11)
     """
     return copy.deepcopy(_skill(world, max_states))
 
@@ -83,6 +101,13 @@ def _lattice(world: str, max_states: int):
 
 def load_reach_door_lattice(world: str = "e4_types_open", *, max_states: int = 15):
     """A REACH DOOR skill with a generalisation lattice (its top and each policy alone; ``max_states`` per node).
+
+    Parameters
+    ----------
+    world : str
+        A built-in world.
+    max_states : int
+        Abstract states the top has, and each node adds, at most.
 
     Examples
     --------

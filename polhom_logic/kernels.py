@@ -42,7 +42,22 @@ SMDP_STATE = ("s", "ep_t", "episodes", "calls", "opt_steps", "t", "bi", "in_epis
 
 
 def smdp_buffer_need(max_bound: int) -> int:
-    """Uniform draws one SMDP decision may consume: choice (2), a primitive's outcome or an option's steps, an episode start."""
+    """Uniform draws one SMDP decision may consume: choice (2), a primitive's outcome or an option's steps, an episode start.
+
+    Parameters
+    ----------
+    max_bound : int
+        The longest option's step cap.
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> smdp_buffer_need(100)
+    104
+    """
     return 4 + max(int(max_bound), 1)
 
 

@@ -64,6 +64,16 @@ class SkillStore:
         The store's folder.
     create : bool, default False
         Create an empty store when the folder has none.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     store = SkillStore(d, create=True)
+    ...     store.add("reach_door", load_reach_door_skill())
+    ...     store.names(), store.load("reach_door").name
+    (['reach_door'], 'reach_door')
     """
 
     def __init__(self, path: str | os.PathLike, *, create: bool = False):

@@ -20,7 +20,27 @@ __all__ = ["region_image", "plot_regions", "plot_lattice_regions", "level_mappin
 
 
 def region_image(map_text: str, where: dict, floor: int = 0) -> np.ndarray:
-    """Per cell of one floor: -1 wall, -2 obstacle / trash, else the number of orientations (0–4) covered."""
+    """Per cell of one floor: -1 wall, -2 obstacle / trash, else the number of orientations (0–4) covered.
+
+    Parameters
+    ----------
+    map_text : str
+        The map the states are on.
+    where : iterable of tuple
+        ``(x, y, o, floor)`` of the covered states.
+    floor : int
+
+    Returns
+    -------
+    ndarray of float, shape (height, width)
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import load_map
+    >>> img = region_image(load_map("e1_two_rooms").text, [(2, 2, 0, 0), (2, 2, 1, 0)])
+    >>> float(img[2, 2]), float(img[0, 0])
+    (2.0, -1.0)
+    """
     grid = parse_map(map_text, source="<policy>")
     cells = grid.cells[floor]
     img = np.zeros(cells.shape, dtype=float)
@@ -102,6 +122,22 @@ def level_mappings(general) -> list[list]:
 
     At level ``k`` a policy's mapping is that of the deepest node of level at most ``k``
     that covers it (the states the skill decides for it with the nodes down to ``k``).
+
+    Parameters
+    ----------
+    general : GeneralPolicy
+
+    Returns
+    -------
+    list of list of PolicyMapping
+        One row per level, one mapping per base policy.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_lattice
+    >>> rows = level_mappings(load_reach_door_lattice())
+    >>> [[len(m.h) for m in row] for row in rows][0] < [[len(m.h) for m in row] for row in rows][1]
+    True
     """
     g = general.lattice()
     depth = max(d for _, d in g.nodes(data="level"))
@@ -125,16 +161,21 @@ class _Mappings:
 def plot_lattice_regions(general, *, title: str | None = None):
     """The states each level of a skill's lattice covers: one row of :func:`plot_regions` panels per level.
 
+    Parameters
+    ----------
+    general : GeneralPolicy
+    title : str, optional
+
     Returns
     -------
     matplotlib.figure.Figure
 
     Examples
     --------
-    >>> from polhom_logic.datasets import load_reach_door_skill
-    >>> fig = plot_lattice_regions(load_reach_door_skill())     # no lattice: one level
+    >>> from polhom_logic.datasets import load_reach_door_lattice
+    >>> fig = plot_lattice_regions(load_reach_door_lattice())     # two levels, two policies
     >>> len(fig.axes)
-    2
+    4
     """
     rows = level_mappings(general)
     fig = _figure((3.2 * len(general.mappings), 3.4 * len(rows)))
@@ -149,7 +190,23 @@ def plot_lattice_regions(general, *, title: str | None = None):
 
 
 def save_region_plot(general, path: str | os.PathLike, *, title: str | None = None) -> None:
-    """:func:`plot_regions` (or, for a skill with a lattice, :func:`plot_lattice_regions`) written to ``path`` (PNG)."""
+    """:func:`plot_regions` (or, for a skill with a lattice, :func:`plot_lattice_regions`) written to ``path`` (PNG).
+
+    Parameters
+    ----------
+    general : GeneralPolicy
+    path : str or os.PathLike
+    title : str, optional
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     save_region_plot(load_reach_door_skill(), os.path.join(d, "regions.png"))
+    ...     os.path.getsize(os.path.join(d, "regions.png")) > 0
+    True
+    """
     fig = plot_lattice_regions(general, title=title) if general.levels else plot_regions(general, title=title)
     fig.tight_layout(rect=(0, 0, 1, 0.88 if not general.levels else 0.95))
     fig.savefig(path, dpi=110)
@@ -204,7 +261,26 @@ def plot_curves(curves: dict, *, ax=None, title: str = ""):
 
 
 def save_curves_plot(curves: dict, path: str | os.PathLike, *, title: str = "") -> None:
-    """:func:`plot_curves` written to ``path`` (PNG)."""
+    """:func:`plot_curves` written to ``path`` (PNG).
+
+    Parameters
+    ----------
+    curves : dict
+        Condition name -> list of :class:`~polhom_logic.reuse.Curve`.
+    path : str or os.PathLike
+    title : str
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> import numpy as np
+    >>> from polhom_logic.reuse import Curve
+    >>> c = Curve(np.array([1.0, 2.0]), np.array([10.0, 90.0]), 100.0)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     save_curves_plot({"primitive": [c]}, os.path.join(d, "curves.png"))
+    ...     os.path.getsize(os.path.join(d, "curves.png")) > 0
+    True
+    """
     fig = plot_curves(curves, title=title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -405,6 +405,23 @@ class CompiledPolicy:
 
 # ---------------------------------------------------------------------- JSON
 def skill_to_json(gp: GeneralPolicy) -> dict:
+    """The versioned JSON document of a general policy and its lattice (what :func:`save_skill` writes).
+
+    Parameters
+    ----------
+    gp : GeneralPolicy
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_lattice
+    >>> doc = skill_to_json(load_reach_door_lattice())
+    >>> doc["schema"], doc["version"], [n["id"] for n in doc["lattice"]]
+    ('polhom_logic.skill', 2, ['n1', 'n2'])
+    """
     return {
         "schema": SKILL_SCHEMA,
         "version": SKILL_VERSION,
@@ -493,6 +510,33 @@ def skill_from_json(data, *, source: str = "<json>") -> GeneralPolicy:
 
     Reads skill files of every version in :data:`SKILL_VERSIONS` (a version 1 file is a
     general policy without a lattice).
+
+    Parameters
+    ----------
+    data : dict
+    source : str
+        Named in errors.
+
+    Returns
+    -------
+    GeneralPolicy
+
+    Raises
+    ------
+    SkillFormatError
+        Naming ``source`` and the JSON path of the first fault.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> doc = skill_to_json(load_reach_door_skill())
+    >>> skill_from_json(doc).name
+    'reach_door'
+    >>> doc["version"] = 7
+    >>> skill_from_json(doc, source="s.json")
+    Traceback (most recent call last):
+    ...
+    polhom_logic.exceptions.SkillFormatError: s.json: $.version: expected one of 1, 2 (the skill file versions this library reads), got 7
     """
     if isinstance(data, dict) and data.get("version") in SKILL_VERSIONS and not isinstance(data.get("version"), bool):
         version = data["version"]

@@ -80,6 +80,8 @@ class SearchResult:
     seconds : float
     in_play : list of int
         Indices of the policies this general policy covers.
+    _state : object
+        The search's own state, for :func:`continue_search` (not a public field).
 
     Examples
     --------

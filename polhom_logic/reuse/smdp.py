@@ -538,6 +538,16 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
     -------
     SMDPResult
 
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> from polhom_logic.reuse import general_options
+    >>> w = GridWorld("e1_novel_two_rooms", ReachDoor(goal=0))
+    >>> res = smdp_q_learning(w, general_options(load_reach_door_skill(), w, weight=2.0), steps=20_000, eval_every=5000)
+    >>> res.names[3:], res.option_calls > 0, len(res.curve.returns)
+    (['reach_door[0]', 'reach_door[1]'], True, 4)
+
     References
     ----------
     .. [1] S. Rajendran, "Autonomous abstraction of policies based on policy
