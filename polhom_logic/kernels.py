@@ -89,7 +89,42 @@ def q_block(Q, N, nxt, cum, rew, dne, choose, uni, restarts, rho, gamma, alpha, 
     ``Q(s, a) += rate (r + γ max Q(s', ·) − Q(s, a))``; the rate is ``alpha`` when
     ``alpha > 0``, else the visit-count rate ``rates[n]`` (``(1 + n)^−ω`` past the table).
     An episode that ends or reaches ``max_len`` steps restarts at the next entry of
-    ``restarts``. Returns how many choices were not greedy.
+    ``restarts``.
+
+    Parameters
+    ----------
+    Q, N : ndarray of shape (S, A)
+        Action values and visit counts (updated in place).
+    nxt, cum, rew, dne : ndarray of shape (S, A, 3)
+        The world's outcomes, cumulative probabilities, rewards, episode ends.
+    choose, uni : ndarray of float
+        One uniform draw per step for the choice and for the outcome.
+    restarts : ndarray of int
+        Start states of the episodes that begin in this block.
+    rho, gamma, alpha : float
+    rates : ndarray of float
+        ``(1 + n)^−ω`` for small ``n``.
+    omega : float
+    max_len : int
+    st : ndarray of int
+        ``[s, episode_length, episodes]`` (updated in place).
+
+    Returns
+    -------
+    int
+        How many choices were not greedy.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> w = GridWorld("e1_two_rooms", ReachDoor(goal=0))
+    >>> nxt, cum, rew, dne = w.kernel_arrays
+    >>> Q, N = np.zeros((w.n_states, 3)), np.zeros((w.n_states, 3), dtype=np.int64)
+    >>> st = np.array([w.start_states[0], 0, 1], dtype=np.int64)
+    >>> u = np.full(100, 0.5)
+    >>> n = q_block(Q, N, nxt, cum, rew, dne, u, u, w.start_states[:4], 1.0, 0.99, 1.0, np.ones(1), 0.55, 1000, st)
+    >>> 0 <= n <= 100, bool((Q != 0).any())          # a constant rate: N is left alone
+    (True, True)
     """
     A = Q.shape[1]
     s, ep_len, episodes = st[0], st[1], st[2]
@@ -177,10 +212,48 @@ def option_outcome(s, k, opt_action, opt_avail, opt_arrived, bound, nxt, cum, re
                    gamma, buf, bi, seen, stamp, path_s, path_a, path_r, path_s2, path_d):
     """Run option ``k`` from ``s`` to its termination (the rules of :func:`~polhom_logic.reuse.run_option`).
 
-    Returns ``(s_end, discounted reward, steps, episode_done, buffer_index)``; each
-    primitive step is written to the ``path_*`` arrays (its length is the steps). ``seen``
-    is an int array of shape ``(n_states, 2)``: ``seen[x, 0] == stamp`` marks the states
-    this call has visited, ``seen[x, 1]`` counts the visits.
+    Parameters
+    ----------
+    s, k : int
+        The start state and the option.
+    opt_action, opt_avail, opt_arrived : ndarray of shape (K, S)
+        The options' actions, availability and goals.
+    bound : ndarray of int
+        Their step caps.
+    nxt, cum, rew, dne : ndarray of shape (S, A, 3)
+    stochastic : bool
+    gamma : float
+    buf : ndarray of float
+        Uniform draws for the outcomes (stochastic worlds), read from ``bi`` on.
+    bi : int
+    seen : ndarray of int, shape (S, 2)
+        ``seen[x, 0] == stamp`` marks the states this call has visited, ``seen[x, 1]``
+        counts the visits.
+    stamp : int
+        A number no earlier call used.
+    path_s, path_a, path_r, path_s2, path_d : ndarray
+        Receive each primitive step.
+
+    Returns
+    -------
+    tuple
+        ``(s_end, discounted reward, steps, episode_done, buffer_index)``.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> from polhom_logic.reuse import general_options
+    >>> from polhom_logic.reuse.smdp import _option_arrays
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> w = GridWorld("e4_types_open", ReachDoor(goal=0))
+    >>> act, avail, arrived, bound = _option_arrays(w, general_options(load_reach_door_skill(), w))
+    >>> s = int(np.flatnonzero(avail[0])[0])
+    >>> nxt, cum, rew, dne = w.kernel_arrays
+    >>> path = _path_buffers(bound)
+    >>> end, r, tau, done, _ = option_outcome(s, 0, act, avail, arrived, bound, nxt, cum, rew, dne, False, 0.99,
+    ...                                       np.zeros(1), 0, np.zeros((w.n_states, 2), dtype=np.int64), 1, *path)
+    >>> bool(done), bool(w.goal_mask[end])
+    (True, True)
     """
     limit = SLIP_VISITS if stochastic else 1
     cur = s
@@ -232,6 +305,31 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
     and the kernel runs them step by step. Stops early, resumable, when fewer than
     ``need`` entries of ``buf`` are left. ``st`` is the state vector of :data:`SMDP_STATE`;
     ``gpow[k] = γ^k``, a table so that kernel and reference discount alike.
+
+    Parameters
+    ----------
+    Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts, nxt, cum, rew, dne, stochastic
+        See :func:`polhom_logic.reuse.smdp.smdp_reference`, its readable twin (the same arguments).
+    tn, tr, tdone, ttau, path_ptr, path_s, path_a, path_r, path_s2, path_d
+        The options' macro table and paths (deterministic worlds).
+    opt_action, opt_avail, opt_arrived, bound
+        The options' tables (stochastic worlds).
+    gamma, gpow, epsilon, alpha, omega, counting, intra, max_ep, steps, stop_t, buf, need, st, seen
+        Discounts, exploration, rates, caps, the random buffer and the state vector.
+
+    Returns
+    -------
+    None
+        ``Q``, ``visits``, ``st`` and ``seen`` are updated in place.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> from polhom_logic.reuse import smdp_q_learning
+    >>> w = GridWorld("e1_two_rooms", ReachDoor(goal=0))
+    >>> r = smdp_q_learning(w, steps=2000, eval_every=1000)      # runs this kernel
+    >>> r.steps
+    2000
     """
     S, B = Q.shape
     A = nxt.shape[1]
@@ -365,6 +463,36 @@ def rollout_return(choice, starts, nxt, cum, rew, dne, opt_action, opt_avail, op
     One rollout per start, each ``cap`` primitive steps at most (an option started
     before the cap runs to its end); outcomes are drawn from ``buf`` in order, so it must
     hold ``len(starts) * (cap + max(bound))`` entries. ``gpow[k] = γ^k``.
+
+    Parameters
+    ----------
+    choice : ndarray of int
+        Per state: a primitive action, or ``A + k`` for option ``k``.
+    starts : ndarray of int
+    nxt, cum, rew, dne : ndarray of shape (S, A, 3)
+    opt_action, opt_avail, opt_arrived : ndarray of shape (K, S)
+    bound : ndarray of int
+    gamma : float
+    gpow : ndarray of float
+    cap : int
+    buf : ndarray of float
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> from polhom_logic.learning import value_iteration
+    >>> w = GridWorld("e1_two_rooms", ReachDoor(goal=0), stochastic=True)
+    >>> nxt, cum, rew, dne = w.kernel_arrays
+    >>> none = np.zeros((0, w.n_states), dtype=np.int64)
+    >>> greedy = value_iteration(w).q.argmax(axis=1)
+    >>> ret = rollout_return(greedy, w.start_states[:50], nxt, cum, rew, dne, none, none.astype(bool), none.astype(bool),
+    ...                      np.ones(0, dtype=np.int64), 0.99, 0.99 ** np.arange(2), 500, np.random.default_rng(0).random(50 * 501))
+    >>> ret > 50
+    True
     """
     S = nxt.shape[0]
     A = nxt.shape[1]
@@ -408,6 +536,30 @@ def macro_outcomes(opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne
     Returns ``(next, reward, steps, done)`` of shape ``(K, S)`` (``next = -1`` where the
     option is unavailable) and its primitive paths in CSR form: ``ptr`` over
     ``s * K + k`` and the arrays ``(s, a, r, s', done)`` of the steps.
+
+    Parameters
+    ----------
+    opt_action, opt_avail, opt_arrived : ndarray of shape (K, S)
+    bound : ndarray of int
+    nxt, cum, rew, dne : ndarray of shape (S, A, 3)
+    gamma : float
+
+    Returns
+    -------
+    tuple
+        ``(next, reward, steps, done, ptr, path_s, path_a, path_r, path_s2, path_d)``.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> from polhom_logic.reuse import general_options
+    >>> from polhom_logic.reuse.smdp import _option_arrays
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> w = GridWorld("e4_types_open", ReachDoor(goal=0))
+    >>> act, avail, arrived, bound = _option_arrays(w, general_options(load_reach_door_skill(), w))
+    >>> out = macro_outcomes(act, avail, arrived, bound, *w.kernel_arrays, 0.99)
+    >>> out[0].shape == (2, w.n_states), int(out[2].max()) > 1
+    (True, True)
     """
     K, S = opt_action.shape
     out_n = np.full((K, S), -1, dtype=np.int64)
@@ -450,6 +602,27 @@ def first_rule(x, term_ptr, col, lo, hi, term_rule, allowed):
     Conjunction ``t`` is the literals ``term_ptr[t]:term_ptr[t + 1]``, each
     ``lo ≤ x[col] ≤ hi``; conjunctions are ordered by their rule ``term_rule[t]``;
     rules with ``allowed[r]`` false are skipped.
+
+    Parameters
+    ----------
+    x : ndarray of float
+        One state's feature vector.
+    term_ptr, col : ndarray of int
+    lo, hi : ndarray of float
+    term_rule : ndarray of int
+    allowed : ndarray of bool
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> from polhom_logic.rules import Literal, Rule
+    >>> from polhom_logic.rules.compiled import CompiledRules
+    >>> c = CompiledRules({"near": Rule.conjunction([Literal("DTF", "<=", 2.0, True)])}, ["DTF"])
+    >>> int(first_rule(np.array([1.0]), c.term_ptr, c.col, c.lo, c.hi, c.term_rule, np.ones(1, dtype=bool)))
+    0
     """
     for t in range(term_ptr.shape[0] - 1):
         r = term_rule[t]
