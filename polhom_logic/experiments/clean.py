@@ -40,6 +40,22 @@ CLEAN_LEARNER = dict(LEARNER, alpha=None, omega=0.3)
 
 
 def object_specs(kind: str, worlds=E6_TRAINING) -> list[PolicySpec]:
+    """The PICK OBJECT (or DROP OBJECT) policies of E6: one per object of each training world.
+
+    Parameters
+    ----------
+    kind : {"pick", "drop"}
+    worlds : sequence of str
+
+    Returns
+    -------
+    list of PolicySpec
+
+    Examples
+    --------
+    >>> [s.id for s in object_specs("pick")][:3]
+    ['two_rooms_pick0', 'two_rooms_pick1', 'four_rooms_pick0']
+    """
     cls = PickObject if kind == "pick" else DropObject
     return [PolicySpec(f"{w.removeprefix('e6_objects_')}_{kind}{k}", w, cls(obj=k), False)
             for w in worlds for k in range(len(load_map(w).objects))]
@@ -61,10 +77,37 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
               backend: str = "loky", scheduler: str | None = None) -> dict:
     """Run E3 or E6 into ``out``; returns the content of ``results.json``.
 
-    ``max_states`` caps each general policy's abstract states, and ``door_training`` /
-    ``object_training`` choose the training worlds (for quick runs; defaults: the E1 and
-    E6 training worlds); ``jobs``, ``backend`` and ``scheduler`` say where the runs go (see
-    :func:`~polhom_logic.experiments.common.parallel_map`).
+    Parameters
+    ----------
+    out : path
+    experiment : {"E3", "E6"}
+    runs, seed, jobs : int
+    steps : int, optional
+        Primitive steps per run (default :data:`CLEAN_STEPS`).
+    source : {"learned", "optimal"}
+    progress : bool
+    trajectories : int, optional
+    max_states : int, optional
+        Caps each general policy (quick runs).
+    door_training : sequence of (world, doors), optional
+        The REACH DOOR training worlds (default: E1's).
+    object_training : sequence of str
+        E6's PICK / DROP training worlds.
+    backend, scheduler
+        See :func:`~polhom_logic.experiments.common.parallel_map`.
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     r = run_clean(d, runs=1, steps=3000, source="optimal", max_states=3, trajectories=10, progress=False,
+    ...                   door_training=(("e1_two_rooms", (0,)),))
+    >>> sorted(c for c in r["worlds"]["e3_clean_rooms"] if not c.startswith("_"))
+    ['general', 'naive', 'primitive']
     """
     if experiment not in ("E3", "E6"):
         raise ParameterError(f"experiment: expected 'E3' or 'E6', got {experiment!r}")

@@ -31,7 +31,24 @@ MAX_JOBS = 1024
 
 @dataclass(frozen=True)
 class PolicySpec:
-    """One base policy to learn: a world (built-in name or map file), a task, the dynamics."""
+    """One base policy to learn: a world (built-in name or map file), a task, the dynamics.
+
+    Parameters
+    ----------
+    id : str
+        The policy's id (its file name in ``out/policies``).
+    world : str
+        A built-in world or a ``.map`` file.
+    task : Task
+    stochastic : bool
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import ReachDoor
+    >>> spec = PolicySpec("two_rooms_door0", "e1_two_rooms", ReachDoor(goal=0), False)
+    >>> spec.build().n_states
+    834
+    """
 
     id: str
     world: str
@@ -43,18 +60,70 @@ class PolicySpec:
 
 
 def check_jobs(jobs) -> int:
+    """``jobs`` as an int, checked: a number of processes from 1 to :data:`MAX_JOBS`.
+
+    Parameters
+    ----------
+    jobs : int
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ParameterError
+        Naming ``jobs`` and the value given.
+
+    Examples
+    --------
+    >>> check_jobs(2)
+    2
+    """
     if isinstance(jobs, bool) or not isinstance(jobs, (int, np.integer)) or not 1 <= jobs <= MAX_JOBS:
         raise ParameterError(f"jobs: expected a number of processes from 1 to {MAX_JOBS}, got {jobs!r}")
     return int(jobs)
 
 
 def check_runs(runs) -> int:
+    """``runs`` as an int, checked: a number of runs from 1 to :data:`MAX_RUNS`.
+
+    Parameters
+    ----------
+    runs : int
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> check_runs(0)
+    Traceback (most recent call last):
+    ...
+    polhom_logic.exceptions.ParameterError: runs: expected a number of runs from 1 to 10000, got 0
+    """
     if isinstance(runs, bool) or not isinstance(runs, (int, np.integer)) or not 1 <= runs <= MAX_RUNS:
         raise ParameterError(f"runs: expected a number of runs from 1 to {MAX_RUNS}, got {runs!r}")
     return int(runs)
 
 
 def check_backend(backend) -> str:
+    """``backend``, checked: one of :data:`BACKENDS`.
+
+    Parameters
+    ----------
+    backend : str
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> check_backend("loky")
+    'loky'
+    """
     if backend not in BACKENDS:
         raise ParameterError(f"backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
     return backend
@@ -76,6 +145,26 @@ def parallel_map(fn, tasks, *, jobs: int = 1, backend: str = "loky", scheduler: 
     --------
     >>> list(parallel_map(pow, [(2, 3), (3, 2)]))
     [8, 9]
+
+    Parameters
+    ----------
+    fn : callable
+    tasks : iterable of tuple
+        The arguments of each call.
+    jobs : int
+    backend : {"loky", "dask", "ray"}
+    scheduler : str, optional
+        A Dask scheduler or Ray cluster address.
+
+    Yields
+    ------
+    object
+        ``fn(*t)``, in the order of ``tasks``.
+
+    Examples
+    --------
+    >>> list(parallel_map(pow, [(2, 3), (3, 2)], jobs=1))
+    [8, 9]
     """
     check_backend(backend)
     tasks = list(tasks)
@@ -92,7 +181,26 @@ def parallel_map(fn, tasks, *, jobs: int = 1, backend: str = "loky", scheduler: 
 
 
 def on_engine(fn):
-    """Run an experiment function inside one engine context (a Dask or Ray cluster started once, not per call)."""
+    """Run an experiment function inside one engine context (a Dask or Ray cluster started once, not per call).
+
+    Parameters
+    ----------
+    fn : callable
+        An experiment function taking ``jobs``, ``backend`` and ``scheduler`` keywords.
+
+    Returns
+    -------
+    callable
+        ``fn``, run inside the engine context its keywords name.
+
+    Examples
+    --------
+    >>> @on_engine
+    ... def job(*, jobs=1, backend="loky", scheduler=None):
+    ...     return list(parallel_map(abs, [(-1,), (-2,)], jobs=jobs, backend=backend))
+    >>> job()
+    [1, 2]
+    """
     @functools.wraps(fn)
     def wrapper(*args, jobs: int = 1, backend: str = "loky", scheduler: str | None = None, **kw):
         with _engine(check_backend(backend), check_jobs(jobs), scheduler):
@@ -175,6 +283,32 @@ def learn_policies(specs: list[PolicySpec], *, seed: int = 0, jobs: int = 1, sou
     Policy ``k`` is learned with seed ``seed * 1000 + k``, so the result does not depend
     on ``jobs`` or the ``backend`` (see :func:`parallel_map`). With ``out`` the policy files
     are written to ``out/policies/ID.json``.
+
+    Parameters
+    ----------
+    specs : list of PolicySpec
+    seed : int
+    jobs : int
+    source : {"learned", "optimal"}
+    steps : int
+        Q-learning's budget per policy.
+    out : path, optional
+    backend, scheduler
+        See :func:`parallel_map`.
+
+    Returns
+    -------
+    graphs : list of networkx.MultiDiGraph
+        Each with ``policy_id``, ``converged`` and ``value_gap``.
+    infos : list of dict
+        Per policy: source, steps, value gap, optimal, world, task, seconds (and ``path``).
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import ReachDoor
+    >>> graphs, infos = learn_policies([PolicySpec("d0", "e1_two_rooms", ReachDoor(goal=0), False)], source="optimal")
+    >>> graphs[0].graph["policy_id"], infos[0]["optimal"]
+    ('d0', True)
     """
     if source not in ("learned", "optimal"):
         raise ParameterError(f"source: expected 'learned' or 'optimal', got {source!r}")
@@ -198,7 +332,31 @@ def learn_policies(specs: list[PolicySpec], *, seed: int = 0, jobs: int = 1, sou
 
 
 def write_general(general, out: str | os.PathLike, name: str, *, regions: bool = True) -> dict:
-    """Write a general policy (``NAME.json``), its rules (``.txt``, ``.md``, ``.tex``) and region plot."""
+    """Write a general policy (``NAME.json``), its rules (``.txt``, ``.md``, ``.tex``) and region plot.
+
+    Parameters
+    ----------
+    general : GeneralPolicy
+    out : path
+        The folder.
+    name : str
+        The skill's name and the files' stem.
+    regions : bool
+        Also the region plot (needs matplotlib).
+
+    Returns
+    -------
+    dict
+        What was written: ``skill``, ``rules_text``, ``rules_markdown``, ``rules_latex``, ``regions``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     sorted(write_general(load_reach_door_skill(), d, "reach_door", regions=False))
+    ['rules_latex', 'rules_markdown', 'rules_text', 'skill']
+    """
     from ..abstraction import save_skill
 
     import dataclasses
@@ -227,6 +385,20 @@ def tidy_rows(results: dict) -> list[dict]:
     """The results as a tidy table: one row per (world, condition), or per candidate set of task types.
 
     Columns are plain numbers and strings (``results.csv``; ``pandas.read_csv`` reads it).
+
+    Parameters
+    ----------
+    results : dict
+        The content of an experiment's ``results.json``.
+
+    Returns
+    -------
+    list of dict
+
+    Examples
+    --------
+    >>> tidy_rows({"experiment": "E1", "seed": 0, "worlds": {}})
+    []
     """
     rows = []
     for world, conds in results.get("worlds", {}).items():
@@ -264,13 +436,38 @@ def write_results(out: str | os.PathLike, results: dict, markdown: str) -> None:
 
 
 def progress_bar(total: int, desc: str, enabled: bool = True):
-    """A tqdm progress bar (on stderr), or a silent stand-in."""
+    """A tqdm progress bar (on stderr), or a silent stand-in.
+
+    Parameters
+    ----------
+    total : int
+    desc : str
+    enabled : bool
+
+    Returns
+    -------
+    tqdm.tqdm or a stand-in with the same ``update``, ``set_postfix_str`` and ``close``
+
+    Examples
+    --------
+    >>> bar = progress_bar(3, "runs", False)
+    >>> bar.update(1); bar.close()
+    """
     from tqdm import tqdm
 
     return tqdm(total=total, desc=desc, disable=not enabled, leave=False, dynamic_ncols=True)
 
 
 class Timer:
+    """Wall time per named part of an experiment, and in all.
+
+    Examples
+    --------
+    >>> t = Timer()
+    >>> t.mark("learn")
+    >>> list(t.parts), t.total >= t.parts["learn"]
+    (['learn'], True)
+    """
     def __init__(self):
         self.t0 = time.perf_counter()
         self.parts: dict = {}

@@ -92,12 +92,30 @@ KEYS["E2"], KEYS["E5"] = KEYS["E1"], KEYS["E4"]
 
 
 def load_config(path: str | os.PathLike) -> tuple[str, dict]:
-    """``(experiment, keyword arguments of its runner)`` from a TOML file, every key checked.
+    r"""``(experiment, keyword arguments of its runner)`` from a TOML file, every key checked.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    experiment : str
+    kwargs : dict
 
     Raises
     ------
     ParameterError
         Naming the file and the key (or the TOML syntax error's line and column).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     p = os.path.join(d, "exp.toml")
+    ...     _ = open(p, "w").write('experiment = "E1"\nruns = 3\nnovel = ["e1_novel_two_rooms"]\n')
+    ...     load_config(p)
+    ('E1', {'runs': 3, 'novel': ('e1_novel_two_rooms',)})
     """
     path = Path(path)
     try:
@@ -131,7 +149,32 @@ def load_config(path: str | os.PathLike) -> tuple[str, dict]:
 
 
 def run_config(path: str | os.PathLike, out, **where) -> dict:
-    """Run the experiment a TOML file describes into ``out``; ``where`` is ``jobs``, ``backend``, ``scheduler``, ``progress``."""
+    r"""Run the experiment a TOML file describes into ``out``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    out : path
+    **where
+        ``jobs``, ``backend``, ``scheduler``, ``progress``, and flags that win over the file
+        (``runs``, ``seed``, ``steps``, ``source``).
+
+    Returns
+    -------
+    dict
+        The content of ``results.json``.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     p = os.path.join(d, "exp.toml")
+    ...     _ = open(p, "w").write('experiment = "E1"\nruns = 1\nsteps = 2000\nsource = "optimal"\nmax_states = 5\n'
+    ...                            'trajectories = 20\nnovel = ["e1_novel_two_rooms"]\nconditions = ["primitive"]\n')
+    ...     r = run_config(p, os.path.join(d, "out"), progress=False)
+    >>> r["experiment"], list(r["worlds"])
+    ('E1', ['e1_novel_two_rooms'])
+    """
     from .clean import run_clean
     from .reuse import run_reuse
     from .task_types import run_task_types

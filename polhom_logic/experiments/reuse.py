@@ -50,6 +50,23 @@ LEARNER = {"epsilon": 0.1, "q_init": 0.0, "alpha": None}
 
 
 def reach_door_specs(stochastic: bool = False, training=E1_TRAINING) -> list[PolicySpec]:
+    """The REACH DOOR policies of E1 (or E2): one per door of each training world.
+
+    Parameters
+    ----------
+    stochastic : bool
+    training : sequence of (world, doors)
+        Default :data:`E1_TRAINING`.
+
+    Returns
+    -------
+    list of PolicySpec
+
+    Examples
+    --------
+    >>> [s.id for s in reach_door_specs()]
+    ['two_rooms_door0', 'four_rooms_door0', 'four_rooms_door1', 'four_rooms_door2', 'four_rooms_door3']
+    """
     return [PolicySpec(f"{w.removeprefix('e1_')}_door{g}", w, ReachDoor(goal=g), stochastic)
             for w, goals in training for g in goals]
 
@@ -67,9 +84,33 @@ def run_conditions(world: GridWorld, conditions: dict, *, runs: int, seed: int, 
     """Learn ``world``'s task ``runs`` times under each condition (name -> options); curves per condition.
 
     Runs go to the processes in chunks (a world and its option tables are sent once per
-    chunk, not once per run: per-run dispatch cost as much as the runs themselves);
-    ``backend`` and ``scheduler`` choose the engine (see
-    :func:`~polhom_logic.experiments.common.parallel_map`).
+    chunk, not once per run: per-run dispatch cost as much as the runs themselves).
+
+    Parameters
+    ----------
+    world : GridWorld
+    conditions : dict
+        Condition name -> list of options (``[]``: primitive actions only).
+    runs, seed, jobs : int
+        Run ``r`` uses seed ``seed * 100000 + r`` in every condition.
+    settings : dict
+        Keyword arguments of :func:`~polhom_logic.reuse.smdp_q_learning`.
+    bar : progress bar, optional
+    backend, scheduler
+        See :func:`~polhom_logic.experiments.common.parallel_map`.
+
+    Returns
+    -------
+    dict
+        ``curves`` and ``option_calls`` per condition, and ``v_star``.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> w = GridWorld("e1_novel_two_rooms", ReachDoor(goal=0))
+    >>> r = run_conditions(w, {"primitive": []}, runs=2, seed=0, jobs=1, settings=dict(LEARNER, steps=2000, eval_every=1000))
+    >>> len(r["curves"]["primitive"]), r["curves"]["primitive"][0].steps.tolist()
+    (2, [1000.0, 2000.0])
     """
     v_star = value_iteration(world)[0]
     tables = {c: (None if world.stochastic else macro_table(world, opts, 0.99)) for c, opts in conditions.items()}
@@ -119,11 +160,47 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
               conditions=CONDITIONS) -> dict:
     """Run E1 (``stochastic=False``) or E2 into ``out``; returns the content of ``results.json``.
 
-    ``grammar`` is the feature grammar of the abstraction, ``conditions`` the conditions
-    learned (a subset of :data:`CONDITIONS`; ratios need ``"primitive"``).
-    ``max_states`` caps the general policy's abstract states (for quick runs); ``jobs``,
-    ``backend`` and ``scheduler`` say where the runs go (see
-    :func:`~polhom_logic.experiments.common.parallel_map`); the results do not depend on them.
+    Parameters
+    ----------
+    out : path
+        The output folder (policies, general policy, curves, results).
+    stochastic : bool
+        E2's 80/20 dynamics.
+    runs, seed, jobs : int
+    steps : int, optional
+        Primitive steps per run (default 150,000; E2 400,000).
+    source : {"learned", "optimal"}
+        Base policies by Q-learning or value iteration.
+    progress : bool
+    novel : sequence of str
+        The novel worlds (built-in names or ``.map`` files).
+    training : sequence of (world, doors)
+    epsilon : float, optional
+        The approximation bound (default 0; E2 0.2).
+    trajectories : int, optional
+        Trajectories per policy for the utility.
+    max_states : int, optional
+        Caps the lattice's nodes (quick runs).
+    backend, scheduler
+        Where the runs go (:func:`~polhom_logic.experiments.common.parallel_map`); the
+        results do not depend on them.
+    grammar : str, Path or Grammar
+        The abstraction's feature grammar.
+    conditions : sequence of str
+        A subset of :data:`CONDITIONS` (ratios need ``"primitive"``).
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     r = run_reuse(d, runs=1, steps=2000, source="optimal", max_states=5, trajectories=20, progress=False,
+    ...                   novel=("e1_novel_two_rooms",), conditions=("primitive", "general"))
+    >>> sorted(c for c in r["worlds"]["e1_novel_two_rooms"] if not c.startswith("_")), r["general_policy"]["verified"]
+    (['general', 'primitive'], True)
     """
     name = "E2" if stochastic else "E1"
     jobs, runs, backend = check_jobs(jobs), check_runs(runs), check_backend(backend)

@@ -21,7 +21,22 @@ E4_WORLDS = ("e4_types_open", "e4_types_pillars", "e4_types_walls")
 
 
 def task_type_specs(stochastic: bool = False, worlds=E4_WORLDS) -> list[PolicySpec]:
-    """The six policies of E4 (or E5): ``WORLD_task1`` and ``WORLD_task2`` for each world."""
+    """The six policies of E4 (or E5): ``WORLD_task1`` and ``WORLD_task2`` for each world.
+
+    Parameters
+    ----------
+    stochastic : bool
+    worlds : sequence of str
+
+    Returns
+    -------
+    list of PolicySpec
+
+    Examples
+    --------
+    >>> [s.id for s in task_type_specs()][:2]
+    ['open_task1', 'open_task2']
+    """
     specs = []
     for w in worlds:
         goal = load_map(w).goal_door
@@ -37,8 +52,35 @@ def run_task_types(out, *, stochastic: bool = False, seed: int = 0, jobs: int = 
                    progress: bool = True, worlds=E4_WORLDS, backend: str = "loky", scheduler: str | None = None) -> dict:
     """Run E4 (``stochastic=False``) or E5 and write its outputs into ``out``.
 
-    Returns the content of ``results.json``. ``jobs``, ``backend`` and ``scheduler`` say
-    where the policies are learned (see :func:`~polhom_logic.experiments.common.parallel_map`).
+    Parameters
+    ----------
+    out : path
+    stochastic : bool
+    seed, jobs : int
+    source : {"learned", "optimal"}
+    epsilon : float, optional
+    trajectories : int, optional
+        Trajectories per policy for the search's utility.
+    eval_trajectories : int
+        Trajectories per policy to score candidate sets.
+    progress : bool
+    worlds : sequence of str
+    backend, scheduler
+        Where the policies are learned (see :func:`~polhom_logic.experiments.common.parallel_map`).
+
+    Returns
+    -------
+    dict
+        The content of ``results.json``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     r = run_task_types(d, source="optimal", trajectories=20, eval_trajectories=50, progress=False,
+    ...                        worlds=("e4_types_open",))
+    >>> r["experiment"], len(r["policies"])
+    ('E4', 2)
     """
     name = "E5" if stochastic else "E4"
     eps = (0.2 if stochastic else 0.0) if epsilon is None else float(epsilon)
