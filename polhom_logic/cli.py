@@ -528,6 +528,18 @@ def _cmd_run(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``polhom`` command's argument parser (one sub-command per pipeline stage and experiment).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+
+    Examples
+    --------
+    >>> args = build_parser().parse_args(["reuse", "skill.json", "my.map", "--goal", "2", "--out", "out"])
+    >>> args.command, args.goal, args.runs
+    ('reuse', 2, 30)
+    """
     from . import __version__
 
     p = _Parser(prog="polhom", description="Policy homomorphism with readable rules.")
@@ -730,6 +742,25 @@ def _one_line(exc: BaseException) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the ``polhom`` command; bad input ends with a one-line error naming what was wrong.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: 0 on success, 1 when a check fails (``verify``, ``skills check``),
+        2 on bad input.
+
+    Examples
+    --------
+    >>> main(["worlds"]) == 0  # doctest: +ELLIPSIS
+    e1_four_rooms ...
+    True
+    """
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

@@ -40,9 +40,23 @@ class GridWorldEnv(gymnasium.Env):
     Parameters
     ----------
     world : str or GridMap
+        A built-in world, a map file, or a parsed map.
     task : Task, optional
+        Default: reach door 0.
     stochastic : bool
+        The 80/20 dynamics.
     max_episode_steps : int, optional
+        Episodes are truncated after this many steps.
+    render_mode : {"ansi"}, optional
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import ReachDoor
+    >>> env = GridWorldEnv("e1_two_rooms", ReachDoor(goal=0))
+    >>> obs, info = env.reset(seed=0)
+    >>> obs2, reward, terminated, truncated, info = env.step(0)
+    >>> env.observation_space.contains(obs2), reward
+    (True, -0.25)
     """
 
     metadata = {"render_modes": ["ansi"]}

@@ -141,11 +141,6 @@ def parallel_map(fn, tasks, *, jobs: int = 1, backend: str = "loky", scheduler: 
     or a local one). Results do not depend on the backend: every random choice is
     seeded by the task itself.
 
-    Examples
-    --------
-    >>> list(parallel_map(pow, [(2, 3), (3, 2)]))
-    [8, 9]
-
     Parameters
     ----------
     fn : callable

@@ -277,6 +277,34 @@ def reuse_conditions(world: GridWorld, skill, goal: int, conditions=CONDITIONS, 
     door ``goal`` only), both with exploration weight ``weight``; ``sources`` (policy
     graphs) give ``naive``, ordered by their ids. A condition whose ingredients are
     missing is left out.
+
+    Parameters
+    ----------
+    world : GridWorld
+    skill : GeneralPolicy or None
+    goal : int
+        The task's door (for ``general_bound``).
+    conditions : sequence of str
+        Of :data:`CONDITIONS`.
+    weight : float
+        The skill's options' exploration weight.
+    sources : list of networkx.MultiDiGraph, optional
+        The training policies (for ``naive``).
+    name : str
+        The options' name.
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> w = GridWorld("e1_novel_three_rooms", ReachDoor(goal=1))
+    >>> conds = reuse_conditions(w, load_reach_door_skill(), 1, ("primitive", "general", "general_bound"))
+    >>> {c: [o.name for o in opts] for c, opts in conds.items()}
+    {'primitive': [], 'general': ['reach_door[0]', 'reach_door[1]', 'reach_door[2]'], 'general_bound': ['reach_door[1]']}
     """
     conds = {}
     for c in conditions:
@@ -328,6 +356,8 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
     conditions : sequence of str
         Of ``primitive``, ``general`` (an option per door), ``general_bound`` (the goal
         door's option only).
+    progress : bool
+        A progress bar on stderr.
 
     Returns
     -------

@@ -1,0 +1,81 @@
+"""Every public function and class documents its parameters, what it returns, and an example that runs.
+
+numpydoc's validator checks the sections (PR01: a parameter not documented; PR02: a
+documented parameter that does not exist; RT01: no Returns; EX01: no Examples; GL08: no
+docstring); the examples themselves run as doctests (``--doctest-modules``). "Public" is
+what a module lists in ``__all__``. The compiled kernels are numba dispatchers, which
+the validator cannot introspect: their docstrings are read from the source.
+"""
+
+from __future__ import annotations
+
+import ast
+import enum
+import importlib
+import inspect
+import pkgutil
+from pathlib import Path
+
+import pytest
+
+numpydoc_validate = pytest.importorskip("numpydoc.validate")
+
+import polhom_logic  # noqa: E402
+
+CODES = {"GL08", "PR01", "PR02", "RT01", "EX01"}
+SKIP_MODULES = {"polhom_logic.gymnasium_env"}       # needs the gym extra; its class is checked below when present
+
+
+def _public():
+    seen, out = set(), []
+    names = ["polhom_logic"] + [m.name for m in pkgutil.walk_packages(polhom_logic.__path__, "polhom_logic.")]
+    for name in sorted(names):
+        if name.split(".")[-1].startswith("_") or name in SKIP_MODULES:
+            continue
+        mod = importlib.import_module(name)
+        for attr in getattr(mod, "__all__", []):
+            obj = getattr(mod, attr)
+            if (inspect.isfunction(obj) or inspect.isclass(obj)) and id(obj) not in seen:
+                seen.add(id(obj))
+                out.append(f"{obj.__module__}.{obj.__qualname__}")
+    return sorted(set(out))
+
+
+PUBLIC = _public()
+
+
+def test_the_public_api_is_large_enough_to_mean_something():
+    assert len(PUBLIC) > 150
+
+
+@pytest.mark.parametrize("qualname", PUBLIC)
+def test_numpydoc_sections(qualname):
+    res = numpydoc_validate.validate(qualname)
+    errors = [(c, m) for c, m in res["errors"] if c in CODES]
+    obj = importlib.import_module(qualname.rsplit(".", 1)[0])
+    obj = getattr(obj, qualname.rsplit(".", 1)[1])
+    if inspect.isclass(obj) and issubclass(obj, enum.Enum):
+        errors = [(c, m) for c, m in errors if c != "PR01"]       # the Enum machinery's own parameters
+    assert not errors, f"{qualname}: " + "; ".join(f"{c} {m}" for c, m in errors)
+
+
+def test_compiled_kernels_document_parameters_returns_and_examples():
+    src = (Path(polhom_logic.__file__).parent / "kernels.py").read_text()
+    tree = ast.parse(src)
+    public = next(ast.literal_eval(n.value) for n in tree.body if isinstance(n, ast.Assign)
+                  and any(getattr(t, "id", None) == "__all__" for t in n.targets))
+    funcs = [n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name in public]
+    assert len(funcs) >= 6
+    for f in funcs:
+        doc = ast.get_docstring(f) or ""
+        for section in ("Parameters\n", "Returns\n", "Examples\n"):
+            assert section in doc, f"kernels.{f.name}: no {section.strip()} section"
+        params = doc.split("Parameters\n", 1)[1].split("Returns\n", 1)[0]
+        for a in f.args.args:
+            assert a.arg in params, f"kernels.{f.name}: parameter {a.arg!r} not documented"
+
+
+def test_gymnasium_env_documents_itself():
+    pytest.importorskip("gymnasium")
+    res = numpydoc_validate.validate("polhom_logic.gymnasium_env.GridWorldEnv")
+    assert not [e for e in res["errors"] if e[0] in CODES], [e for e in res["errors"] if e[0] in CODES]
