@@ -73,7 +73,9 @@ def test_clean_rooms_smoke(tmp_path, experiment):
 
 
 def test_cli_run_e1_prints_its_table(tmp_path, capsys):
-    assert main(["run", "e1", "--runs", "1", "--steps", "2000", "--source", "optimal", "--no-progress",
+    cfg = tmp_path / "quick.toml"
+    cfg.write_text('experiment = "E1"\nmax_states = 10\ntrajectories = 50\n')      # a small lattice: a quick run
+    assert main(["run", "e1", "--config", str(cfg), "--runs", "1", "--steps", "2000", "--source", "optimal", "--no-progress",
                  "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert out.startswith(f"E1: {tmp_path}/results.json") and "| e1_novel_four_rooms | naive |" in out
@@ -81,8 +83,9 @@ def test_cli_run_e1_prints_its_table(tmp_path, capsys):
 
 
 def test_the_general_policy_speeds_up_learning_in_a_novel_world(tmp_path):
-    """Not just keys: with the general REACH DOOR policy the novel two-room task reaches 90% of optimal sooner."""
-    r = run_reuse(tmp_path, runs=4, steps=80_000, novel=("e1_novel_two_rooms",), source="optimal", seed=0, progress=False)
+    """Not just keys: with the general REACH DOOR lattice the novel two-room task reaches 90% of optimal sooner."""
+    r = run_reuse(tmp_path, runs=4, steps=80_000, novel=("e1_novel_two_rooms",), source="optimal", seed=0, progress=False,
+                  max_states=80, conditions=("primitive", "general"))       # 80 abstract states per lattice node
     w = r["worlds"]["e1_novel_two_rooms"]
     assert w["primitive"]["steps_to_90"]["reached"] == w["general"]["steps_to_90"]["reached"] == 4
-    assert w["general"]["steps_to_90_ratio"] < 0.8        # 0.64 here; 0.61 over 30 runs (docs/results.md)
+    assert w["general"]["steps_to_90_ratio"] < 0.5        # 0.33 here; 0.32 over 30 runs with the whole lattice (docs/results.md)
