@@ -4,4 +4,4 @@ collect_ignore = []
 try:
     import gymnasium  # noqa: F401
 except ImportError:
-    collect_ignore.append("polhom_logic/gymnasium_env.py")
+    collect_ignore += ["polhom_logic/gymnasium_env.py", "docs/gymnasium.md"]

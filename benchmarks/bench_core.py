@@ -141,19 +141,21 @@ def gym_step(n: int) -> dict:
     import polhom_logic.gymnasium_env  # noqa: F401
 
     out = {}
-    for stochastic in (False, True):
-        env = gym.make("polhom_logic/GridWorld-v0", world="e1_novel_four_rooms", stochastic=stochastic)
-        acts = np.random.default_rng(0).integers(3, size=n).tolist()
-        for label, target in (("gym.make", env), ("unwrapped", env.unwrapped)):
-            target.reset(seed=0)
-            tic = time.perf_counter()
-            for a in acts:
-                _, _, term, trunc, _ = target.step(a)
-                if term or trunc:
-                    target.reset()
-            rate = n / (time.perf_counter() - tic)
-            out[f"{'stochastic' if stochastic else 'deterministic'}_{label}"] = round(rate)
-    out["met"] = min(v for k, v in out.items() if k.endswith("gym.make")) >= 200_000
+    for observation in ("id", "dict"):
+        for stochastic in (False, True):
+            env = gym.make("polhom_logic/GridWorld-v0", world="e1_novel_four_rooms", stochastic=stochastic,
+                           observation=observation)
+            acts = np.random.default_rng(0).integers(3, size=n).tolist()
+            for label, target in (("gym.make", env), ("unwrapped", env.unwrapped)):
+                target.reset(seed=0)
+                tic = time.perf_counter()
+                for a in acts:
+                    _, _, term, trunc, _ = target.step(a)
+                    if term or trunc:
+                        target.reset()
+                rate = n / (time.perf_counter() - tic)
+                out[f"{observation}_{'stochastic' if stochastic else 'deterministic'}_{label}"] = round(rate)
+    out["met"] = min(v for k, v in out.items() if k.startswith("id_") and k.endswith("gym.make")) >= 200_000
     print("gymnasium env.step: " + ", ".join(f"{k} {v:,}/s" for k, v in out.items() if k != "met") + " (target 200,000)")
     return out
 

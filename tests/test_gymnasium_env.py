@@ -25,3 +25,77 @@ def test_env_checker_and_determinism():
         return seq
     assert rollout(3) == rollout(3)
     assert env.unwrapped.P[0][0][0][0] > 0
+
+
+@pytest.mark.parametrize("observation", ["dict", "id"])
+@pytest.mark.parametrize("codes", ["polhom", "minigrid"])
+def test_env_checker_passes_without_a_warning(observation, codes):
+    import warnings
+
+    from gymnasium.utils.env_checker import check_env
+
+    import polhom_logic.gymnasium_env  # noqa: F401
+    from polhom_logic.domain import CleanRooms, parse_map
+
+    tiny = parse_map("floor 0:\n#######\n#b.#..#\n#..D.T#\n#r.#..#\n#######\n", name="tiny")   # two objects, a trash can
+    env = gym.make("polhom_logic/GridWorld-v0", world=tiny, task=CleanRooms(), stochastic=True,
+                   render_mode="rgb_array", observation=observation, action_codes=codes)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)            # the render check included, every render mode
+
+
+def test_registered_time_limit_and_seeding():
+    import polhom_logic.gymnasium_env  # noqa: F401
+    env = gym.make("polhom_logic/GridWorld-v0", world="e1_two_rooms", stochastic=True)
+    assert env.spec.max_episode_steps == 1000
+    obs, _ = env.reset(seed=5)
+    steps = 0
+    truncated = terminated = False
+    while not (terminated or truncated):
+        obs, _, terminated, truncated, _ = env.step(1)         # turning forever never arrives
+        steps += 1
+    assert truncated and steps == 1000
+    a = [env.reset(seed=9)[0]["state"] for _ in range(1)] + [env.step(0)[0]["state"] for _ in range(20)]
+    b = [env.reset(seed=9)[0]["state"] for _ in range(1)] + [env.step(0)[0]["state"] for _ in range(20)]
+    assert a == b                                             # every draw from the env's np_random
+
+
+def test_minigrid_action_codes_and_observation():
+    from polhom_logic.domain import CleanRooms, ReachDoor
+    from polhom_logic.gymnasium_env import MINIGRID_ACTIONS, GridWorldEnv
+
+    env = GridWorldEnv("e1_two_rooms", ReachDoor(goal=0), action_codes="minigrid")
+    assert env.action_space.n == 7 and set(MINIGRID_ACTIONS) == set(range(7))
+    obs, _ = env.reset(seed=0, options={"state": (6, 5, 0)})
+    assert (obs["x"], obs["y"], obs["o"], obs["floor"]) == (6, 5, 0, 0)
+    assert env.step(0)[0]["o"] == 3         # left: from +x to -y, MiniGrid's orientation codes
+    assert env.step(1)[0]["o"] == 0         # right
+    assert env.step(2)[0]["x"] == 7         # forward
+    obs, r, term, trunc, info = env.step(5)  # toggle: no such action here
+    assert info["no_op"] and r == -0.25 and obs["x"] == 7
+    clean = GridWorldEnv("e3_clean_rooms", CleanRooms(), action_codes="minigrid")
+    assert clean._code[3] == clean._code[4] == clean.world.action_names.index("PICK-DROP")
+    with pytest.raises(Exception, match=r"action: expected an int 0..6 \(MiniGrid.s codes\), got 9"):
+        env.step(9)
+    with pytest.raises(Exception, match=r"observation: expected 'dict' or 'id', got 'pixels'"):
+        GridWorldEnv(observation="pixels")
+
+
+def test_rgb_array_draws_the_agent_where_it_is():
+    import numpy as np
+
+    from polhom_logic.domain import ReachDoor
+    from polhom_logic.gymnasium_env import GridWorldEnv
+
+    env = GridWorldEnv("e1_two_rooms", ReachDoor(goal=0), render_mode="rgb_array")
+    env.reset(seed=0, options={"state": (6, 5, 0)})
+    img = env.render()
+    assert img.dtype == np.uint8 and img.ndim == 3 and img.shape[2] == 3
+    h, w = env.world.grid.height, env.world.grid.width
+    cy, cx = int((5 + 0.5) * img.shape[0] / h), int((6 + 0.6) * img.shape[1] / w)
+    r, g, b = (int(v) for v in img[cy, cx])
+    assert r > 200 and g < 120 and b < 100             # the agent's orange-red triangle
+    env.step(0)
+    assert not np.array_equal(env.render(), img)
+    assert GridWorldEnv(render_mode="ansi").render() is None      # nothing before reset
