@@ -5,3 +5,7 @@ try:
     import gymnasium  # noqa: F401
 except ImportError:
     collect_ignore += ["polhom_logic/gymnasium_env.py", "docs/gymnasium.md"]
+try:
+    import minigrid  # noqa: F401
+except ImportError:
+    collect_ignore += ["polhom_logic/minigrid.py", "docs/minigrid.md"]

@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 from .domain import CleanRooms, DropObject, GridWorld, PickObject, ReachDoor, list_worlds, load_map
-from .domain.maps import GridMap
+from .domain.maps import GridMap, parse_map
 from .exceptions import PolhomError, TaskError
 from .experiments.common import MAX_JOBS, MAX_RUNS
 from .learning import q_learning
@@ -403,6 +403,32 @@ def _cmd_inspect(args) -> int:
     return 0
 
 
+def _cmd_import_minigrid(args) -> int:
+    try:
+        import gymnasium as gym
+        import minigrid  # noqa: F401  (registers the MiniGrid envs)
+    except ImportError:
+        raise TaskError("import-minigrid: needs MiniGrid: pip install 'polhom_logic[minigrid]'") from None
+    from ._io import atomic_write_text
+    from .minigrid import grid_to_map_text
+
+    if args.env_id not in gym.registry:
+        known = sorted(k for k in gym.registry if k.startswith("MiniGrid-"))[:6]
+        raise TaskError(f"ENV-ID: {args.env_id!r} is not a registered Gymnasium env (e.g. {', '.join(known)}, ...)")
+    env = gym.make(args.env_id)
+    env.reset(seed=args.seed)
+    u = env.unwrapped
+    if not hasattr(u, "grid"):
+        raise TaskError(f"ENV-ID: {args.env_id!r} is not a MiniGrid env (it has no grid)")
+    name = re.sub(r"[^A-Za-z0-9_.-]", "_", f"{args.env_id}_seed{args.seed}")
+    text = grid_to_map_text(u.grid, agent=tuple(u.agent_pos), name=name)
+    m = parse_map(text, source=args.out, name=name)         # a map this library accepts, or the error says why
+    atomic_write_text(args.out, text)
+    print(f"{args.out}: {m.width}x{m.height}, {len(m.doors)} doors, {len(m.objects)} objects "
+          f"(agent at {tuple(int(v) for v in u.agent_pos)}, direction {int(u.agent_dir)})")
+    return 0
+
+
 def _cmd_reuse(args) -> int:
     from .experiments.reuse import reuse_skill
 
@@ -646,6 +672,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=SEED, default=0)
     s.add_argument("--node", help="the abstract states of one lattice node (e.g. n3) as a general policy of its own")
     s.set_defaults(func=_cmd_inspect)
+
+    s = sub.add_parser("import-minigrid", help="convert a MiniGrid env's grid (after reset with --seed) into a .map file")
+    s.add_argument("env_id", metavar="ENV-ID", help="e.g. MiniGrid-MultiRoom-N4-S5-v0")
+    s.add_argument("--seed", type=SEED, default=0)
+    s.add_argument("--out", required=True, help="the .map file to write")
+    s.set_defaults(func=_cmd_import_minigrid)
 
     s = sub.add_parser("reuse", help="learn a door of your own map with a stored skill as options, against primitive actions only")
     s.add_argument("skill", help="a skill JSON file (from polhom abstract or polhom run)")

@@ -21,6 +21,7 @@ RANK = {
     "datasets": 9,
     "plots": 9,
     "gymnasium_env": 10,
+    "minigrid": 10,
     "cli": 11,
 }
 
