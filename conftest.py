@@ -4,8 +4,8 @@ collect_ignore = []
 try:
     import gymnasium  # noqa: F401
 except ImportError:
-    collect_ignore += ["polhom_logic/gymnasium_env.py", "docs/gymnasium.md"]
+    collect_ignore += ["polhom_logic/gymnasium_env.py", "docs/gymnasium.md", "polhom_logic/skill_wrapper.py"]
 try:
     import minigrid  # noqa: F401
 except ImportError:
-    collect_ignore += ["polhom_logic/minigrid.py", "docs/minigrid.md"]
+    collect_ignore += ["polhom_logic/minigrid.py", "docs/minigrid.md", "polhom_logic/skill_wrapper.py"]

@@ -22,6 +22,7 @@ RANK = {
     "plots": 9,
     "gymnasium_env": 10,
     "minigrid": 10,
+    "skill_wrapper": 10,
     "cli": 11,
 }
 

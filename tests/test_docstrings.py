@@ -23,7 +23,7 @@ numpydoc_validate = pytest.importorskip("numpydoc.validate")
 import polhom_logic  # noqa: E402
 
 CODES = {"GL08", "PR01", "PR02", "RT01", "EX01"}
-SKIP_MODULES = {"polhom_logic.gymnasium_env"}       # needs the gym extra; its class is checked below when present
+SKIP_MODULES = {"polhom_logic.gymnasium_env", "polhom_logic.skill_wrapper"}   # the gym extra; checked below when present
 
 
 def _public():
@@ -75,7 +75,8 @@ def test_compiled_kernels_document_parameters_returns_and_examples():
             assert a.arg in params, f"kernels.{f.name}: parameter {a.arg!r} not documented"
 
 
-def test_gymnasium_env_documents_itself():
+@pytest.mark.parametrize("qualname", ["polhom_logic.gymnasium_env.GridWorldEnv", "polhom_logic.skill_wrapper.SkillOptions"])
+def test_the_gymnasium_modules_document_themselves(qualname):
     pytest.importorskip("gymnasium")
-    res = numpydoc_validate.validate("polhom_logic.gymnasium_env.GridWorldEnv")
+    res = numpydoc_validate.validate(qualname)
     assert not [e for e in res["errors"] if e[0] in CODES], [e for e in res["errors"] if e[0] in CODES]

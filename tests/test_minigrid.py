@@ -86,3 +86,34 @@ def test_import_minigrid_command(tmp_path, capsys):
     assert load_map(str(out)).name == "MiniGrid-DoorKey-8x8-v0_seed2"
     assert main(["import-minigrid", "MiniGrid-Nowhere-v0", "--out", str(out)]) == 2
     assert "is not a registered Gymnasium env" in capsys.readouterr().err
+
+
+def test_skill_options_in_a_live_minigrid_env_toggle_closed_doors():
+    import warnings
+
+    import numpy as np
+
+    from polhom_logic.datasets import load_reach_door_skill
+    from polhom_logic.skill_wrapper import SkillOptions
+
+    env = SkillOptions(gym.make("MiniGrid-MultiRoom-N2-S4-v0"), load_reach_door_skill(), n_options=2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        env.reset(seed=0)
+    u = env.env.unwrapped
+    door = env._world.grid.doors[0]
+    live = u.grid.get(door.x, door.y)
+    assert live.type == "door" and not live.is_open
+    # a state next to the door, facing it, where the option is available: it opens the door and walks in
+    for s in range(env._world.n_states):
+        f, x, y, o, _ = env._world.states[s]
+        dx, dy = ((1, 0), (0, 1), (-1, 0), (0, -1))[o]
+        if (x + dx, y + dy) == (door.x, door.y):
+            u.agent_pos, u.agent_dir = np.array([x, y]), o
+            if env.decide(0) == "FORWARD":
+                break
+    obs, reward, terminated, truncated, info = env.step(7)          # reach_door[0]
+    assert live.is_open and tuple(int(v) for v in u.agent_pos) == (door.x, door.y)
+    assert info["option"] == "reach_door[0]" and info["primitive_steps"] == 2          # toggle, forward
+    obs, reward, terminated, truncated, info = env.step(8)          # no second door in this layout
+    assert info["available"] is False and info["primitive_steps"] == 0 and reward == 0.0

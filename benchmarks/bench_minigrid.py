@@ -1,0 +1,124 @@
+"""A REACH DOOR skill inside live MiniGrid envs: how often its options reach their door, and one decision's cost.
+
+For each family and seed the env is reset, its grid converted (``polhom_logic.minigrid``)
+and wrapped in :class:`~polhom_logic.skill_wrapper.SkillOptions`; then, for each door and
+each state where that door's option is available (its rule holds), the env is reset with
+the same seed, its doors unlocked and opened (REACH DOOR fetches no key; the issue's
+DoorKey figure had the door open too), the agent placed there, and the option run to its
+end in the live env. Reported: the share of runs that end on the door cell, their
+steps against the shortest path (BFS over the converted world), and the time of one
+decision (``SkillOptions.decide``). Writes ``benchmarks/results/minigrid.json``.
+
+    polhom run E1 --runs 1 --out out/e1
+    python benchmarks/bench_minigrid.py --skill out/e1/general/reach_door.json [--seeds 20]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+import warnings
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+
+warnings.filterwarnings("ignore", category=DeprecationWarning)
+
+import gymnasium as gym  # noqa: E402
+import minigrid  # noqa: E402,F401
+
+from polhom_logic.abstraction import load_skill  # noqa: E402
+from polhom_logic.domain import GridWorld, ReachDoor  # noqa: E402
+from polhom_logic.skill_wrapper import SkillOptions  # noqa: E402
+
+FAMILIES = ("MiniGrid-MultiRoom-N2-S4-v0", "MiniGrid-MultiRoom-N4-S5-v0", "MiniGrid-FourRooms-v0",
+            "MiniGrid-DoorKey-8x8-v0", "MiniGrid-LockedRoom-v0")
+
+
+def shortest(world: GridWorld) -> np.ndarray:
+    """Steps from every state to the task's goal (BFS backwards over the deterministic model)."""
+    nxt = world.next_state[:, :, 0]
+    pred = [[] for _ in range(world.n_states)]
+    for s in range(world.n_states):
+        for s2 in set(nxt[s].tolist()):
+            if s2 != s:
+                pred[s2].append(s)
+    dist = np.full(world.n_states, -1)
+    q = deque(np.flatnonzero(world.goal_mask).tolist())
+    dist[list(q)] = 0
+    while q:
+        s = q.popleft()
+        for p in pred[s]:
+            if dist[p] < 0:
+                dist[p] = dist[s] + 1
+                q.append(p)
+    return dist
+
+
+def open_doors(env) -> None:
+    """Unlock and open every door of the live grid (REACH DOOR has no key to fetch)."""
+    g = env.unwrapped.grid
+    for obj in g.grid:
+        if obj is not None and obj.type == "door":
+            obj.is_locked, obj.is_open = False, True
+
+
+def family(env_id: str, skill, seeds: int, max_starts: int) -> dict:
+    runs = arrived = 0
+    ratios, decide_us = [], []
+    for seed in range(seeds):
+        env = SkillOptions(gym.make(env_id), skill, n_options=8)
+        env.reset(seed=seed)
+        world = env._world
+        u = env.env.unwrapped
+        for k, goal in enumerate(env._goals):
+            door = world.grid.doors[goal["index"]]
+            dist = shortest(GridWorld(world.grid, ReachDoor(goal=goal["index"])))
+            starts = []
+            for s in range(world.n_states):
+                f, x, y, o, _ = world.states[s]
+                u.agent_pos, u.agent_dir = np.array([x, y]), o
+                if (x, y) != (door.x, door.y) and env.decide(k) is not None:
+                    starts.append(s)
+            for s in starts[:max_starts]:
+                env.reset(seed=seed)
+                open_doors(env)
+                f, x, y, o, _ = world.states[s]
+                u.agent_pos, u.agent_dir = np.array([x, y]), o
+                tic = time.perf_counter()
+                env.decide(k)
+                decide_us.append(1e6 * (time.perf_counter() - tic))
+                _, _, _, _, info = env.step(u.action_space.n + k)
+                runs += 1
+                if tuple(int(v) for v in u.agent_pos) == (door.x, door.y):
+                    arrived += 1
+                    d = dist[world.state_id(x, y, o)]
+                    if d > 0:
+                        ratios.append(info["primitive_steps"] / d)
+    return {"runs": runs, "reach": arrived / runs if runs else None,
+            "steps_over_shortest": float(np.mean(ratios)) if ratios else None,
+            "decision_us_median": float(np.median(decide_us)) if decide_us else None}
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--skill", required=True)
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--max-starts", type=int, default=60, help="starts per door and layout, at most")
+    ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "minigrid.json"))
+    args = ap.parse_args(argv)
+    skill = load_skill(args.skill)
+    out = {"skill": args.skill, "seeds": args.seeds, "families": {}}
+    for env_id in FAMILIES:
+        r = out["families"][env_id] = family(env_id, skill, args.seeds, args.max_starts)
+        print(f"{env_id:30s} runs {r['runs']:5d}  reach {100 * (r['reach'] or 0):5.1f}%  "
+              f"steps / shortest {r['steps_over_shortest'] or float('nan'):.3f}  decision {r['decision_us_median']:.1f} µs")
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(out, indent=1))
+    return out
+
+
+if __name__ == "__main__":
+    main()

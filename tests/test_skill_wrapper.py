@@ -1,0 +1,44 @@
+"""Skills as options in a Gymnasium env: one wrapper step is the whole option, as run_option runs it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+gym = pytest.importorskip("gymnasium", exc_type=ImportError)
+
+import polhom_logic.gymnasium_env  # noqa: E402,F401
+from polhom_logic.datasets import load_reach_door_skill  # noqa: E402
+from polhom_logic.domain import ReachDoor  # noqa: E402
+from polhom_logic.exceptions import ParameterError  # noqa: E402
+from polhom_logic.reuse import general_options, run_option  # noqa: E402
+from polhom_logic.skill_wrapper import SkillOptions  # noqa: E402
+
+
+def test_a_wrapper_step_is_the_option_run_to_its_end():
+    skill = load_reach_door_skill()
+    env = SkillOptions(gym.make("polhom_logic/GridWorld-v0", world="e4_types_open", task=ReachDoor(goal=1)), skill)
+    world = env.env.unwrapped.world
+    opts = general_options(skill, world)
+    checked = 0
+    for s in np.flatnonzero(opts[1].available)[::4]:
+        env.reset(seed=0, options={"state": int(s)})
+        obs, reward, terminated, truncated, info = env.step(3 + 1)
+        end, disc, steps, done = run_option(world, opts[1], int(s), 0.99)
+        assert (obs["state"], info["primitive_steps"], terminated) == (end, steps, done)
+        assert info["discounted_reward"] == pytest.approx(disc)
+        checked += 1
+    assert checked > 5
+
+
+def test_primitives_pass_through_and_bad_input_is_named():
+    env = SkillOptions(gym.make("polhom_logic/GridWorld-v0", world="e4_types_open"), load_reach_door_skill())
+    env.reset(seed=0, options={"state": (4, 6, 1)})
+    obs, reward, *_ = env.step(0)
+    assert reward == -0.25 and "option" not in _[-1]
+    with pytest.raises(ParameterError, match=r"action: expected an int 0..4, got 5"):
+        env.step(5)
+    with pytest.raises(ParameterError, match=r"bound: expected a positive number of steps, got 0"):
+        SkillOptions(gym.make("polhom_logic/GridWorld-v0"), load_reach_door_skill(), bound=0)
+    with pytest.raises(ParameterError, match=r"action_codes='polhom'"):
+        SkillOptions(gym.make("polhom_logic/GridWorld-v0", action_codes="minigrid"), load_reach_door_skill())
