@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-pytest.importorskip("minigrid")
+pytest.importorskip("minigrid", exc_type=ImportError)     # minigrid imports gymnasium
 
 import gymnasium as gym  # noqa: E402
 from minigrid.core.grid import Grid  # noqa: E402
