@@ -14,7 +14,9 @@ CASES = {
     "own_map_own_grammar.py": ([], "FORWARD, first rule found:"),
     "reuse_stored_skill.py": (["--runs", "1", "--steps", "3000", "--max-states", "10"], "with REACH DOOR: steps to 90%"),
     "clean_rooms.py": (["--steps", "3000", "--max-states", "5"], "option calls took"),
+    "minigrid_skill.py": (["--max-states", "20"], "the option of door 0 is available in"),
 }
+NEEDS = {"minigrid_skill.py": "minigrid"}
 
 
 def test_every_example_has_a_case():
@@ -24,6 +26,8 @@ def test_every_example_has_a_case():
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_example_runs(name, tmp_path):
     args, probe = CASES[name]
+    if name in NEEDS:
+        pytest.importorskip(NEEDS[name], exc_type=ImportError)
     out = subprocess.run([sys.executable, str(EXAMPLES / name), *args], capture_output=True, text=True, cwd=tmp_path,
                          timeout=300)
     assert out.returncode == 0, out.stderr
