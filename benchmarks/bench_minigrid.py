@@ -76,12 +76,7 @@ def family(env_id: str, skill, seeds: int, max_starts: int) -> dict:
         for k, goal in enumerate(env._goals):
             door = world.grid.doors[goal["index"]]
             dist = shortest(GridWorld(world.grid, ReachDoor(goal=goal["index"])))
-            starts = []
-            for s in range(world.n_states):
-                f, x, y, o, _ = world.states[s]
-                u.agent_pos, u.agent_dir = np.array([x, y]), o
-                if (x, y) != (door.x, door.y) and env.decide(k) is not None:
-                    starts.append(s)
+            starts = [s for s in env.available_states(k) if world.states[s][1:3] != (door.x, door.y)]
             for s in starts[:max_starts]:
                 env.reset(seed=seed)
                 open_doors(env)

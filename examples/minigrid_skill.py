@@ -35,12 +35,7 @@ def main(env_id: str, seed: int, max_states: int) -> None:
     door = world.grid.doors[0]
     print(f"{env_id} (seed {seed}): {world.grid.width}x{world.grid.height}, {len(world.grid.doors)} doors, "
           f"actions {int(env.action_space.n)} = MiniGrid's 7 + {env.option_names}")
-    starts = []
-    for s in range(world.n_states):
-        f, x, y, o, _ = world.states[s]
-        u.agent_pos, u.agent_dir = np.array([x, y]), o
-        if env.decide(0) is not None:
-            starts.append((x, y, o))
+    starts = [world.states[s][1:4] for s in env.available_states(0)]
     arrived, steps = 0, []
     for x, y, o in starts:
         env.reset(seed=seed)

@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 from .domain import CleanRooms, DropObject, GridWorld, PickObject, ReachDoor, list_worlds, load_map
-from .domain.maps import GridMap, parse_map
+from .domain.maps import GridMap
 from .exceptions import PolhomError, TaskError
 from .experiments.common import MAX_JOBS, MAX_RUNS
 from .learning import q_learning
@@ -410,7 +410,7 @@ def _cmd_import_minigrid(args) -> int:
     except ImportError:
         raise TaskError("import-minigrid: needs MiniGrid: pip install 'polhom_logic[minigrid]'") from None
     from ._io import atomic_write_text
-    from .minigrid import grid_to_map_text
+    from .minigrid import minigrid_world
 
     if args.env_id not in gym.registry:
         known = sorted(k for k in gym.registry if k.startswith("MiniGrid-"))[:6]
@@ -418,12 +418,8 @@ def _cmd_import_minigrid(args) -> int:
     env = gym.make(args.env_id)
     env.reset(seed=args.seed)
     u = env.unwrapped
-    if not hasattr(u, "grid"):
-        raise TaskError(f"ENV-ID: {args.env_id!r} is not a MiniGrid env (it has no grid)")
-    name = re.sub(r"[^A-Za-z0-9_.-]", "_", f"{args.env_id}_seed{args.seed}")
-    text = grid_to_map_text(u.grid, agent=tuple(u.agent_pos), name=name)
-    m = parse_map(text, source=args.out, name=name)         # a map this library accepts, or the error says why
-    atomic_write_text(args.out, text)
+    m = minigrid_world(env, name=re.sub(r"[^A-Za-z0-9_.-]", "_", f"{args.env_id}_seed{args.seed}"))   # validated
+    atomic_write_text(args.out, m.text)
     print(f"{args.out}: {m.width}x{m.height}, {len(m.doors)} doors, {len(m.objects)} objects "
           f"(agent at {tuple(int(v) for v in u.agent_pos)}, direction {int(u.agent_dir)})")
     return 0

@@ -157,7 +157,7 @@ class GridWorldEnv(gymnasium.Env):
         if self.action_codes == "polhom":
             s, r, term, trunc, info = self.world.step(action)          # it checks the action
             self._last = s
-            return (s if self.observation_mode == "id" else self._obs(s)), r, term, trunc, info
+            return self._obs(s), r, term, trunc, info
         if not isinstance(action, (int, np.integer)) or not 0 <= action < 7:
             raise ParameterError(f"action: expected an int 0..6 (MiniGrid's codes), got {action!r}")
         a = self._code[action]

@@ -151,6 +151,15 @@ class SkillOptions(gymnasium.Wrapper):
                 return None
         return int(u._last)
 
+    def available_states(self, k: int):
+        """The states of the current layout where option ``k`` is available (a rule other than the goal's holds)."""
+        idx = self._fast.state_index(None, held=self._fast.rules.holds_matrix(self._X[k]))
+        return np.flatnonzero((idx >= 0) & (idx != self._fast.goal))
+
+    def _current_obs(self):
+        u = self.env.unwrapped
+        return u.gen_obs() if self._minigrid else u._obs(u._last)
+
     def decide(self, k: int) -> str | None:
         """The primitive action option ``k`` takes in the current state (``None``: it is not available here)."""
         s = self._state()
@@ -169,9 +178,7 @@ class SkillOptions(gymnasium.Wrapper):
         k = int(action) - self._n_prim
         name = f"{self.name}[{k}]"
         if k >= len(self._goals):
-            u = self.env.unwrapped
-            obs = u.gen_obs() if self._minigrid else u._obs(u._last)
-            return obs, 0.0, False, False, {"option": name, "available": False, "primitive_steps": 0,
+            return self._current_obs(), 0.0, False, False, {"option": name, "available": False, "primitive_steps": 0,
                                             "discounted_reward": 0.0}
         total, disc, steps = 0.0, 0.0, 0
         g = 1.0
@@ -204,7 +211,6 @@ class SkillOptions(gymnasium.Wrapper):
             if terminated or truncated:
                 break
         if obs is None:          # not available here: nothing happened
-            u = self.env.unwrapped
-            obs = u.gen_obs() if self._minigrid else u._obs(u._last)
+            obs = self._current_obs()
         info = dict(info, option=name, available=steps > 0, primitive_steps=steps, discounted_reward=disc)
         return obs, total, terminated, truncated, info

@@ -42,3 +42,15 @@ def test_primitives_pass_through_and_bad_input_is_named():
         SkillOptions(gym.make("polhom_logic/GridWorld-v0"), load_reach_door_skill(), bound=0)
     with pytest.raises(ParameterError, match=r"action_codes='polhom'"):
         SkillOptions(gym.make("polhom_logic/GridWorld-v0", action_codes="minigrid"), load_reach_door_skill())
+
+
+def test_available_states_are_where_the_option_decides():
+    env = SkillOptions(gym.make("polhom_logic/GridWorld-v0", world="e4_types_open"), load_reach_door_skill())
+    u = env.env.unwrapped
+    for k in range(2):
+        want = []
+        for s in range(u.world.n_states):
+            u._last = s
+            if env.decide(k) is not None:
+                want.append(s)
+        assert env.available_states(k).tolist() == want and len(want) > 10

@@ -208,7 +208,7 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     if not conditions or any(c not in CONDITIONS for c in conditions) or len(set(conditions)) != len(conditions):
         raise ParameterError(f"conditions: expected distinct names of {', '.join(CONDITIONS)}, got {list(conditions)}")
     eps = (0.2 if stochastic else 0.0) if epsilon is None else float(epsilon)
-    steps = (400_000 if stochastic else 150_000) if steps is None else steps
+    settings = _learner_settings(stochastic, steps)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     timer = Timer()
@@ -226,7 +226,6 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     aset = choose_action_set({"reach_door": gp}, graphs, trajectories=1000, seed=seed)
     weight = aset.weights.get("reach_door")
     timer.mark("abstract")
-    settings = dict(LEARNER, steps=steps, eval_every=max(1000, steps // 30))
     worlds, curve_files = {}, {}
     for wname in novel:
         grid = load_map(wname)
@@ -254,6 +253,12 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     }
     write_results(out, results, _markdown(results))
     return results
+
+
+def _learner_settings(stochastic: bool, steps: int | None) -> dict:
+    """The learner of every condition: :data:`LEARNER`, the budget (default 150,000 steps; stochastic 400,000), 30 evaluations."""
+    steps = (400_000 if stochastic else 150_000) if steps is None else steps
+    return dict(LEARNER, steps=steps, eval_every=max(1000, steps // 30))
 
 
 def _label(world) -> str:
@@ -386,12 +391,11 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
     if isinstance(goal, bool) or not isinstance(goal, (int, np.integer)) or not 0 <= goal < len(grid.doors):
         raise ParameterError(f"goal: expected a door of {world_map} (0..{len(grid.doors) - 1}), got {goal!r}")
     world = GridWorld(grid, ReachDoor(goal=int(goal)), stochastic=stochastic)
-    steps = (400_000 if stochastic else 150_000) if steps is None else steps
+    settings = _learner_settings(stochastic, steps)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     timer = Timer()
     conds = reuse_conditions(world, gp, int(goal), conditions, weight=weight, name=gp.name or "skill")
-    settings = dict(LEARNER, steps=steps, eval_every=max(1000, steps // 30))
     label = _label(world_map)
     bar = progress_bar(len(conds) * runs, f"reuse {label}", progress)
     r = run_conditions(world, conds, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
