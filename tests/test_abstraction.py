@@ -68,7 +68,7 @@ def test_general_policy_acts_like_the_base_policies(e1):
 def test_which_for_one_raw_state(e1):
     graphs, res = e1
     w = GridWorld("e1_two_rooms")
-    b, a = res.general.which(w.raw_state(w.state_id(8, 7, 1)), {"x": 8, "y": 8, "ax": 0, "ay": 1})
+    b, a = res.general.which(w.raw_state(w.state_id(8, 7, 1)), {"x": 8, "y": 8, "ax": 0, "ay": 1, "rooms": [0, 1]})
     assert (b, a) == ("S1", "FORWARD")
 
 
@@ -152,7 +152,8 @@ def test_skill_round_trip_and_refusals(tmp_path, e1):
         (lambda d: d["states"][1].update(id="nope"), r"\$\.states\[1\]\.id: expected the id of a rule in \$\.rules, got 'nope'"),
         (lambda d: d["states"][1]["transitions"].update(S1="0.5"), r"\$\.states\[1\]\.transitions\.S1: '0.5' is not of type 'number'"),
         (lambda d: d["policies"][0]["h"].__setitem__(0, ["0", "goal"]), r"\$\.policies\[0\]\.h\[0\]: \['0', 'goal'\] is too short"),
-        (lambda d: d["rules"]["features"][0]["expr"].update(op="__import__"), r"unknown operator '__import__'"),
+        (lambda d: next(f for f in d["rules"]["features"] if "op" in f["expr"])["expr"].update(op="__import__"),
+         r"unknown operator '__import__'"),
     ]:
         bad = json.loads(json.dumps(doc))
         edit(bad)
@@ -271,7 +272,7 @@ def test_rules_export_reads_a_skill_file(tmp_path, e1, capsys):
     save_skill(res.general, p)
     assert main(["rules", "export", str(p), "--format", "text"]) == 0
     out = capsys.readouterr().out.splitlines()
-    assert out[0] == "goal: ADFG ≤ 0" and out[1] == "S1: ADFG ≤ 1 ∧ AFHG" and len(out) == len(res.general.states)
+    assert out[0] == "goal: ADFG ≤ 0 ∧ IGR" and out[1] == "S1: ADFG ≤ 1 ∧ AFHG ∧ IGR" and len(out) == len(res.general.states)
 
 
 def test_an_edited_graph_is_read_as_it_is_now():
@@ -316,3 +317,32 @@ def test_inspect_prints_the_librarys_table(tmp_path, capsys, fmt):
     save_skill(gp, tmp_path / "s.json")
     assert main(["inspect", str(tmp_path / "s.json"), "--format", fmt]) == 0
     assert capsys.readouterr().out == abstract_state_table(gp, fmt) + "\n"
+
+
+def test_guards_change_nothing_where_the_rules_were_found(e1):
+    """``guard IGR`` (the door grammar) conjoins IGR to each rule whose states all satisfy it: the search without the
+    guard finds the same abstract states and mappings, and its rules hold on the same training states; in a new
+    world the guarded rules hold on fewer states, none outside the goal door's rooms."""
+    from polhom_logic.features import graph_observations, load_grammar, observations, parse_grammar
+    from polhom_logic.policy import door_binding
+    graphs, res = e1
+    gp = res.general
+    assert all(any(lit.feature == "IGR" for t in r.terms for lit in t.literals) for r in gp.ruleset.rules.values())
+    text = load_grammar("door").text
+    assert "\nguard IGR\n" in text
+    unguarded = abstract_policies(graphs, grammar=parse_grammar(text.replace("\nguard IGR\n", "\n"), source="no-guard"),
+                                  report_subsets=False).general
+    assert [b.id for b in unguarded.states] == [b.id for b in gp.states]
+    assert [m.h for m in unguarded.mappings] == [m.h for m in gp.mappings]
+    assert sum("IGR" in str(r) for r in unguarded.ruleset.rules.values()) < len(gp.ruleset.rules)
+    for g in graphs:
+        obs = graph_observations(g)
+        np.testing.assert_array_equal(gp.state_index(obs), unguarded.state_index(obs))
+    w = GridWorld("e1_novel_three_rooms")
+    fewer = 0
+    for d in w.grid.doors:
+        obs = observations(w.attributes, door_binding(w.grid, d.index))
+        on, off = gp.state_index(obs) >= 0, unguarded.state_index(obs) >= 0
+        assert not (on & ~off).any() and not (on & (obs["goal_room"] == 0)).any()
+        fewer += int((off & ~on).sum())
+    assert fewer > 0

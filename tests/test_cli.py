@@ -48,7 +48,7 @@ def test_errors_are_one_line(tmp_path, capsys):
     bad = tmp_path / "bad.map"
     bad.write_text("floor 0:\n#D#\n#?#\n###\n")
     assert main(["show", str(bad)]) == 2
-    assert capsys.readouterr().err.strip().endswith("bad.map:3:2: unknown symbol '?' (expected one of: # . X D G T ^ v r g b y p)")
+    assert capsys.readouterr().err.strip().endswith("bad.map:3:2: unknown symbol '?' (expected one of: # . X D G * T ^ v r g b y p)")
 
 
 def test_installed_package_ships_the_worlds(tmp_path):
@@ -87,7 +87,7 @@ def test_features_command(capsys):
 def test_grammar_check_command(tmp_path, capsys):
     assert main(["grammar", "check", "door", "--json"]) == 0
     rep = json.loads(capsys.readouterr().out)
-    assert rep["features"] == 66 and rep["sorts"] == {"num": "number", "bool": "boolean", "vec": "vector"}
+    assert rep["features"] == 67 and rep["sorts"] == {"num": "number", "bool": "boolean", "vec": "vector"}
     bad = tmp_path / "bad.grammar"
     bad.write_text("grammar bad\nsort num : number\noperator dott(num) -> num\n")
     assert main(["grammar", "check", str(bad)]) == 2
@@ -141,3 +141,17 @@ def test_a_policy_that_did_not_converge_is_a_logged_warning(caplog):
     warn = [r for r in caplog.records if r.levelno == logging.WARNING]
     assert len(warn) == 1 and warn[0].getMessage().startswith("policy short did not converge: value gap")
     assert any(r.getMessage().startswith("policy short: q-learning, 1000 steps") for r in caplog.records)
+
+
+def test_learn_reach_tile(tmp_path, capsys):
+    m = tmp_path / "tiles.map"
+    m.write_text("name: tiles\nfloor 0:\n#######\n#..#..#\n#..D.*#\n#..#..#\n#######\n")
+    assert main(["learn", str(m), "--task", "reach_tile", "--out", str(tmp_path), "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["optimal"] and r["task"] == {"kind": "reach_tile", "tile": 0} and r["path"].endswith("tiles_tile0.json")
+    assert load_policy(r["path"]).graph["goal"]["kind"] == "tile"
+    assert main(["show", str(m)]) == 0
+    assert "goal tile 0: (5, 2) floor 0" in capsys.readouterr().out
+    assert main(["learn", "e1_two_rooms", "--task", "reach_tile", "--out", str(tmp_path)]) == 2
+    assert capsys.readouterr().err == ("polhom: error: --task reach_tile: world 'e1_two_rooms' has no goal tile "
+                                       "('*' in its map)\n")

@@ -8,9 +8,9 @@ import sympy
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from polhom_logic.domain import GridWorld, ReachDoor
-from polhom_logic.exceptions import GrammarError, NotFittedError
-from polhom_logic.policy import goal_binding
+from polhom_logic.domain import GridWorld, ReachDoor, load_map
+from polhom_logic.exceptions import GrammarError, NotFittedError, ParameterError
+from polhom_logic.policy import door_binding, goal_binding
 from polhom_logic.features import (FAR, FeatureSpace, evaluate_reference, list_grammars, load_grammar, observations,
                                    parse_grammar)
 
@@ -58,9 +58,9 @@ def test_table_7_1_rules_hold_on_their_states():
 def test_default_grammar_feature_count_and_names(e1_space):
     space, _ = e1_space
     n = len(space.features_)
-    # the figure docs/grammar.md reports (66 kept of 67 distinct; the constant DZ dropped): pinned, so a
+    # the figure docs/grammar.md reports (67 kept of 68 distinct; the constant DZ dropped): pinned, so a
     # change of the grammar or of the deduplication shows here and in the docs together
-    assert (n, space.n_candidates_, space.dropped_["constant"]) == (66, 67, 1), (n, space.n_candidates_, space.dropped_)
+    assert (n, space.n_candidates_, space.dropped_["constant"]) == (67, 68, 1), (n, space.n_candidates_, space.dropped_)
     named = {f.name for f in space.features_ if f.named}
     assert {"DTF", "DTR", "DTB", "DTL", "ADFG", "AFHG", "ALHG", "ADFO", "GCTO", "FADA"} <= named
     assert {"BF", "BFL", "BFR", "BL", "BR"} <= {f.name for f in space.features_}   # the local view
@@ -117,11 +117,12 @@ def test_vectorised_equals_reference_on_random_states(e1_space):
 
     @given(st.integers(1, 30), st.integers(1, 30), st.sampled_from([(1, 0), (0, 1), (-1, 0), (0, -1)]),
            st.integers(1, 30), st.integers(1, 30), st.integers(1, 30), st.integers(1, 30),
-           st.lists(st.integers(0, 1), min_size=8, max_size=8), st.sampled_from([(0, 1), (1, 0), (0, 0)]))
+           st.lists(st.integers(0, 1), min_size=8, max_size=8), st.sampled_from([(0, 1), (1, 0), (0, 0)]),
+           st.integers(0, 1))
     @settings(max_examples=60, deadline=None)
-    def check(x, y, f, gx, gy, ox, oy, bits, axis):
+    def check(x, y, f, gx, gy, ox, oy, bits, axis, room):
         state = {"x": x, "y": y, "fx": f[0], "fy": f[1], "goal_x": gx, "goal_y": gy, "other_x": ox, "other_y": oy,
-                 "goal_dfloor": 0, "goal_ax": axis[0], "goal_ay": axis[1]}
+                 "goal_dfloor": 0, "goal_ax": axis[0], "goal_ay": axis[1], "goal_room": room}
         for k, b in zip(["blocked_front", "blocked_front_left", "blocked_front_right", "blocked_left", "blocked_right",
                          "blocked_back", "blocked_back_left", "blocked_back_right"], bits):
             state[k] = b
@@ -179,11 +180,14 @@ HEAD = "grammar t\nsort num : number\nsort bool : boolean\nsort vec : vector\n"
         ("attribute a : num = p\nfeatures a\n", "t.grammar:6:10: features: 'a' is not a rule (rules: none)"),
         ("attribute v : vec = p, q\nrule V : vec = v\nfeatures V\n", "t.grammar:7:10: features: rule 'V' is of a vector sort; features are numbers or booleans"),
         ("attribute a : num = lambda\nrule R : num = a\nfeatures R\n", None),
-        ("frobnicate x\n", "t.grammar:5:1: unknown statement 'frobnicate' (known: grammar, sort, attribute, operator, rule, features, limit, name)"),
+        ("frobnicate x\n", "t.grammar:5:1: unknown statement 'frobnicate' (known: grammar, sort, attribute, operator, rule, features, limit, name, guard)"),
         ("attribute a : num = p ; q\n", "t.grammar:5:23: unexpected character ';'"),
         ("attribute a : bool = p\noperator neg(num) -> num\nname N = neg(a)\n", "t.grammar:7:10: sort mismatch: neg expects (num), got (bool)"),
         ("attribute a : num = p\nrule R : bool = a\n", "t.grammar:6:17: sort mismatch: rule 'R' is of sort 'bool', this alternative is 'num'"),
         ("attribute a : num = p\noperator neg(num) -> num\nrule R : num = neg(a, a)\n", "t.grammar:7:16: operator 'neg' takes 1 argument(s), got 2"),
+        ("attribute a : bool = p\nguard a\n", "t.grammar:6:7: guard: 'a' is not a name (names: none)"),
+        ("attribute a : num = p\nname N = a\nguard N\n", "t.grammar:7:7: guard: name 'N' is not boolean; a guard is a condition"),
+        ("attribute a : bool = p\nname N = a\nguard N, N\n", "t.grammar:7:10: guard: 'N' is given twice"),
     ],
 )
 def test_grammar_errors_are_pinned(body, message):
@@ -279,3 +283,38 @@ def test_feature_space_is_a_scikit_learn_transformer(e1_space):
         warnings.simplefilter("ignore")
         results = check_estimator(FeatureSpace(), on_fail=None)
     assert results and not [r for r in results if r["status"] == "failed"]
+
+
+def test_goal_room_is_the_goal_door_s_rooms():
+    w = GridWorld("e1_four_rooms")                # door 0 at (8, 5) joins the two top rooms
+    obs = observations(w.attributes, door_binding(w.grid, 0))
+    inside = {(x, y) for f, x, y, o, st in (w.states[s] for s in np.flatnonzero(obs["goal_room"]))}
+    top = {(x, y) for f, x, y, o, st in w.states if y < 8 and w.grid.rooms[0, y, x] >= 0}
+    assert inside == top | {(8, 5), (3, 8), (12, 8)}          # the top rooms, door 0, and the doorways out of them
+    assert obs["goal_room"][w.state_id(6, 12, 0)] == 0
+
+
+def test_goal_rooms_from_the_states_equal_the_binding_s():
+    from polhom_logic.domain import list_worlds
+    from polhom_logic.features.observe import _rooms_around
+    from polhom_logic.policy import object_binding, trash_binding
+    for name in list_worlds():
+        m = load_map(name)
+        attrs = GridWorld(m).attributes
+        binds = ([door_binding(m, d.index) for d in m.doors] + [object_binding(m, o.index) for o in m.objects]
+                 + [trash_binding(m, i) for i in range(len(m.trash))])
+        for b in binds:
+            assert _rooms_around(attrs, b["x"], b["y"], b["floor"]) == b["rooms"], (name, b)
+        if binds:      # a binding without rooms (one written by hand) gets the same goal_room
+            b = {k: v for k, v in binds[0].items() if k != "rooms"}
+            np.testing.assert_array_equal(observations(attrs, b)["goal_room"], observations(attrs, binds[0])["goal_room"])
+
+
+def test_one_state_without_the_binding_s_rooms_says_what_is_missing():
+    from polhom_logic.datasets import load_reach_door_skill
+    from polhom_logic.exceptions import RuleError
+    w = GridWorld("e1_two_rooms")
+    with pytest.raises(RuleError, match=r"raw attribute 'goal_room' is missing .*the goal binding's 'rooms'"):
+        load_reach_door_skill().which(w.raw_state(0), {"x": 8, "y": 8})
+    with pytest.raises(ParameterError, match=r"goal: expected 'rooms' to be a list of room ids, got 'all'"):
+        observations(w.attributes, {"x": 8, "y": 8, "rooms": "all"})

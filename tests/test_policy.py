@@ -21,7 +21,8 @@ def graph(two_rooms):
 def test_graph_structure(two_rooms, graph):
     assert isinstance(graph, nx.MultiDiGraph) and graph.number_of_nodes() == two_rooms.n_states
     assert graph.graph["actions"] == ["FORWARD", "TURN-LEFT", "TURN-RIGHT"]
-    assert graph.graph["goal"] == {"kind": "door", "index": 0, "x": 8, "y": 8, "floor": 0, "ax": 0, "ay": 1}
+    assert graph.graph["goal"] == {"kind": "door", "index": 0, "x": 8, "y": 8, "floor": 0, "ax": 0, "ay": 1,
+                                   "rooms": [0, 1]}
     goals = [s for s in graph if graph.nodes[s]["goal"]]
     assert len(goals) == 2 and all(graph.nodes[s]["termination"] and graph.out_degree(s) == 0 for s in goals)
     s = two_rooms.state_id(6, 5, 0)

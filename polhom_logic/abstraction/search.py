@@ -50,7 +50,7 @@ from constraint import BacktrackingSolver, Problem
 
 from ..exceptions import NoHomomorphism, ParameterError
 from ..features import FeatureSpace
-from ..rules import Rule, RuleInducer, RuleSet
+from ..rules import Conjunction, Literal, Rule, RuleInducer, RuleSet
 from ..rules.compiled import literal_interval
 from .base import BasePolicy, check_converged, prepare
 from .general import GOAL_ID, AbstractState, GeneralPolicy, PolicyMapping
@@ -196,6 +196,7 @@ class _State:
         self._compat: dict = {}
         self._bounds: dict = {}
         self.col_index = {n: j for j, n in enumerate(space.names_)}
+        self.guards = [(n, self.col_index[n]) for n in space.grammar_.guards if n in self.col_index]
         self._sorted: dict = {}          # feature column -> (sorted values, row order), made on first use
 
     def _reset_frontier(self) -> None:
@@ -335,9 +336,24 @@ class _State:
             held = self._holds(ind.rule_, in_scope)
             wrong = held[~positives[held]]
             if not len(wrong):
-                return ind.rule_, held
+                return self._guarded(ind.rule_, held), held
             rows = np.union1d(rows, wrong)
         return None, np.zeros(0, dtype=np.intp)
+
+    def _guarded(self, rule: Rule, held: np.ndarray) -> Rule:
+        """``rule`` with the grammar's guards that hold on every state it holds on conjoined.
+
+        A guard (``guard IGR`` in a grammar: a room-aware condition, say) changes nothing
+        on the policies the rule was found for — it holds wherever the rule does — but
+        keeps the rule from holding beyond it in a new world (through a wall, in another
+        room).
+        """
+        lits = [Literal(name, "is", True) for name, j in self.guards
+                if len(held) and bool(np.all(self.Xall[held, j] > 0.5))]
+        if not lits:
+            return rule
+        terms = tuple(Conjunction(t.literals + tuple(l for l in lits if l not in t.literals)) for t in rule.terms)
+        return Rule(terms)
 
     def _column(self, j: int):
         hit = self._sorted.get(j)

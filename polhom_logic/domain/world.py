@@ -39,7 +39,7 @@ import numpy as np
 
 from ..exceptions import TaskError
 from .maps import COLOURS, Cell, GridMap, load_map
-from .tasks import DISPOSED, GOAL_REWARD, HELD, LYING, STEP_REWARD, Action, ReachDoor, Task, action_name
+from .tasks import DISPOSED, GOAL_REWARD, HELD, LYING, STEP_REWARD, Action, ReachDoor, ReachTile, Task, action_name
 
 __all__ = ["GridWorld", "ORIENTATIONS", "VIEW_CELLS", "N_NEAREST"]
 
@@ -106,10 +106,11 @@ class GridWorld:
     def __init__(self, grid: GridMap | str, task: Task | None = None, *, stochastic: bool = False,
                  max_episode_steps: int | None = None):
         self.grid = grid if isinstance(grid, GridMap) else load_map(grid)
-        if task is None:
-            task = ReachDoor(goal=self.grid.goal_door if self.grid.goal_door is not None else 0)
+        if task is None:       # the marked goal door, else door 0; a world without doors: its goal tile
+            task = (ReachTile(tile=0) if self.grid.tiles and not self.grid.doors else
+                    ReachDoor(goal=self.grid.goal_door if self.grid.goal_door is not None else 0))
         if not isinstance(task, Task):
-            raise TaskError(f"task: expected a Task (ReachDoor, PickObject, DropObject, CleanRooms), got {type(task).__name__}")
+            raise TaskError(f"task: expected a Task (ReachDoor, ReachTile, PickObject, DropObject, CleanRooms), got {type(task).__name__}")
         task.validate(self.grid)
         self.task = task
         self.stochastic = bool(stochastic)
@@ -322,11 +323,13 @@ class GridWorld:
         first, ties by ``(y, x)``): ``door{i}_x, _y, _floor, _index, _present``
         (absent ones padded with -1 and flagged 0); the nearest objects that are not
         disposed: ``obj{i}_x, _y, _floor, _colour, _held, _index, _present``; the nearest
-        trash can: ``trash_x, _y, _floor, _present``.
+        trash can: ``trash_x, _y, _floor, _present``; the rooms of the agent's cell
+        (:meth:`~polhom_logic.domain.GridMap.rooms_at`): ``room_a, room_b``, the lowest and highest
+        room id (equal inside a room, the two rooms a doorway joins, ``-1`` when none).
         """
         g = self.grid
         n = self.n_states
-        cols: dict[str, list] = {k: [] for k in ("x", "y", "o", "floor", "fx", "fy", "holding")}
+        cols: dict[str, list] = {k: [] for k in ("x", "y", "o", "floor", "fx", "fy", "holding", "room_a", "room_b")}
         for v in VIEW_CELLS:
             cols[f"blocked_{v}"] = []
         for i in range(N_NEAREST):
@@ -339,12 +342,17 @@ class GridWorld:
             cols[f"trash_{k}"] = []
         door_cache: dict = {}
         trash_cache: dict = {}
+        room_cache: dict = {}
         for (f, x, y, o, st) in self.states:
             dx, dy = ORIENTATIONS[o]
             rx, ry = -dy, dx  # facing turned clockwise (y grows downward)
             cols["x"].append(x); cols["y"].append(y); cols["o"].append(o); cols["floor"].append(f)
             cols["fx"].append(dx); cols["fy"].append(dy)
             cols["holding"].append(int(HELD in st))
+            rooms = room_cache.get((f, x, y))
+            if rooms is None:
+                rooms = room_cache[(f, x, y)] = g.rooms_at(x, y, f) or (-1,)
+            cols["room_a"].append(rooms[0]); cols["room_b"].append(rooms[-1])
             for v, (a, b) in VIEW_CELLS.items():
                 cols[f"blocked_{v}"].append(int(self._blocked(f, x + a * dx + b * rx, y + a * dy + b * ry, st)))
             near = door_cache.get((f, x, y))

@@ -207,6 +207,9 @@ class Grammar:
         Depth, size and count limits.
     names : dict
         Named features: name -> expression.
+    guards : list of str
+        Named boolean features the abstraction conjoins to every rule whose states
+        all satisfy them (``guard NAME``; see :mod:`polhom_logic.abstraction.search`).
 
     Examples
     --------
@@ -226,6 +229,7 @@ class Grammar:
     features: list = field(default_factory=list)
     limits: dict = field(default_factory=lambda: {k: v[0] for k, v in LIMITS.items()})
     names: dict = field(default_factory=dict)
+    guards: list = field(default_factory=list)
 
     def number_sort(self) -> str | None:
         return next((s.name for s in self.sorts.values() if s.kind == "number"), None)
@@ -372,6 +376,7 @@ def parse_grammar(text: str, *, source: str = "<grammar>") -> Grammar:
     g = Grammar(name="", title="", source=source, text=text)
     seen_limits: set = set()
     feature_toks: list = []          # the rule names after 'features', checked once every rule is known
+    guard_toks: list = []            # the names after 'guard', checked once every name is known
     defined: dict[str, tuple[str, int]] = {}
 
     def define(tok: Tok, what: str):
@@ -383,7 +388,7 @@ def parse_grammar(text: str, *, source: str = "<grammar>") -> Grammar:
     for toks in statements:
         last = toks[-1]
         p = _Parser(toks, err, (last.line, last.col + len(last.text)))
-        kw = p.ident("a statement keyword (grammar, sort, attribute, operator, rule, features, limit, name)")
+        kw = p.ident("a statement keyword (grammar, sort, attribute, operator, rule, features, limit, name, guard)")
         k = kw.text
         if k == "grammar":
             if g.name:
@@ -505,8 +510,14 @@ def parse_grammar(text: str, *, source: str = "<grammar>") -> Grammar:
             define(name, "a name")
             g.names[name.text] = Named(name.text, term, doc, "", name.line)
             g.names[name.text].sort = _sort_of(g, term, None, err, allow_rules=False)
+        elif k == "guard":
+            refs = [p.ident("a name")]
+            while p.accept("punct", ","):
+                refs.append(p.ident("a name"))
+            p.done()
+            guard_toks += refs
         else:
-            raise err(kw.line, kw.col, f"unknown statement {k!r} (known: grammar, sort, attribute, operator, rule, features, limit, name)")
+            raise err(kw.line, kw.col, f"unknown statement {k!r} (known: grammar, sort, attribute, operator, rule, features, limit, name, guard)")
 
     if not g.name:
         raise GrammarError(f"{source}:1:1: expected a 'grammar NAME' line")
@@ -521,6 +532,14 @@ def parse_grammar(text: str, *, source: str = "<grammar>") -> Grammar:
             raise err(tok.line, tok.col, f"features: {tok.text!r} is not a rule (rules: {', '.join(g.rules) or 'none'})")
         if g.sorts[g.rules[tok.text].sort].kind == "vector":
             raise err(tok.line, tok.col, f"features: rule {tok.text!r} is of a vector sort; features are numbers or booleans")
+    for tok in guard_toks:
+        if tok.text not in g.names:
+            raise err(tok.line, tok.col, f"guard: {tok.text!r} is not a name (names: {', '.join(g.names) or 'none'})")
+        if g.sorts[g.names[tok.text].sort].kind != "boolean":
+            raise err(tok.line, tok.col, f"guard: name {tok.text!r} is not boolean; a guard is a condition")
+        if tok.text in g.guards:
+            raise err(tok.line, tok.col, f"guard: {tok.text!r} is given twice")
+        g.guards.append(tok.text)
     return g
 
 

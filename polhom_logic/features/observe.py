@@ -10,7 +10,13 @@ every raw attribute of the state, and
 * ``other_x, other_y, other_present`` — the nearest door (of the four nearest, on the
   agent's floor) that is not the goal; when there is none it is placed
   ``FAR = 1000`` cells east of the agent, so distances to it are large, not zero;
-* ``target_held`` — 1 when the goal binds an object the agent holds.
+* ``target_held`` — 1 when the goal binds an object the agent holds;
+* ``goal_room`` — 1 when the agent's cell lies in a room of the goal (a room the goal
+  door joins, the goal object's or trash can's room), is a doorway into one, or is the
+  goal itself: the walls' view of "near the goal", which Manhattan distances lack. It is
+  there when the states carry ``room_a, room_b`` (:attr:`GridWorld.attributes`); the
+  goal's rooms are the binding's ``rooms`` (the bindings of :mod:`polhom_logic.policy`
+  list them), or else the rooms of the states on and beside the goal cell.
 
 Examples
 --------
@@ -24,15 +30,40 @@ Examples
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import networkx as nx
 import numpy as np
 
+from ..domain.maps import parse_map
 from ..domain.world import N_NEAREST
 from ..exceptions import ParameterError
 
-__all__ = ["observations", "observe_one", "graph_observations", "FAR"]
+__all__ = ["observations", "observe_one", "graph_observations", "FAR", "missing_hint"]
 
 FAR = 1000
+
+
+def missing_hint(name: str) -> str:
+    """What to do when raw attribute ``name`` is missing from an observation (``""`` when nothing special).
+
+    Parameters
+    ----------
+    name : str
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> "'rooms'" in missing_hint("goal_room"), missing_hint("x")
+    (True, '')
+    """
+    if name == "goal_room":
+        return ("; goal_room needs the states' room_a, room_b (GridWorld.attributes has them) and, for one state, "
+                "the goal binding's 'rooms' (door_binding and friends give them)")
+    return ""
 
 
 def observations(attributes: dict[str, np.ndarray], goal: dict) -> dict[str, np.ndarray]:
@@ -94,7 +125,33 @@ def observations(attributes: dict[str, np.ndarray], goal: dict) -> dict[str, np.
             if f"obj{i}_index" in out:
                 held |= ((out[f"obj{i}_index"] == goal.get("index")) & (out[f"obj{i}_held"] == 1)).astype(np.int64)
     out["target_held"] = held
+    if "room_a" in out:
+        rooms = _goal_rooms(goal)
+        if rooms is None:
+            rooms = _rooms_around(out, gx, gy, gf)
+        at_goal = (x == gx) & (out["y"] == gy) & (floor == gf)
+        out["goal_room"] = (np.isin(out["room_a"], rooms) | np.isin(out["room_b"], rooms) | at_goal).astype(np.int64)
     return out
+
+
+def _rooms_around(out: dict, gx: int, gy: int, gf: int) -> list:
+    """A binding without ``rooms``: the rooms of the states standing on or next to the goal cell (inside a room, not in a doorway)."""
+    x, y = np.asarray(out["x"]), np.asarray(out["y"])
+    floor = out.get("floor", np.zeros(len(x), dtype=np.int64))
+    ra, rb = out["room_a"], out["room_b"]
+    near = (np.abs(x - gx) + np.abs(y - gy) <= 1) & (floor == gf) & (ra == rb) & (ra >= 0)
+    return sorted(set(ra[near].tolist()))
+
+
+def _goal_rooms(goal: dict):
+    """The binding's ``rooms`` as a list of ints (``None`` when it has none)."""
+    rooms = goal.get("rooms")
+    if rooms is None:
+        return None
+    if not isinstance(rooms, (list, tuple)) or not all(isinstance(r, (int, np.integer)) and not isinstance(r, bool)
+                                                       for r in rooms):
+        raise ParameterError(f"goal: expected 'rooms' to be a list of room ids, got {rooms!r}")
+    return [int(r) for r in rooms]
 
 
 def observe_one(raw: dict, goal: dict) -> dict:
@@ -145,6 +202,10 @@ def observe_one(raw: dict, goal: dict) -> dict:
         held = int(any(raw.get(f"obj{i}_index") == goal.get("index") and raw.get(f"obj{i}_held") == 1
                        for i in range(N_NEAREST)))
     out["target_held"] = held
+    rooms = _goal_rooms(goal)
+    if rooms is not None and "room_a" in raw:
+        out["goal_room"] = int(raw["room_a"] in rooms or raw["room_b"] in rooms
+                               or (raw["x"], raw["y"], floor) == (gx, gy, gf))
     return out
 
 
@@ -172,4 +233,28 @@ def graph_observations(graph: nx.MultiDiGraph, goal: dict | None = None) -> dict
     data = [d for _, d in sorted(graph.nodes(data=True), key=lambda nd: nd[0])]
     skip = {"initiation", "termination", "goal", "q"}
     attrs = {k: np.array([d[k] for d in data]) for k in data[0] if k not in skip}
-    return observations(attrs, goal if goal is not None else graph.graph["goal"])
+    goal = dict(goal if goal is not None else graph.graph["goal"])
+    if "room_a" not in attrs or "rooms" not in goal:       # written before rooms were raw attributes
+        grid = _graph_map(graph)
+        if grid is not None:
+            if "room_a" not in attrs:
+                cells = [grid.rooms_at(int(x), int(y), int(f)) or (-1,)
+                         for x, y, f in zip(attrs["x"], attrs["y"], attrs["floor"])]
+                attrs["room_a"] = np.array([c[0] for c in cells], dtype=np.int64)
+                attrs["room_b"] = np.array([c[-1] for c in cells], dtype=np.int64)
+            if "rooms" not in goal and "x" in goal and "y" in goal:
+                goal["rooms"] = list(grid.rooms_at(int(goal["x"]), int(goal["y"]), int(goal.get("floor", 0))))
+    return observations(attrs, goal)
+
+
+def _graph_map(graph: nx.MultiDiGraph):
+    """The map a policy graph embeds (``None`` when it has none)."""
+    text = graph.graph.get("map_text")
+    if not text:
+        return None
+    return _parsed(text, graph.graph.get("map_source") or "<policy>", graph.graph.get("world"))
+
+
+@lru_cache(maxsize=32)
+def _parsed(text: str, source: str, name: str | None):
+    return parse_map(text, source=source, name=name)

@@ -34,6 +34,7 @@ from sklearn.base import BaseEstimator, TransformerMixin
 
 from ..exceptions import GrammarError, NotFittedError, ParameterError
 from .grammar import App, Grammar, Lit, Ref, load_grammar
+from .observe import missing_hint
 from .operators import BUILTINS, NUMPY
 
 __all__ = ["Expr", "Feature", "FeatureSpace", "enumerate_expressions", "evaluate_reference", "feature_matrix", "canonical_key"]
@@ -102,7 +103,7 @@ class Feature:
     >>> w = GridWorld("e4_types_open")
     >>> obs = observations(w.attributes, door_binding(w.grid, 0))
     >>> space = FeatureSpace("door").fit(obs)
-    >>> f = space.features_[0]
+    >>> f = space.features_[space.index("ADFG")]
     >>> f.name, f.kind, f.text
     ('ADFG', 'number', '‖(G − A)‖₁')
     """
@@ -454,7 +455,7 @@ class FeatureSpace(TransformerMixin, BaseEstimator):
     >>> w = GridWorld("e4_types_open")
     >>> X = FeatureSpace("door").fit_transform(observations(w.attributes, door_binding(w.grid, 0)))
     >>> X.shape
-    (846, 66)
+    (846, 67)
     """
 
     def __init__(self, grammar="door"):
@@ -481,6 +482,7 @@ class FeatureSpace(TransformerMixin, BaseEstimator):
         for nm in g.names.values():
             names_by_key.setdefault(named[nm.name].key, nm.name)
             docs[nm.name] = nm.doc
+        guards = {named[nm].key for nm in g.guards}     # kept even when constant here: they matter elsewhere
         cache: dict = {}
         groups: dict[bytes, Expr] = {}
         constant = duplicate = 0
@@ -488,7 +490,7 @@ class FeatureSpace(TransformerMixin, BaseEstimator):
         raw = {name: a.raw for name, a in g.attributes.items()}
         for e in order:
             col = _column(_np_eval(e, observations, cache, raw), n)
-            if np.all(col == col[0]):
+            if np.all(col == col[0]) and e.key not in guards:
                 constant += 1
                 continue
             kind = g.sorts[e.sort].kind
@@ -564,7 +566,8 @@ def _check_observations(observations, g: Grammar) -> int:
     if missing:
         attr = next(a for a in g.attributes.values() if missing[0] in a.raw)
         raise GrammarError(f"{g.source}:{attr.line}:{attr.col}: attribute {attr.name!r} reads raw attribute {missing[0]!r}, "
-                           f"which the observations do not supply (they have: {', '.join(sorted(observations)[:12])}, ...)")
+                           f"which the observations do not supply (they have: {', '.join(sorted(observations)[:12])}, ...)"
+                           f"{missing_hint(missing[0])}")
     lengths = {len(np.asarray(observations[r])) for r in g.raw_attributes()}
     if len(lengths) != 1:
         raise ParameterError(f"observations: raw attribute arrays differ in length ({sorted(lengths)})")

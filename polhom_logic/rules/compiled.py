@@ -33,6 +33,7 @@ import numpy as np
 import sympy
 
 from ..exceptions import RuleError
+from ..features.observe import missing_hint
 from ..features.space import _free
 from ..kernels import first_rule
 
@@ -176,5 +177,5 @@ class CompiledRules:
             args = [observation[s.name] for s in self.symbols]
         except KeyError as exc:
             raise RuleError(f"observation: raw attribute {exc.args[0]!r} is missing "
-                            f"(features need: {', '.join(s.name for s in self.symbols)})") from None
+                            f"(features need: {', '.join(s.name for s in self.symbols)}){missing_hint(exc.args[0])}") from None
         return np.array(self._one(*args), dtype=np.float64)
