@@ -4,10 +4,14 @@ For each family and seed the env is reset, its grid converted (``polhom_logic.mi
 and wrapped in :class:`~polhom_logic.skill_wrapper.SkillOptions`; then, for each door and
 each state where that door's option is available (its rule holds), the env is reset with
 the same seed, its doors unlocked and opened (REACH DOOR fetches no key; the issue's
-DoorKey figure had the door open too), the agent placed there, and the option run to its
-end in the live env. Reported: the share of runs that end on the door cell, their
-steps against the shortest path (BFS over the converted world), and the time of one
-decision (``SkillOptions.decide``). Writes ``benchmarks/results/minigrid.json``.
+DoorKey figure had the door open too) and its Goal tile lifted (stepping on it ends a
+MiniGrid episode), the agent placed there, and the option run to its end in the live env;
+the same start is also run in the converted world (``run_option``). Starts from which the
+door cannot be reached at all (a key lying in the only way) are counted apart. Reported:
+the share of runs that end on the door cell (converted world and live env), their steps
+against the shortest path (BFS over the converted world), why the converted runs that
+miss end where they do, and the time of one decision (``SkillOptions.decide``). Writes
+``benchmarks/results/minigrid.json``.
 
     polhom run E1 --runs 1 --out out/e1
     python benchmarks/bench_minigrid.py --skill out/e1/general/reach_door.json [--seeds 20]
@@ -31,6 +35,7 @@ import minigrid  # noqa: E402,F401
 
 from polhom_logic.abstraction import load_skill  # noqa: E402
 from polhom_logic.domain import GridWorld, ReachDoor  # noqa: E402
+from polhom_logic.reuse import general_options, run_option  # noqa: E402
 from polhom_logic.skill_wrapper import SkillOptions  # noqa: E402
 
 FAMILIES = ("MiniGrid-MultiRoom-N2-S4-v0", "MiniGrid-MultiRoom-N4-S5-v0", "MiniGrid-FourRooms-v0",
@@ -58,16 +63,20 @@ def shortest(world: GridWorld) -> np.ndarray:
 
 
 def open_doors(env) -> None:
-    """Unlock and open every door of the live grid (REACH DOOR has no key to fetch)."""
+    """Unlock and open every door of the live grid (REACH DOOR has no key to fetch), and lift the Goal tile
+    (MiniGrid ends an episode on it; REACH DOOR walks past it as over any floor)."""
     g = env.unwrapped.grid
-    for obj in g.grid:
+    for i, obj in enumerate(g.grid):
         if obj is not None and obj.type == "door":
             obj.is_locked, obj.is_open = False, True
+        elif obj is not None and obj.type == "goal":
+            g.grid[i] = None
 
 
 def family(env_id: str, skill, seeds: int, max_starts: int) -> dict:
-    runs = arrived = 0
-    ratios, decide_us = [], []
+    runs = arrived = model_arrived = infeasible = 0
+    ratios, model_ratios, decide_us = [], [], []
+    ends = {"left its region": 0, "blocked or repeated": 0, "step cap": 0}
     for seed in range(seeds):
         env = SkillOptions(gym.make(env_id), skill, n_options=8)
         env.reset(seed=seed)
@@ -75,12 +84,28 @@ def family(env_id: str, skill, seeds: int, max_starts: int) -> dict:
         u = env.env.unwrapped
         for k, goal in enumerate(env._goals):
             door = world.grid.doors[goal["index"]]
-            dist = shortest(GridWorld(world.grid, ReachDoor(goal=goal["index"])))
+            model = GridWorld(world.grid, ReachDoor(goal=goal["index"]))
+            dist = shortest(model)
+            opt = general_options(skill, model)[k]
             starts = [s for s in env.available_states(k) if world.states[s][1:3] != (door.x, door.y)]
             for s in starts[:max_starts]:
+                f, x, y, o, _ = world.states[s]
+                m = model.state_id(x, y, o)
+                if dist[m] < 0:          # the door cannot be reached from here (an object blocks the way)
+                    infeasible += 1
+                    continue
+                end, _, steps, _ = run_option(model, opt, m, 0.99)
+                if model.goal_mask[end]:
+                    model_arrived += 1
+                    model_ratios.append(steps / dist[m])
+                elif not opt.available[end]:
+                    ends["left its region"] += 1
+                elif steps >= opt.bound:
+                    ends["step cap"] += 1
+                else:
+                    ends["blocked or repeated"] += 1
                 env.reset(seed=seed)
                 open_doors(env)
-                f, x, y, o, _ = world.states[s]
                 u.agent_pos, u.agent_dir = np.array([x, y]), o
                 tic = time.perf_counter()
                 env.decide(k)
@@ -89,10 +114,12 @@ def family(env_id: str, skill, seeds: int, max_starts: int) -> dict:
                 runs += 1
                 if tuple(int(v) for v in u.agent_pos) == (door.x, door.y):
                     arrived += 1
-                    d = dist[world.state_id(x, y, o)]
-                    if d > 0:
-                        ratios.append(info["primitive_steps"] / d)
-    return {"runs": runs, "reach": arrived / runs if runs else None,
+                    ratios.append(info["primitive_steps"] / dist[m])
+    return {"runs": runs, "unreachable_starts": infeasible,
+            "reach_model": model_arrived / runs if runs else None,
+            "reach": arrived / runs if runs else None,
+            "model_misses": ends,
+            "steps_over_shortest_model": float(np.mean(model_ratios)) if model_ratios else None,
             "steps_over_shortest": float(np.mean(ratios)) if ratios else None,
             "decision_us_median": float(np.median(decide_us)) if decide_us else None}
 
@@ -108,8 +135,10 @@ def main(argv=None) -> dict:
     out = {"skill": args.skill, "seeds": args.seeds, "families": {}}
     for env_id in FAMILIES:
         r = out["families"][env_id] = family(env_id, skill, args.seeds, args.max_starts)
-        print(f"{env_id:30s} runs {r['runs']:5d}  reach {100 * (r['reach'] or 0):5.1f}%  "
-              f"steps / shortest {r['steps_over_shortest'] or float('nan'):.3f}  decision {r['decision_us_median']:.1f} µs")
+        print(f"{env_id:30s} runs {r['runs']:5d} (+{r['unreachable_starts']} unreachable)  reach: converted "
+              f"{100 * (r['reach_model'] or 0):5.1f}%, live {100 * (r['reach'] or 0):5.1f}%  steps / shortest "
+              f"{r['steps_over_shortest_model'] or float('nan'):.3f}, {r['steps_over_shortest'] or float('nan'):.3f}  "
+              f"decision {r['decision_us_median']:.1f} µs  misses {r['model_misses']}")
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(out, indent=1))
     return out

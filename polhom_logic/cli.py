@@ -16,7 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-from .domain import CleanRooms, DropObject, GridWorld, PickObject, ReachDoor, list_worlds, load_map
+from .domain import CleanRooms, DropObject, GridWorld, PickObject, ReachDoor, ReachTile, list_worlds, load_map
 from .domain.maps import GridMap
 from .exceptions import PolhomError, TaskError
 from .experiments.common import MAX_JOBS, MAX_RUNS
@@ -119,9 +119,10 @@ def _cmd_show(args) -> int:
               "rooms": sorted(m.door_rooms[d.index])} for d in m.doors]
     objects = [{"index": o.index, "x": o.x, "y": o.y, "floor": o.floor, "colour": o.colour} for o in m.objects]
     trash = [{"x": t.x, "y": t.y, "floor": t.floor, "colour": t.colour} for t in m.trash]
+    tiles = [{"index": t.index, "x": t.x, "y": t.y, "floor": t.floor} for t in m.tiles]
     if args.json:
         print(json.dumps({"name": m.name, "title": m.title, "width": m.width, "height": m.height, "floors": m.n_floors,
-                          "map": m.render(), "doors": doors, "objects": objects, "trash": trash}, indent=1))
+                          "map": m.render(), "doors": doors, "objects": objects, "trash": trash, "tiles": tiles}, indent=1))
         return 0
     print(f"{m.name}: {m.title}")
     print(m.render(numbered=True))
@@ -131,6 +132,8 @@ def _cmd_show(args) -> int:
         print(f"object {o['index']}: ({o['x']}, {o['y']}) floor {o['floor']} {o['colour']}")
     for t in trash:
         print(f"trash can: ({t['x']}, {t['y']}) floor {t['floor']} {t['colour']}")
+    for t in tiles:
+        print(f"goal tile {t['index']}: ({t['x']}, {t['y']}) floor {t['floor']}")
     return 0
 
 
@@ -150,6 +153,11 @@ def _tasks_for(args, grid: GridMap) -> list[tuple[str, object]]:
             raise TaskError(f"--goal: world {grid.name!r} marks no goal door and has {len(grid.doors)}; give --goal DOOR or --all-doors")
         suffix = "_task2" if args.task2 else ""
         return [(f"door{k}{suffix}", ReachDoor(goal=k, avoid_other_doors=args.task2)) for k in goals]
+    if args.task == "reach_tile":
+        if not grid.tiles:
+            raise TaskError(f"--task reach_tile: world {grid.name!r} has no goal tile ('*' in its map)")
+        tile = args.tile if args.tile is not None else 0
+        return [(f"tile{tile}", ReachTile(tile=tile))]
     if args.task in ("pick_object", "drop_object"):
         cls = PickObject if args.task == "pick_object" else DropObject
         if not grid.objects:
@@ -582,12 +590,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("learn", help="learn situation-specific policies by Q-learning and write their graphs")
     s.add_argument("world", help="built-in world name or .map file")
-    s.add_argument("--task", choices=["reach_door", "pick_object", "drop_object", "clean_rooms"], default="reach_door")
+    s.add_argument("--task", choices=["reach_door", "reach_tile", "pick_object", "drop_object", "clean_rooms"], default="reach_door")
     g = s.add_mutually_exclusive_group()
     g.add_argument("--goal", help="goal door: index or X,Y (default: the map's marked goal door)")
     g.add_argument("--all-doors", action="store_true", help="one policy per door")
     s.add_argument("--task2", action="store_true", help="Task 2: keep away from the goal room's other doors")
     s.add_argument("--object", type=_int_in(0, 10**6, "an object index"), help="object index for pick_object / drop_object")
+    s.add_argument("--tile", type=_int_in(0, 10**6, "a goal tile index"), help="goal tile index for reach_tile (default 0)")
     s.add_argument("--all-objects", action="store_true", help="one policy per object")
     s.add_argument("--colours", help="clean_rooms: comma-separated colours to clean (default all)")
     s.add_argument("--stochastic", action="store_true", help="80/20 dynamics (thesis Section 7.1)")

@@ -4,8 +4,8 @@
 validates: walls stay walls, doors (open, closed or locked) become doorways, keys, balls
 and boxes become objects of their colour, lava becomes an obstacle, and floor the agent
 cannot reach (MultiRoom's space around its rooms) becomes wall; a one-cell gap in a wall
-(FourRooms' passages) becomes a doorway. The Goal tile is kept as
-an empty cell whose position the map's comments record (``; goal tile: x, y``).
+(FourRooms' passages) becomes a doorway. The Goal tile becomes a goal tile ``*`` (what a
+:class:`~polhom_logic.domain.ReachTile` task reaches).
 :func:`minigrid_world` converts a live env (``gym.make(ENV_ID)`` after ``reset``).
 The agent model is MiniGrid's (direction 0 = +x, 1 = +y, 2 = −x, 3 = −y; forward, left,
 right), so a converted state is the MiniGrid state with the same ``x, y, o``.
@@ -25,14 +25,13 @@ Examples
 >>> g.set(5, 1, Lava())
 >>> print(grid_to_map_text(g, agent=(1, 2), name="tiny"))
 ; converted from a MiniGrid grid by polhom_logic.minigrid
-; goal tile: 5, 3
 name: tiny
 title: tiny (MiniGrid, 7x5)
 floor 0:
 #######
 #r.#.X#
 #..D..#
-#..#..#
+#..#.*#
 #######
 <BLANKLINE>
 """
@@ -44,7 +43,7 @@ from collections import deque
 from .domain.maps import GridMap, parse_map
 from .exceptions import MapError, ParameterError
 
-__all__ = ["grid_to_map_text", "minigrid_world", "OBJECT_SYMBOLS"]
+__all__ = ["grid_to_map_text", "minigrid_world", "env_map_text", "OBJECT_SYMBOLS"]
 
 #: Map symbols for MiniGrid's object colours (keys, balls and boxes all become objects).
 OBJECT_SYMBOLS = {"red": "r", "green": "g", "blue": "b", "yellow": "y", "purple": "p", "grey": "e"}
@@ -114,7 +113,6 @@ def grid_to_map_text(grid, *, agent: tuple, name: str = "minigrid", title: str |
     if not (0 <= ax < w and 0 <= ay < h):
         raise ParameterError(f"agent: expected a cell of the {w}x{h} grid, got {agent!r}")
     cells = [["." for _ in range(w)] for _ in range(h)]
-    goals = []
     for y in range(h):
         for x in range(w):
             obj = grid.get(x, y)
@@ -133,7 +131,7 @@ def grid_to_map_text(grid, *, agent: tuple, name: str = "minigrid", title: str |
             elif kind == "lava":
                 cells[y][x] = "X"
             elif kind == "goal":
-                goals.append((x, y))
+                cells[y][x] = "*"
             elif kind == "floor":
                 pass
             else:
@@ -162,7 +160,6 @@ def grid_to_map_text(grid, *, agent: tuple, name: str = "minigrid", title: str |
     if gaps_as_doors:
         _gaps_to_doors(cells)
     lines = ["; converted from a MiniGrid grid by polhom_logic.minigrid"]
-    lines += [f"; goal tile: {x}, {y}" for x, y in goals]
     lines += [f"name: {name}", f"title: {title or f'{name} (MiniGrid, {w}x{h})'}"]
     if any("e" in row for row in cells):
         lines.append("legend: e = object grey")
@@ -199,13 +196,39 @@ def minigrid_world(env, *, name: str | None = None) -> GridMap:
     >>> m.name, (m.width, m.height), len(m.doors)
     ('MiniGrid-FourRooms-v0', (19, 19), 4)
     """
+    name, text = env_map_text(env, name=name)
+    try:
+        return parse_map(text, source=f"<{name}>", name=name)
+    except MapError as exc:
+        raise MapError(f"{name}: the converted grid is not a valid map here: {exc}") from None
+
+
+def env_map_text(env, *, name: str | None = None) -> tuple[str, str]:
+    """The world's name and map text of a live MiniGrid env (what :func:`minigrid_world` parses).
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        A MiniGrid env after ``reset``.
+    name : str, optional
+        Default: the env's id with ``/`` and ``:`` as ``_``.
+
+    Returns
+    -------
+    (str, str)
+
+    Examples
+    --------
+    >>> import gymnasium as gym
+    >>> env = gym.make("MiniGrid-Empty-5x5-v0")
+    >>> _ = env.reset(seed=0)
+    >>> name, text = env_map_text(env)
+    >>> name, text.splitlines()[-5:]
+    ('MiniGrid-Empty-5x5-v0', ['#####', '#...#', '#...#', '#...#', '#####'])
+    """
     u = env.unwrapped
     if not hasattr(u, "grid") or getattr(u, "agent_pos", None) is None:
         raise ParameterError("env: expected a MiniGrid env after reset() (it has no grid or agent position)")
     spec = getattr(env, "spec", None) or getattr(u, "spec", None)
     name = name or (spec.id if spec is not None else "minigrid").replace("/", "_").replace(":", "_")
-    text = grid_to_map_text(u.grid, agent=tuple(u.agent_pos), name=name)
-    try:
-        return parse_map(text, source=f"<{name}>", name=name)
-    except MapError as exc:
-        raise MapError(f"{name}: the converted grid is not a valid map here: {exc}") from None
+    return name, grid_to_map_text(u.grid, agent=tuple(u.agent_pos), name=name)

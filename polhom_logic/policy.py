@@ -57,6 +57,7 @@ __all__ = [
     "door_binding",
     "object_binding",
     "trash_binding",
+    "tile_binding",
     "save_policy",
     "load_policy",
     "world_of",
@@ -69,7 +70,7 @@ VERSION = 1
 
 
 def door_binding(grid, index: int) -> dict:
-    """The goal binding ``G`` of door ``index``: its position and passage axis ``ax, ay``.
+    """The goal binding ``G`` of door ``index``: its position, passage axis ``ax, ay`` and the ``rooms`` it joins.
 
     Parameters
     ----------
@@ -89,7 +90,8 @@ def door_binding(grid, index: int) -> dict:
     """
     d = grid.doors[index]
     ax, ay = grid.door_axis(d.index)
-    return {"kind": "door", "index": d.index, "x": d.x, "y": d.y, "floor": d.floor, "ax": ax, "ay": ay}
+    return {"kind": "door", "index": d.index, "x": d.x, "y": d.y, "floor": d.floor, "ax": ax, "ay": ay,
+            "rooms": list(grid.rooms_at(d.x, d.y, d.floor))}
 
 
 def object_binding(grid, index: int) -> dict:
@@ -112,7 +114,8 @@ def object_binding(grid, index: int) -> dict:
     ('object', (16, 15))
     """
     o = grid.objects[index]
-    return {"kind": "object", "index": o.index, "x": o.x, "y": o.y, "floor": o.floor}
+    return {"kind": "object", "index": o.index, "x": o.x, "y": o.y, "floor": o.floor,
+            "rooms": list(grid.rooms_at(o.x, o.y, o.floor))}
 
 
 def trash_binding(grid, index: int = 0) -> dict:
@@ -135,14 +138,39 @@ def trash_binding(grid, index: int = 0) -> dict:
     ('trash', (15, 3))
     """
     tc = grid.trash[index]
-    return {"kind": "trash", "index": index, "x": tc.x, "y": tc.y, "floor": tc.floor}
+    return {"kind": "trash", "index": index, "x": tc.x, "y": tc.y, "floor": tc.floor,
+            "rooms": list(grid.rooms_at(tc.x, tc.y, tc.floor))}
+
+
+def tile_binding(grid, index: int = 0) -> dict:
+    """The goal binding ``G`` of goal tile ``index`` (no passage axis: ``ax = ay = 0``).
+
+    Parameters
+    ----------
+    grid : GridMap
+    index : int
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import parse_map
+    >>> b = tile_binding(parse_map("floor 0:\\n#####\\n#..*#\\n#####\\n"))
+    >>> b["kind"], (b["x"], b["y"]), b["rooms"]
+    ('tile', (3, 1), [0])
+    """
+    t = grid.tiles[index]
+    return {"kind": "tile", "index": t.index, "x": t.x, "y": t.y, "floor": t.floor, "ax": 0, "ay": 0,
+            "rooms": list(grid.rooms_at(t.x, t.y, t.floor))}
 
 
 def goal_binding(world: GridWorld) -> dict:
     """The goal parameter ``G`` of the world's task: the position features are computed against.
 
     Reach-door tasks bind the goal door (with its passage axis ``ax, ay``, see
-    :meth:`~polhom_logic.domain.GridMap.door_axis`), object tasks the object (pick) or
+    :meth:`~polhom_logic.domain.GridMap.door_axis`), reach-tile tasks the tile, object tasks the object (pick) or
     the nearest trash can (drop, clean rooms).
 
     Parameters
@@ -162,6 +190,8 @@ def goal_binding(world: GridWorld) -> dict:
     g, t = world.grid, world.task
     if t.kind == "reach_door":
         return door_binding(g, t.goal)
+    if t.kind == "reach_tile":
+        return tile_binding(g, t.tile)
     if t.kind == "pick_object":
         return object_binding(g, t.obj)
     return trash_binding(g, 0)

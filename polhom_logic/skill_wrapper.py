@@ -31,6 +31,9 @@ Examples
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+from dataclasses import dataclass
+
 import numpy as np
 
 try:
@@ -40,12 +43,13 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
     raise ImportError("polhom_logic.skill_wrapper needs gymnasium: pip install 'polhom_logic[gym]'") from exc
 
 from .domain import GridWorld
-from .exceptions import ParameterError, TaskError
+from .exceptions import ParameterError
 from .features.observe import observations
 from .features.space import feature_matrix
 from .reuse.options import bindings
+from .reuse.smdp import Curve
 
-__all__ = ["SkillOptions"]
+__all__ = ["SkillOptions", "learn_with_options", "EnvLearning"]
 
 _MINIGRID = {"FORWARD": 2, "TURN-LEFT": 0, "TURN-RIGHT": 1}
 _TOGGLE = 5
@@ -101,7 +105,7 @@ class SkillOptions(gymnasium.Wrapper):
         self.name = name or skill.name or "skill"
         self._fast = skill.compile()
         self._acts = [b.action for b in skill.decision_states]
-        self._world, self._goals = None, []
+        self._world, self._goals, self._layout, self._doors = None, [], None, []
         if not self._minigrid:
             self._bind(u.world)
         self._n_prim = int(env.action_space.n)
@@ -124,10 +128,17 @@ class SkillOptions(gymnasium.Wrapper):
         self._goals = bindings(world, self.kind)
         feats = self._fast._features
         self._X = [np.ascontiguousarray(feature_matrix(feats, observations(world.attributes, g))) for g in self._goals]
+        # each state's deciding abstract state under each binding (-1: no rule holds), from the compiled rules
+        self._decides = [self._fast.state_index(None, held=self._fast.rules.holds_matrix(X)) for X in self._X]
+        start = world.task.start_status(world.grid)
+        self._cell_state = {(x, y, o): s for s, (f, x, y, o, st) in enumerate(world.states) if f == 0 and st == start}
 
     def _bind_minigrid(self) -> None:
-        from .minigrid import minigrid_world
-        self._bind(GridWorld(minigrid_world(self.env)))
+        from .minigrid import env_map_text, minigrid_world
+        _, text = env_map_text(self.env)
+        if text != self._layout:         # a new layout (resetting to the same one keeps its features)
+            self._bind(GridWorld(minigrid_world(self.env)))
+            self._layout = text
 
     @property
     def option_names(self) -> list[str]:
@@ -139,22 +150,47 @@ class SkillOptions(gymnasium.Wrapper):
         obs, info = self.env.reset(seed=seed, options=options)
         if self._minigrid:
             self._bind_minigrid()
+            self._doors = [o for o in self.env.unwrapped.grid.grid if o is not None and o.type == "door"]
         return obs, info
 
     def _state(self) -> int | None:
         u = self.env.unwrapped
         if self._minigrid:
-            x, y = (int(v) for v in u.agent_pos)
-            try:
-                return self._world.state_id(x, y, int(u.agent_dir))
-            except TaskError:     # turned inside door 0's cell, which the converted world's task makes its goal
-                return None
+            # None: turned inside door 0's cell, which the converted world's task makes its goal
+            return self._cell_state.get((int(u.agent_pos[0]), int(u.agent_pos[1]), int(u.agent_dir)))
         return int(u._last)
 
     def available_states(self, k: int):
         """The states of the current layout where option ``k`` is available (a rule other than the goal's holds)."""
-        idx = self._fast.state_index(None, held=self._fast.rules.holds_matrix(self._X[k]))
+        idx = self._decides[k]
         return np.flatnonzero((idx >= 0) & (idx != self._fast.goal))
+
+    def state_key(self):
+        """A hashable key of the current state, for tabular learning through the wrapper.
+
+        MiniGrid: ``(x, y, direction, which doors are open, what is carried)`` (a door's
+        state changes what FORWARD does); ``polhom_logic/GridWorld-v0``: the state id.
+        """
+        u = self.env.unwrapped
+        if not self._minigrid:
+            return int(u._last)
+        doors = tuple(bool(o.is_open) for o in self._doors)
+        carrying = None if u.carrying is None else (u.carrying.type, u.carrying.color)
+        return (int(u.agent_pos[0]), int(u.agent_pos[1]), int(u.agent_dir), doors, carrying)
+
+    def _place(self, rng) -> None:
+        """Put the agent in a state drawn uniformly from the layout's (exploring starts)."""
+        u = self.env.unwrapped
+        if not self._minigrid:
+            u.reset(options={"state": int(rng.integers(self._world.n_states))})
+            return
+        free = [c for c in self._cell_state if u.grid.get(c[0], c[1]) is None]
+        x, y, o = free[int(rng.integers(len(free)))]
+        u.agent_pos, u.agent_dir = np.array([x, y]), o
+
+    def available_options(self) -> list[int]:
+        """The option actions (``n_primitive + k``) available in the current state."""
+        return [self._n_prim + k for k in range(min(self._n_opt, len(self._goals))) if self.decide(k) is not None]
 
     def _current_obs(self):
         u = self.env.unwrapped
@@ -165,7 +201,7 @@ class SkillOptions(gymnasium.Wrapper):
         s = self._state()
         if s is None:
             return None
-        b = self._fast.rules.first_vector(self._X[k][s], self._fast._all)
+        b = int(self._decides[k][s])
         if b < 0 or b == self._fast.goal:
             return None
         return self._acts[b]
@@ -214,3 +250,185 @@ class SkillOptions(gymnasium.Wrapper):
             obs = self._current_obs()
         info = dict(info, option=name, available=steps > 0, primitive_steps=steps, discounted_reward=disc)
         return obs, total, terminated, truncated, info
+
+
+@dataclass
+class EnvLearning:
+    """What :func:`learn_with_options` learned.
+
+    Parameters
+    ----------
+    q : dict
+        State key (:meth:`SkillOptions.state_key`) -> action values, one per action of ``actions``.
+    actions : list of int
+        The wrapper actions learned over: the primitives chosen, then the options.
+    curve : Curve
+        The greedy return after each evaluation, against primitive steps.
+    steps, episodes, option_calls, option_steps : int
+        Primitive steps taken, episodes begun, options run and their primitive steps.
+
+    Examples
+    --------
+    >>> r = EnvLearning({}, [0, 1], Curve(np.array([10.0]), np.array([0.5]), 1.0, 0.0), 10, 1, 0, 0)
+    >>> r.curve.steps_to(0.5)
+    10.0
+    """
+
+    q: dict
+    actions: list
+    curve: Curve
+    steps: int
+    episodes: int
+    option_calls: int
+    option_steps: int
+
+
+def learn_with_options(env, *, steps: int, seed: int, optimal: float, actions=None, layout_seed: int | None = None,
+                       epsilon: float = 0.1, alpha: float = 1.0, q0: float = 0.0, gamma: float = 0.99,
+                       eval_every: int = 1000, max_eval_steps: int = 1000, use_options: bool = True,
+                       exploring_starts: bool = False) -> EnvLearning:
+    """Tabular SMDP Q-learning through a :class:`SkillOptions` wrapper (primitives and, optionally, its options).
+
+    An option's update is the SMDP one, ``Q(s, o) += α (R + γ^k max Q(s') − Q(s, o))``
+    with ``R`` the discounted reward and ``k`` the primitive steps the wrapper reports
+    (thesis Section 6.4, Eq. 6.3); a primitive is the ``k = 1`` case. Actions are drawn
+    ε-greedily among those available (an option where its rules decide), ties broken by
+    the seeded generator. After the first episode that ends past each ``eval_every``
+    primitive steps, the greedy policy (ties to the lowest action) runs one episode from
+    the same start, not counted and not learned from. In a MiniGrid env the observations
+    are not rendered meanwhile (the learner reads :meth:`SkillOptions.state_key`; the
+    partial view cost 0.8 ms of a 0.9 ms step).
+
+    Parameters
+    ----------
+    env : SkillOptions
+    steps : int
+        Budget of primitive steps (options count their primitive steps).
+    seed : int
+        Seeds the exploration.
+    optimal : float
+        The optimal return of the task (for the curve's levels).
+    actions : list of int, optional
+        The primitive actions to learn over (default: all of the env's).
+    layout_seed : int, optional
+        Every episode resets with this seed (a fixed MiniGrid layout and start).
+    epsilon, alpha, q0, gamma : float
+        Exploration rate, step size, initial values, discount.
+    eval_every : int
+    max_eval_steps : int
+        A greedy evaluation stops after this many wrapper steps.
+    use_options : bool
+        ``False``: primitives only, the baseline.
+    exploring_starts : bool
+        Each learning episode starts from a state drawn uniformly from the layout's
+        (a free cell and direction; in MiniGrid the doors as the reset leaves them);
+        evaluations always start where the env does.
+
+    Returns
+    -------
+    EnvLearning
+
+    Examples
+    --------
+    >>> import gymnasium as gym
+    >>> import polhom_logic.gymnasium_env
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> from polhom_logic.domain import ReachDoor
+    >>> env = SkillOptions(gym.make("polhom_logic/GridWorld-v0", world="e4_types_open", task=ReachDoor(goal=1),
+    ...                             max_episode_steps=200), load_reach_door_skill())
+    >>> r = learn_with_options(env, steps=3000, seed=0, optimal=1.0, eval_every=1000, layout_seed=0)
+    >>> r.steps >= 3000, r.option_calls > 0, len(r.curve.steps) >= 2
+    (True, True, True)
+    """
+    if not isinstance(env, SkillOptions):
+        raise ParameterError(f"env: expected a SkillOptions wrapper, got {type(env).__name__}")
+    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
+        raise ParameterError(f"steps: expected a positive number of primitive steps, got {steps!r}")
+    if not 0 <= epsilon <= 1:
+        raise ParameterError(f"epsilon: expected a probability in [0, 1], got {epsilon!r}")
+    if not 0 < alpha <= 1:
+        raise ParameterError(f"alpha: expected a step size in (0, 1], got {alpha!r}")
+    prims = list(range(env._n_prim)) if actions is None else [int(a) for a in actions]
+    if not prims or any(not 0 <= a < env._n_prim for a in prims):
+        raise ParameterError(f"actions: expected primitive actions 0..{env._n_prim - 1}, got {actions!r}")
+    opts = list(range(env._n_prim, env._n_prim + env._n_opt)) if use_options else []
+    acts = prims + opts
+    col = {a: i for i, a in enumerate(acts)}
+    rng = np.random.default_rng(seed)
+    q: dict = {}
+
+    def values(key):
+        v = q.get(key)
+        if v is None:
+            v = q[key] = np.full(len(acts), float(q0))
+        return v
+
+    def allowed():
+        return prims + env.available_options() if opts else prims
+
+    def greedy_return() -> float:
+        env.reset(seed=layout_seed)
+        total = 0.0
+        for _ in range(max_eval_steps):
+            v, av = values(env.state_key()), allowed()
+            a = max(av, key=lambda b: (v[col[b]], -col[b]))
+            _, r, terminated, truncated, _ = env.step(a)
+            total += r
+            if terminated or truncated:
+                break
+        return total
+
+    taken = episodes = calls = opt_steps = 0
+    next_eval = 0
+    xs, ys = [], []
+    with _states_only(env):
+        while taken < steps:
+            if taken >= next_eval:
+                xs.append(float(taken))
+                ys.append(greedy_return())
+                next_eval += eval_every
+            env.reset(seed=layout_seed)
+            if exploring_starts:
+                env._place(rng)
+            episodes += 1
+            key = env.state_key()
+            done = False
+            while not done and taken < steps:
+                v, av = values(key), allowed()
+                if rng.random() < epsilon:
+                    a = av[int(rng.integers(len(av)))]
+                else:
+                    best = max(v[col[b]] for b in av)
+                    ties = [b for b in av if v[col[b]] == best]
+                    a = ties[int(rng.integers(len(ties)))] if len(ties) > 1 else ties[0]
+                _, r, terminated, truncated, info = env.step(a)
+                k, disc = 1, float(r)
+                if a >= env._n_prim:
+                    k, disc = max(int(info["primitive_steps"]), 1), float(info["discounted_reward"])
+                    calls, opt_steps = calls + 1, opt_steps + k
+                taken += k
+                key2 = env.state_key()
+                target = disc
+                if not terminated:
+                    v2 = values(key2)
+                    target += gamma ** k * max(v2[col[b]] for b in allowed())
+                v[col[a]] += alpha * (target - v[col[a]])
+                key, done = key2, terminated or truncated
+        xs.append(float(taken))
+        ys.append(greedy_return())
+    return EnvLearning(q, acts, Curve(np.array(xs), np.array(ys), float(optimal), 0.0), taken, episodes, calls, opt_steps)
+
+
+@contextmanager
+def _states_only(env):
+    """While learning from :meth:`SkillOptions.state_key`, skip MiniGrid's partial-view rendering (0.8 ms of a 0.9 ms step)."""
+    u = env.env.unwrapped
+    shadow = env._minigrid and "gen_obs" not in vars(u)
+    if shadow:
+        still = u.gen_obs()
+        u.gen_obs = lambda: still
+    try:
+        yield
+    finally:
+        if shadow:
+            del u.gen_obs

@@ -66,7 +66,7 @@ def test_room_split_by_wall():
 @pytest.mark.parametrize(
     "text, message",
     [
-        ("floor 0:\n#D#\n#.Q\n###\n", "m.map:3:3: unknown symbol 'Q' (expected one of: # . X D G T ^ v r g b y p)"),
+        ("floor 0:\n#D#\n#.Q\n###\n", "m.map:3:3: unknown symbol 'Q' (expected one of: # . X D G * T ^ v r g b y p)"),
         ("floor 0:\n#D##\n#.#\n###\n", "m.map:3:4: row has 3 cells, expected 4 like the first row (line 2)"),
         ("floor 0:\n#D#\n#..\n###\n", "m.map:3:3: border cell (2, 1) is '.' (empty); expected a wall '#' (or a doorway)"),
         ("floor 0:\n#####\n#.^.#\n#####\n", "m.map:3:3: stairway up at (2, 1) on floor 0 has no partner: expected 'v' at (2, 1) on floor 1, found no such floor"),
@@ -79,8 +79,8 @@ def test_room_split_by_wall():
         ("floor 0:\n#G#G#\n#...#\n#####\n", "m.map:2:4: second goal door 'G' at (3, 0); expected at most one (first at (1, 0))"),
         ("colour: red\nfloor 0:\n#D#\n#.#\n###\n", "m.map:1:1: unknown key 'colour' (known: name, title, legend, goal)"),
         ("legend: m = object mauve\nfloor 0:\n#D#\n#m#\n###\n", "m.map:1:20: unknown colour 'mauve' (known: red, green, blue, yellow, purple, grey, white, orange, black)"),
-        ("legend: m = thing\nfloor 0:\n#D#\n#m#\n###\n", "m.map:1:13: unknown kind 'thing' (known: wall, empty, obstacle, door, goal, trash, up, down, object)"),
-        ("legend: m == object\nfloor 0:\n#D#\n#.#\n###\n", "m.map:1:9: legend entry 'm == object': expected 'SYMBOL = KIND [COLOUR]' with KIND one of wall, empty, obstacle, door, goal, trash, up, down, object"),
+        ("legend: m = thing\nfloor 0:\n#D#\n#m#\n###\n", "m.map:1:13: unknown kind 'thing' (known: wall, empty, obstacle, door, goal, tile, trash, up, down, object)"),
+        ("legend: m == object\nfloor 0:\n#D#\n#.#\n###\n", "m.map:1:9: legend entry 'm == object': expected 'SYMBOL = KIND [COLOUR]' with KIND one of wall, empty, obstacle, door, goal, tile, trash, up, down, object"),
         ("floor 1:\n#D#\n#.#\n###\n", "m.map:1:7: floor number '1': expected 0 (floors are numbered 0, 1, ... in order)"),
         ("name: x\n", "m.map: no map rows: expected a 'floor 0:' line followed by the rows of the map"),
         ("floor 0:\n###\n#D#\n###\n", "m.map: the map has no free cell for the agent to start on"),

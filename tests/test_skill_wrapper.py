@@ -54,3 +54,37 @@ def test_available_states_are_where_the_option_decides():
             if env.decide(k) is not None:
                 want.append(s)
         assert env.available_states(k).tolist() == want and len(want) > 10
+
+
+def _door1_env():
+    return SkillOptions(gym.make("polhom_logic/GridWorld-v0", world="e1_two_rooms", task=ReachDoor(goal=0),
+                                 max_episode_steps=500), load_reach_door_skill())
+
+
+def test_learning_through_the_wrapper_finds_the_optimum_and_is_seeded():
+    from polhom_logic.skill_wrapper import learn_with_options
+    env = _door1_env()
+    runs = [learn_with_options(env, steps=30_000, seed=3, optimal=96.8, layout_seed=0, eval_every=5000,
+                               exploring_starts=True, use_options=use) for use in (True, True, False)]
+    a, b, prim = runs
+    np.testing.assert_array_equal(a.curve.returns, b.curve.returns)          # same seed, same curve
+    assert a.option_calls > 0 and prim.option_calls == 0 and a.option_steps >= a.option_calls
+    # the greedy return from the fixed start ends at the optimum: 13 steps of -0.25, the last one +100 at the door
+    # (primitives only, at this budget: a path two steps longer)
+    assert a.curve.returns[-1] == pytest.approx(100 - 13 * 0.25) and prim.curve.returns[-1] == pytest.approx(96.25)
+    assert a.steps >= 30_000 and len(a.actions) == 3 + len(env.option_names)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"steps": 0}, r"steps: expected a positive number of primitive steps, got 0"),
+    ({"epsilon": 2.0}, r"epsilon: expected a probability in \[0, 1\], got 2.0"),
+    ({"alpha": 0.0}, r"alpha: expected a step size in \(0, 1\], got 0.0"),
+    ({"actions": [7]}, r"actions: expected primitive actions 0..2, got \[7\]"),
+])
+def test_learning_errors_are_pinned(kwargs, message):
+    from polhom_logic.skill_wrapper import learn_with_options
+    args = {"steps": 10, "seed": 0, "optimal": 1.0, **kwargs}
+    with pytest.raises(ParameterError, match=message):
+        learn_with_options(_door1_env(), **args)
+    with pytest.raises(ParameterError, match=r"env: expected a SkillOptions wrapper, got TimeLimit"):
+        learn_with_options(gym.make("polhom_logic/GridWorld-v0", world="e1_two_rooms"), steps=10, seed=0, optimal=1.0)

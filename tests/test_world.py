@@ -1,10 +1,12 @@
 """The grid-world dynamics and model (thesis Section 7.1), with hand-checked golden values."""
 
+import re
+
 import numpy as np
 import pytest
 
 from polhom_logic.domain import (DISPOSED, HELD, LYING, Action, CleanRooms, DropObject, GridWorld, PickObject,
-                                 ReachDoor, parse_map)
+                                 ReachDoor, ReachTile, Task, parse_map)
 from polhom_logic.exceptions import TaskError
 from polhom_logic.learning import value_iteration
 from polhom_logic.policy import policy_graph
@@ -194,7 +196,7 @@ def test_truncation():
         (lambda: GridWorld("e1_two_rooms", PickObject(obj=0)), "obj: expected an object index 0..-1 of world 'e1_two_rooms', got 0"),
         (lambda: GridWorld("e1_two_rooms", CleanRooms()), "world 'e1_two_rooms' has no object to clean (colours=None)"),
         (lambda: GridWorld("e3_clean_rooms", CleanRooms(colours=("mauve",))), "colours: unknown colour 'mauve' (known: red, green, blue, yellow, purple, grey, white, orange, black)"),
-        (lambda: GridWorld("e1_two_rooms", "door"), "task: expected a Task (ReachDoor, PickObject, DropObject, CleanRooms), got str"),
+        (lambda: GridWorld("e1_two_rooms", "door"), "task: expected a Task (ReachDoor, ReachTile, PickObject, DropObject, CleanRooms), got str"),
         (lambda: GridWorld("e1_two_rooms").state_id(0, 0, 0), "state (x=0, y=0, o=0, floor=0, status=()) is not a reachable state of world 'e1_two_rooms'"),
         (lambda: GridWorld("e1_two_rooms").step(0), "step() called before reset()"),
         (lambda: GridWorld("e1_two_rooms", max_episode_steps=0), "max_episode_steps: expected a positive int or None, got 0"),
@@ -219,3 +221,34 @@ def test_user_map_world():
     s = w.state_id(1, 1, 0)
     # F, F, F reaches the door: -0.25 - 0.99*0.25 + 0.99^2 * 99.75
     assert V[s] == pytest.approx(-0.25 - 0.99 * 0.25 + 0.99**2 * 99.75)
+
+
+TILE_MAP = "name: tiles\nfloor 0:\n#######\n#..#..#\n#..D.*#\n#..#..#\n#######\n"
+
+
+def test_reach_tile_ends_on_the_goal_tile_facing_any_way():
+    from polhom_logic.policy import tile_binding
+    m = parse_map(TILE_MAP)
+    assert [(t.x, t.y) for t in m.tiles] == [(5, 2)] and m.render().splitlines()[2] == "#..D.*#"
+    w = GridWorld(m, ReachTile(tile=0))
+    goals = {w.states[s][1:4] for s in np.flatnonzero(w.goal_mask)}
+    assert {g[:2] for g in goals} == {(5, 2)} and len(goals) == 3        # entered from the west, north and south
+    v = value_iteration(w).v
+    assert v[w.state_id(4, 2, 0)] == pytest.approx(99.75)                # one FORWARD onto the tile (goal reward, step cost)
+    assert tile_binding(m, 0) == {"kind": "tile", "index": 0, "x": 5, "y": 2, "floor": 0, "ax": 0, "ay": 0,
+                                  "rooms": [1]}
+    assert Task.from_dict(ReachTile(tile=0).to_dict()) == ReachTile(tile=0)
+
+
+@pytest.mark.parametrize("text, task, message", [
+    ("floor 0:\n#####\n#...D\n#####\n", lambda: ReachTile(tile=0), "tile: world 'w' has no goal tile ('*' in its map)"),
+    (TILE_MAP, lambda: ReachTile(tile=2), "tile: expected a goal tile index 0..0 of world 'tiles', got 2"),
+])
+def test_reach_tile_errors_are_pinned(text, task, message):
+    with pytest.raises(TaskError, match=re.escape(message)):
+        GridWorld(parse_map(text, name="w"), task())
+
+
+def test_a_world_without_doors_defaults_to_its_goal_tile():
+    w = GridWorld(parse_map("floor 0:\n#####\n#..*#\n#####\n"))
+    assert w.task == ReachTile(tile=0)

@@ -14,7 +14,8 @@ A map file is meant to be read and edited by a person::
     #######
 
 Default legend (see :data:`DEFAULT_LEGEND`): ``#`` wall, ``.`` empty, ``X`` obstacle,
-``D`` doorway, ``G`` the marked goal doorway, ``T`` trash can (grey), ``^`` stairway up
+``D`` doorway, ``G`` the marked goal doorway, ``*`` a goal tile (floor a REACH TILE task
+ends on, MiniGrid's Goal), ``T`` trash can (grey), ``^`` stairway up
 (the cell at the same ``x, y`` on the next floor must be ``v``), ``v`` stairway down, and
 objects by colour: ``r`` red, ``g`` green, ``b`` blue, ``y`` yellow, ``p`` purple.
 ``x`` is the column, ``y`` the row (growing downward), floors are numbered from 0.
@@ -29,7 +30,7 @@ Examples
 >>> parse_map("floor 0:\\n#D#\\n#.Q\\n###\\n", source="tiny.map")
 Traceback (most recent call last):
 ...
-polhom_logic.exceptions.MapError: tiny.map:3:3: unknown symbol 'Q' (expected one of: # . X D G T ^ v r g b y p)
+polhom_logic.exceptions.MapError: tiny.map:3:3: unknown symbol 'Q' (expected one of: # . X D G * T ^ v r g b y p)
 """
 
 from __future__ import annotations
@@ -51,6 +52,7 @@ __all__ = [
     "COLOURS",
     "DEFAULT_LEGEND",
     "Door",
+    "Tile",
     "MapObject",
     "TrashCan",
     "GridMap",
@@ -87,7 +89,7 @@ class Cell(IntEnum):
 #: Colour names, in the order used for the colour attribute's integer code.
 COLOURS = ("red", "green", "blue", "yellow", "purple", "grey", "white", "orange", "black")
 
-_KINDS = ("wall", "empty", "obstacle", "door", "goal", "trash", "up", "down", "object")
+_KINDS = ("wall", "empty", "obstacle", "door", "goal", "tile", "trash", "up", "down", "object")
 
 #: symbol -> (kind, colour or None)
 DEFAULT_LEGEND: dict[str, tuple[str, str | None]] = {
@@ -96,6 +98,7 @@ DEFAULT_LEGEND: dict[str, tuple[str, str | None]] = {
     "X": ("obstacle", None),
     "D": ("door", None),
     "G": ("goal", None),
+    "*": ("tile", None),
     "T": ("trash", "grey"),
     "^": ("up", None),
     "v": ("down", None),
@@ -112,6 +115,7 @@ _KIND_CELL = {
     "obstacle": Cell.OBSTACLE,
     "door": Cell.DOOR,
     "goal": Cell.DOOR,
+    "tile": Cell.EMPTY,
     "trash": Cell.TRASH,
     "up": Cell.UP,
     "down": Cell.DOWN,
@@ -134,6 +138,26 @@ class Door:
     --------
     >>> load_map("e3_clean_rooms").doors[0]
     Door(index=0, floor=0, x=7, y=5)
+    """
+
+    index: int
+    floor: int
+    x: int
+    y: int
+
+
+@dataclass(frozen=True)
+class Tile:
+    """A goal tile: a floor cell a REACH TILE task ends on (MiniGrid's Goal); ``index`` in reading order.
+
+    Parameters
+    ----------
+    index, floor, x, y : int
+
+    Examples
+    --------
+    >>> parse_map("floor 0:\\n#####\\n#..*#\\n#####\\n").tiles
+    (Tile(index=0, floor=0, x=3, y=1),)
     """
 
     index: int
@@ -197,6 +221,8 @@ class GridMap:
         :class:`Cell` codes; ``cells[f, y, x]``.
     doors, objects, trash : tuple
         Doorways, objects and trash cans in reading order.
+    tiles : tuple of Tile
+        Goal tiles (``*``) in reading order.
     goal_door : int or None
         Index of the marked goal door (``G`` or ``goal:``), if any.
     text : str
@@ -225,6 +251,7 @@ class GridMap:
     text: str = field(repr=False, default="")
     rooms: np.ndarray = field(repr=False, default=None)
     door_rooms: tuple[frozenset, ...] = field(repr=False, default=())
+    tiles: tuple[Tile, ...] = ()
 
     @property
     def n_floors(self) -> int:
@@ -251,6 +278,33 @@ class GridMap:
                 return d
         return None
 
+    def rooms_at(self, x: int, y: int, floor: int = 0) -> tuple[int, ...]:
+        """The rooms a cell belongs to: its own room, the rooms a doorway joins, or none (a wall).
+
+        Parameters
+        ----------
+        x, y, floor : int
+
+        Returns
+        -------
+        tuple of int
+            Sorted room ids (:attr:`rooms`).
+
+        Examples
+        --------
+        >>> m = load_map("e1_two_rooms")
+        >>> d = m.doors[0]
+        >>> len(m.rooms_at(d.x, d.y)), m.rooms_at(0, 0)
+        (2, ())
+        """
+        if not (0 <= floor < self.n_floors and 0 <= x < self.width and 0 <= y < self.height):
+            return ()
+        r = int(self.rooms[floor, y, x])
+        if r >= 0:
+            return (r,)
+        d = self.door_at(x, y, floor)
+        return tuple(sorted(self.door_rooms[d.index])) if d is not None else ()
+
     def door_axis(self, index: int) -> tuple[int, int]:
         """The passage axis of door ``index``: ``(0, 1)`` when it is crossed vertically (a door in a
         horizontal wall), ``(1, 0)`` when crossed horizontally, ``(0, 0)`` when neither is clearer."""
@@ -272,6 +326,9 @@ class GridMap:
         out = []
         for f in range(self.n_floors):
             grid = [[_CELL_SYMBOL[Cell(int(c))] for c in row] for row in self.cells[f]]
+            for t in self.tiles:
+                if t.floor == f:
+                    grid[t.y][t.x] = "*"
             for o in self.objects:
                 if o.floor == f:
                     grid[o.y][o.x] = digits[o.index % 36].lower() if numbered else _colour_symbol(o.colour)
@@ -427,7 +484,7 @@ def parse_map(text: str, *, source: str = "<map>", name: str | None = None) -> G
 
     symbols = " ".join(legend)
     cells = np.zeros((len(floors), height, width), dtype=np.int8)
-    doors, objects, trash = [], [], []
+    doors, objects, trash, tiles = [], [], [], []
     goal_cells = []
     for f, rows in enumerate(floors):
         for y, (text_row, lineno) in enumerate(rows):
@@ -447,6 +504,8 @@ def parse_map(text: str, *, source: str = "<map>", name: str | None = None) -> G
                     objects.append((f, y, x, colour))
                 elif kind == "trash":
                     trash.append(TrashCan(f, x, y, colour or "grey"))
+                elif kind == "tile":
+                    tiles.append((f, y, x))
 
     # stairways: '^' on floor f pairs with 'v' at the same x, y on floor f + 1
     for f, rows in enumerate(floors):
@@ -504,6 +563,7 @@ def parse_map(text: str, *, source: str = "<map>", name: str | None = None) -> G
         objects=obj_list,
         trash=tuple(trash),
         goal_door=goal_door,
+        tiles=tuple(Tile(i, f, x, y) for i, (f, y, x) in enumerate(sorted(tiles))),
         text=text,
         rooms=rooms,
         door_rooms=door_rooms,

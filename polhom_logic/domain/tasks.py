@@ -34,6 +34,7 @@ __all__ = [
     "GOAL_REWARD",
     "Task",
     "ReachDoor",
+    "ReachTile",
     "PickObject",
     "DropObject",
     "CleanRooms",
@@ -241,6 +242,40 @@ class ReachDoor(Task):
 
 
 @dataclass(frozen=True, kw_only=True)
+class ReachTile(Task):
+    """Reach goal tile ``tile`` (its index among the map's ``*`` cells; MiniGrid's Goal), facing any way.
+
+    Parameters
+    ----------
+    actions : tuple of Action, optional
+    tile : int
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, parse_map
+    >>> m = parse_map("floor 0:\\n######\\n#...*#\\n######\\n", name="strip")
+    >>> w = GridWorld(m, ReachTile(tile=0))
+    >>> w.n_states, int(w.goal_mask.sum())
+    (13, 1)
+    """
+
+    tile: int = 0
+
+    kind = "reach_tile"
+
+    def validate(self, grid: GridMap) -> None:
+        if not isinstance(self.tile, int) or isinstance(self.tile, bool) or not 0 <= self.tile < len(grid.tiles):
+            if not grid.tiles:
+                raise TaskError(f"tile: world {grid.name!r} has no goal tile ('*' in its map)")
+            raise TaskError(f"tile: expected a goal tile index 0..{len(grid.tiles) - 1} of world {grid.name!r}, got {self.tile!r}")
+
+    def goal_test(self, grid):
+        t = grid.tiles[self.tile]
+        where = (t.floor, t.x, t.y)
+        return lambda floor, x, y, status: (floor, x, y) == where
+
+
+@dataclass(frozen=True, kw_only=True)
 class PickObject(Task):
     """Pick up object ``obj`` (PICK while facing it).
 
@@ -349,4 +384,4 @@ class CleanRooms(Task):
         return lambda floor, x, y, status: all(status[i] == DISPOSED for i in targets)
 
 
-_TASKS = {c.kind: c for c in (ReachDoor, PickObject, DropObject, CleanRooms)}
+_TASKS = {c.kind: c for c in (ReachDoor, ReachTile, PickObject, DropObject, CleanRooms)}

@@ -33,7 +33,7 @@ from ..domain import GridWorld
 from ..exceptions import ParameterError
 from ..features.observe import observations
 from ..kernels import SLIP_VISITS
-from ..policy import door_binding, object_binding, trash_binding, world_of
+from ..policy import door_binding, object_binding, tile_binding, trash_binding, world_of
 
 __all__ = ["Option", "general_options", "source_options", "run_option", "bindings"]
 
@@ -90,7 +90,7 @@ def bindings(world: GridWorld, kind: str = "door") -> list[dict]:
     Parameters
     ----------
     world : GridWorld
-    kind : {"door", "object", "trash"}
+    kind : {"door", "object", "trash", "tile"}
 
     Returns
     -------
@@ -110,7 +110,9 @@ def bindings(world: GridWorld, kind: str = "door") -> list[dict]:
         return [object_binding(g, o.index) for o in g.objects]
     if kind == "trash":
         return [trash_binding(g, i) for i in range(len(g.trash))]
-    raise ParameterError(f"kind: expected 'door', 'object' or 'trash', got {kind!r}")
+    if kind == "tile":
+        return [tile_binding(g, t.index) for t in g.tiles]
+    raise ParameterError(f"kind: expected 'door', 'object', 'trash' or 'tile', got {kind!r}")
 
 
 def general_options(general, world: GridWorld, *, name: str | None = None, kind: str = "door", goals=None,
@@ -127,7 +129,7 @@ def general_options(general, world: GridWorld, *, name: str | None = None, kind:
     world : GridWorld
         The world the options act in (any map: the rules read features of ``(s, G)``).
     name : str, optional
-    kind : {"door", "object", "trash"}
+    kind : {"door", "object", "trash", "tile"}
         What the goal binds to.
     goals : list of dict, optional
         The bindings to make options for (default: every one of ``kind``).
