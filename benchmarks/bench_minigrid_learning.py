@@ -89,6 +89,28 @@ def one_run(args) -> dict:
     return out
 
 
+def summarise(runs: list, budget: int):
+    """Per condition: runs reaching 90%, their median and mean steps; the skill / primitive ratio of mean steps
+    over runs where both reach it, and its bound when runs that never reach count as the whole budget (which
+    understates the primitive learner's steps, so the true ratio is at most that)."""
+    summary = {}
+    for cond in ("primitive", "skill"):
+        hit = [r[cond]["steps_to_90"] for r in runs if r[cond]["steps_to_90"] is not None]
+        summary[cond] = {"reached_90": len(hit), "median_steps_to_90": float(np.median(hit)) if hit else None,
+                         "mean_steps_to_90": float(np.mean(hit)) if hit else None,
+                         "final_over_optimal": float(np.mean([r[cond]["final_return"] / r[cond]["optimal"] for r in runs]))}
+    both = [(r["skill"]["steps_to_90"], r["primitive"]["steps_to_90"]) for r in runs
+            if r["skill"]["steps_to_90"] is not None and r["primitive"]["steps_to_90"] is not None]
+    ratio = float(np.mean([s for s, _ in both]) / np.mean([p for _, p in both])) if both else None
+    skill_hits = [r["skill"]["steps_to_90"] for r in runs if r["skill"]["steps_to_90"] is not None]
+    censored = [budget if r["primitive"]["steps_to_90"] is None else r["primitive"]["steps_to_90"] for r in runs
+                if r["skill"]["steps_to_90"] is not None]
+    bound = None
+    if all(r["skill"]["steps_to_90"] is not None or r["primitive"]["steps_to_90"] is None for r in runs) and censored:
+        bound = float(np.mean(skill_hits) / np.mean(censored))
+    return summary, ratio, bound
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--skill", required=True)
@@ -108,22 +130,17 @@ def main(argv=None) -> dict:
     tic = time.perf_counter()
     with ProcessPoolExecutor(a.jobs) as pool:
         runs = list(pool.map(one_run, [(a.skill, r, a.steps, a.eval_every, settings) for r in range(a.runs)]))
-    summary = {}
-    for cond in ("primitive", "skill"):
-        hit = [r[cond]["steps_to_90"] for r in runs if r[cond]["steps_to_90"] is not None]
-        summary[cond] = {"reached_90": len(hit), "median_steps_to_90": float(np.median(hit)) if hit else None,
-                         "mean_steps_to_90": float(np.mean(hit)) if hit else None,
-                         "final_over_optimal": float(np.mean([r[cond]["final_return"] / r[cond]["optimal"] for r in runs]))}
-    both = [(r["skill"]["steps_to_90"], r["primitive"]["steps_to_90"]) for r in runs
-            if r["skill"]["steps_to_90"] is not None and r["primitive"]["steps_to_90"] is not None]
-    ratio = float(np.mean([s for s, _ in both]) / np.mean([p for _, p in both])) if both else None
+    summary, ratio, bound = summarise(runs, a.steps)
     out = {"env": ENV, "skill": a.skill, "runs": a.runs, "steps": a.steps, "eval_every": a.eval_every,
            "settings": settings, "summary": summary, "ratio_mean_steps_to_90": ratio,
+           "ratio_bound_censored": bound,
            "seconds": time.perf_counter() - tic, "per_run": runs}
     for cond, s in summary.items():
         print(f"{cond:10s} reached 90% in {s['reached_90']}/{a.runs} runs; steps to 90%: median {s['median_steps_to_90']}, "
               f"mean {s['mean_steps_to_90']}; final return / optimal {s['final_over_optimal']:.3f}")
-    print(f"skill / primitive, mean steps to 90% over runs where both reach it: {ratio}  ({out['seconds']:.0f} s)")
+    print(f"skill / primitive, mean steps to 90% over runs where both reach it: {ratio}; counting a run that never "
+          f"reaches 90% as the whole budget (so the primitive figure is a lower bound): at most {bound}  "
+          f"({out['seconds']:.0f} s)")
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(json.dumps(out, indent=1))
     return out
