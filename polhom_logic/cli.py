@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 from .domain import CleanRooms, DropObject, GridWorld, PickObject, ReachDoor, ReachTile, list_worlds, load_map
+from .domain.generate import FAMILIES
 from .domain.maps import GridMap
 from .exceptions import PolhomError, TaskError
 from .experiments.common import MAX_JOBS, MAX_RUNS
@@ -433,6 +434,33 @@ def _cmd_import_minigrid(args) -> int:
     return 0
 
 
+def _size_arg(text: str) -> tuple[int, int]:
+    m = re.fullmatch(r"\s*(\d{1,4})\s*[x×X]\s*(\d{1,4})\s*", text)
+    if not m:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT (e.g. 17x17), got {text!r}")
+    return int(m.group(1)), int(m.group(2))
+
+
+def _cmd_generate(args) -> int:
+    from ._io import atomic_write_text
+    from .domain.generate import generate_family, generate_map
+
+    name = Path(args.out).stem if re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}", Path(args.out).stem) else None
+    if args.family:
+        given = [f"--{k}" for k in ("rooms", "size", "floors", "objects", "trash", "obstacles")
+                 if getattr(args, k) is not None]
+        if given:
+            raise TaskError(f"--family {args.family}: its parameters come from the family; drop {', '.join(given)}")
+        m = generate_family(args.family, args.seed, name=name)
+    else:
+        m = generate_map(seed=args.seed, rooms=args.rooms or 4, size=args.size or (17, 17), floors=args.floors or 1,
+                         objects=args.objects or 0, trash=args.trash or 0, obstacles=args.obstacles or 0.0, name=name)
+    atomic_write_text(args.out, m.text)
+    print(f"{args.out}: {m.width}x{m.height}, {m.n_floors} floor(s), {len(m.doors)} doors, "
+          f"{len({int(r) for r in m.rooms.flat if r >= 0})} rooms, {len(m.objects)} objects, {len(m.trash)} trash cans")
+    return 0
+
+
 def _cmd_reuse(args) -> int:
     from .experiments.reuse import reuse_skill
 
@@ -683,6 +711,19 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=SEED, default=0)
     s.add_argument("--out", required=True, help="the .map file to write")
     s.set_defaults(func=_cmd_import_minigrid)
+
+    s = sub.add_parser("generate", help="write a seeded random world (rooms joined by doors) as a .map file")
+    s.add_argument("--seed", type=SEED, default=0)
+    s.add_argument("--rooms", type=_int_in(1, 1000, "a number of rooms"), help="rooms per floor (default 4)")
+    s.add_argument("--size", type=_size_arg, help="WIDTHxHEIGHT of each floor, walls included (default 17x17)")
+    s.add_argument("--floors", type=_int_in(1, 8, "a number of floors"), help="floors joined by stairways (default 1)")
+    s.add_argument("--objects", type=_int_in(0, 1000, "a number of objects"), help="objects to place (default 0)")
+    s.add_argument("--trash", type=_int_in(0, 100, "a number of trash cans"), help="trash cans to place (default 0)")
+    s.add_argument("--obstacles", type=_float_in(0, 0.5, "a share of cells", open_hi=True),
+                   help="share of room cells that become obstacles (default 0)")
+    s.add_argument("--family", choices=sorted(FAMILIES), help="draw every parameter from a family instead")
+    s.add_argument("--out", required=True, help="the .map file to write")
+    s.set_defaults(func=_cmd_generate)
 
     s = sub.add_parser("reuse", help="learn a door of your own map with a stored skill as options, against primitive actions only")
     s.add_argument("skill", help="a skill JSON file (from polhom abstract or polhom run)")
