@@ -461,6 +461,20 @@ def _cmd_generate(args) -> int:
     return 0
 
 
+def _cmd_lifelong(args) -> int:
+    from .experiments.lifelong import load_curriculum, run_lifelong, shipped_curriculum
+
+    c = shipped_curriculum(args.curriculum) if not args.curriculum.endswith(".toml") else load_curriculum(args.curriculum)
+    r = run_lifelong(c, args.store, args.out, world_shift=args.world_shift, progress=not args.json)
+    if args.json:
+        print(json.dumps({k: v for k, v in r.items() if k != "tasks"}, indent=1))
+        return 0
+    print(f"{r['tasks_done']} tasks: cumulative steps to 90% {r['cumulative_steps_to_90']:,} with memory, "
+          f"{r['cumulative_steps_to_90_no_memory']:,} without (ratio {r['ratio']:.3f}); store {r['store']}; "
+          f"{args.out}/results.json and results.md")
+    return 0
+
+
 def _cmd_reuse(args) -> int:
     from .experiments.reuse import reuse_skill
 
@@ -724,6 +738,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--family", choices=sorted(FAMILIES), help="draw every parameter from a family instead")
     s.add_argument("--out", required=True, help="the .map file to write")
     s.set_defaults(func=_cmd_generate)
+
+    s = sub.add_parser("lifelong", help="the lifelong agent: a curriculum of tasks, a skill store that grows and prunes itself")
+    s.add_argument("curriculum", metavar="CURRICULUM", help="a curriculum .toml file, or 'default' (shipped)")
+    s.add_argument("--store", required=True, help="the skill store's folder (made if missing)")
+    s.add_argument("--out", required=True, help="output folder; rerun the same command to resume a stopped run")
+    s.add_argument("--world-shift", type=SEED, default=0, help="added to every generated world's seed")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_cmd_lifelong)
 
     s = sub.add_parser("reuse", help="learn a door of your own map with a stored skill as options, against primitive actions only")
     s.add_argument("skill", help="a skill JSON file (from polhom abstract or polhom run)")

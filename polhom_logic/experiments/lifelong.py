@@ -1,0 +1,476 @@
+"""The lifelong agent: task after task, a memory of skills that grows by abstraction and prunes itself.
+
+The thesis frames its method for a life-long learning agent (Chapters 1, 6 and 8). For each
+task of a curriculum (a world, a task kind and its goal binding) the agent
+
+1. chooses its action set from the store by incremental utility over its recent history
+   (:func:`~polhom_logic.utility.choose_action_set`; thesis Chapter 5, action-set control),
+2. learns the task by SMDP Q-learning with those skills as options, beside a learner
+   without memory (primitive actions only, the same seed and settings), and records each
+   one's primitive steps to 90% of the optimal return,
+3. learns the task's situation-specific policy to convergence (Q-learning, as ``polhom
+   learn``) and keeps it in its history,
+4. every ``abstract_every`` tasks of a kind, abstracts the kind's last ``window`` policies
+   into a general policy (the thesis' search) and stores it when its incremental utility
+   over the recent history exceeds ``keep_above``,
+5. retires stored skills whose utility over the recent history has fallen below
+   ``retire_below`` — the incremental utility a skill adds to the rest of the store
+   (``U(D) − U(D \\ {π})``, thesis Chapter 5), worst first, so a skill superseded by a
+   newer, more general one goes even though it would still help on its own.
+
+It is resumable: after each task the store (written atomically by
+:class:`~polhom_logic.memory.SkillStore`) and a checkpoint are on disk, every random
+choice comes from the curriculum's seed and the task's index, so a run killed at any
+point and restarted with the same command ends with the same store and results as one
+that was never stopped. ``polhom lifelong CURRICULUM.toml --store DIR --out DIR`` runs it.
+
+A curriculum file::
+
+    seed = 0
+    steps = 60000            # per task and learner
+    abstract_every = 3       # abstract a kind's policies after every 3 of its tasks
+    window = 6               # recent history: abstraction inputs, utility, retirement
+    keep_above = 0.0         # store a new skill only above this incremental utility
+    retire_below = 0.01      # retire a stored skill whose utility (added to the others') falls below this
+    lattice = true           # abstract a generalisation lattice, not only its top
+
+    [[task]]
+    world = "generate:rooms:1"   # a generated world (family and seed), a built-in world or a .map file
+    kind = "reach_door"          # reach_door or reach_tile
+    goal = 0                     # the door (or tile) index
+
+Examples
+--------
+>>> import pathlib, tempfile
+>>> from polhom_logic.experiments.lifelong import load_curriculum
+>>> d = pathlib.Path(tempfile.mkdtemp())
+>>> _ = (d / "c.toml").write_text('steps = 5000\\n[[task]]\\nworld = "e1_two_rooms"\\ngoal = 0\\n')
+>>> c = load_curriculum(d / "c.toml")
+>>> c.steps, [(t.world, t.kind, t.goal) for t in c.tasks]
+(5000, [('e1_two_rooms', 'reach_door', 0)])
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+import tomllib
+from dataclasses import asdict, dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from .._io import atomic_write_json, atomic_write_text, read_json
+from ..abstraction import abstract_policies, save_skill
+from ..domain import GridWorld, ReachDoor, ReachTile, load_map
+from ..domain.generate import FAMILIES, generate_family
+from ..exceptions import NoHomomorphism, ParameterError
+from ..learning import q_learning, value_iteration
+from ..memory import SkillStore
+from ..policy import load_policy, policy_graph, save_policy
+from ..reuse import general_options, smdp_q_learning
+from ..utility import abstract_lattice, choose_action_set, incremental_utility, sample_tasks
+
+__all__ = ["Curriculum", "CurriculumTask", "load_curriculum", "run_lifelong", "shipped_curriculum"]
+
+KINDS = ("reach_door", "reach_tile")
+_KEYS = {"seed", "steps", "abstract_every", "window", "keep_above", "retire_below", "trajectories", "lattice",
+         "max_states", "task"}
+
+
+@dataclass(frozen=True)
+class CurriculumTask:
+    """One task of a curriculum.
+
+    Parameters
+    ----------
+    world : str
+        ``generate:FAMILY:SEED``, a built-in world's name or a ``.map`` file.
+    kind : str
+        ``reach_door`` or ``reach_tile``.
+    goal : int
+        The door's (or tile's) index.
+
+    Examples
+    --------
+    >>> CurriculumTask("generate:rooms:2", "reach_door", 1).world
+    'generate:rooms:2'
+    """
+
+    world: str
+    kind: str = "reach_door"
+    goal: int = 0
+
+
+@dataclass(frozen=True)
+class Curriculum:
+    """A curriculum: the tasks in order and the agent's settings (see the module docstring).
+
+    Parameters
+    ----------
+    tasks : tuple of CurriculumTask
+    seed, steps, abstract_every, window, trajectories : int
+    keep_above, retire_below : float
+    lattice : bool
+        Abstract a generalisation lattice (its top and every subset's and policy's node), not
+        only the top general policy.
+    max_states : int or None
+        At most this many abstract states per search (lattice node).
+    source : str
+        Where it was read from.
+    text : str
+        Its text (a checkpoint records its hash).
+
+    Examples
+    --------
+    >>> c = shipped_curriculum()
+    >>> len(c.tasks) >= 20, len({t.world for t in c.tasks}) >= 8
+    (True, True)
+    """
+
+    tasks: tuple
+    seed: int = 0
+    steps: int = 60_000
+    abstract_every: int = 3
+    window: int = 6
+    keep_above: float = 0.0
+    retire_below: float = 0.0
+    trajectories: int = 200
+    lattice: bool = True
+    max_states: int | None = None
+    source: str = "<curriculum>"
+    text: str = field(default="", repr=False)
+
+    @property
+    def digest(self) -> str:
+        return hashlib.sha256(self.text.encode()).hexdigest()[:16]
+
+
+def _fail(source, where, msg) -> ParameterError:
+    return ParameterError(f"{source}: {where}: {msg}")
+
+
+def load_curriculum(path) -> Curriculum:
+    """Read and check a curriculum TOML file (nothing in it is evaluated).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    Curriculum
+
+    Raises
+    ------
+    ParameterError
+        Naming the file, the key and what was expected.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "bad.toml"
+    >>> _ = p.write_text('[[task]]\\nworld = "e1_two_rooms"\\nkind = "fly"\\n')
+    >>> load_curriculum(p)
+    Traceback (most recent call last):
+    ...
+    polhom_logic.exceptions.ParameterError: ...bad.toml: task[0].kind: expected one of reach_door, reach_tile, got 'fly'
+    """
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+        data = tomllib.loads(text)
+    except FileNotFoundError:
+        raise ParameterError(f"{path}: no such curriculum file") from None
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ParameterError(f"{path}: not a TOML file: {exc}") from None
+    return _curriculum(data, str(path), text)
+
+
+def _curriculum(data: dict, source: str, text: str) -> Curriculum:
+    extra = sorted(set(data) - _KEYS)
+    if extra:
+        raise _fail(source, extra[0], f"unknown key (expected: {', '.join(sorted(_KEYS))})")
+    ints = {"seed": (0, 2**32 - 1), "steps": (1000, 10**8), "abstract_every": (1, 10**4), "window": (2, 10**4),
+            "trajectories": (10, 10**5), "max_states": (1, 10**6)}
+    kw = {}
+    for k, (lo, hi) in ints.items():
+        if k in data:
+            v = data[k]
+            if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+                raise _fail(source, k, f"expected an int in {lo}..{hi}, got {v!r}")
+            kw[k] = v
+    if "lattice" in data:
+        if not isinstance(data["lattice"], bool):
+            raise _fail(source, "lattice", f"expected true or false, got {data['lattice']!r}")
+        kw["lattice"] = data["lattice"]
+    for k in ("keep_above", "retire_below"):
+        if k in data:
+            v = data[k]
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not -1.0 <= v <= 1.0:
+                raise _fail(source, k, f"expected a number in -1..1, got {v!r}")
+            kw[k] = float(v)
+    tasks = data.get("task")
+    if not isinstance(tasks, list) or not tasks:
+        raise _fail(source, "task", "expected at least one [[task]] table")
+    out = []
+    for i, t in enumerate(tasks):
+        where = f"task[{i}]"
+        if not isinstance(t, dict):
+            raise _fail(source, where, "expected a table")
+        bad = sorted(set(t) - {"world", "kind", "goal"})
+        if bad:
+            raise _fail(source, f"{where}.{bad[0]}", "unknown key (expected: world, kind, goal)")
+        world = t.get("world")
+        if not isinstance(world, str) or not world:
+            raise _fail(source, f"{where}.world", f"expected a world (generate:FAMILY:SEED, a name or a .map file), got {world!r}")
+        if world.startswith("generate:"):
+            parts = world.split(":")
+            if len(parts) != 3 or parts[1] not in FAMILIES or not parts[2].isdigit():
+                raise _fail(source, f"{where}.world", f"expected generate:FAMILY:SEED with FAMILY one of "
+                                                      f"{', '.join(FAMILIES)}, got {world!r}")
+        kind = t.get("kind", "reach_door")
+        if kind not in KINDS:
+            raise _fail(source, f"{where}.kind", f"expected one of {', '.join(KINDS)}, got {kind!r}")
+        goal = t.get("goal", 0)
+        if isinstance(goal, bool) or not isinstance(goal, int) or goal < 0:
+            raise _fail(source, f"{where}.goal", f"expected a door or tile index, got {goal!r}")
+        out.append(CurriculumTask(world, kind, goal))
+    return Curriculum(tuple(out), source=source, text=text, **kw)
+
+
+def shipped_curriculum(name: str = "default") -> Curriculum:
+    """A curriculum shipped with the package (``default``: REACH DOOR over generated worlds).
+
+    Parameters
+    ----------
+    name : str
+
+    Returns
+    -------
+    Curriculum
+
+    Examples
+    --------
+    >>> shipped_curriculum().tasks[0].world
+    'generate:rooms:1'
+    """
+    ref = resources.files("polhom_logic.experiments.curricula") / f"{name}.toml"
+    if not ref.is_file():
+        raise ParameterError(f"curriculum: no shipped curriculum {name!r}")
+    text = ref.read_text(encoding="utf-8")
+    return _curriculum(tomllib.loads(text), f"<curriculum {name}>", text)
+
+
+def _world(task: CurriculumTask, shift: int) -> GridWorld:
+    if task.world.startswith("generate:"):
+        _, family, seed = task.world.split(":")
+        grid = generate_family(family, int(seed) + shift)
+    else:
+        grid = load_map(task.world)
+    index = task.goal
+    if shift and task.world.startswith("generate:"):        # another draw of the world: the index wraps around
+        index %= max(1, len(grid.doors) if task.kind == "reach_door" else len(grid.tiles))
+    goal = ReachDoor(goal=index) if task.kind == "reach_door" else ReachTile(tile=index)
+    return GridWorld(grid, goal)
+
+
+def _steps_to_90(res) -> float | None:
+    return res.curve.steps_to(0.9)
+
+
+def _task_seed(seed: int, index: int) -> int:
+    return int(np.random.SeedSequence([seed, index]).generate_state(1)[0])
+
+
+def run_lifelong(curriculum: Curriculum, store, out, *, world_shift: int = 0, progress: bool = False,
+                 stop_after: int | None = None) -> dict:
+    """Run (or resume) the lifelong agent over ``curriculum`` (see the module docstring).
+
+    Parameters
+    ----------
+    curriculum : Curriculum
+    store : str or os.PathLike
+        The skill store's folder (made if missing).
+    out : str or os.PathLike
+        The output folder: ``state.json`` (the checkpoint), ``policies/``, ``results.json``
+        and ``results.md``.
+    world_shift : int
+        Added to every generated world's seed (another draw of the same curriculum; a goal
+        index beyond the new world's doors wraps around).
+    progress : bool
+        Print one line per task.
+    stop_after : int, optional
+        Stop after this many tasks in all (a resumable stop, as a kill would be).
+
+    Returns
+    -------
+    dict
+        Per task: its world and goal, the action set chosen, steps to 90% with and without
+        memory, what was stored and retired, the store afterwards; and their totals.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> c = _curriculum({"steps": 3000, "abstract_every": 2, "task": [
+    ...     {"world": "e4_types_open", "goal": 0}, {"world": "e4_types_open", "goal": 1}]}, "<tiny>", "tiny")
+    >>> r = run_lifelong(c, d / "store", d / "out")
+    >>> [t["stored"] for t in r["tasks"]], r["store"]
+    ([[], ['reach_door_1']], ['reach_door_1'])
+    """
+    out, store_path = Path(out), Path(store)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "policies").mkdir(exist_ok=True)
+    skills = SkillStore(store_path, create=not (store_path / "index.json").exists())
+    state_file = out / "state.json"
+    state = {"curriculum": curriculum.digest, "world_shift": world_shift, "done": 0, "tasks": [], "history": [],
+             "last_abstract": {}, "pending": None}
+    if state_file.exists():
+        saved = read_json(state_file, ParameterError)
+        if saved.get("curriculum") != curriculum.digest or saved.get("world_shift") != world_shift:
+            raise ParameterError(f"{state_file}: a checkpoint of another curriculum (or world shift); "
+                                 "give another --out to start afresh")
+        state = saved
+    tic = time.perf_counter()
+    graphs: dict = {}                   # policy file -> its graph, read once per call
+    if state.get("pending"):            # killed while changing the store: finish the change, then the task
+        _apply(skills, state, out, state_file)
+    for i in range(state["done"], len(curriculum.tasks)):
+        if stop_after is not None and i >= stop_after:
+            break
+        # the task's work reads the store as the last finished task left it and changes nothing on disk but its own
+        # files; its store changes are logged in the checkpoint first, then made (so a kill anywhere is recoverable)
+        row, adds = _one_task(curriculum, i, state, skills, out, world_shift, graphs)
+        state["pending"] = {"row": row, "add": adds}
+        atomic_write_json(state_file, state)
+        _apply(skills, state, out, state_file)
+        if progress:
+            print(f"task {i}: {row['world']} goal {row['goal']}: steps to 90% {row['steps_to_90']} with memory, "
+                  f"{row['steps_to_90_no_memory']} without; options {row['action_set']}; "
+                  f"stored {row['stored']}, retired {row['retired']}; store {row['store']}", flush=True)
+    result = _summary(curriculum, state, time.perf_counter() - tic)
+    atomic_write_json(out / "results.json", result)
+    atomic_write_text(out / "results.md", _markdown(result))
+    return result
+
+
+def _apply(skills: SkillStore, state: dict, out: Path, state_file: Path) -> None:
+    """Make a logged task's store changes (each one idempotent), then record the task as done."""
+    row, adds = state["pending"]["row"], state["pending"]["add"]
+    for name, path in adds.items():
+        skills.add(name, path, replace=True)
+    for name in row["retired"]:
+        if name in skills.names():
+            skills.remove(name)
+    state["tasks"].append(row)
+    state["done"] = row["index"] + 1
+    state["pending"] = None
+    atomic_write_json(state_file, state)
+
+
+def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path, shift: int, cache: dict):
+    def policy(path):
+        if path not in cache:
+            cache[path] = load_policy(path)
+        return cache[path]
+
+    task = c.tasks[i]
+    seed = _task_seed(c.seed, i)
+    world = _world(task, shift)
+    v_star = value_iteration(world).v
+    history = [policy(p) for p in state["history"][-c.window:]]
+    names = skills.names()
+    loaded = {n: skills.load(n) for n in names}       # each skill file read (and its features rebuilt) once
+    aset, options = None, []
+    if names and history:
+        aset = choose_action_set(loaded, history, trajectories=c.trajectories, seed=seed)
+        for n in aset.chosen:
+            options += general_options(loaded[n], world, name=n, weight=aset.weights.get(n, 1.0))
+    settings = dict(steps=c.steps, eval_every=max(1000, c.steps // 30), seed=seed, v_star=v_star)
+    with_memory = smdp_q_learning(world, options, **settings)
+    without = smdp_q_learning(world, [], **settings)
+    # the task's situation-specific policy, learned to convergence, joins the history
+    learned = q_learning(world, steps=2_000_000, seed=seed, stop_when_optimal=True)
+    graph = policy_graph(world, learned.q)
+    graph.graph["converged"], graph.graph["value_gap"] = bool(learned.optimal), float(learned.value_gap)
+    pfile = out / "policies" / f"task{i:03d}_{world.grid.name}_{task.kind}{task.goal}.json"
+    save_policy(graph, pfile)
+    state["history"].append(str(pfile))
+    cache[str(pfile)] = graph
+    stored, retired, adds = [], [], {}
+    kind_paths = [p for p, t in zip(state["history"], c.tasks[: i + 1]) if t.kind == task.kind]
+    since = i - state["last_abstract"].get(task.kind, -1)
+    recent = [policy(p) for p in state["history"][-c.window:]]
+    tasks = sample_tasks(recent, c.trajectories, seed=seed)
+    if len(kind_paths) >= 2 and since >= c.abstract_every:
+        state["last_abstract"][task.kind] = i
+        graphs = [policy(p) for p in kind_paths[-c.window:]]
+        try:
+            if c.lattice:
+                gp = abstract_lattice(graphs, seed=seed, trajectories=c.trajectories, max_states=c.max_states,
+                                      allow_unconverged=True).general
+            else:
+                gp = abstract_policies(graphs, seed=seed, report_subsets=False, max_states=c.max_states,
+                                       allow_unconverged=True).general
+        except NoHomomorphism:
+            gp = None
+        if gp is not None:
+            gain = incremental_utility(gp, list(loaded.values()), tasks)
+            if gain > c.keep_above:
+                name = f"{task.kind}_{i}"
+                (out / "skills").mkdir(exist_ok=True)
+                adds[name] = str(out / "skills" / f"{name}.json")
+                save_skill(gp, adds[name])
+                stored.append(name)
+    # retire, worst first, each stored skill whose incremental utility over the others falls below the threshold
+    kept = dict(loaded)
+    while kept:
+        drops = {n: incremental_utility(sk, [o for m, o in kept.items() if m != n], tasks) for n, sk in kept.items()}
+        worst = min(sorted(drops), key=lambda n: drops[n])
+        if drops[worst] >= c.retire_below:
+            break
+        retired.append(worst)
+        del kept[worst]
+    after = sorted((set(names) - set(retired)) | set(stored))
+    goal = world.task.goal if task.kind == "reach_door" else world.task.tile
+    return {"index": i, "world": world.grid.name, "kind": task.kind, "goal": goal, "states": world.n_states,
+            "action_set": aset.chosen if aset else [], "steps_to_90": _steps_to_90(with_memory),
+            "steps_to_90_no_memory": _steps_to_90(without), "budget": c.steps,
+            "final_return": float(with_memory.curve.returns[-1]), "final_return_no_memory": float(without.curve.returns[-1]),
+            "optimal": float(with_memory.curve.optimal), "stored": stored, "retired": retired, "store": after}, adds
+
+
+def _summary(c: Curriculum, state: dict, seconds: float) -> dict:
+    rows = state["tasks"]
+
+    def total(key):       # a learner that never reached 90% counts its whole budget (a lower bound)
+        return int(sum(r[key] if r[key] is not None else r["budget"] for r in rows))
+    mem, none = total("steps_to_90"), total("steps_to_90_no_memory")
+    return {"curriculum": c.source, "digest": c.digest, "tasks_done": state["done"], "tasks": rows,
+            "cumulative_steps_to_90": mem, "cumulative_steps_to_90_no_memory": none,
+            "ratio": mem / none if none else None,
+            "never_reached": {"memory": sum(r["steps_to_90"] is None for r in rows),
+                              "no_memory": sum(r["steps_to_90_no_memory"] is None for r in rows)},
+            "store": rows[-1]["store"] if rows else [], "store_sizes": [len(r["store"]) for r in rows],
+            "seconds_this_call": round(seconds, 1), "settings": {k: v for k, v in asdict(c).items()
+                                                                  if k not in ("tasks", "text", "source")}}
+
+
+def _steps(v) -> str:
+    return "never" if v is None else f"{int(v):,}"
+
+
+def _markdown(r: dict) -> str:
+    lines = [f"# Lifelong agent: {r['curriculum']}", "",
+             f"{r['tasks_done']} tasks; cumulative primitive steps to 90% of optimal: {r['cumulative_steps_to_90']:,} "
+             f"with memory, {r['cumulative_steps_to_90_no_memory']:,} without (ratio "
+             f"{r['ratio']:.3f}; runs that never reached 90% count their budget)." if r["ratio"] is not None else "", "",
+             "| task | world | goal | options | steps to 90% (memory / none) | stored | retired | store size |",
+             "|---|---|---|---|---|---|---|---|"]
+    for t in r["tasks"]:
+        lines.append(f"| {t['index']} | {t['world']} | {t['kind']} {t['goal']} | {', '.join(t['action_set']) or '—'} | "
+                     f"{_steps(t['steps_to_90'])} / {_steps(t['steps_to_90_no_memory'])} | "
+                     f"{', '.join(t['stored']) or '—'} | {', '.join(t['retired']) or '—'} | {len(t['store'])} |")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,138 @@
+"""The lifelong agent: a tiny curriculum end to end, resuming after a stop or a kill, retirement, and its errors."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from polhom_logic.experiments import lifelong
+from polhom_logic.experiments.lifelong import load_curriculum, run_lifelong
+from polhom_logic.exceptions import ParameterError
+
+TINY = """
+seed = 3
+steps = 30000
+abstract_every = 2
+window = 4
+lattice = false
+max_states = 12
+retire_below = {retire}
+
+[[task]]
+world = "e4_types_open"
+goal = 0
+
+[[task]]
+world = "e4_types_open"
+goal = 1
+
+[[task]]
+world = "generate:rooms:2"
+goal = 0
+"""
+
+
+def _curriculum(tmp_path, retire=-1.0):
+    p = tmp_path / "tiny.toml"
+    p.write_text(TINY.format(retire=retire))
+    return load_curriculum(p)
+
+
+def _outcome(store, out):
+    r = json.loads((out / "results.json").read_text())
+    r.pop("seconds_this_call")
+    r.pop("curriculum")          # the file's path
+    skills = {p.name: p.read_bytes() for p in sorted((store / "skills").glob("*.json"))}
+    return r, json.loads((store / "index.json").read_text())["skills"], skills
+
+
+def test_a_tiny_curriculum_runs_end_to_end(uninterrupted):
+    r = uninterrupted[0]
+    rows = r["tasks"]
+    assert [t["world"] for t in rows] == ["e4_types_open", "e4_types_open", "rooms_2"]
+    assert rows[0]["action_set"] == [] and rows[1]["stored"] == ["reach_door_1"]
+    assert rows[2]["action_set"] == ["reach_door_1"] and r["store"] == ["reach_door_1"]
+    assert r["never_reached"] == {"memory": 0, "no_memory": 0} and r["store_sizes"] == [0, 1, 1]
+    assert rows[0]["steps_to_90"] == rows[0]["steps_to_90_no_memory"]            # nothing in memory yet: the same run
+    assert r["cumulative_steps_to_90"] == sum(t["steps_to_90"] for t in rows)
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    d = tmp_path_factory.mktemp("uninterrupted")
+    run_lifelong(_curriculum(d), d / "store", d / "out")
+    return _outcome(d / "store", d / "out")
+
+
+def test_stopping_and_resuming_gives_the_uninterrupted_result(tmp_path, monkeypatch, uninterrupted):
+    c = _curriculum(tmp_path)
+    # stopped between tasks
+    run_lifelong(c, tmp_path / "b_store", tmp_path / "b", stop_after=1)
+    assert json.loads((tmp_path / "b" / "state.json").read_text())["done"] == 1
+    run_lifelong(c, tmp_path / "b_store", tmp_path / "b")
+    assert _outcome(tmp_path / "b_store", tmp_path / "b") == uninterrupted
+    # killed while the store was being changed: the logged change is finished on restart
+    real = lifelong._apply
+
+    def dies(skills, state, out, state_file):
+        if state["pending"]["row"]["index"] == 1:
+            skills.add("reach_door_1", state["pending"]["add"]["reach_door_1"], replace=True)
+            raise KeyboardInterrupt("killed")
+        real(skills, state, out, state_file)
+    monkeypatch.setattr(lifelong, "_apply", dies)
+    with pytest.raises(KeyboardInterrupt):
+        run_lifelong(c, tmp_path / "c_store", tmp_path / "c")
+    monkeypatch.setattr(lifelong, "_apply", real)
+    run_lifelong(c, tmp_path / "c_store", tmp_path / "c")
+    assert _outcome(tmp_path / "c_store", tmp_path / "c") == uninterrupted
+
+
+def test_a_killed_command_resumes_with_the_same_store_and_results(tmp_path, uninterrupted):
+    _curriculum(tmp_path)
+    cmd = [sys.executable, "-c", "import sys; from polhom_logic.cli import main; sys.exit(main(sys.argv[1:]))",
+           "lifelong", str(tmp_path / "tiny.toml"), "--store", str(tmp_path / "k_store"), "--out", str(tmp_path / "k")]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    state = tmp_path / "k" / "state.json"
+    deadline = time.time() + 120
+    while time.time() < deadline and proc.poll() is None:
+        if state.exists() and json.loads(state.read_text())["done"] >= 1:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert subprocess.run(cmd, capture_output=True).returncode == 0
+    assert _outcome(tmp_path / "k_store", tmp_path / "k") == uninterrupted
+
+
+def test_a_skill_whose_utility_has_dropped_is_retired(tmp_path):
+    r = run_lifelong(_curriculum(tmp_path, retire=0.9), tmp_path / "store", tmp_path / "out")
+    rows = r["tasks"]
+    assert rows[1]["stored"] == ["reach_door_1"] and rows[2]["retired"] == ["reach_door_1"]
+    assert r["store"] == [] and not (tmp_path / "store" / "skills" / "reach_door_1.json").exists()
+
+
+@pytest.mark.parametrize("text, message", [
+    ("stepz = 3\n[[task]]\nworld = 'e1_two_rooms'\n", "stepz: unknown key"),
+    ("[[task]]\nworld = 'generate:caves:1'\n", "task[0].world: expected generate:FAMILY:SEED with FAMILY one of rooms, "
+                                                "corridors, open, tower, got 'generate:caves:1'"),
+    ("steps = 10\n[[task]]\nworld = 'e1_two_rooms'\n", "steps: expected an int in 1000..100000000, got 10"),
+    ("seed = 0\n", "task: expected at least one [[task]] table"),
+    ("[[task]]\nworld = 'e1_two_rooms'\ngoal = -1\n", "task[0].goal: expected a door or tile index, got -1"),
+    ("[[task\n", "not a TOML file"),
+])
+def test_curriculum_errors_are_pinned(tmp_path, text, message):
+    p = tmp_path / "c.toml"
+    p.write_text(text)
+    with pytest.raises(ParameterError) as info:
+        load_curriculum(p)
+    assert str(info.value).startswith(f"{p}: ") and message in str(info.value)
+
+
+def test_a_checkpoint_of_another_curriculum_is_refused(tmp_path):
+    run_lifelong(_curriculum(tmp_path), tmp_path / "store", tmp_path / "out", stop_after=1)
+    with pytest.raises(ParameterError, match=r"state.json: a checkpoint of another curriculum"):
+        run_lifelong(_curriculum(tmp_path, retire=0.5), tmp_path / "store", tmp_path / "out")
