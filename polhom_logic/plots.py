@@ -16,7 +16,7 @@ from .domain.maps import Cell, parse_map
 from .exceptions import ParameterError
 
 __all__ = ["region_image", "plot_regions", "plot_lattice_regions", "level_mappings", "save_region_plot", "plot_curves",
-           "save_curves_plot"]
+           "save_curves_plot", "plot_lifelong", "save_lifelong_plot"]
 
 
 def region_image(map_text: str, where: dict, floor: int = 0) -> np.ndarray:
@@ -282,5 +282,68 @@ def save_curves_plot(curves: dict, path: str | os.PathLike, *, title: str = "") 
     True
     """
     fig = plot_curves(curves, title=title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+def plot_lifelong(result: dict, *, title: str = ""):
+    """A lifelong run over its curriculum: cumulative primitive steps to 90% with and without memory, and the store's size.
+
+    Parameters
+    ----------
+    result : dict
+        :func:`polhom_logic.experiments.lifelong.run_lifelong`'s result (or its ``results.json``).
+    title : str
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> rows = [{"steps_to_90": 10.0, "steps_to_90_no_memory": 10.0, "budget": 50, "store": []},
+    ...         {"steps_to_90": None, "steps_to_90_no_memory": 30.0, "budget": 50, "store": ["a"]}]
+    >>> fig = plot_lifelong({"tasks": rows})
+    >>> [ax.get_ylabel() for ax in fig.axes]
+    ['cumulative primitive steps to 90%', 'skills stored']
+    """
+    rows = result["tasks"]
+    x = np.arange(1, len(rows) + 1)
+
+    def cum(key):          # a learner that never reached 90% counts its budget
+        return np.cumsum([r[key] if r[key] is not None else r["budget"] for r in rows])
+    fig = _figure((6.4, 4.6))
+    top, bottom = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    top.plot(x, cum("steps_to_90"), marker=".", label="lifelong agent (memory)", color=CONDITION_COLOURS.get("general"))
+    top.plot(x, cum("steps_to_90_no_memory"), marker=".", label="no memory (primitive actions)",
+             color=CONDITION_COLOURS.get("primitive"))
+    top.set_ylabel("cumulative primitive steps to 90%")
+    top.legend(fontsize=7, loc="upper left")
+    top.set_title(title, fontsize=9)
+    bottom.step(x, [len(r["store"]) for r in rows], where="mid", color="black")
+    bottom.set_ylabel("skills stored")
+    bottom.set_xlabel("tasks met")
+    return fig
+
+
+def save_lifelong_plot(result: dict, path: str | os.PathLike, *, title: str = "") -> None:
+    """:func:`plot_lifelong` written to ``path`` (PNG).
+
+    Parameters
+    ----------
+    result : dict
+    path : str or os.PathLike
+    title : str
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> rows = [{"steps_to_90": 10.0, "steps_to_90_no_memory": 20.0, "budget": 50, "store": ["a"]}]
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     save_lifelong_plot({"tasks": rows}, os.path.join(d, "lifelong.png"))
+    ...     os.path.getsize(os.path.join(d, "lifelong.png")) > 0
+    True
+    """
+    fig = plot_lifelong(result, title=title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

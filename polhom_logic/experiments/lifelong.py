@@ -294,8 +294,9 @@ def run_lifelong(curriculum: Curriculum, store, out, *, world_shift: int = 0, pr
     store : str or os.PathLike
         The skill store's folder (made if missing).
     out : str or os.PathLike
-        The output folder: ``state.json`` (the checkpoint), ``policies/``, ``results.json``
-        and ``results.md``.
+        The output folder: ``state.json`` (the checkpoint), ``policies/``, ``skills/``,
+        ``results.json``, ``results.md`` and ``lifelong.png`` (cumulative steps and the
+        store's size over the tasks; with the ``plot`` extra).
     world_shift : int
         Added to every generated world's seed (another draw of the same curriculum; a goal
         index beyond the new world's doors wraps around).
@@ -351,6 +352,13 @@ def run_lifelong(curriculum: Curriculum, store, out, *, world_shift: int = 0, pr
                   f"{row['steps_to_90_no_memory']} without; options {row['action_set']}; "
                   f"stored {row['stored']}, retired {row['retired']}; store {row['store']}", flush=True)
     result = _summary(curriculum, state, time.perf_counter() - tic)
+    if result["tasks"]:
+        try:
+            from ..plots import save_lifelong_plot
+            save_lifelong_plot(result, out / "lifelong.png", title=f"{curriculum.source}: {result['tasks_done']} tasks")
+            result["plot"] = "lifelong.png"          # in the output folder
+        except ImportError:        # matplotlib is the optional 'plot' extra
+            result["plot"] = None
     atomic_write_json(out / "results.json", result)
     atomic_write_text(out / "results.md", _markdown(result))
     return result
