@@ -136,3 +136,24 @@ def test_a_checkpoint_of_another_curriculum_is_refused(tmp_path):
     run_lifelong(_curriculum(tmp_path), tmp_path / "store", tmp_path / "out", stop_after=1)
     with pytest.raises(ParameterError, match=r"state.json: a checkpoint of another curriculum"):
         run_lifelong(_curriculum(tmp_path, retire=0.5), tmp_path / "store", tmp_path / "out")
+
+
+def test_object_tasks_get_object_skills_and_keep_the_door_skill(tmp_path):
+    """REACH DOOR then PICK OBJECT tasks: each kind's policies are abstracted with its own grammar, a PICK skill is
+    stored and then offered, and the door skill is judged on door tasks only (so it is not retired meanwhile)."""
+    from polhom_logic.domain.generate import generate_map
+    maps = []
+    for s in (1, 2, 3):
+        p = tmp_path / f"obj{s}.map"
+        p.write_text(generate_map(seed=s, rooms=2, size=(11, 9), objects=1, trash=1, name=f"obj{s}").text)
+        maps.append(p)
+    tasks = "".join(f'[[task]]\nworld = "e4_types_open"\ngoal = {g}\n' for g in (0, 1))
+    tasks += "".join(f'[[task]]\nworld = "{p}"\nkind = "pick_object"\ngoal = 0\n' for p in maps)
+    c = tmp_path / "mixed.toml"
+    c.write_text("seed = 1\nsteps = 20000\nabstract_every = 2\nwindow = 4\nlattice = false\nmax_states = 40\n" + tasks)
+    r = run_lifelong(load_curriculum(c), tmp_path / "store", tmp_path / "out")
+    rows = r["tasks"]
+    assert rows[1]["stored"] == ["reach_door_1"] and rows[3]["stored"] == ["pick_object_3"]
+    assert "pick_object_3" in rows[4]["action_set"] and r["store"] == ["pick_object_3", "reach_door_1"]
+    skill = json.loads((tmp_path / "store" / "skills" / "pick_object_3.json").read_text())
+    assert skill["grammar"] == "object"

@@ -36,7 +36,7 @@ A curriculum file::
 
     [[task]]
     world = "generate:rooms:1"   # a generated world (family and seed), a built-in world or a .map file
-    kind = "reach_door"          # reach_door or reach_tile
+    kind = "reach_door"          # reach_door, reach_tile, pick_object or drop_object
     goal = 0                     # the door (or tile) index
 
 Examples
@@ -63,7 +63,7 @@ import numpy as np
 
 from .._io import atomic_write_json, atomic_write_text, read_json
 from ..abstraction import abstract_policies, save_skill
-from ..domain import GridWorld, ReachDoor, ReachTile, load_map
+from ..domain import DropObject, GridWorld, PickObject, ReachDoor, ReachTile, load_map
 from ..domain.generate import FAMILIES, generate_family
 from ..exceptions import NoHomomorphism, ParameterError
 from ..learning import q_learning, value_iteration
@@ -74,7 +74,9 @@ from ..utility import abstract_lattice, choose_action_set, incremental_utility, 
 
 __all__ = ["Curriculum", "CurriculumTask", "load_curriculum", "run_lifelong", "shipped_curriculum"]
 
-KINDS = ("reach_door", "reach_tile")
+KINDS = ("reach_door", "reach_tile", "pick_object", "drop_object")
+#: The grammar each kind's policies are abstracted with.
+GRAMMARS = {"reach_door": "door", "reach_tile": "door", "pick_object": "object", "drop_object": "object"}
 _KEYS = {"seed", "steps", "abstract_every", "window", "keep_above", "retire_below", "trajectories", "lattice",
          "max_states", "task"}
 
@@ -88,9 +90,9 @@ class CurriculumTask:
     world : str
         ``generate:FAMILY:SEED``, a built-in world's name or a ``.map`` file.
     kind : str
-        ``reach_door`` or ``reach_tile``.
+        ``reach_door``, ``reach_tile``, ``pick_object`` or ``drop_object``.
     goal : int
-        The door's (or tile's) index.
+        The door's, tile's or object's index.
 
     Examples
     --------
@@ -175,7 +177,7 @@ def load_curriculum(path) -> Curriculum:
     >>> load_curriculum(p)
     Traceback (most recent call last):
     ...
-    polhom_logic.exceptions.ParameterError: ...bad.toml: task[0].kind: expected one of reach_door, reach_tile, got 'fly'
+    polhom_logic.exceptions.ParameterError: ...bad.toml: task[0].kind: expected one of reach_door, reach_tile, pick_object, drop_object, got 'fly'
     """
     path = Path(path)
     try:
@@ -270,10 +272,17 @@ def _world(task: CurriculumTask, shift: int) -> GridWorld:
     else:
         grid = load_map(task.world)
     index = task.goal
+    count = {"reach_door": len(grid.doors), "reach_tile": len(grid.tiles)}.get(task.kind, len(grid.objects))
     if shift and task.world.startswith("generate:"):        # another draw of the world: the index wraps around
-        index %= max(1, len(grid.doors) if task.kind == "reach_door" else len(grid.tiles))
-    goal = ReachDoor(goal=index) if task.kind == "reach_door" else ReachTile(tile=index)
-    return GridWorld(grid, goal)
+        index %= max(1, count)
+    make = {"reach_door": lambda k: ReachDoor(goal=k), "reach_tile": lambda k: ReachTile(tile=k),
+            "pick_object": lambda k: PickObject(obj=k), "drop_object": lambda k: DropObject(obj=k)}[task.kind]
+    return GridWorld(grid, make(index))
+
+
+def _binds(skill) -> str:
+    """What a stored skill's goal binds to (door, tile, object, trash), from its base policies' goals."""
+    return next(((m.info.get("goal") or {}).get("kind") for m in skill.mappings if m.info.get("goal")), "door")
 
 
 def _steps_to_90(res) -> float | None:
@@ -327,13 +336,14 @@ def run_lifelong(curriculum: Curriculum, store, out, *, world_shift: int = 0, pr
     skills = SkillStore(store_path, create=not (store_path / "index.json").exists())
     state_file = out / "state.json"
     state = {"curriculum": curriculum.digest, "world_shift": world_shift, "done": 0, "tasks": [], "history": [],
-             "last_abstract": {}, "pending": None}
+             "last_abstract": {}, "pending": None, "skill_kinds": {}}
     if state_file.exists():
         saved = read_json(state_file, ParameterError)
         if saved.get("curriculum") != curriculum.digest or saved.get("world_shift") != world_shift:
             raise ParameterError(f"{state_file}: a checkpoint of another curriculum (or world shift); "
                                  "give another --out to start afresh")
         state = saved
+        state.setdefault("skill_kinds", {})
     tic = time.perf_counter()
     graphs: dict = {}                   # policy file -> its graph, read once per call
     if state.get("pending"):            # killed while changing the store: finish the change, then the task
@@ -395,7 +405,7 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
     if names and history:
         aset = choose_action_set(loaded, history, trajectories=c.trajectories, seed=seed)
         for n in aset.chosen:
-            options += general_options(loaded[n], world, name=n, weight=aset.weights.get(n, 1.0))
+            options += general_options(loaded[n], world, name=n, kind=_binds(loaded[n]), weight=aset.weights.get(n, 1.0))
     settings = dict(steps=c.steps, eval_every=max(1000, c.steps // 30), seed=seed, v_star=v_star)
     with_memory = smdp_q_learning(world, options, **settings)
     without = smdp_q_learning(world, [], **settings)
@@ -410,39 +420,47 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
     stored, retired, adds = [], [], {}
     kind_paths = [p for p, t in zip(state["history"], c.tasks[: i + 1]) if t.kind == task.kind]
     since = i - state["last_abstract"].get(task.kind, -1)
-    recent = [policy(p) for p in state["history"][-c.window:]]
-    tasks = sample_tasks(recent, c.trajectories, seed=seed)
+    def recent_of(kind):     # the last `window` policies of a kind, sampled (utility: thesis Chapter 5)
+        paths = [p for p, t in zip(state["history"], c.tasks[: i + 1]) if t.kind == kind][-c.window:]
+        return sample_tasks([policy(p) for p in paths], c.trajectories, seed=seed) if paths else []
+    tasks = recent_of(task.kind)
     if len(kind_paths) >= 2 and since >= c.abstract_every:
         state["last_abstract"][task.kind] = i
         graphs = [policy(p) for p in kind_paths[-c.window:]]
         try:
             if c.lattice:
-                gp = abstract_lattice(graphs, seed=seed, trajectories=c.trajectories, max_states=c.max_states,
-                                      allow_unconverged=True).general
+                gp = abstract_lattice(graphs, grammar=GRAMMARS[task.kind], seed=seed, trajectories=c.trajectories,
+                                      max_states=c.max_states, allow_unconverged=True).general
             else:
-                gp = abstract_policies(graphs, seed=seed, report_subsets=False, max_states=c.max_states,
-                                       allow_unconverged=True).general
+                gp = abstract_policies(graphs, grammar=GRAMMARS[task.kind], seed=seed, report_subsets=False,
+                                       max_states=c.max_states, allow_unconverged=True).general
         except NoHomomorphism:
             gp = None
         if gp is not None:
             gain = incremental_utility(gp, list(loaded.values()), tasks)
             if gain > c.keep_above:
                 name = f"{task.kind}_{i}"
+                state["skill_kinds"][name] = task.kind
                 (out / "skills").mkdir(exist_ok=True)
                 adds[name] = str(out / "skills" / f"{name}.json")
                 save_skill(gp, adds[name])
                 stored.append(name)
-    # retire, worst first, each stored skill whose incremental utility over the others falls below the threshold
+    # retire, worst first, each stored skill whose incremental utility over the others (on the recent tasks of the
+    # kind it was abstracted from) falls below the threshold
     kept = dict(loaded)
+    kind_of = {n: state["skill_kinds"].get(n, task.kind) for n in kept}
+    samples = {k: (tasks if k == task.kind else recent_of(k)) for k in set(kind_of.values())}
     while kept:
-        drops = {n: incremental_utility(sk, [o for m, o in kept.items() if m != n], tasks) for n, sk in kept.items()}
+        drops = {n: incremental_utility(sk, [o for m, o in kept.items() if m != n], samples[kind_of[n]])
+                 if samples[kind_of[n]] else float("inf") for n, sk in kept.items()}
         worst = min(sorted(drops), key=lambda n: drops[n])
         if drops[worst] >= c.retire_below:
             break
         retired.append(worst)
         del kept[worst]
     after = sorted((set(names) - set(retired)) | set(stored))
-    goal = world.task.goal if task.kind == "reach_door" else world.task.tile
+    goal = {"reach_door": "goal", "reach_tile": "tile"}.get(task.kind, "obj")
+    goal = getattr(world.task, goal)
     return {"index": i, "world": world.grid.name, "kind": task.kind, "goal": goal, "states": world.n_states,
             "action_set": aset.chosen if aset else [], "steps_to_90": _steps_to_90(with_memory),
             "steps_to_90_no_memory": _steps_to_90(without), "budget": c.steps,
