@@ -424,9 +424,9 @@ def _states_only(env):
     """While learning from :meth:`SkillOptions.state_key`, skip MiniGrid's partial-view rendering (0.8 ms of a 0.9 ms step)."""
     u = env.env.unwrapped
     shadow = env._minigrid and "gen_obs" not in vars(u)
-    if shadow:
+    if shadow:            # a fresh copy of one observation each step (the env checker wants no shared objects)
         still = u.gen_obs()
-        u.gen_obs = lambda: still
+        u.gen_obs = lambda: {k: v.copy() if isinstance(v, np.ndarray) else v for k, v in still.items()}
     try:
         yield
     finally:
