@@ -324,9 +324,9 @@ def run_lifelong(curriculum: Curriculum, store, out, *, world_shift: int = 0, pr
     --------
     >>> import pathlib, tempfile
     >>> d = pathlib.Path(tempfile.mkdtemp())
-    >>> c = _curriculum({"steps": 3000, "abstract_every": 2, "task": [
-    ...     {"world": "e4_types_open", "goal": 0}, {"world": "e4_types_open", "goal": 1}]}, "<tiny>", "tiny")
-    >>> r = run_lifelong(c, d / "store", d / "out")
+    >>> _ = (d / "tiny.toml").write_text("steps = 3000\\nabstract_every = 2\\nlattice = false\\nmax_states = 10\\n"
+    ...                                  + "".join(f'[[task]]\\nworld = "e4_types_open"\\ngoal = {g}\\n' for g in (0, 1)))
+    >>> r = run_lifelong(load_curriculum(d / "tiny.toml"), d / "store", d / "out")
     >>> [t["stored"] for t in r["tasks"]], r["store"]
     ([[], ['reach_door_1']], ['reach_door_1'])
     """
