@@ -5,7 +5,7 @@ tabular SMDP Q-learning (:func:`polhom_logic.skill_wrapper.learn_with_options`) 
 MiniGrid's left, right, forward and toggle, with or without the skill's options
 (``reach_door[k]`` for the layout's doors), the same learner settings for both. The
 learning episodes start anywhere in the layout (exploring starts: from the env's own start
-neither learner finds the Goal in 300,000 steps), the greedy policy is evaluated from the
+neither learner's greedy policy reaches the Goal in 300,000 steps), the greedy policy is evaluated from the
 env's start after every ``--eval-every`` primitive steps; reported are the
 primitive steps until its return first reaches 90% of the optimal return (a breadth-first
 search over positions, directions and open doors gives the shortest episode), and their
