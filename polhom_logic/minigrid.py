@@ -43,7 +43,7 @@ from collections import deque
 from .domain.maps import GridMap, parse_map
 from .exceptions import MapError, ParameterError
 
-__all__ = ["grid_to_map_text", "minigrid_world", "env_map_text", "OBJECT_SYMBOLS"]
+__all__ = ["grid_to_map_text", "minigrid_world", "env_map_text", "map_from_text", "OBJECT_SYMBOLS"]
 
 #: Map symbols for MiniGrid's object colours (keys, balls and boxes all become objects).
 OBJECT_SYMBOLS = {"red": "r", "green": "g", "blue": "b", "yellow": "y", "purple": "p", "grey": "e"}
@@ -196,7 +196,33 @@ def minigrid_world(env, *, name: str | None = None) -> GridMap:
     >>> m.name, (m.width, m.height), len(m.doors)
     ('MiniGrid-FourRooms-v0', (19, 19), 4)
     """
-    name, text = env_map_text(env, name=name)
+    return map_from_text(*env_map_text(env, name=name))
+
+
+def map_from_text(name: str, text: str) -> GridMap:
+    """Parse converted map text (what :func:`env_map_text` gives), naming the world in any fault.
+
+    Parameters
+    ----------
+    name : str
+        The world's name.
+    text : str
+        The converted map text.
+
+    Returns
+    -------
+    GridMap
+
+    Raises
+    ------
+    MapError
+        When the converted map breaks a rule of this library's maps (the message names it).
+
+    Examples
+    --------
+    >>> map_from_text("strip", "floor 0:\\n#####\\n#..*#\\n#####\\n").tiles
+    (Tile(index=0, floor=0, x=3, y=1),)
+    """
     try:
         return parse_map(text, source=f"<{name}>", name=name)
     except MapError as exc:

@@ -90,8 +90,7 @@ def door_binding(grid, index: int) -> dict:
     """
     d = grid.doors[index]
     ax, ay = grid.door_axis(d.index)
-    return {"kind": "door", "index": d.index, "x": d.x, "y": d.y, "floor": d.floor, "ax": ax, "ay": ay,
-            "rooms": list(grid.rooms_at(d.x, d.y, d.floor))}
+    return _binding(grid, "door", d.index, d, ax=ax, ay=ay)
 
 
 def object_binding(grid, index: int) -> dict:
@@ -114,8 +113,7 @@ def object_binding(grid, index: int) -> dict:
     ('object', (16, 15))
     """
     o = grid.objects[index]
-    return {"kind": "object", "index": o.index, "x": o.x, "y": o.y, "floor": o.floor,
-            "rooms": list(grid.rooms_at(o.x, o.y, o.floor))}
+    return _binding(grid, "object", o.index, o)
 
 
 def trash_binding(grid, index: int = 0) -> dict:
@@ -137,9 +135,7 @@ def trash_binding(grid, index: int = 0) -> dict:
     >>> b["kind"], (b["x"], b["y"])
     ('trash', (15, 3))
     """
-    tc = grid.trash[index]
-    return {"kind": "trash", "index": index, "x": tc.x, "y": tc.y, "floor": tc.floor,
-            "rooms": list(grid.rooms_at(tc.x, tc.y, tc.floor))}
+    return _binding(grid, "trash", index, grid.trash[index])
 
 
 def tile_binding(grid, index: int = 0) -> dict:
@@ -162,8 +158,13 @@ def tile_binding(grid, index: int = 0) -> dict:
     ('tile', (3, 1), [0])
     """
     t = grid.tiles[index]
-    return {"kind": "tile", "index": t.index, "x": t.x, "y": t.y, "floor": t.floor, "ax": 0, "ay": 0,
-            "rooms": list(grid.rooms_at(t.x, t.y, t.floor))}
+    return _binding(grid, "tile", t.index, t, ax=0, ay=0)
+
+
+def _binding(grid, kind: str, index: int, thing, **extra) -> dict:
+    """A goal binding: what it binds, where it is (and the rooms there), and any ``extra`` keys."""
+    where = {"x": thing.x, "y": thing.y, "floor": thing.floor}
+    return {"kind": kind, "index": index, **where, **extra, "rooms": list(grid.rooms_at(thing.x, thing.y, thing.floor))}
 
 
 def goal_binding(world: GridWorld) -> dict:

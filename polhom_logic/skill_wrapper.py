@@ -134,10 +134,10 @@ class SkillOptions(gymnasium.Wrapper):
         self._cell_state = {(x, y, o): s for s, (f, x, y, o, st) in enumerate(world.states) if f == 0 and st == start}
 
     def _bind_minigrid(self) -> None:
-        from .minigrid import env_map_text, minigrid_world
-        _, text = env_map_text(self.env)
+        from .minigrid import env_map_text, map_from_text
+        name, text = env_map_text(self.env)
         if text != self._layout:         # a new layout (resetting to the same one keeps its features)
-            self._bind(GridWorld(minigrid_world(self.env)))
+            self._bind(GridWorld(map_from_text(name, text)))
             self._layout = text
 
     @property
@@ -391,10 +391,10 @@ def learn_with_options(env, *, steps: int, seed: int, optimal: float, actions=No
             if exploring_starts:
                 env._place(rng)
             episodes += 1
-            key = env.state_key()
+            key, av = env.state_key(), allowed()
             done = False
             while not done and taken < steps:
-                v, av = values(key), allowed()
+                v = values(key)
                 if rng.random() < epsilon:
                     a = av[int(rng.integers(len(av)))]
                 else:
@@ -407,13 +407,13 @@ def learn_with_options(env, *, steps: int, seed: int, optimal: float, actions=No
                     k, disc = max(int(info["primitive_steps"]), 1), float(info["discounted_reward"])
                     calls, opt_steps = calls + 1, opt_steps + k
                 taken += k
-                key2 = env.state_key()
+                key2, av2 = env.state_key(), allowed()       # the next state's actions serve its turn too
                 target = disc
                 if not terminated:
                     v2 = values(key2)
-                    target += gamma ** k * max(v2[col[b]] for b in allowed())
+                    target += gamma ** k * max(v2[col[b]] for b in av2)
                 v[col[a]] += alpha * (target - v[col[a]])
-                key, done = key2, terminated or truncated
+                key, av, done = key2, av2, terminated or truncated
         xs.append(float(taken))
         ys.append(greedy_return())
     return EnvLearning(q, acts, Curve(np.array(xs), np.array(ys), float(optimal), 0.0), taken, episodes, calls, opt_steps)

@@ -265,7 +265,8 @@ def shipped_curriculum(name: str = "default") -> Curriculum:
     return _curriculum(tomllib.loads(text), f"<curriculum {name}>", text)
 
 
-def _world(task: CurriculumTask, shift: int) -> GridWorld:
+def _world(task: CurriculumTask, shift: int) -> tuple[GridWorld, int]:
+    """The task's world, and the goal index it uses (a shifted draw wraps the index around)."""
     if task.world.startswith("generate:"):
         _, family, seed = task.world.split(":")
         grid = generate_family(family, int(seed) + shift)
@@ -277,16 +278,12 @@ def _world(task: CurriculumTask, shift: int) -> GridWorld:
         index %= max(1, count)
     make = {"reach_door": lambda k: ReachDoor(goal=k), "reach_tile": lambda k: ReachTile(tile=k),
             "pick_object": lambda k: PickObject(obj=k), "drop_object": lambda k: DropObject(obj=k)}[task.kind]
-    return GridWorld(grid, make(index))
+    return GridWorld(grid, make(index)), index
 
 
 def _binds(skill) -> str:
     """What a stored skill's goal binds to (door, tile, object, trash), from its base policies' goals."""
     return next(((m.info.get("goal") or {}).get("kind") for m in skill.mappings if m.info.get("goal")), "door")
-
-
-def _steps_to_90(res) -> float | None:
-    return res.curve.steps_to(0.9)
 
 
 def _task_seed(seed: int, index: int) -> int:
@@ -396,7 +393,7 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
 
     task = c.tasks[i]
     seed = _task_seed(c.seed, i)
-    world = _world(task, shift)
+    world, goal = _world(task, shift)
     v_star = value_iteration(world).v
     history = [policy(p) for p in state["history"][-c.window:]]
     names = skills.names()
@@ -418,15 +415,17 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
     state["history"].append(str(pfile))
     cache[str(pfile)] = graph
     stored, retired, adds = [], [], {}
-    kind_paths = [p for p, t in zip(state["history"], c.tasks[: i + 1]) if t.kind == task.kind]
+    def recent_of(kind):     # the last `window` policies of a kind (history entry j is task j's)
+        return [policy(p) for p, t in zip(state["history"], c.tasks) if t.kind == kind][-c.window:]
+
+    def sampled(kind):       # ... sampled, for the utilities (thesis Chapter 5)
+        graphs = recent_of(kind)
+        return sample_tasks(graphs, c.trajectories, seed=seed) if graphs else []
+    tasks = sampled(task.kind)
     since = i - state["last_abstract"].get(task.kind, -1)
-    def recent_of(kind):     # the last `window` policies of a kind, sampled (utility: thesis Chapter 5)
-        paths = [p for p, t in zip(state["history"], c.tasks[: i + 1]) if t.kind == kind][-c.window:]
-        return sample_tasks([policy(p) for p in paths], c.trajectories, seed=seed) if paths else []
-    tasks = recent_of(task.kind)
-    if len(kind_paths) >= 2 and since >= c.abstract_every:
+    graphs = recent_of(task.kind)
+    if len(graphs) >= 2 and since >= c.abstract_every:
         state["last_abstract"][task.kind] = i
-        graphs = [policy(p) for p in kind_paths[-c.window:]]
         try:
             if c.lattice:
                 gp = abstract_lattice(graphs, grammar=GRAMMARS[task.kind], seed=seed, trajectories=c.trajectories,
@@ -449,7 +448,7 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
     # kind it was abstracted from) falls below the threshold
     kept = dict(loaded)
     kind_of = {n: state["skill_kinds"].get(n, task.kind) for n in kept}
-    samples = {k: (tasks if k == task.kind else recent_of(k)) for k in set(kind_of.values())}
+    samples = {k: (tasks if k == task.kind else sampled(k)) for k in set(kind_of.values())}
     while kept:
         drops = {n: incremental_utility(sk, [o for m, o in kept.items() if m != n], samples[kind_of[n]])
                  if samples[kind_of[n]] else float("inf") for n, sk in kept.items()}
@@ -459,11 +458,9 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
         retired.append(worst)
         del kept[worst]
     after = sorted((set(names) - set(retired)) | set(stored))
-    goal = {"reach_door": "goal", "reach_tile": "tile"}.get(task.kind, "obj")
-    goal = getattr(world.task, goal)
     return {"index": i, "world": world.grid.name, "kind": task.kind, "goal": goal, "states": world.n_states,
-            "action_set": aset.chosen if aset else [], "steps_to_90": _steps_to_90(with_memory),
-            "steps_to_90_no_memory": _steps_to_90(without), "budget": c.steps,
+            "action_set": aset.chosen if aset else [], "steps_to_90": with_memory.curve.steps_to(0.9),
+            "steps_to_90_no_memory": without.curve.steps_to(0.9), "budget": c.steps,
             "final_return": float(with_memory.curve.returns[-1]), "final_return_no_memory": float(without.curve.returns[-1]),
             "optimal": float(with_memory.curve.optimal), "stored": stored, "retired": retired, "store": after}, adds
 
