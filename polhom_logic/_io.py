@@ -196,7 +196,7 @@ def validate_schema(doc, kind: str, error: type[Exception], source, root: str = 
         raise error(f"{source}: {root}{err.json_path[1:]}: {msg if len(msg) <= 200 else msg[:200] + '...'}")
 
 
-def check_header(data, *, schema: str, version: int, error: type[Exception], source, root: str = "$") -> dict:
+def check_header(data, *, schema: str, version, error: type[Exception], source, root: str = "$") -> dict:
     """Check that a loaded JSON document is an object with the expected ``schema`` and ``version``.
 
     Raises ``error`` naming ``source`` and the JSON path (``$``, ``$.schema``, ``$.version``).
@@ -205,6 +205,8 @@ def check_header(data, *, schema: str, version: int, error: type[Exception], sou
         raise error(f"{source}: {root}: expected an object, got {type(data).__name__}")
     if data.get("schema") != schema:
         raise error(f"{source}: {root}.schema: expected {schema!r}, got {data.get('schema')!r:.80}")
-    if isinstance(data.get("version"), bool) or data.get("version") != version:
-        raise error(f"{source}: {root}.version: expected {version}, got {data.get('version')!r:.80}")
+    versions = (version,) if isinstance(version, int) else tuple(version)
+    if isinstance(data.get("version"), bool) or data.get("version") not in versions:
+        want = versions[0] if len(versions) == 1 else f"one of {', '.join(map(str, versions))}"
+        raise error(f"{source}: {root}.version: expected {want}, got {data.get('version')!r:.80}")
     return data

@@ -447,17 +447,19 @@ def _cmd_generate(args) -> int:
 
     name = Path(args.out).stem if re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}", Path(args.out).stem) else None
     if args.family:
-        given = [f"--{k}" for k in ("rooms", "size", "floors", "objects", "trash", "obstacles")
+        given = [f"--{k}" for k in ("rooms", "size", "floors", "objects", "trash", "obstacles", "tiles")
                  if getattr(args, k) is not None]
         if given:
             raise TaskError(f"--family {args.family}: its parameters come from the family; drop {', '.join(given)}")
         m = generate_family(args.family, args.seed, name=name)
     else:
         m = generate_map(seed=args.seed, rooms=args.rooms or 4, size=args.size or (17, 17), floors=args.floors or 1,
-                         objects=args.objects or 0, trash=args.trash or 0, obstacles=args.obstacles or 0.0, name=name)
+                         objects=args.objects or 0, trash=args.trash or 0, obstacles=args.obstacles or 0.0,
+                         tiles=args.tiles or 0, name=name)
     atomic_write_text(args.out, m.text)
+    tiles = f", {len(m.tiles)} tiles" if m.tiles else ""
     print(f"{args.out}: {m.width}x{m.height}, {m.n_floors} floor(s), {len(m.doors)} doors, "
-          f"{len({int(r) for r in m.rooms.flat if r >= 0})} rooms, {len(m.objects)} objects, {len(m.trash)} trash cans")
+          f"{len({int(r) for r in m.rooms.flat if r >= 0})} rooms, {len(m.objects)} objects, {len(m.trash)} trash cans{tiles}")
     return 0
 
 
@@ -472,6 +474,18 @@ def _cmd_lifelong(args) -> int:
     print(f"{r['tasks_done']} tasks: cumulative steps to 90% {r['cumulative_steps_to_90']:,} with memory, "
           f"{r['cumulative_steps_to_90_no_memory']:,} without (ratio {r['ratio']:.3f}); store {r['store']}; "
           f"{args.out}/results.json and results.md")
+    return 0
+
+
+def _cmd_hierarchy(args) -> int:
+    from .experiments.hierarchy import run_hierarchy
+
+    r = run_hierarchy(args.out, runs=args.runs, seed=args.seed, jobs=args.jobs, steps=args.steps, slack=args.slack,
+                      first_skill=args.first_skill, progress=not args.no_progress)
+    if args.json:
+        print(json.dumps({k: r[k] for k in ("second_level", "worlds", "seconds")}, indent=1, default=str))
+        return 0
+    sys.stdout.write((Path(args.out) / "results.md").read_text())
     return 0
 
 
@@ -735,6 +749,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--trash", type=_int_in(0, 100, "a number of trash cans"), help="trash cans to place (default 0)")
     s.add_argument("--obstacles", type=_float_in(0, 0.5, "a share of cells", open_hi=True),
                    help="share of room cells that become obstacles (default 0)")
+    s.add_argument("--tiles", type=_int_in(0, 100, "a number of goal tiles"), help="goal tiles (*) to place (default 0)")
     s.add_argument("--family", choices=sorted(FAMILIES), help="draw every parameter from a family instead")
     s.add_argument("--out", required=True, help="the .map file to write")
     s.set_defaults(func=_cmd_generate)
@@ -746,6 +761,20 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--world-shift", type=SEED, default=0, help="added to every generated world's seed")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_lifelong)
+
+    s = sub.add_parser("hierarchy", help="skills over skills: abstract a second-level REACH DOOR skill over door skills "
+                                         "in generated houses and measure its reuse in unseen ones")
+    s.add_argument("--out", required=True, help="output folder")
+    s.add_argument("--runs", type=_int_in(1, MAX_RUNS, "a number of runs"), default=30, help="learning runs per condition")
+    s.add_argument("--steps", type=STEPS, default=150_000, help="primitive steps per run (default 150,000)")
+    s.add_argument("--seed", type=SEED, default=0)
+    s.add_argument("--jobs", type=_int_in(1, MAX_JOBS, "a number of processes"), default=1)
+    s.add_argument("--slack", type=_float_in(0, 1e6, "a value"), default=10.0,
+                   help="value a door skill may give up to be chosen in the SMDP policies (reward units; a step costs 0.25)")
+    s.add_argument("--first-skill", help="a first-level REACH DOOR skill file (default: abstracted from E1 and four generated worlds)")
+    s.add_argument("--no-progress", action="store_true")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_cmd_hierarchy)
 
     s = sub.add_parser("reuse", help="learn a door of your own map with a stored skill as options, against primitive actions only")
     s.add_argument("skill", help="a skill JSON file (from polhom abstract or polhom run)")

@@ -67,6 +67,8 @@ __all__ = [
 
 SCHEMA = "polhom_logic.policy"
 VERSION = 1
+#: Policies whose actions include options (SMDP policy graphs): edges carry a duration ``tau``.
+SMDP_VERSION = 2
 
 
 def door_binding(grid, index: int) -> dict:
@@ -162,9 +164,10 @@ def tile_binding(grid, index: int = 0) -> dict:
 
 
 def _binding(grid, kind: str, index: int, thing, **extra) -> dict:
-    """A goal binding: what it binds, where it is (and the rooms there), and any ``extra`` keys."""
+    """A goal binding: what it binds, where it is, the rooms there, doorways from them to each room, and any ``extra`` keys."""
     where = {"x": thing.x, "y": thing.y, "floor": thing.floor}
-    return {"kind": kind, "index": index, **where, **extra, "rooms": list(grid.rooms_at(thing.x, thing.y, thing.floor))}
+    rooms = list(grid.rooms_at(thing.x, thing.y, thing.floor))
+    return {"kind": kind, "index": index, **where, **extra, "rooms": rooms, "room_hops": grid.room_hops(rooms)}
 
 
 def goal_binding(world: GridWorld) -> dict:
@@ -237,27 +240,7 @@ def policy_graph(world: GridWorld, q: np.ndarray, *, tie_tol: float = 1e-6, gamm
     if not tie_tol >= 0:
         raise ParameterError(f"tie_tol: expected a tolerance >= 0, got {tie_tol!r}")
     names = world.action_names
-    g = nx.MultiDiGraph(
-        world=world.grid.name,
-        map_text=world.grid.text,
-        map_source=world.grid.source,
-        stochastic=world.stochastic,
-        task=world.task.to_dict(),
-        actions=names,
-        gamma=gamma,
-        goal=goal_binding(world),
-        tie_tol=tie_tol,
-    )
-    attrs = world.attributes
-    start = np.zeros(world.n_states, dtype=bool)
-    start[world.start_states] = True
-    cols = {k: v.tolist() for k, v in attrs.items()}
-    qs = q.tolist()
-    for s in range(world.n_states):
-        node = {k: v[s] for k, v in cols.items()}
-        terminal = bool(world.goal_mask[s])
-        node.update(initiation=bool(start[s]) and not terminal, termination=terminal, goal=terminal, q=qs[s])
-        g.add_node(s, **node)
+    g = graph_skeleton(world, q.tolist(), names, gamma=gamma, tie_tol=tie_tol)
     pi = policy_matrix_from_q(q, world.goal_mask, tie_tol)
     for s in np.flatnonzero(~world.goal_mask):
         for a in np.flatnonzero(pi[s] > 0):
@@ -266,6 +249,28 @@ def policy_graph(world: GridWorld, q: np.ndarray, *, tie_tol: float = 1e-6, gamm
                 if p > 0:
                     g.add_edge(int(s), int(world.next_state[s, a, k]), key=names[a], action=names[a],
                                pi=float(pi[s, a]), T=float(p), reward=float(world.reward[s, a, k]))
+    return g
+
+
+def graph_skeleton(world: GridWorld, q_rows: list, actions: list, *, gamma: float, tie_tol: float, **meta) -> nx.MultiDiGraph:
+    """A policy graph's nodes and graph attributes, without edges (shared by flat and SMDP policy graphs).
+
+    Nodes are the world's state ids with their raw attributes, roles and the row of
+    ``q_rows``; the graph carries the world, its map, the task, the goal binding, the
+    action names and any ``meta``.
+    """
+    g = nx.MultiDiGraph()
+    g.graph.update(world=world.grid.name, map_text=world.grid.text, map_source=world.grid.source,
+                   stochastic=world.stochastic, task=world.task.to_dict(), actions=list(actions), gamma=gamma,
+                   goal=goal_binding(world), tie_tol=tie_tol, **meta)
+    start = np.zeros(world.n_states, dtype=bool)
+    start[world.start_states] = True
+    cols = {k: v.tolist() for k, v in world.attributes.items()}
+    for s in range(world.n_states):
+        node = {k: v[s] for k, v in cols.items()}
+        terminal = bool(world.goal_mask[s])
+        node.update(initiation=bool(start[s]) and not terminal, termination=terminal, goal=terminal, q=q_rows[s])
+        g.add_node(s, **node)
     return g
 
 
@@ -331,7 +336,11 @@ def policy_to_json(graph: nx.MultiDiGraph) -> dict:
     """The versioned, columnar JSON document of a policy graph (what :func:`save_policy` writes).
 
     The raw attributes of all nodes as one list per attribute, and the edges as rows
-    ``[s, s', action, pi, T, reward]``.
+    ``[s, s', action, pi, T, reward]``. An SMDP policy graph (one whose graph attribute
+    ``options`` describes temporally extended actions, :mod:`polhom_logic.reuse.hierarchy`)
+    is written as version 2: rows ``[s, s', action, pi, T, reward, tau]`` with ``tau`` the
+    primitive steps of the transition (1 for a primitive action) and ``reward`` its
+    discounted return, and ``null`` Q-values where an option is not available.
 
     Parameters
     ----------
@@ -356,17 +365,19 @@ def policy_to_json(graph: nx.MultiDiGraph) -> dict:
     first = graph.nodes[0]
     attr_names = [k for k in first if k not in skip]
     names = graph.graph["actions"]
+    smdp = graph.graph.get("options") is not None
+    optional = ("policy_id", "converged", "value_gap") + (("options",) if smdp else ())
     return {
         "schema": SCHEMA,
-        "version": VERSION,
+        "version": SMDP_VERSION if smdp else VERSION,
         "graph": {**{k: graph.graph[k] for k in ("world", "map_text", "map_source", "stochastic", "task", "actions", "gamma", "goal", "tie_tol")},
                   # optional: who the policy is, and whether its learner converged (the abstraction refuses one that did not)
-                  **{k: graph.graph[k] for k in ("policy_id", "converged", "value_gap") if graph.graph.get(k) is not None}},
+                  **{k: graph.graph[k] for k in optional if graph.graph.get(k) is not None}},
         "n_states": n,
         "attributes": {k: [graph.nodes[s][k] for s in range(n)] for k in attr_names},
         "roles": {r: [s for s in range(n) if graph.nodes[s][r]] for r in ("initiation", "termination", "goal")},
         "q": [graph.nodes[s]["q"] for s in range(n)],
-        "edges": [[s, s2, names.index(d["action"]), d["pi"], d["T"], d["reward"]]
+        "edges": [[s, s2, names.index(d["action"]), d["pi"], d["T"], d["reward"]] + ([d.get("tau", 1)] if smdp else [])
                   for s, s2, d in sorted(graph.edges(data=True), key=lambda e: (e[0], names.index(e[2]["action"]), e[1]))],
     }
 
@@ -466,8 +477,9 @@ def from_node_link(data, *, source: str = "<node-link>") -> nx.MultiDiGraph:
     for i, e in enumerate(data["edges"]):
         if not isinstance(e, dict) or e.get("action") not in names:
             raise PolicyFormatError(f"{source}: $.edges[{i}]: expected an edge with an action of $.graph.actions")
-        edges.append([e.get("source"), e.get("target"), names.index(e["action"]), e.get("pi"), e.get("T"), e.get("reward")])
-    doc = {"schema": SCHEMA, "version": VERSION, "graph": meta, "n_states": len(nodes),
+        edges.append([e.get("source"), e.get("target"), names.index(e["action"]), e.get("pi"), e.get("T"), e.get("reward")]
+                     + ([e.get("tau")] if "options" in meta else []))
+    doc = {"schema": SCHEMA, "version": SMDP_VERSION if "options" in meta else VERSION, "graph": meta, "n_states": len(nodes),
            "attributes": {k: [v.get(k) for v in nodes] for k in attr_names},
            "roles": {r: [v["id"] for v in nodes if v.get(r) is True] for r in roles},
            "q": [v.get("q") for v in nodes], "edges": edges}
@@ -483,7 +495,7 @@ REQUIRED_ATTRIBUTES = ("x", "y", "o", "floor")
 
 #: The graph attributes a policy file may carry (``save_policy`` writes these).
 GRAPH_KEYS = frozenset({"world", "map_text", "map_source", "stochastic", "task", "actions", "gamma", "goal", "tie_tol",
-                        "policy_id", "converged", "value_gap"})
+                        "policy_id", "converged", "value_gap", "options"})
 
 
 def load_policy(path: str | os.PathLike) -> nx.MultiDiGraph:
@@ -542,7 +554,8 @@ def policy_from_json(data, *, source="<json>") -> nx.MultiDiGraph:
     True
     """
     path = source
-    data = check_header(data, schema=SCHEMA, version=VERSION, error=PolicyFormatError, source=path)
+    data = check_header(data, schema=SCHEMA, version=(VERSION, SMDP_VERSION), error=PolicyFormatError, source=path)
+    smdp = data["version"] == SMDP_VERSION
     validate_schema(data, "policy", PolicyFormatError, path)
     meta = data.get("graph")
     if not isinstance(meta, dict):
@@ -555,6 +568,11 @@ def policy_from_json(data, *, source="<json>") -> nx.MultiDiGraph:
         raise _fail(path, f"$.graph.{extra[0]}", f"unknown key (expected: {', '.join(sorted(GRAPH_KEYS))})")
     if not meta["actions"] or not all(isinstance(a, str) for a in meta["actions"]) or len(set(meta["actions"])) != len(meta["actions"]):
         raise _fail(path, "$.graph.actions", "expected a list of distinct action names")
+    if smdp != ("options" in meta):
+        raise _fail(path, "$.graph.options", "expected with version 2 (an SMDP policy) and only then")
+    for a, d in meta.get("options", {}).items():
+        if a not in meta["actions"]:
+            raise _fail(path, f"$.graph.options.{a}", "names no action of $.graph.actions")
     n = data.get("n_states")
     if not isinstance(n, int) or isinstance(n, bool) or n < 1:
         raise _fail(path, "$.n_states", f"expected a positive int, got {n!r}")
@@ -579,30 +597,36 @@ def policy_from_json(data, *, source="<json>") -> nx.MultiDiGraph:
     if not isinstance(q, list) or len(q) != n:
         raise _fail(path, "$.q", f"expected {n} rows")
     for s, row in enumerate(q):
-        if not isinstance(row, list) or len(row) != n_a or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in row):
-            raise _fail(path, f"$.q[{s}]", f"expected {n_a} finite numbers")
+        # an SMDP policy's option is unavailable in some states: its value there is null
+        if not isinstance(row, list) or len(row) != n_a or not all((v is None and smdp) or (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)) for v in row):
+            raise _fail(path, f"$.q[{s}]", f"expected {n_a} finite numbers" + (" or nulls" if smdp else ""))
     g = nx.MultiDiGraph()
     g.graph.update(meta)                 # never as keyword arguments: a key could name a constructor parameter
     role_sets = {r: set(ids) for r, ids in roles.items()}
     for s in range(n):
         node = {k: col[s] for k, col in attrs.items()}
-        node.update({r: s in role_sets[r] for r in role_sets}, q=[float(v) for v in q[s]])
+        node.update({r: s in role_sets[r] for r in role_sets}, q=[None if v is None else float(v) for v in q[s]])
         g.add_node(s, **node)
     edges = data.get("edges")
     if not isinstance(edges, list):
         raise _fail(path, "$.edges", "expected a list")
     names = meta["actions"]
+    width, shape = (7, "[s, s', action, pi, T, reward, tau]") if smdp else (6, "[s, s', action, pi, T, reward]")
     for i, e in enumerate(edges):
-        ok = (isinstance(e, list) and len(e) == 6 and all(isinstance(v, int) and not isinstance(v, bool) for v in e[:3])
-              and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in e[3:]))
+        ok = (isinstance(e, list) and len(e) == width and all(isinstance(v, int) and not isinstance(v, bool) for v in e[:3])
+              and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in e[3:6])
+              and (not smdp or (isinstance(e[6], int) and not isinstance(e[6], bool))))
         if not ok:
-            raise _fail(path, f"$.edges[{i}]", f"expected [s, s', action, pi, T, reward], got {e!r}")
-        s, s2, a, pi, t, r = e
+            raise _fail(path, f"$.edges[{i}]", f"expected {shape}, got {e!r:.200}")
+        s, s2, a, pi, t, r = e[:6]
         if not (0 <= s < n and 0 <= s2 < n and 0 <= a < n_a):
             raise _fail(path, f"$.edges[{i}]", f"state or action out of range in {e!r}")
         if not (0 < pi <= 1 and 0 < t <= 1):
             raise _fail(path, f"$.edges[{i}]", f"pi and T must lie in (0, 1], got pi={pi}, T={t}")
-        g.add_edge(s, s2, key=names[a], action=names[a], pi=float(pi), T=float(t), reward=float(r))
+        if smdp and not 1 <= e[6] <= 10**6:
+            raise _fail(path, f"$.edges[{i}]", f"tau (primitive steps) must lie in 1..1000000, got {e[6]}")
+        extra = {"tau": e[6]} if smdp else {}
+        g.add_edge(s, s2, key=names[a], action=names[a], pi=float(pi), T=float(t), reward=float(r), **extra)
     # the policy sums to one in every non-terminal state, and every action's outcomes too
     for s in range(n):
         if g.nodes[s]["termination"]:

@@ -22,7 +22,7 @@ def test_graph_structure(two_rooms, graph):
     assert isinstance(graph, nx.MultiDiGraph) and graph.number_of_nodes() == two_rooms.n_states
     assert graph.graph["actions"] == ["FORWARD", "TURN-LEFT", "TURN-RIGHT"]
     assert graph.graph["goal"] == {"kind": "door", "index": 0, "x": 8, "y": 8, "floor": 0, "ax": 0, "ay": 1,
-                                   "rooms": [0, 1]}
+                                   "rooms": [0, 1], "room_hops": [0, 0]}
     goals = [s for s in graph if graph.nodes[s]["goal"]]
     assert len(goals) == 2 and all(graph.nodes[s]["termination"] and graph.out_degree(s) == 0 for s in goals)
     s = two_rooms.state_id(6, 5, 0)
@@ -96,7 +96,7 @@ def _corrupt(tmp_path, graph, edit):
     "edit, message",
     [
         (lambda d: d.update(schema="other"), r"\$\.schema: expected 'polhom_logic.policy', got 'other'"),
-        (lambda d: d.update(version=99), r"\$\.version: expected 1, got 99"),
+        (lambda d: d.update(version=99), r"\$\.version: expected one of 1, 2, got 99"),
         (lambda d: d.update(n_states="many"), r"\$\.n_states: 'many' is not of type 'integer'"),
         (lambda d: d["attributes"].update(x=[1, 2]), r"\$\.attributes\.x: expected a list of 834 ints"),
         (lambda d: d["edges"].__setitem__(0, [0, 1, 0, 2.0, 1.0, -0.25]), r"\$\.edges\[0\]: pi and T must lie in \(0, 1\], got pi=2.0, T=1.0"),

@@ -236,7 +236,7 @@ def test_reach_tile_ends_on_the_goal_tile_facing_any_way():
     v = value_iteration(w).v
     assert v[w.state_id(4, 2, 0)] == pytest.approx(99.75)                # one FORWARD onto the tile (goal reward, step cost)
     assert tile_binding(m, 0) == {"kind": "tile", "index": 0, "x": 5, "y": 2, "floor": 0, "ax": 0, "ay": 0,
-                                  "rooms": [1]}
+                                  "rooms": [1], "room_hops": [1, 0]}
     assert Task.from_dict(ReachTile(tile=0).to_dict()) == ReachTile(tile=0)
 
 

@@ -198,8 +198,11 @@ def _floor(rng, width, height, rooms, min_room, loops, obstacles):
     return grid
 
 
-def _place(rng, floors, symbol, count):
-    """Put ``count`` cells of ``symbol`` on free cells (not beside a doorway), keeping each floor connected."""
+def _place(rng, floors, symbol, count, *, passable=False):
+    """Put ``count`` cells of ``symbol`` on free cells (not beside a doorway), keeping each floor connected.
+
+    A ``passable`` symbol (a goal tile) is walked on, so it cannot disconnect a floor.
+    """
     placed = 0
     cells = [(f, x, y) for f, g in enumerate(floors) for y, row in enumerate(g) for x, c in enumerate(row) if c == "."]
     for k in rng.permutation(len(cells)):
@@ -210,7 +213,7 @@ def _place(rng, floors, symbol, count):
         if g[y][x] != "." or any(g[y + dy][x + dx] in "D^v" for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1))):
             continue
         g[y][x] = symbol
-        if _connected(g, ".D^v"):
+        if passable or _connected(g, ".D^v"):
             placed += 1
         else:
             g[y][x] = "."
@@ -219,7 +222,7 @@ def _place(rng, floors, symbol, count):
 
 def generate_map(*, seed: int, rooms: int = 4, size: tuple = (17, 17), floors: int = 1, objects: int = 0,
                  trash: int = 0, obstacles: float = 0.0, min_room: int = 3, loops: float = 0.2,
-                 name: str | None = None) -> GridMap:
+                 tiles: int = 0, name: str | None = None) -> GridMap:
     """A seeded random world: ``rooms`` rooms per floor joined by doorways (see the module docstring).
 
     Parameters
@@ -241,6 +244,10 @@ def generate_map(*, seed: int, rooms: int = 4, size: tuple = (17, 17), floors: i
         The smallest room side.
     loops : float
         Probability of an extra door between rooms already connected.
+    tiles : int
+        Goal tiles (``*``, the REACH TILE task's goals), over all floors; placed after
+        everything else, so a world drawn without them is the same world with them
+        minus its tiles.
     name : str, optional
         Default ``gen_S`` for seed ``S``.
 
@@ -269,7 +276,8 @@ def generate_map(*, seed: int, rooms: int = 4, size: tuple = (17, 17), floors: i
     polhom_logic.exceptions.ParameterError: rooms: 9 rooms of side at least 3 do not fit a 9x5 floor (7x3 inside walls)
     """
     for what, v, lo, hi in (("seed", seed, 0, 2**63 - 1), ("rooms", rooms, 1, 10_000), ("floors", floors, 1, MAX_FLOORS),
-                            ("objects", objects, 0, 10_000), ("trash", trash, 0, 10_000), ("min_room", min_room, 1, MAX_SIDE)):
+                            ("objects", objects, 0, 10_000), ("trash", trash, 0, 10_000),
+                            ("tiles", tiles, 0, 10_000), ("min_room", min_room, 1, MAX_SIDE)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
             raise ParameterError(f"{what}: expected an int in {lo}..{hi}, got {v!r}")
     try:
@@ -310,6 +318,8 @@ def generate_map(*, seed: int, rooms: int = 4, size: tuple = (17, 17), floors: i
             if _place(rng, grids, _OBJECT[colours[int(rng.integers(len(colours)))]], 1) < 1:
                 ok = False
         if _place(rng, grids, "T", trash) < trash:
+            ok = False
+        if ok and tiles and _place(rng, grids, "*", tiles, passable=True) < tiles:
             ok = False
         if not ok:
             continue

@@ -305,6 +305,53 @@ class GridMap:
         d = self.door_at(x, y, floor)
         return tuple(sorted(self.door_rooms[d.index])) if d is not None else ()
 
+    def room_hops(self, rooms) -> list[int]:
+        """Doorways to cross from ``rooms`` to each room (``-1``: not reachable), by room id.
+
+        Rooms are joined by the doorways between them and by stairways (the rooms of a
+        ``^`` and of the ``v`` above it).
+
+        Parameters
+        ----------
+        rooms : iterable of int
+            Where it starts (hop 0).
+
+        Returns
+        -------
+        list of int
+            One entry per room id of :attr:`rooms`.
+
+        Examples
+        --------
+        >>> m = load_map("e1_novel_three_rooms")
+        >>> m.room_hops([0])
+        [0, 1, 2]
+        """
+        n = int(self.rooms.max()) + 1 if self.rooms.size else 0
+        adj: list[set] = [set() for _ in range(n)]
+        for joined in self.door_rooms:
+            for a in joined:
+                adj[a] |= set(joined) - {a}
+        up = np.argwhere(self.cells == Cell.UP)
+        for f, y, x in up.tolist():
+            a, b = int(self.rooms[f, y, x]), int(self.rooms[f + 1, y, x]) if f + 1 < self.n_floors else -1
+            if a >= 0 and b >= 0:
+                adj[a].add(b)
+                adj[b].add(a)
+        hops = [-1] * n
+        queue = deque()
+        for r in rooms:
+            if 0 <= r < n and hops[r] < 0:
+                hops[r] = 0
+                queue.append(r)
+        while queue:
+            r = queue.popleft()
+            for q in adj[r]:
+                if hops[q] < 0:
+                    hops[q] = hops[r] + 1
+                    queue.append(q)
+        return hops
+
     def door_axis(self, index: int) -> tuple[int, int]:
         """The passage axis of door ``index``: ``(0, 1)`` when it is crossed vertically (a door in a
         horizontal wall), ``(1, 0)`` when crossed horizontally, ``(0, 0)`` when neither is clearer."""

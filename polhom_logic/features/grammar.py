@@ -606,7 +606,7 @@ def list_grammars() -> list[str]:
     Examples
     --------
     >>> list_grammars()
-    ['door', 'object']
+    ['door', 'object', 'skills']
     """
     return sorted(_shipped())
 

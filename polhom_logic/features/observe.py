@@ -11,6 +11,8 @@ every raw attribute of the state, and
   agent's floor) that is not the goal; when there is none it is placed
   ``FAR = 1000`` cells east of the agent, so distances to it are large, not zero;
 * ``target_held`` — 1 when the goal binds an object the agent holds;
+* ``goal_hops`` — doorways between the agent's room(s) and the goal's (0 in a goal room or
+  its doorway; ``FAR`` where none leads there), from the binding's ``room_hops``;
 * ``goal_room`` — 1 when the agent's cell lies in a room of the goal (a room the goal
   door joins, the goal object's or trash can's room), is a doorway into one, or is the
   goal itself: the walls' view of "near the goal", which Manhattan distances lack. It is
@@ -131,7 +133,23 @@ def observations(attributes: dict[str, np.ndarray], goal: dict) -> dict[str, np.
             rooms = _rooms_around(out, gx, gy, gf)
         at_goal = (x == gx) & (out["y"] == gy) & (floor == gf)
         out["goal_room"] = (np.isin(out["room_a"], rooms) | np.isin(out["room_b"], rooms) | at_goal).astype(np.int64)
+        hops = _room_hops(goal)
+        if hops is not None:
+            table = np.append(np.where(hops < 0, FAR, hops), FAR)           # index -1 (no room): far
+            ra, rb = np.asarray(out["room_a"]), np.asarray(out["room_b"])
+            ra, rb = np.where((ra >= 0) & (ra < len(hops)), ra, -1), np.where((rb >= 0) & (rb < len(hops)), rb, -1)
+            out["goal_hops"] = np.where(at_goal, 0, np.minimum(table[ra], table[rb])).astype(np.int64)
     return out
+
+
+def _room_hops(goal: dict):
+    """The binding's ``room_hops`` as an int array (``None`` when it has none)."""
+    hops = goal.get("room_hops")
+    if hops is None:
+        return None
+    if not isinstance(hops, (list, tuple)) or not all(isinstance(h, (int, np.integer)) and not isinstance(h, bool) for h in hops):
+        raise ParameterError(f"goal: expected 'room_hops' to be a list of ints, got {hops!r:.80}")
+    return np.asarray(hops, dtype=np.int64)
 
 
 def _rooms_around(out: dict, gx: int, gy: int, gf: int) -> list:
@@ -204,8 +222,13 @@ def observe_one(raw: dict, goal: dict) -> dict:
     out["target_held"] = held
     rooms = _goal_rooms(goal)
     if rooms is not None and "room_a" in raw:
-        out["goal_room"] = int(raw["room_a"] in rooms or raw["room_b"] in rooms
-                               or (raw["x"], raw["y"], floor) == (gx, gy, gf))
+        at_goal = (raw["x"], raw["y"], floor) == (gx, gy, gf)
+        out["goal_room"] = int(raw["room_a"] in rooms or raw["room_b"] in rooms or at_goal)
+        hops = _room_hops(goal)
+        if hops is not None:
+            def far(r):
+                return int(hops[r]) if 0 <= r < len(hops) and hops[r] >= 0 else FAR
+            out["goal_hops"] = 0 if at_goal else min(far(raw["room_a"]), far(raw["room_b"]))
     return out
 
 

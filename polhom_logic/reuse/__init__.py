@@ -1,7 +1,9 @@
-"""Stage 7 — reuse: general policies as options, SMDP Q-learning, learning curves (thesis Sections 3.2 and 6.1)."""
+"""Stage 7 — reuse: general policies as options, SMDP Q-learning, learning curves, skills over skills (thesis Sections 3.2 and 6.1, Chapter 8)."""
 
-from .options import Option, bindings, general_options, run_option, source_options
+from .options import ChainOption, Option, bindings, general_options, run_option, source_options
 from .smdp import Curve, CurveSummary, LevelStats, SMDPResult, curve_summary, macro_table, smdp_q_learning, smdp_update
+from .hierarchy import Roles, option_roles, skill_options, smdp_policy_graph, smdp_values
 
-__all__ = ["Option", "bindings", "general_options", "run_option", "source_options", "Curve", "SMDPResult",
-           "curve_summary", "CurveSummary", "LevelStats", "macro_table", "smdp_q_learning", "smdp_update"]
+__all__ = ["Option", "ChainOption", "bindings", "general_options", "run_option", "source_options", "Curve", "SMDPResult",
+           "curve_summary", "CurveSummary", "LevelStats", "macro_table", "smdp_q_learning", "smdp_update",
+           "Roles", "option_roles", "skill_options", "smdp_policy_graph", "smdp_values"]

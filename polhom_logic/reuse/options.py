@@ -35,7 +35,7 @@ from ..features.observe import observations
 from ..kernels import SLIP_VISITS
 from ..policy import door_binding, object_binding, tile_binding, trash_binding, world_of
 
-__all__ = ["Option", "general_options", "source_options", "run_option", "bindings"]
+__all__ = ["Option", "ChainOption", "general_options", "source_options", "run_option", "bindings"]
 
 
 @dataclass
@@ -71,6 +71,46 @@ class Option:
     arrived: np.ndarray
     weight: float = 1.0
     bound: int = 100
+
+
+@dataclass
+class ChainOption(Option):
+    """A policy over options run as one option, call and return (a second-level skill).
+
+    At each of its decision points it calls the option ``choose`` names there (or takes
+    the primitive action), lets that option run to its own end, and decides again where it
+    ended; it ends on arriving, where it chooses nothing, at the episode's end, after
+    ``bound`` primitive steps, or when a decision point repeats. ``action`` is the first
+    primitive action from each state (what the called option does there). Deterministic
+    worlds only: its outcome is then a chain of the called options' outcomes
+    (:func:`~polhom_logic.reuse.macro_table`).
+
+    Parameters
+    ----------
+    name, available, action, arrived, weight, bound
+        As for :class:`Option`.
+    first : list of Option
+        The options it calls.
+    choose : ndarray of int, shape (n_states,)
+        Per state: the index in ``first`` it calls, ``-2 - a`` for primitive action ``a``,
+        ``-1`` where it chooses nothing.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> step = Option("step", np.array([True, True, False]), np.array([0, 0, -1]), np.array([False, False, True]))
+    >>> c = ChainOption("twice", np.array([True, False, False]), np.array([0, -1, -1]), np.array([False, False, True]),
+    ...                 first=[step], choose=np.array([0, -1, -1]))
+    >>> c.first[0].name, int(c.choose[0])
+    ('step', 0)
+    """
+
+    first: list = None
+    choose: np.ndarray = None
+
+    def __post_init__(self):
+        if self.first is None or self.choose is None:
+            raise ParameterError(f"option {self.name!r}: a ChainOption needs the options it calls (first) and choose")
 
 
 ALIASES = {"PICK": "PICK-DROP", "DROP": "PICK-DROP"}
@@ -155,22 +195,25 @@ def general_options(general, world: GridWorld, *, name: str | None = None, kind:
     (['reach_door[0]', 'reach_door[1]'], True)
     """
     name = name if name is not None else (general.name or "general")
-    attrs = world.attributes
     names = world.action_names
     goals = bindings(world, kind) if goals is None else list(goals)
     act_of = np.array([_action_index(b.action, names) for b in general.decision_states])
-    fast = general.compile()
     out = []
     for G in goals:
-        obs = observations(attrs, G)
-        held = fast.holds(obs)
-        first = fast.state_index(obs, include_goal=False, held=held)
-        arrived = held[:, fast.goal]
+        first, arrived = _decisions(general, world.attributes, G)
         action = np.where(first >= 0, act_of[np.maximum(first, 0)], -1)
         available = (action >= 0) & ~arrived & ~world.goal_mask
         action = np.where(available, action, -1)
         out.append(Option(f"{name}[{G.get('index', len(out))}]", available, action, arrived, weight, bound))
     return out
+
+
+def _decisions(general, attributes: dict, G: dict):
+    """Per state: the deciding non-goal abstract state (index into ``decision_states``, -1: none) and whether the goal rule holds."""
+    fast = general.compile()
+    obs = observations(attributes, G)
+    held = fast.holds(obs)
+    return fast.state_index(obs, include_goal=False, held=held), held[:, fast.goal]
 
 
 def source_options(graphs, world: GridWorld, *, names=None, weight: float = 1.0, bound: int = 100) -> list[Option]:
@@ -288,6 +331,8 @@ def run_option(world: GridWorld, opt: Option, s: int, gamma: float, rng=None, pa
     """
     if not opt.available[s]:
         raise ParameterError(f"option {opt.name!r} is not available in state {s}")
+    if isinstance(opt, ChainOption):
+        return _run_chain(world, opt, s, gamma, rng, path)
     nxt, cum, rew, done = world.next_state, world.cum_prob, world.reward, world.done
     limit = SLIP_VISITS if world.stochastic else 1
     visits = {s: 1}
@@ -309,4 +354,30 @@ def run_option(world: GridWorld, opt: Option, s: int, gamma: float, rng=None, pa
         visits[s2] = visits.get(s2, 0) + 1
         if visits[s2] > limit:
             return s2, total, tau, False
+        cur = s2
+
+
+def _run_chain(world: GridWorld, opt: "ChainOption", s: int, gamma: float, rng, path):
+    """:func:`run_option` of a :class:`ChainOption`: call and return, decision point by decision point."""
+    if world.stochastic:
+        raise ParameterError(f"option {opt.name!r}: a call-and-return skill runs in deterministic worlds "
+                             "(build it with execution='polled' for a stochastic one)")
+    total, disc, tau, cur, seen = 0.0, 1.0, 0, s, {s}
+    while True:
+        c = int(opt.choose[cur])
+        if c <= -2:
+            a = -2 - c
+            s2, r, n, done = int(world.next_state[cur, a, 0]), float(world.reward[cur, a, 0]), 1, bool(world.done[cur, a, 0])
+            if path is not None:
+                path.append((cur, a, r, s2, done))
+        else:
+            s2, r, n, done = run_option(world, opt.first[c], cur, gamma, rng, path)
+        total += disc * r
+        disc *= gamma ** n
+        tau += n
+        if done:
+            return s2, total, tau, True
+        if opt.arrived[s2] or not opt.available[s2] or tau >= opt.bound or s2 in seen:
+            return s2, total, tau, False
+        seen.add(s2)
         cur = s2

@@ -32,7 +32,7 @@ from ..domain import GridWorld
 from ..domain.tasks import STEP_REWARD
 from ..exceptions import ParameterError
 from ..kernels import SMDP_STATE, macro_outcomes, rollout_return, smdp_buffer_need, smdp_run
-from .options import Option, outcome, run_option
+from .options import ChainOption, Option, outcome, run_option
 
 __all__ = ["Curve", "SMDPResult", "smdp_q_learning", "macro_table", "MacroTable", "curve_summary", "CurveSummary",
            "LevelStats", "smdp_update",
@@ -189,8 +189,16 @@ class MacroTable(NamedTuple):
         return [(int(ps[j]), int(pa[j]), float(pr[j]), int(ps2[j]), bool(pd[j])) for j in range(lo, hi)]
 
 
+#: ``prefer_weighted``: what an action's weight adds to its initial value (breaks ties, changes no update's target).
+TIE_BIAS = 1e-9
+
+
 def _option_arrays(world: GridWorld, options: list[Option]):
     """The options' tables stacked for the kernels: action, available, arrived (``(K, S)``) and bounds."""
+    chain = next((o.name for o in options if isinstance(o, ChainOption)), None)
+    if chain is not None and world.stochastic:
+        raise ParameterError(f"option {chain!r}: a call-and-return skill runs in deterministic worlds "
+                             "(build it with execution='polled' for a stochastic one)")
     S, K = world.n_states, len(options)
     act = np.full((K, S), -1, dtype=np.int64)
     avail = np.zeros((K, S), dtype=np.bool_)
@@ -231,6 +239,8 @@ def macro_table(world: GridWorld, options: list[Option], gamma: float) -> MacroT
     """
     if world.stochastic:
         raise ParameterError("macro_table: the world is stochastic; options must be run step by step")
+    if any(isinstance(o, ChainOption) for o in options):
+        return _with_chains(world, list(options), gamma)
     S, A = world.n_states, world.n_actions
     K = len(options)
     act, avail, arrived, bound = _option_arrays(world, options)
@@ -241,6 +251,78 @@ def macro_table(world: GridWorld, options: list[Option], gamma: float) -> MacroT
     return MacroTable(np.concatenate([world.next_state[:, :, 0], on.T], axis=1),
                       np.concatenate([world.reward[:, :, 0], orew.T], axis=1), gpow[taus],
                       np.concatenate([world.done[:, :, 0], odone.T], axis=1), taus, ptr, tuple(path))
+
+
+def _with_chains(world: GridWorld, options: list, gamma: float) -> MacroTable:
+    """:func:`macro_table` when some options are :class:`ChainOption`: each one's outcome chains its called options'."""
+    S, A, K = world.n_states, world.n_actions, len(options)
+    flat = [o for o in options if not isinstance(o, ChainOption)]
+    tables = {None: macro_table(world, flat, gamma)}
+    cols = {}                   # option k -> (table key, column) for a plain option; chains are computed below
+    for k, o in enumerate(options):
+        if not isinstance(o, ChainOption):
+            cols[k] = (None, A + flat.index(o))
+        elif id(o.first) not in tables:
+            tables[id(o.first)] = macro_table(world, o.first, gamma)
+    nxt = np.concatenate([world.next_state[:, :, 0], np.full((S, K), -1, dtype=np.int64)], axis=1)
+    rew = np.concatenate([world.reward[:, :, 0], np.zeros((S, K))], axis=1)
+    dne = np.concatenate([world.done[:, :, 0], np.zeros((S, K), dtype=bool)], axis=1)
+    steps = np.concatenate([np.ones((S, A), dtype=np.int64), np.ones((S, K), dtype=np.int64)], axis=1)
+    segments = [[None] * K for _ in range(S)]     # per (s, k): list of (table key, s', column) path pieces
+    for k, o in enumerate(options):
+        if k in cols:
+            key, c = cols[k]
+            t = tables[key]
+            nxt[:, A + k], rew[:, A + k], dne[:, A + k], steps[:, A + k] = t.next[:, c], t.reward[:, c], t.done[:, c], t.steps[:, c]
+            for x in range(S):
+                segments[x][k] = [(key, x, c)]
+            continue
+        t = tables[id(o.first)]
+        for x in np.flatnonzero(o.available):
+            total, disc, tau, cur, seen, pieces, done = 0.0, 1.0, 0, int(x), {int(x)}, [], False
+            while True:
+                ch = int(o.choose[cur])
+                c = -2 - ch if ch <= -2 else A + ch
+                pieces.append((id(o.first), cur, c))
+                total += disc * t.reward[cur, c]
+                disc *= t.discount[cur, c]
+                tau += int(t.steps[cur, c])
+                s2, done = int(t.next[cur, c]), bool(t.done[cur, c])
+                if done or o.arrived[s2] or not o.available[s2] or tau >= o.bound or s2 in seen:
+                    break
+                seen.add(s2)
+                cur = s2
+            nxt[x, A + k], rew[x, A + k], dne[x, A + k], steps[x, A + k] = s2, total, done, tau
+            segments[x][k] = pieces
+    # the primitive steps of every (s, k), in CSR form over s * K + k
+    pool = {key: t.path for key, t in tables.items()}
+    Ks = {key: (len(t.path_ptr) - 1) // S for key, t in tables.items()}
+    idx, ptr = [], [0]
+    prim = []                   # a chain's primitive steps are not in any table's paths: collected here
+    for x in range(S):
+        for k in range(K):
+            n = 0
+            for key, cur, c in segments[x][k] or ():
+                if c < A:           # a primitive action the chain took
+                    prim.append((cur, c, float(world.reward[cur, c, 0]), int(world.next_state[cur, c, 0]),
+                                 bool(world.done[cur, c, 0])))
+                    idx.append(("p", len(prim) - 1, len(prim)))
+                    n += 1
+                    continue
+                t = tables[key]
+                j = cur * Ks[key] + (c - A)
+                lo, hi = int(t.path_ptr[j]), int(t.path_ptr[j + 1])
+                idx.append((key, lo, hi))
+                n += hi - lo
+            ptr.append(ptr[-1] + n)
+    pool["p"] = tuple(np.asarray([p[f] for p in prim], dtype=pool[None][f].dtype) for f in range(5))
+    arrays = []
+    for f in range(5):
+        dtype = pool[None][f].dtype
+        parts = [pool[key][f][lo:hi] for key, lo, hi in idx]
+        arrays.append(np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype=dtype))
+    return MacroTable(nxt, rew, _powers(gamma, int(steps.max()))[steps], dne, steps, np.asarray(ptr, dtype=np.int64),
+                      tuple(arrays))
 
 
 def _exact_return(q: np.ndarray, table, starts: np.ndarray, doublings: int = 12) -> float:
@@ -488,7 +570,8 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
                     alpha: float | None = None, omega: float = 0.55, epsilon: float = 0.1, q_init: float = 0.0,
                     seed: int | None = 0, eval_every: int = 5_000, eval_starts: int = 100, eval_cap: int = 500,
                     max_episode_steps: int = 1000, v_star: np.ndarray | None = None, table=None,
-                    intra_option: bool = True, engine: str = "compiled", episode_starts: str = "task") -> SMDPResult:
+                    intra_option: bool = True, engine: str = "compiled", episode_starts: str = "task",
+                    prefer_weighted: bool = False) -> SMDPResult:
     """SMDP Q-learning on ``world`` with primitive actions and ``options``.
 
     Parameters
@@ -533,6 +616,11 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
         Where learning episodes begin: the task's start states, or any state that is not
         terminal (exploring starts). The greedy policy is evaluated from the task's start
         states either way.
+    prefer_weighted : bool
+        Among actions of equal value take the one of highest exploration weight: each
+        starts at ``q_init + TIE_BIAS · weight`` (so an untried skill is tried, and chosen by
+        the greedy policy, before an untried primitive action; action-set control). The
+        bias is 1e-9: it changes no update's target.
 
     Returns
     -------
@@ -581,7 +669,7 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
     avail[world.goal_mask] = False
     weights = np.concatenate([np.ones(A), [o.weight for o in options]])
     uniform_w = bool(np.all(weights == 1.0))
-    Q = np.where(avail, float(q_init), NEG)
+    Q = np.where(avail, float(q_init) + (TIE_BIAS * weights if prefer_weighted else 0.0), NEG)
     rows, act_idx = np.nonzero(avail)
     act_ptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=S))]).astype(np.int64)
     w_of = weights[act_idx]
