@@ -153,3 +153,16 @@ def test_node_link_round_trip_and_refusals():
     for doc in bad:
         with pytest.raises(PolhomError, match=r"^nl\.json: \$"):
             from_node_link(doc, source="nl.json")
+
+
+def test_the_published_schemas_are_the_shipped_ones():
+    """docs/formats.md shows each JSON Schema the readers use, as shipped (no stale copy)."""
+    import re
+    from pathlib import Path
+    docs = (Path(__file__).resolve().parents[1] / "docs" / "formats.md").read_text()
+    shown = {json.loads(b)["$id"]: json.loads(b) for b in re.findall(r"```json\n(.*?)```", docs, re.S)}
+    shipped = {}
+    for f in (Path(__file__).resolve().parents[1] / "polhom_logic" / "schemas").glob("*.json"):
+        d = json.loads(f.read_text())
+        shipped[d["$id"]] = d
+    assert shown == shipped

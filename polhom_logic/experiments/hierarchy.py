@@ -251,8 +251,10 @@ def run_hierarchy(out, *, runs: int = 30, seed: int = 0, jobs: int = 1, steps: i
         summary = _summaries(r)
         b, v = summary["first"]["steps_to_90"]["mean"], summary["second"]["steps_to_90"]["mean"]
         summary["second"]["steps_to_90_vs_first"] = None if (b is None or v is None) else v / b
+        polled = skill_options(second, w, doors, roles, name="reach_door_far", execution="polled")
         summary["_house"] = {"states": w.n_states, "doors": len(w.grid.doors), "goal": int(w.task.goal),
-                             "map": w.grid.text, **_reach(w, far)}
+                             "map": w.grid.text, **_reach(w, far),
+                             "polled_reaches_goal": _reach(w, polled)["reaches_goal"]}
         worlds[w.grid.name] = summary
         curves[w.grid.name] = _plot_curves(out / f"curves_{w.grid.name}.png", f"skills over skills: {w.grid.name}", r["curves"])
     bar.close()
@@ -293,9 +295,13 @@ def _markdown(r: dict) -> str:
             lines.append(f"| {h} | {c} | {_fmt(s90['mean'])} ± {_fmt(s90['std'])} | {s90['reached']}/{s90['runs']} | "
                          f"{'—' if ratio is None else f'{ratio:.3f}'} | {'—' if vs is None else f'{vs:.3f}'} | "
                          f"{s['final_return']:.2f} | {s['optimal_return']:.2f} |")
-    lines += ["", "| house | states | second level available | reaches the goal from there |", "|---|---|---|---|"]
+    lines += ["", "| house | states | second level available | reaches the goal from there (call and return / polled) |",
+              "|---|---|---|---|"]
     for h, conds in r["worlds"].items():
         x = conds["_house"]
-        reach = "—" if x["reaches_goal"] is None else f"{100 * x['reaches_goal']:.1f}%"
+        reach = " / ".join("—" if v is None else f"{100 * v:.1f}%" for v in (x["reaches_goal"], x["polled_reaches_goal"]))
         lines.append(f"| {h} | {x['states']} | {100 * x['available']:.1f}% | {reach} |")
+    lines += ["", "| training house | states | doors | option edges | return of its policy over the optimum |", "|---|---|---|---|---|"]
+    lines += [f"| {p['house']} | {p['states']} | {p['doors']} | {p['option_edges']} | {p['return_over_optimal']:.4f} |"
+              for p in r["policies"]]
     return "\n".join(lines) + "\n"
