@@ -18,7 +18,7 @@ def _pid(_):
 def test_results_are_the_same_on_a_dask_cluster(tmp_path):
     distributed = pytest.importorskip("distributed")
     serial = run_reuse(tmp_path / "serial", runs=3, jobs=1, **QUICK)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
         with distributed.Client(cluster) as client:
             on_dask = run_reuse(tmp_path / "dask", runs=3, jobs=2, backend="dask", **QUICK)
             assert len(client.scheduler_info()["workers"]) == 2

@@ -1,6 +1,6 @@
 """Every script in examples/ runs, on a tiny budget."""
 
-import subprocess
+import runpy
 import sys
 from pathlib import Path
 
@@ -24,11 +24,15 @@ def test_every_example_has_a_case():
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
-def test_example_runs(name, tmp_path):
+def test_example_runs(name, tmp_path, monkeypatch, capsys):
+    """Run as ``python examples/NAME ARGS`` would, in this process (a new interpreter per example cost 2 s each)."""
     args, probe = CASES[name]
     if name in NEEDS:
         pytest.importorskip(NEEDS[name], exc_type=ImportError)
-    out = subprocess.run([sys.executable, str(EXAMPLES / name), *args], capture_output=True, text=True, cwd=tmp_path,
-                         timeout=300)
-    assert out.returncode == 0, out.stderr
-    assert probe in out.stdout
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", [str(EXAMPLES / name), *args])
+    try:
+        runpy.run_path(str(EXAMPLES / name), run_name="__main__")
+    except SystemExit as exc:               # an example may end with sys.exit(main())
+        assert exc.code in (0, None), capsys.readouterr().err
+    assert probe in capsys.readouterr().out

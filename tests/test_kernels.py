@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from polhom_logic.domain import CleanRooms, GridWorld, ReachDoor, load_map, parse_map
-from polhom_logic.exceptions import PolhomError
+from polhom_logic.exceptions import ParameterError, PolhomError
 from polhom_logic.kernels import rollout_return
 from polhom_logic.learning import q_learning
 from polhom_logic.reuse import Option, macro_table, run_option, smdp_q_learning
@@ -93,3 +93,28 @@ def test_unknown_engine_is_refused():
         q_learning(w, steps=10, engine="fast")
     with pytest.raises(PolhomError, match=r"^engine: expected 'compiled' or 'reference', got 'fast'$"):
         smdp_q_learning(w, [], steps=10, engine="fast")
+
+
+def test_the_utility_kernels_equal_their_numpy_twin():
+    """The search's utility scorer: compiled and reference engines give the same gains, commits and search."""
+    from polhom_logic.abstraction import abstract_policies
+    from polhom_logic.datasets import load_reach_door_policies
+    from polhom_logic.utility import sample_tasks
+    from polhom_logic.utility.scoring import UtilityGain
+
+    graphs = load_reach_door_policies()
+    tasks = sample_tasks(graphs, 200, seed=3)
+    a, b = UtilityGain(tasks), UtilityGain(tasks, engine="reference")
+    rng = np.random.default_rng(0)
+    for step in range(40):
+        cand = {i: rng.choice(t.base.n_states, size=int(rng.integers(1, 60)), replace=False) for i, t in enumerate(tasks)}
+        assert a.gain(cand) == b.gain(cand)
+        if step % 3 == 0:
+            a.commit(cand, "FORWARD")
+            b.commit(cand, "FORWARD")
+            assert a.value == b.value and all(np.array_equal(x, y) for x, y in zip(a.runs, b.runs))
+    runs = [abstract_policies(graphs, scorer=UtilityGain(sample_tasks(graphs, seed=0), engine=e), max_states=25).steps
+            for e in ("compiled", "reference")]
+    assert runs[0] == runs[1]
+    with pytest.raises(ParameterError, match=r"^engine: expected 'compiled' or 'reference', got 'gpu'$"):
+        UtilityGain(tasks, engine="gpu")

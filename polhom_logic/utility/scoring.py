@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..exceptions import ParameterError
+from ..kernels import utility_delta, utility_terms
 from .estimate import TaskSample
 
 __all__ = ["UtilityGain"]
@@ -26,6 +27,10 @@ class UtilityGain:
     tasks : list of TaskSample
         Trajectories of the policies being abstracted, in the order the search gets them
         (from :func:`~polhom_logic.utility.sample_tasks`).
+    engine : {"compiled", "reference"}
+        How a candidate's change to the statistics is computed: the numba kernel
+        :func:`polhom_logic.kernels.utility_delta`, or its readable numpy twin (the same
+        numbers; the tests pin them together).
 
     Examples
     --------
@@ -41,10 +46,13 @@ class UtilityGain:
     [False, True, True]
     """
 
-    def __init__(self, tasks: list[TaskSample]):
+    def __init__(self, tasks: list[TaskSample], engine: str = "compiled"):
         if not tasks:
             raise ParameterError("tasks: expected at least one sampled task")
+        if engine not in ("compiled", "reference"):
+            raise ParameterError(f"engine: expected 'compiled' or 'reference', got {engine!r}")
         self.tasks = tasks
+        self.engine = engine
         self.e_dec = float(sum(t.weight * t.lengths.mean() for t in tasks))
         self.m = [np.zeros(len(t.states), dtype=bool) for t in tasks]      # reproduced, per position
         self.matched = [np.zeros(t.n) for t in tasks]                     # per trajectory
@@ -62,6 +70,10 @@ class UtilityGain:
             L = t.lengths[t.traj].astype(float)
             per_visit = t.weight / t.n * (2.0 / self.e_dec + 1.0 / (L * t.lengths.mean()))
             self._cap.append(np.bincount(t.states, per_visit, t.base.n_states))
+        self._lengths = [(t.lengths, float(t.lengths.mean())) for t in tasks]
+        # the kernel's zeroed work arrays, per task (positions and trajectories)
+        self._work = [(np.zeros(len(t.states), dtype=np.bool_), np.zeros(t.n, dtype=np.bool_), np.zeros(t.n), np.zeros(t.n))
+                      for t in tasks]
 
     def check(self, bases) -> None:
         if len(bases) != len(self.tasks) or any(b.n_states != t.base.n_states for b, t in zip(bases, self.tasks)):
@@ -75,6 +87,19 @@ class UtilityGain:
 
     def _delta(self, i: int, states):
         """Trajectories touched by reproducing ``states`` and their new statistics."""
+        if self.engine == "reference":
+            return self._delta_reference(i, states)
+        t = self.tasks[i]
+        order, indptr = self._where[i]
+        states = np.asarray(states, dtype=np.int64)
+        if not len(states):
+            return None
+        pos, h, matched, runs = utility_delta(states, order, indptr, self.m[i], t.traj, t.starts, t.ends, self.matched[i],
+                                              self.runs[i], *self._work[i])
+        return None if not len(pos) else (pos, h, matched, runs)
+
+    def _delta_reference(self, i: int, states):
+        """:meth:`_delta` in numpy: the kernel's readable twin."""
         t, m = self.tasks[i], self.m[i]
         order, indptr = self._where[i]
         states = np.asarray(states, dtype=np.int64)
@@ -105,8 +130,15 @@ class UtilityGain:
             if d is None:
                 continue
             pos, h, matched, runs = d
-            old = self._contribution(i, h, self.matched[i][h], self.runs[i][h], self.seen[i][h])
-            yield i, pos, h, matched, runs, float((self._contribution(i, h, matched, runs, True) - old).sum())
+            if self.engine == "reference":
+                old = self._contribution(i, h, self.matched[i][h], self.runs[i][h], self.seen[i][h])
+                diff = self._contribution(i, h, matched, runs, True) - old
+            else:
+                t = self.tasks[i]
+                lengths, mean_len = self._lengths[i]
+                diff = utility_terms(h, self.matched[i], self.runs[i], self.seen[i], matched, runs, lengths,
+                                     t.weight / t.n, self.e_dec, mean_len)
+            yield i, pos, h, matched, runs, float(diff.sum())
 
     def gain(self, covered: dict) -> float:
         return float(sum(g for *_, g in self._deltas(covered)))
