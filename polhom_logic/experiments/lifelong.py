@@ -33,6 +33,7 @@ A curriculum file::
     keep_above = 0.0         # store a new skill only above this incremental utility
     retire_below = 0.01      # retire a stored skill whose utility (added to the others') falls below this
     lattice = true           # abstract a generalisation lattice, not only its top
+    prefer_weighted = false  # among actions of equal value, the heavier (a skill before a primitive)
 
     [[task]]
     world = "generate:rooms:1"   # a generated world (family and seed), a built-in world or a .map file
@@ -78,7 +79,7 @@ KINDS = ("reach_door", "reach_tile", "pick_object", "drop_object")
 #: The grammar each kind's policies are abstracted with.
 GRAMMARS = {"reach_door": "door", "reach_tile": "door", "pick_object": "object", "drop_object": "object"}
 _KEYS = {"seed", "steps", "abstract_every", "window", "keep_above", "retire_below", "trajectories", "lattice",
-         "max_states", "task"}
+         "max_states", "prefer_weighted", "task"}
 
 
 @dataclass(frozen=True)
@@ -119,6 +120,10 @@ class Curriculum:
         only the top general policy.
     max_states : int or None
         At most this many abstract states per search (lattice node).
+    prefer_weighted : bool
+        Both learners take, among actions of equal value, the one of highest exploration
+        weight (:func:`~polhom_logic.reuse.smdp_q_learning`); it changes nothing for the
+        learner without memory (every primitive action weighs 1).
     source : str
         Where it was read from.
     text : str
@@ -141,6 +146,7 @@ class Curriculum:
     trajectories: int = 200
     lattice: bool = True
     max_states: int | None = None
+    prefer_weighted: bool = False
     source: str = "<curriculum>"
     text: str = field(default="", repr=False)
 
@@ -203,10 +209,11 @@ def _curriculum(data: dict, source: str, text: str) -> Curriculum:
             if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
                 raise _fail(source, k, f"expected an int in {lo}..{hi}, got {v!r}")
             kw[k] = v
-    if "lattice" in data:
-        if not isinstance(data["lattice"], bool):
-            raise _fail(source, "lattice", f"expected true or false, got {data['lattice']!r}")
-        kw["lattice"] = data["lattice"]
+    for k in ("lattice", "prefer_weighted"):
+        if k in data:
+            if not isinstance(data[k], bool):
+                raise _fail(source, k, f"expected true or false, got {data[k]!r}")
+            kw[k] = data[k]
     for k in ("keep_above", "retire_below"):
         if k in data:
             v = data[k]
@@ -403,7 +410,8 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
         aset = choose_action_set(loaded, history, trajectories=c.trajectories, seed=seed)
         for n in aset.chosen:
             options += general_options(loaded[n], world, name=n, kind=_binds(loaded[n]), weight=aset.weights.get(n, 1.0))
-    settings = dict(steps=c.steps, eval_every=max(1000, c.steps // 30), seed=seed, v_star=v_star)
+    settings = dict(steps=c.steps, eval_every=max(1000, c.steps // 30), seed=seed, v_star=v_star,
+                    prefer_weighted=c.prefer_weighted)
     with_memory = smdp_q_learning(world, options, **settings)
     without = smdp_q_learning(world, [], **settings)
     # the task's situation-specific policy, learned to convergence, joins the history
