@@ -167,9 +167,7 @@ def test_the_second_level_reads_rooms_and_passes_the_verifier(tmp_path, houses):
 def test_prefer_weighted_breaks_ties_and_nothing_else(row):
     base = smdp_q_learning(row, [], steps=3000, seed=4, eval_every=1000)
     same = smdp_q_learning(row, [], steps=3000, seed=4, eval_every=1000, prefer_weighted=True)
-    fin = np.isfinite(base.q)                                                 # equal weights: the same choices, values within the bias
-    assert np.allclose(base.q[fin], same.q[fin], rtol=0, atol=1e-8) and np.array_equal(base.curve.returns, same.curve.returns)
-    assert np.array_equal(np.argmax(base.q, axis=1), np.argmax(same.q, axis=1))
+    assert np.array_equal(base.q, same.q) and np.array_equal(base.curve.returns, same.curve.returns)   # primitives: no bias
     opts = _door_options(row)
     for o in opts:
         o.weight = 3.0

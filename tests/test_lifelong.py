@@ -123,6 +123,7 @@ def test_a_skill_whose_utility_has_dropped_is_retired(tmp_path):
     ("seed = 0\n", "task: expected at least one [[task]] table"),
     ("[[task]]\nworld = 'e1_two_rooms'\ngoal = -1\n", "task[0].goal: expected a door or tile index, got -1"),
     ("[[task\n", "not a TOML file"),
+    ("prefer_weighted = 1\n[[task]]\nworld = 'e1_two_rooms'\n", "prefer_weighted: expected true or false, got 1"),
 ])
 def test_curriculum_errors_are_pinned(tmp_path, text, message):
     p = tmp_path / "c.toml"

@@ -45,9 +45,9 @@ from .reuse import LEARNER, _fmt, _plot_curves, _summaries, reach_door_specs, ru
 
 __all__ = ["run_hierarchy", "far_door", "house", "HIERARCHY_LEARNER", "FIRST_WEIGHT", "SECOND_WEIGHT"]
 
-#: Every condition's learner: :data:`~polhom_logic.experiments.LEARNER`, and among actions of
-#: equal value the one of highest exploration weight is taken (``prefer_weighted``).
-HIERARCHY_LEARNER = dict(LEARNER, prefer_weighted=True)
+#: Every condition's learner: :data:`~polhom_logic.experiments.LEARNER` (among actions of
+#: equal value the one of highest exploration weight is taken: ``prefer_weighted``).
+HIERARCHY_LEARNER = dict(LEARNER)
 #: Exploration weights: a primitive action 1, a first-level skill 2 (as in E1), a skill over skills 3.
 FIRST_WEIGHT, SECOND_WEIGHT = 2.0, 3.0
 #: The generated ``rooms`` worlds whose REACH DOOR policies join E1's for the first-level skill.

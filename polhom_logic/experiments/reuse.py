@@ -45,8 +45,10 @@ E1_NOVEL = ("e1_novel_two_rooms", "e1_novel_three_rooms", "e1_novel_four_rooms")
 CONDITIONS = ("primitive", "general", "general_bound", "naive")
 
 # the learner's settings for every condition: chosen for the primitive-only baseline by
-# benchmarks/tune_baseline.py (docs/reuse.md has the grid and the figures)
-LEARNER = {"epsilon": 0.1, "q_init": 0.0, "alpha": None}
+# benchmarks/tune_baseline.py (docs/reuse.md has the grid and the figures); among actions of
+# equal value the heavier is taken (prefer_weighted: an untried skill before an untried
+# primitive), which changes nothing for primitive actions alone (docs/decisions.md)
+LEARNER = {"epsilon": 0.1, "q_init": 0.0, "alpha": None, "prefer_weighted": True}
 
 
 def reach_door_specs(stochastic: bool = False, training=E1_TRAINING) -> list[PolicySpec]:

@@ -189,7 +189,7 @@ class MacroTable(NamedTuple):
         return [(int(ps[j]), int(pa[j]), float(pr[j]), int(ps2[j]), bool(pd[j])) for j in range(lo, hi)]
 
 
-#: ``prefer_weighted``: what an action's weight adds to its initial value (breaks ties, changes no update's target).
+#: ``prefer_weighted``: an action's initial value is ``q_init + TIE_BIAS · (weight − 1)`` (primitive actions weigh 1).
 TIE_BIAS = 1e-9
 
 
@@ -618,9 +618,13 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
         states either way.
     prefer_weighted : bool
         Among actions of equal value take the one of highest exploration weight: each
-        starts at ``q_init + TIE_BIAS · weight`` (so an untried skill is tried, and chosen by
-        the greedy policy, before an untried primitive action; action-set control). The
-        bias is 1e-9: it changes no update's target.
+        starts at ``q_init + TIE_BIAS · (weight − 1)``, so the learner's greedy choice and
+        the evaluated greedy policy both take an untried skill before an untried primitive
+        action (action-set control). Without it the learner draws among tied actions in
+        proportion to their weights and the evaluated policy takes the first of them (a
+        primitive action). Primitive actions weigh 1 and get no bias, so a learner without
+        options is unchanged bit for bit; with options the bias (10⁻⁹ per unit of weight)
+        reaches other values only through the maximum over untried options.
 
     Returns
     -------
@@ -669,7 +673,7 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
     avail[world.goal_mask] = False
     weights = np.concatenate([np.ones(A), [o.weight for o in options]])
     uniform_w = bool(np.all(weights == 1.0))
-    Q = np.where(avail, float(q_init) + (TIE_BIAS * weights if prefer_weighted else 0.0), NEG)
+    Q = np.where(avail, float(q_init) + (TIE_BIAS * (weights - 1.0) if prefer_weighted else 0.0), NEG)
     rows, act_idx = np.nonzero(avail)
     act_ptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=S))]).astype(np.int64)
     w_of = weights[act_idx]
