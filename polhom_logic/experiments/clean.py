@@ -36,7 +36,7 @@ CLEAN_STEPS = 20_000_000
 # ω = 0.55 decays before the goal's value reaches the start (nothing finished in 14M steps),
 # a constant 0.3 never settles (the greedy return swings between -21 and 8 over 20M steps);
 # (1 + n)^-0.3 reached 90% of the optimal return by 10M steps in 10/10 runs
-CLEAN_LEARNER = dict(LEARNER, alpha=None, omega=0.3, prefer_weighted=False)   # E3/E6 not yet re-run with it
+CLEAN_LEARNER = dict(LEARNER, alpha=None, omega=0.3)
 
 
 def object_specs(kind: str, worlds=E6_TRAINING) -> list[PolicySpec]:
