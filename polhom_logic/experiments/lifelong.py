@@ -33,7 +33,7 @@ A curriculum file::
     keep_above = 0.0         # store a new skill only above this incremental utility
     retire_below = 0.01      # retire a stored skill whose utility (added to the others') falls below this
     lattice = true           # abstract a generalisation lattice, not only its top
-    prefer_weighted = false  # among actions of equal value, the heavier (a skill before a primitive)
+    prefer_weighted = true   # among actions of equal value, the heavier (a skill before a primitive)
 
     [[task]]
     world = "generate:rooms:1"   # a generated world (family and seed), a built-in world or a .map file
@@ -146,7 +146,7 @@ class Curriculum:
     trajectories: int = 200
     lattice: bool = True
     max_states: int | None = None
-    prefer_weighted: bool = False
+    prefer_weighted: bool = True
     source: str = "<curriculum>"
     text: str = field(default="", repr=False)
 
