@@ -7,14 +7,14 @@ import pytest
 
 from polhom_logic.abstraction import abstract_policies, save_skill, load_skill, verify_homomorphism
 from polhom_logic.cli import main
-from polhom_logic.domain import GridWorld, ReachDoor, load_map, parse_map
+from polhom_logic.domain import GridWorld, ReachDoor, parse_map
 from polhom_logic.domain.generate import generate_map
 from polhom_logic.exceptions import ParameterError, PolicyFormatError
-from polhom_logic.experiments.hierarchy import _smdp_graph, far_door, house
+from polhom_logic.experiments.hierarchy import _smdp_graph, far_door, house, own_door_options
 from polhom_logic.features.observe import observations, observe_one
 from polhom_logic.learning import value_iteration
-from polhom_logic.policy import door_binding, goal_binding, load_policy, policy_graph, policy_to_json, save_policy
-from polhom_logic.reuse import ChainOption, bindings, macro_table, run_option, smdp_q_learning, source_options
+from polhom_logic.policy import door_binding, load_policy, policy_graph, policy_to_json, save_policy
+from polhom_logic.reuse import ChainOption, bindings, macro_table, run_option, smdp_q_learning
 from polhom_logic.reuse.hierarchy import option_roles, skill_options, smdp_policy_graph, smdp_values
 
 # three rooms in a row, A | B | C: door 0 joins A and B, door 1 joins B and C
@@ -33,10 +33,6 @@ def row():
     return GridWorld(parse_map(ROW), ReachDoor(goal=1))
 
 
-def _door_options(w):
-    """The world's own REACH DOOR policies (value iteration) as options, one per door."""
-    graphs = [policy_graph(wk, value_iteration(wk).q) for wk in (GridWorld(w.grid, ReachDoor(goal=k)) for k in range(len(w.grid.doors)))]
-    return source_options(graphs, w, names=[f"reach_door[{k}]" for k in range(len(graphs))], bound=10 * w.n_states)
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +57,7 @@ def test_room_hops_count_doorways_and_reach_the_observations(row):
 
 
 def test_roles_name_the_door_towards_the_goal(row):
-    opts = _door_options(row)
+    opts = own_door_options(row)
     roles = option_roles(row, opts, bindings(row, "door"))
     assert roles.names == ["reach_door~0", "reach_door~1"]
     assert roles.option(row.state_id(1, 2, 0), "reach_door~0") == 0          # room A: its only door
@@ -75,7 +71,7 @@ def test_roles_name_the_door_towards_the_goal(row):
 
 def test_smdp_values_solve_the_smdp(row):
     assert np.allclose(smdp_values(row, []), value_iteration(row).q)
-    opts = _door_options(row)
+    opts = own_door_options(row)
     t = macro_table(row, opts, 0.99)
     q = smdp_values(row, opts, table=t)
     v = np.nanmax(q, axis=1)
@@ -88,7 +84,7 @@ def test_smdp_values_solve_the_smdp(row):
 
 
 def test_smdp_policy_graphs_are_version_2_files(tmp_path, row):
-    opts = _door_options(row)
+    opts = own_door_options(row)
     g = smdp_policy_graph(row, opts, option_roles(row, opts, bindings(row, "door")))
     acts = {d["action"] for _, _, d in g.edges(data=True)}
     assert "reach_door~0" in acts and all(d["tau"] >= 1 for _, _, d in g.edges(data=True))
@@ -122,7 +118,7 @@ def test_smdp_policy_graphs_are_version_2_files(tmp_path, row):
 
 
 def test_a_call_and_return_skill_is_the_chain_of_its_options(row):
-    opts = _door_options(row)
+    opts = own_door_options(row)
     roles = option_roles(row, opts, bindings(row, "door"))
     gp = abstract_policies([_smdp_graph(row, 0.0)], grammar="skills").general
     chain = skill_options(gp, row, opts, roles, name="far")
@@ -139,7 +135,7 @@ def test_a_call_and_return_skill_is_the_chain_of_its_options(row):
     assert not isinstance(polled, ChainOption) and (polled.available == chain.available).all()
     wet = GridWorld(row.grid, ReachDoor(goal=1), stochastic=True)
     with pytest.raises(ParameterError, match=r"option 'far': a call-and-return skill runs in deterministic worlds"):
-        smdp_q_learning(wet, [skill_options(gp, wet, _door_options(wet), option_roles(wet, _door_options(wet), bindings(wet, "door")), name="far")], steps=10)
+        smdp_q_learning(wet, [skill_options(gp, wet, own_door_options(wet), option_roles(wet, own_door_options(wet), bindings(wet, "door")), name="far")], steps=10)
     with pytest.raises(ParameterError, match=r"^execution: expected 'call' or 'polled', got 'eager'$"):
         skill_options(gp, row, opts, roles, execution="eager")
 
@@ -168,7 +164,7 @@ def test_prefer_weighted_breaks_ties_and_nothing_else(row):
     base = smdp_q_learning(row, [], steps=3000, seed=4, eval_every=1000)
     same = smdp_q_learning(row, [], steps=3000, seed=4, eval_every=1000, prefer_weighted=True)
     assert np.array_equal(base.q, same.q) and np.array_equal(base.curve.returns, same.curve.returns)   # primitives: no bias
-    opts = _door_options(row)
+    opts = own_door_options(row)
     for o in opts:
         o.weight = 3.0
     r = smdp_q_learning(row, opts, steps=1, seed=0, eval_every=1, prefer_weighted=True)

@@ -190,6 +190,11 @@ def option_roles(world: GridWorld, options: list, goals: list, goal: dict | None
     return Roles(names, table, skills)
 
 
+def _check_roles(world: GridWorld, options: list, roles: Roles) -> None:
+    if roles.table.shape[0] != world.n_states or (roles.table >= len(options)).any():
+        raise ParameterError("roles: expected the roles of these options in this world (option_roles)")
+
+
 def smdp_values(world: GridWorld, options: list, *, gamma: float = 0.99, table: MacroTable | None = None,
                 tol: float = 1e-12) -> np.ndarray:
     """Optimal values of every primitive action and option in a deterministic world (SMDP value iteration).
@@ -288,8 +293,7 @@ def smdp_policy_graph(world: GridWorld, options: list, roles: Roles, *, gamma: f
     ----------
     Rajendran (2009), Chapter 4, Definition 1 (a goal-based policy); Section 3.2 (SMDPs and options).
     """
-    if roles.table.shape[0] != world.n_states or (roles.table >= len(options)).any():
-        raise ParameterError("roles: expected the roles of these options in this world (option_roles)")
+    _check_roles(world, options, roles)
     t = macro_table(world, options, gamma) if table is None else table
     q = smdp_values(world, options, gamma=gamma, table=t)
     A, S, R = world.n_actions, world.n_states, len(roles.names)
@@ -383,8 +387,7 @@ def skill_options(general, world: GridWorld, options: list, roles: Roles, *, goa
     ----------
     Rajendran (2009), Chapter 8; Dietterich (2000), polled execution of a hierarchy of options.
     """
-    if roles.table.shape[0] != world.n_states or (roles.table >= len(options)).any():
-        raise ParameterError("roles: expected the roles of these options in this world (option_roles)")
+    _check_roles(world, options, roles)
     if execution not in ("call", "polled"):
         raise ParameterError(f"execution: expected 'call' or 'polled', got {execution!r}")
     G = goal_binding(world) if goal is None else goal
