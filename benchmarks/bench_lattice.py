@@ -2,7 +2,9 @@
 
 Learns the five E1 training policies (Q-learning, seed 0, as ``polhom run E1`` does), then
 abstracts the lattice (the top, its maximal subsets, each policy alone) and prints the
-time of each node's search, the utility pass and the total. Writes
+time of each node's search, the utility pass and the total. The first repeat is the
+process's first call (it loads the compiled kernels from numba's cache and warms sympy's
+caches, as a user's one call does); the best of the repeats is the steady figure. Writes
 ``benchmarks/results/lattice.json``.
 
     python benchmarks/bench_lattice.py [--repeats 3] [--stochastic]
@@ -43,9 +45,11 @@ def main(argv=None) -> dict:
               f"(top {searches['top']:.2f} s; " + ", ".join(f"{n} {s:.2f}" for n, s in searches.items() if n != "top")
               + f"; utilities {runs[-1]['utilities_and_assembly']:.2f} s)")
     best = min(r["total"] for r in runs)
+    first = runs[0]["total"]
     out = {"experiment": "E2" if args.stochastic else "E1", "target_seconds": 10.0, "best_seconds": best,
-           "met": best <= 10.0, "runs": runs}
-    print(f"best of {args.repeats}: {best:.2f} s (target 10 s: {'met' if out['met'] else 'not met'})")
+           "first_call_seconds": first, "met": best <= 10.0, "met_first_call": first <= 10.0, "runs": runs}
+    print(f"best of {args.repeats}: {best:.2f} s, first call {first:.2f} s "
+          f"(target 10 s: {'met' if out['met'] else 'not met'}; first call {'met' if out['met_first_call'] else 'not met'})")
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(out, indent=1))
     return out

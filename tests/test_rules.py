@@ -88,6 +88,43 @@ def test_simplification_keeps_the_value_on_random_integer_states(lits, seed):
         assert np.array_equal(got, want), (str(conj), str(s))
 
 
+def _prune_loop(lits, X, cols, pos, neg):
+    """The greedy prune as it reads: try dropping each literal, keep the drop that admits most positives."""
+    keep = list(range(len(lits)))
+    M = np.stack([lit.evaluate(X[:, cols.index(lit.feature)]) for lit in lits])
+    while keep:
+        best = None
+        for k, i in enumerate(keep):
+            rest = keep[:k] + keep[k + 1:]
+            sat = M[rest].all(axis=0) if rest else np.ones(len(X), dtype=bool)
+            if not sat[neg].any() and (best is None or (int(sat[pos].sum()), k) > best[0]):
+                best = ((int(sat[pos].sum()), k), i)
+        if best is None:
+            break
+        keep.remove(best[1])
+    return [lits[i] for i in keep]
+
+
+@given(st.lists(literal, max_size=12), st.integers(0, 2**32 - 1))
+@settings(max_examples=200, deadline=None)
+def test_the_vectorised_prune_and_implied_literal_drop_equal_their_plain_loops(lits, seed):
+    from polhom_logic.rules.induce import _prune
+    from polhom_logic.rules.simplify import _drop_implied
+    rng = np.random.default_rng(seed)
+    X = np.column_stack([rng.integers(-6, 7, 80), rng.integers(-6, 7, 80), rng.integers(-6, 7, 80),
+                         rng.integers(0, 2, 80), rng.integers(0, 2, 80)]).astype(float)
+    cols = ["p", "q", "r", "a", "b"]
+    pos = rng.random(80) < 0.4
+    assert _prune(lits, X, cols, pos, ~pos) == (_prune_loop(lits, X, cols, pos, ~pos) if lits else [])
+    target = Conjunction(tuple(lits)).evaluate(X, cols)
+    kept = list(lits)
+    for lit in reversed(lits):                   # last first, as the docstring says
+        trial = [k for k in kept if k is not lit]
+        if np.array_equal(Conjunction(tuple(trial)).evaluate(X, cols), target):
+            kept = trial
+    assert _drop_implied(lits, X, cols) == kept
+
+
 @pytest.fixture(scope="module")
 def forward_data():
     """States of e1_two_rooms where FORWARD is the only optimal action (positives) vs the rest."""

@@ -337,6 +337,8 @@ class _State:
             wrong = held[~positives[held]]
             if not len(wrong):
                 return self._guarded(ind.rule_, held), held
+            if len(rows) == len(rows_all):      # fitted against every state already: a refit would be the same tree
+                break
             rows = np.union1d(rows, wrong)
         return None, np.zeros(0, dtype=np.intp)
 

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import keyword
 from dataclasses import dataclass, field
-from functools import lru_cache
+import threading
 
 import numpy as np
 import sympy
@@ -345,10 +345,32 @@ def _column(v, n: int) -> np.ndarray:
     return np.broadcast_to(arr, (n,)).astype(np.float64) if arr.ndim == 0 else arr.astype(np.float64)
 
 
-@lru_cache(maxsize=32)
-def _compile(exprs: tuple, symbols: tuple):
-    """One numpy function computing every feature (compiled once per feature set)."""
-    return sympy.lambdify(list(symbols), list(exprs), modules="numpy", dummify=True, cse=True)
+_COMPILED: dict = {}        # feature expressions -> (numpy function, its symbols, column of each expression)
+_MAX_COMPILED = 32
+_COMPILING = threading.Lock()
+
+
+def _compile(exprs: tuple, symbols: tuple, available) -> tuple:
+    """``(function, symbols, columns)`` computing ``exprs``: compiled once per feature set.
+
+    A feature list whose expressions all belong to a list compiled before (a general
+    policy's features are a subset of its feature space's) is computed by that list's
+    function, its columns picked out: compiling costs a tenth of a second, evaluating a
+    hundred features on a thousand states a millisecond. ``available`` names the raw
+    attributes at hand; the larger list is used only when it needs no others.
+    """
+    with _COMPILING:
+        hit = _COMPILED.get(exprs)
+        if hit is not None:
+            return hit[0], hit[1], None
+        for fn, syms, column in reversed(list(_COMPILED.values())):
+            if all(e in column for e in exprs) and all(sy.name in available for sy in syms):
+                return fn, syms, [column[e] for e in exprs]
+        fn = sympy.lambdify(list(symbols), list(exprs), modules="numpy", dummify=True, cse=True)
+        if len(_COMPILED) >= _MAX_COMPILED:
+            del _COMPILED[next(iter(_COMPILED))]
+        _COMPILED[exprs] = (fn, symbols, {e: j for j, e in enumerate(exprs)})
+        return fn, symbols, None
 
 
 def feature_matrix(features: list[Feature], observations: dict) -> np.ndarray:
@@ -379,12 +401,13 @@ def feature_matrix(features: list[Feature], observations: dict) -> np.ndarray:
     missing = [s.name for s in symbols if s.name not in observations]
     if missing:
         raise ParameterError(f"observations: raw attribute {missing[0]!r} is missing (features need: {', '.join(s.name for s in symbols)})")
-    fn = _compile(tuple(f.expr for f in features), symbols)
-    args = [np.asarray(observations[s.name]) for s in symbols]
-    n = len(args[0]) if args else len(next(iter(observations.values())))
-    cols = fn(*args) if features else []
+    n = len(np.asarray(observations[symbols[0].name])) if symbols else len(next(iter(observations.values())))
     out = np.empty((n, len(features)), dtype=np.float64)
-    for j, c in enumerate(cols):
+    if not features:
+        return out
+    fn, symbols, pick = _compile(tuple(f.expr for f in features), symbols, observations)
+    cols = fn(*[np.asarray(observations[s.name]) for s in symbols])
+    for j, c in enumerate(cols if pick is None else [cols[k] for k in pick]):
         out[:, j] = c
     return out
 

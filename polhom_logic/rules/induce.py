@@ -28,6 +28,8 @@ Pruning kept ``DTF ≥ 2`` rather than ``DTF = 2``: no negative has ``DTF > 2`` 
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 import sklearn
 from sklearn.base import BaseEstimator, ClassifierMixin
@@ -158,14 +160,14 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
         integer = np.all(X == np.round(X), axis=0)
         self.feature_names_ = np.asarray(feature_names, dtype=object)
         self._names, self._kinds, self._integer = list(feature_names), kinds, integer
-        cols = list(feature_names)
+        cols = {name: j for j, name in enumerate(feature_names)}   # built once: every rule below reads it
 
         if y.all():
             raw = [Rule.conjunction(())]
             self.estimator_ = None
         else:
             tree = DecisionTreeClassifier(max_depth=self.max_depth, min_samples_leaf=self.min_samples_leaf,
-                                          criterion=self.criterion, random_state=self.random_state)
+                                          criterion=self.criterion, random_state=_seeded(self.random_state))
             # the tree's own layout and dtype, checked above (finite, 2-D, labels): sklearn's own input and
             # parameter checks are skipped, as they cost more than the fit on the search's small samples
             with sklearn.config_context(skip_parameter_validation=True):
@@ -174,26 +176,29 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
             raw = [Rule.conjunction(lits) for lits in self._leaf_paths(tree)]
         self.raw_rules_ = raw
         pos, neg = y, ~y
+        truth: dict = {}         # literal -> its column of truth values: the leaves share their paths' prefixes
         rules = []
         for r in raw:
             lits = list(r.literals)
             if self.prune:
-                lits = _prune(lits, X, cols, pos, neg)
+                lits = _prune(lits, X, cols, pos, neg, truth)
             simple = simplify_conjunction(Conjunction(tuple(lits)), training=(X, cols))
             if simple is not None:
                 cand = Rule((simple,))
                 if cand not in rules:
                     rules.append(cand)
-        cover = {id(r): int(r.evaluate(X, cols)[pos].sum()) for r in rules}
+        held = {id(r): r.evaluate(X, cols) for r in rules}
+        cover = {id(r): int(np.count_nonzero(held[id(r)] & pos)) for r in rules}
         rules.sort(key=lambda r: (-cover[id(r)], len(r.literals)))
         self.rules_ = rules
-        best = next((r for r in rules if cover[id(r)] == pos.sum() and not r.evaluate(X, cols)[neg].any()), None)
+        n_pos = int(np.count_nonzero(pos))
+        best = next((r for r in rules if cover[id(r)] == n_pos and not (held[id(r)] & neg).any()), None)
         if best is None:
             best = self._bounding_box(X, cols, pos, neg)
         if best is None:
             best = rules[0] if rules else Rule.conjunction(())
         self.rule_ = best
-        sat = best.evaluate(X, cols)
+        sat = held[id(best)] if id(best) in held else best.evaluate(X, cols)
         self.consistent_ = bool(sat[pos].all() and not sat[neg].any())
         return self
 
@@ -206,18 +211,20 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
     def _leaf_paths(self, tree: DecisionTreeClassifier) -> list[list[Literal]]:
         t = tree.tree_
         pos_col = list(tree.classes_).index(True)
-        neg_col = 1 - pos_col
+        # each of the tree's array properties builds a new array: read them once
+        lefts, rights, feats, thrs = (a.tolist() for a in (t.children_left, t.children_right, t.feature, t.threshold))
+        value = t.value[:, 0, :]
+        pure = ((value[:, pos_col] > 0) & (value[:, 1 - pos_col] == 0)).tolist()
         out = []
         stack = [(0, [])]
         while stack:
             node, path = stack.pop()
-            left, right = t.children_left[node], t.children_right[node]
+            left, right = lefts[node], rights[node]
             if left == -1:
-                v = t.value[node][0]
-                if v[pos_col] > 0 and v[neg_col] == 0:
+                if pure[node]:
                     out.append(path)
                 continue
-            j, thr = int(t.feature[node]), float(t.threshold[node])
+            j, thr = feats[node], thrs[node]
             stack.append((right, path + [self._literal(j, ">", thr)]))
             stack.append((left, path + [self._literal(j, "<=", thr)]))
         return out
@@ -267,24 +274,52 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
         return tags
 
 
-def _prune(lits: list[Literal], X: np.ndarray, cols, pos: np.ndarray, neg: np.ndarray) -> list[Literal]:
-    """Greedily drop literals while no negative satisfies the conjunction, keeping the most positives."""
+def _prune(lits: list[Literal], X: np.ndarray, cols, pos: np.ndarray, neg: np.ndarray, truth: dict | None = None) -> list[Literal]:
+    """Greedily drop literals while no negative satisfies the conjunction, keeping the most positives.
+
+    Each round drops, among the literals whose removal lets no negative in, the one that lets
+    the most positives in (ties: the later, deeper literal). Every candidate of a round is
+    scored at once from the per-state count of violated literals: removing literal ``i``
+    admits exactly the states whose only violated literal is ``i``.
+    """
     if not lits:
         return lits
-    idx = {n: i for i, n in enumerate(cols)}
-    M = np.stack([lit.evaluate(X[:, idx[lit.feature]]) for lit in lits])
+    idx = cols if isinstance(cols, dict) else {n: i for i, n in enumerate(cols)}
+    truth = {} if truth is None else truth
+    for lit in lits:
+        if lit not in truth:
+            truth[lit] = lit.evaluate(X[:, idx[lit.feature]])
+    F = ~np.stack([truth[lit] for lit in lits])   # F[i, s]: literal i fails at s
     keep = list(range(len(lits)))
-    while len(keep) > 0:
-        best = None
-        for k, i in enumerate(keep):
-            rest = keep[:k] + keep[k + 1:]
-            sat = M[rest].all(axis=0) if rest else np.ones(X.shape[0], dtype=bool)
-            if sat[neg].any():
-                continue
-            key = (int(sat[pos].sum()), k)  # most positives; then the later (deeper) literal
-            if best is None or key > best[0]:
-                best = (key, i)
-        if best is None:
+    viol = F.sum(axis=0)
+    if (neg & (viol == 0)).any():      # a negative holds already: no literal may go
+        return list(lits)
+    while keep:
+        one = viol == 1
+        lets_negative_in = F[np.ix_(keep, one & neg)].any(axis=1)
+        admitted = np.count_nonzero(pos & (viol == 0)) + F[np.ix_(keep, one & pos)].sum(axis=1)
+        ok = np.flatnonzero(~lets_negative_in)
+        if not len(ok):
             break
-        keep.remove(best[1])
+        k = int(ok[np.lexsort((ok, admitted[ok]))[-1]])   # most positives, then the latest literal
+        i = keep.pop(k)
+        viol = viol - F[i]
     return [lits[i] for i in keep]
+
+
+_RANDOM = threading.local()
+
+
+def _seeded(seed):
+    """A RandomState seeded with ``seed``, the one the tree would build from it (``None`` and instances pass through).
+
+    Seeding an existing generator costs microseconds where building one costs a quarter of
+    a millisecond, as much as fitting a small tree; one generator per thread is reused.
+    """
+    if seed is None or isinstance(seed, np.random.RandomState):
+        return seed
+    rs = getattr(_RANDOM, "rs", None)
+    if rs is None:
+        rs = _RANDOM.rs = np.random.RandomState(seed)
+    rs.seed(seed)
+    return rs

@@ -125,13 +125,20 @@ def merge_intervals(literals) -> list[Literal] | None:
 
 def _drop_implied(literals: list[Literal], X: np.ndarray, columns) -> list[Literal]:
     """Drop literals (last first) whose removal keeps the conjunction's value on every row of ``X``."""
-    target = Conjunction(tuple(literals)).evaluate(X, columns)
-    kept = list(literals)
-    for lit in reversed(list(literals)):
-        trial = [k for k in kept if k is not lit]
-        if np.array_equal(Conjunction(tuple(trial)).evaluate(X, columns), target):
+    idx = columns if isinstance(columns, dict) else {name: i for i, name in enumerate(columns)}
+    missing = next((lit.feature for lit in literals if lit.feature not in idx), None)
+    if missing is not None:
+        raise RuleError(f"rule uses feature {missing!r}, which the feature matrix lacks")
+    if not literals:
+        return []
+    M = np.stack([lit.evaluate(X[:, idx[lit.feature]]) for lit in literals])
+    target = M.all(axis=0)
+    kept = list(range(len(literals)))
+    for i in reversed(range(len(literals))):
+        trial = [k for k in kept if k != i]
+        if np.array_equal(M[trial].all(axis=0) if trial else np.ones(X.shape[0], dtype=bool), target):
             kept = trial
-    return kept
+    return [literals[k] for k in kept]
 
 
 def simplify_conjunction(conj: Conjunction, *, training: tuple | None = None) -> Conjunction | None:
