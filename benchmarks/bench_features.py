@@ -37,10 +37,13 @@ def main() -> dict:
     n = len(obs["x"])
     fits = []
     for _ in range(3):
-        space_mod._compile.cache_clear()
+        space_mod._clear_caches()        # the grammar's enumeration and the compiled features are kept per process
         tic = time.perf_counter()
         space = FeatureSpace("door").fit(obs)
         fits.append(time.perf_counter() - tic)
+    tic = time.perf_counter()
+    FeatureSpace("door").fit(obs)        # the same grammar again: enumeration and compiled function reused
+    refit = time.perf_counter() - tic
     space.transform(obs)  # warm
     reps = 50
     tic = time.perf_counter()
@@ -54,13 +57,15 @@ def main() -> dict:
     result = {
         "states": n, "features": X.shape[1], "candidates": space.n_candidates_, "dropped": space.dropped_,
         "compile_seconds_best": round(min(fits), 4), "compile_seconds_all": [round(f, 4) for f in fits],
+        "refit_same_grammar_seconds": round(refit, 4),
         "matrix_ms": round(per * 1000, 3), "matrix_ms_10x_states": round(per_big * 1000, 3),
         "targets": {"compile_seconds": 1.0, "matrix_ms": 50.0},
         "met": {"compile": min(fits) <= 1.0, "matrix": per * 1000 <= 50.0},
     }
     print(f"door grammar on the {n} states of the five E1 policies: {X.shape[1]} features "
           f"({space.n_candidates_} distinct expressions, dropped {space.dropped_})")
-    print(f"compile (enumerate + deduplicate + lambdify): best {min(fits):.3f} s of {len(fits)}  (target 1 s)")
+    print(f"compile (enumerate + deduplicate + lambdify): best {min(fits):.3f} s of {len(fits)}  (target 1 s); "
+          f"a second fit of the same grammar {refit:.3f} s")
     print(f"feature matrix {n} x {X.shape[1]}: {per * 1000:.2f} ms  (target 50 ms); {10 * n} states: {per_big * 1000:.1f} ms")
     out = Path(__file__).parent / "results" / "features.json"
     out.write_text(json.dumps(result, indent=1) + "\n")

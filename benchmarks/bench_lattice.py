@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 from polhom_logic.abstraction import prepare
+from polhom_logic.features import space
 from polhom_logic.experiments.common import learn_policies
 from polhom_logic.experiments.reuse import reach_door_specs
 from polhom_logic.utility import abstract_lattice
@@ -34,6 +35,7 @@ def main(argv=None) -> dict:
     eps = 0.2 if args.stochastic else 0.0
     runs = []
     for _ in range(args.repeats):
+        space._clear_caches()      # every repeat enumerates and compiles the grammar anew, as a first call does
         tic = time.perf_counter()
         res = abstract_lattice(bases, epsilon=eps, seed=0)
         total = time.perf_counter() - tic

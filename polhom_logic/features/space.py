@@ -273,10 +273,34 @@ def enumerate_expressions(grammar: Grammar) -> list[Expr]:
     >>> len(enumerate_expressions(load_grammar("door"))) > 50
     True
     """
-    return _enumerate(grammar)[0]
+    return list(_enumerate(grammar)[0])
+
+
+_ENUMERATED: dict = {}        # the grammar's whole content -> its enumeration
+_MAX_ENUMERATED = 16
 
 
 def _enumerate(grammar: Grammar) -> tuple[list[Expr], dict[str, Expr]]:
+    """The grammar's expressions and named expressions; enumerated once per grammar content.
+
+    The enumeration reads nothing but the grammar (its canonical forms cost about a second
+    for the door grammar), and every abstraction fits a feature space of its grammar anew:
+    it is kept, keyed on the grammar's whole parsed content (``repr``), so an edited
+    grammar is enumerated again. Callers must not change what it returns.
+    """
+    key = repr(grammar)
+    with _COMPILING:
+        hit = _ENUMERATED.get(key)
+    if hit is None:
+        hit = _enumerate_now(grammar)
+        with _COMPILING:
+            if len(_ENUMERATED) >= _MAX_ENUMERATED:
+                del _ENUMERATED[next(iter(_ENUMERATED))]
+            _ENUMERATED[key] = hit
+    return hit
+
+
+def _enumerate_now(grammar: Grammar) -> tuple[list[Expr], dict[str, Expr]]:
     en = _Enumerator(grammar)
     table = en.run()
     seen: dict[str, Expr] = {}
@@ -348,6 +372,13 @@ def _column(v, n: int) -> np.ndarray:
 _COMPILED: dict = {}        # feature expressions -> (numpy function, its symbols, column of each expression)
 _MAX_COMPILED = 32
 _COMPILING = threading.Lock()
+
+
+def _clear_caches() -> None:
+    """Forget every enumerated grammar and compiled feature list (benchmarks measure the work itself)."""
+    with _COMPILING:
+        _ENUMERATED.clear()
+        _COMPILED.clear()
 
 
 def _compile(exprs: tuple, symbols: tuple, available) -> tuple:
