@@ -118,10 +118,10 @@ def test_a_skill_whose_utility_has_dropped_is_retired(tmp_path):
 @pytest.mark.parametrize("text, message", [
     ("stepz = 3\n[[task]]\nworld = 'e1_two_rooms'\n", "stepz: unknown key"),
     ("[[task]]\nworld = 'generate:caves:1'\n", "task[0].world: expected generate:FAMILY:SEED with FAMILY one of rooms, "
-                                                "corridors, open, tower, got 'generate:caves:1'"),
+                                                "corridors, open, tower, chores, got 'generate:caves:1'"),
     ("steps = 10\n[[task]]\nworld = 'e1_two_rooms'\n", "steps: expected an int in 1000..100000000, got 10"),
     ("seed = 0\n", "task: expected at least one [[task]] table"),
-    ("[[task]]\nworld = 'e1_two_rooms'\ngoal = -1\n", "task[0].goal: expected a door or tile index, got -1"),
+    ("[[task]]\nworld = 'e1_two_rooms'\ngoal = -1\n", "task[0].goal: expected a door, tile or object index, got -1"),
     ("[[task\n", "not a TOML file"),
     ("prefer_weighted = 1\n[[task]]\nworld = 'e1_two_rooms'\n", "prefer_weighted: expected true or false, got 1"),
 ])
@@ -158,3 +158,54 @@ def test_object_tasks_get_object_skills_and_keep_the_door_skill(tmp_path):
     assert "pick_object_3" in rows[4]["action_set"] and r["store"] == ["pick_object_3", "reach_door_1"]
     skill = json.loads((tmp_path / "store" / "skills" / "pick_object_3.json").read_text())
     assert skill["grammar"] == "object"
+
+
+def test_a_clean_rooms_task_is_learned_with_the_object_skills_and_not_abstracted(tmp_path):
+    """PICK and DROP tasks give object skills; a CLEAN ROOMS task then offers them (one option per object, per trash
+    can), learns with its own budget, keeps its policy in the history, and is not abstracted (no first-level grammar)."""
+    from polhom_logic.domain.generate import generate_map
+    maps = []
+    for s in (1, 2, 3):
+        p = tmp_path / f"obj{s}.map"
+        p.write_text(generate_map(seed=s, rooms=2, size=(11, 9), objects=1, trash=1, name=f"obj{s}").text)
+        maps.append(p)
+    tasks = "".join(f'[[task]]\nworld = "{p}"\nkind = "pick_object"\ngoal = 0\n' for p in maps[:2])
+    tasks += "".join(f'[[task]]\nworld = "{p}"\nkind = "drop_object"\ngoal = 0\n' for p in maps[:2])
+    tasks += "".join(f'[[task]]\nworld = "{p}"\nkind = "clean_rooms"\nsteps = 60000\n' for p in maps[1:])
+    c = tmp_path / "clean.toml"
+    c.write_text("seed = 1\nsteps = 20000\nabstract_every = 2\nwindow = 4\nlattice = false\nmax_states = 40\n" + tasks)
+    r = run_lifelong(load_curriculum(c), tmp_path / "store", tmp_path / "out")
+    rows = r["tasks"]
+    assert rows[1]["stored"] == ["pick_object_1"] and rows[3]["stored"] == ["drop_object_3"]
+    clean = rows[4:]
+    assert [(t["kind"], t["goal"], t["budget"], t["stored"]) for t in clean] == [("clean_rooms", None, 60000, [])] * 2
+    assert set(clean[0]["action_set"]) == {"pick_object_1", "drop_object_3"}
+    assert all(t["steps_to_90"] is not None for t in clean)
+    assert len(list((tmp_path / "out" / "policies").glob("task00[45]_obj*_clean_rooms.json"))) == 2
+    assert "| 4 | obj2 | clean_rooms | " in (tmp_path / "out" / "results.md").read_text()
+    # action_set = "all": every stored skill is offered (the same tasks, the same store)
+    c.write_text(c.read_text().replace("max_states = 40\n", 'max_states = 40\naction_set = "all"\n'))
+    r_all = run_lifelong(load_curriculum(c), tmp_path / "store_all", tmp_path / "out_all", stop_after=5)
+    assert [t["action_set"] for t in r_all["tasks"]][2:] == [["pick_object_1"]] * 2 + [["drop_object_3", "pick_object_1"]]
+    assert [t["stored"] for t in r_all["tasks"]] == [t["stored"] for t in rows[:5]]
+
+
+@pytest.mark.parametrize("task, message", [
+    ('kind = "clean_rooms"\ngoal = 0', "task[0].goal: clean_rooms cleans every object of its world and takes no goal, got 0"),
+    ('steps = 10', "task[0].steps: expected an int in 1000..100000000, got 10"),
+])
+def test_clean_rooms_and_task_budgets_are_checked(tmp_path, task, message):
+    p = tmp_path / "c.toml"
+    p.write_text(f'[[task]]\nworld = "e6_objects_two_rooms"\n{task}\n')
+    with pytest.raises(ParameterError) as err:
+        load_curriculum(p)
+    assert str(err.value) == f"{p}: {message}"
+
+
+def test_an_unknown_action_set_is_refused(tmp_path):
+    p = tmp_path / "c.toml"
+    p.write_text('action_set = "best"\n[[task]]\nworld = "e1_two_rooms"\n')
+    with pytest.raises(ParameterError) as err:
+        load_curriculum(p)
+    assert str(err.value) == f"{p}: action_set: expected 'utility' or 'all', got 'best'"
+

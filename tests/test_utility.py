@@ -198,3 +198,34 @@ def test_action_set_gives_a_duplicate_no_place():
         exploration_weights({"a": 1.0}, boost=0.5)
     with pytest.raises(PolhomError, match=r"^history: expected at least one task$"):
         choose_action_set({"a": gp}, [])
+
+
+def test_a_skill_of_another_kind_is_judged_on_a_cleaning_task_under_every_binding_of_its_kind():
+    """CLEAN ROOMS is made of reaching doors, picking and dropping: a door skill is judged there as its options are
+    offered, one per door (available where one of them is, reproducing where one of those reproduces the policy);
+    on a task of another single kind (PICK OBJECT) it is still never available."""
+    from polhom_logic.datasets import load_reach_door_skill
+    from polhom_logic.domain import CleanRooms, PickObject
+    from polhom_logic.domain.generate import generate_map
+    from polhom_logic.features import graph_observations
+    from polhom_logic.policy import door_binding
+    from polhom_logic.utility.estimate import option_table
+    grid = parse_map(generate_map(seed=3, rooms=3, size=(13, 9), objects=1, trash=1, name="clean3").text)
+    assert len(grid.doors) >= 2
+    skill = load_reach_door_skill()
+    clean = GridWorld(grid, CleanRooms())
+    graph = policy_graph(clean, value_iteration(clean).q)
+    task = sample_tasks([graph], 20, seed=0)[0]
+    avail, ok = option_table(skill, task)
+    want_a = np.zeros(clean.n_states, dtype=bool)
+    want_ok = want_a.copy()
+    for k in range(len(grid.doors)):
+        acts = skill.actions(graph_observations(graph, door_binding(grid, k)))
+        a = np.array([x is not None for x in acts]) & ~task.base.terminal
+        want_a |= a
+        want_ok |= a & np.array([x in task.base.actions[s] for s, x in enumerate(acts)])
+    assert np.array_equal(avail, want_a) and np.array_equal(ok, want_ok)
+    assert ok.sum() > 0 and (ok <= avail).all()
+    pick = GridWorld(grid, PickObject(obj=0))
+    pick_task = sample_tasks([policy_graph(pick, value_iteration(pick).q)], 20, seed=0)[0]
+    assert not option_table(skill, pick_task)[0].any()

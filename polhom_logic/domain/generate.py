@@ -81,6 +81,8 @@ FAMILIES = {
                    doc="few large rooms with obstacles, objects and a trash can"),
     "tower": Family((2, 4), (11, 17), (11, 15), floors=(2, 3), objects=(1, 2), trash=(1, 1),
                     doc="two or three floors joined by stairways"),
+    "chores": Family((2, 4), (13, 19), (13, 19), objects=(1, 1), trash=(1, 1), obstacles=(0.0, 0.05),
+                     doc="a few rooms with one object and a trash can (small CLEAN ROOMS tasks)"),
 }
 
 

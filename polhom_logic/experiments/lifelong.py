@@ -34,11 +34,19 @@ A curriculum file::
     retire_below = 0.01      # retire a stored skill whose utility (added to the others') falls below this
     lattice = true           # abstract a generalisation lattice, not only its top
     prefer_weighted = true   # among actions of equal value, the heavier (a skill before a primitive)
+    action_set = "utility"   # the skills offered: chosen by incremental utility, or "all" stored ones
 
     [[task]]
     world = "generate:rooms:1"   # a generated world (family and seed), a built-in world or a .map file
-    kind = "reach_door"          # reach_door, reach_tile, pick_object or drop_object
-    goal = 0                     # the door (or tile) index
+    kind = "reach_door"          # reach_door, reach_tile, pick_object, drop_object or clean_rooms
+    goal = 0                     # the door (tile, object) index; clean_rooms has none
+    # steps = 300000             # this task's own budget per learner (default: the curriculum's)
+
+A ``clean_rooms`` task (thesis Chapter 7) puts every object of its world into a trash can.
+It is learned with the store's skills as options like any other task — a door skill gives
+one option per door, a PICK OBJECT skill one per object, a DROP OBJECT skill one per trash
+can — and its policy joins the history, but it is not abstracted itself: it has no first-level
+grammar (abstracting policies learned with skills is :mod:`polhom_logic.reuse.hierarchy`).
 
 Examples
 --------
@@ -64,22 +72,22 @@ import numpy as np
 
 from .._io import atomic_write_json, atomic_write_text, read_json
 from ..abstraction import abstract_policies, save_skill
-from ..domain import DropObject, GridWorld, PickObject, ReachDoor, ReachTile, load_map
+from ..domain import CleanRooms, DropObject, GridWorld, PickObject, ReachDoor, ReachTile, load_map
 from ..domain.generate import FAMILIES, generate_family
 from ..exceptions import NoHomomorphism, ParameterError
 from ..learning import q_learning, value_iteration
 from ..memory import SkillStore
 from ..policy import load_policy, policy_graph, save_policy
 from ..reuse import general_options, smdp_q_learning
-from ..utility import abstract_lattice, choose_action_set, incremental_utility, sample_tasks
+from ..utility import abstract_lattice, choose_action_set, exploration_weights, incremental_utility, sample_tasks, utility
 
 __all__ = ["Curriculum", "CurriculumTask", "load_curriculum", "run_lifelong", "shipped_curriculum"]
 
-KINDS = ("reach_door", "reach_tile", "pick_object", "drop_object")
+KINDS = ("reach_door", "reach_tile", "pick_object", "drop_object", "clean_rooms")
 #: The grammar each kind's policies are abstracted with.
 GRAMMARS = {"reach_door": "door", "reach_tile": "door", "pick_object": "object", "drop_object": "object"}
 _KEYS = {"seed", "steps", "abstract_every", "window", "keep_above", "retire_below", "trajectories", "lattice",
-         "max_states", "prefer_weighted", "task"}
+         "max_states", "prefer_weighted", "action_set", "task"}
 
 
 @dataclass(frozen=True)
@@ -91,9 +99,11 @@ class CurriculumTask:
     world : str
         ``generate:FAMILY:SEED``, a built-in world's name or a ``.map`` file.
     kind : str
-        ``reach_door``, ``reach_tile``, ``pick_object`` or ``drop_object``.
-    goal : int
-        The door's, tile's or object's index.
+        ``reach_door``, ``reach_tile``, ``pick_object``, ``drop_object`` or ``clean_rooms``.
+    goal : int or None
+        The door's, tile's or object's index (``None`` for ``clean_rooms``: every object).
+    steps : int or None
+        This task's budget of primitive steps per learner (``None``: the curriculum's).
 
     Examples
     --------
@@ -103,7 +113,8 @@ class CurriculumTask:
 
     world: str
     kind: str = "reach_door"
-    goal: int = 0
+    goal: int | None = 0
+    steps: int | None = None
 
 
 @dataclass(frozen=True)
@@ -124,6 +135,10 @@ class Curriculum:
         Both learners take, among actions of equal value, the one of highest exploration
         weight (:func:`~polhom_logic.reuse.smdp_q_learning`); it changes nothing for the
         learner without memory (every primitive action weighs 1).
+    action_set : {"utility", "all"}
+        The skills a task is offered: those action-set control chooses by incremental
+        utility over the recent history (thesis Chapter 5), or every stored skill, each
+        weighted by its own utility there.
     source : str
         Where it was read from.
     text : str
@@ -147,6 +162,7 @@ class Curriculum:
     lattice: bool = True
     max_states: int | None = None
     prefer_weighted: bool = True
+    action_set: str = "utility"
     source: str = "<curriculum>"
     text: str = field(default="", repr=False)
 
@@ -183,7 +199,7 @@ def load_curriculum(path) -> Curriculum:
     >>> load_curriculum(p)
     Traceback (most recent call last):
     ...
-    polhom_logic.exceptions.ParameterError: ...bad.toml: task[0].kind: expected one of reach_door, reach_tile, pick_object, drop_object, got 'fly'
+    polhom_logic.exceptions.ParameterError: ...bad.toml: task[0].kind: expected one of reach_door, reach_tile, pick_object, drop_object, clean_rooms, got 'fly'
     """
     path = Path(path)
     try:
@@ -214,6 +230,10 @@ def _curriculum(data: dict, source: str, text: str) -> Curriculum:
             if not isinstance(data[k], bool):
                 raise _fail(source, k, f"expected true or false, got {data[k]!r}")
             kw[k] = data[k]
+    if "action_set" in data:
+        if data["action_set"] not in ("utility", "all"):
+            raise _fail(source, "action_set", f"expected 'utility' or 'all', got {data['action_set']!r}")
+        kw["action_set"] = data["action_set"]
     for k in ("keep_above", "retire_below"):
         if k in data:
             v = data[k]
@@ -228,9 +248,9 @@ def _curriculum(data: dict, source: str, text: str) -> Curriculum:
         where = f"task[{i}]"
         if not isinstance(t, dict):
             raise _fail(source, where, "expected a table")
-        bad = sorted(set(t) - {"world", "kind", "goal"})
+        bad = sorted(set(t) - {"world", "kind", "goal", "steps"})
         if bad:
-            raise _fail(source, f"{where}.{bad[0]}", "unknown key (expected: world, kind, goal)")
+            raise _fail(source, f"{where}.{bad[0]}", "unknown key (expected: world, kind, goal, steps)")
         world = t.get("world")
         if not isinstance(world, str) or not world:
             raise _fail(source, f"{where}.world", f"expected a world (generate:FAMILY:SEED, a name or a .map file), got {world!r}")
@@ -242,19 +262,30 @@ def _curriculum(data: dict, source: str, text: str) -> Curriculum:
         kind = t.get("kind", "reach_door")
         if kind not in KINDS:
             raise _fail(source, f"{where}.kind", f"expected one of {', '.join(KINDS)}, got {kind!r}")
-        goal = t.get("goal", 0)
-        if isinstance(goal, bool) or not isinstance(goal, int) or goal < 0:
-            raise _fail(source, f"{where}.goal", f"expected a door or tile index, got {goal!r}")
-        out.append(CurriculumTask(world, kind, goal))
+        if kind == "clean_rooms":
+            if "goal" in t:
+                raise _fail(source, f"{where}.goal", f"clean_rooms cleans every object of its world and takes no goal, "
+                                                     f"got {t['goal']!r}")
+            goal = None
+        else:
+            goal = t.get("goal", 0)
+            if isinstance(goal, bool) or not isinstance(goal, int) or goal < 0:
+                raise _fail(source, f"{where}.goal", f"expected a door, tile or object index, got {goal!r}")
+        steps = t.get("steps")
+        if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or not 1000 <= steps <= 10**8):
+            raise _fail(source, f"{where}.steps", f"expected an int in 1000..100000000, got {steps!r}")
+        out.append(CurriculumTask(world, kind, goal, steps))
     return Curriculum(tuple(out), source=source, text=text, **kw)
 
 
 def shipped_curriculum(name: str = "default") -> Curriculum:
-    """A curriculum shipped with the package (``default``: REACH DOOR over generated worlds).
+    """A curriculum shipped with the package.
 
     Parameters
     ----------
-    name : str
+    name : {"default", "household"}
+        ``default``: 24 REACH DOOR tasks over ten generated worlds; ``household``: REACH
+        DOOR, PICK OBJECT and DROP OBJECT tasks, then CLEAN ROOMS, in ``chores`` worlds.
 
     Returns
     -------
@@ -264,6 +295,8 @@ def shipped_curriculum(name: str = "default") -> Curriculum:
     --------
     >>> shipped_curriculum().tasks[0].world
     'generate:rooms:1'
+    >>> sorted({t.kind for t in shipped_curriculum("household").tasks})
+    ['clean_rooms', 'drop_object', 'pick_object', 'reach_door']
     """
     ref = resources.files("polhom_logic.experiments.curricula") / f"{name}.toml"
     if not ref.is_file():
@@ -279,6 +312,8 @@ def _world(task: CurriculumTask, shift: int) -> tuple[GridWorld, int]:
         grid = generate_family(family, int(seed) + shift)
     else:
         grid = load_map(task.world)
+    if task.kind == "clean_rooms":
+        return GridWorld(grid, CleanRooms()), None
     index = task.goal
     count = {"reach_door": len(grid.doors), "reach_tile": len(grid.tiles)}.get(task.kind, len(grid.objects))
     if shift and task.world.startswith("generate:"):        # another draw of the world: the index wraps around
@@ -362,7 +397,8 @@ def run_lifelong(curriculum: Curriculum, store, out, *, world_shift: int = 0, pr
         atomic_write_json(state_file, state)
         _apply(skills, state, out, state_file)
         if progress:
-            print(f"task {i}: {row['world']} goal {row['goal']}: steps to 90% {row['steps_to_90']} with memory, "
+            what = row["kind"] if row["goal"] is None else f"{row['kind']} {row['goal']}"
+            print(f"task {i}: {row['world']} {what}: steps to 90% {row['steps_to_90']} with memory, "
                   f"{row['steps_to_90_no_memory']} without; options {row['action_set']}; "
                   f"stored {row['stored']}, retired {row['retired']}; store {row['store']}", flush=True)
     result = _summary(curriculum, state, time.perf_counter() - tic)
@@ -405,12 +441,18 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
     history = [policy(p) for p in state["history"][-c.window:]]
     names = skills.names()
     loaded = {n: skills.load(n) for n in names}       # each skill file read (and its features rebuilt) once
-    aset, options = None, []
+    chosen, options = [], []
     if names and history:
-        aset = choose_action_set(loaded, history, trajectories=c.trajectories, seed=seed)
-        for n in aset.chosen:
-            options += general_options(loaded[n], world, name=n, kind=_binds(loaded[n]), weight=aset.weights.get(n, 1.0))
-    settings = dict(steps=c.steps, eval_every=max(1000, c.steps // 30), seed=seed, v_star=v_star,
+        recent = sample_tasks(history, c.trajectories, seed=seed)
+        if c.action_set == "all":          # every stored skill, weighted by its own utility on the recent tasks
+            chosen, weights = sorted(names), exploration_weights({n: utility([loaded[n]], recent).value for n in names})
+        else:
+            aset = choose_action_set(loaded, recent, seed=seed)
+            chosen, weights = aset.chosen, aset.weights
+        for n in chosen:
+            options += general_options(loaded[n], world, name=n, kind=_binds(loaded[n]), weight=weights.get(n, 1.0))
+    budget = task.steps or c.steps
+    settings = dict(steps=budget, eval_every=max(1000, budget // 30), seed=seed, v_star=v_star,
                     prefer_weighted=c.prefer_weighted)
     with_memory = smdp_q_learning(world, options, **settings)
     without = smdp_q_learning(world, [], **settings)
@@ -418,7 +460,7 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
     learned = q_learning(world, steps=2_000_000, seed=seed, stop_when_optimal=True)
     graph = policy_graph(world, learned.q)
     graph.graph["converged"], graph.graph["value_gap"] = bool(learned.optimal), float(learned.value_gap)
-    pfile = out / "policies" / f"task{i:03d}_{world.grid.name}_{task.kind}{task.goal}.json"
+    pfile = out / "policies" / f"task{i:03d}_{world.grid.name}_{task.kind}{'' if task.goal is None else task.goal}.json"
     save_policy(graph, pfile)
     state["history"].append(str(pfile))
     cache[str(pfile)] = graph
@@ -432,7 +474,7 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
     tasks = sampled(task.kind)
     since = i - state["last_abstract"].get(task.kind, -1)
     graphs = recent_of(task.kind)
-    if len(graphs) >= 2 and since >= c.abstract_every:
+    if task.kind in GRAMMARS and len(graphs) >= 2 and since >= c.abstract_every:
         state["last_abstract"][task.kind] = i
         try:
             if c.lattice:
@@ -467,8 +509,8 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
         del kept[worst]
     after = sorted((set(names) - set(retired)) | set(stored))
     return {"index": i, "world": world.grid.name, "kind": task.kind, "goal": goal, "states": world.n_states,
-            "action_set": aset.chosen if aset else [], "steps_to_90": with_memory.curve.steps_to(0.9),
-            "steps_to_90_no_memory": without.curve.steps_to(0.9), "budget": c.steps,
+            "action_set": list(chosen), "steps_to_90": with_memory.curve.steps_to(0.9),
+            "steps_to_90_no_memory": without.curve.steps_to(0.9), "budget": budget,
             "final_return": float(with_memory.curve.returns[-1]), "final_return_no_memory": float(without.curve.returns[-1]),
             "optimal": float(with_memory.curve.optimal), "stored": stored, "retired": retired, "store": after}, adds
 
@@ -501,7 +543,8 @@ def _markdown(r: dict) -> str:
              "| task | world | goal | options | steps to 90% (memory / none) | stored | retired | store size |",
              "|---|---|---|---|---|---|---|---|"]
     for t in r["tasks"]:
-        lines.append(f"| {t['index']} | {t['world']} | {t['kind']} {t['goal']} | {', '.join(t['action_set']) or '—'} | "
+        goal = "" if t["goal"] is None else f" {t['goal']}"
+        lines.append(f"| {t['index']} | {t['world']} | {t['kind']}{goal} | {', '.join(t['action_set']) or '—'} | "
                      f"{_steps(t['steps_to_90'])} / {_steps(t['steps_to_90_no_memory'])} | "
                      f"{', '.join(t['stored']) or '—'} | {', '.join(t['retired']) or '—'} | {len(t['store'])} |")
     return "\n".join(lines) + "\n"

@@ -31,6 +31,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..abstraction.base import BasePolicy, prepare
+from ..features.observe import _graph_map, graph_observations
+from ..policy import door_binding, object_binding, tile_binding, trash_binding
 from ..exceptions import ParameterError
 
 __all__ = ["TaskSample", "sample_tasks", "Utility", "utility", "incremental_utility", "option_table"]
@@ -208,12 +210,42 @@ def option_table(skill, task: TaskSample) -> tuple[np.ndarray, np.ndarray]:
     kinds = {(m.info.get("goal") or {}).get("kind") for m in skill.mappings} - {None}
     task_kind = (task.base.info.get("goal") or {}).get("kind")
     if kinds and task_kind is not None and task_kind not in kinds:
+        if (task.base.info.get("task") or {}).get("kind") in COMPOUND and len(kinds) == 1:
+            return _compound_table(skill, task, next(iter(kinds)))
         # a general policy binds goals of its own kind (doors, objects, trash cans) only
         none = np.zeros(task.base.n_states, dtype=bool)
         return none, none.copy()
-    acts = skill.actions(task.base.observations)
+    return _table(skill, task, task.base.observations)
+
+
+#: Task kinds made of other tasks (thesis Chapter 7: CLEAN ROOMS is reaching doors, picking
+#: and dropping). A skill whose goals are of another kind than the task's is judged there
+#: under every binding of its kind in the task's world, as its options are offered: one per
+#: door, object or trash can.
+COMPOUND = ("clean_rooms",)
+
+
+def _table(skill, task: TaskSample, observations: dict) -> tuple[np.ndarray, np.ndarray]:
+    acts = skill.actions(observations)
     avail = np.array([a is not None for a in acts]) & ~task.base.terminal
     ok = np.array([a is not None and a in task.base.actions[s] for s, a in enumerate(acts)]) & avail
+    return avail, ok
+
+
+def _compound_table(skill, task: TaskSample, kind: str) -> tuple[np.ndarray, np.ndarray]:
+    """``option_table`` over every binding of ``kind`` in the task's world: available where one of the
+    skill's options is, reproducing where one of those reproduces the policy (a choice among them counts once)."""
+    avail = np.zeros(task.base.n_states, dtype=bool)
+    ok = avail.copy()
+    grid = _graph_map(task.base.graph)
+    if grid is None:
+        return avail, ok
+    make = {"door": (door_binding, len(grid.doors)), "object": (object_binding, len(grid.objects)),
+            "trash": (trash_binding, len(grid.trash)), "tile": (tile_binding, len(grid.tiles))}.get(kind)
+    for k in range(make[1] if make else 0):
+        a, o = _table(skill, task, graph_observations(task.base.graph, make[0](grid, k)))
+        avail |= a
+        ok |= o
     return avail, ok
 
 
