@@ -342,3 +342,15 @@ def test_rule_inducer_is_a_scikit_learn_estimator():
         results = check_estimator(RuleInducer(), on_fail=None)
     failed = [(r["check_name"], str(r["exception"])[:200]) for r in results if r["status"] == "failed"]
     assert not failed and len(results) >= 50, failed
+
+
+def test_a_prepared_matrix_gives_the_same_rules_and_is_checked(forward_data):
+    space, X, y, _ = forward_data
+    plain = RuleInducer(random_state=0).fit(X, y, features=space.features_, check_input=False)
+    prep = RuleInducer(random_state=0).fit(X, y, features=space.features_, check_input=False,
+                                           prepared=RuleInducer.prepare(X))
+    assert str(prep.rule_) == str(plain.rule_) and [str(r) for r in prep.rules_] == [str(r) for r in plain.rules_]
+    with pytest.raises(RuleError, match=r"^prepared: only with check_input=False"):
+        RuleInducer().fit(X, y, prepared=RuleInducer.prepare(X))
+    with pytest.raises(RuleError, match=r"^prepared: expected RuleInducer.prepare of X \(shape \(\d+, \d+\)\), got shape \(3, "):
+        RuleInducer().fit(X, y, check_input=False, prepared=RuleInducer.prepare(X[:3]))

@@ -175,6 +175,7 @@ class _State:
         self.states: list[AbstractState] = []
         self.cache: dict = {}
         self._scopes: dict = {}
+        self._whole: dict = {}           # scope key -> its states' features, prepared once for the tree fits
         self.evaluations = 0
         # a fixed sample of states to start each rule's negatives from (see induce)
         self.order = np.random.default_rng(seed).permutation(len(self.Xall))
@@ -318,21 +319,29 @@ class _State:
         ckey = (key, pos_idx.tobytes())
         hit = self.cache.get(ckey)
         if hit is None:
-            hit = self.cache[ckey] = self._induce(positives, pos_idx, in_scope, rows_all, order[:start], rounds)
+            hit = self.cache[ckey] = self._induce(positives, pos_idx, in_scope, rows_all, order[:start], rounds, key)
         rule, rows = hit
         mask = np.zeros(len(self.Xall), dtype=bool)
         mask[rows] = True
         return rule, mask
 
-    def _induce(self, positives, pos_idx, in_scope, rows_all, first, rounds):
+    def _induce(self, positives, pos_idx, in_scope, rows_all, first, rounds, key):
         self.evaluations += 1
         rows = np.union1d(pos_idx, first)
         small = len(rows_all) <= 3 * len(first)
         for r in range(rounds + 1):
+            prepared = None
             if r == rounds or small:
                 rows = rows_all
-            ind = RuleInducer(random_state=self.seed).fit(self.Xall[rows], positives[rows], features=self.space.features_,
-                                                          check_input=False)
+                whole = self._whole.get(key)
+                if whole is None:    # a scope fitted whole is fitted many times: its matrix is prepared once
+                    X = self.Xall[rows_all]
+                    whole = self._whole[key] = (X, RuleInducer.prepare(X))
+                X, prepared = whole
+            else:
+                X = self.Xall[rows]
+            ind = RuleInducer(random_state=self.seed).fit(X, positives[rows], features=self.space.features_,
+                                                          check_input=False, prepared=prepared)
             held = self._holds(ind.rule_, in_scope)
             wrong = held[~positives[held]]
             if not len(wrong):

@@ -100,7 +100,14 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
         self.random_state = random_state
 
     # ---------------------------------------------------------------- fit
-    def fit(self, X, y, *, feature_names=None, feature_kinds=None, features=None, check_input: bool = True) -> "RuleInducer":
+    @staticmethod
+    def prepare(X) -> tuple:
+        """``X`` as the tree reads it and which columns hold integers only, for :meth:`fit`'s ``prepared``."""
+        X = np.asarray(X, dtype=np.float64)
+        return np.asfortranarray(X, dtype=np.float32), np.all(X == np.round(X), axis=0)
+
+    def fit(self, X, y, *, feature_names=None, feature_kinds=None, features=None, check_input: bool = True,
+            prepared: tuple | None = None) -> "RuleInducer":
         """Fit on feature matrix ``X`` (n_states, n_features) and the labels ``y`` of two classes.
 
         Name the columns with ``feature_names`` (and ``feature_kinds``: ``"number"`` or
@@ -109,7 +116,11 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
         scikit-learn's input validation, for callers that pass a finite float64 matrix
         and boolean labels with at least one positive (the abstraction search does, some
         ten thousand times per large world: the validation cost as much as the tree).
+        ``prepared``, with ``check_input=False``, is :meth:`prepare` of this same ``X``, for
+        a caller that fits one matrix against many label sets.
         """
+        if prepared is not None and check_input:
+            raise RuleError("prepared: only with check_input=False (it skips the checks it was made after)")
         if not check_input:
             X, y = np.asarray(X, dtype=np.float64), np.asarray(y, dtype=bool)
             if X.ndim != 2 or y.shape != (X.shape[0],) or not y.any():
@@ -117,7 +128,9 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
                                 f"got shapes {X.shape}, {y.shape}")
             self.n_features_in_ = X.shape[1]
             self.classes_ = np.array([False, True])
-            return self._fit(X, y, feature_names, feature_kinds, features)
+            if prepared is not None and (prepared[0].shape != X.shape or prepared[1].shape != (X.shape[1],)):
+                raise RuleError(f"prepared: expected RuleInducer.prepare of X (shape {X.shape}), got shape {prepared[0].shape}")
+            return self._fit(X, y, feature_names, feature_kinds, features, prepared)
         if not hasattr(X, "tocsr") and y is not None:   # the usual faults, in our words; the rest in scikit-learn's
             Xa, ya = np.asarray(X), np.asarray(y)
             if Xa.ndim == 2 and Xa.dtype.kind in "fiub":
@@ -144,7 +157,7 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
         self.classes_ = classes if len(classes) == 2 else np.array([False, classes[0]], dtype=object if classes.dtype == object else None)
         return self._fit(X, y == self.classes_[-1], feature_names, feature_kinds, features)
 
-    def _fit(self, X, y, feature_names, feature_kinds, features) -> "RuleInducer":
+    def _fit(self, X, y, feature_names, feature_kinds, features, prepared=None) -> "RuleInducer":
         if self.max_depth is not None and (not isinstance(self.max_depth, int) or self.max_depth < 1):
             raise RuleError(f"max_depth: expected a positive int or None, got {self.max_depth!r}")
         if features is not None:
@@ -157,7 +170,7 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
         kinds = list(feature_kinds) if feature_kinds is not None else ["number"] * X.shape[1]
         if len(kinds) != X.shape[1] or any(k not in ("number", "boolean") for k in kinds):
             raise RuleError(f"feature_kinds: expected {X.shape[1]} entries, each 'number' or 'boolean'")
-        integer = np.all(X == np.round(X), axis=0)
+        integer = np.all(X == np.round(X), axis=0) if prepared is None else prepared[1]
         self.feature_names_ = np.asarray(feature_names, dtype=object)
         self._names, self._kinds, self._integer = list(feature_names), kinds, integer
         cols = {name: j for j, name in enumerate(feature_names)}   # built once: every rule below reads it
@@ -171,7 +184,7 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
             # the tree's own layout and dtype, checked above (finite, 2-D, labels): sklearn's own input and
             # parameter checks are skipped, as they cost more than the fit on the search's small samples
             with sklearn.config_context(skip_parameter_validation=True):
-                tree.fit(np.asfortranarray(X, dtype=np.float32), y, check_input=False)
+                tree.fit(np.asfortranarray(X, dtype=np.float32) if prepared is None else prepared[0], y, check_input=False)
             self.estimator_ = tree
             raw = [Rule.conjunction(lits) for lits in self._leaf_paths(tree)]
         self.raw_rules_ = raw
