@@ -45,6 +45,8 @@ from .domain.world import GridWorld
 from .exceptions import ParameterError, PolicyFormatError
 
 __all__ = [
+    "BINDING_KINDS",
+    "grid_bindings",
     "SCHEMA",
     "VERSION",
     "policy_to_json",
@@ -161,6 +163,39 @@ def tile_binding(grid, index: int = 0) -> dict:
     """
     t = grid.tiles[index]
     return _binding(grid, "tile", t.index, t, ax=0, ay=0)
+
+
+#: What a goal binding binds.
+BINDING_KINDS = ("door", "object", "trash", "tile")
+
+
+def grid_bindings(grid, kind: str = "door") -> list[dict]:
+    """Every goal binding of a kind in a map: each door, object, trash can or goal tile, in index order.
+
+    Parameters
+    ----------
+    grid : GridMap
+    kind : {"door", "object", "trash", "tile"}
+
+    Returns
+    -------
+    list of dict
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import load_map
+    >>> [b["index"] for b in grid_bindings(load_map("e1_novel_three_rooms"))]
+    [0, 1, 2]
+    """
+    if kind == "door":
+        return [door_binding(grid, d.index) for d in grid.doors]
+    if kind == "object":
+        return [object_binding(grid, o.index) for o in grid.objects]
+    if kind == "trash":
+        return [trash_binding(grid, i) for i in range(len(grid.trash))]
+    if kind == "tile":
+        return [tile_binding(grid, t.index) for t in grid.tiles]
+    raise ParameterError(f"kind: expected 'door', 'object', 'trash' or 'tile', got {kind!r}")
 
 
 def _binding(grid, kind: str, index: int, thing, **extra) -> dict:

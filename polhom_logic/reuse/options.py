@@ -33,7 +33,7 @@ from ..domain import GridWorld
 from ..exceptions import ParameterError
 from ..features.observe import observations
 from ..kernels import SLIP_VISITS
-from ..policy import door_binding, object_binding, tile_binding, trash_binding, world_of
+from ..policy import grid_bindings, world_of
 
 __all__ = ["Option", "ChainOption", "general_options", "source_options", "run_option", "bindings"]
 
@@ -143,16 +143,7 @@ def bindings(world: GridWorld, kind: str = "door") -> list[dict]:
     >>> [b["index"] for b in bindings(GridWorld("e1_novel_three_rooms"))]
     [0, 1, 2]
     """
-    g = world.grid
-    if kind == "door":
-        return [door_binding(g, d.index) for d in g.doors]
-    if kind == "object":
-        return [object_binding(g, o.index) for o in g.objects]
-    if kind == "trash":
-        return [trash_binding(g, i) for i in range(len(g.trash))]
-    if kind == "tile":
-        return [tile_binding(g, t.index) for t in g.tiles]
-    raise ParameterError(f"kind: expected 'door', 'object', 'trash' or 'tile', got {kind!r}")
+    return grid_bindings(world.grid, kind)
 
 
 def general_options(general, world: GridWorld, *, name: str | None = None, kind: str = "door", goals=None,

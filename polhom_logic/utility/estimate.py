@@ -32,7 +32,7 @@ import numpy as np
 
 from ..abstraction.base import BasePolicy, prepare
 from ..features.observe import _graph_map, graph_observations
-from ..policy import door_binding, object_binding, tile_binding, trash_binding
+from ..policy import BINDING_KINDS, grid_bindings
 from ..exceptions import ParameterError
 
 __all__ = ["TaskSample", "sample_tasks", "Utility", "utility", "incremental_utility", "option_table"]
@@ -238,12 +238,8 @@ def _compound_table(skill, task: TaskSample, kind: str) -> tuple[np.ndarray, np.
     avail = np.zeros(task.base.n_states, dtype=bool)
     ok = avail.copy()
     grid = _graph_map(task.base.graph)
-    if grid is None:
-        return avail, ok
-    make = {"door": (door_binding, len(grid.doors)), "object": (object_binding, len(grid.objects)),
-            "trash": (trash_binding, len(grid.trash)), "tile": (tile_binding, len(grid.tiles))}.get(kind)
-    for k in range(make[1] if make else 0):
-        a, o = _table(skill, task, graph_observations(task.base.graph, make[0](grid, k)))
+    for binding in (grid_bindings(grid, kind) if grid is not None and kind in BINDING_KINDS else []):
+        a, o = _table(skill, task, graph_observations(task.base.graph, binding))
         avail |= a
         ok |= o
     return avail, ok
