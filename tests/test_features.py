@@ -318,3 +318,32 @@ def test_one_state_without_the_binding_s_rooms_says_what_is_missing():
         load_reach_door_skill().which(w.raw_state(0), {"x": 8, "y": 8})
     with pytest.raises(ParameterError, match=r"goal: expected 'rooms' to be a list of room ids, got 'all'"):
         observations(w.attributes, {"x": 8, "y": 8, "rooms": "all"})
+
+
+def test_a_feature_subset_computed_by_its_compiled_superset_equals_its_own_compilation(e1_space):
+    """A list whose features a compiled list contains is computed by that list (its columns picked out): the same
+    values as compiling the subset alone, whose first evaluation is also checked against the sympy reference."""
+    from polhom_logic.features import feature_matrix
+    from polhom_logic.features import space as space_mod
+    space, obs = e1_space
+    feats = space.features_
+    full = feature_matrix(feats, obs)
+    subset = [feats[j] for j in (5, 0, 17, 3)]
+    via_superset = feature_matrix(subset, obs)
+    assert np.array_equal(via_superset, full[:, [5, 0, 17, 3]])
+    space_mod._clear_caches()
+    alone = feature_matrix(subset, obs)
+    assert np.array_equal(alone, via_superset)
+    s0 = {k: int(v[7]) for k, v in obs.items()}
+    assert evaluate_reference(subset, s0) == alone[7].tolist()
+
+
+def test_a_grammar_is_enumerated_again_when_it_changes_and_callers_get_a_copy():
+    from polhom_logic.features import enumerate_expressions
+    g = load_grammar("door")
+    first = enumerate_expressions(g)
+    first.clear()                                   # the caller's list: the kept enumeration is untouched
+    assert len(enumerate_expressions(g)) > 50
+    deeper = len(enumerate_expressions(g))
+    g.limits["size"] = 5                            # an edited grammar is enumerated anew, not served from the cache
+    assert len(enumerate_expressions(g)) < deeper
