@@ -41,7 +41,7 @@ from ..domain.maps import parse_map
 from ..domain.world import N_NEAREST
 from ..exceptions import ParameterError
 
-__all__ = ["observations", "observe_one", "graph_observations", "FAR", "missing_hint"]
+__all__ = ["observations", "observe_one", "graph_observations", "graph_map", "FAR", "missing_hint"]
 
 FAR = 1000
 
@@ -258,7 +258,7 @@ def graph_observations(graph: nx.MultiDiGraph, goal: dict | None = None) -> dict
     attrs = {k: np.array([d[k] for d in data]) for k in data[0] if k not in skip}
     goal = dict(goal if goal is not None else graph.graph["goal"])
     if "room_a" not in attrs or "rooms" not in goal:       # written before rooms were raw attributes
-        grid = _graph_map(graph)
+        grid = graph_map(graph)
         if grid is not None:
             if "room_a" not in attrs:
                 cells = [grid.rooms_at(int(x), int(y), int(f)) or (-1,)
@@ -270,8 +270,25 @@ def graph_observations(graph: nx.MultiDiGraph, goal: dict | None = None) -> dict
     return observations(attrs, goal)
 
 
-def _graph_map(graph: nx.MultiDiGraph):
-    """The map a policy graph embeds (``None`` when it has none)."""
+def graph_map(graph: nx.MultiDiGraph):
+    """The map a policy graph embeds, parsed once per text.
+
+    Parameters
+    ----------
+    graph : networkx.MultiDiGraph
+        A policy graph.
+
+    Returns
+    -------
+    GridMap or None
+        ``None`` when the graph embeds no map.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> graph_map(load_reach_door_policies()[0]).name
+    'e4_types_open'
+    """
     text = graph.graph.get("map_text")
     if not text:
         return None

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..abstraction.base import BasePolicy, prepare
-from ..features.observe import _graph_map, graph_observations
+from ..features.observe import graph_map, graph_observations
 from ..policy import BINDING_KINDS, grid_bindings
 from ..exceptions import ParameterError
 
@@ -237,7 +237,7 @@ def _compound_table(skill, task: TaskSample, kind: str) -> tuple[np.ndarray, np.
     skill's options is, reproducing where one of those reproduces the policy (a choice among them counts once)."""
     avail = np.zeros(task.base.n_states, dtype=bool)
     ok = avail.copy()
-    grid = _graph_map(task.base.graph)
+    grid = graph_map(task.base.graph)
     for binding in (grid_bindings(grid, kind) if grid is not None and kind in BINDING_KINDS else []):
         a, o = _table(skill, task, graph_observations(task.base.graph, binding))
         avail |= a
