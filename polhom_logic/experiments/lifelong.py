@@ -499,8 +499,9 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
     kept = dict(loaded)
     kind_of = {n: state["skill_kinds"].get(n, task.kind) for n in kept}
     samples = {k: (tasks if k == task.kind else sampled(k)) for k in set(kind_of.values())}
+    tables: dict = {}           # each skill's option tables on the sampled tasks, computed once for every round
     while kept:
-        drops = {n: incremental_utility(sk, [o for m, o in kept.items() if m != n], samples[kind_of[n]])
+        drops = {n: incremental_utility(sk, [o for m, o in kept.items() if m != n], samples[kind_of[n]], tables=tables)
                  if samples[kind_of[n]] else float("inf") for n, sk in kept.items()}
         worst = min(sorted(drops), key=lambda n: drops[n])
         if drops[worst] >= c.retire_below:

@@ -189,12 +189,11 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
             raw = [Rule.conjunction(lits) for lits in self._leaf_paths(tree)]
         self.raw_rules_ = raw
         pos, neg = y, ~y
-        truth: dict = {}         # literal -> its column of truth values: the leaves share their paths' prefixes
         rules = []
         for r in raw:
             lits = list(r.literals)
             if self.prune:
-                lits = _prune(lits, X, cols, pos, neg, truth)
+                lits = _prune(lits, X, cols, pos, neg)
             simple = simplify_conjunction(Conjunction(tuple(lits)), training=(X, cols))
             if simple is not None:
                 cand = Rule((simple,))
@@ -287,7 +286,7 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
         return tags
 
 
-def _prune(lits: list[Literal], X: np.ndarray, cols, pos: np.ndarray, neg: np.ndarray, truth: dict | None = None) -> list[Literal]:
+def _prune(lits: list[Literal], X: np.ndarray, cols, pos: np.ndarray, neg: np.ndarray) -> list[Literal]:
     """Greedily drop literals while no negative satisfies the conjunction, keeping the most positives.
 
     Each round drops, among the literals whose removal lets no negative in, the one that lets
@@ -298,11 +297,7 @@ def _prune(lits: list[Literal], X: np.ndarray, cols, pos: np.ndarray, neg: np.nd
     if not lits:
         return lits
     idx = cols if isinstance(cols, dict) else {n: i for i, n in enumerate(cols)}
-    truth = {} if truth is None else truth
-    for lit in lits:
-        if lit not in truth:
-            truth[lit] = lit.evaluate(X[:, idx[lit.feature]])
-    F = ~np.stack([truth[lit] for lit in lits])   # F[i, s]: literal i fails at s
+    F = ~np.stack([lit.evaluate(X[:, idx[lit.feature]]) for lit in lits])   # F[i, s]: literal i fails at s
     keep = list(range(len(lits)))
     viol = F.sum(axis=0)
     if (neg & (viol == 0)).any():      # a negative holds already: no literal may go

@@ -134,13 +134,14 @@ def choose_action_set(skills, history, *, trajectories: int = 1000, seed: int = 
     tasks = history if all(hasattr(t, "states") and hasattr(t, "base") for t in history) else \
         sample_tasks(history, trajectories, seed=seed)
     chosen, gains = [], {}
-    current = utility([], tasks)
+    tables: dict = {}            # each skill's option table on each task, computed once for every trial set
+    current = utility([], tasks, tables=tables)
     rejected = {}
     while len(chosen) < (max_options if max_options is not None else len(cands)):
         rest = [n for n in sorted(cands) if n not in chosen]
         if not rest:
             break
-        trial = {n: utility([cands[c] for c in chosen] + [cands[n]], tasks) for n in rest}
+        trial = {n: utility([cands[c] for c in chosen] + [cands[n]], tasks, tables=tables) for n in rest}
         best = max(rest, key=lambda n: trial[n].value)       # ties: the first name
         gain = trial[best].value - current.value
         if gain <= 0:

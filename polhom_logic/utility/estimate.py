@@ -330,7 +330,7 @@ def _terms(task: TaskSample, avail: list, match: list):
     return saved, dc, pen
 
 
-def utility(skills, tasks: list[TaskSample]) -> Utility:
+def utility(skills, tasks: list[TaskSample], *, tables: dict | None = None) -> Utility:
     """``U(π_1, …, π_n)`` of the general policies ``skills`` over the sampled ``tasks``.
 
     ``U(π)`` is the one-element case; an empty set has utility 0.
@@ -341,6 +341,10 @@ def utility(skills, tasks: list[TaskSample]) -> Utility:
         General policies (with or without a lattice), or ``(available, reproduces)`` array
         pairs (see :func:`option_table`).
     tasks : list of TaskSample
+    tables : dict, optional
+        Kept by a caller that values several sets of the same skills over the same tasks
+        (action-set control): each skill's :func:`option_table` on each task is computed
+        once and read from it afterwards.
 
     Returns
     -------
@@ -369,9 +373,9 @@ def utility(skills, tasks: list[TaskSample]) -> Utility:
     value = var = saved_t = dc_t = pen_t = 0.0
     per_task = {}
     for t in tasks:
-        tables = [option_table(sk, t) for sk in skills]
-        avail = [a[t.states] for a, _ in tables]
-        match = [ok[t.states] for _, ok in tables]
+        both = [_option_table(sk, t, tables) for sk in skills]
+        avail = [a[t.states] for a, _ in both]
+        match = [ok[t.states] for _, ok in both]
         saved, dc, pen = _terms(t, avail, match)
         e_t = t.lengths.mean()
         z = (saved - dc) / e_dec - pen / e_t
@@ -386,7 +390,16 @@ def utility(skills, tasks: list[TaskSample]) -> Utility:
                    int(sum(t.n for t in tasks)))
 
 
-def incremental_utility(skill, current: list, tasks: list[TaskSample]) -> float:
+def _option_table(skill, task: TaskSample, tables: dict | None):
+    if tables is None:
+        return option_table(skill, task)
+    key = (id(skill), id(task))       # the caller holds both while it keeps the dict
+    if key not in tables:
+        tables[key] = option_table(skill, task)
+    return tables[key]
+
+
+def incremental_utility(skill, current: list, tasks: list[TaskSample], *, tables: dict | None = None) -> float:
     """``U(D ∪ {π}) − U(D)`` for ``π = skill`` and ``D = current``.
 
     Parameters
@@ -395,6 +408,8 @@ def incremental_utility(skill, current: list, tasks: list[TaskSample]) -> float:
     current : list
         The skills already chosen.
     tasks : list of TaskSample
+    tables : dict, optional
+        As :func:`utility`'s: option tables kept across calls over the same tasks.
 
     Returns
     -------
@@ -407,4 +422,5 @@ def incremental_utility(skill, current: list, tasks: list[TaskSample]) -> float:
     >>> incremental_utility(load_reach_door_skill(), [], tasks) > 0
     True
     """
-    return utility(list(current) + [skill], tasks).value - utility(list(current), tasks).value
+    tables = {} if tables is None else tables
+    return utility(list(current) + [skill], tasks, tables=tables).value - utility(list(current), tasks, tables=tables).value
