@@ -347,3 +347,17 @@ def test_a_grammar_is_enumerated_again_when_it_changes_and_callers_get_a_copy():
     deeper = len(enumerate_expressions(g))
     g.limits["size"] = 5                            # an edited grammar is enumerated anew, not served from the cache
     assert len(enumerate_expressions(g)) < deeper
+
+
+def test_a_policy_written_before_room_hops_observes_like_a_current_one():
+    # policy files of older versions carry no `rooms` / `room_hops` in their goal binding;
+    # abstracting them beside current files once failed with a KeyError deep in the search
+    from polhom_logic.datasets import load_reach_door_policies
+    from polhom_logic.features import graph_observations
+    g = load_reach_door_policies()[0]
+    old = g.copy()
+    old.graph["goal"] = {k: v for k, v in g.graph["goal"].items() if k not in ("rooms", "room_hops")}
+    new, was = graph_observations(g), graph_observations(old)
+    assert "goal_hops" in new and sorted(was) == sorted(new)
+    for k in new:
+        np.testing.assert_array_equal(was[k], new[k], err_msg=k)

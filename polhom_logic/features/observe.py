@@ -257,7 +257,7 @@ def graph_observations(graph: nx.MultiDiGraph, goal: dict | None = None) -> dict
     skip = {"initiation", "termination", "goal", "q"}
     attrs = {k: np.array([d[k] for d in data]) for k in data[0] if k not in skip}
     goal = dict(goal if goal is not None else graph.graph["goal"])
-    if "room_a" not in attrs or "rooms" not in goal:       # written before rooms were raw attributes
+    if "room_a" not in attrs or "rooms" not in goal or "room_hops" not in goal:   # written by an older version
         grid = graph_map(graph)
         if grid is not None:
             if "room_a" not in attrs:
@@ -267,6 +267,8 @@ def graph_observations(graph: nx.MultiDiGraph, goal: dict | None = None) -> dict
                 attrs["room_b"] = np.array([c[-1] for c in cells], dtype=np.int64)
             if "rooms" not in goal and "x" in goal and "y" in goal:
                 goal["rooms"] = list(grid.rooms_at(int(goal["x"]), int(goal["y"]), int(goal.get("floor", 0))))
+            if "room_hops" not in goal and "rooms" in goal:
+                goal["room_hops"] = grid.room_hops(goal["rooms"])
     return observations(attrs, goal)
 
 
