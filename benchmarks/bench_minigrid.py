@@ -34,7 +34,7 @@ import gymnasium as gym  # noqa: E402
 import minigrid  # noqa: E402,F401
 
 from polhom_logic.abstraction import load_skill  # noqa: E402
-from polhom_logic.domain import GridWorld, ReachDoor  # noqa: E402
+from polhom_logic.domain import GridWorld  # noqa: E402
 from polhom_logic.reuse import general_options, run_option  # noqa: E402
 from polhom_logic.skill_wrapper import SkillOptions  # noqa: E402
 
@@ -80,11 +80,10 @@ def family(env_id: str, skill, seeds: int, max_starts: int) -> dict:
     for seed in range(seeds):
         env = SkillOptions(gym.make(env_id), skill, n_options=8)
         env.reset(seed=seed)
-        world = env._world
         u = env.env.unwrapped
-        for k, goal in enumerate(env._goals):
-            door = world.grid.doors[goal["index"]]
-            model = GridWorld(world.grid, ReachDoor(goal=goal["index"]))
+        for k in range(len(env.option_names)):
+            model = world = env.option_world(k)        # the layout with option k's door as the goal
+            door = world.grid.doors[env.option_goal(k)["index"]]
             dist = shortest(model)
             opt = general_options(skill, model)[k]
             starts = [s for s in env.available_states(k) if world.states[s][1:3] != (door.x, door.y)]

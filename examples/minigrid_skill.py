@@ -31,7 +31,7 @@ def main(env_id: str, seed: int, max_states: int) -> None:
     skill.name = "reach_door"
     env = SkillOptions(gym.make(env_id), skill, n_options=1)
     env.reset(seed=seed)
-    world, u = env._world, env.env.unwrapped
+    world, u = env.option_world(0), env.env.unwrapped
     door = world.grid.doors[0]
     print(f"{env_id} (seed {seed}): {world.grid.width}x{world.grid.height}, {len(world.grid.doors)} doors, "
           f"actions {int(env.action_space.n)} = MiniGrid's 7 + {env.option_names}")

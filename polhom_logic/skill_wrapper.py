@@ -42,7 +42,7 @@ try:
 except ImportError as exc:  # pragma: no cover - exercised only without the extra
     raise ImportError("polhom_logic.skill_wrapper needs gymnasium: pip install 'polhom_logic[gym]'") from exc
 
-from .domain import GridWorld
+from .domain import GridWorld, ReachDoor, ReachTile
 from .exceptions import ParameterError
 from .features.observe import observations
 from .features.space import feature_matrix
@@ -106,6 +106,7 @@ class SkillOptions(gymnasium.Wrapper):
         self._fast = skill.compile()
         self._acts = [b.action for b in skill.decision_states]
         self._world, self._goals, self._layout, self._doors = None, [], None, []
+        self._worlds, self._cell_state = [], []
         if not self._minigrid:
             self._bind(u.world)
         self._n_prim = int(env.action_space.n)
@@ -122,22 +123,29 @@ class SkillOptions(gymnasium.Wrapper):
         self.action_space = spaces.Discrete(self._n_prim + self._n_opt)
 
     # ------------------------------------------------------------------ layout
-    def _bind(self, world: GridWorld) -> None:
-        """Take a layout: its goal bindings, and every state's feature vector under each (one vectorised pass)."""
+    def _bind(self, world: GridWorld, *, per_binding: bool = False) -> None:
+        """Take a layout: its goal bindings, and every state's feature vector under each (one vectorised pass).
+
+        With ``per_binding`` (a MiniGrid layout) option ``k`` acts in the layout with its own
+        binding as the goal: in ``world`` (whose task's goal is door 0) the agent cannot turn
+        inside door 0's cell, but option ``k`` walks and turns there like on any floor.
+        """
         self._world = world
         self._goals = bindings(world, self.kind)
+        self._worlds = [_binding_world(world, self.kind, g) if per_binding else world for g in self._goals]
         feats = self._fast._features
-        self._X = [np.ascontiguousarray(feature_matrix(feats, observations(world.attributes, g))) for g in self._goals]
+        self._X = [np.ascontiguousarray(feature_matrix(feats, observations(w.attributes, g)))
+                   for w, g in zip(self._worlds, self._goals)]
         # each state's deciding abstract state under each binding (-1: no rule holds), from the compiled rules
         self._decides = [self._fast.state_index(None, held=self._fast.rules.holds_matrix(X)) for X in self._X]
-        start = world.task.start_status(world.grid)
-        self._cell_state = {(x, y, o): s for s, (f, x, y, o, st) in enumerate(world.states) if f == 0 and st == start}
+        self._cell_state = [_cells(w) for w in self._worlds]
+        self._start_cells = list(_cells(world))
 
     def _bind_minigrid(self) -> None:
         from .minigrid import env_map_text, map_from_text
         name, text = env_map_text(self.env)
         if text != self._layout:         # a new layout (resetting to the same one keeps its features)
-            self._bind(GridWorld(map_from_text(name, text)))
+            self._bind(GridWorld(map_from_text(name, text)), per_binding=True)
             self._layout = text
 
     @property
@@ -153,15 +161,45 @@ class SkillOptions(gymnasium.Wrapper):
             self._doors = [o for o in self.env.unwrapped.grid.grid if o is not None and o.type == "door"]
         return obs, info
 
-    def _state(self) -> int | None:
+    def _state(self, k: int) -> int | None:
+        """The current state's id in :meth:`option_world` ``(k)`` (``None``: not one of its states)."""
         u = self.env.unwrapped
         if self._minigrid:
-            # None: turned inside door 0's cell, which the converted world's task makes its goal
-            return self._cell_state.get((int(u.agent_pos[0]), int(u.agent_pos[1]), int(u.agent_dir)))
+            return self._cell_state[k].get((int(u.agent_pos[0]), int(u.agent_pos[1]), int(u.agent_dir)))
         return int(u._last)
 
+    def option_world(self, k: int) -> GridWorld:
+        """The world option ``k`` acts in: the current layout with its binding as the goal.
+
+        For ``polhom_logic/GridWorld-v0``, the env's own world (its states are the env's).
+
+        Parameters
+        ----------
+        k : int
+            The option's index.
+
+        Returns
+        -------
+        GridWorld
+        """
+        return self._worlds[k]
+
+    def option_goal(self, k: int) -> dict:
+        """The goal binding of option ``k`` in the current layout (:func:`polhom_logic.policy.grid_bindings`).
+
+        Parameters
+        ----------
+        k : int
+            The option's index.
+
+        Returns
+        -------
+        dict
+        """
+        return self._goals[k]
+
     def available_states(self, k: int):
-        """The states of the current layout where option ``k`` is available (a rule other than the goal's holds)."""
+        """The states of :meth:`option_world` ``(k)`` where option ``k`` is available (a rule other than the goal's holds)."""
         idx = self._decides[k]
         return np.flatnonzero((idx >= 0) & (idx != self._fast.goal))
 
@@ -184,7 +222,7 @@ class SkillOptions(gymnasium.Wrapper):
         if not self._minigrid:
             u.reset(options={"state": int(rng.integers(self._world.n_states))})
             return
-        free = [c for c in self._cell_state if u.grid.get(c[0], c[1]) is None]
+        free = [c for c in self._start_cells if u.grid.get(c[0], c[1]) is None]
         x, y, o = free[int(rng.integers(len(free)))]
         u.agent_pos, u.agent_dir = np.array([x, y]), o
 
@@ -198,7 +236,7 @@ class SkillOptions(gymnasium.Wrapper):
 
     def decide(self, k: int) -> str | None:
         """The primitive action option ``k`` takes in the current state (``None``: it is not available here)."""
-        s = self._state()
+        s = self._state(k)
         if s is None:
             return None
         b = int(self._decides[k][s])
@@ -222,7 +260,7 @@ class SkillOptions(gymnasium.Wrapper):
         obs, terminated, truncated, info = None, False, False, {}
         names = self._world.action_names
         while steps < self.bound:
-            s = self._state()
+            s = self._state(k)
             if s is None or s in seen:
                 break
             seen.add(s)
@@ -432,3 +470,20 @@ def _states_only(env):
     finally:
         if shadow:
             del u.gen_obs
+
+
+def _cells(world: GridWorld) -> dict:
+    """``(x, y, o)`` -> state id of a one-floor world's states in their start status."""
+    start = world.task.start_status(world.grid)
+    return {(x, y, o): s for s, (f, x, y, o, st) in enumerate(world.states) if f == 0 and st == start}
+
+
+def _binding_world(world: GridWorld, kind: str, goal: dict) -> GridWorld:
+    """``world``'s layout with ``goal`` (a door or tile binding) as its task's goal; ``world`` itself otherwise."""
+    if kind == "door":
+        task = ReachDoor(goal=int(goal["index"]))
+    elif kind == "tile":
+        task = ReachTile(tile=int(goal["index"]))
+    else:
+        return world
+    return world if task == world.task else GridWorld(world.grid, task)

@@ -102,12 +102,13 @@ def test_skill_options_in_a_live_minigrid_env_toggle_closed_doors():
         warnings.simplefilter("ignore", DeprecationWarning)
         env.reset(seed=0)
     u = env.env.unwrapped
-    door = env._world.grid.doors[0]
+    world = env.option_world(0)
+    door = world.grid.doors[0]
     live = u.grid.get(door.x, door.y)
     assert live.type == "door" and not live.is_open
     # a state next to the door, facing it, where the option is available: it opens the door and walks in
-    for s in range(env._world.n_states):
-        f, x, y, o, _ = env._world.states[s]
+    for s in range(world.n_states):
+        f, x, y, o, _ = world.states[s]
         dx, dy = ((1, 0), (0, 1), (-1, 0), (0, -1))[o]
         if (x + dx, y + dy) == (door.x, door.y):
             u.agent_pos, u.agent_dir = np.array([x, y]), o
@@ -142,16 +143,16 @@ def test_a_wrapper_step_equals_the_hand_stepped_episode():
     codes = {"FORWARD": 2, "TURN-LEFT": 0, "TURN-RIGHT": 1}
     checked = 0
     for s in env.available_states(0):
-        f, x, y, o, _ = env._world.states[s]
+        f, x, y, o, _ = env.option_world(0).states[s]
         for e in (env, hand):
             e.reset(seed=0)
             e.env.unwrapped.agent_pos, e.env.unwrapped.agent_dir = np.array([x, y]), o
         _, reward, terminated, _, info = env.step(u.action_space.n)
         total, disc, steps, seen = 0.0, 0.0, 0, set()
         while steps < 100:
-            st = hand._state()
-            a = hand.decide(0)
-            if st is None or st in seen or a is None:
+            st = (int(h.agent_pos[0]), int(h.agent_pos[1]), int(h.agent_dir))
+            a = hand.decide(0)                                      # None: no rule holds, or not a state of its world
+            if st in seen or a is None:
                 break
             seen.add(st)
             moves = [codes[a]]
@@ -213,3 +214,34 @@ def test_live_states_read_as_the_converted_world_s(env_id, seed):
             assert attrs[f"blocked_{v}"][s] == blocked(x + a * dx - b * dy, y + a * dy + b * dx), (s, v)
         near = sorted(doors, key=lambda d: (abs(d[0] - x) + abs(d[1] - y), d[1], d[0]))
         assert (attrs["door0_x"][s], attrs["door0_y"][s]) == near[0]
+
+
+def test_an_option_decides_in_the_live_env_wherever_its_world_does():
+    """Option k acts in the layout with its own door as the goal: it turns inside door 0's cell too.
+
+    The wrapper once kept one converted world whose task's goal was door 0, where the agent
+    cannot turn inside door 0's cell; another door's option starting or turning there stopped
+    after one step in the live env while it walked on in the converted world.
+    """
+    import warnings
+
+    import numpy as np
+
+    from polhom_logic.datasets import load_reach_door_skill
+    from polhom_logic.skill_wrapper import SkillOptions
+    env = SkillOptions(gym.make("MiniGrid-MultiRoom-N4-S5-v0"), load_reach_door_skill(), n_options=4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        env.reset(seed=0)
+    u = env.env.unwrapped
+    d0 = env.option_world(0).grid.doors[0]
+    inside = 0
+    for k in range(len(env.option_names)):
+        w = env.option_world(k)
+        assert w.task.goal == env.option_goal(k)["index"]
+        for s in env.available_states(k):
+            f, x, y, o, _ = w.states[s]
+            u.agent_pos, u.agent_dir = np.array([x, y]), o
+            assert env.decide(k) is not None, (k, (x, y, o))
+            inside += k > 0 and (x, y) == (d0.x, d0.y) and o in (1, 3)     # turned across door 0's axis
+    assert inside >= 1
