@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from polhom_logic.abstraction import abstract_policies, prepare
 from polhom_logic.domain import GridWorld, ReachDoor, parse_map
-from polhom_logic.exceptions import PolhomError
+from polhom_logic.exceptions import ParameterError, PolhomError
 from polhom_logic.learning import value_iteration
 from polhom_logic.policy import policy_graph
 from polhom_logic.utility import (TaskSample, UtilityGain, candidate_splits, choose_action_set, conflicts,
@@ -229,3 +229,15 @@ def test_a_skill_of_another_kind_is_judged_on_a_cleaning_task_under_every_bindin
     pick = GridWorld(grid, PickObject(obj=0))
     pick_task = sample_tasks([policy_graph(pick, value_iteration(pick).q)], 20, seed=0)[0]
     assert not option_table(skill, pick_task)[0].any()
+
+
+def test_task_types_refuse_an_unconverged_policy_unless_allowed_and_then_flag_it():
+    # E5's stochastic Task 2 policies do not all converge; the experiment uses them flagged, as E1-E3 and E6 do
+    from polhom_logic.datasets import load_reach_door_policies
+    from polhom_logic.utility import identify_task_types
+    graphs = load_reach_door_policies()
+    graphs[1].graph.update(converged=False, value_gap=0.8)
+    with pytest.raises(ParameterError, match=r"policies: 'open_door1' did not converge \(value gap 0\.8\)"):
+        identify_task_types(graphs, max_depth=0, eval_trajectories=50, max_states=5)
+    tt = identify_task_types(graphs, max_depth=0, eval_trajectories=50, max_states=5, allow_unconverged=True)
+    assert tt.root.general.search["unconverged"] == ["open_door1"]

@@ -100,8 +100,9 @@ def run_task_types(out, *, stochastic: bool = False, seed: int = 0, jobs: int = 
         log.append(msg)
         bar.set_postfix_str(msg[:60])
 
+    # as E1-E3 and E6 do: a policy that did not converge is used and flagged, not refused
     tt = identify_task_types(graphs, epsilon=eps, seed=seed, trajectories=trajectories,
-                             eval_trajectories=eval_trajectories, progress=note)
+                             eval_trajectories=eval_trajectories, progress=note, allow_unconverged=True)
     timer.mark("abstract_and_split")
     bar.update(1)
     general = {}
@@ -132,6 +133,7 @@ def run_task_types(out, *, stochastic: bool = False, seed: int = 0, jobs: int = 
                         "complexity": u.complexity, "penalty": u.penalty} for names, u in tt.candidates],
         "conflicts": None if tt.root.conflicts is None else tt.root.conflicts.round(4).tolist(),
         "general_policies": general,
+        "unconverged": tt.root.general.search.get("unconverged", []),
         "log": log,
         "seconds": {**timer.parts, "total": timer.total},
     }
@@ -141,7 +143,12 @@ def run_task_types(out, *, stochastic: bool = False, seed: int = 0, jobs: int = 
 
 def _markdown(r: dict) -> str:
     lines = [f"# {r['experiment']}: task types ({'stochastic, ε = ' + str(r['epsilon']) if r['stochastic'] else 'deterministic'})",
-             "", f"seed {r['seed']}; policies from {r['source']}; {r['seconds']['total']:.1f} s", "",
+             "", f"seed {r['seed']}; policies from {r['source']}; {r['seconds']['total']:.1f} s", ""]
+    if r.get("unconverged"):
+        gaps = {p["id"]: p["value_gap"] for p in r["policies"]}
+        lines += [f"Policies that did not converge (used, flagged): "
+                  + ", ".join(f"{n} (value gap {gaps.get(n, float('nan')):.2f})" for n in r["unconverged"]) + ".", ""]
+    lines += [
              "| set of general policies | utility | ± s.e. | saved | complexity | penalty |", "|---|---|---|---|---|---|"]
     for c in r["candidates"]:
         lines.append(f"| {{{', '.join(c['set'])}}} | {c['utility']:.4f} | {c['stderr']:.4f} | {c['saved']:.4f} | "

@@ -212,7 +212,8 @@ def candidate_splits(policies: list, rates: np.ndarray, max_types: int = 3, min_
 
 def identify_task_types(policies, *, grammar="door", epsilon: float = 0.0, seed: int = 0,
                         trajectories: int | None = None, eval_trajectories: int = 1000, max_depth: int = 2,
-                        max_types: int = 3, min_block: int = 2, max_sets: int = 64, progress=None, **search) -> TaskTypes:
+                        max_types: int = 3, min_block: int = 2, max_sets: int = 64, progress=None,
+                        allow_unconverged: bool = False, **search) -> TaskTypes:
     """Abstract, split and score: the task types of a set of policies.
 
     Parameters
@@ -240,6 +241,9 @@ def identify_task_types(policies, *, grammar="door", epsilon: float = 0.0, seed:
         At most this many candidate sets are scored.
     progress : callable, optional
         Called with a short message as each search finishes.
+    allow_unconverged : bool
+        Use policies their learner recorded as not converged (flagged in each general
+        policy's ``search["unconverged"]``) instead of refusing them.
     **search
         Passed to :func:`~polhom_logic.abstraction.abstract_policies` (``max_evaluations`` …).
 
@@ -265,7 +269,8 @@ def identify_task_types(policies, *, grammar="door", epsilon: float = 0.0, seed:
     if max_depth < 0:
         raise ParameterError(f"max_depth: expected a number >= 0, got {max_depth!r}")
     tasks = sample_tasks(bases, trajectories, seed=seed)
-    res = abstract_policies(bases, grammar=grammar, epsilon=epsilon, seed=seed, scorer=UtilityGain(tasks), **search)
+    res = abstract_policies(bases, grammar=grammar, epsilon=epsilon, seed=seed, scorer=UtilityGain(tasks),
+                            allow_unconverged=allow_unconverged, **search)
     root = TaskTypeNode("GP1", res, list(res.in_play))
     if progress:
         progress(f"GP1: {len(res.general.states)} abstract states ({res.stopped})")
