@@ -87,7 +87,7 @@ def test_features_command(capsys):
 def test_grammar_check_command(tmp_path, capsys):
     assert main(["grammar", "check", "door", "--json"]) == 0
     rep = json.loads(capsys.readouterr().out)
-    assert rep["features"] == 67 and rep["sorts"] == {"num": "number", "bool": "boolean", "vec": "vector"}
+    assert rep["features"] == 31 and rep["sorts"] == {"num": "number", "bool": "boolean", "vec": "vector"}
     bad = tmp_path / "bad.grammar"
     bad.write_text("grammar bad\nsort num : number\noperator dott(num) -> num\n")
     assert main(["grammar", "check", str(bad)]) == 2

@@ -58,12 +58,15 @@ def test_table_7_1_rules_hold_on_their_states():
 def test_default_grammar_feature_count_and_names(e1_space):
     space, _ = e1_space
     n = len(space.features_)
-    # the figure docs/grammar.md reports (67 kept of 68 distinct; the constant DZ dropped): pinned, so a
+    # the figure docs/grammar.md reports (31 kept of 32 distinct; the constant DZ dropped): pinned, so a
     # change of the grammar or of the deduplication shows here and in the docs together
-    assert (n, space.n_candidates_, space.dropped_["constant"]) == (67, 68, 1), (n, space.n_candidates_, space.dropped_)
+    assert (n, space.n_candidates_, space.dropped_["constant"]) == (31, 32, 1), (n, space.n_candidates_, space.dropped_)
     named = {f.name for f in space.features_ if f.named}
     assert {"DTF", "DTR", "DTB", "DTL", "ADFG", "AFHG", "ALHG", "ADFO", "GCTO", "FADA"} <= named
-    assert {"BF", "BFL", "BFR", "BL", "BR"} <= {f.name for f in space.features_}   # the local view
+    names = {f.name for f in space.features_}
+    # the cells around the agent only where they block the way towards the goal, never bare
+    assert {"(BF ∧ AFHG)", "(BL ∧ ALHG)", "(BR ∧ DTR > 0)", "(BB ∧ DTF < 0)"} <= names
+    assert not names & {"BF", "BFL", "BFR", "BL", "BR", "BB", "BBL", "BBR"}
 
 
 def _assert_distinct(space, obs):
@@ -343,7 +346,7 @@ def test_a_grammar_is_enumerated_again_when_it_changes_and_callers_get_a_copy():
     g = load_grammar("door")
     first = enumerate_expressions(g)
     first.clear()                                   # the caller's list: the kept enumeration is untouched
-    assert len(enumerate_expressions(g)) > 50
+    assert len(enumerate_expressions(g)) == 32
     deeper = len(enumerate_expressions(g))
     g.limits["size"] = 5                            # an edited grammar is enumerated anew, not served from the cache
     assert len(enumerate_expressions(g)) < deeper

@@ -144,7 +144,7 @@ def test_the_second_level_reads_rooms_and_passes_the_verifier(tmp_path, houses):
     res = abstract_policies(houses, grammar="skills")
     gp = res.general
     rules = {str(gp.ruleset.rules[b.id]): b.action for b in gp.states if not b.is_goal}
-    assert rules.get("IGR ∧ ADFG ≥ 1") == "reach_door~0"                   # in the goal door's rooms: that door
+    assert rules.get("RHG ≤ 0 ∧ ADFG ≥ 1 ∧ IGR") == "reach_door~0"         # in the goal door's rooms: that door
     assert any(r.startswith("RHG = 1") and a == "reach_door~0" for r, a in rules.items())
     assert verify_homomorphism(gp, houses).ok
     save_skill(gp, tmp_path / "far.json")

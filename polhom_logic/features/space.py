@@ -270,8 +270,8 @@ def enumerate_expressions(grammar: Grammar) -> list[Expr]:
     Examples
     --------
     >>> from polhom_logic.features.grammar import load_grammar
-    >>> len(enumerate_expressions(load_grammar("door"))) > 50
-    True
+    >>> len(enumerate_expressions(load_grammar("door")))
+    32
     """
     return list(_enumerate(grammar)[0])
 
@@ -509,7 +509,7 @@ class FeatureSpace(TransformerMixin, BaseEstimator):
     >>> w = GridWorld("e4_types_open")
     >>> X = FeatureSpace("door").fit_transform(observations(w.attributes, door_binding(w.grid, 0)))
     >>> X.shape
-    (846, 67)
+    (846, 31)
     """
 
     def __init__(self, grammar="door"):

@@ -54,8 +54,8 @@ class ActionRules:
     --------
     >>> from polhom_logic.datasets import load_reach_door_policies
     >>> ar = action_rules(load_reach_door_policies()[0])
-    >>> sorted(ar.ruleset.rules), ar.features > 50
-    (['FORWARD', 'TURN_LEFT', 'TURN_RIGHT'], True)
+    >>> sorted(ar.ruleset.rules), ar.features
+    (['FORWARD', 'TURN_LEFT', 'TURN_RIGHT'], 31)
     """
 
     ruleset: RuleSet
