@@ -354,3 +354,50 @@ def test_a_prepared_matrix_gives_the_same_rules_and_is_checked(forward_data):
         RuleInducer().fit(X, y, prepared=RuleInducer.prepare(X))
     with pytest.raises(RuleError, match=r"^prepared: expected RuleInducer.prepare of X \(shape \(\d+, \d+\)\), got shape \(3, "):
         RuleInducer().fit(X, y, check_input=False, prepared=RuleInducer.prepare(X[:3]))
+
+
+@pytest.fixture(scope="module")
+def door_space():
+    from polhom_logic.policy import door_binding
+    worlds = [GridWorld("e1_four_rooms"), GridWorld("e4_types_walls")]
+    obs = [observations(w.attributes, door_binding(w.grid, k)) for w in worlds for k in range(len(w.grid.doors))]
+    obs = {key: np.concatenate([o[key] for o in obs]) for key in obs[0]}
+    space = FeatureSpace("door").fit(obs)
+    return space, space.transform(obs)
+
+
+@pytest.mark.parametrize("lit, text", [
+    (Literal("DTB", "<=", -1, True), "AFHG"),               # -DTF <= -1: DTF >= 1, which AFHG (DTF > 0) is
+    (Literal("DTF", ">", 0.5, True), "AFHG"),
+    (Literal("DTF", "<=", 0, True), "¬AFHG"),
+    (Literal("DTL", ">=", 1, True), "ALHG"),
+    (Literal("DTR", "<=", -1, True), "ALHG"),
+    (Literal("DTF", "<=", 1, True), "DTF ≤ 1"),              # no named feature says this
+    (Literal("DTF", "==", 1, True), "DTF = 1"),
+    (Literal("ADFG", "<=", 1, True), "ADFG ≤ 1"),
+])
+def test_a_threshold_literal_that_states_a_named_condition_is_written_as_the_name(door_space, lit, text):
+    from polhom_logic.rules.simplify import name_literals
+    space, _ = door_space
+    assert [str(x) for x in name_literals([lit], space.features_)] == [text]
+
+
+def test_a_name_already_in_the_conjunction_is_not_repeated(door_space):
+    from polhom_logic.rules.simplify import name_literals
+    space, _ = door_space
+    lits = [Literal("AFHG", "is", True), Literal("ADFG", "<=", 3, True), Literal("DTB", "<=", -1, True)]
+    assert [str(x) for x in name_literals(lits, space.features_)] == ["AFHG", "ADFG ≤ 3"]
+
+
+@given(st.data())
+@settings(max_examples=300, deadline=None)
+def test_naming_a_literal_keeps_its_value_on_every_state(door_space, data):
+    from polhom_logic.rules.simplify import name_literals
+    space, X = door_space
+    numeric = [j for j, f in enumerate(space.features_) if f.kind == "number"]
+    j = data.draw(st.sampled_from(numeric))
+    op = data.draw(st.sampled_from(["<=", "<", ">=", ">", "=="]))
+    v = data.draw(st.integers(-12, 12)) + data.draw(st.sampled_from([0.0, 0.5]))
+    lit = Literal(space.features_[j].name, op, v, True)
+    (new,) = name_literals([lit], space.features_)
+    np.testing.assert_array_equal(new.evaluate(X[:, space.index(new.feature)]), lit.evaluate(X[:, j]))

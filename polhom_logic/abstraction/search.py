@@ -52,6 +52,7 @@ from ..exceptions import NoHomomorphism, ParameterError
 from ..features import FeatureSpace
 from ..rules import Conjunction, Literal, Rule, RuleInducer, RuleSet
 from ..rules.compiled import literal_interval
+from ..rules.simplify import name_literals, named_conditions
 from .base import BasePolicy, check_converged, prepare
 from .general import GOAL_ID, AbstractState, GeneralPolicy, PolicyMapping
 
@@ -198,6 +199,7 @@ class _State:
         self._bounds: dict = {}
         self.col_index = {n: j for j, n in enumerate(space.names_)}
         self.guards = [(n, self.col_index[n]) for n in space.grammar_.guards if n in self.col_index]
+        self.conditions = named_conditions(space.features_)
         self._sorted: dict = {}          # feature column -> (sorted values, row order), made on first use
 
     def _reset_frontier(self) -> None:
@@ -352,19 +354,21 @@ class _State:
         return None, np.zeros(0, dtype=np.intp)
 
     def _guarded(self, rule: Rule, held: np.ndarray) -> Rule:
-        """``rule`` with the grammar's guards that hold on every state it holds on conjoined.
+        """``rule`` in the grammar's names, with the guards that hold on every state it holds on conjoined.
 
-        A guard (``guard IGR`` in a grammar: a room-aware condition, say) changes nothing
-        on the policies the rule was found for — it holds wherever the rule does — but
-        keeps the rule from holding beyond it in a new world (through a wall, in another
-        room).
+        A threshold literal that states a named feature's condition is written as the name
+        (``DTB ≤ -1`` as ``AFHG``: the same condition on every integer state,
+        :func:`~polhom_logic.rules.simplify.name_literals`). A guard (``guard IGR`` in a
+        grammar: a room-aware condition, say) changes nothing on the policies the rule was
+        found for — it holds wherever the rule does — but keeps the rule from holding beyond
+        it in a new world (through a wall, in another room).
         """
+        feats = self.space.features_
+        terms = [Conjunction(tuple(name_literals(t.literals, feats, self.conditions))) for t in rule.terms]
         lits = [Literal(name, "is", True) for name, j in self.guards
                 if len(held) and bool(np.all(self.Xall[held, j] > 0.5))]
-        if not lits:
-            return rule
-        terms = tuple(Conjunction(t.literals + tuple(l for l in lits if l not in t.literals)) for t in rule.terms)
-        return Rule(terms)
+        terms = [Conjunction(t.literals + tuple(l for l in lits if l not in t.literals)) for t in terms]
+        return Rule(tuple(terms))
 
     def _column(self, j: int):
         hit = self._sorted.get(j)

@@ -6,7 +6,7 @@ Examples
 --------
 >>> from polhom_logic.datasets import load_reach_door_skill
 >>> print(abstract_state_table(load_reach_door_skill(), "text").splitlines()[1])
-   S1  FORWARD     ADFG ≤ 1 ∧ DTB ≤ -1 ∧ IGR    [open_door0: 2, open_door1: 2]
+   S1  FORWARD     ADFG ≤ 1 ∧ AFHG ∧ IGR    [open_door0: 2, open_door1: 2]
 """
 
 from __future__ import annotations

@@ -69,7 +69,7 @@ class RuleSet:
     >>> from polhom_logic.datasets import load_reach_door_skill
     >>> rs = load_reach_door_skill().ruleset
     >>> str(rs.rules["S1"]), rs.feature("DTF").kind
-    ('ADFG ≤ 1 ∧ DTB ≤ -1 ∧ IGR', 'number')
+    ('ADFG ≤ 1 ∧ AFHG ∧ IGR', 'number')
     """
 
     features: list[Feature]
@@ -639,7 +639,7 @@ def export_ruleset(rs: RuleSet, fmt: str) -> str:
     --------
     >>> from polhom_logic.datasets import load_reach_door_skill
     >>> export_ruleset(load_reach_door_skill().ruleset, "text").splitlines()[1]
-    'S1: ADFG ≤ 1 ∧ DTB ≤ -1 ∧ IGR'
+    'S1: ADFG ≤ 1 ∧ AFHG ∧ IGR'
     """
     import json
 

@@ -27,6 +27,7 @@ Examples
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 import sympy
@@ -35,7 +36,7 @@ from sympy.logic.boolalg import simplify_logic
 from ..exceptions import RuleError
 from .model import Conjunction, Literal, Rule
 
-__all__ = ["simplify_conjunction", "simplify_rule", "merge_intervals"]
+__all__ = ["simplify_conjunction", "simplify_rule", "merge_intervals", "named_conditions", "name_literals"]
 
 SIMPLIFY_LOGIC_MAX_ATOMS = 8
 
@@ -232,3 +233,140 @@ def simplify_rule(rule: Rule, *, training: tuple | None = None, force: bool = Fa
         order = {lit: i for i, lit in enumerate(atoms)}
         out_terms.append(Conjunction(tuple(sorted(conj_lits, key=order.get))))
     return Rule(tuple(out_terms))
+
+
+# ------------------------------------------------------------------ named conditions
+_INF = math.inf
+
+
+def _interval(d, rel) -> tuple | None:
+    """``d op 0`` for an integer-valued ``d`` as ``(e, lo, hi)``: ``e = d - c`` with no constant term, ``lo <= e <= hi``."""
+    d = sympy.expand(d)
+    if d.is_integer is not True:
+        return None
+    c, e = d.as_coeff_Add()
+    if e == 0 or not c.is_integer:
+        return None
+    c = int(c)
+    if rel == ">":
+        lo, hi = 1 - c, _INF
+    elif rel == ">=":
+        lo, hi = -c, _INF
+    elif rel == "<":
+        lo, hi = -_INF, -1 - c
+    elif rel == "<=":
+        lo, hi = -_INF, -c
+    elif rel == "==":
+        lo = hi = -c
+    else:
+        return None
+    neg = sympy.expand(-e)            # one sign for e and -e: the smaller by sympy's sort key
+    if sympy.default_sort_key(neg) < sympy.default_sort_key(e):
+        e, lo, hi = neg, -hi, -lo
+    return sympy.srepr(e), lo, hi
+
+
+@lru_cache(maxsize=4096)
+def _literal_condition(expr, op: str, bound: int):
+    """``expr op bound`` as :func:`_interval` gives it (cached: a search asks for the same few thousand times)."""
+    return _interval(expr - bound, op)
+
+
+_RELATIONS = {sympy.StrictGreaterThan: ">", sympy.GreaterThan: ">=", sympy.StrictLessThan: "<",
+              sympy.LessThan: "<=", sympy.Equality: "=="}
+
+
+def named_conditions(features) -> dict:
+    """The named boolean features that state an integer condition, by that condition.
+
+    A named boolean feature such as ``AFHG = DTF > 0`` over integer-valued attributes is
+    the condition ``DTF ≥ 1``; a threshold literal that states the same condition (``DTB ≤
+    -1``, ``DTF > 0.5``) can be written as the name (:func:`name_literals`).
+
+    Parameters
+    ----------
+    features : list of Feature
+        A fitted feature space's ``features_``.
+
+    Returns
+    -------
+    dict
+        ``(expression, lo, hi)`` -> feature name, the first named feature of each condition.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> from polhom_logic.features import FeatureSpace, observations
+    >>> from polhom_logic.policy import door_binding
+    >>> w = GridWorld("e1_four_rooms")
+    >>> space = FeatureSpace("door").fit(observations(w.attributes, door_binding(w.grid, 0)))
+    >>> sorted(named_conditions(space.features_).values())
+    ['AFHG', 'ALHG', 'FADA', 'GCTO']
+    """
+    out: dict = {}
+    for f in features:
+        rel = _RELATIONS.get(type(f.expr))
+        if f.kind != "boolean" or not f.named or rel is None:
+            continue
+        cond = _interval(f.expr.lhs - f.expr.rhs, rel)
+        if cond is not None:
+            out.setdefault(cond, f.name)
+    return out
+
+
+def name_literals(literals, features, conditions: dict | None = None) -> list[Literal]:
+    """Write each threshold literal that states a named feature's condition as that feature (or its negation).
+
+    The two are the same condition on every integer state, not only on the states a rule
+    was fitted to: both sides are reduced to ``lo ≤ e ≤ hi`` for one integer-valued sympy
+    expression ``e`` (the literal on ``DTB = −DTF`` with ``DTB ≤ −1`` is ``DTF ≥ 1``, which
+    is ``AFHG = DTF > 0``), so a rule's value never changes. A name already in the
+    conjunction is not repeated.
+
+    Parameters
+    ----------
+    literals : iterable of Literal
+    features : list of Feature
+        The features the literals name (a fitted space's ``features_``).
+    conditions : dict, optional
+        :func:`named_conditions` of ``features`` (computed when not given).
+
+    Returns
+    -------
+    list of Literal
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> from polhom_logic.features import FeatureSpace, observations
+    >>> from polhom_logic.policy import door_binding
+    >>> w = GridWorld("e1_four_rooms")
+    >>> space = FeatureSpace("door").fit(observations(w.attributes, door_binding(w.grid, 0)))
+    >>> lits = [Literal("ADFG", "<=", 1, True), Literal("DTB", "<=", -1, True), Literal("DTL", ">", 0, True)]
+    >>> [str(l) for l in name_literals(lits, space.features_)]
+    ['ADFG ≤ 1', 'AFHG', 'ALHG']
+    """
+    conditions = named_conditions(features) if conditions is None else conditions
+    by_name = {f.name: f for f in features}
+    out: list[Literal] = []
+    for lit in literals:
+        f = by_name.get(lit.feature)
+        new = lit
+        if f is not None and not lit.boolean and lit.integer and f.kind == "number":
+            v = lit.value
+            bound = {"<=": math.floor(v), "<": math.ceil(v) - 1, ">=": math.ceil(v), ">": math.floor(v) + 1,
+                     "==": v}[lit.op]
+            if lit.op != "==" or float(v).is_integer():
+                op = {"<=": "<=", "<": "<=", ">=": ">=", ">": ">=", "==": "=="}[lit.op]
+                cond = _literal_condition(f.expr, op, int(bound))
+                if cond is not None:
+                    e, lo, hi = cond
+                    if cond in conditions:
+                        new = Literal(conditions[cond], "is", True)
+                    elif hi == _INF and (e, -_INF, lo - 1) in conditions:
+                        new = Literal(conditions[(e, -_INF, lo - 1)], "is", False)
+                    elif lo == -_INF and (e, hi + 1, _INF) in conditions:
+                        new = Literal(conditions[(e, hi + 1, _INF)], "is", False)
+        if new not in out:
+            out.append(new)
+    return out
