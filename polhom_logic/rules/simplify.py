@@ -337,13 +337,10 @@ def name_literals(literals, features, conditions: dict | None = None) -> list[Li
 
     Examples
     --------
-    >>> from polhom_logic.domain import GridWorld
-    >>> from polhom_logic.features import FeatureSpace, observations
-    >>> from polhom_logic.policy import door_binding
-    >>> w = GridWorld("e1_four_rooms")
-    >>> space = FeatureSpace("door").fit(observations(w.attributes, door_binding(w.grid, 0)))
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> features = load_reach_door_skill().ruleset.features      # a fitted door space's, as a skill keeps them
     >>> lits = [Literal("ADFG", "<=", 1, True), Literal("DTB", "<=", -1, True), Literal("DTL", ">", 0, True)]
-    >>> [str(l) for l in name_literals(lits, space.features_)]
+    >>> [str(l) for l in name_literals(lits, features)]
     ['ADFG ≤ 1', 'AFHG', 'ALHG']
     """
     conditions = named_conditions(features) if conditions is None else conditions
