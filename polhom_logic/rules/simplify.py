@@ -239,37 +239,34 @@ def simplify_rule(rule: Rule, *, training: tuple | None = None, force: bool = Fa
 _INF = math.inf
 
 
-def _interval(d, rel) -> tuple | None:
-    """``d op 0`` for an integer-valued ``d`` as ``(e, lo, hi)``: ``e = d - c`` with no constant term, ``lo <= e <= hi``."""
-    d = sympy.expand(d)
+@lru_cache(maxsize=1024)
+def _linear(expr) -> tuple | None:
+    """An integer-valued ``expr`` as ``(key, sign, c)``: ``expr = sign * e + c``, ``e`` without a constant term.
+
+    ``key`` names ``e``; of ``e`` and ``-e`` the one sympy sorts first is ``e``, so a
+    feature and its negation (``DTF``, ``DTB``) share it. ``None`` when sympy cannot show
+    ``expr`` takes integer values. Cached: one expansion per feature expression.
+    """
+    d = sympy.expand(expr)
     if d.is_integer is not True:
         return None
     c, e = d.as_coeff_Add()
     if e == 0 or not c.is_integer:
         return None
-    c = int(c)
-    if rel == ">":
-        lo, hi = 1 - c, _INF
-    elif rel == ">=":
-        lo, hi = -c, _INF
-    elif rel == "<":
-        lo, hi = -_INF, -1 - c
-    elif rel == "<=":
-        lo, hi = -_INF, -c
-    elif rel == "==":
-        lo = hi = -c
-    else:
-        return None
-    neg = sympy.expand(-e)            # one sign for e and -e: the smaller by sympy's sort key
+    neg = sympy.expand(-e)
     if sympy.default_sort_key(neg) < sympy.default_sort_key(e):
-        e, lo, hi = neg, -hi, -lo
-    return sympy.srepr(e), lo, hi
+        return sympy.srepr(neg), -1, int(c)
+    return sympy.srepr(e), 1, int(c)
 
 
-@lru_cache(maxsize=4096)
-def _literal_condition(expr, op: str, bound: int):
-    """``expr op bound`` as :func:`_interval` gives it (cached: a search asks for the same few thousand times)."""
-    return _interval(expr - bound, op)
+def _interval(lin: tuple | None, rel: str, k: int) -> tuple | None:
+    """``expr rel k`` for ``expr`` of :func:`_linear` form ``lin`` as ``(key, lo, hi)``: ``lo <= e <= hi``."""
+    if lin is None:
+        return None
+    key, sign, c = lin
+    t = k - c                                   # sign * e  rel  t
+    lo, hi = {">": (t + 1, _INF), ">=": (t, _INF), "<": (-_INF, t - 1), "<=": (-_INF, t), "==": (t, t)}[rel]
+    return (key, lo, hi) if sign == 1 else (key, -hi, -lo)
 
 
 _RELATIONS = {sympy.StrictGreaterThan: ">", sympy.GreaterThan: ">=", sympy.StrictLessThan: "<",
@@ -308,7 +305,7 @@ def named_conditions(features) -> dict:
         rel = _RELATIONS.get(type(f.expr))
         if f.kind != "boolean" or not f.named or rel is None:
             continue
-        cond = _interval(f.expr.lhs - f.expr.rhs, rel)
+        cond = _interval(_linear(f.expr.lhs - f.expr.rhs), rel, 0)
         if cond is not None:
             out.setdefault(cond, f.name)
     return out
@@ -355,7 +352,7 @@ def name_literals(literals, features, conditions: dict | None = None) -> list[Li
                      "==": v}[lit.op]
             if lit.op != "==" or float(v).is_integer():
                 op = {"<=": "<=", "<": "<=", ">=": ">=", ">": ">=", "==": "=="}[lit.op]
-                cond = _literal_condition(f.expr, op, int(bound))
+                cond = _interval(_linear(f.expr), op, int(bound))
                 if cond is not None:
                     e, lo, hi = cond
                     if cond in conditions:
