@@ -43,6 +43,10 @@ def _draw(name: str, shift: int, root: Path) -> dict:
             "never_reached": r["never_reached"], "store_max": max(r["store_sizes"]), "store_end": r["store"],
             "ratio_by_kind": {k: a / b for k, (a, b) in kinds.items() if b},
             "action_sets": [t["action_set"] for t in r["tasks"]],
+            # per task (a task that never reached 90% counts its budget), for figures over part of the curriculum
+            "steps_to_90": [t["steps_to_90"] if t["steps_to_90"] is not None else t["budget"] for t in r["tasks"]],
+            "steps_to_90_no_memory": [t["steps_to_90_no_memory"] if t["steps_to_90_no_memory"] is not None
+                                      else t["budget"] for t in r["tasks"]],
             "seconds": round(time.perf_counter() - tic, 2)}
 
 
