@@ -106,7 +106,7 @@ class SkillOptions(gymnasium.Wrapper):
         self._fast = skill.compile()
         self._acts = [b.action for b in skill.decision_states]
         self._world, self._goals, self._layout, self._doors = None, [], None, []
-        self._worlds, self._cell_state = [], []
+        self._worlds, self._cell_state, self._start_cells = [], [], []
         if not self._minigrid:
             self._bind(u.world)
         self._n_prim = int(env.action_space.n)

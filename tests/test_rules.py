@@ -73,13 +73,17 @@ literal = st.one_of(
 )
 
 
+def _random_states(rng, n: int):
+    """``n`` random integer states over the features ``literal`` draws: three numbers in -6..6, two bits."""
+    X = np.column_stack([rng.integers(-6, 7, n) for _ in range(3)] + [rng.integers(0, 2, n) for _ in range(2)])
+    return X.astype(float), ["p", "q", "r", "a", "b"]
+
+
 @given(st.lists(literal, min_size=1, max_size=10), st.integers(0, 2**32 - 1))
 @settings(max_examples=200, deadline=None)
 def test_simplification_keeps_the_value_on_random_integer_states(lits, seed):
     rng = np.random.default_rng(seed)
-    X = np.column_stack([rng.integers(-6, 7, 300), rng.integers(-6, 7, 300), rng.integers(-6, 7, 300),
-                         rng.integers(0, 2, 300), rng.integers(0, 2, 300)]).astype(float)
-    cols = ["p", "q", "r", "a", "b"]
+    X, cols = _random_states(rng, 300)
     conj = Conjunction(tuple(lits))
     want = conj.evaluate(X, cols)
     for training in (None, (X, cols)):
@@ -111,9 +115,7 @@ def test_the_vectorised_prune_and_implied_literal_drop_equal_their_plain_loops(l
     from polhom_logic.rules.induce import _prune
     from polhom_logic.rules.simplify import _drop_implied
     rng = np.random.default_rng(seed)
-    X = np.column_stack([rng.integers(-6, 7, 80), rng.integers(-6, 7, 80), rng.integers(-6, 7, 80),
-                         rng.integers(0, 2, 80), rng.integers(0, 2, 80)]).astype(float)
-    cols = ["p", "q", "r", "a", "b"]
+    X, cols = _random_states(rng, 80)
     pos = rng.random(80) < 0.4
     assert _prune(lits, X, cols, pos, ~pos) == (_prune_loop(lits, X, cols, pos, ~pos) if lits else [])
     target = Conjunction(tuple(lits)).evaluate(X, cols)

@@ -344,23 +344,32 @@ def name_literals(literals, features, conditions: dict | None = None) -> list[Li
     by_name = {f.name: f for f in features}
     out: list[Literal] = []
     for lit in literals:
-        f = by_name.get(lit.feature)
-        new = lit
-        if f is not None and not lit.boolean and lit.integer and f.kind == "number":
-            v = lit.value
-            bound = {"<=": math.floor(v), "<": math.ceil(v) - 1, ">=": math.ceil(v), ">": math.floor(v) + 1,
-                     "==": v}[lit.op]
-            if lit.op != "==" or float(v).is_integer():
-                op = {"<=": "<=", "<": "<=", ">=": ">=", ">": ">=", "==": "=="}[lit.op]
-                cond = _interval(_linear(f.expr), op, int(bound))
-                if cond is not None:
-                    e, lo, hi = cond
-                    if cond in conditions:
-                        new = Literal(conditions[cond], "is", True)
-                    elif hi == _INF and (e, -_INF, lo - 1) in conditions:
-                        new = Literal(conditions[(e, -_INF, lo - 1)], "is", False)
-                    elif lo == -_INF and (e, hi + 1, _INF) in conditions:
-                        new = Literal(conditions[(e, hi + 1, _INF)], "is", False)
+        new = _named(lit, by_name.get(lit.feature), conditions)
         if new not in out:
             out.append(new)
     return out
+
+
+def _threshold(lit: Literal) -> tuple | None:
+    """A threshold literal on an integer feature as ``(op, k)``: ``op`` one of ``<=``, ``>=``, ``==``, ``k`` an int."""
+    v = lit.value
+    if lit.op == "==":
+        return ("==", int(v)) if float(v).is_integer() else None
+    if lit.op in ("<=", "<"):
+        return "<=", math.floor(v) if lit.op == "<=" else math.ceil(v) - 1
+    return ">=", math.ceil(v) if lit.op == ">=" else math.floor(v) + 1
+
+
+def _named(lit: Literal, f, conditions: dict) -> Literal:
+    """``lit`` as the named feature (or its negation) that states its condition; ``lit`` itself if none does."""
+    if f is None or lit.boolean or not lit.integer or f.kind != "number":
+        return lit
+    th = _threshold(lit)
+    cond = None if th is None else _interval(_linear(f.expr), *th)
+    if cond is None:
+        return lit
+    if cond in conditions:
+        return Literal(conditions[cond], "is", True)
+    e, lo, hi = cond            # a half-line's complement is the other half-line
+    comp = (e, -_INF, lo - 1) if hi == _INF else (e, hi + 1, _INF) if lo == -_INF else None
+    return Literal(conditions[comp], "is", False) if comp in conditions else lit
