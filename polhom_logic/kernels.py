@@ -18,7 +18,7 @@ low) keep their position in a small int64 array ``st``:
 
 * Q-learning: ``[s, episode_length, episodes]``;
 * SMDP: ``[s, episode_steps, episodes, option_calls, option_steps, t, buffer_index,
-  in_episode]`` (see :data:`SMDP_STATE`).
+  in_episode, model_overflow]`` (see :data:`SMDP_STATE`).
 
 References
 ----------
@@ -35,11 +35,15 @@ import numpy as np
 from numba import njit
 
 __all__ = ["q_block", "smdp_run", "option_outcome", "rollout_return", "macro_outcomes", "first_rule", "utility_delta", "utility_terms",
-           "SMDP_STATE", "SLIP_VISITS",
+           "SMDP_STATE", "SLIP_VISITS", "MODEL_ENDS", "model_backup", "option_model", "outcome_slot",
            "smdp_buffer_need"]
 
-#: Names of the entries of the SMDP kernel's state vector, in order.
-SMDP_STATE = ("s", "ep_t", "episodes", "calls", "opt_steps", "t", "bi", "in_episode")
+#: Names of the entries of the SMDP kernel's state vector, in order (``model_overflow``: samples
+#: of an option's model that found all :data:`MODEL_ENDS` end-state slots taken, see :func:`option_model`).
+SMDP_STATE = ("s", "ep_t", "episodes", "calls", "opt_steps", "t", "bi", "in_episode", "model_overflow")
+
+#: End states an option's learned model keeps per start state (``backup="model"``).
+MODEL_ENDS = 32
 
 
 def smdp_buffer_need(max_bound: int) -> int:
@@ -290,11 +294,146 @@ def option_outcome(s, k, opt_action, opt_avail, opt_arrived, bound, nxt, cum, re
 
 
 @njit(cache=True)
+def model_backup(Q, counts, n, s, b, nxt, rew, dne, gamma):
+    """Expected backup of primitive ``b`` at ``s`` under the outcome frequencies seen so far.
+
+    ``counts[s, b, j]`` is how often outcome ``j`` (``nxt[s, b, j]``, ``rew[s, b, j]``)
+    followed ``b`` in ``s``, ``n`` their sum; the value is
+    ``Σ_j counts_j / n · (r_j + γ max Q(s'_j))`` (no ``max`` after an episode's end).
+
+    Parameters
+    ----------
+    Q : ndarray, shape (S, B)
+    counts : ndarray of int, shape (S, A, 3)
+    n : int
+    s, b : int
+    nxt, rew, dne : ndarray, shape (S, A, 3)
+    gamma : float
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> Q = np.array([[0.0], [10.0]])
+    >>> counts = np.array([[[3, 1, 0]], [[0, 0, 0]]])
+    >>> nxt = np.array([[[1, 0, 0]], [[1, 1, 1]]]); rew = -np.ones((2, 1, 3)); dne = np.zeros((2, 1, 3), dtype=bool)
+    >>> model_backup(Q, counts, 4, 0, 0, nxt, rew, dne, 0.5)     # 3/4 · (-1 + 5) + 1/4 · (-1 + 0)
+    2.75
+    """
+    tot = 0.0
+    for j in range(nxt.shape[2]):
+        c = counts[s, b, j]
+        if c > 0:
+            v = rew[s, b, j]
+            if not dne[s, b, j]:
+                v += gamma * _row_max(Q, nxt[s, b, j])
+            tot += c * v
+    return tot / n
+
+
+@njit(cache=True)
+def outcome_slot(nxt, rew, s, a, s2, r):
+    """Which outcome slot ``j`` of ``(s, a)`` gave next state ``s2`` and reward ``r`` (the first if several did).
+
+    Slots with the same next state and reward back up to the same value, so counting the
+    first is exact.
+
+    Parameters
+    ----------
+    nxt, rew : ndarray, shape (S, A, 3)
+    s, a, s2 : int
+    r : float
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> nxt = np.array([[[4, 5, 4]]]); rew = np.zeros((1, 1, 3))
+    >>> outcome_slot(nxt, rew, 0, 0, 4, 0.0), outcome_slot(nxt, rew, 0, 0, 5, 0.0)
+    (0, 1)
+    """
+    for j in range(nxt.shape[2]):
+        if nxt[s, a, j] == s2 and rew[s, a, j] == r:
+            return j
+    return 0
+
+
+@njit(cache=True)
+def option_model(Q, ends, wts, rsum, n, s, k, r, disc, s2, d, st):
+    """Add one execution of option ``k`` from ``s`` to its learned model; returns the model's backup.
+
+    The model (the option's multi-time model, Sutton, Precup & Singh 1999) keeps per
+    start state the number of executions ``n[s, k]``, the sum of their discounted rewards
+    ``rsum[s, k]`` and, per end state ``ends[s, k, m]`` (``-1``: free slot), the sum of
+    ``γ^τ`` over the executions that ended there (``wts``); an execution that ended the
+    episode adds its reward only. The backup is
+    ``(rsum + Σ_m wts_m · max Q(end_m)) / n``. When all :data:`MODEL_ENDS` slots are taken
+    the new end state's weight joins the last slot and ``st[8]`` counts it.
+
+    Parameters
+    ----------
+    Q : ndarray, shape (S, B)
+    ends, wts : ndarray, shape (S, K, MODEL_ENDS)
+    rsum : ndarray, shape (S, K)
+    n : ndarray of int, shape (S, K)
+    s, k : int
+    r, disc : float
+        The execution's discounted reward and ``γ^τ``.
+    s2 : int
+    d : bool
+    st : ndarray of int
+        The SMDP state vector.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> Q = np.array([[0.0], [10.0]])
+    >>> ends = np.full((2, 1, MODEL_ENDS), -1); wts = np.zeros((2, 1, MODEL_ENDS)); rsum = np.zeros((2, 1))
+    >>> n = np.zeros((2, 1), dtype=np.int64); st = np.zeros(9, dtype=np.int64)
+    >>> option_model(Q, ends, wts, rsum, n, 0, 0, -2.0, 0.5, 1, False, st)      # -2 + 0.5 · 10
+    3.0
+    >>> option_model(Q, ends, wts, rsum, n, 0, 0, 4.0, 1.0, 1, True, st)       # (3 + 4) / 2
+    3.5
+    """
+    n[s, k] += 1
+    rsum[s, k] += r
+    M = ends.shape[2]
+    if not d:
+        slot = M - 1
+        for m in range(M):
+            if ends[s, k, m] == s2:
+                slot = m
+                break
+            if ends[s, k, m] < 0:
+                ends[s, k, m] = s2
+                slot = m
+                break
+        if ends[s, k, slot] != s2:
+            st[8] += 1
+        wts[s, k, slot] += disc
+    tot = rsum[s, k]
+    for m in range(M):
+        e = ends[s, k, m]
+        if e < 0:
+            break
+        tot += wts[s, k, m] * _row_max(Q, e)
+    return tot / n[s, k]
+
+
+@njit(cache=True)
 def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
              nxt, cum, rew, dne, stochastic,
              tn, tr, tdone, ttau, path_ptr, path_s, path_a, path_r, path_s2, path_d,
              opt_action, opt_avail, opt_arrived, bound,
-             gamma, gpow, epsilon, alpha, omega, counting, intra, max_ep, steps, stop_t, buf, need, st, seen):
+             gamma, gpow, epsilon, alpha, omega, counting, intra, max_ep, steps, stop_t, buf, need, st, seen,
+             model, counts, ends, wts, rsum, n_opt):
     """SMDP Q-learning with ε-greedy exploration over primitive actions and options, until ``t ≥ stop_t``.
 
     ``Q`` has shape ``(S, A + K)`` with ``-inf`` where an action is unavailable;
@@ -317,11 +456,16 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
         The options' tables (stochastic worlds).
     gamma, gpow, epsilon, alpha, omega, counting, intra, max_ep, steps, stop_t, buf, need, st, seen
         Discounts, exploration, rates, caps, the random buffer and the state vector.
+    model, counts, ends, wts, rsum, n_opt
+        Model backups (stochastic worlds): every update is the expected backup under the
+        outcomes seen so far (:func:`model_backup`, :func:`option_model`) instead of a
+        step towards one sample; ``counts`` holds the primitives' outcome counts
+        (``visits`` their sums), the other four the options' models.
 
     Returns
     -------
     None
-        ``Q``, ``visits``, ``st`` and ``seen`` are updated in place.
+        ``Q``, ``visits``, ``st``, ``seen`` and the model's arrays are updated in place.
 
     Examples
     --------
@@ -397,13 +541,18 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
             else:
                 kk = 0
             s2, r, d = nxt[s, b, kk], rew[s, b, kk], dne[s, b, kk]
-            if counting:
+            if model:
                 visits[s, b] += 1
-                a_ = (1.0 + visits[s, b]) ** -omega
+                counts[s, b, kk] += 1
+                Q[s, b] = model_backup(Q, counts, visits[s, b], s, b, nxt, rew, dne, gamma)
             else:
-                a_ = alpha
-            tgt = r if d else r + gamma * _row_max(Q, s2)
-            Q[s, b] += a_ * (tgt - Q[s, b])
+                if counting:
+                    visits[s, b] += 1
+                    a_ = (1.0 + visits[s, b]) ** -omega
+                else:
+                    a_ = alpha
+                tgt = r if d else r + gamma * _row_max(Q, s2)
+                Q[s, b] += a_ * (tgt - Q[s, b])
             t += 1
             ep_t += 1
         else:
@@ -429,6 +578,14 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
                 ret = 0.0
                 for j in range(n_path - 1, -1, -1):
                     qs, qa, qr, qs2, qd = src_s[off + j], src_a[off + j], src_r[off + j], src_s2[off + j], src_d[off + j]
+                    if model:
+                        visits[qs, qa] += 1
+                        counts[qs, qa, outcome_slot(nxt, rew, qs, qa, qs2, qr)] += 1
+                        Q[qs, qa] = model_backup(Q, counts, visits[qs, qa], qs, qa, nxt, rew, dne, gamma)
+                        ret = qr + gamma * ret
+                        if j > 0 and Q[qs, b] != -np.inf:
+                            Q[qs, b] = option_model(Q, ends, wts, rsum, n_opt, qs, k, ret, gpow[n_path - j], s2, d, st)
+                        continue
                     # the same backup as a primitive step's, written out: a shared helper made the
                     # deterministic loop 20-30% slower (measured with bench_core.py)
                     if counting:
@@ -441,13 +598,16 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
                     ret = qr + gamma * ret
                     if j > 0 and Q[qs, b] != -np.inf:
                         Q[qs, b] += pa_ * (ret + gpow[n_path - j] * tail - Q[qs, b])
-            if counting:
-                visits[s, b] += 1
-                a_ = (1.0 + visits[s, b]) ** -omega
+            if model:
+                Q[s, b] = option_model(Q, ends, wts, rsum, n_opt, s, k, r, gpow[tau], s2, d, st)
             else:
-                a_ = alpha
-            tgt = r if d else r + gpow[tau] * _row_max(Q, s2)
-            Q[s, b] += a_ * (tgt - Q[s, b])
+                if counting:
+                    visits[s, b] += 1
+                    a_ = (1.0 + visits[s, b]) ** -omega
+                else:
+                    a_ = alpha
+                tgt = r if d else r + gpow[tau] * _row_max(Q, s2)
+                Q[s, b] += a_ * (tgt - Q[s, b])
             t += tau
             ep_t += tau
         s = s2

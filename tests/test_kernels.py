@@ -2,11 +2,13 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from polhom_logic.domain import CleanRooms, GridWorld, ReachDoor, load_map, parse_map
 from polhom_logic.exceptions import ParameterError, PolhomError
-from polhom_logic.kernels import rollout_return
-from polhom_logic.learning import q_learning
+from polhom_logic.kernels import model_backup, rollout_return
+from polhom_logic.learning import q_learning, value_iteration
 from polhom_logic.reuse import Option, macro_table, run_option, smdp_q_learning
 from polhom_logic.reuse.smdp import _option_arrays, _powers, rollout_reference
 
@@ -59,6 +61,62 @@ def test_smdp_kernel_equals_reference(stochastic, intra):
     assert a.option_calls > 50 and a.episodes > 20
 
 
+@pytest.mark.parametrize("intra", [False, True])
+def test_smdp_model_backup_kernel_equals_reference(intra):
+    w = _rooms(True)
+    opts = _options(w)
+    kw = dict(steps=4000, seed=3, eval_every=500, eval_starts=10, eval_cap=60, max_episode_steps=50, intra_option=intra,
+              backup="model")
+    a = smdp_q_learning(w, opts, **kw)
+    b = smdp_q_learning(w, opts, engine="reference", **kw)
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.curve.returns, b.curve.returns)
+    assert (a.steps, a.episodes, a.option_calls, a.model_overflow) == (b.steps, b.episodes, b.option_calls, b.model_overflow)
+    assert a.option_calls > 50
+    # and it is a different learner from the sampled one
+    assert not np.array_equal(a.q, smdp_q_learning(w, opts, **{**kw, "backup": "sample"}).q)
+
+
+def test_model_backup_is_the_sampled_backup_in_a_deterministic_world():
+    w = _rooms(False)
+    kw = dict(steps=3000, seed=1, eval_every=1000, max_episode_steps=50)
+    assert np.array_equal(smdp_q_learning(w, _options(w), backup="model", **kw).q,
+                          smdp_q_learning(w, _options(w), **kw).q)
+
+
+@given(st.integers(0, 2**32 - 1))
+@settings(max_examples=40, deadline=None)
+def test_model_backup_is_the_frequency_weighted_backup(seed):
+    """The kernel's expected backup against the formula written with numpy, on random outcome counts."""
+    rng = np.random.default_rng(seed)
+    S, A = 5, 2
+    Q = rng.normal(size=(S, A))
+    nxt = rng.integers(S, size=(S, A, 3))
+    rew = rng.normal(size=(S, A, 3))
+    dne = rng.random((S, A, 3)) < 0.3
+    counts = rng.integers(0, 4, size=(S, A, 3))
+    counts[0, 0, 0] += 1
+    s, a = 0, 0
+    n = int(counts[s, a].sum())
+    values = np.where(dne[s, a], rew[s, a], rew[s, a] + 0.9 * Q[nxt[s, a]].max(axis=1))
+    assert model_backup(Q, counts, n, s, a, nxt, rew, dne, 0.9) == pytest.approx(float(counts[s, a] @ values) / n, rel=1e-12)
+
+
+def test_model_backup_learns_the_optimal_values():
+    """Differential test against value iteration: in a stochastic world the model learner's values are Q* up to
+    the sampling error of the outcome frequencies (episodes start everywhere, so every action is tried often)."""
+    w = _rooms(True)
+    r = smdp_q_learning(w, [], steps=150_000, seed=6, eval_every=150_000, max_episode_steps=60, backup="model",
+                        episode_starts="any")
+    q_star = value_iteration(w).q
+    tried = np.isfinite(r.q)
+    tried[w.goal_mask] = False
+    err = np.abs(r.q - q_star)[tried]
+    assert tried.sum() > 100 and err.max() < 1.0, err.max()
+    # the sampled learner, same budget, is further off (its rate averages the outcomes away slowly)
+    s = smdp_q_learning(w, [], steps=150_000, seed=6, eval_every=150_000, max_episode_steps=60, episode_starts="any")
+    assert np.abs(s.q - q_star)[tried].max() > err.max()
+
+
 def test_macro_table_durations_equal_run_option():
     w = _rooms(False)
     opts = _options(w, seed=3)
@@ -93,6 +151,8 @@ def test_unknown_engine_is_refused():
         q_learning(w, steps=10, engine="fast")
     with pytest.raises(PolhomError, match=r"^engine: expected 'compiled' or 'reference', got 'fast'$"):
         smdp_q_learning(w, [], steps=10, engine="fast")
+    with pytest.raises(PolhomError, match=r"^backup: expected 'sample' or 'model', got 'planned'$"):
+        smdp_q_learning(w, [], steps=10, backup="planned")
 
 
 def test_the_utility_kernels_equal_their_numpy_twin():

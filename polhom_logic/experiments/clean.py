@@ -26,17 +26,18 @@ from ..reuse import general_options, source_options
 from ..utility import UtilityGain, choose_action_set, sample_tasks
 from .common import (PolicySpec, Timer, check_backend, check_jobs, check_runs, learn_policies, on_engine,
                      progress_bar, write_general, write_results)
-from .reuse import E1_TRAINING, LEARNER, _markdown, _plot_curves, _summaries, reach_door_specs, run_conditions
+from .reuse import E1_TRAINING, LEARNER, _markdown, _world_outputs, reach_door_specs, run_conditions
 
 __all__ = ["run_clean", "object_specs", "CLEAN_STEPS", "CLEAN_LEARNER"]
 
 E6_TRAINING = ("e6_objects_two_rooms", "e6_objects_four_rooms")
 CLEAN_STEPS = 20_000_000
-# chosen for the primitive-only baseline of E3 (docs/reuse.md): the visit-count rate with
-# ω = 0.55 decays before the goal's value reaches the start (nothing finished in 14M steps),
-# a constant 0.3 never settles (the greedy return swings between -21 and 8 over 20M steps);
-# (1 + n)^-0.3 reached 90% of the optimal return by 10M steps in 10/10 runs
-CLEAN_LEARNER = dict(LEARNER, alpha=None, omega=0.3)
+# every condition's learner (docs/reuse.md, "CLEAN ROOMS"): model backups, the expected backup
+# under the outcome frequencies seen so far. A sampled backup needs a rate that both carries the
+# goal's value ~100 steps back and averages the 80/20 outcomes away; no rate did both (ω = 0.55
+# never finished in 14M steps, a constant 0.3 never settled, ω = 0.3 took 11M steps to 90% of
+# the optimum in E3 and never got there in E6); model backups reach it in about 3M (E3)
+CLEAN_LEARNER = dict(LEARNER, backup="model")
 
 
 def object_specs(kind: str, worlds=E6_TRAINING) -> list[PolicySpec]:
@@ -154,10 +155,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
                        backend=backend, scheduler=scheduler)
     bar.close()
     timer.mark("reuse")
-    summary = _summaries(r)
-    summary["_options"] = {c: [{"name": o.name, "available_states": int(o.available.sum())} for o in opts]
-                           for c, opts in conditions.items() if opts}
-    plot = _plot_curves(out / f"curves_{world.grid.name}.png", f"{experiment}: {world.grid.name} (clean rooms, stochastic)", r["curves"])
+    summary, plot = _world_outputs(out, world.grid.name, r, conditions, f"{experiment}: {world.grid.name} (clean rooms, stochastic)")
     results = {
         "experiment": experiment, "seed": seed, "runs": runs, "stochastic": True, "source": source, "learner": settings,
         "policies": infos, "general_policies": general, "action_set": aset.to_dict(),

@@ -420,10 +420,16 @@ def _fmt(v, scale=1.0, digits=0):
 
 def _markdown(r: dict) -> str:
     g = r["general_policy"]
-    lines = [f"# {r['experiment']}: REACH DOOR reused in novel worlds ({'stochastic' if r['stochastic'] else 'deterministic'})", "",
+    what = "CLEAN ROOMS with general policies as options" if "general_policies" in r else "REACH DOOR reused in novel worlds"
+    learner = {k: r["learner"][k] for k in ("epsilon", "q_init", "alpha", "omega", "backup") if k in r["learner"]}
+    lines = [f"# {r['experiment']}: {what} ({'stochastic' if r['stochastic'] else 'deterministic'})", "",
              f"seed {r['seed']}, {r['runs']} runs per condition, {r['learner']['steps']:,} primitive steps per run, "
-             f"learner {dict((k, r['learner'][k]) for k in ('epsilon', 'q_init', 'alpha'))}; {r['seconds']['total']:.1f} s.", ""]
-    if "coverage" in g:
+             f"learner {learner}; {r['seconds']['total']:.1f} s.", ""]
+    for name, gp in r.get("general_policies", {}).items():
+        lines += [f"General policy {name}: {gp['abstract_states']} abstract states, covering "
+                  + ", ".join(f"{100 * c['share']:.0f}%" for c in gp["coverage"])
+                  + f" of its training policies; verifier: {'no violation' if gp['verified'] else gp['violations']}.", ""]
+    if "coverage" in g and "general_policies" not in r:
         lines += [f"General policy: {g['abstract_states']} abstract states, covering "
                   + ", ".join(f"{100 * c['share']:.0f}%" for c in g["coverage"])
                   + f" of the training policies; verifier: {'no violation' if g['verified'] else g['violations']}."

@@ -31,7 +31,7 @@ import numpy as np
 from ..domain import GridWorld
 from ..domain.tasks import STEP_REWARD
 from ..exceptions import ParameterError
-from ..kernels import SMDP_STATE, macro_outcomes, rollout_return, smdp_buffer_need, smdp_run
+from ..kernels import MODEL_ENDS, SMDP_STATE, macro_outcomes, rollout_return, smdp_buffer_need, smdp_run
 from .options import ChainOption, Option, outcome, run_option
 
 __all__ = ["Curve", "SMDPResult", "smdp_q_learning", "macro_table", "MacroTable", "curve_summary", "CurveSummary",
@@ -103,6 +103,10 @@ class SMDPResult:
     seconds : float
     names : list of str
         The columns of ``q``: primitive actions, then options.
+    model_overflow : int
+        ``backup="model"``: option executions whose end state found all of the start
+        state's :data:`~polhom_logic.kernels.MODEL_ENDS` model slots taken (their weight
+        joined the last slot's end state, an approximation); 0 otherwise.
 
     Examples
     --------
@@ -119,6 +123,7 @@ class SMDPResult:
     option_steps: int
     seconds: float
     names: list = field(default_factory=list)
+    model_overflow: int = 0
 
 
 def smdp_update(q_so: float, reward: float, tau: int, q_next_max: float, alpha: float, gamma: float, done: bool) -> float:
@@ -351,7 +356,8 @@ def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, sta
                    nxt, cum, rew, dne, stochastic,
                    tn, tr, tdone, ttau, path_ptr, path_s, path_a, path_r, path_s2, path_d,
                    opt_action, opt_avail, opt_arrived, bound,
-                   gamma, gpow, epsilon, alpha, omega, counting, intra, max_ep, steps, stop_t, buf, need, st, seen):
+                   gamma, gpow, epsilon, alpha, omega, counting, intra, max_ep, steps, stop_t, buf, need, st, seen,
+                   model, counts, ends, wts, rsum, n_opt):
     """The readable twin of :func:`polhom_logic.kernels.smdp_run` (same arguments, same result to the last bit).
 
     It runs options with :func:`~polhom_logic.reuse.run_option`, reading the random
@@ -399,11 +405,18 @@ def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, sta
         The state vector (:data:`polhom_logic.kernels.SMDP_STATE`).
     seen : ndarray of int, shape (S, 2)
         Visit stamps and counts of the option being run.
+    model : bool
+        Model backups (see ``backup`` of :func:`smdp_q_learning`).
+    counts : ndarray of int, shape (S, A, 3)
+        How often each outcome followed each primitive action (``visits``: their sums).
+    ends, wts, rsum, n_opt : ndarray
+        The options' models: end states and their summed discounts (shape
+        ``(S, K, MODEL_ENDS)``), summed discounted rewards and executions (``(S, K)``).
 
     Returns
     -------
     None
-        ``Q``, ``visits``, ``st`` and ``seen`` are updated in place.
+        ``Q``, ``visits``, ``st``, ``seen`` and the model's arrays are updated in place.
 
     Examples
     --------
@@ -416,7 +429,7 @@ def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, sta
     """
     A = nxt.shape[1]
     K = Q.shape[1] - A
-    s, ep_t, episodes, calls, opt_steps, t, bi, in_ep = (int(v) for v in st)
+    s, ep_t, episodes, calls, opt_steps, t, bi, in_ep = (int(v) for v in st[:8])
     world = _ArrayWorld(nxt, cum, rew, dne, stochastic)
     options = [Option("", opt_avail[k], opt_action[k], opt_arrived[k], 1.0, int(bound[k])) for k in range(K)]
 
@@ -428,6 +441,36 @@ def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, sta
 
     def best(x):
         return Q[x].max()
+
+    def primitive_model(ps, pa, slot):
+        """The expected backup of ``pa`` at ``ps`` once outcome ``slot`` is counted."""
+        visits[ps, pa] += 1
+        counts[ps, pa, slot] += 1
+        total = 0.0
+        for j in range(nxt.shape[2]):
+            if counts[ps, pa, j] > 0:
+                v = rew[ps, pa, j] if dne[ps, pa, j] else rew[ps, pa, j] + gamma * best(nxt[ps, pa, j])
+                total += counts[ps, pa, j] * v
+        return total / visits[ps, pa]
+
+    def option_model(x, k, ret, disc, end, done):
+        """The option's model from ``x`` once this execution is added: its mean of ``r + γ^τ max Q(end)``."""
+        n_opt[x, k] += 1
+        rsum[x, k] += ret
+        if not done:
+            row = list(ends[x, k])
+            slot = row.index(end) if end in row else (row.index(-1) if -1 in row else len(row) - 1)
+            if ends[x, k, slot] == -1:
+                ends[x, k, slot] = end
+            elif ends[x, k, slot] != end:
+                st[8] += 1
+            wts[x, k, slot] += disc
+        total = rsum[x, k]
+        for m in range(ends.shape[2]):
+            if ends[x, k, m] < 0:
+                break
+            total += wts[x, k, m] * best(ends[x, k, m])
+        return total / n_opt[x, k]
 
     while t < stop_t and t < steps and bi + need <= len(buf):
         if not in_ep:
@@ -453,7 +496,10 @@ def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, sta
                 k = 0 if buf[bi] < cum[s, b, 0] else (1 if buf[bi] < cum[s, b, 1] else 2)
                 bi += 1
             s2, r, d = int(nxt[s, b, k]), rew[s, b, k], bool(dne[s, b, k])
-            Q[s, b] += rate(s, b) * ((r if d else r + gamma * best(s2)) - Q[s, b])
+            if model:
+                Q[s, b] = primitive_model(s, b, k)
+            else:
+                Q[s, b] += rate(s, b) * ((r if d else r + gamma * best(s2)) - Q[s, b])
             tau = 1
         else:
             calls += 1
@@ -473,18 +519,28 @@ def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, sta
                 ret = 0.0
                 for j in range(len(path) - 1, -1, -1):
                     ps, pa, pr, ps2, pd = path[j]
+                    if model:       # the first outcome slot that gave this step (equal slots back up alike)
+                        slot = next(i for i in range(nxt.shape[2]) if nxt[ps, pa, i] == ps2 and rew[ps, pa, i] == pr)
+                        Q[ps, pa] = primitive_model(ps, pa, slot)
+                        ret = pr + gamma * ret
+                        if j > 0 and Q[ps, b] != NEG:
+                            Q[ps, b] = option_model(ps, b - A, ret, gpow[len(path) - j], s2, d)
+                        continue
                     a_ = rate(ps, pa)
                     Q[ps, pa] += a_ * ((pr if pd else pr + gamma * best(ps2)) - Q[ps, pa])
                     ret = pr + gamma * ret
                     if j > 0 and Q[ps, b] != NEG:
                         Q[ps, b] += a_ * (ret + gpow[len(path) - j] * tail - Q[ps, b])
-            Q[s, b] += rate(s, b) * ((r if d else r + gpow[tau] * best(s2)) - Q[s, b])
+            if model:
+                Q[s, b] = option_model(s, b - A, r, gpow[tau], s2, d)
+            else:
+                Q[s, b] += rate(s, b) * ((r if d else r + gpow[tau] * best(s2)) - Q[s, b])
         t += tau
         ep_t += tau
         s = s2
         if d or ep_t >= max_ep or t >= steps:
             in_ep = 0
-    st[:] = (s, ep_t, episodes, calls, opt_steps, t, bi, in_ep)
+    st[:8] = (s, ep_t, episodes, calls, opt_steps, t, bi, in_ep)
     return t
 
 
@@ -571,7 +627,7 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
                     seed: int | None = 0, eval_every: int = 5_000, eval_starts: int = 100, eval_cap: int = 500,
                     max_episode_steps: int = 1000, v_star: np.ndarray | None = None, table=None,
                     intra_option: bool = True, engine: str = "compiled", episode_starts: str = "task",
-                    prefer_weighted: bool = False) -> SMDPResult:
+                    prefer_weighted: bool = False, backup: str = "sample") -> SMDPResult:
     """SMDP Q-learning on ``world`` with primitive actions and ``options``.
 
     Parameters
@@ -625,6 +681,16 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
         primitive action). Primitive actions weigh 1 and get no bias, so a learner without
         options is unchanged bit for bit; with options the bias (10⁻⁹ per unit of weight)
         reaches other values only through the maximum over untried options.
+    backup : {"sample", "model"}
+        ``"sample"``: each update moves ``Q(s, a)`` a step (the rate) towards the one
+        outcome just seen. ``"model"`` (stochastic worlds): the learner counts the outcomes
+        it has seen and each update sets ``Q(s, a)`` to the expected backup under their
+        frequencies, ``Σ_j n_j / n · (r_j + γ max Q(s'_j))``; an option keeps the
+        same for its executions from each start state (its multi-time model: mean
+        discounted reward, and per end state the summed ``γ^τ``). Nothing is averaged
+        away with a decaying rate, so values follow the goal as fast as α = 1 does in a
+        deterministic world and settle where the outcomes' frequencies do. ``alpha`` and
+        ``omega`` are unused. In a deterministic world both are the same as α = 1.
 
     Returns
     -------
@@ -654,6 +720,8 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
         raise ParameterError(f"alpha: expected a learning rate in (0, 1] or None, got {alpha!r}")
     if engine not in ("compiled", "reference"):
         raise ParameterError(f"engine: expected 'compiled' or 'reference', got {engine!r}")
+    if backup not in ("sample", "model"):
+        raise ParameterError(f"backup: expected 'sample' or 'model', got {backup!r}")
     run = smdp_run if engine == "compiled" else smdp_reference
     options = list(options)
     tic = time.perf_counter()
@@ -681,9 +749,17 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
     for x in np.flatnonzero(np.diff(act_ptr)):
         c = np.cumsum(w_of[act_ptr[x]:act_ptr[x + 1]])
         act_cum[act_ptr[x]:act_ptr[x + 1]] = c / c[-1]
-    counting = alpha is None and not det
+    model = backup == "model" and not det
+    counting = alpha is None and not det and not model
     visits = np.zeros((S, A + K), dtype=np.int64)
-    const_alpha = 1.0 if alpha is None else float(alpha)
+    const_alpha = 1.0 if alpha is None or model else float(alpha)
+    # the learned model: outcome counts of the primitives, the options' multi-time models
+    ms, mk = (S, max(K, 1)) if model else (1, 1)
+    counts = np.zeros((ms, A if model else 1, 3), dtype=np.int64)
+    ends = np.full((ms, mk, MODEL_ENDS if model else 1), -1, dtype=np.int64)
+    wts = np.zeros(ends.shape)
+    rsum = np.zeros((ms, mk))
+    n_opt = np.zeros((ms, mk), dtype=np.int64)
 
     opt_action, opt_avail, opt_arrived, bound = _option_arrays(world, options)
     nxt_w, cum, rew_w, done_w = world.kernel_arrays
@@ -729,14 +805,14 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
         run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, learn_from, nxt_w, cum, rew_w, done_w, not det,
             tn, tr, tdone, ttau, path_ptr, *path, opt_action, opt_avail, opt_arrived, bound,
             gamma, gpow, epsilon, const_alpha, omega, counting, intra_option, max_episode_steps, steps,
-            min(next_eval, steps), buf, need, st, seen)
+            min(next_eval, steps), buf, need, st, seen, model, counts, ends, wts, rsum, n_opt)
         while st[5] >= next_eval and next_eval <= steps:
             eval_pts.append(next_eval)
             eval_ret.append(evaluate(len(eval_pts)))
             next_eval += eval_every
     curve = Curve(np.array(eval_pts, dtype=float), np.array(eval_ret), optimal, STEP_REWARD / (1.0 - gamma))
     names = list(world.action_names) + [o.name for o in options]
-    return SMDPResult(Q, curve, int(st[5]), int(st[2]), int(st[3]), int(st[4]), time.perf_counter() - tic, names)
+    return SMDPResult(Q, curve, int(st[5]), int(st[2]), int(st[3]), int(st[4]), time.perf_counter() - tic, names, int(st[8]))
 
 
 @dataclass(frozen=True)
