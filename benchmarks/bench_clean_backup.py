@@ -32,20 +32,17 @@ LEARNERS = {
 }
 
 
-def _world() -> GridWorld:
-    return GridWorld(load_map("e3_clean_rooms"), CleanRooms(colours=("blue", "red")), stochastic=True)
-
-
-def _run(name: str, seed: int, steps: int):
-    world = _world()
+def _run(world: GridWorld, v_star, name: str, seed: int, steps: int):
     tic = time.perf_counter()
     r = smdp_q_learning(world, [], seed=seed, steps=steps, eval_every=max(1000, steps // 30), eval_starts=100,
-                        v_star=value_iteration(world)[0], **LEARNERS[name])
+                        v_star=v_star, **LEARNERS[name])
     return name, r.curve, time.perf_counter() - tic
 
 
 def main(runs: int, jobs: int, steps: int) -> dict:
-    out = Parallel(n_jobs=jobs)(delayed(_run)(n, s, steps) for n in LEARNERS for s in range(runs))
+    world = GridWorld(load_map("e3_clean_rooms"), CleanRooms(colours=("blue", "red")), stochastic=True)
+    v_star = value_iteration(world)[0]       # once: every run is measured against the same optimum
+    out = Parallel(n_jobs=jobs)(delayed(_run)(world, v_star, n, s, steps) for n in LEARNERS for s in range(runs))
     result = {"world": "e3_clean_rooms", "runs": runs, "steps": steps, "learners": {}}
     for name in LEARNERS:
         curves = [c for n, c, _ in out if n == name]

@@ -752,7 +752,7 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
     model = backup == "model" and not det
     counting = alpha is None and not det and not model
     visits = np.zeros((S, A + K), dtype=np.int64)
-    const_alpha = 1.0 if alpha is None or model else float(alpha)
+    const_alpha = 1.0 if alpha is None else float(alpha)
     # the learned model: outcome counts of the primitives, the options' multi-time models
     ms, mk = (S, max(K, 1)) if model else (1, 1)
     counts = np.zeros((ms, A if model else 1, 3), dtype=np.int64)
