@@ -19,7 +19,7 @@ from pathlib import Path
 from .domain import CleanRooms, DropObject, GridWorld, PickObject, ReachDoor, ReachTile, list_worlds, load_map
 from .domain.generate import FAMILIES
 from .domain.maps import GridMap
-from .exceptions import PolhomError, TaskError
+from .exceptions import ParameterError, PolhomError, TaskError
 from .experiments.common import MAX_JOBS, MAX_RUNS
 from .learning import q_learning
 from .policy import policy_graph, save_policy
@@ -489,6 +489,25 @@ def _cmd_hierarchy(args) -> int:
     return 0
 
 
+def _cmd_chores(args) -> int:
+    from .experiments.chores import FIRST_SKILLS, run_chores
+
+    first = None
+    if args.first_skills:
+        first = {n: str(Path(args.first_skills) / f"{n}.json") for n, _, _ in FIRST_SKILLS}
+        missing = [f for f in first.values() if not Path(f).is_file()]
+        if missing:
+            raise ParameterError(f"--first-skills: expected {', '.join(Path(f).name for f in first.values())} "
+                                 f"in {args.first_skills}, missing {Path(missing[0]).name}")
+    r = run_chores(args.out, runs=args.runs, seed=args.seed, jobs=args.jobs, steps=args.steps, slack=args.slack,
+                   first_skills=first, progress=not args.no_progress)
+    if args.json:
+        print(json.dumps({k: r[k] for k in ("second_level", "worlds", "seconds")}, indent=1, default=str))
+        return 0
+    sys.stdout.write((Path(args.out) / "results.md").read_text())
+    return 0
+
+
 def _cmd_reuse(args) -> int:
     from .experiments.reuse import reuse_skill
 
@@ -775,6 +794,22 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--no-progress", action="store_true")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_hierarchy)
+
+    s = sub.add_parser("chores", help="skills over skills: abstract a second-level CLEAN ROOMS skill over door, stairway, "
+                                      "PICK and DROP skills in two-floor houses and measure its reuse in unseen three-floor ones")
+    s.add_argument("--out", required=True, help="output folder")
+    s.add_argument("--runs", type=_int_in(1, MAX_RUNS, "a number of runs"), default=30, help="learning runs per condition")
+    s.add_argument("--steps", type=STEPS, default=4_000_000, help="primitive steps per run (default 4,000,000)")
+    s.add_argument("--seed", type=SEED, default=0)
+    s.add_argument("--jobs", type=_int_in(1, MAX_JOBS, "a number of processes"), default=1)
+    s.add_argument("--slack", type=_float_in(0, 1e6, "a value"), default=10.0,
+                   help="value a skill may give up to be chosen in the SMDP policies (reward units; a step costs 0.25)")
+    s.add_argument("--first-skills", metavar="DIR",
+                   help="a folder with the first-level skill files reach_door.json, climb.json, pick_object.json, "
+                        "drop_object.json (e.g. an earlier run's first/; default: abstracted here)")
+    s.add_argument("--no-progress", action="store_true")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_cmd_chores)
 
     s = sub.add_parser("reuse", help="learn a door of your own map with a stored skill as options, against primitive actions only")
     s.add_argument("skill", help="a skill JSON file (from polhom abstract or polhom run)")

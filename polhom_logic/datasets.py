@@ -25,7 +25,7 @@ from .domain import GridWorld, ReachDoor
 from .learning import value_iteration
 from .policy import policy_graph
 
-__all__ = ["load_reach_door_policies", "load_reach_door_skill", "load_reach_door_lattice"]
+__all__ = ["load_reach_door_policies", "load_reach_door_skill", "load_reach_door_lattice", "load_chores_skills"]
 
 
 @lru_cache(maxsize=None)
@@ -121,3 +121,54 @@ def load_reach_door_lattice(world: str = "e4_types_open", *, max_states: int = 1
         Named ``"reach_door"``, with :attr:`~polhom_logic.abstraction.GeneralPolicy.levels`.
     """
     return copy.deepcopy(_lattice(world, max_states))
+
+
+@lru_cache(maxsize=None)
+def _chores(max_states: int) -> dict:
+    from .domain import DropObject, PickObject, ReachTile
+    from .domain.generate import generate_map
+
+    def skill(tasks, grammar, name):
+        graphs = []
+        for m, task in tasks:
+            w = GridWorld(m, task)
+            g = policy_graph(w, value_iteration(w).q)
+            g.graph.update(policy_id=f"{m.name}_{name}", converged=True, value_gap=0.0)
+            graphs.append(g)
+        gp = abstract_policies(graphs, grammar=grammar, seed=0, max_states=max_states).general
+        gp.name = name
+        return gp
+
+    tiles = [generate_map(seed=s, rooms=2, size=(11, 9), tiles=1, name=f"tiles_{s}") for s in (0, 1)]
+    rooms = [generate_map(seed=s, rooms=2, size=(11, 9), objects=1, trash=1, name=f"chores_{s}") for s in (0, 1)]
+    return {"reach_door": _lattice("e4_types_open", 15),
+            "climb": skill([(m, ReachTile(tile=0)) for m in tiles], "door", "climb"),
+            "pick_object": skill([(m, PickObject(obj=0)) for m in rooms], "fetch", "pick_object"),
+            "drop_object": skill([(m, DropObject(obj=0)) for m in rooms], "fetch", "drop_object")}
+
+
+def load_chores_skills(*, max_states: int = 12) -> dict:
+    """Four small first-level skills for a CLEAN ROOMS second level (``polhom_logic.experiments.chores``).
+
+    REACH DOOR (:func:`load_reach_door_lattice`), REACH TILE (two generated worlds with a
+    goal tile, run to stairways as the ``climb`` skill), PICK OBJECT and DROP OBJECT (two
+    generated worlds with one object and a trash can each, the ``fetch`` grammar): quick to
+    build and enough for examples; the experiment abstracts larger ones.
+
+    Parameters
+    ----------
+    max_states : int
+        Non-goal abstract states of each new skill at most.
+
+    Returns
+    -------
+    dict
+        ``reach_door``, ``climb``, ``pick_object``, ``drop_object`` -> GeneralPolicy.
+
+    Examples
+    --------
+    >>> sk = load_chores_skills()
+    >>> sorted(sk), sk["pick_object"].grammar
+    (['climb', 'drop_object', 'pick_object', 'reach_door'], 'fetch')
+    """
+    return {k: copy.deepcopy(v) for k, v in _chores(max_states).items()}

@@ -39,7 +39,7 @@ import networkx as nx
 import numpy as np
 
 from ._io import validate_schema, atomic_write_json, check_header, read_json
-from .domain.maps import parse_map
+from .domain.maps import Cell, parse_map
 from .domain.tasks import Task
 from .domain.world import GridWorld
 from .exceptions import ParameterError, PolicyFormatError
@@ -60,6 +60,7 @@ __all__ = [
     "object_binding",
     "trash_binding",
     "tile_binding",
+    "stair_binding",
     "save_policy",
     "load_policy",
     "world_of",
@@ -165,8 +166,40 @@ def tile_binding(grid, index: int = 0) -> dict:
     return _binding(grid, "tile", t.index, t, ax=0, ay=0)
 
 
+def stair_binding(grid, index: int = 0) -> dict:
+    """The goal binding ``G`` of stairway end ``index``: ``2i`` is the ``^`` of stairway ``i``, ``2i + 1`` the ``v`` above it.
+
+    Stairways are numbered by floor, then row, then column of their ``^``. A stairway
+    end joins the rooms of both its cells, as a door joins two rooms (``rooms``), and has
+    no passage axis (``ax = ay = 0``).
+
+    Parameters
+    ----------
+    grid : GridMap
+    index : int
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import parse_map
+    >>> m = parse_map("floor 0:\n#####\n#..^#\n#####\nfloor 1:\n#####\n#..v#\n#####\n")
+    >>> [(b["floor"], b["x"], b["rooms"]) for b in (stair_binding(m, 0), stair_binding(m, 1))]
+    [(0, 3, [0, 1]), (1, 3, [0, 1])]
+    """
+    ups = sorted((int(f), int(y), int(x)) for f, y, x in np.argwhere(grid.cells == Cell.UP))
+    if not 0 <= index < 2 * len(ups):
+        raise ParameterError(f"index: expected a stairway end in 0..{2 * len(ups) - 1}, got {index!r}")
+    f, y, x = ups[index // 2]
+    rooms = sorted(set(grid.rooms_at(x, y, f)) | set(grid.rooms_at(x, y, f + 1)))
+    where = {"x": x, "y": y, "floor": f + index % 2}
+    return {"kind": "stair", "index": index, **where, "ax": 0, "ay": 0, "rooms": rooms, "room_hops": grid.room_hops(rooms)}
+
+
 #: What a goal binding binds.
-BINDING_KINDS = ("door", "object", "trash", "tile")
+BINDING_KINDS = ("door", "object", "trash", "tile", "stair")
 
 
 def grid_bindings(grid, kind: str = "door") -> list[dict]:
@@ -175,7 +208,7 @@ def grid_bindings(grid, kind: str = "door") -> list[dict]:
     Parameters
     ----------
     grid : GridMap
-    kind : {"door", "object", "trash", "tile"}
+    kind : {"door", "object", "trash", "tile", "stair"}
 
     Returns
     -------
@@ -195,7 +228,9 @@ def grid_bindings(grid, kind: str = "door") -> list[dict]:
         return [trash_binding(grid, i) for i in range(len(grid.trash))]
     if kind == "tile":
         return [tile_binding(grid, t.index) for t in grid.tiles]
-    raise ParameterError(f"kind: expected 'door', 'object', 'trash' or 'tile', got {kind!r}")
+    if kind == "stair":
+        return [stair_binding(grid, i) for i in range(2 * int((grid.cells == Cell.UP).sum()))]
+    raise ParameterError(f"kind: expected 'door', 'object', 'trash', 'tile' or 'stair', got {kind!r}")
 
 
 def _binding(grid, kind: str, index: int, thing, **extra) -> dict:
@@ -287,12 +322,13 @@ def policy_graph(world: GridWorld, q: np.ndarray, *, tie_tol: float = 1e-6, gamm
     return g
 
 
-def graph_skeleton(world: GridWorld, q_rows: list, actions: list, *, gamma: float, tie_tol: float, **meta) -> nx.MultiDiGraph:
+def graph_skeleton(world: GridWorld, q_rows: list, actions: list, *, gamma: float, tie_tol: float,
+                   attributes: dict | None = None, **meta) -> nx.MultiDiGraph:
     """A policy graph's nodes and graph attributes, without edges (shared by flat and SMDP policy graphs).
 
-    Nodes are the world's state ids with their raw attributes, roles and the row of
-    ``q_rows``; the graph carries the world, its map, the task, the goal binding, the
-    action names and any ``meta``.
+    Nodes are the world's state ids with their raw attributes (and any extra
+    ``attributes``, arrays over the states), roles and the row of ``q_rows``; the graph
+    carries the world, its map, the task, the goal binding, the action names and any ``meta``.
     """
     g = nx.MultiDiGraph()
     g.graph.update(world=world.grid.name, map_text=world.grid.text, map_source=world.grid.source,
@@ -300,7 +336,7 @@ def graph_skeleton(world: GridWorld, q_rows: list, actions: list, *, gamma: floa
                    goal=goal_binding(world), tie_tol=tie_tol, **meta)
     start = np.zeros(world.n_states, dtype=bool)
     start[world.start_states] = True
-    cols = {k: v.tolist() for k, v in world.attributes.items()}
+    cols = {k: np.asarray(v).tolist() for k, v in {**world.attributes, **(attributes or {})}.items()}
     for s in range(world.n_states):
         node = {k: v[s] for k, v in cols.items()}
         terminal = bool(world.goal_mask[s])

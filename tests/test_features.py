@@ -143,7 +143,7 @@ def test_other_door_absent_is_far():
 
 
 def test_shipped_grammars():
-    assert list_grammars() == ["door", "object", "skills"]
+    assert list_grammars() == ["chores", "door", "fetch", "object", "skills"]
     assert load_grammar("object").name == "object"
 
 

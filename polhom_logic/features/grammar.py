@@ -606,7 +606,7 @@ def list_grammars() -> list[str]:
     Examples
     --------
     >>> list_grammars()
-    ['door', 'object', 'skills']
+    ['chores', 'door', 'fetch', 'object', 'skills']
     """
     return sorted(_shipped())
 

@@ -115,10 +115,13 @@ def _beyond(binding: dict, G: dict, here: set, hops: list) -> int:
     return min(far) if far else 1 << 30
 
 
-def option_roles(world: GridWorld, options: list, goals: list, goal: dict | None = None) -> Roles:
+def option_roles(world: GridWorld, options: list, goals: list, goal: dict | None = None,
+                 families: dict | None = None) -> Roles:
     """Name each state's first-level options by role: the ``r``-th binding of the agent's room(s) nearest the goal.
 
-    Bindings are ranked: the goal itself first, then by the doorways between the goal's
+    A state's bindings are those on its floor whose rooms include the state's (a
+    stairway end joins the rooms of both its floors, so only the end on the agent's floor
+    counts). Bindings are ranked: the goal itself first, then by the doorways between the goal's
     rooms and the binding's rooms on the far side from the agent (the goal's ``room_hops``),
     then the floor difference, then the Manhattan distance from the agent's
     cell to the binding plus the binding's to the goal, then the index.
@@ -135,6 +138,9 @@ def option_roles(world: GridWorld, options: list, goals: list, goal: dict | None
         The options' goal bindings (with ``kind, x, y, floor, rooms``: :func:`~polhom_logic.reuse.bindings`).
     goal : dict, optional
         The task's goal binding the bindings are ranked against (default: the world's task's).
+    families : dict, optional
+        Skills whose options share one family of roles, ``{skill: family}``: e.g. doors and
+        stairways as one ``way`` (the passage towards the goal, whichever it is).
 
     Returns
     -------
@@ -169,20 +175,24 @@ def option_roles(world: GridWorld, options: list, goals: list, goal: dict | None
         cells.setdefault(cell, []).append(s)
     here = {cell: set(world.grid.rooms_at(cell[1], cell[2], cell[0])) for cell in cells}
     names, skills, columns = [], [], []
-    for sk in dict.fromkeys(_skill_of(o) for o in options):          # skills in order of first appearance
-        mine = [k for k, o in enumerate(options) if _skill_of(o) == sk]
+    families = families or {}
+    family = [families.get(_skill_of(o), _skill_of(o)) for o in options]
+    for sk in dict.fromkeys(family):          # role families in order of first appearance
+        mine = [k for k in range(len(options)) if family[k] == sk]
         via = {k: abs(goals[k]["x"] - G["x"]) + abs(goals[k]["y"] - G["y"]) for k in mine}
         table = np.full((world.n_states, len(mine)), -1, dtype=np.int64)
         for cell, states in cells.items():
             f, x, y = cell
-            ranked = sorted((k for k in mine if set(goals[k]["rooms"]) & here[cell]),
+            ranked = sorted((k for k in mine if set(goals[k]["rooms"]) & here[cell] and goals[k].get("floor", 0) == f),
                             key=lambda k: (_beyond(goals[k], G, here[cell], hops), abs(goals[k].get("floor", 0) - gf),
                                            abs(goals[k]["x"] - x) + abs(goals[k]["y"] - y) + via[k], k))
+            # not the binding the agent is on (a stairway end it stands on would only take it back)
+            ranked = [k for k in ranked if (goals[k]["x"], goals[k]["y"], goals[k].get("floor", 0)) != (x, y, f)]
             for s in states:
-                ks = [k for k in ranked if not options[k].arrived[s]]       # not the binding the agent is on
+                ks = [k for k in ranked if not options[k].arrived[s]]
                 table[s, :len(ks)] = ks
         width = int((table >= 0).sum(axis=1).max()) if world.n_states else 0
-        kind = goals[mine[0]].get("kind", "door")
+        kind = "+".join(dict.fromkeys(goals[k].get("kind", "door") for k in mine))
         names += [f"{sk}~{r}" for r in range(width)]
         skills += [(sk, kind, r) for r in range(width)]
         columns.append(table[:, :width])
@@ -249,7 +259,8 @@ def smdp_values(world: GridWorld, options: list, *, gamma: float = 0.99, table: 
 
 
 def smdp_policy_graph(world: GridWorld, options: list, roles: Roles, *, gamma: float = 0.99, tie_tol: float = 1e-6,
-                      prefer_options: bool = True, slack: float = 0.0, table: MacroTable | None = None) -> nx.MultiDiGraph:
+                      prefer_options: bool = True, slack: float = 0.0, table: MacroTable | None = None,
+                      attributes: dict | None = None) -> nx.MultiDiGraph:
     """The SMDP policy graph of the optimal policy over primitive actions and role-named options.
 
     Parameters
@@ -270,6 +281,9 @@ def smdp_policy_graph(world: GridWorld, options: list, roles: Roles, *, gamma: f
         How much value (``V*(s) − Q*(s, o)``, in reward units) a preferred option may give
         up; 0 keeps the policy optimal.
     table : MacroTable, optional
+    attributes : dict of ndarray, optional
+        Extra raw attributes of the states, written on the nodes beside the world's (the
+        chores subgoal's, :func:`~polhom_logic.reuse.chores.chore_attributes`).
 
     Returns
     -------
@@ -318,7 +332,7 @@ def smdp_policy_graph(world: GridWorld, options: list, roles: Roles, *, gamma: f
         tie[:, A:] |= pick & (q_opt >= top - tie_tol) & some[:, None]
     names = list(world.action_names) + roles.names
     q_rows = [[None if np.isnan(v) else float(v) for v in row] for row in q_all]
-    g = graph_skeleton(world, q_rows, names, gamma=gamma, tie_tol=tie_tol, options=roles.describe())
+    g = graph_skeleton(world, q_rows, names, gamma=gamma, tie_tol=tie_tol, attributes=attributes, options=roles.describe())
     for s in np.flatnonzero(~world.goal_mask):
         acts = np.flatnonzero(tie[s])
         pi = 1.0 / len(acts)
@@ -337,7 +351,8 @@ def smdp_policy_graph(world: GridWorld, options: list, roles: Roles, *, gamma: f
 
 
 def skill_options(general, world: GridWorld, options: list, roles: Roles, *, goal: dict | None = None,
-                  name: str | None = None, weight: float = 1.0, bound: int = 1000, execution: str = "call") -> Option:
+                  name: str | None = None, weight: float = 1.0, bound: int = 1000, execution: str = "call",
+                  attributes: dict | None = None) -> Option:
     """A general policy over roles (a second-level skill) as one option.
 
     With ``execution="call"`` (call and return, :class:`~polhom_logic.reuse.ChainOption`;
@@ -364,6 +379,9 @@ def skill_options(general, world: GridWorld, options: list, roles: Roles, *, goa
         Step cap of one call.
     execution : {"call", "polled"}
         Call and return (decide where each called option ends) or polled (decide at every step).
+    attributes : dict of ndarray, optional
+        Extra raw attributes of the states the skill's rules read (as given to
+        :func:`smdp_policy_graph` when its policies were built).
 
     Returns
     -------
@@ -395,7 +413,7 @@ def skill_options(general, world: GridWorld, options: list, roles: Roles, *, goa
     decide = general.decision_states
     prim = np.array([_action_index(b.action, names) for b in decide], dtype=np.int64)
     role = np.array([roles.names.index(b.action) if b.action in roles.names else -1 for b in decide], dtype=np.int64)
-    first, arrived = _decisions(general, world.attributes, G)
+    first, arrived = _decisions(general, {**world.attributes, **(attributes or {})}, G)
     S = world.n_states
     d = np.maximum(first, 0)
     action = np.where(first >= 0, prim[d], -1)

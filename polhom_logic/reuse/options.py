@@ -130,7 +130,7 @@ def bindings(world: GridWorld, kind: str = "door") -> list[dict]:
     Parameters
     ----------
     world : GridWorld
-    kind : {"door", "object", "trash", "tile"}
+    kind : {"door", "object", "trash", "tile", "stair"}
 
     Returns
     -------
@@ -147,7 +147,7 @@ def bindings(world: GridWorld, kind: str = "door") -> list[dict]:
 
 
 def general_options(general, world: GridWorld, *, name: str | None = None, kind: str = "door", goals=None,
-                    weight: float = 1.0, bound: int = 100) -> list[Option]:
+                    weight: float = 1.0, bound: int = 100, local: bool = False) -> list[Option]:
     """One option per goal binding of ``kind`` (or per binding in ``goals``) from a general policy.
 
     Options are named ``NAME[binding]``, ``NAME`` the policy's own name (or ``"general"``)
@@ -160,7 +160,7 @@ def general_options(general, world: GridWorld, *, name: str | None = None, kind:
     world : GridWorld
         The world the options act in (any map: the rules read features of ``(s, G)``).
     name : str, optional
-    kind : {"door", "object", "trash", "tile"}
+    kind : {"door", "object", "trash", "tile", "stair"}
         What the goal binds to.
     goals : list of dict, optional
         The bindings to make options for (default: every one of ``kind``).
@@ -168,6 +168,10 @@ def general_options(general, world: GridWorld, *, name: str | None = None, kind:
         Their exploration weight.
     bound : int
         Their step cap.
+    local : bool
+        Each option is available only on its binding's floor, in the rooms the binding
+        lies in or joins (a room-local skill: a door, stairway end, object or trash can
+        is reached from its own rooms; a skill over skills takes the agent there).
 
     Returns
     -------
@@ -189,11 +193,15 @@ def general_options(general, world: GridWorld, *, name: str | None = None, kind:
     names = world.action_names
     goals = bindings(world, kind) if goals is None else list(goals)
     act_of = np.array([_action_index(b.action, names) for b in general.decision_states])
+    at = world.attributes
     out = []
     for G in goals:
-        first, arrived = _decisions(general, world.attributes, G)
+        first, arrived = _decisions(general, at, G)
         action = np.where(first >= 0, act_of[np.maximum(first, 0)], -1)
         available = (action >= 0) & ~arrived & ~world.goal_mask
+        if local:
+            rooms = list(G.get("rooms") or ())
+            available &= (np.isin(at["room_a"], rooms) | np.isin(at["room_b"], rooms)) & (at["floor"] == G.get("floor", 0))
         action = np.where(available, action, -1)
         out.append(Option(f"{name}[{G.get('index', len(out))}]", available, action, arrived, weight, bound))
     return out
