@@ -227,7 +227,9 @@ def test_experiment_end_to_end(chores_run):
     assert set(h) == {"primitive", "first", "second", "_house", "_options"}
     assert all(h[c]["steps_to_50"]["runs"] == 2 for c in ("primitive", "first", "second"))
     assert (out / "curves_house_7.npz").is_file()
-    assert h["_house"]["floors"] == 3 and 0 < h["_house"]["available"] <= 1
+    x = h["_house"]
+    assert x["floors"] == 3 and 0 < x["available"] <= 1
+    assert abs(x["cleans"] + x["no_rule"] + sum(x["short"].values()) - 1) < 1e-9     # every call ends one of three ways
     assert (out / "results.md").read_text().startswith("# Skills over skills: a second-level CLEAN ROOMS skill")
     assert (out / "general" / "clean_rooms.json").is_file() and (out / "first" / "pick_object.json").is_file()
 

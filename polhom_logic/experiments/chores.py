@@ -162,12 +162,28 @@ def _steps_to_share(curves, share: float, optimal: float) -> dict:
 
 
 def _reach(w: GridWorld, opt, limit: int = 400) -> dict:
-    """Where the cleaning skill is available, and from how many of (up to ``limit`` evenly spaced) such states it cleans the house."""
+    """Where the cleaning skill is available, and how its calls from (up to ``limit`` evenly spaced) such states end.
+
+    A call ends with the house clean, where no rule holds (or its role names no option
+    there: ``no_rule``), or where a decision comes round again because the first-level
+    skill it called came back short (counted by that skill: ``short``).
+    """
     starts = np.flatnonzero(opt.available)
     sample = starts[:: max(1, len(starts) // limit)]
-    ends = [run_option(w, opt, int(s), 0.99)[0] for s in sample]
+    clean, no_rule, short = 0, 0, {}
+    for s in sample:
+        e = run_option(w, opt, int(s), 0.99)[0]
+        if w.goal_mask[e]:
+            clean += 1
+        elif opt.choose[e] == -1:
+            no_rule += 1
+        else:
+            name = opt.first[opt.choose[e]].name.split("[")[0] if opt.choose[e] >= 0 else "primitive"
+            short[name] = short.get(name, 0) + 1
+    n = max(1, len(sample))
     return {"available": float(opt.available.mean()), "available_at_starts": float(opt.available[w.start_states].mean()),
-            "tried": int(len(sample)), "cleans": float(np.mean(w.goal_mask[ends])) if ends else None}
+            "tried": int(len(sample)), "cleans": clean / n if len(sample) else None, "no_rule": no_rule / n,
+            "short": {k: v / n for k, v in sorted(short.items())}}
 
 
 @on_engine
@@ -336,11 +352,14 @@ def _markdown(r: dict) -> str:
                          f"{ratio(s.get('steps_to_90_ratio'))} | {ratio(s.get('steps_to_90_vs_first'))} | "
                          f"{_fmt(s50['mean'])} ({s50['reached']}/{s50['runs']}) | {ratio(s.get('steps_to_50_vs_first'))} | "
                          f"{s['auc']:.3f} | {s['final_return']:.2f} | {s['optimal_return']:.2f} |")
-    lines += ["", "| house | states | cleaning skill available (at start states) | cleans the house from there |", "|---|---|---|---|"]
+    lines += ["", "| house | states | cleaning skill available (at start states) | its calls: clean the house | "
+              "end where no rule holds | end where a called skill came back short |", "|---|---|---|---|---|---|"]
     for h, conds in r["worlds"].items():
         x = conds["_house"]
         cleans = "—" if x["cleans"] is None else f"{100 * x['cleans']:.1f}% of {x['tried']}"
-        lines.append(f"| {h} | {x['states']} | {100 * x['available']:.1f}% ({100 * x['available_at_starts']:.1f}%) | {cleans} |")
+        short = ", ".join(f"{k} {100 * v:.1f}%" for k, v in x["short"].items()) or "—"
+        lines.append(f"| {h} | {x['states']} | {100 * x['available']:.1f}% ({100 * x['available_at_starts']:.1f}%) | {cleans} | "
+                     f"{100 * x['no_rule']:.1f}% | {short} |")
     lines += ["", "| training house | states | floors | return of its policy over the optimum |", "|---|---|---|---|"]
     lines += [f"| {p['house']} | {p['states']} | {p['floors']} | {p['return_over_optimal']:.4f} |" for p in r["policies"]]
     return "\n".join(lines) + "\n"

@@ -19,6 +19,11 @@ step distances.
   grammar): ``sub_hops`` (doorways and stairways to the subgoal's rooms), ``sub_dfloor``
   (its floor minus the agent's), ``sub_left`` (target objects not yet disposed) and
   ``stair`` (+1 on a stairway up, −1 on one down, 0 elsewhere).
+* The first level: :func:`chore_bindings` (doors, stairway ends, target objects, trash
+  cans, each with its skill), :func:`climb_options` (the stair-climbing skill: a REACH
+  TILE skill to the stairway, then UP/DOWN), :func:`job_at_hand` (where a binding's job
+  is the one at hand) and :func:`own_chore_options` (a house's own optimal options, for
+  training a second level).
 * :func:`chore_policy_graph` and :func:`chore_skill_option`: the SMDP policy graph of a
   CLEAN ROOMS world over such roles, and a general policy abstracted from such graphs as
   one option, run call-and-return over the first-level options.
@@ -422,7 +427,8 @@ def climb_options(general, world: GridWorld, *, name: str = "climb", weight: flo
 def own_chore_options(world: GridWorld, *, gamma: float = 0.99, weight: float = 1.0) -> tuple[list[Option], list[dict]]:
     """The world's own optimal first-level options, one per binding of :func:`chore_bindings` (for training a second level).
 
-    Each reaches its job (:func:`_arrival`) by the fewest steps (value iteration on the
+    Each does its job (on a door's cell, on the far floor of a stairway, holding its
+    object, empty-handed facing its trash can) by the fewest steps (value iteration on the
     world's deterministic dynamics, the job's states terminal). It is available where it
     can do the job from, on its binding's floor in the binding's rooms (as
     ``general_options(..., local=True)``), and where the job is the one at hand: a PICK
