@@ -185,7 +185,7 @@ def stair_binding(grid, index: int = 0) -> dict:
     Examples
     --------
     >>> from polhom_logic.domain import parse_map
-    >>> m = parse_map("floor 0:\n#####\n#..^#\n#####\nfloor 1:\n#####\n#..v#\n#####\n")
+    >>> m = parse_map("floor 0:\\n#####\\n#..^#\\n#####\\nfloor 1:\\n#####\\n#..v#\\n#####\\n")
     >>> [(b["floor"], b["x"], b["rooms"]) for b in (stair_binding(m, 0), stair_binding(m, 1))]
     [(0, 3, [0, 1]), (1, 3, [0, 1])]
     """

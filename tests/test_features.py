@@ -259,7 +259,7 @@ def test_user_grammar_file(tmp_path):
     obs = observations(w.attributes, {"x": 8, "y": 8})
     space = FeatureSpace(str(p)).fit(obs)
     assert space.names_ == ["DIST"] and space.transform(obs)[w.state_id(6, 5, 0), 0] == 5
-    with pytest.raises(GrammarError, match=r"unknown grammar 'nope': expected one of door, object, skills or a path to a .grammar file"):
+    with pytest.raises(GrammarError, match=r"unknown grammar 'nope': expected one of chores, door, fetch, object, skills or a path to a .grammar file"):
         load_grammar("nope")
 
 

@@ -88,7 +88,8 @@ def _vi_graph(w: GridWorld, pid: str, out: Path):
     return g
 
 
-def first_level_skills(seed: int, out, *, max_states: int | None = None) -> dict:
+def first_level_skills(seed: int, out, *, max_states: int | None = None, door_skill=None, tile_seeds=TILE_SEEDS,
+                       object_seeds=OBJECT_SEEDS) -> dict:
     """The four first-level skills of :data:`FIRST_SKILLS`, each a lattice of optimal policies (value iteration).
 
     Parameters
@@ -98,23 +99,40 @@ def first_level_skills(seed: int, out, *, max_states: int | None = None) -> dict
         Where the policies go (``first/policies/``).
     max_states : int, optional
         Caps each lattice's nodes (quick runs).
+    door_skill : GeneralPolicy, optional
+        The REACH DOOR skill (default: the lattice of :mod:`~polhom_logic.experiments.hierarchy`).
+    tile_seeds, object_seeds : sequence of int
+        The generated worlds of the REACH TILE policies (two tiles each) and of the PICK
+        and DROP policies (``chores`` family).
 
     Returns
     -------
     dict
         Skill name -> GeneralPolicy.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from polhom_logic.datasets import load_reach_door_lattice
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     sk = first_level_skills(0, d, max_states=4, door_skill=load_reach_door_lattice(), tile_seeds=(0,),
+    ...                             object_seeds=(0, 1))
+    >>> sorted(sk), sk["drop_object"].grammar
+    (['climb', 'drop_object', 'pick_object', 'reach_door'], 'fetch')
     """
     out = Path(out)
     pol = out / "first" / "policies"
     tiles = [_vi_graph(GridWorld(generate_map(seed=s, rooms=3, size=(15, 13), tiles=2, name=f"tiles_{s}"), ReachTile(tile=k)),
-                       f"tiles_{s}_tile{k}", pol) for s in TILE_SEEDS for k in range(2)]
-    worlds = [generate_family("chores", s) for s in OBJECT_SEEDS]
+                       f"tiles_{s}_tile{k}", pol) for s in tile_seeds for k in range(2)]
+    worlds = [generate_family("chores", s) for s in object_seeds]
     picks = [_vi_graph(GridWorld(m, PickObject(obj=0)), f"{m.name}_pick", pol) for m in worlds]
     drops = [_vi_graph(GridWorld(m, DropObject(obj=0)), f"{m.name}_drop", pol) for m in worlds]
+
     def lattice(graphs, grammar):
         return abstract_lattice(graphs, grammar=grammar, seed=seed, max_states=max_states).general
 
-    return {"reach_door": _first_skill(seed, out, max_states), "climb": lattice(tiles, "door"),
+    door = _first_skill(seed, out, max_states) if door_skill is None else door_skill
+    return {"reach_door": door, "climb": lattice(tiles, "door"),
             "pick_object": lattice(picks, "fetch"), "drop_object": lattice(drops, "fetch")}
 
 
@@ -137,6 +155,14 @@ def first_level_options(skills: dict, world: GridWorld, *, weight: float = FIRST
     options : list of Option
     goals : list of dict
         Their bindings.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_chores_skills
+    >>> w = chores_house(3, 2, rooms=2, size=(11, 9), objects=1)
+    >>> opts, goals = first_level_options(load_chores_skills(), w)
+    >>> [o.name for o in opts][-4:], [b["kind"] for b in goals][-4:]
+    (['climb[0]', 'climb[1]', 'pick_object[0]', 'drop_object[0]'], ['stair', 'stair', 'object', 'trash'])
     """
     missing = [n for n, _, _ in FIRST_SKILLS if n not in skills]
     if missing:

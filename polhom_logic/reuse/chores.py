@@ -262,6 +262,16 @@ def chore_policy_graph(world: GridWorld, options: list[Option], goals: list[dict
     -------
     networkx.MultiDiGraph
 
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, CleanRooms, parse_map
+    >>> w = GridWorld(parse_map("name: two_floors\\nfloor 0:\\n#######\\n#.^.#.#\\n#...D.#\\n#######\\n"
+    ...                         "floor 1:\\n#######\\n#.v.r.#\\n#....T#\\n#######\\n"), CleanRooms())
+    >>> opts, goals = own_chore_options(w)
+    >>> g = chore_policy_graph(w, opts, goals, slack=10)
+    >>> sorted({d["action"] for *_, d in g.edges(data=True)})
+    ['TURN-LEFT', 'TURN-RIGHT', 'UP/DOWN', 'drop_object~0', 'pick_object~0', 'way~0']
+
     References
     ----------
     Rajendran (2009), Chapter 8 (skills at several levels); Section 3.2 (SMDPs and options).
@@ -294,6 +304,22 @@ def chore_skill_option(general, world: GridWorld, options: list[Option], goals: 
     Returns
     -------
     Option or ChainOption
+
+    Examples
+    --------
+    >>> from polhom_logic.abstraction import abstract_policies
+    >>> from polhom_logic.domain import GridWorld, CleanRooms, parse_map
+    >>> w = GridWorld(parse_map("name: two_floors\\nfloor 0:\\n#######\\n#.^.#.#\\n#...D.#\\n#######\\n"
+    ...                         "floor 1:\\n#######\\n#.v.r.#\\n#....T#\\n#######\\n"), CleanRooms())
+    >>> opts, goals = own_chore_options(w)
+    >>> g = chore_policy_graph(w, opts, goals, slack=10)
+    >>> g.graph.update(policy_id="two_floors", converged=True, value_gap=0.0)
+    >>> gp = abstract_policies([g], grammar="chores", seed=0).general
+    >>> [(b.action, str(gp.ruleset.rules[b.id])) for b in gp.decision_states][1:3]
+    [('drop_object~0', 'ISR ∧ HOLD'), ('pick_object~0', 'ISR ∧ ¬HOLD ∧ LEFT ≥ 1')]
+    >>> o = chore_skill_option(gp, w, opts, goals)
+    >>> o.name, round(float(o.available.mean()), 3)
+    ('clean_rooms', 0.986)
 
     References
     ----------
