@@ -30,6 +30,7 @@ reuses it in unseen houses of more floors than it was trained in:
 
 from __future__ import annotations
 
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -44,8 +45,8 @@ from ..reuse import general_options, run_option
 from ..reuse.chores import (chore_bindings, chore_policy_graph, chore_skill_option, climb_options, job_at_hand,
                             own_chore_options)
 from ..utility import abstract_lattice
-from .common import Timer, check_backend, check_jobs, check_runs, on_engine, progress_bar, write_general, write_results
-from .hierarchy import FIRST_WEIGHT, HIERARCHY_LEARNER, SECOND_WEIGHT, _first_skill, _policy_return
+from .common import on_engine, write_general, write_results
+from .hierarchy import FIRST_WEIGHT, HIERARCHY_LEARNER, SECOND_WEIGHT, _first_skill, _policy_return, begin_houses
 from .reuse import _fmt, _world_outputs, run_conditions
 
 __all__ = ["run_chores", "chores_house", "first_level_skills", "first_level_options", "FIRST_SKILLS"]
@@ -274,16 +275,8 @@ def run_chores(out, *, runs: int = 30, seed: int = 0, jobs: int = 1, steps: int 
     Rajendran (2009), Chapter 8 (future work: skills at several levels); Section 7.3 (CLEAN
     ROOMS); Chapter 4, Definitions 2–5 (the conditions, here on option transitions).
     """
-    jobs, runs, backend = check_jobs(jobs), check_runs(runs), check_backend(backend)
-    if not train_seeds or not test_seeds:
-        raise ParameterError("train_seeds, test_seeds: expected at least one house each")
-    if not slack >= 0:
-        raise ParameterError(f"slack: expected a value >= 0, got {slack!r}")
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    timer = Timer()
-    bar = progress_bar(3 * runs * len(test_seeds), "CLEAN ROOMS over skills", progress)
-    bar.set_postfix_str("first level")
+    jobs, runs, backend, out, timer, bar = begin_houses(out, runs, jobs, backend, train_seeds, test_seeds, slack,
+                                                        "CLEAN ROOMS over skills", progress)
     if first_skills is None:
         first = first_level_skills(seed, out, max_states=max_states)
     else:
@@ -301,9 +294,7 @@ def run_chores(out, *, runs: int = 30, seed: int = 0, jobs: int = 1, steps: int 
         save_policy(g, path)
         graphs.append(g)
         v = value_iteration(w)[0]
-        used: dict = {}
-        for _, _, d in g.edges(data=True):
-            used[d["action"]] = used.get(d["action"], 0) + 1
+        used = dict(Counter(d["action"] for *_, d in g.edges(data=True)))
         policies.append({"house": w.grid.name, "states": w.n_states, "floors": w.grid.n_floors, "actions": used,
                          "return_over_optimal": round(_policy_return(g, v, w.start_states), 5), "file": str(path)})
     timer.mark("smdp_policies")

@@ -167,6 +167,21 @@ def _reach(w: GridWorld, opt) -> dict:
             "reaches_goal": float(np.mean(w.goal_mask[ends])) if ends else None}
 
 
+def begin_houses(out, runs, jobs, backend, train_seeds, test_seeds, slack, title: str, progress: bool):
+    """The checks and set-up a skills-over-skills experiment starts with: its arguments checked, ``out`` made, a
+    timer, and a progress bar over its three conditions' runs in each unseen house (showing "first level")."""
+    jobs, runs, backend = check_jobs(jobs), check_runs(runs), check_backend(backend)
+    if not train_seeds or not test_seeds:
+        raise ParameterError("train_seeds, test_seeds: expected at least one house each")
+    if not slack >= 0:
+        raise ParameterError(f"slack: expected a value >= 0, got {slack!r}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    bar = progress_bar(3 * runs * len(test_seeds), title, progress)
+    bar.set_postfix_str("first level")
+    return jobs, runs, backend, out, Timer(), bar
+
+
 @on_engine
 def run_hierarchy(out, *, runs: int = 30, seed: int = 0, jobs: int = 1, steps: int = 150_000,
                   train_seeds=tuple(range(6)), rooms: int = 10, size=(29, 23), test_seeds=(100, 101, 102),
@@ -221,16 +236,8 @@ def run_hierarchy(out, *, runs: int = 30, seed: int = 0, jobs: int = 1, steps: i
     Rajendran (2009), Chapter 8 (future work: skills at several levels); Chapter 4,
     Definitions 2–5 (the conditions, here on option transitions).
     """
-    jobs, runs, backend = check_jobs(jobs), check_runs(runs), check_backend(backend)
-    if not train_seeds or not test_seeds:
-        raise ParameterError("train_seeds, test_seeds: expected at least one house each")
-    if not slack >= 0:
-        raise ParameterError(f"slack: expected a value >= 0, got {slack!r}")
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    timer = Timer()
-    bar = progress_bar(3 * runs * len(test_seeds), "skills over skills", progress)
-    bar.set_postfix_str("first level")
+    jobs, runs, backend, out, timer, bar = begin_houses(out, runs, jobs, backend, train_seeds, test_seeds, slack,
+                                                        "skills over skills", progress)
     if first_skill is None:
         first = _first_skill(seed, out, max_states)
     else:

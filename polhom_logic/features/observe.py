@@ -41,7 +41,7 @@ from ..domain.maps import parse_map
 from ..domain.world import N_NEAREST
 from ..exceptions import ParameterError
 
-__all__ = ["observations", "observe_one", "graph_observations", "graph_map", "FAR", "missing_hint"]
+__all__ = ["observations", "observe_one", "graph_observations", "graph_map", "hops_from_rooms", "FAR", "missing_hint"]
 
 FAR = 1000
 
@@ -135,11 +135,37 @@ def observations(attributes: dict[str, np.ndarray], goal: dict) -> dict[str, np.
         out["goal_room"] = (np.isin(out["room_a"], rooms) | np.isin(out["room_b"], rooms) | at_goal).astype(np.int64)
         hops = _room_hops(goal)
         if hops is not None:
-            table = np.append(np.where(hops < 0, FAR, hops), FAR)           # index -1 (no room): far
-            ra, rb = np.asarray(out["room_a"]), np.asarray(out["room_b"])
-            ra, rb = np.where((ra >= 0) & (ra < len(hops)), ra, -1), np.where((rb >= 0) & (rb < len(hops)), rb, -1)
-            out["goal_hops"] = np.where(at_goal, 0, np.minimum(table[ra], table[rb])).astype(np.int64)
+            out["goal_hops"] = hops_from_rooms(hops, out["room_a"], out["room_b"], at_goal)
     return out
+
+
+def hops_from_rooms(room_hops, room_a, room_b, at_goal) -> np.ndarray:
+    """Doorways (and stairways) from each state's rooms to a binding's: the fewer of its two room ids' entries.
+
+    Parameters
+    ----------
+    room_hops : sequence of int
+        The binding's ``room_hops`` (``-1``: a room it does not reach).
+    room_a, room_b : ndarray of int
+        Each state's room ids (``-1``: none).
+    at_goal : ndarray of bool
+        States on the binding's cell (0 there).
+
+    Returns
+    -------
+    ndarray of int
+        ``FAR`` where neither room reaches the binding.
+
+    Examples
+    --------
+    >>> hops_from_rooms([0, 1, -1], np.array([0, 1, 2, -1]), np.array([0, 2, 2, -1]), np.zeros(4, bool)).tolist()
+    [0, 1, 1000, 1000]
+    """
+    hops = np.asarray(room_hops, dtype=np.int64)
+    table = np.append(np.where(hops < 0, FAR, hops), FAR)                   # index -1 (no room): far
+    ra, rb = np.asarray(room_a), np.asarray(room_b)
+    ra, rb = np.where((ra >= 0) & (ra < len(hops)), ra, -1), np.where((rb >= 0) & (rb < len(hops)), rb, -1)
+    return np.where(at_goal, 0, np.minimum(table[ra], table[rb])).astype(np.int64)
 
 
 def _room_hops(goal: dict):

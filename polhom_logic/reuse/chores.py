@@ -50,10 +50,10 @@ import numpy as np
 from ..domain import DISPOSED, HELD, LYING, GridWorld
 from ..domain.maps import Cell
 from ..exceptions import ParameterError
-from ..features.observe import FAR
+from ..features.observe import hops_from_rooms
 from ..policy import goal_binding, grid_bindings
 from .hierarchy import Roles, option_roles, skill_options, smdp_policy_graph
-from .options import Option, general_options
+from .options import Option, general_options, in_binding_rooms
 
 __all__ = ["chore_candidates", "chore_subgoals", "chore_attributes", "chore_roles", "chore_policy_graph",
            "chore_skill_option", "chore_bindings", "own_chore_options", "climb_options", "job_at_hand", "SKILL_KINDS", "PASSAGES"]
@@ -100,11 +100,8 @@ def _status(world: GridWorld) -> np.ndarray:
 def _hops_to(world: GridWorld, binding: dict) -> np.ndarray:
     """Doorways and stairways between each state's rooms and the binding's (0 on the binding itself, ``FAR``: none)."""
     at = world.attributes
-    hops = np.asarray(binding["room_hops"], dtype=np.int64)
-    table = np.append(np.where(hops < 0, FAR, hops), FAR)                  # index -1 (no room): far
-    ra, rb = (np.where((r >= 0) & (r < len(hops)), r, -1) for r in (np.asarray(at["room_a"]), np.asarray(at["room_b"])))
     on = (at["x"] == binding["x"]) & (at["y"] == binding["y"]) & (at["floor"] == binding.get("floor", 0))
-    return np.where(on, 0, np.minimum(table[ra], table[rb]))
+    return hops_from_rooms(binding["room_hops"], at["room_a"], at["room_b"], on)
 
 
 def chore_subgoals(world: GridWorld) -> np.ndarray:
@@ -491,12 +488,11 @@ def own_chore_options(world: GridWorld, *, gamma: float = 0.99, weight: float = 
     _check(world)
     if world.stochastic:
         raise ParameterError("world: expected a deterministic world (own options are solved on its dynamics)")
-    at, status = world.attributes, _status(world)
+    status = _status(world)
     nxt = world.next_state[:, :, 0]
     options, goals = [], []
     for name, b in chore_bindings(world):
-        kind = b["kind"]
-        done = _arrival(world, kind, b, status)
+        done = _arrival(world, b["kind"], b, status)
         v = np.where(done, 0.0, -np.inf)
         for _ in range(world.n_states):
             q = -1.0 + gamma * v[nxt]
@@ -505,9 +501,7 @@ def own_chore_options(world: GridWorld, *, gamma: float = 0.99, weight: float = 
                 break
             v = v_new
         q = -1.0 + gamma * v[nxt]
-        rooms = list(b["rooms"])
-        local = (np.isin(at["room_a"], rooms) | np.isin(at["room_b"], rooms)) & (at["floor"] == b.get("floor", 0))
-        available = local & job_at_hand(world, b) & ~done & np.isfinite(v) & ~world.goal_mask
+        available = in_binding_rooms(world, b) & job_at_hand(world, b) & ~done & np.isfinite(v) & ~world.goal_mask
         action = np.where(available, q.argmax(axis=1), -1)
         options.append(Option(f"{name}[{b['index']}]", available, action, done, weight, 10 * world.n_states))
         goals.append(b)

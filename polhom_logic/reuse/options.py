@@ -35,7 +35,7 @@ from ..features.observe import observations
 from ..kernels import SLIP_VISITS
 from ..policy import grid_bindings, world_of
 
-__all__ = ["Option", "ChainOption", "general_options", "source_options", "run_option", "bindings"]
+__all__ = ["Option", "ChainOption", "general_options", "source_options", "run_option", "bindings", "in_binding_rooms"]
 
 
 @dataclass
@@ -193,18 +193,42 @@ def general_options(general, world: GridWorld, *, name: str | None = None, kind:
     names = world.action_names
     goals = bindings(world, kind) if goals is None else list(goals)
     act_of = np.array([_action_index(b.action, names) for b in general.decision_states])
-    at = world.attributes
     out = []
     for G in goals:
-        first, arrived = _decisions(general, at, G)
+        first, arrived = _decisions(general, world.attributes, G)
         action = np.where(first >= 0, act_of[np.maximum(first, 0)], -1)
         available = (action >= 0) & ~arrived & ~world.goal_mask
         if local:
-            rooms = list(G.get("rooms") or ())
-            available &= (np.isin(at["room_a"], rooms) | np.isin(at["room_b"], rooms)) & (at["floor"] == G.get("floor", 0))
+            available &= in_binding_rooms(world, G)
         action = np.where(available, action, -1)
         out.append(Option(f"{name}[{G.get('index', len(out))}]", available, action, arrived, weight, bound))
     return out
+
+
+def in_binding_rooms(world: GridWorld, binding: dict) -> np.ndarray:
+    """The states on a binding's floor in the rooms it lies in or joins (where a room-local option of it is available).
+
+    Parameters
+    ----------
+    world : GridWorld
+    binding : dict
+        A goal binding with ``rooms`` (and ``floor``).
+
+    Returns
+    -------
+    ndarray of bool, shape (n_states,)
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> w = GridWorld("e1_two_rooms")
+    >>> door = bindings(w, "door")[0]
+    >>> bool(in_binding_rooms(w, door).all())              # the door joins both rooms
+    True
+    """
+    at = world.attributes
+    rooms = list(binding.get("rooms") or ())
+    return (np.isin(at["room_a"], rooms) | np.isin(at["room_b"], rooms)) & (at["floor"] == binding.get("floor", 0))
 
 
 def _decisions(general, attributes: dict, G: dict):
