@@ -555,3 +555,36 @@ def test_a_grammar_at_its_limits_stops_at_its_candidate_limit():
     assert "limit candidates = 2,000" in msg and "about 1 ms each" in msg
     with pytest.raises(PolhomError, match=r"limit candidates 2000000 is outside 1\.\.50000"):
         parse_grammar(text.replace("candidates 2000", "candidates 2000000"), source="big.grammar")
+
+
+# ---------------------------------------------------------------------- the compiled schema check against jsonschema's
+def _mutate(doc, walk, value):
+    """Replace the value at the place ``walk`` leads to (each step picks a key or an index, modulo the size)."""
+    node = doc
+    for i, step in enumerate(walk):
+        keys = sorted(node) if isinstance(node, dict) else range(len(node))
+        if not keys:
+            break
+        k = list(keys)[step % len(keys)]
+        if i == len(walk) - 1 or not isinstance(node[k], (dict, list)) or not node[k]:
+            node[k] = value
+            return doc
+        node = node[k]
+    return doc
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(kind=st.sampled_from(["policy", "skill", "rules"]), walk=st.lists(st.integers(0, 60), min_size=1, max_size=5),
+       value=json_values)
+def test_the_compiled_schema_check_agrees_with_jsonschema(good, kind, walk, value):
+    """A differential test: the fast check (jsonschema-rs) passes exactly the documents jsonschema passes, so a valid
+    file skips the slow check and an invalid one still gets jsonschema's message."""
+    from polhom_logic._io import _fast_validator, _validator
+    doc = _mutate(copy.deepcopy({k: v for k, v in good[kind].items()}), walk, value)
+    fast = _fast_validator(kind)
+    assert fast is not None
+    try:
+        quick = fast.is_valid(doc)
+    except (ValueError, TypeError, OverflowError):          # a number it cannot read: the full check decides
+        return
+    assert quick == (next(_validator(kind).iter_errors(doc), None) is None)

@@ -23,6 +23,7 @@ Examples
 
 from __future__ import annotations
 
+import json
 import keyword
 import math
 import os
@@ -375,6 +376,11 @@ def ruleset_to_json(rs: RuleSet) -> dict:
     }
 
 
+#: Feature expressions already rebuilt, by (expression JSON, attribute declarations): rebuilding one (its sympy value
+#: and canonical key) is most of a rule set's reading time, and skills of one grammar share their features.
+_TREES: dict = {}
+
+
 class _Reader:
     def __init__(self, source: str, root: str = "$"):
         self.source, self.root = source, root
@@ -492,6 +498,7 @@ def ruleset_from_json(data, *, source: str = "<json>", root: str = "$") -> RuleS
         value = b.build(*[a.value for a in args])
         return Expr(op, args, None, b.result, 1 + max(a.depth for a in args), 1 + sum(a.size for a in args), value, canonical_key(value))
 
+    decls = json.dumps(attributes, sort_keys=True)
     feats_in = data["features"]
     if not isinstance(feats_in, list):
         raise rd.fail("$.features", "expected a list")
@@ -505,7 +512,13 @@ def ruleset_from_json(data, *, source: str = "<json>", root: str = "$") -> RuleS
         names.add(name)
         if f["kind"] not in ("number", "boolean"):
             raise rd.fail(p + ".kind", f"expected number or boolean, got {f['kind']!r}")
-        e = tree(f["expr"], p + ".expr", 0)
+        key = (json.dumps(f["expr"], sort_keys=True), decls)
+        e = _TREES.get(key)
+        if e is None:          # a feature read before (same expression, same attributes) is valid and the same value
+            e = tree(f["expr"], p + ".expr", 0)
+            if len(_TREES) >= 4096:
+                _TREES.clear()
+            _TREES[key] = e
         if _kind(e) != f["kind"]:
             raise rd.fail(p + ".expr", f"the expression is a {_kind(e)}, the feature says {f['kind']}")
         named = f.get("named", False)
