@@ -3,7 +3,9 @@
 Each draw is ``polhom lifelong NAME --world-shift K`` (K = 0, 100, 200, ...: every generated
 world's seed shifted by K) in its own process, ``--jobs`` at a time. Prints one line per
 draw and the ratio of cumulative primitive steps to 90% of the optimal return, lifelong
-agent over no memory (target <= 1/3 for the default curriculum); writes
+agent over no memory (target <= 1/3 for the default curriculum), and, where the curriculum
+builds a second-level skill, its cleaning tasks' steps with it over those with the first
+level only; writes
 ``benchmarks/results/lifelong_NAME.json``.
 
     python benchmarks/bench_lifelong.py [--curriculum default] [--draws 10] [--jobs 2] [--action-set all]
@@ -47,6 +49,7 @@ def _draw(name: str, shift: int, root: Path) -> dict:
             "steps_to_90": [t["steps_to_90"] if t["steps_to_90"] is not None else t["budget"] for t in r["tasks"]],
             "steps_to_90_no_memory": [t["steps_to_90_no_memory"] if t["steps_to_90_no_memory"] is not None
                                       else t["budget"] for t in r["tasks"]],
+            "second_level": r.get("second_level"),      # tasks offered a second-level skill: with it / first level only
             "seconds": round(time.perf_counter() - tic, 2)}
 
 
@@ -72,11 +75,19 @@ def main(argv=None) -> dict:
         print(f"world shift {d['world_shift']}: ratio {d['ratio']:.3f} ({d['cumulative_steps_to_90']:,} / "
               f"{d['cumulative_steps_to_90_no_memory']:,}); by kind "
               + ", ".join(f"{k} {v:.2f}" for k, v in d["ratio_by_kind"].items())
-              + f"; store at most {d['store_max']}; {d['seconds']:.0f} s")
+              + f"; store at most {d['store_max']}; {d['seconds']:.0f} s"
+              + (f"; second level on tasks {d['second_level']['tasks']}: {d['second_level']['ratio']:.3f} of the first "
+                 "level's steps" if (d["second_level"] or {}).get("ratio") is not None else ""))
     ratios = [d["ratio"] for d in draws]
+    seconds = [d["second_level"]["ratio"] for d in draws if (d["second_level"] or {}).get("ratio") is not None]
     out = {"command": f"polhom lifelong {args.curriculum}{' (action_set = ' + args.action_set + ')' if args.action_set else ''} --world-shift K --store S --out O ({args.jobs} draws at a time)",
            "draws": draws, "mean_ratio": sum(ratios) / len(ratios), "min_ratio": min(ratios), "max_ratio": max(ratios)}
-    print(f"{label}: ratio {out['min_ratio']:.3f}-{out['max_ratio']:.3f}, mean {out['mean_ratio']:.3f} over {len(draws)} draws")
+    if seconds:
+        out["second_level"] = {"draws": len(seconds), "mean_ratio": sum(seconds) / len(seconds), "min_ratio": min(seconds),
+                               "max_ratio": max(seconds)}
+    print(f"{label}: ratio {out['min_ratio']:.3f}-{out['max_ratio']:.3f}, mean {out['mean_ratio']:.3f} over {len(draws)} draws"
+          + (f"; second level over first level {min(seconds):.3f}-{max(seconds):.3f}, mean "
+             f"{out['second_level']['mean_ratio']:.3f} over {len(seconds)} draws" if seconds else ""))
     path = Path(args.out or Path(__file__).parent / "results" / f"lifelong_{label}.json")
     path.write_text(json.dumps(out, indent=1) + "\n")
     return out

@@ -162,7 +162,8 @@ def test_object_tasks_get_object_skills_and_keep_the_door_skill(tmp_path):
 
 def test_a_clean_rooms_task_is_learned_with_the_object_skills_and_not_abstracted(tmp_path):
     """PICK and DROP tasks give object skills; a CLEAN ROOMS task then offers them (one option per object, per trash
-    can), learns with its own budget, keeps its policy in the history, and is not abstracted (no first-level grammar)."""
+    can), learns with its own budget, keeps its policy in the history, and with ``second_level = false`` is not
+    abstracted (no first-level grammar)."""
     from polhom_logic.domain.generate import generate_map
     maps = []
     for s in (1, 2, 3):
@@ -173,11 +174,14 @@ def test_a_clean_rooms_task_is_learned_with_the_object_skills_and_not_abstracted
     tasks += "".join(f'[[task]]\nworld = "{p}"\nkind = "drop_object"\ngoal = 0\n' for p in maps[:2])
     tasks += "".join(f'[[task]]\nworld = "{p}"\nkind = "clean_rooms"\nsteps = 60000\n' for p in maps[1:])
     c = tmp_path / "clean.toml"
-    c.write_text("seed = 1\nsteps = 20000\nabstract_every = 2\nwindow = 4\nlattice = false\nmax_states = 40\n" + tasks)
+    c.write_text("seed = 1\nsteps = 20000\nabstract_every = 2\nwindow = 4\nlattice = false\nmax_states = 40\n"
+                 "second_level = false\n" + tasks)
     r = run_lifelong(load_curriculum(c), tmp_path / "store", tmp_path / "out")
     rows = r["tasks"]
     assert rows[1]["stored"] == ["pick_object_1"] and rows[3]["stored"] == ["drop_object_3"]
     clean = rows[4:]
+    assert all(t["second_level"] == {} and t["abstracted_over_skills"] is None for t in clean)
+    assert not list((tmp_path / "out" / "policies").glob("*_over_skills.json"))
     assert [(t["kind"], t["goal"], t["budget"], t["stored"]) for t in clean] == [("clean_rooms", None, 60000, [])] * 2
     assert set(clean[0]["action_set"]) == {"pick_object_1", "drop_object_3"}
     assert all(t["steps_to_90"] is not None for t in clean)
@@ -188,6 +192,46 @@ def test_a_clean_rooms_task_is_learned_with_the_object_skills_and_not_abstracted
     r_all = run_lifelong(load_curriculum(c), tmp_path / "store_all", tmp_path / "out_all", stop_after=5)
     assert [t["action_set"] for t in r_all["tasks"]][2:] == [["pick_object_1"]] * 2 + [["drop_object_3", "pick_object_1"]]
     assert [t["stored"] for t in r_all["tasks"]] == [t["stored"] for t in rows[:5]]
+
+
+def test_clean_rooms_tasks_build_a_second_level_skill_and_later_ones_use_it(tmp_path):
+    """Door, PICK and DROP tasks give the first level; the second cleaning task abstracts the two cleaning tasks'
+    policies over skills (the ``chores`` grammar, verified) into a CLEAN ROOMS skill; the third is offered it, calling
+    one stored skill of each kind, beside a learner with the first level only; a stop and a resume change nothing."""
+    from polhom_logic.abstraction import load_skill
+    from polhom_logic.domain.generate import generate_map
+    maps = []
+    for s in (1, 2, 3, 4):
+        p = tmp_path / f"obj{s}.map"
+        p.write_text(generate_map(seed=s, rooms=2, size=(11, 9), objects=1, trash=1, name=f"obj{s}").text)
+        maps.append(p)
+    tasks = "".join(f'[[task]]\nworld = "e4_types_open"\ngoal = {g}\n' for g in (0, 1))
+    tasks += "".join(f'[[task]]\nworld = "{p}"\nkind = "{k}"\ngoal = 0\n' for k in ("pick_object", "drop_object")
+                     for p in maps[:2])
+    tasks += "".join(f'[[task]]\nworld = "{p}"\nkind = "clean_rooms"\nsteps = 40000\n' for p in maps[1:])
+    c = tmp_path / "levels.toml"
+    c.write_text("seed = 1\nsteps = 20000\nabstract_every = 2\nwindow = 4\nlattice = false\nmax_states = 40\n" + tasks)
+    r = run_lifelong(load_curriculum(c), tmp_path / "store", tmp_path / "out")
+    rows = r["tasks"]
+    assert [t["stored"] for t in rows] == [[], ["reach_door_1"], [], ["pick_object_3"], [], ["drop_object_5"], [],
+                                           ["clean_rooms_7"], []]
+    made = rows[7]["abstracted_over_skills"]
+    assert made["policies"] == 2 and made["verified"] and made["gain"] > 0
+    assert load_skill(tmp_path / "store" / "skills" / "clean_rooms_7.json").grammar == "chores"
+    last = rows[8]
+    assert "clean_rooms_7" in last["action_set"] and rows[6]["second_level"] == {} == rows[7]["second_level"]
+    assert last["second_level"] == {"clean_rooms_7": ["drop_object_5", "pick_object_3", "reach_door_1"]}
+    assert last["steps_to_90"] is not None            # a learner that never got there counts its budget below
+    first = last["steps_to_90_first_level"] or last["budget"]
+    assert r["second_level"]["tasks"] == [8] and r["second_level"]["ratio"] == last["steps_to_90"] / first
+    assert len(list((tmp_path / "out" / "policies").glob("task00[678]_obj*_clean_rooms_over_skills.json"))) == 3
+    assert "with the first level only" in (tmp_path / "out" / "results.md").read_text()
+    # stopped after the second level is stored, then resumed: the same results and store
+    run_lifelong(load_curriculum(c), tmp_path / "store2", tmp_path / "out2", stop_after=8)
+    run_lifelong(load_curriculum(c), tmp_path / "store2", tmp_path / "out2")
+    assert _outcome(tmp_path / "store2", tmp_path / "out2")[1:] == _outcome(tmp_path / "store", tmp_path / "out")[1:]
+    a, b = (_outcome(tmp_path / d, tmp_path / o)[0] for d, o in (("store", "out"), ("store2", "out2")))
+    assert json.dumps(a["tasks"]).replace("out2", "out") == json.dumps(b["tasks"]).replace("out2", "out")
 
 
 @pytest.mark.parametrize("task, message", [

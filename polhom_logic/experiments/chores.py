@@ -146,7 +146,8 @@ def first_level_options(skills: dict, world: GridWorld, *, weight: float = FIRST
     Parameters
     ----------
     skills : dict
-        Skill name -> GeneralPolicy, the names of :data:`FIRST_SKILLS`.
+        Skill name -> GeneralPolicy, the names of :data:`FIRST_SKILLS` (``climb`` only
+        where the world has stairways).
     world : GridWorld
         A world with a CLEAN ROOMS task.
     weight : float
@@ -165,11 +166,14 @@ def first_level_options(skills: dict, world: GridWorld, *, weight: float = FIRST
     >>> [o.name for o in opts][-4:], [b["kind"] for b in goals][-4:]
     (['climb[0]', 'climb[1]', 'pick_object[0]', 'drop_object[0]'], ['stair', 'stair', 'object', 'trash'])
     """
-    missing = [n for n, _, _ in FIRST_SKILLS if n not in skills]
+    needed = [n for n, _, _ in FIRST_SKILLS if any(m == n for m, _ in chore_bindings(world))]
+    missing = [n for n in needed if n not in skills]
     if missing:
-        raise ParameterError(f"first_skills: expected the skills {[n for n, _, _ in FIRST_SKILLS]}, missing {missing}")
+        raise ParameterError(f"first_skills: {world.grid.name} needs the skills {needed}, missing {missing}")
     opts = []
     for name, kind, _ in FIRST_SKILLS:
+        if name not in needed:
+            continue
         if kind == "stair":
             opts += climb_options(skills[name], world, name=name, weight=weight)
         else:

@@ -45,8 +45,22 @@ A curriculum file::
 A ``clean_rooms`` task (thesis Chapter 7) puts every object of its world into a trash can.
 It is learned with the store's skills as options like any other task — a door skill gives
 one option per door, a PICK OBJECT skill one per object, a DROP OBJECT skill one per trash
-can — and its policy joins the history, but it is not abstracted itself: it has no first-level
-grammar (abstracting policies learned with skills is :mod:`polhom_logic.reuse.hierarchy`).
+can — and its policy joins the history. Its kind has no first-level grammar; with
+``second_level = true`` (the default) it is abstracted one level up instead, as the
+thesis' future work asks (Chapter 8: skills over skills):
+
+* the task also records its **policy over skills**: the SMDP policy graph of the world over
+  its own optimal first-level options, named by roles against each state's subgoal
+  (:func:`~polhom_logic.reuse.chores.chore_policy_graph`, as ``polhom chores`` builds them);
+* every ``abstract_every`` cleaning tasks their last ``window`` such graphs are abstracted
+  with the ``chores`` grammar; the result is stored only when the verifier passes on those
+  graphs and its incremental utility over the other second-level skills exceeds
+  ``keep_above``, and it is retired like any skill, against the skills of its own level;
+* a later cleaning task is offered each stored second-level skill as one option
+  (:func:`~polhom_logic.reuse.chores.chore_skill_option`, call and return, weight
+  :data:`SECOND_WEIGHT`), calling for each kind the world needs the stored first-level skill
+  the action set chose (else the newest of that kind), beside the chosen first-level options;
+  a third learner with the first-level options only measures what the second level adds.
 
 Examples
 --------
@@ -71,7 +85,7 @@ from pathlib import Path
 import numpy as np
 
 from .._io import atomic_write_json, atomic_write_text, read_json
-from ..abstraction import abstract_policies, save_skill
+from ..abstraction import abstract_policies, save_skill, verify_homomorphism
 from ..domain import CleanRooms, DropObject, GridWorld, PickObject, ReachDoor, ReachTile, load_map
 from ..domain.generate import FAMILIES, generate_family
 from ..exceptions import NoHomomorphism, ParameterError
@@ -79,15 +93,24 @@ from ..learning import q_learning, value_iteration
 from ..memory import SkillStore
 from ..policy import load_policy, policy_graph, save_policy
 from ..reuse import general_options, smdp_q_learning
+from ..reuse.chores import chore_policy_graph, chore_skill_option, own_chore_options
 from ..utility import abstract_lattice, choose_action_set, exploration_weights, incremental_utility, sample_tasks, utility
+from .chores import first_level_options
 
 __all__ = ["Curriculum", "CurriculumTask", "load_curriculum", "run_lifelong", "shipped_curriculum"]
 
 KINDS = ("reach_door", "reach_tile", "pick_object", "drop_object", "clean_rooms")
 #: The grammar each kind's policies are abstracted with.
 GRAMMARS = {"reach_door": "door", "reach_tile": "door", "pick_object": "object", "drop_object": "object"}
+#: Kinds abstracted at the second level, from their SMDP policies over first-level skills, and their grammar.
+SECOND_LEVEL = {"clean_rooms": "chores"}
+#: The first-level skill a second-level CLEAN ROOMS skill calls for each stored kind (a REACH TILE skill climbs stairways).
+CALLS = {"reach_door": "reach_door", "reach_tile": "climb", "pick_object": "pick_object", "drop_object": "drop_object"}
+#: A second-level skill's exploration weight (its callees weigh at most 2, the action-set boost), and the value a role
+#: may give up to be taken in a CLEAN ROOMS policy over skills (as in ``polhom chores``).
+SECOND_WEIGHT, SLACK = 3.0, 10.0
 _KEYS = {"seed", "steps", "abstract_every", "window", "keep_above", "retire_below", "trajectories", "lattice",
-         "max_states", "prefer_weighted", "action_set", "task"}
+         "max_states", "prefer_weighted", "action_set", "second_level", "task"}
 
 
 @dataclass(frozen=True)
@@ -139,6 +162,9 @@ class Curriculum:
         The skills a task is offered: those action-set control chooses by incremental
         utility over the recent history (thesis Chapter 5), or every stored skill, each
         weighted by its own utility there.
+    second_level : bool
+        Abstract CLEAN ROOMS tasks' policies over first-level skills into a second-level
+        cleaning skill, and offer it on later cleaning tasks.
     source : str
         Where it was read from.
     text : str
@@ -163,6 +189,7 @@ class Curriculum:
     max_states: int | None = None
     prefer_weighted: bool = True
     action_set: str = "utility"
+    second_level: bool = True
     source: str = "<curriculum>"
     text: str = field(default="", repr=False)
 
@@ -225,7 +252,7 @@ def _curriculum(data: dict, source: str, text: str) -> Curriculum:
             if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
                 raise _fail(source, k, f"expected an int in {lo}..{hi}, got {v!r}")
             kw[k] = v
-    for k in ("lattice", "prefer_weighted"):
+    for k in ("lattice", "prefer_weighted", "second_level"):
         if k in data:
             if not isinstance(data[k], bool):
                 raise _fail(source, k, f"expected true or false, got {data[k]!r}")
@@ -375,7 +402,7 @@ def run_lifelong(curriculum: Curriculum, store, out, *, world_shift: int = 0, pr
     skills = SkillStore(store_path, create=not (store_path / "index.json").exists())
     state_file = out / "state.json"
     state = {"curriculum": curriculum.digest, "world_shift": world_shift, "done": 0, "tasks": [], "history": [],
-             "last_abstract": {}, "pending": None, "skill_kinds": {}}
+             "last_abstract": {}, "pending": None, "skill_kinds": {}, "over_skills": []}
     if state_file.exists():
         saved = read_json(state_file, ParameterError)
         if saved.get("curriculum") != curriculum.digest or saved.get("world_shift") != world_shift:
@@ -383,6 +410,7 @@ def run_lifelong(curriculum: Curriculum, store, out, *, world_shift: int = 0, pr
                                  "give another --out to start afresh")
         state = saved
         state.setdefault("skill_kinds", {})
+        state.setdefault("over_skills", [])
     tic = time.perf_counter()
     graphs: dict = {}                   # policy file -> its graph, read once per call
     if state.get("pending"):            # killed while changing the store: finish the change, then the task
@@ -398,8 +426,9 @@ def run_lifelong(curriculum: Curriculum, store, out, *, world_shift: int = 0, pr
         _apply(skills, state, out, state_file)
         if progress:
             what = row["kind"] if row["goal"] is None else f"{row['kind']} {row['goal']}"
+            first = f", {row['steps_to_90_first_level']} with the first level only" if row["second_level"] else ""
             print(f"task {i}: {row['world']} {what}: steps to 90% {row['steps_to_90']} with memory, "
-                  f"{row['steps_to_90_no_memory']} without; options {row['action_set']}; "
+                  f"{row['steps_to_90_no_memory']} without{first}; options {row['action_set']}; "
                   f"stored {row['stored']}, retired {row['retired']}; store {row['store']}", flush=True)
     result = _summary(curriculum, state, time.perf_counter() - tic)
     if result["tasks"]:
@@ -428,6 +457,51 @@ def _apply(skills: SkillStore, state: dict, out: Path, state_file: Path) -> None
     atomic_write_json(state_file, state)
 
 
+def _level(skill) -> int:
+    """2 for a skill over skills (abstracted with a second-level grammar), else 1."""
+    return 2 if skill.grammar in SECOND_LEVEL.values() else 1
+
+
+def _second_level_options(world: GridWorld, loaded: dict, chosen: list, weights: dict, order: list) -> tuple[list, dict]:
+    """The stored second-level skills as options in ``world``, each calling one stored first-level skill per kind.
+
+    The callees: for each kind the world's bindings need (:func:`first_level_options`), the
+    stored first-level skill of that kind the action set chose with the highest weight, else
+    the newest of that kind (``order``: the names in the order they were stored). Returns the
+    options and, per option, the skills it calls; a world whose bindings need a kind the
+    store lacks gets none.
+    """
+    by_call: dict = {}
+    for n in sorted(loaded):
+        if _level(loaded[n]) == 1:
+            by_call.setdefault(CALLS[{"door": "reach_door", "tile": "reach_tile", "object": "pick_object",
+                                      "trash": "drop_object"}[_binds(loaded[n])]], []).append(n)
+    rank = {n: j for j, n in enumerate(order)}
+    pick = {k: max(ns, key=lambda n: (n in chosen, weights.get(n, 0.0), rank.get(n, -1), n)) for k, ns in by_call.items()}
+    try:
+        first, goals = first_level_options({k: loaded[n] for k, n in pick.items()}, world)
+    except ParameterError:         # the store lacks a kind this world needs
+        return [], {}
+    opts, calls = [], {}
+    for n in sorted(loaded):
+        if _level(loaded[n]) == 2:
+            o = chore_skill_option(loaded[n], world, first, goals, name=n, weight=SECOND_WEIGHT)
+            if o.available.any():
+                opts.append(o)
+                calls[n] = sorted({pick[f.name.split("[")[0]] for f in first})
+    return opts, calls
+
+
+def _over_skills(world: GridWorld, i: int, task: CurriculumTask, out: Path):
+    """The task's SMDP policy graph over the world's own optimal first-level options (the second level's input)."""
+    opts, goals = own_chore_options(world)
+    g = chore_policy_graph(world, opts, goals, slack=SLACK)
+    g.graph.update(policy_id=f"task{i:03d}_{world.grid.name}_{task.kind}_over_skills", converged=True, value_gap=0.0)
+    path = out / "policies" / f"{g.graph['policy_id']}.json"
+    save_policy(g, path)
+    return g, str(path)
+
+
 def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path, shift: int, cache: dict):
     def policy(path):
         if path not in cache:
@@ -441,21 +515,26 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
     history = [policy(p) for p in state["history"][-c.window:]]
     names = skills.names()
     loaded = {n: skills.load(n) for n in names}       # each skill file read (and its features rebuilt) once
-    chosen, options = [], []
-    if names and history:
+    first = {n: sk for n, sk in loaded.items() if _level(sk) == 1}   # judged on the history's primitive policies
+    chosen, options, weights = [], [], {}
+    if first and history:
         recent = sample_tasks(history, c.trajectories, seed=seed)
         if c.action_set == "all":          # every stored skill, weighted by its own utility on the recent tasks
-            chosen, weights = sorted(names), exploration_weights({n: utility([loaded[n]], recent).value for n in names})
+            chosen, weights = sorted(first), exploration_weights({n: utility([first[n]], recent).value for n in first})
         else:
-            aset = choose_action_set(loaded, recent, seed=seed)
+            aset = choose_action_set(first, recent, seed=seed)
             chosen, weights = aset.chosen, aset.weights
         for n in chosen:
-            options += general_options(loaded[n], world, name=n, kind=_binds(loaded[n]), weight=weights.get(n, 1.0))
+            options += general_options(first[n], world, name=n, kind=_binds(first[n]), weight=weights.get(n, 1.0))
+    over, calls = [], {}
+    if task.kind in SECOND_LEVEL and c.second_level and len(first) < len(loaded):
+        over, calls = _second_level_options(world, loaded, chosen, weights, list(state["skill_kinds"]))
     budget = task.steps or c.steps
     settings = dict(steps=budget, eval_every=max(1000, budget // 30), seed=seed, v_star=v_star,
                     prefer_weighted=c.prefer_weighted)
-    with_memory = smdp_q_learning(world, options, **settings)
+    with_memory = smdp_q_learning(world, options + over, **settings)
     without = smdp_q_learning(world, [], **settings)
+    first_only = smdp_q_learning(world, options, **settings) if over else None   # the second level's own gain
     # the task's situation-specific policy, learned to convergence, joins the history
     learned = q_learning(world, steps=2_000_000, seed=seed, stop_when_optimal=True)
     graph = policy_graph(world, learned.q)
@@ -464,29 +543,44 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
     save_policy(graph, pfile)
     state["history"].append(str(pfile))
     cache[str(pfile)] = graph
-    stored, retired, adds = [], [], {}
-    def recent_of(kind):     # the last `window` policies of a kind (history entry j is task j's)
-        return [policy(p) for p, t in zip(state["history"], c.tasks) if t.kind == kind][-c.window:]
+    if task.kind in SECOND_LEVEL and c.second_level:     # ... and, for a kind abstracted over skills, its policy over them
+        g, path = _over_skills(world, i, task, out)
+        state["over_skills"].append([i, path])
+        cache[path] = g
+    stored, retired, adds, made = [], [], {}, None
 
-    def sampled(kind):       # ... sampled, for the utilities (thesis Chapter 5)
-        graphs = recent_of(kind)
+    def recent_of(kind, level=1):     # the last `window` policies of a kind (history entry j is task j's)
+        pairs = zip(c.tasks, state["history"]) if level == 1 else ((c.tasks[j], p) for j, p in state["over_skills"])
+        return [policy(p) for t, p in pairs if t.kind == kind][-c.window:]
+
+    def sampled(kind, level=1):       # ... sampled, for the utilities (thesis Chapter 5)
+        graphs = recent_of(kind, level)
         return sample_tasks(graphs, c.trajectories, seed=seed) if graphs else []
-    tasks = sampled(task.kind)
+    level = 2 if task.kind in SECOND_LEVEL else 1
+    grammar = SECOND_LEVEL.get(task.kind) if c.second_level else None
+    grammar = GRAMMARS.get(task.kind, grammar)
+    tasks = sampled(task.kind, level) if grammar else []
     since = i - state["last_abstract"].get(task.kind, -1)
-    graphs = recent_of(task.kind)
-    if task.kind in GRAMMARS and len(graphs) >= 2 and since >= c.abstract_every:
+    graphs = recent_of(task.kind, level)
+    if grammar and len(graphs) >= 2 and since >= c.abstract_every:
         state["last_abstract"][task.kind] = i
         try:
             if c.lattice:
-                gp = abstract_lattice(graphs, grammar=GRAMMARS[task.kind], seed=seed, trajectories=c.trajectories,
+                gp = abstract_lattice(graphs, grammar=grammar, seed=seed, trajectories=c.trajectories,
                                       max_states=c.max_states, allow_unconverged=True).general
             else:
-                gp = abstract_policies(graphs, grammar=GRAMMARS[task.kind], seed=seed, report_subsets=False,
+                gp = abstract_policies(graphs, grammar=grammar, seed=seed, report_subsets=False,
                                        max_states=c.max_states, allow_unconverged=True).general
         except NoHomomorphism:
             gp = None
+        if gp is not None and level == 2:       # a skill over skills is checked by the verifier on its SMDP policies
+            rep = verify_homomorphism(gp, graphs)
+            made = {"policies": len(graphs), "abstract_states": len(gp.decision_states), "verified": rep.ok}
+            gp = gp if rep.ok else None
         if gp is not None:
-            gain = incremental_utility(gp, list(loaded.values()), tasks)
+            gain = incremental_utility(gp, [sk for sk in loaded.values() if _level(sk) == level], tasks)
+            if made is not None:
+                made["gain"] = float(gain)
             if gain > c.keep_above:
                 name = f"{task.kind}_{i}"
                 state["skill_kinds"][name] = task.kind
@@ -494,14 +588,15 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
                 adds[name] = str(out / "skills" / f"{name}.json")
                 save_skill(gp, adds[name])
                 stored.append(name)
-    # retire, worst first, each stored skill whose incremental utility over the others (on the recent tasks of the
-    # kind it was abstracted from) falls below the threshold
+    # retire, worst first, each stored skill whose incremental utility over the others of its level (on the recent
+    # tasks of the kind it was abstracted from) falls below the threshold
     kept = dict(loaded)
-    kind_of = {n: state["skill_kinds"].get(n, task.kind) for n in kept}
-    samples = {k: (tasks if k == task.kind else sampled(k)) for k in set(kind_of.values())}
+    kind_of = {n: (state["skill_kinds"].get(n, task.kind), _level(sk)) for n, sk in kept.items()}
+    samples = {k: (tasks if k == (task.kind, level) else sampled(*k)) for k in set(kind_of.values())}
     tables: dict = {}           # each skill's option tables on the sampled tasks, computed once for every round
     while kept:
-        drops = {n: incremental_utility(sk, [o for m, o in kept.items() if m != n], samples[kind_of[n]], tables=tables)
+        drops = {n: incremental_utility(sk, [o for m, o in kept.items() if m != n and kind_of[m][1] == kind_of[n][1]],
+                                        samples[kind_of[n]], tables=tables)
                  if samples[kind_of[n]] else float("inf") for n, sk in kept.items()}
         worst = min(sorted(drops), key=lambda n: drops[n])
         if drops[worst] >= c.retire_below:
@@ -510,10 +605,12 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
         del kept[worst]
     after = sorted((set(names) - set(retired)) | set(stored))
     return {"index": i, "world": world.grid.name, "kind": task.kind, "goal": goal, "states": world.n_states,
-            "action_set": list(chosen), "steps_to_90": with_memory.curve.steps_to(0.9),
-            "steps_to_90_no_memory": without.curve.steps_to(0.9), "budget": budget,
+            "action_set": list(chosen) + [o.name for o in over], "second_level": calls,
+            "steps_to_90": with_memory.curve.steps_to(0.9), "steps_to_90_no_memory": without.curve.steps_to(0.9),
+            "steps_to_90_first_level": None if first_only is None else first_only.curve.steps_to(0.9), "budget": budget,
             "final_return": float(with_memory.curve.returns[-1]), "final_return_no_memory": float(without.curve.returns[-1]),
-            "optimal": float(with_memory.curve.optimal), "stored": stored, "retired": retired, "store": after}, adds
+            "optimal": float(with_memory.curve.optimal), "abstracted_over_skills": made,
+            "stored": stored, "retired": retired, "store": after}, adds
 
 
 def _summary(c: Curriculum, state: dict, seconds: float) -> dict:
@@ -522,9 +619,15 @@ def _summary(c: Curriculum, state: dict, seconds: float) -> dict:
     def total(key):       # a learner that never reached 90% counts its whole budget (a lower bound)
         return int(sum(r[key] if r[key] is not None else r["budget"] for r in rows))
     mem, none = total("steps_to_90"), total("steps_to_90_no_memory")
+    over = [r for r in rows if r.get("second_level")]      # tasks offered a second-level skill
+    both = {k: int(sum(r[k] if r[k] is not None else r["budget"] for r in over))
+            for k in ("steps_to_90", "steps_to_90_first_level")}
     return {"curriculum": c.source, "digest": c.digest, "tasks_done": state["done"], "tasks": rows,
             "cumulative_steps_to_90": mem, "cumulative_steps_to_90_no_memory": none,
             "ratio": mem / none if none else None,
+            "second_level": {"tasks": [r["index"] for r in over], **both,
+                             "ratio": both["steps_to_90"] / both["steps_to_90_first_level"]
+                             if over and both["steps_to_90_first_level"] else None},
             "never_reached": {"memory": sum(r["steps_to_90"] is None for r in rows),
                               "no_memory": sum(r["steps_to_90_no_memory"] is None for r in rows)},
             "store": rows[-1]["store"] if rows else [], "store_sizes": [len(r["store"]) for r in rows],
@@ -541,11 +644,17 @@ def _markdown(r: dict) -> str:
              f"{r['tasks_done']} tasks; cumulative primitive steps to 90% of optimal: {r['cumulative_steps_to_90']:,} "
              f"with memory, {r['cumulative_steps_to_90_no_memory']:,} without (ratio "
              f"{r['ratio']:.3f}; runs that never reached 90% count their budget)." if r["ratio"] is not None else "", "",
-             "| task | world | goal | options | steps to 90% (memory / none) | stored | retired | store size |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| task | world | goal | options | steps to 90% (memory / none) | first level only | stored | retired | "
+             "store size |", "|---|---|---|---|---|---|---|---|---|"]
     for t in r["tasks"]:
         goal = "" if t["goal"] is None else f" {t['goal']}"
+        first = _steps(t.get("steps_to_90_first_level")) if t.get("second_level") else "—"
         lines.append(f"| {t['index']} | {t['world']} | {t['kind']}{goal} | {', '.join(t['action_set']) or '—'} | "
-                     f"{_steps(t['steps_to_90'])} / {_steps(t['steps_to_90_no_memory'])} | "
+                     f"{_steps(t['steps_to_90'])} / {_steps(t['steps_to_90_no_memory'])} | {first} | "
                      f"{', '.join(t['stored']) or '—'} | {', '.join(t['retired']) or '—'} | {len(t['store'])} |")
+    s2 = r.get("second_level") or {}
+    if s2.get("ratio") is not None:
+        lines += ["", f"Tasks with a second-level skill ({', '.join(map(str, s2['tasks']))}): cumulative steps to 90% "
+                      f"{s2['steps_to_90']:,} with it, {s2['steps_to_90_first_level']:,} with the first level only "
+                      f"(ratio {s2['ratio']:.3f})."]
     return "\n".join(lines) + "\n"
