@@ -306,6 +306,9 @@ def plot_lifelong(result: dict, *, title: str = ""):
     >>> fig = plot_lifelong({"tasks": rows})
     >>> [ax.get_ylabel() for ax in fig.axes]
     ['cumulative primitive steps to 90%', 'skills stored']
+    >>> rows[1].update(second_level={"clean": ["a"]}, steps_to_90=20.0, steps_to_90_first_level=None)
+    >>> [line.get_label() for line in plot_lifelong({"tasks": rows}).axes[0].get_lines()][2]
+    'memory, first level only (tasks offered a second level)'
     """
     rows = result["tasks"]
     x = np.arange(1, len(rows) + 1)
@@ -317,6 +320,11 @@ def plot_lifelong(result: dict, *, title: str = ""):
     top.plot(x, cum("steps_to_90"), marker=".", label="lifelong agent (memory)", color=CONDITION_COLOURS.get("general"))
     top.plot(x, cum("steps_to_90_no_memory"), marker=".", label="no memory (primitive actions)",
              color=CONDITION_COLOURS.get("primitive"))
+    if any(r.get("second_level") for r in rows):     # the same memory without its second level, on the tasks offered one
+        steps = [r["steps_to_90_first_level"] if r.get("second_level") else r["steps_to_90"] for r in rows]
+        first = np.cumsum([v if v is not None else r["budget"] for v, r in zip(steps, rows)])
+        top.plot(x, first, marker=".", linestyle="--", label="memory, first level only (tasks offered a second level)",
+                 color="#8e44ad")
     top.set_ylabel("cumulative primitive steps to 90%")
     top.legend(fontsize=7, loc="upper left")
     top.set_title(title, fontsize=9)
