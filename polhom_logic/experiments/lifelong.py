@@ -44,7 +44,8 @@ thesis' future work asks (Chapter 8: skills over skills):
   (:func:`~polhom_logic.reuse.chores.chore_skill_option`, call and return, weight
   :data:`SECOND_WEIGHT`), calling for each kind the world needs the stored first-level skill
   the action set chose (else the newest of that kind), beside the chosen first-level options;
-  a third learner with the first-level options only measures what the second level adds.
+  a third learner with the first level only — the chosen options and every skill the
+  second level calls — measures what the second level adds.
 """
 
 from __future__ import annotations
@@ -283,7 +284,12 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
                     prefer_weighted=c.prefer_weighted)
     with_memory = smdp_q_learning(world, options + over, **settings)
     without = smdp_q_learning(world, [], **settings)
-    first_only = smdp_q_learning(world, options, **settings) if over else None   # the second level's own gain
+    first_only, called = None, []
+    if over:     # the second level's own gain: the same task with the first level only, every skill it calls offered too
+        called = sorted({n for ns in calls.values() for n in ns} - set(chosen))
+        plain = [o for n in called for o in general_options(first[n], world, name=n, kind=_binds(first[n]),
+                                                             weight=weights.get(n, 1.0))]
+        first_only = smdp_q_learning(world, options + plain, **settings)
     # the task's situation-specific policy, learned to convergence, joins the history
     learned = q_learning(world, steps=2_000_000, seed=seed, stop_when_optimal=True)
     graph = policy_graph(world, learned.q)
@@ -355,6 +361,7 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
     after = sorted((set(names) - set(retired)) | set(stored))
     return {"index": i, "world": world.grid.name, "kind": task.kind, "goal": goal, "states": world.n_states,
             "action_set": list(chosen) + [o.name for o in over], "second_level": calls,
+            "first_level_only": (list(chosen) + called) if over else None,
             "steps_to_90": with_memory.curve.steps_to(0.9), "steps_to_90_no_memory": without.curve.steps_to(0.9),
             "steps_to_90_first_level": None if first_only is None else first_only.curve.steps_to(0.9), "budget": budget,
             "final_return": float(with_memory.curve.returns[-1]), "final_return_no_memory": float(without.curve.returns[-1]),
