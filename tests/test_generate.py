@@ -78,7 +78,7 @@ def test_generator_errors_are_pinned(kwargs, message):
     with pytest.raises(ParameterError) as info:
         generate_map(**kwargs)
     assert str(info.value) == message
-    with pytest.raises(ParameterError, match="family: expected one of rooms, corridors, open, tower, chores, got 'caves'"):
+    with pytest.raises(ParameterError, match="family: expected one of rooms, corridors, open, tower, chores, tiles, got 'caves'"):
         generate_family("caves", 0)
 
 

@@ -45,7 +45,7 @@ class Family:
 
     Parameters
     ----------
-    rooms, width, height, floors, objects, trash : (int, int)
+    rooms, width, height, floors, objects, trash, tiles : (int, int)
     obstacles : (float, float)
         Share of a room's free cells that become obstacles.
     min_room : int
@@ -66,6 +66,7 @@ class Family:
     floors: tuple = (1, 1)
     objects: tuple = (0, 0)
     trash: tuple = (0, 0)
+    tiles: tuple = (0, 0)
     obstacles: tuple = (0.0, 0.0)
     min_room: int = 3
     loops: float = 0.2
@@ -83,6 +84,8 @@ FAMILIES = {
                     doc="two or three floors joined by stairways"),
     "chores": Family((2, 4), (13, 19), (13, 19), objects=(1, 1), trash=(1, 1), obstacles=(0.0, 0.05),
                      doc="a few rooms with one object and a trash can (small CLEAN ROOMS tasks)"),
+    "tiles": Family((2, 4), (13, 17), (11, 15), tiles=(2, 2), obstacles=(0.0, 0.05),
+                    doc="a few rooms with two goal tiles (REACH TILE tasks: a stair-climbing skill's first part)"),
 }
 
 
@@ -367,7 +370,8 @@ def generate_family(family: str, seed: int, *, name: str | None = None) -> GridM
     def draw(r):
         return int(rng.integers(r[0], r[1] + 1))
     w, h = draw(fam.width), draw(fam.height)
-    return generate_map(seed=seed, rooms=draw(fam.rooms), size=(w, h), floors=draw(fam.floors),
-                        objects=draw(fam.objects), trash=draw(fam.trash),
-                        obstacles=float(rng.uniform(*fam.obstacles)) if fam.obstacles[1] > 0 else 0.0,
-                        min_room=fam.min_room, loops=fam.loops, name=name or f"{family}_{seed}")
+    kw = dict(rooms=draw(fam.rooms), size=(w, h), floors=draw(fam.floors), objects=draw(fam.objects),
+              trash=draw(fam.trash), obstacles=float(rng.uniform(*fam.obstacles)) if fam.obstacles[1] > 0 else 0.0)
+    if fam.tiles[1] > 0:           # drawn last, and only where a family has tiles: the other families' worlds stay as they were
+        kw["tiles"] = draw(fam.tiles)
+    return generate_map(seed=seed, min_room=fam.min_room, loops=fam.loops, name=name or f"{family}_{seed}", **kw)

@@ -11,6 +11,7 @@ A curriculum file::
     lattice = true           # abstract a generalisation lattice, not only its top
     prefer_weighted = true   # among actions of equal value, the heavier (a skill before a primitive)
     action_set = "utility"   # the skills offered: chosen by incremental utility, or "all" stored ones
+    evaluations = 30         # evaluations of each learner's greedy policy over a task's budget
     second_level = true      # abstract cleaning tasks' policies over skills into a second-level skill
 
     [[task]]
@@ -46,7 +47,7 @@ __all__ = ["Curriculum", "CurriculumTask", "load_curriculum", "shipped_curriculu
 
 KINDS = ("reach_door", "reach_tile", "pick_object", "drop_object", "clean_rooms")
 _KEYS = {"seed", "steps", "abstract_every", "window", "keep_above", "retire_below", "trajectories", "lattice",
-         "max_states", "prefer_weighted", "action_set", "second_level", "task"}
+         "max_states", "prefer_weighted", "action_set", "second_level", "evaluations", "task"}
 
 
 @dataclass(frozen=True)
@@ -88,6 +89,10 @@ class Curriculum:
     lattice : bool
         Abstract a generalisation lattice (its top and every subset's and policy's node), not
         only the top general policy.
+    evaluations : int
+        Evaluations of each learner's greedy policy over a task's budget (every
+        ``steps // evaluations`` primitive steps, at least 1,000): the resolution of the
+        steps to 90%.
     max_states : int or None
         At most this many abstract states per search (lattice node).
     prefer_weighted : bool
@@ -122,6 +127,7 @@ class Curriculum:
     retire_below: float = 0.0
     trajectories: int = 200
     lattice: bool = True
+    evaluations: int = 30
     max_states: int | None = None
     prefer_weighted: bool = True
     action_set: str = "utility"
@@ -180,7 +186,7 @@ def _curriculum(data: dict, source: str, text: str) -> Curriculum:
     if extra:
         raise _fail(source, extra[0], f"unknown key (expected: {', '.join(sorted(_KEYS))})")
     ints = {"seed": (0, 2**32 - 1), "steps": (1000, 10**8), "abstract_every": (1, 10**4), "window": (2, 10**4),
-            "trajectories": (10, 10**5), "max_states": (1, 10**6)}
+            "trajectories": (10, 10**5), "max_states": (1, 10**6), "evaluations": (1, 10**4)}
     kw = {}
     for k, (lo, hi) in ints.items():
         if k in data:
@@ -246,9 +252,11 @@ def shipped_curriculum(name: str = "default") -> Curriculum:
 
     Parameters
     ----------
-    name : {"default", "household"}
+    name : {"default", "household", "tower"}
         ``default``: 24 REACH DOOR tasks over ten generated worlds; ``household``: REACH
-        DOOR, PICK OBJECT and DROP OBJECT tasks, then CLEAN ROOMS, in ``chores`` worlds.
+        DOOR, PICK OBJECT and DROP OBJECT tasks, then CLEAN ROOMS, in ``chores`` worlds;
+        ``tower``: the same with REACH TILE tasks (``tiles`` worlds) added, then CLEAN
+        ROOMS in ``tower`` worlds of two or three floors.
 
     Returns
     -------

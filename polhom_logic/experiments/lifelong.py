@@ -65,7 +65,7 @@ from ..learning import q_learning, value_iteration
 from ..memory import SkillStore
 from ..policy import load_policy, policy_graph, save_policy
 from ..reuse import general_options, smdp_q_learning
-from ..reuse.chores import chore_policy_graph, chore_skill_option, own_chore_options
+from ..reuse.chores import chore_policy_graph, chore_skill_option, climb_options, own_chore_options
 from ..utility import abstract_lattice, choose_action_set, exploration_weights, incremental_utility, sample_tasks, utility
 from .chores import first_level_options
 from .curriculum import Curriculum, CurriculumTask, load_curriculum, shipped_curriculum
@@ -207,6 +207,14 @@ def _apply(skills: SkillStore, state: dict, out: Path, state_file: Path) -> None
     atomic_write_json(state_file, state)
 
 
+def _options(skill, world: GridWorld, name: str, weight: float, task: CurriculumTask) -> list:
+    """A first-level skill's options in ``world``: one per binding of its kind; on a cleaning task a REACH TILE skill
+    climbs the world's stairways instead (:func:`~polhom_logic.reuse.chores.climb_options`)."""
+    if _binds(skill) == "tile" and task.kind == "clean_rooms":
+        return climb_options(skill, world, name=name, weight=weight) if world.grid.n_floors > 1 else []
+    return general_options(skill, world, name=name, kind=_binds(skill), weight=weight)
+
+
 def _level(skill) -> int:
     """2 for a skill over skills (abstracted with a second-level grammar), else 1."""
     return 2 if skill.grammar in SECOND_LEVEL.values() else 1
@@ -275,20 +283,19 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
             aset = choose_action_set(first, recent, seed=seed)
             chosen, weights = aset.chosen, aset.weights
         for n in chosen:
-            options += general_options(first[n], world, name=n, kind=_binds(first[n]), weight=weights.get(n, 1.0))
+            options += _options(first[n], world, n, weights.get(n, 1.0), task)
     over, calls = [], {}
     if task.kind in SECOND_LEVEL and c.second_level and len(first) < len(loaded):
         over, calls = _second_level_options(world, loaded, chosen, weights, list(state["skill_kinds"]))
     budget = task.steps or c.steps
-    settings = dict(steps=budget, eval_every=max(1000, budget // 30), seed=seed, v_star=v_star,
+    settings = dict(steps=budget, eval_every=max(1000, budget // c.evaluations), seed=seed, v_star=v_star,
                     prefer_weighted=c.prefer_weighted)
     with_memory = smdp_q_learning(world, options + over, **settings)
     without = smdp_q_learning(world, [], **settings)
     first_only, called = None, []
     if over:     # the second level's own gain: the same task with the first level only, every skill it calls offered too
         called = sorted({n for ns in calls.values() for n in ns} - set(chosen))
-        plain = [o for n in called for o in general_options(first[n], world, name=n, kind=_binds(first[n]),
-                                                             weight=weights.get(n, 1.0))]
+        plain = [o for n in called for o in _options(first[n], world, n, weights.get(n, 1.0), task)]
         first_only = smdp_q_learning(world, options + plain, **settings)
     # the task's situation-specific policy, learned to convergence, joins the history
     learned = q_learning(world, steps=2_000_000, seed=seed, stop_when_optimal=True)
@@ -360,6 +367,7 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
         del kept[worst]
     after = sorted((set(names) - set(retired)) | set(stored))
     return {"index": i, "world": world.grid.name, "kind": task.kind, "goal": goal, "states": world.n_states,
+            "floors": world.grid.n_floors,
             "action_set": list(chosen) + [o.name for o in over], "second_level": calls,
             "first_level_only": (list(chosen) + called) if over else None,
             "steps_to_90": with_memory.curve.steps_to(0.9), "steps_to_90_no_memory": without.curve.steps_to(0.9),
