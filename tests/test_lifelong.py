@@ -124,6 +124,8 @@ def test_a_skill_whose_utility_has_dropped_is_retired(tmp_path):
     ("[[task]]\nworld = 'e1_two_rooms'\ngoal = -1\n", "task[0].goal: expected a door, tile or object index, got -1"),
     ("[[task\n", "not a TOML file"),
     ("prefer_weighted = 1\n[[task]]\nworld = 'e1_two_rooms'\n", "prefer_weighted: expected true or false, got 1"),
+    ("evaluations = 0\n[[task]]\nworld = 'e1_two_rooms'\n", "evaluations: expected an int in 1..10000, got 0"),
+    ("second_level = 'yes'\n[[task]]\nworld = 'e1_two_rooms'\n", "second_level: expected true or false, got 'yes'"),
 ])
 def test_curriculum_errors_are_pinned(tmp_path, text, message):
     p = tmp_path / "c.toml"
@@ -256,3 +258,35 @@ def test_an_unknown_action_set_is_refused(tmp_path):
         load_curriculum(p)
     assert str(err.value) == f"{p}: action_set: expected 'utility' or 'all', got 'best'"
 
+
+
+def test_on_a_cleaning_task_a_reach_tile_skill_climbs_the_stairways():
+    """A stored REACH TILE skill is offered on a tile task as one option per tile, and on a cleaning task in a world of
+    several floors as one option per stairway end, which takes UP/DOWN on the stairway's cell (the climbing skill)."""
+    from polhom_logic.datasets import load_chores_skills
+    from polhom_logic.domain import CleanRooms, GridWorld, ReachTile
+    from polhom_logic.domain.generate import generate_family, generate_map
+    from polhom_logic.experiments.curriculum import CurriculumTask
+    from polhom_logic.policy import grid_bindings
+    tile = load_chores_skills()["climb"]                     # a REACH TILE lattice
+    house = GridWorld(generate_map(seed=1, rooms=2, size=(11, 9), floors=2, objects=1, trash=1), CleanRooms())
+    opts = lifelong._options(tile, house, "reach_tile_4", 1.5, CurriculumTask("x", "clean_rooms", None))
+    ends = grid_bindings(house.grid, "stair")
+    assert [o.name for o in opts] == [f"reach_tile_4[{i}]" for i in range(len(ends))] and {o.weight for o in opts} == {1.5}
+    b = ends[0]
+    on = house.state_id(b["x"], b["y"], 0, floor=b["floor"])
+    assert house.action_names[opts[0].action[on]] == "UP/DOWN"
+    flat = GridWorld(generate_family("chores", 11), CleanRooms())
+    assert lifelong._options(tile, flat, "reach_tile_4", 1.0, CurriculumTask("x", "clean_rooms", None)) == []
+    tiles = GridWorld(generate_family("tiles", 1), ReachTile(tile=0))
+    assert [o.name for o in lifelong._options(tile, tiles, "t", 1.0, CurriculumTask("x", "reach_tile", 0))] == ["t[0]", "t[1]"]
+
+
+def test_the_shipped_tower_curriculum_reads_and_its_worlds_have_floors_and_tiles():
+    c = lifelong.shipped_curriculum("tower")
+    kinds = [t.kind for t in c.tasks]
+    assert kinds.count("reach_tile") == 3 and kinds.count("clean_rooms") == 6 and c.evaluations == 100
+    from polhom_logic.domain.generate import generate_family
+    towers = [generate_family("tower", int(t.world.split(":")[2])) for t in c.tasks if t.kind == "clean_rooms"]
+    assert {m.n_floors for m in towers} == {2, 3}
+    assert all(len(generate_family("tiles", int(t.world.split(":")[2])).tiles) == 2 for t in c.tasks if t.kind == "reach_tile")
