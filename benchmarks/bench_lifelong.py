@@ -32,8 +32,10 @@ from polhom_logic.experiments.lifelong import shipped_curriculum
 def _draw(name: str, shift: int, root: Path) -> dict:
     out, store = root / f"out_{shift}", root / f"store_{shift}"
     tic = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "polhom_logic.cli", "lifelong", name, "--world-shift", str(shift),
-                    "--store", str(store), "--out", str(out)], check=True, capture_output=True, text=True)
+    run = subprocess.run([sys.executable, "-m", "polhom_logic.cli", "lifelong", name, "--world-shift", str(shift),
+                          "--store", str(store), "--out", str(out)], capture_output=True, text=True)
+    if run.returncode != 0:
+        raise RuntimeError(f"draw {shift} failed:\n{run.stderr[-3000:]}")
     r = json.loads((out / "results.json").read_text())
     kinds = {}
     for t in r["tasks"]:

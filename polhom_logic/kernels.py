@@ -691,6 +691,14 @@ def rollout_return(choice, starts, nxt, cum, rew, dne, opt_action, opt_avail, op
 
 
 @njit(cache=True)
+def _grown(a, n, cap):
+    """``a``'s first ``n`` entries in a new array of ``cap``."""
+    b = np.empty(cap, dtype=a.dtype)
+    b[:n] = a[:n]
+    return b
+
+
+@njit(cache=True)
 def macro_outcomes(opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne, gamma):
     """Deterministic worlds: every option's outcome from every state where it is available.
 
@@ -727,18 +735,15 @@ def macro_outcomes(opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne
     out_r = np.zeros((K, S))
     out_t = np.ones((K, S), dtype=np.int64)
     out_d = np.zeros((K, S), dtype=np.bool_)
-    total = 0
-    max_bound = 1
-    for k in range(K):
-        total += np.count_nonzero(opt_avail[k]) * bound[k]
-        if bound[k] > max_bound:
-            max_bound = bound[k]
+    # the paths' buffers grow as they fill (every call has room for its step cap): sized for every call's cap at once
+    # they would take (available states x cap) entries, gigabytes for a large world's own options (cap 10 x states)
+    cap = 4 * S + 1
     ptr = np.zeros(S * K + 1, dtype=np.int64)
-    path_s = np.empty(total, dtype=np.int64)
-    path_a = np.empty(total, dtype=np.int64)
-    path_r = np.empty(total)
-    path_s2 = np.empty(total, dtype=np.int64)
-    path_d = np.empty(total, dtype=np.bool_)
+    path_s = np.empty(cap, dtype=np.int64)
+    path_a = np.empty(cap, dtype=np.int64)
+    path_r = np.empty(cap)
+    path_s2 = np.empty(cap, dtype=np.int64)
+    path_d = np.empty(cap, dtype=np.bool_)
     seen = np.zeros((S, 2), dtype=np.int64)
     buf = np.zeros(1)
     stamp = 0
@@ -746,6 +751,10 @@ def macro_outcomes(opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne
     for s in range(S):
         for k in range(K):
             if opt_avail[k, s]:
+                if n + bound[k] > cap:
+                    cap = max(2 * cap, n + bound[k])
+                    path_s, path_a, path_r = _grown(path_s, n, cap), _grown(path_a, n, cap), _grown(path_r, n, cap)
+                    path_s2, path_d = _grown(path_s2, n, cap), _grown(path_d, n, cap)
                 stamp += 1
                 s2, r, tau, d, _ = option_outcome(s, k, opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne,
                                                   False, gamma, buf, 0, seen, stamp, path_s[n:], path_a[n:], path_r[n:],
