@@ -735,8 +735,9 @@ def macro_outcomes(opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne
     out_r = np.zeros((K, S))
     out_t = np.ones((K, S), dtype=np.int64)
     out_d = np.zeros((K, S), dtype=np.bool_)
-    # the paths' buffers grow as they fill (every call has room for its step cap): sized for every call's cap at once
-    # they would take (available states x cap) entries, gigabytes for a large world's own options (cap 10 x states)
+    # the paths' buffers grow as they fill, every call with room for its longest run: its step cap, or S steps (in a
+    # deterministic world a run ends where a state repeats). Sized for every call at once they would take (available
+    # states x cap) entries: gigabytes for a large world's own options (cap 10 x states).
     cap = 4 * S + 1
     ptr = np.zeros(S * K + 1, dtype=np.int64)
     path_s = np.empty(cap, dtype=np.int64)
@@ -751,8 +752,9 @@ def macro_outcomes(opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne
     for s in range(S):
         for k in range(K):
             if opt_avail[k, s]:
-                if n + bound[k] > cap:
-                    cap = max(2 * cap, n + bound[k])
+                room = min(bound[k], S + 1)
+                if n + room > cap:
+                    cap = max(2 * cap, n + room)
                     path_s, path_a, path_r = _grown(path_s, n, cap), _grown(path_a, n, cap), _grown(path_r, n, cap)
                     path_s2, path_d = _grown(path_s2, n, cap), _grown(path_d, n, cap)
                 stamp += 1

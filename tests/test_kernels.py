@@ -132,6 +132,19 @@ def test_macro_table_durations_equal_run_option():
         assert (table.next[~o.available, A + k] == -1).all()
 
 
+def test_a_macro_table_s_memory_follows_its_paths_not_its_step_caps():
+    """Options whose step cap is a billion (own options cap at ten times the states) but whose runs are short: the
+    table's path buffers grow with the runs (sized by every cap at once they could not be allocated)."""
+    from dataclasses import replace
+    w = _rooms(False)
+    opts = _options(w, seed=3)
+    free = [replace(o, bound=w.n_states + 1) for o in opts]     # a deterministic option's run ends where a state repeats
+    big = [replace(o, bound=10**9) for o in opts]
+    small, large = macro_table(w, free, 0.9), macro_table(w, big, 0.9)
+    assert (small.next == large.next).all() and (small.steps == large.steps).all()
+    assert (small.path_ptr == large.path_ptr).all() and all((a == b).all() for a, b in zip(small.path, large.path))
+
+
 def test_rollout_kernel_equals_reference():
     w = _rooms(True)
     opts = _options(w, seed=4)

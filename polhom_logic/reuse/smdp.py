@@ -251,7 +251,7 @@ def macro_table(world: GridWorld, options: list[Option], gamma: float) -> MacroT
     act, avail, arrived, bound = _option_arrays(world, options)
     nxt_w, cum, rew_w, done_w = world.kernel_arrays
     on, orew, otau, odone, ptr, *path = macro_outcomes(act, avail, arrived, bound, nxt_w, cum, rew_w, done_w, gamma)
-    gpow = _powers(gamma, int(bound.max()) if K else 1)
+    gpow = _powers(gamma, int(min(bound.max(), S + 1)) if K else 1)   # a run is at most S steps
     taus = np.concatenate([np.ones((S, A), dtype=np.int64), otau.T], axis=1)
     return MacroTable(np.concatenate([world.next_state[:, :, 0], on.T], axis=1),
                       np.concatenate([world.reward[:, :, 0], orew.T], axis=1), gpow[taus],
