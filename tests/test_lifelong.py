@@ -226,6 +226,8 @@ def test_clean_rooms_tasks_build_a_second_level_skill_and_later_ones_use_it(tmp_
     # the learner with the first level only is offered the chosen skills and every skill the second level calls
     assert set(last["first_level_only"]) == set(last["action_set"]) - {"clean_rooms_7"} | {"drop_object_5", "pick_object_3",
                                                                                            "reach_door_1"}
+    ends = last["second_level_calls"]["clean_rooms_7"]          # every sampled call ends in exactly one of three ways
+    assert ends["tried"] > 0 and abs(ends["cleans"] + ends["no_rule"] + sum(ends["short"].values()) - 1) < 1e-9
     assert last["steps_to_90"] is not None            # a learner that never got there counts its budget below
     first = last["steps_to_90_first_level"] or last["budget"]
     assert r["second_level"]["tasks"] == [8] and r["second_level"]["ratio"] == last["steps_to_90"] / first

@@ -192,7 +192,7 @@ def _steps_to_share(curves, share: float, optimal: float) -> dict:
             "reached": len(hit), "runs": len(curves)}
 
 
-def _reach(w: GridWorld, opt, limit: int = 400) -> dict:
+def call_ends(w: GridWorld, opt, limit: int = 400) -> dict:
     """Where the cleaning skill is available, and how its calls from (up to ``limit`` evenly spaced) such states end.
 
     A call ends with the house clean, where no rule holds (or its role names no option
@@ -323,7 +323,7 @@ def run_chores(out, *, runs: int = 30, seed: int = 0, jobs: int = 1, steps: int 
         for key in ("steps_to_90", "steps_to_50"):
             b, v = summary["first"][key]["mean"], summary["second"][key]["mean"]
             summary["second"][f"{key}_vs_first"] = None if (b is None or v is None) else v / b
-        summary["_house"] = {"states": w.n_states, "floors": w.grid.n_floors, "map": w.grid.text, **_reach(w, clean)}
+        summary["_house"] = {"states": w.n_states, "floors": w.grid.n_floors, "map": w.grid.text, **call_ends(w, clean)}
         worlds[w.grid.name] = summary
     bar.close()
     timer.mark("reuse")

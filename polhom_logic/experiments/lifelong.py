@@ -67,7 +67,7 @@ from ..policy import load_policy, policy_graph, save_policy
 from ..reuse import general_options, smdp_q_learning
 from ..reuse.chores import chore_policy_graph, chore_skill_option, climb_options, own_chore_options
 from ..utility import abstract_lattice, choose_action_set, exploration_weights, incremental_utility, sample_tasks, utility
-from .chores import first_level_options
+from .chores import call_ends, first_level_options
 from .curriculum import Curriculum, CurriculumTask, load_curriculum, shipped_curriculum
 
 __all__ = ["Curriculum", "CurriculumTask", "load_curriculum", "run_lifelong", "shipped_curriculum"]
@@ -370,6 +370,7 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
             "floors": world.grid.n_floors,
             "action_set": list(chosen) + [o.name for o in over], "second_level": calls,
             "first_level_only": (list(chosen) + called) if over else None,
+            "second_level_calls": {o.name: call_ends(world, o) for o in over},     # how its calls end, from sampled states
             "steps_to_90": with_memory.curve.steps_to(0.9), "steps_to_90_no_memory": without.curve.steps_to(0.9),
             "steps_to_90_first_level": None if first_only is None else first_only.curve.steps_to(0.9), "budget": budget,
             "final_return": float(with_memory.curve.returns[-1]), "final_return_no_memory": float(without.curve.returns[-1]),
