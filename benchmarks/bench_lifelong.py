@@ -53,7 +53,8 @@ def _draw(name: str, shift: int, root: Path) -> dict:
                                       else t["budget"] for t in r["tasks"]],
             "second_level": r.get("second_level"),      # tasks offered a second-level skill: with it / first level only
             "second_level_tasks": [{"index": t["index"], "floors": t.get("floors"), "steps_to_90": t["steps_to_90"],
-                                    "steps_to_90_first_level": t["steps_to_90_first_level"], "budget": t["budget"]}
+                                    "steps_to_90_first_level": t["steps_to_90_first_level"], "budget": t["budget"],
+                                    "calls": t.get("second_level_calls")}
                                    for t in r["tasks"] if t.get("second_level")],
             "seconds": round(time.perf_counter() - tic, 2)}
 
