@@ -166,7 +166,8 @@ def first_level_options(skills: dict, world: GridWorld, *, weight: float = FIRST
     >>> [o.name for o in opts][-4:], [b["kind"] for b in goals][-4:]
     (['climb[0]', 'climb[1]', 'pick_object[0]', 'drop_object[0]'], ['stair', 'stair', 'object', 'trash'])
     """
-    needed = [n for n, _, _ in FIRST_SKILLS if any(m == n for m, _ in chore_bindings(world))]
+    binds = chore_bindings(world)
+    needed = [n for n, _, _ in FIRST_SKILLS if any(m == n for m, _ in binds)]
     missing = [n for n in needed if n not in skills]
     if missing:
         raise ParameterError(f"first_skills: {world.grid.name} needs the skills {needed}, missing {missing}")
@@ -177,12 +178,12 @@ def first_level_options(skills: dict, world: GridWorld, *, weight: float = FIRST
         if kind == "stair":
             opts += climb_options(skills[name], world, name=name, weight=weight)
         else:
-            goals = [b for n, b in chore_bindings(world) if n == name]
+            goals = [b for n, b in binds if n == name]
             for o, b in zip(general_options(skills[name], world, name=name, goals=goals, weight=weight, local=True), goals):
                 o.available &= job_at_hand(world, b)
                 o.action[~o.available] = -1
                 opts.append(o)
-    return opts, [b for _, b in chore_bindings(world)]
+    return opts, [b for _, b in binds]
 
 
 def _steps_to_share(curves, share: float, optimal: float) -> dict:

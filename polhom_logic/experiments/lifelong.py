@@ -76,8 +76,9 @@ __all__ = ["Curriculum", "CurriculumTask", "load_curriculum", "run_lifelong", "s
 GRAMMARS = {"reach_door": "door", "reach_tile": "door", "pick_object": "object", "drop_object": "object"}
 #: Kinds abstracted at the second level, from their SMDP policies over first-level skills, and their grammar.
 SECOND_LEVEL = {"clean_rooms": "chores"}
-#: The first-level skill a second-level CLEAN ROOMS skill calls for each stored kind (a REACH TILE skill climbs stairways).
-CALLS = {"reach_door": "reach_door", "reach_tile": "climb", "pick_object": "pick_object", "drop_object": "drop_object"}
+#: The first-level skill a second-level CLEAN ROOMS skill calls with a stored skill, by what that skill binds (a REACH
+#: TILE skill climbs stairways).
+CALLS = {"door": "reach_door", "tile": "climb", "object": "pick_object", "trash": "drop_object"}
 #: A second-level skill's exploration weight (its callees weigh at most 2, the action-set boost), and the value a role
 #: may give up to be taken in a CLEAN ROOMS policy over skills (as in ``polhom chores``).
 SECOND_WEIGHT, SLACK = 3.0, 10.0
@@ -210,9 +211,10 @@ def _apply(skills: SkillStore, state: dict, out: Path, state_file: Path) -> None
 def _options(skill, world: GridWorld, name: str, weight: float, task: CurriculumTask) -> list:
     """A first-level skill's options in ``world``: one per binding of its kind; on a cleaning task a REACH TILE skill
     climbs the world's stairways instead (:func:`~polhom_logic.reuse.chores.climb_options`)."""
-    if _binds(skill) == "tile" and task.kind == "clean_rooms":
+    kind = _binds(skill)
+    if kind == "tile" and task.kind == "clean_rooms":
         return climb_options(skill, world, name=name, weight=weight) if world.grid.n_floors > 1 else []
-    return general_options(skill, world, name=name, kind=_binds(skill), weight=weight)
+    return general_options(skill, world, name=name, kind=kind, weight=weight)
 
 
 def _level(skill) -> int:
@@ -232,8 +234,7 @@ def _second_level_options(world: GridWorld, loaded: dict, chosen: list, weights:
     by_call: dict = {}
     for n in sorted(loaded):
         if _level(loaded[n]) == 1:
-            by_call.setdefault(CALLS[{"door": "reach_door", "tile": "reach_tile", "object": "pick_object",
-                                      "trash": "drop_object"}[_binds(loaded[n])]], []).append(n)
+            by_call.setdefault(CALLS[_binds(loaded[n])], []).append(n)
     rank = {n: j for j, n in enumerate(order)}
     pick = {k: max(ns, key=lambda n: (n in chosen, weights.get(n, 0.0), rank.get(n, -1), n)) for k, ns in by_call.items()}
     try:
@@ -381,12 +382,11 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
 def _summary(c: Curriculum, state: dict, seconds: float) -> dict:
     rows = state["tasks"]
 
-    def total(key):       # a learner that never reached 90% counts its whole budget (a lower bound)
+    def total(key, rows=rows):       # a learner that never reached 90% counts its whole budget (a lower bound)
         return int(sum(r[key] if r[key] is not None else r["budget"] for r in rows))
     mem, none = total("steps_to_90"), total("steps_to_90_no_memory")
     over = [r for r in rows if r.get("second_level")]      # tasks offered a second-level skill
-    both = {k: int(sum(r[k] if r[k] is not None else r["budget"] for r in over))
-            for k in ("steps_to_90", "steps_to_90_first_level")}
+    both = {k: total(k, over) for k in ("steps_to_90", "steps_to_90_first_level")}
     return {"curriculum": c.source, "digest": c.digest, "tasks_done": state["done"], "tasks": rows,
             "cumulative_steps_to_90": mem, "cumulative_steps_to_90_no_memory": none,
             "ratio": mem / none if none else None,
