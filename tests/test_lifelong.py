@@ -126,6 +126,11 @@ def test_a_skill_whose_utility_has_dropped_is_retired(tmp_path):
     ("prefer_weighted = 1\n[[task]]\nworld = 'e1_two_rooms'\n", "prefer_weighted: expected true or false, got 1"),
     ("evaluations = 0\n[[task]]\nworld = 'e1_two_rooms'\n", "evaluations: expected an int in 1..10000, got 0"),
     ("second_level = 'yes'\n[[task]]\nworld = 'e1_two_rooms'\n", "second_level: expected true or false, got 'yes'"),
+    ("[[task]]\nworld = 'e1_two_rooms'\nfloors = 3\n",
+     "task[0].floors: only a generated world (generate:FAMILY:SEED) takes floors, got world 'e1_two_rooms'"),
+    ("[[task]]\nworld = 'generate:tower:1'\nkind = 'clean_rooms'\nfloors = 9\n", "task[0].floors: expected an int in 1..8, got 9"),
+    ("[[task]]\nworld = 'generate:tower:1'\nfloor = 2\n",
+     "task[0].floor: unknown key (expected: world, kind, goal, steps, floors)"),
 ])
 def test_curriculum_errors_are_pinned(tmp_path, text, message):
     p = tmp_path / "c.toml"
@@ -159,7 +164,7 @@ def test_object_tasks_get_object_skills_and_keep_the_door_skill(tmp_path):
     assert rows[1]["stored"] == ["reach_door_1"] and rows[3]["stored"] == ["pick_object_3"]
     assert "pick_object_3" in rows[4]["action_set"] and r["store"] == ["pick_object_3", "reach_door_1"]
     skill = json.loads((tmp_path / "store" / "skills" / "pick_object_3.json").read_text())
-    assert skill["grammar"] == "object"
+    assert skill["grammar"] == "fetch"
 
 
 def test_a_clean_rooms_task_is_learned_with_the_object_skills_and_not_abstracted(tmp_path):

@@ -73,7 +73,7 @@ from .curriculum import Curriculum, CurriculumTask, load_curriculum, shipped_cur
 __all__ = ["Curriculum", "CurriculumTask", "load_curriculum", "run_lifelong", "shipped_curriculum"]
 
 #: The grammar each kind's policies are abstracted with.
-GRAMMARS = {"reach_door": "door", "reach_tile": "door", "pick_object": "object", "drop_object": "object"}
+GRAMMARS = {"reach_door": "door", "reach_tile": "door", "pick_object": "fetch", "drop_object": "fetch"}
 #: Kinds abstracted at the second level, from their SMDP policies over first-level skills, and their grammar.
 SECOND_LEVEL = {"clean_rooms": "chores"}
 #: The first-level skill a second-level CLEAN ROOMS skill calls with a stored skill, by what that skill binds (a REACH
@@ -87,7 +87,7 @@ def _world(task: CurriculumTask, shift: int) -> tuple[GridWorld, int]:
     """The task's world, and the goal index it uses (a shifted draw wraps the index around)."""
     if task.world.startswith("generate:"):
         _, family, seed = task.world.split(":")
-        grid = generate_family(family, int(seed) + shift)
+        grid = generate_family(family, int(seed) + shift, floors=task.floors)
     else:
         grid = load_map(task.world)
     if task.kind == "clean_rooms":
