@@ -53,6 +53,19 @@ def test_every_family_s_worlds_are_valid_connected_and_seeded(family):
     assert len(texts) == 12
 
 
+@pytest.mark.parametrize("seed", [0, 5, 11])
+def test_a_family_world_with_its_floors_given_keeps_every_other_draw(seed):
+    m = generate_family("tower", seed)
+    for floors in (2, 3):
+        g = generate_family("tower", seed, floors=floors)
+        assert g.n_floors == floors and g.name == m.name and _reachable_everywhere(g)
+        assert (g.width, g.height, len(g.objects), len(g.trash)) == (m.width, m.height, len(m.objects), len(m.trash))
+        if floors == m.n_floors:
+            assert g.text == m.text
+        else:
+            assert f"on {floors} floors" in g.text and g.text != m.text
+
+
 @given(st.integers(0, 10**6), st.integers(1, 6), st.integers(5, 30), st.integers(5, 30), st.integers(0, 3))
 @settings(max_examples=40, deadline=None)
 def test_any_request_gives_a_valid_world_or_says_why_not(seed, rooms, w, h, objects):

@@ -342,7 +342,7 @@ def generate_map(*, seed: int, rooms: int = 4, size: tuple = (17, 17), floors: i
                          f"in 100 draws (seed {seed}); give more space or fewer objects")
 
 
-def generate_family(family: str, seed: int, *, name: str | None = None) -> GridMap:
+def generate_family(family: str, seed: int, *, name: str | None = None, floors: int | None = None) -> GridMap:
     """A world of family ``family`` (:data:`FAMILIES`), its parameters drawn from the seed too.
 
     Parameters
@@ -351,6 +351,9 @@ def generate_family(family: str, seed: int, *, name: str | None = None) -> GridM
     seed : int
     name : str, optional
         Default ``FAMILY_S``.
+    floors : int, optional
+        The number of floors, in place of the family's draw (every other parameter is drawn
+        as without it).
 
     Returns
     -------
@@ -361,6 +364,8 @@ def generate_family(family: str, seed: int, *, name: str | None = None) -> GridM
     >>> m = generate_family("tower", 4)
     >>> m.name, m.n_floors >= 2, len(m.trash)
     ('tower_4', True, 1)
+    >>> generate_family("tower", 4, floors=3).n_floors
+    3
     """
     if family not in FAMILIES:
         raise ParameterError(f"family: expected one of {', '.join(FAMILIES)}, got {family!r}")
@@ -374,4 +379,6 @@ def generate_family(family: str, seed: int, *, name: str | None = None) -> GridM
               trash=draw(fam.trash), obstacles=float(rng.uniform(*fam.obstacles)) if fam.obstacles[1] > 0 else 0.0)
     if fam.tiles[1] > 0:           # drawn last, and only where a family has tiles: the other families' worlds stay as they were
         kw["tiles"] = draw(fam.tiles)
+    if floors is not None:         # after every draw, so the other parameters are the family's
+        kw["floors"] = floors
     return generate_map(seed=seed, min_room=fam.min_room, loops=fam.loops, name=name or f"{family}_{seed}", **kw)

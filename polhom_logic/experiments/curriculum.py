@@ -19,6 +19,7 @@ A curriculum file::
     kind = "reach_door"          # reach_door, reach_tile, pick_object, drop_object or clean_rooms
     goal = 0                     # the door (tile, object) index; clean_rooms has none
     # steps = 300000             # this task's own budget per learner (default: the curriculum's)
+    # floors = 3                 # a generated world's floors (default: drawn from its family)
 
 Every fault names the file, the key and what was expected (:func:`load_curriculum`).
 
@@ -41,6 +42,7 @@ from importlib import resources
 from pathlib import Path
 
 from ..domain.generate import FAMILIES
+from ..domain.maps import MAX_FLOORS
 from ..exceptions import ParameterError
 
 __all__ = ["Curriculum", "CurriculumTask", "load_curriculum", "shipped_curriculum", "KINDS"]
@@ -64,6 +66,8 @@ class CurriculumTask:
         The door's, tile's or object's index (``None`` for ``clean_rooms``: every object).
     steps : int or None
         This task's budget of primitive steps per learner (``None``: the curriculum's).
+    floors : int or None
+        A generated world's number of floors (``None``: drawn from its family).
 
     Examples
     --------
@@ -75,6 +79,7 @@ class CurriculumTask:
     kind: str = "reach_door"
     goal: int | None = 0
     steps: int | None = None
+    floors: int | None = None
 
 
 @dataclass(frozen=True)
@@ -217,9 +222,9 @@ def _curriculum(data: dict, source: str, text: str) -> Curriculum:
         where = f"task[{i}]"
         if not isinstance(t, dict):
             raise _fail(source, where, "expected a table")
-        bad = sorted(set(t) - {"world", "kind", "goal", "steps"})
+        bad = sorted(set(t) - {"world", "kind", "goal", "steps", "floors"})
         if bad:
-            raise _fail(source, f"{where}.{bad[0]}", "unknown key (expected: world, kind, goal, steps)")
+            raise _fail(source, f"{where}.{bad[0]}", "unknown key (expected: world, kind, goal, steps, floors)")
         world = t.get("world")
         if not isinstance(world, str) or not world:
             raise _fail(source, f"{where}.world", f"expected a world (generate:FAMILY:SEED, a name or a .map file), got {world!r}")
@@ -243,7 +248,14 @@ def _curriculum(data: dict, source: str, text: str) -> Curriculum:
         steps = t.get("steps")
         if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or not 1000 <= steps <= 10**8):
             raise _fail(source, f"{where}.steps", f"expected an int in 1000..100000000, got {steps!r}")
-        out.append(CurriculumTask(world, kind, goal, steps))
+        floors = t.get("floors")
+        if floors is not None:
+            if not world.startswith("generate:"):
+                raise _fail(source, f"{where}.floors", f"only a generated world (generate:FAMILY:SEED) takes floors, "
+                                                       f"got world {world!r}")
+            if isinstance(floors, bool) or not isinstance(floors, int) or not 1 <= floors <= MAX_FLOORS:
+                raise _fail(source, f"{where}.floors", f"expected an int in 1..{MAX_FLOORS}, got {floors!r}")
+        out.append(CurriculumTask(world, kind, goal, steps, floors))
     return Curriculum(tuple(out), source=source, text=text, **kw)
 
 
