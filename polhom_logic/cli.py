@@ -774,7 +774,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_generate)
 
     s = sub.add_parser("lifelong", help="the lifelong agent: a curriculum of tasks, a skill store that grows and prunes itself")
-    s.add_argument("curriculum", metavar="CURRICULUM", help="a curriculum .toml file, or a shipped one: 'default', 'household' or 'tower'")
+    s.add_argument("curriculum", metavar="CURRICULUM", help="a curriculum .toml file, or a shipped one: 'default', 'household', 'tower' or 'tower_floors'")
     s.add_argument("--store", required=True, help="the skill store's folder (made if missing)")
     s.add_argument("--out", required=True, help="output folder; rerun the same command to resume a stopped run")
     s.add_argument("--world-shift", type=SEED, default=0, help="added to every generated world's seed")

@@ -297,3 +297,13 @@ def test_the_shipped_tower_curriculum_reads_and_its_worlds_have_floors_and_tiles
     towers = [generate_family("tower", int(t.world.split(":")[2])) for t in c.tasks if t.kind == "clean_rooms"]
     assert {m.n_floors for m in towers} == {2, 3}
     assert all(len(generate_family("tiles", int(t.world.split(":")[2])).tiles) == 2 for t in c.tasks if t.kind == "reach_tile")
+
+
+def test_tower_floors_is_the_tower_curriculum_with_its_cleaning_towers_floors_fixed():
+    c, base = lifelong.shipped_curriculum("tower_floors"), lifelong.shipped_curriculum("tower")
+    assert [(t.world, t.kind, t.goal, t.steps) for t in c.tasks] == [(t.world, t.kind, t.goal, t.steps) for t in base.tasks]
+    assert c.text.split("seed = 0", 1)[1].replace("floors = 2\n", "").replace("floors = 3\n", "") == \
+        base.text.split("seed = 0", 1)[1]
+    for shift in (0, 300):          # in every draw: two floors, then three, whatever the family would have drawn
+        worlds = [lifelong._world(t, shift)[0] for t in c.tasks if t.kind == "clean_rooms"]
+        assert [w.grid.n_floors for w in worlds] == [2, 2, 3, 3, 3, 3]

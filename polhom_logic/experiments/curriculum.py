@@ -264,11 +264,12 @@ def shipped_curriculum(name: str = "default") -> Curriculum:
 
     Parameters
     ----------
-    name : {"default", "household", "tower"}
+    name : {"default", "household", "tower", "tower_floors"}
         ``default``: 24 REACH DOOR tasks over ten generated worlds; ``household``: REACH
         DOOR, PICK OBJECT and DROP OBJECT tasks, then CLEAN ROOMS, in ``chores`` worlds;
         ``tower``: the same with REACH TILE tasks (``tiles`` worlds) added, then CLEAN
-        ROOMS in ``tower`` worlds of two or three floors.
+        ROOMS in ``tower`` worlds of two or three floors; ``tower_floors``: ``tower`` with
+        its first two cleaning towers two floors high and the other four three.
 
     Returns
     -------
@@ -280,6 +281,8 @@ def shipped_curriculum(name: str = "default") -> Curriculum:
     'generate:rooms:1'
     >>> sorted({t.kind for t in shipped_curriculum("household").tasks})
     ['clean_rooms', 'drop_object', 'pick_object', 'reach_door']
+    >>> [t.floors for t in shipped_curriculum("tower_floors").tasks if t.kind == "clean_rooms"]
+    [2, 2, 3, 3, 3, 3]
     """
     ref = resources.files("polhom_logic.experiments.curricula") / f"{name}.toml"
     if not ref.is_file():
