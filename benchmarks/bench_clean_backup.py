@@ -3,12 +3,13 @@
 E3's task (``e3_clean_rooms``, stochastic, 8,240 states) learned with primitive actions
 only, the same seeds for every learner: the sampled backup with the rate ``(1 + n)^-ω``
 for ω in {0.3, 0.55} and the model backup (``backup="model"``: the expected backup under
-the outcome frequencies seen so far). Per learner: steps until the greedy return first
+the outcome frequencies seen so far), without and with a planning sweep over the learned
+model every 10,000 / 2,500 / 1,000 steps (``plan_every``). Per learner: steps until the greedy return first
 reaches 90% / 99% of the optimum (over the runs that got there), the mean normalised AUC,
 the final return, and seconds per run. Writes ``benchmarks/results/clean_backup.json``.
 Not a test: nothing is asserted.
 
-    python benchmarks/bench_clean_backup.py --runs 10 --jobs 2      # about two minutes
+    python benchmarks/bench_clean_backup.py --runs 10 --jobs 2      # about five minutes
 """
 
 from __future__ import annotations
@@ -29,6 +30,9 @@ LEARNERS = {
     "sample, omega 0.3": dict(LEARNER, alpha=None, omega=0.3),
     "sample, omega 0.55": dict(LEARNER, alpha=None, omega=0.55),
     "model": dict(LEARNER, backup="model"),
+    "model, sweep every 10000": dict(LEARNER, backup="model", plan_every=10_000),
+    "model, sweep every 2500": dict(LEARNER, backup="model", plan_every=2500),
+    "model, sweep every 1000": dict(LEARNER, backup="model", plan_every=1000),
 }
 
 
@@ -53,7 +57,7 @@ def main(runs: int, jobs: int, steps: int) -> dict:
                "seconds_per_run": round(sum(secs) / len(secs), 1)}
         result["learners"][name] = row
         to90 = "never" if sm.steps_to_90.mean is None else f"{sm.steps_to_90.mean:,.0f}"
-        print(f"{name:<20} 90%: {to90:>12} ({sm.steps_to_90.reached}/{runs})  99%: {sm.steps_to_99.reached}/{runs}  "
+        print(f"{name:<26} 90%: {to90:>12} ({sm.steps_to_90.reached}/{runs})  99%: {sm.steps_to_99.reached}/{runs}  "
               f"AUC {sm.auc:.3f}  final {sm.final_return:.2f} / {sm.optimal_return:.2f}  {row['seconds_per_run']} s/run")
     path = Path(__file__).parent / "results" / "clean_backup.json"
     path.write_text(json.dumps(result, indent=1) + "\n")

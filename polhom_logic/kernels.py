@@ -35,7 +35,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["q_block", "smdp_run", "option_outcome", "rollout_return", "macro_outcomes", "first_rule", "utility_delta", "utility_terms",
-           "SMDP_STATE", "SLIP_VISITS", "MODEL_ENDS", "model_backup", "option_model", "outcome_slot",
+           "SMDP_STATE", "SLIP_VISITS", "MODEL_ENDS", "model_backup", "option_model", "option_backup", "model_sweep", "outcome_slot",
            "smdp_buffer_need"]
 
 #: Names of the entries of the SMDP kernel's state vector, in order (``model_overflow``: samples
@@ -418,13 +418,118 @@ def option_model(Q, ends, wts, rsum, n, s, k, r, disc, s2, d, st):
         if ends[s, k, slot] != s2:
             st[8] += 1
         wts[s, k, slot] += disc
+    return option_backup(Q, ends, wts, rsum, n, s, k)
+
+
+@njit(cache=True)
+def option_backup(Q, ends, wts, rsum, n, s, k):
+    """The backup of option ``k``'s learned model at ``s``: ``(rsum + Σ_m wts_m · max Q(end_m)) / n``.
+
+    Parameters
+    ----------
+    Q : ndarray, shape (S, B)
+    ends, wts : ndarray, shape (S, K, MODEL_ENDS)
+    rsum : ndarray, shape (S, K)
+    n : ndarray of int, shape (S, K)
+    s, k : int
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> Q = np.array([[0.0], [10.0]])
+    >>> ends = np.full((2, 1, MODEL_ENDS), -1); ends[0, 0, 0] = 1
+    >>> wts = np.zeros((2, 1, MODEL_ENDS)); wts[0, 0, 0] = 0.5
+    >>> option_backup(Q, ends, wts, np.array([[-2.0], [0.0]]), np.array([[1], [0]]), 0, 0)    # -2 + 0.5 · 10
+    3.0
+    """
     tot = rsum[s, k]
-    for m in range(M):
+    for m in range(ends.shape[2]):
         e = ends[s, k, m]
         if e < 0:
             break
         tot += wts[s, k, m] * _row_max(Q, e)
     return tot / n[s, k]
+
+
+@njit(cache=True)
+def model_sweep(Q, visits, counts, nxt, rew, dne, gamma, ends, wts, rsum, n_opt, V, backwards):
+    """One planning sweep over the learned model: every tried action of every state is backed up again.
+
+    In state order (backwards if ``backwards``), each primitive tried at ``s`` gets the
+    expected backup under its outcome counts and each option executed from ``s`` the
+    backup of its multi-time model, with the values as they stand (Gauss–Seidel: a
+    state's new values serve the states after it). These are Dyna's planning backups
+    (Sutton 1990) over the whole model at once: nothing is sampled and nothing untried
+    changes, so the values stay those of the model the learner has seen.
+
+    Parameters
+    ----------
+    Q : ndarray, shape (S, A + K)
+    visits : ndarray of int, shape (S, A + K)
+    counts : ndarray of int, shape (S, A, 3)
+    nxt, rew, dne : ndarray, shape (S, A, 3)
+    gamma : float
+    ends, wts, rsum, n_opt
+        The options' models (see :func:`option_model`).
+    V : ndarray, shape (S,)
+        Work space: each state's largest value, kept up to date during the sweep.
+    backwards : bool
+
+    Returns
+    -------
+    float
+        The largest change of a value.
+
+    Examples
+    --------
+    >>> Q = np.array([[-1.0], [10.0]])
+    >>> visits = np.array([[1], [0]]); counts = np.array([[[1, 0, 0]], [[0, 0, 0]]])
+    >>> nxt = np.array([[[1, 1, 1]], [[1, 1, 1]]]); rew = -np.ones((2, 1, 3)); dne = np.zeros((2, 1, 3), dtype=bool)
+    >>> ends = np.full((2, 1, MODEL_ENDS), -1); wts = np.zeros((2, 1, MODEL_ENDS))
+    >>> z = np.zeros((2, 1)); nz = np.zeros((2, 1), dtype=np.int64)
+    >>> model_sweep(Q, visits, counts, nxt, rew, dne, 0.5, ends, wts, z, nz, np.zeros(2), False), Q[0, 0]   # -1 + 0.5 · 10
+    (5.0, 4.0)
+    """
+    S, A = counts.shape[0], counts.shape[1]
+    B = Q.shape[1]
+    K = B - A
+    for x in range(S):
+        V[x] = _row_max(Q, x)
+    delta = 0.0
+    for i in range(S):
+        s = S - 1 - i if backwards else i
+        for b in range(A):
+            n = visits[s, b]
+            if n > 0:
+                tot = 0.0
+                for j in range(nxt.shape[2]):
+                    c = counts[s, b, j]
+                    if c > 0:
+                        v = rew[s, b, j]
+                        if not dne[s, b, j]:
+                            v += gamma * V[nxt[s, b, j]]
+                        tot += c * v
+                v = tot / n
+                if abs(v - Q[s, b]) > delta:
+                    delta = abs(v - Q[s, b])
+                Q[s, b] = v
+        for k in range(K):
+            if n_opt[s, k] > 0:
+                tot = rsum[s, k]
+                for m in range(ends.shape[2]):
+                    e = ends[s, k, m]
+                    if e < 0:
+                        break
+                    tot += wts[s, k, m] * V[e]
+                v = tot / n_opt[s, k]
+                if abs(v - Q[s, A + k]) > delta:
+                    delta = abs(v - Q[s, A + k])
+                Q[s, A + k] = v
+        V[s] = _row_max(Q, s)
+    return delta
 
 
 @njit(cache=True)

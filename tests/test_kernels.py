@@ -7,10 +7,10 @@ from hypothesis import strategies as st
 
 from polhom_logic.domain import CleanRooms, GridWorld, ReachDoor, load_map, parse_map
 from polhom_logic.exceptions import ParameterError, PolhomError
-from polhom_logic.kernels import model_backup, rollout_return
+from polhom_logic.kernels import MODEL_ENDS, model_backup, model_sweep, rollout_return
 from polhom_logic.learning import q_learning, value_iteration
 from polhom_logic.reuse import Option, macro_table, run_option, smdp_q_learning
-from polhom_logic.reuse.smdp import _option_arrays, _powers, rollout_reference
+from polhom_logic.reuse.smdp import _option_arrays, _powers, rollout_reference, sweep_reference
 
 ROOMS = "floor 0:\n#########\n#...#...#\n#...D...#\n#...#...#\n#########\n"
 
@@ -115,6 +115,80 @@ def test_model_backup_learns_the_optimal_values():
     # the sampled learner, same budget, is further off (its rate averages the outcomes away slowly)
     s = smdp_q_learning(w, [], steps=150_000, seed=6, eval_every=150_000, max_episode_steps=60, episode_starts="any")
     assert np.abs(s.q - q_star)[tried].max() > err.max()
+
+
+@pytest.mark.parametrize("intra", [False, True])
+def test_smdp_planning_kernel_equals_reference(intra):
+    w = _rooms(True)
+    kw = dict(steps=4000, seed=3, eval_every=500, eval_starts=10, eval_cap=60, max_episode_steps=50, intra_option=intra,
+              backup="model", plan_every=97)
+    a = smdp_q_learning(w, _options(w), **kw)
+    b = smdp_q_learning(w, _options(w), engine="reference", **kw)
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.curve.returns, b.curve.returns)
+    assert not np.array_equal(a.q, smdp_q_learning(w, _options(w), **{**kw, "plan_every": None}).q)
+
+
+@given(st.integers(0, 2**32 - 1), st.booleans())
+@settings(max_examples=30, deadline=None)
+def test_model_sweep_equals_its_twin_and_the_model_backups(seed, backwards):
+    """On random models: the compiled sweep = the readable one, bit for bit; a sweep changes only tried actions, and
+    a state's values come from the values of the states swept before it (Gauss-Seidel)."""
+    rng = np.random.default_rng(seed)
+    S, A, K = 6, 2, 2
+    Q = rng.normal(size=(S, A + K))
+    counts = rng.integers(0, 3, size=(S, A, 3)) * (rng.random((S, A, 1)) < 0.7)
+    visits = np.zeros((S, A + K), dtype=np.int64)
+    visits[:, :A] = counts.sum(axis=2)
+    nxt = rng.integers(S, size=(S, A, 3))
+    rew = rng.normal(size=(S, A, 3))
+    dne = rng.random((S, A, 3)) < 0.2
+    ends = np.full((S, K, MODEL_ENDS), -1)
+    wts = np.zeros(ends.shape)
+    n_opt = rng.integers(0, 3, size=(S, K))
+    for s, k in zip(*np.nonzero(n_opt)):
+        m = rng.integers(1, 4)
+        ends[s, k, :m] = rng.choice(S, m, replace=False)
+        wts[s, k, :m] = rng.random(m)
+    rsum = rng.normal(size=(S, K))
+    q1, q2 = Q.copy(), Q.copy()
+    d1 = model_sweep(q1, visits, counts, nxt, rew, dne, 0.9, ends, wts, rsum, n_opt, np.zeros(S), backwards)
+    d2 = sweep_reference(q2, visits, counts, nxt, rew, dne, 0.9, ends, wts, rsum, n_opt, np.zeros(S), backwards)
+    assert np.array_equal(q1, q2) and d1 == d2
+    tried = np.concatenate([visits[:, :A] > 0, n_opt > 0], axis=1)
+    assert np.array_equal(q1[~tried], Q[~tried])
+    assert d1 == pytest.approx(np.abs(q1 - Q).max())
+    first = S - 1 if backwards else 0              # the first state swept sees the values as they were
+    for b in np.flatnonzero(visits[first, :A]):
+        assert q1[first, b] == pytest.approx(model_backup(Q, counts, visits[first, b], first, b, nxt, rew, dne, 0.9))
+
+
+def test_planning_sweeps_carry_the_values_sooner():
+    """Differential test against value iteration: with the same primitive steps, the learner that sweeps its model
+    every 50 steps is far nearer Q* than the one that backs up only where it acts (5 seeds: mean error 4.1 against
+    20.7)."""
+    w = _rooms(True)
+    q_star = value_iteration(w).q
+    errs = {None: [], 50: []}
+    for seed in range(5):
+        for pe in errs:
+            r = smdp_q_learning(w, [], steps=5000, seed=seed, eval_every=5000, max_episode_steps=60, backup="model",
+                                episode_starts="any", plan_every=pe)
+            tried = np.isfinite(r.q)
+            tried[w.goal_mask] = False
+            errs[pe].append(np.abs(r.q - q_star)[tried].mean())
+    assert np.mean(errs[50]) < 8 < 15 < np.mean(errs[None]), errs
+
+
+def test_planning_needs_model_backups_in_a_stochastic_world():
+    with pytest.raises(PolhomError, match=r"^plan_every: planning sweeps need backup='model' in a stochastic world, "
+                                          r"got backup='sample' in a stochastic world$"):
+        smdp_q_learning(_rooms(True), [], steps=10, plan_every=5)
+    with pytest.raises(PolhomError, match=r"^plan_every: planning sweeps need backup='model' in a stochastic world, "
+                                          r"got backup='model' in a deterministic world$"):
+        smdp_q_learning(_rooms(False), [], steps=10, plan_every=5, backup="model")
+    for bad in (0, -3, 2.5, True):
+        with pytest.raises(PolhomError, match=rf"^plan_every: expected a positive int or None, got {bad!r}$"):
+            smdp_q_learning(_rooms(True), [], steps=10, plan_every=bad, backup="model")
 
 
 def test_macro_table_durations_equal_run_option():

@@ -31,13 +31,14 @@ from .reuse import E1_TRAINING, LEARNER, _markdown, _world_outputs, reach_door_s
 __all__ = ["run_clean", "object_specs", "CLEAN_STEPS", "CLEAN_LEARNER"]
 
 E6_TRAINING = ("e6_objects_two_rooms", "e6_objects_four_rooms")
-CLEAN_STEPS = 20_000_000
+CLEAN_STEPS = 5_000_000
 # every condition's learner (docs/reuse.md, "CLEAN ROOMS"): model backups, the expected backup
-# under the outcome frequencies seen so far. A sampled backup needs a rate that both carries the
-# goal's value ~100 steps back and averages the 80/20 outcomes away; no rate did both (ω = 0.55
-# never finished in 14M steps, a constant 0.3 never settled, ω = 0.3 took 11M steps to 90% of
-# the optimum in E3 and never got there in E6); model backups reach it in about 3M (E3)
-CLEAN_LEARNER = dict(LEARNER, backup="model")
+# under the outcome frequencies seen so far, and a planning sweep over that model every 2,500
+# steps. A sampled backup needs a rate that both carries the goal's value ~100 steps back and
+# averages the 80/20 outcomes away; no rate did both (ω = 0.3 took 11M steps to 90% of the optimum
+# in E3). Model backups reach it in about 3M, and with the sweeps in about 0.4M: a value that
+# improved no longer waits for the learner to come back to the states before it
+CLEAN_LEARNER = dict(LEARNER, backup="model", plan_every=2500)
 
 
 def object_specs(kind: str, worlds=E6_TRAINING) -> list[PolicySpec]:
@@ -149,7 +150,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
         gp, kind = skills[n]
         options += general_options(gp, world, name=n, kind=kind, weight=aset.weights[n])
     conditions = {"primitive": [], "general": options, "naive": source_options(all_graphs, world)}
-    settings = dict(CLEAN_LEARNER, steps=steps, eval_every=max(1000, steps // 30), eval_starts=100)
+    settings = dict(CLEAN_LEARNER, steps=steps, eval_every=max(1000, steps // 50), eval_starts=100)
     bar.set_postfix_str(world.grid.name)
     r = run_conditions(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
                        backend=backend, scheduler=scheduler)

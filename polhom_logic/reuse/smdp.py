@@ -31,7 +31,7 @@ import numpy as np
 from ..domain import GridWorld
 from ..domain.tasks import STEP_REWARD
 from ..exceptions import ParameterError
-from ..kernels import MODEL_ENDS, SMDP_STATE, macro_outcomes, rollout_return, smdp_buffer_need, smdp_run
+from ..kernels import MODEL_ENDS, SMDP_STATE, macro_outcomes, model_sweep, rollout_return, smdp_buffer_need, smdp_run
 from .options import ChainOption, Option, outcome, run_option
 
 __all__ = ["Curve", "SMDPResult", "smdp_q_learning", "macro_table", "MacroTable", "curve_summary", "CurveSummary",
@@ -544,6 +544,46 @@ def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, sta
     return t
 
 
+def sweep_reference(Q, visits, counts, nxt, rew, dne, gamma, ends, wts, rsum, n_opt, V, backwards):
+    """The readable twin of :func:`polhom_logic.kernels.model_sweep` (same arguments, same result).
+
+    Examples
+    --------
+    >>> Q = np.array([[-1.0], [10.0]]); V = np.zeros(2)
+    >>> visits = np.array([[1], [0]]); counts = np.array([[[1, 0, 0]], [[0, 0, 0]]])
+    >>> nxt = np.ones((2, 1, 3), dtype=int); rew = -np.ones((2, 1, 3)); dne = np.zeros((2, 1, 3), dtype=bool)
+    >>> ends = np.full((2, 1, MODEL_ENDS), -1); wts = np.zeros(ends.shape)
+    >>> sweep_reference(Q, visits, counts, nxt, rew, dne, 0.5, ends, wts, np.zeros((2, 1)), np.zeros((2, 1), int), V, False)
+    5.0
+    """
+    S, A = counts.shape[:2]
+    V[:] = Q.max(axis=1)
+    delta = 0.0
+    for s in (range(S - 1, -1, -1) if backwards else range(S)):
+        new = {}          # every backup reads the values from before this state's own updates
+        for b in range(A):
+            if visits[s, b] > 0:
+                tot = 0.0
+                for j in range(nxt.shape[2]):
+                    if counts[s, b, j] > 0:
+                        v = rew[s, b, j] + (0.0 if dne[s, b, j] else gamma * V[nxt[s, b, j]])
+                        tot += counts[s, b, j] * v
+                new[b] = tot / visits[s, b]
+        for k in range(Q.shape[1] - A):
+            if n_opt[s, k] > 0:
+                tot = rsum[s, k]
+                for e, w in zip(ends[s, k], wts[s, k]):
+                    if e < 0:
+                        break
+                    tot += w * V[e]
+                new[A + k] = tot / n_opt[s, k]
+        for c, v in new.items():
+            delta = max(delta, abs(v - Q[s, c]))
+            Q[s, c] = v
+        V[s] = Q[s].max()
+    return delta
+
+
 def rollout_reference(choice, starts, nxt, cum, rew, dne, opt_action, opt_avail, opt_arrived, bound, gamma, gpow, cap, buf):
     """The readable twin of :func:`polhom_logic.kernels.rollout_return` (same arguments, same result).
 
@@ -627,7 +667,7 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
                     seed: int | None = 0, eval_every: int = 5_000, eval_starts: int = 100, eval_cap: int = 500,
                     max_episode_steps: int = 1000, v_star: np.ndarray | None = None, table=None,
                     intra_option: bool = True, engine: str = "compiled", episode_starts: str = "task",
-                    prefer_weighted: bool = False, backup: str = "sample") -> SMDPResult:
+                    prefer_weighted: bool = False, backup: str = "sample", plan_every: int | None = None) -> SMDPResult:
     """SMDP Q-learning on ``world`` with primitive actions and ``options``.
 
     Parameters
@@ -691,6 +731,13 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
         away with a decaying rate, so values follow the goal as fast as α = 1 does in a
         deterministic world and settle where the outcomes' frequencies do. ``alpha`` and
         ``omega`` are unused. In a deterministic world both are the same as α = 1.
+    plan_every : int, optional
+        ``backup="model"`` in a stochastic world: every ``plan_every`` primitive steps,
+        one planning sweep backs up every tried action of every state again with the
+        model learned so far (:func:`polhom_logic.kernels.model_sweep`, alternately in
+        state order and backwards; Dyna, Sutton 1990). A value that improved reaches the
+        states before it without waiting for the learner to come back to them. The
+        primitive steps count as before; the sweeps are computation only.
 
     Returns
     -------
@@ -722,7 +769,14 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
         raise ParameterError(f"engine: expected 'compiled' or 'reference', got {engine!r}")
     if backup not in ("sample", "model"):
         raise ParameterError(f"backup: expected 'sample' or 'model', got {backup!r}")
+    if plan_every is not None:
+        if not isinstance(plan_every, (int, np.integer)) or isinstance(plan_every, bool) or plan_every < 1:
+            raise ParameterError(f"plan_every: expected a positive int or None, got {plan_every!r}")
+        if backup != "model" or not world.stochastic:
+            raise ParameterError("plan_every: planning sweeps need backup='model' in a stochastic world, got "
+                                 f"backup={backup!r} in a {'stochastic' if world.stochastic else 'deterministic'} world")
     run = smdp_run if engine == "compiled" else smdp_reference
+    sweep = model_sweep if engine == "compiled" else sweep_reference
     options = list(options)
     tic = time.perf_counter()
     S, A, K = world.n_states, world.n_actions, len(options)
@@ -798,6 +852,8 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
     buf = rng.random(max(65536, 4 * need))
     eval_pts, eval_ret = [], []
     next_eval = eval_every
+    next_plan, n_plans = (plan_every or steps + 1), 0
+    vwork = np.zeros(S)
     while st[5] < steps:
         if st[6] + need > len(buf):
             buf = rng.random(len(buf))
@@ -805,7 +861,11 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
         run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, learn_from, nxt_w, cum, rew_w, done_w, not det,
             tn, tr, tdone, ttau, path_ptr, *path, opt_action, opt_avail, opt_arrived, bound,
             gamma, gpow, epsilon, const_alpha, omega, counting, intra_option, max_episode_steps, steps,
-            min(next_eval, steps), buf, need, st, seen, model, counts, ends, wts, rsum, n_opt)
+            min(next_eval, next_plan, steps), buf, need, st, seen, model, counts, ends, wts, rsum, n_opt)
+        while plan_every and st[5] >= next_plan:      # an option may carry t past several sweep points: one sweep each
+            sweep(Q, visits, counts, nxt_w, rew_w, done_w, gamma, ends, wts, rsum, n_opt, vwork, n_plans % 2 == 1)
+            n_plans += 1
+            next_plan += plan_every
         while st[5] >= next_eval and next_eval <= steps:
             eval_pts.append(next_eval)
             eval_ret.append(evaluate(len(eval_pts)))
