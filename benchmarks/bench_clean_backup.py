@@ -6,7 +6,7 @@ for ω in {0.3, 0.55} and the model backup (``backup="model"``: the expected bac
 the outcome frequencies seen so far), without and with a planning sweep over the learned
 model every 10,000 / 2,500 / 1,000 steps (``plan_every``). Per learner: steps until the greedy return first
 reaches 90% / 99% of the optimum (over the runs that got there), the mean normalised AUC,
-the final return, and seconds per run. Writes ``benchmarks/results/clean_backup.json``.
+the final return, and seconds per run (the curves evaluated every 100,000 steps). Writes ``benchmarks/results/clean_backup.json``.
 Not a test: nothing is asserted.
 
     python benchmarks/bench_clean_backup.py --runs 10 --jobs 2      # about five minutes
@@ -36,9 +36,12 @@ LEARNERS = {
 }
 
 
+EVAL_EVERY = 100_000      # the greedy policy's return is measured this often, the same for every learner
+
+
 def _run(world: GridWorld, v_star, name: str, seed: int, steps: int):
     tic = time.perf_counter()
-    r = smdp_q_learning(world, [], seed=seed, steps=steps, eval_every=max(1000, steps // 30), eval_starts=100,
+    r = smdp_q_learning(world, [], seed=seed, steps=steps, eval_every=EVAL_EVERY, eval_starts=100,
                         v_star=v_star, **LEARNERS[name])
     return name, r.curve, time.perf_counter() - tic
 

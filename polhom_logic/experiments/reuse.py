@@ -421,7 +421,7 @@ def _fmt(v, scale=1.0, digits=0):
 def _markdown(r: dict) -> str:
     g = r["general_policy"]
     what = "CLEAN ROOMS with general policies as options" if "general_policies" in r else "REACH DOOR reused in novel worlds"
-    learner = {k: r["learner"][k] for k in ("epsilon", "q_init", "alpha", "omega", "backup") if k in r["learner"]}
+    learner = {k: r["learner"][k] for k in ("epsilon", "q_init", "alpha", "omega", "backup", "plan_every", "prefer_weighted") if k in r["learner"]}
     lines = [f"# {r['experiment']}: {what} ({'stochastic' if r['stochastic'] else 'deterministic'})", "",
              f"seed {r['seed']}, {r['runs']} runs per condition, {r['learner']['steps']:,} primitive steps per run, "
              f"learner {learner}; {r['seconds']['total']:.1f} s.", ""]
