@@ -425,17 +425,8 @@ def option_model(Q, ends, wts, rsum, n, s, k, r, disc, s2, d, st):
 def option_backup(Q, ends, wts, rsum, n, s, k):
     """The backup of option ``k``'s learned model at ``s``: ``(rsum + Σ_m wts_m · max Q(end_m)) / n``.
 
-    Parameters
-    ----------
-    Q : ndarray, shape (S, B)
-    ends, wts : ndarray, shape (S, K, MODEL_ENDS)
-    rsum : ndarray, shape (S, K)
-    n : ndarray of int, shape (S, K)
-    s, k : int
-
-    Returns
-    -------
-    float
+    The arguments are those of :func:`option_model`, which adds an execution first;
+    returns a float.
 
     Examples
     --------
@@ -490,7 +481,7 @@ def model_sweep(Q, visits, counts, nxt, rew, dne, gamma, ends, wts, rsum, n_opt,
     >>> nxt = np.array([[[1, 1, 1]], [[1, 1, 1]]]); rew = -np.ones((2, 1, 3)); dne = np.zeros((2, 1, 3), dtype=bool)
     >>> ends = np.full((2, 1, MODEL_ENDS), -1); wts = np.zeros((2, 1, MODEL_ENDS))
     >>> z = np.zeros((2, 1)); nz = np.zeros((2, 1), dtype=np.int64)
-    >>> model_sweep(Q, visits, counts, nxt, rew, dne, 0.5, ends, wts, z, nz, np.zeros(2), False), Q[0, 0]   # -1 + 0.5 · 10
+    >>> model_sweep(Q, visits, counts, nxt, rew, dne, 0.5, ends, wts, z, nz, np.zeros(2), False), float(Q[0, 0])   # -1 + 0.5 · 10
     (5.0, 4.0)
     """
     S, A = counts.shape[0], counts.shape[1]
@@ -498,6 +489,8 @@ def model_sweep(Q, visits, counts, nxt, rew, dne, gamma, ends, wts, rsum, n_opt,
     K = B - A
     for x in range(S):
         V[x] = _row_max(Q, x)
+    # the backups of model_backup and option_backup written out over V: calling them, or helpers
+    # shared with them, made a sweep of E6's model 3-4x slower (13 ms against 40-58 ms, measured)
     delta = 0.0
     for i in range(S):
         s = S - 1 - i if backwards else i

@@ -581,7 +581,7 @@ def sweep_reference(Q, visits, counts, nxt, rew, dne, gamma, ends, wts, rsum, n_
             delta = max(delta, abs(v - Q[s, c]))
             Q[s, c] = v
         V[s] = Q[s].max()
-    return delta
+    return float(delta)
 
 
 def rollout_reference(choice, starts, nxt, cum, rew, dne, opt_action, opt_avail, opt_arrived, bound, gamma, gpow, cap, buf):
