@@ -425,8 +425,14 @@ def option_model(Q, ends, wts, rsum, n, s, k, r, disc, s2, d, st):
 def option_backup(Q, ends, wts, rsum, n, s, k):
     """The backup of option ``k``'s learned model at ``s``: ``(rsum + Σ_m wts_m · max Q(end_m)) / n``.
 
-    The arguments are those of :func:`option_model`, which adds an execution first;
-    returns a float.
+    Parameters
+    ----------
+    Q, ends, wts, rsum, n, s, k
+        As for :func:`option_model`, which adds an execution first.
+
+    Returns
+    -------
+    float
 
     Examples
     --------
