@@ -34,11 +34,12 @@ E6_TRAINING = ("e6_objects_two_rooms", "e6_objects_four_rooms")
 CLEAN_STEPS = 5_000_000
 # every condition's learner (docs/reuse.md, "CLEAN ROOMS"): model backups, the expected backup
 # under the outcome frequencies seen so far, and a planning sweep over that model every 5,000
-# steps (every 2,500 was 15% faster to 90% for primitives in E6 but took E6 to 792 s, over its
-# 10-minute budget; docs/decisions.md). A sampled backup needs a rate that both carries the goal's value ~100 steps back and
-# averages the 80/20 outcomes away; no rate did both (ω = 0.3 took 11M steps to 90% of the optimum
-# in E3). Model backups reach it in about 3M, and with the sweeps in about 0.4M: a value that
-# improved no longer waits for the learner to come back to the states before it
+# steps. A sampled backup needs a rate that both carries the goal's value ~100 steps back and
+# averages the 80/20 outcomes away; no rate did both (ω = 0.3 took 11M steps to 90% of the
+# optimum in E3). Model backups reach it in about 3M, and with the sweeps in about 0.4M: a
+# value that improved no longer waits for the learner to come back to the states before it.
+# A sweep every 2,500 steps was 15% faster to 90% for primitives in E6 but took E6 to 792 s,
+# over its 10-minute budget (docs/decisions.md)
 CLEAN_LEARNER = dict(LEARNER, backup="model", plan_every=5000)
 
 
