@@ -228,9 +228,10 @@ def test_clean_rooms_tasks_build_a_second_level_skill_and_later_ones_use_it(tmp_
     last = rows[8]
     assert "clean_rooms_7" in last["action_set"] and rows[6]["second_level"] == {} == rows[7]["second_level"]
     assert last["second_level"] == {"clean_rooms_7": ["drop_object_5", "pick_object_3", "reach_door_1"]}
-    # the learner with the first level only is offered the chosen skills and every skill the second level calls
-    assert set(last["first_level_only"]) == set(last["action_set"]) - {"clean_rooms_7"} | {"drop_object_5", "pick_object_3",
-                                                                                           "reach_door_1"}
+    # the second level brings every skill it calls into the action set; the learner with the first level only has
+    # the same action set without the second level
+    assert {"drop_object_5", "pick_object_3", "reach_door_1"} <= set(last["action_set"])
+    assert last["first_level_only"] == [n for n in last["action_set"] if n != "clean_rooms_7"]
     ends = last["second_level_calls"]["clean_rooms_7"]          # every sampled call ends in exactly one of three ways
     assert ends["tried"] > 0 and abs(ends["cleans"] + ends["no_rule"] + sum(ends["short"].values()) - 1) < 1e-9
     assert last["steps_to_90"] is not None            # a learner that never got there counts its budget below

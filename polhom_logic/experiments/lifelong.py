@@ -43,9 +43,10 @@ thesis' future work asks (Chapter 8: skills over skills):
 * a later cleaning task is offered each stored second-level skill as one option
   (:func:`~polhom_logic.reuse.chores.chore_skill_option`, call and return, weight
   :data:`SECOND_WEIGHT`), calling for each kind the world needs the stored first-level skill
-  the action set chose (else the newest of that kind), beside the chosen first-level options;
-  a third learner with the first level only — the chosen options and every skill the
-  second level calls — measures what the second level adds.
+  the action set chose (else the newest of that kind). The skills it calls join the action
+  set beside the chosen first-level options, so where none of its rules holds the agent
+  still has them; a third learner with that action set but no second level measures what
+  the second level adds.
 """
 
 from __future__ import annotations
@@ -291,13 +292,14 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
     budget = task.steps or c.steps
     settings = dict(steps=budget, eval_every=max(1000, budget // c.evaluations), seed=seed, v_star=v_star,
                     prefer_weighted=c.prefer_weighted)
+    # a second-level skill brings the skills it calls into the action set: where none of its rules holds
+    # the agent still has them (docs/decisions.md); the third learner, without the second level, has the same
+    called = sorted({n for ns in calls.values() for n in ns} - set(chosen))
+    options += [o for n in called for o in _options(first[n], world, n, weights.get(n, 1.0), task)]
     with_memory = smdp_q_learning(world, options + over, **settings)
     without = smdp_q_learning(world, [], **settings)
-    first_only, called = None, []
-    if over:     # the second level's own gain: the same task with the first level only, every skill it calls offered too
-        called = sorted({n for ns in calls.values() for n in ns} - set(chosen))
-        plain = [o for n in called for o in _options(first[n], world, n, weights.get(n, 1.0), task)]
-        first_only = smdp_q_learning(world, options + plain, **settings)
+    # the second level's own gain: the same task with the first level only
+    first_only = smdp_q_learning(world, options, **settings) if over else None
     # the task's situation-specific policy, learned to convergence, joins the history
     learned = q_learning(world, steps=2_000_000, seed=seed, stop_when_optimal=True)
     graph = policy_graph(world, learned.q)
@@ -369,7 +371,7 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
     after = sorted((set(names) - set(retired)) | set(stored))
     return {"index": i, "world": world.grid.name, "kind": task.kind, "goal": goal, "states": world.n_states,
             "floors": world.grid.n_floors,
-            "action_set": list(chosen) + [o.name for o in over], "second_level": calls,
+            "action_set": list(chosen) + called + [o.name for o in over], "second_level": calls,
             "first_level_only": (list(chosen) + called) if over else None,
             "second_level_calls": {o.name: call_ends(world, o) for o in over},     # how its calls end, from sampled states
             "steps_to_90": with_memory.curve.steps_to(0.9), "steps_to_90_no_memory": without.curve.steps_to(0.9),
