@@ -186,7 +186,9 @@ def run_lifelong(curriculum: Curriculum, store, out, *, world_shift: int = 0, pr
     if result["tasks"]:
         try:
             from ..plots import save_lifelong_plot
-            save_lifelong_plot(result, out / "lifelong.png", title=f"{curriculum.source}: {result['tasks_done']} tasks")
+            src = curriculum.source      # a file's path, or "<curriculum NAME>" for a shipped one
+            label = src[1:-1].removeprefix("curriculum ") if src.startswith("<") else Path(src).stem
+            save_lifelong_plot(result, out / "lifelong.png", title=f"curriculum {label}: {result['tasks_done']} tasks")
             result["plot"] = "lifelong.png"          # in the output folder
         except ImportError:        # matplotlib is the optional 'plot' extra
             result["plot"] = None
