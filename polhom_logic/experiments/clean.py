@@ -28,10 +28,14 @@ from .common import (PolicySpec, Timer, check_backend, check_jobs, check_runs, l
                      progress_bar, write_general, write_results)
 from .reuse import E1_TRAINING, LEARNER, _markdown, _world_outputs, reach_door_specs, run_conditions
 
-__all__ = ["run_clean", "object_specs", "CLEAN_STEPS", "CLEAN_LEARNER"]
+__all__ = ["run_clean", "object_specs", "CLEAN_STEPS", "CLEAN_EVAL_EVERY", "CLEAN_LEARNER"]
 
 E6_TRAINING = ("e6_objects_two_rooms", "e6_objects_four_rooms")
-CLEAN_STEPS = 5_000_000
+#: Primitive steps per learning run, per experiment: E3's naive transfer needs 20M to reach 90% of the optimum
+#: in 28 of 30 runs (19 by 5M, 24 by 10M); E6 takes 451 s with 5M, against its 10-minute budget
+CLEAN_STEPS = {"E3": 20_000_000, "E6": 5_000_000}
+#: Primitive steps between evaluations of the greedy policy (fewer in a shorter run: 1/50 of it)
+CLEAN_EVAL_EVERY = 100_000
 # every condition's learner (docs/reuse.md, "CLEAN ROOMS"): model backups, the expected backup
 # under the outcome frequencies seen so far, and a planning sweep over that model every 5,000
 # steps. A sampled backup needs a rate that both carries the goal's value ~100 steps back and
@@ -87,7 +91,9 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     experiment : {"E3", "E6"}
     runs, seed, jobs : int
     steps : int, optional
-        Primitive steps per run (default :data:`CLEAN_STEPS`).
+        Primitive steps per run (default: the experiment's :data:`CLEAN_STEPS`). The greedy
+        policy is evaluated every :data:`CLEAN_EVAL_EVERY` steps, or every 1/50 of a shorter
+        budget.
     source : {"learned", "optimal"}
     progress : bool
     trajectories : int, optional
@@ -116,7 +122,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     if experiment not in ("E3", "E6"):
         raise ParameterError(f"experiment: expected 'E3' or 'E6', got {experiment!r}")
     jobs, runs, backend = check_jobs(jobs), check_runs(runs), check_backend(backend)
-    steps = CLEAN_STEPS if steps is None else steps
+    steps = CLEAN_STEPS[experiment] if steps is None else steps
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     timer = Timer()
@@ -152,7 +158,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
         gp, kind = skills[n]
         options += general_options(gp, world, name=n, kind=kind, weight=aset.weights[n])
     conditions = {"primitive": [], "general": options, "naive": source_options(all_graphs, world)}
-    settings = dict(CLEAN_LEARNER, steps=steps, eval_every=max(1000, steps // 50), eval_starts=100)
+    settings = dict(CLEAN_LEARNER, steps=steps, eval_every=min(CLEAN_EVAL_EVERY, max(1000, steps // 50)), eval_starts=100)
     bar.set_postfix_str(world.grid.name)
     r = run_conditions(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
                        backend=backend, scheduler=scheduler)
