@@ -29,8 +29,8 @@ Examples
 >>> d = pathlib.Path(tempfile.mkdtemp())
 >>> _ = (d / "c.toml").write_text('steps = 5000\\n[[task]]\\nworld = "e1_two_rooms"\\ngoal = 0\\n')
 >>> c = load_curriculum(d / "c.toml")
->>> c.steps, [(t.world, t.kind, t.goal) for t in c.tasks]
-(5000, [('e1_two_rooms', 'reach_door', 0)])
+>>> c.name, c.steps, [(t.world, t.kind, t.goal) for t in c.tasks]
+('c', 5000, [('e1_two_rooms', 'reach_door', 0)])
 """
 
 from __future__ import annotations
@@ -113,6 +113,8 @@ class Curriculum:
         cleaning skill, and offer it on later cleaning tasks.
     source : str
         Where it was read from.
+    name : str
+        What it is called: a shipped curriculum's name, or its file's name without ``.toml``.
     text : str
         Its text (a checkpoint records its hash).
 
@@ -138,6 +140,7 @@ class Curriculum:
     action_set: str = "utility"
     second_level: bool = True
     source: str = "<curriculum>"
+    name: str = "curriculum"
     text: str = field(default="", repr=False)
 
     @property
@@ -183,10 +186,10 @@ def load_curriculum(path) -> Curriculum:
         raise ParameterError(f"{path}: no such curriculum file") from None
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ParameterError(f"{path}: not a TOML file: {exc}") from None
-    return _curriculum(data, str(path), text)
+    return _curriculum(data, str(path), text, path.stem)
 
 
-def _curriculum(data: dict, source: str, text: str) -> Curriculum:
+def _curriculum(data: dict, source: str, text: str, name: str) -> Curriculum:
     extra = sorted(set(data) - _KEYS)
     if extra:
         raise _fail(source, extra[0], f"unknown key (expected: {', '.join(sorted(_KEYS))})")
@@ -256,7 +259,7 @@ def _curriculum(data: dict, source: str, text: str) -> Curriculum:
             if isinstance(floors, bool) or not isinstance(floors, int) or not 1 <= floors <= MAX_FLOORS:
                 raise _fail(source, f"{where}.floors", f"expected an int in 1..{MAX_FLOORS}, got {floors!r}")
         out.append(CurriculumTask(world, kind, goal, steps, floors))
-    return Curriculum(tuple(out), source=source, text=text, **kw)
+    return Curriculum(tuple(out), source=source, name=name, text=text, **kw)
 
 
 def shipped_curriculum(name: str = "default") -> Curriculum:
@@ -277,8 +280,8 @@ def shipped_curriculum(name: str = "default") -> Curriculum:
 
     Examples
     --------
-    >>> shipped_curriculum().tasks[0].world
-    'generate:rooms:1'
+    >>> shipped_curriculum().tasks[0].world, shipped_curriculum("tower").name
+    ('generate:rooms:1', 'tower')
     >>> sorted({t.kind for t in shipped_curriculum("household").tasks})
     ['clean_rooms', 'drop_object', 'pick_object', 'reach_door']
     >>> [t.floors for t in shipped_curriculum("tower_floors").tasks if t.kind == "clean_rooms"]
@@ -288,6 +291,6 @@ def shipped_curriculum(name: str = "default") -> Curriculum:
     if not ref.is_file():
         raise ParameterError(f"curriculum: no shipped curriculum {name!r}")
     text = ref.read_text(encoding="utf-8")
-    return _curriculum(tomllib.loads(text), f"<curriculum {name}>", text)
+    return _curriculum(tomllib.loads(text), f"<curriculum {name}>", text, name)
 
 

@@ -186,9 +186,7 @@ def run_lifelong(curriculum: Curriculum, store, out, *, world_shift: int = 0, pr
     if result["tasks"]:
         try:
             from ..plots import save_lifelong_plot
-            src = curriculum.source      # a file's path, or "<curriculum NAME>" for a shipped one
-            label = src[1:-1].removeprefix("curriculum ") if src.startswith("<") else Path(src).stem
-            save_lifelong_plot(result, out / "lifelong.png", title=f"curriculum {label}: {result['tasks_done']} tasks")
+            save_lifelong_plot(result, out / "lifelong.png", title=f"curriculum {curriculum.name}: {result['tasks_done']} tasks")
             result["plot"] = "lifelong.png"          # in the output folder
         except ImportError:        # matplotlib is the optional 'plot' extra
             result["plot"] = None
@@ -298,6 +296,7 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
     # the agent still has them (docs/decisions.md); the third learner, without the second level, has the same
     called = sorted({n for ns in calls.values() for n in ns} - set(chosen))
     options += [o for n in called for o in _options(first[n], world, n, weights.get(n, 1.0), task)]
+    first_level = list(chosen) + called
     with_memory = smdp_q_learning(world, options + over, **settings)
     without = smdp_q_learning(world, [], **settings)
     # the second level's own gain: the same task with the first level only
@@ -373,8 +372,8 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
     after = sorted((set(names) - set(retired)) | set(stored))
     return {"index": i, "world": world.grid.name, "kind": task.kind, "goal": goal, "states": world.n_states,
             "floors": world.grid.n_floors,
-            "action_set": list(chosen) + called + [o.name for o in over], "second_level": calls,
-            "first_level_only": (list(chosen) + called) if over else None,
+            "action_set": first_level + [o.name for o in over], "second_level": calls,
+            "first_level_only": first_level if over else None,
             "second_level_calls": {o.name: call_ends(world, o) for o in over},     # how its calls end, from sampled states
             "steps_to_90": with_memory.curve.steps_to(0.9), "steps_to_90_no_memory": without.curve.steps_to(0.9),
             "steps_to_90_first_level": None if first_only is None else first_only.curve.steps_to(0.9), "budget": budget,
@@ -401,7 +400,7 @@ def _summary(c: Curriculum, state: dict, seconds: float) -> dict:
                               "no_memory": sum(r["steps_to_90_no_memory"] is None for r in rows)},
             "store": rows[-1]["store"] if rows else [], "store_sizes": [len(r["store"]) for r in rows],
             "seconds_this_call": round(seconds, 1), "settings": {k: v for k, v in asdict(c).items()
-                                                                  if k not in ("tasks", "text", "source")}}
+                                                                  if k not in ("tasks", "text", "source", "name")}}
 
 
 def _steps(v) -> str:
