@@ -69,6 +69,9 @@ class _Parser(argparse.ArgumentParser):
 
 SEED = _int_in(0, MAX_SEED, "a seed")
 STEPS = _int_in(1, MAX_STEPS, "a number of steps")
+#: every condition's initial action value (0 by default; -25, the floor of these rewards, is no optimism)
+Q_INIT = _float_in(-1e6, 1e6, "an initial action value")
+Q_INIT_HELP = "every condition's initial action value (default 0; -25, the return of never finishing, explores without optimism)"
 
 
 def _door_arg(grid: GridMap, text: str) -> int:
@@ -513,7 +516,8 @@ def _cmd_reuse(args) -> int:
 
     conds = tuple(args.conditions.split(",")) if args.conditions else ("primitive", "general", "general_bound")
     r = reuse_skill(args.skill, args.map, args.out, goal=args.goal, stochastic=args.stochastic, runs=args.runs,
-                    seed=args.seed, jobs=args.jobs, steps=args.steps, conditions=conds, progress=not args.no_progress)
+                    seed=args.seed, jobs=args.jobs, steps=args.steps, conditions=conds, progress=not args.no_progress,
+                    q_init=args.q_init)
     if args.json:
         print(json.dumps(r["worlds"], indent=1, default=str))
         return 0
@@ -593,7 +597,7 @@ def _cmd_run(args) -> int:
 
     check = check_jobs(args.jobs)
     where = dict(jobs=check, backend=args.backend, scheduler=args.scheduler, progress=not args.no_progress)
-    given = {k: getattr(args, k) for k in ("runs", "seed", "steps", "source") if getattr(args, k) is not None}
+    given = {k: getattr(args, k) for k in ("runs", "seed", "steps", "source", "q_init") if getattr(args, k) is not None}
     settings: dict = {}
     if args.config is not None:
         from .experiments.config import load_config
@@ -605,6 +609,8 @@ def _cmd_run(args) -> int:
         raise TaskError("run: expected an experiment (E1-E6) or --config FILE")
     settings.update(given)                      # flags given on the command line win over the file
     if args.experiment in ("E4", "E5"):
+        if "q_init" in given:
+            raise TaskError(f"--q-init: {args.experiment} learns no new task (it is for E1-E3 and E6)")
         settings.pop("runs", None), settings.pop("steps", None)
     if args.experiment in ("E1", "E2", "E3", "E6"):
         if args.experiment in ("E1", "E2"):
@@ -818,6 +824,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--stochastic", action="store_true", help="the 80/20 dynamics")
     s.add_argument("--runs", type=_int_in(1, MAX_RUNS, "a number of runs"), default=30)
     s.add_argument("--steps", type=STEPS, help="primitive steps per run (default 150,000; 400,000 stochastic)")
+    s.add_argument("--q-init", type=Q_INIT, default=0.0, help=Q_INIT_HELP)
     s.add_argument("--seed", type=SEED, default=0)
     s.add_argument("--jobs", type=_int_in(1, MAX_JOBS, "a number of processes"), default=1)
     s.add_argument("--conditions", help="comma-separated, of primitive, general (an option per door), general_bound "
@@ -861,6 +868,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "(worlds, grammar, epsilon, budgets, conditions, runs; see docs/reuse.md); flags given here win")
     s.add_argument("--runs", type=_int_in(1, MAX_RUNS, "a number of runs"), help="learning runs per condition (E1-E3, E6; default 30)")
     s.add_argument("--steps", type=STEPS, help="primitive steps per learning run (default: per experiment)")
+    s.add_argument("--q-init", type=Q_INIT, help=Q_INIT_HELP + " (E1-E3, E6)")
     s.add_argument("--seed", type=SEED, help="default 0")
     s.add_argument("--jobs", type=_int_in(1, MAX_JOBS, "a number of processes"), default=1, help="processes (results do not depend on it)")
     s.add_argument("--backend", choices=["loky", "dask", "ray"], default="loky",

@@ -52,6 +52,9 @@ def test_a_config_runs_what_it_says(tmp_path, capsys):
     ('experiment = "E1"\nnovel = []\n', r"novel: expected a non-empty list of strings"),
     ('experiment = "E1"\n[[training]]\nworld = "w"\n', r"training: expected \[\[training\]\] tables"),
     ('experiment = "E4"\nruns = 3\n', r"runs: not a setting of E4"),
+    ('experiment = "E1"\nq_init = "high"\n', r"q_init: expected a finite number, got 'high'"),
+    ('experiment = "E3"\nq_init = nan\n', r"q_init: expected a finite number, got nan"),
+    ('experiment = "E4"\nq_init = -25.0\n', r"q_init: not a setting of E4"),
     ("experiment = \n", r"not valid TOML \(Invalid value \(at line 1, column 14\)\)"),
 ])
 def test_bad_configs_name_the_file_and_the_key(tmp_path, text, message):
@@ -68,3 +71,38 @@ def test_config_and_experiment_must_agree(tmp_path, capsys):
     assert capsys.readouterr().err == f"polhom: error: --config: {cfg} describes E1, not E4\n"
     assert main(["run", "--out", str(tmp_path / "o")]) == 2
     assert "expected an experiment (E1-E6) or --config FILE" in capsys.readouterr().err
+
+
+def test_q_init_reaches_every_condition_s_learner(tmp_path, capsys):
+    cfg = tmp_path / "exp.toml"
+    cfg.write_text(SMALL)
+    assert main(["run", "--config", str(cfg), "--q-init", "-25", "--no-progress", "--out", str(tmp_path / "a")]) == 0
+    capsys.readouterr()
+    got = json.loads((tmp_path / "a" / "results.json").read_text())
+    assert got["learner"]["q_init"] == -25.0
+    base = json.loads((tmp_path / "a" / "results.json").read_text())["worlds"]["e1_novel_two_rooms"]
+    direct = run_reuse(tmp_path / "b", runs=2, steps=3000, seed=4, source="optimal", max_states=8, trajectories=40,
+                       conditions=("primitive", "general"), novel=("e1_novel_two_rooms",),
+                       training=(("e1_two_rooms", (0,)),), progress=False, q_init=-25)
+    assert base == json.loads(json.dumps(direct["worlds"]["e1_novel_two_rooms"]))
+    zero = run_reuse(tmp_path / "c", runs=2, steps=3000, seed=4, source="optimal", max_states=8, trajectories=40,
+                     conditions=("primitive", "general"), novel=("e1_novel_two_rooms",),
+                     training=(("e1_two_rooms", (0,)),), progress=False)
+    # the same seeds learn something else from another start: the setting is used, not only recorded
+    assert zero["worlds"]["e1_novel_two_rooms"]["primitive"] != direct["worlds"]["e1_novel_two_rooms"]["primitive"]
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["run", "E1", "--q-init", "inf"], "argument --q-init: expected an initial action value in [-1000000.0, 1000000.0], got 'inf'"),
+    (["run", "E4", "--q-init", "-25"], "--q-init: E4 learns no new task (it is for E1-E3 and E6)"),
+])
+def test_bad_q_init_is_one_line(tmp_path, capsys, argv, message):
+    assert main(argv + ["--out", str(tmp_path / "o")]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_q_init_checked_before_any_work(tmp_path):
+    from polhom_logic.experiments import run_clean
+    with pytest.raises(PolhomError, match=r"^q_init: expected a finite number, got True$"):
+        run_clean(tmp_path / "o", q_init=True, progress=False)
+    assert not (tmp_path / "o").exists()

@@ -24,7 +24,7 @@ from ..domain import CleanRooms, DropObject, GridWorld, PickObject, load_map
 from ..exceptions import ParameterError
 from ..reuse import general_options, source_options
 from ..utility import UtilityGain, choose_action_set, sample_tasks
-from .common import (PolicySpec, Timer, check_backend, check_jobs, check_runs, learn_policies, on_engine,
+from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init, check_runs, learn_policies, on_engine,
                      progress_bar, write_general, write_results)
 from .reuse import E1_TRAINING, LEARNER, _markdown, _world_outputs, reach_door_specs, run_conditions
 
@@ -82,7 +82,7 @@ def _abstract(graphs, grammar, eps, seed, trajectories, max_states):
 def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, jobs: int = 1, steps: int | None = None,
               source: str = "learned", progress: bool = True, trajectories: int | None = None,
               max_states: int | None = None, door_training=None, object_training=E6_TRAINING,
-              backend: str = "loky", scheduler: str | None = None) -> dict:
+              backend: str = "loky", scheduler: str | None = None, q_init: float = 0.0) -> dict:
     """Run E3 or E6 into ``out``; returns the content of ``results.json``.
 
     Parameters
@@ -105,6 +105,9 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
         E6's PICK / DROP training worlds.
     backend, scheduler
         See :func:`~polhom_logic.experiments.common.parallel_map`.
+    q_init : float
+        Every condition's initial action value (default 0, :data:`CLEAN_LEARNER`'s; the
+        floor ``-25`` is a learner with no optimism: ``docs/results.md``, "what limits").
 
     Returns
     -------
@@ -123,6 +126,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
         raise ParameterError(f"experiment: expected 'E3' or 'E6', got {experiment!r}")
     jobs, runs, backend = check_jobs(jobs), check_runs(runs), check_backend(backend)
     steps = CLEAN_STEPS[experiment] if steps is None else steps
+    q_init = check_q_init(q_init)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     timer = Timer()
@@ -158,7 +162,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
         gp, kind = skills[n]
         options += general_options(gp, world, name=n, kind=kind, weight=aset.weights[n])
     conditions = {"primitive": [], "general": options, "naive": source_options(all_graphs, world)}
-    settings = dict(CLEAN_LEARNER, steps=steps, eval_every=min(CLEAN_EVAL_EVERY, max(1000, steps // 50)), eval_starts=100)
+    settings = dict(CLEAN_LEARNER, q_init=q_init, steps=steps, eval_every=min(CLEAN_EVAL_EVERY, max(1000, steps // 50)), eval_starts=100)
     bar.set_postfix_str(world.grid.name)
     r = run_conditions(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
                        backend=backend, scheduler=scheduler)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import logging
+import math
 import os
 import time
 from dataclasses import dataclass
@@ -18,7 +19,7 @@ from ..learning import q_learning, value_iteration
 from ..policy import policy_graph, save_policy
 from ..rules import export_ruleset
 
-__all__ = ["PolicySpec", "learn_policies", "write_general", "progress_bar", "check_jobs", "check_runs", "Timer",
+__all__ = ["PolicySpec", "learn_policies", "write_general", "progress_bar", "check_jobs", "check_runs", "check_q_init", "Timer",
            "parallel_map", "on_engine", "check_backend", "tidy_rows", "BACKENDS", "MAX_RUNS", "MAX_JOBS"]
 
 log = logging.getLogger(__name__)
@@ -106,6 +107,37 @@ def check_runs(runs) -> int:
     if isinstance(runs, bool) or not isinstance(runs, (int, np.integer)) or not 1 <= runs <= MAX_RUNS:
         raise ParameterError(f"runs: expected a number of runs from 1 to {MAX_RUNS}, got {runs!r}")
     return int(runs)
+
+
+def check_q_init(q_init) -> float:
+    """``q_init`` as a float, checked: every condition's initial action value, a finite number.
+
+    The experiments start every value at 0 (:data:`~polhom_logic.experiments.LEARNER`):
+    above what a tried action is worth while the goal's value has not reached it, so the
+    learner explores by optimism. The floor, ``-0.25 / (1 - 0.99) = -25`` (the return of
+    never finishing), is a learner with no optimism (``docs/results.md``, "what limits").
+
+    Parameters
+    ----------
+    q_init : float
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> check_q_init(-25)
+    -25.0
+    >>> check_q_init(float("nan"))
+    Traceback (most recent call last):
+    ...
+    polhom_logic.exceptions.ParameterError: q_init: expected a finite number, got nan
+    """
+    ok = isinstance(q_init, (int, float, np.integer, np.floating)) and not isinstance(q_init, bool)
+    if not ok or not math.isfinite(q_init):
+        raise ParameterError(f"q_init: expected a finite number, got {q_init!r}")
+    return float(q_init)
 
 
 def check_backend(backend) -> str:

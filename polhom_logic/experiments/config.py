@@ -10,6 +10,7 @@ starts, and a fault is one line naming the file and the key.
     runs = 10
     seed = 3
     steps = 100000               # primitive steps per learning run
+    q_init = -25.0               # every condition's initial action value (default 0)
     epsilon = 0.0                # the homomorphism's approximation bound
     grammar = "door"             # or a .grammar file
     conditions = ["primitive", "general"]
@@ -32,6 +33,7 @@ Examples
 
 from __future__ import annotations
 
+import math
 import os
 import tomllib
 from pathlib import Path
@@ -75,12 +77,16 @@ def _training(v):
     return ok, "[[training]] tables, each with 'world' (a string) and 'goals' (a list of door indices)"
 
 
+def _number(v):
+    return (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)), "a finite number"
+
+
 def _source(v):
     return v in ("learned", "optimal"), "'learned' or 'optimal'"
 
 
 COMMON = {"experiment": _str, "seed": _int(0, 2**32 - 1), "source": _source, "trajectories": _int(1, 10**6)}
-REUSE = {"runs": _int(1, MAX_RUNS), "steps": _int(1, 10**10), "max_states": _int(1, 10**6)}
+REUSE = {"runs": _int(1, MAX_RUNS), "steps": _int(1, 10**10), "max_states": _int(1, 10**6), "q_init": _number}
 KEYS = {
     "E1": {**COMMON, **REUSE, "epsilon": _unit, "grammar": _str, "conditions": _conditions, "novel": _strings,
            "training": _training},

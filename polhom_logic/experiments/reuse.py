@@ -33,8 +33,8 @@ from ..exceptions import ParameterError
 from ..learning import value_iteration
 from ..reuse import curve_summary, general_options, macro_table, smdp_q_learning, source_options
 from ..utility import abstract_lattice, choose_action_set
-from .common import (PolicySpec, Timer, check_backend, check_jobs, check_runs, learn_policies, on_engine,
-                     parallel_map, progress_bar, write_general, write_results)
+from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init, check_runs, learn_policies,
+                     on_engine, parallel_map, progress_bar, write_general, write_results)
 
 __all__ = ["E1_TRAINING", "E1_NOVEL", "CONDITIONS", "LEARNER", "reach_door_specs", "run_reuse", "run_conditions",
            "reuse_skill", "reuse_conditions"]
@@ -159,7 +159,7 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
               source: str = "learned", progress: bool = True, novel=E1_NOVEL, training=E1_TRAINING,
               epsilon: float | None = None, trajectories: int | None = None, max_states: int | None = None,
               backend: str = "loky", scheduler: str | None = None, grammar="door",
-              conditions=CONDITIONS) -> dict:
+              conditions=CONDITIONS, q_init: float = 0.0) -> dict:
     """Run E1 (``stochastic=False``) or E2 into ``out``; returns the content of ``results.json``.
 
     Parameters
@@ -190,6 +190,9 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
         The abstraction's feature grammar.
     conditions : sequence of str
         A subset of :data:`CONDITIONS` (ratios need ``"primitive"``).
+    q_init : float
+        Every condition's initial action value (default 0, :data:`LEARNER`'s; see
+        :func:`~polhom_logic.experiments.common.check_q_init`).
 
     Returns
     -------
@@ -210,7 +213,7 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     if not conditions or any(c not in CONDITIONS for c in conditions) or len(set(conditions)) != len(conditions):
         raise ParameterError(f"conditions: expected distinct names of {', '.join(CONDITIONS)}, got {list(conditions)}")
     eps = (0.2 if stochastic else 0.0) if epsilon is None else float(epsilon)
-    settings = _learner_settings(stochastic, steps)
+    settings = _learner_settings(stochastic, steps, q_init)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     timer = Timer()
@@ -257,10 +260,11 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     return results
 
 
-def _learner_settings(stochastic: bool, steps: int | None) -> dict:
-    """The learner of every condition: :data:`LEARNER`, the budget (default 150,000 steps; stochastic 400,000), 30 evaluations."""
+def _learner_settings(stochastic: bool, steps: int | None, q_init: float = 0.0) -> dict:
+    """The learner of every condition: :data:`LEARNER` (its ``q_init`` replaced), the budget (default 150,000 steps;
+    stochastic 400,000), 30 evaluations."""
     steps = (400_000 if stochastic else 150_000) if steps is None else steps
-    return dict(LEARNER, steps=steps, eval_every=max(1000, steps // 30))
+    return dict(LEARNER, q_init=check_q_init(q_init), steps=steps, eval_every=max(1000, steps // 30))
 
 
 def _label(world) -> str:
@@ -340,7 +344,7 @@ def _world_outputs(out: Path, label: str, r: dict, conds: dict, title: str):
 def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: bool = False, runs: int = 30,
                 seed: int = 0, jobs: int = 1, steps: int | None = None, weight: float = 2.0,
                 conditions=("primitive", "general", "general_bound"), progress: bool = True,
-                backend: str = "loky", scheduler: str | None = None) -> dict:
+                backend: str = "loky", scheduler: str | None = None, q_init: float = 0.0) -> dict:
     """How much faster a stored REACH DOOR skill learns a door of the user's own map; writes ``out``.
 
     Parameters
@@ -355,7 +359,7 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
         The door to reach (default: the map's marked goal door, else door 0).
     stochastic : bool
         The 80/20 dynamics.
-    runs, seed, jobs, steps, backend, scheduler
+    runs, seed, jobs, steps, backend, scheduler, q_init
         As for :func:`run_reuse`.
     weight : float
         The options' exploration weight (primitives have 1). Action-set control gives a
@@ -393,7 +397,7 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
     if isinstance(goal, bool) or not isinstance(goal, (int, np.integer)) or not 0 <= goal < len(grid.doors):
         raise ParameterError(f"goal: expected a door of {world_map} (0..{len(grid.doors) - 1}), got {goal!r}")
     world = GridWorld(grid, ReachDoor(goal=int(goal)), stochastic=stochastic)
-    settings = _learner_settings(stochastic, steps)
+    settings = _learner_settings(stochastic, steps, q_init)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     timer = Timer()
