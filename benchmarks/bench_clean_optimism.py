@@ -13,45 +13,38 @@ the AUC and the final return; and per value the ratio general / primitive of tho
 censored means. Writes ``benchmarks/results/clean_optimism.json``. Not a test: nothing is
 asserted.
 
-    python benchmarks/bench_clean_optimism.py --runs 10 --jobs 2        # about 40 minutes
+    python benchmarks/bench_clean_optimism.py --runs 10 --jobs 2        # about 45 minutes
     python benchmarks/bench_clean_optimism.py --experiments E3 --q-init -25 --runs 30 --jobs 2
+    python benchmarks/bench_clean_optimism.py --experiments E6 --q-init -25 --runs 30 --steps 20000000 --jobs 2
+
+(``benchmarks/results/clean_optimism.json`` holds the rows of these three, merged.)
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import tempfile
 from pathlib import Path
 
-import numpy as np
-
 from polhom_logic.experiments import run_clean
 from polhom_logic.experiments.clean import CLEAN_STEPS
-from polhom_logic.reuse import Curve
 
 CONDITIONS = ("primitive", "general", "naive")
 
 
-def _per_run(folder: Path, world: str, optimal: float, condition: str) -> list[float | None]:
-    """Each run's steps to 90% of the optimum (None: never), from the curves ``run_clean`` saved."""
-    z = np.load(folder / f"curves_{world}.npz")
-    steps = z[f"{condition}_steps"]
-    return [Curve(steps, ret, optimal).steps_to(0.9) for ret in z[f"{condition}_returns"]]
-
-
 def measure(experiment: str, q_init: float, runs: int, jobs: int, steps: int | None) -> dict:
     budget = CLEAN_STEPS[experiment] if steps is None else steps
-    with tempfile.TemporaryDirectory() as d:
+    with tempfile.TemporaryDirectory() as d:       # the run's own outputs are not kept
         r = run_clean(d, experiment=experiment, runs=runs, jobs=jobs, steps=budget, q_init=q_init, progress=False)
-        world, summary = next(iter(r["worlds"].items()))
+        summary = next(iter(r["worlds"].values()))
         rows = {}
         for c in CONDITIONS:
             s = summary[c]
-            per_run = _per_run(Path(d), world, s["optimal_return"], c)
+            got, n = s["steps_to_90"]["reached"], s["steps_to_90"]["runs"]
+            censored = ((s["steps_to_90"]["mean"] or 0.0) * got + budget * (n - got)) / n
             rows[c] = {"reached_90": s["steps_to_90"]["reached"], "reached_99": s["steps_to_99"]["reached"],
                        "steps_to_90_mean": s["steps_to_90"]["mean"], "steps_to_90_median": s["steps_to_90"]["median"],
-                       "steps_to_90_censored_mean": float(np.mean([budget if v is None else v for v in per_run])),
+                       "steps_to_90_censored_mean": censored,
                        "auc": round(s["auc"], 3), "final_return": round(s["final_return"], 2),
                        "optimal_return": round(s["optimal_return"], 2)}
     prim = rows["primitive"]["steps_to_90_censored_mean"]
@@ -78,7 +71,7 @@ def main(experiments, values, runs: int, jobs: int, steps: int | None) -> list[d
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--experiments", nargs="+", choices=["E3", "E6"], default=["E3", "E6"])
-    ap.add_argument("--q-init", nargs="+", type=float, default=[-25.0, -15.0, -5.0, 0.0])
+    ap.add_argument("--q-init", nargs="+", type=float, default=[-25.0, -24.9, -24.0, -20.0, -15.0, -10.0, -5.0, 0.0])
     ap.add_argument("--runs", type=int, default=10)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--steps", type=int, help="primitive steps per run (default: the experiment's own budget)")
