@@ -242,6 +242,10 @@ def test_cli_reuse_on_a_users_map(tmp_path, capsys):
     assert "| mine | general_bound |" in text and (out / "curves_mine.npz").exists()
     r = json.loads((out / "results.json").read_text())
     assert r["goal"] == 1 and set(r["worlds"]["mine"]) >= {"primitive", "general", "general_bound"}
+    assert r["learner"]["q_init"] == 0.0
+    assert main(["reuse", str(skill), str(mp), "--goal", "1", "--runs", "1", "--steps", "3000", "--q-init", "-25",
+                 "--conditions", "primitive", "--no-progress", "--out", str(tmp_path / "floor")]) == 0
+    assert json.loads((tmp_path / "floor" / "results.json").read_text())["learner"]["q_init"] == -25.0
     assert main(["reuse", str(skill), str(mp), "--goal", "7", "--out", str(out)]) == 2
     assert "goal: expected a door of" in capsys.readouterr().err
 
