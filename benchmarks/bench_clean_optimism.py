@@ -26,6 +26,7 @@ import argparse
 import tempfile
 from pathlib import Path
 
+from polhom_logic._io import atomic_write_json
 from polhom_logic.experiments import run_clean
 from polhom_logic.experiments.clean import CLEAN_STEPS
 
@@ -42,7 +43,7 @@ def measure(experiment: str, q_init: float, runs: int, jobs: int, steps: int | N
             s = summary[c]
             got, n = s["steps_to_90"]["reached"], s["steps_to_90"]["runs"]
             censored = ((s["steps_to_90"]["mean"] or 0.0) * got + budget * (n - got)) / n
-            rows[c] = {"reached_90": s["steps_to_90"]["reached"], "reached_99": s["steps_to_99"]["reached"],
+            rows[c] = {"reached_90": got, "reached_99": s["steps_to_99"]["reached"],
                        "steps_to_90_mean": s["steps_to_90"]["mean"], "steps_to_90_median": s["steps_to_90"]["median"],
                        "steps_to_90_censored_mean": censored,
                        "auc": round(s["auc"], 3), "final_return": round(s["final_return"], 2),
@@ -78,6 +79,5 @@ if __name__ == "__main__":
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "clean_optimism.json"))
     a = ap.parse_args()
     rows = main(a.experiments, a.q_init, a.runs, a.jobs, a.steps)
-    from polhom_logic._io import atomic_write_json
     atomic_write_json(a.out, {"rows": rows})
     print(f"wrote {a.out}")

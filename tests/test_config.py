@@ -80,7 +80,7 @@ def test_q_init_reaches_every_condition_s_learner(tmp_path, capsys):
     capsys.readouterr()
     got = json.loads((tmp_path / "a" / "results.json").read_text())
     assert got["learner"]["q_init"] == -25.0
-    base = json.loads((tmp_path / "a" / "results.json").read_text())["worlds"]["e1_novel_two_rooms"]
+    base = got["worlds"]["e1_novel_two_rooms"]
     direct = run_reuse(tmp_path / "b", runs=2, steps=3000, seed=4, source="optimal", max_states=8, trajectories=40,
                        conditions=("primitive", "general"), novel=("e1_novel_two_rooms",),
                        training=(("e1_two_rooms", (0,)),), progress=False, q_init=-25)

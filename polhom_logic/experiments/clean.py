@@ -162,7 +162,8 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
         gp, kind = skills[n]
         options += general_options(gp, world, name=n, kind=kind, weight=aset.weights[n])
     conditions = {"primitive": [], "general": options, "naive": source_options(all_graphs, world)}
-    settings = dict(CLEAN_LEARNER, q_init=q_init, steps=steps, eval_every=min(CLEAN_EVAL_EVERY, max(1000, steps // 50)), eval_starts=100)
+    settings = dict(CLEAN_LEARNER, q_init=q_init, steps=steps, eval_starts=100,
+                    eval_every=min(CLEAN_EVAL_EVERY, max(1000, steps // 50)))
     bar.set_postfix_str(world.grid.name)
     r = run_conditions(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
                        backend=backend, scheduler=scheduler)
