@@ -376,6 +376,9 @@ def _cmd_verify(args) -> int:
         prec = "n/a" if rep.rule_precision is None else f"{rep.rule_precision:.3f}"
         print(f"{'OK' if rep.ok else 'VIOLATED'}: {rep.checked_states} mapped states checked, "
               f"violations {rep.counts()}, rule precision {prec} ({rep.precision_correct}/{rep.precision_total})")
+        if rep.execution_precision is not None:
+            print(f"lattice as options run it: options act as the policies at {rep.execution_precision:.1%} of the "
+                  f"{rep.executed_total} states where it decides ({rep.executed_correct}/{rep.executed_total})")
     return 0 if rep.ok else 1
 
 

@@ -218,12 +218,12 @@ def test_cli_abstract_writes_a_lattice_that_inspect_and_verify_read(policy_files
     assert main(["inspect", str(skill)]) == 0
     out = capsys.readouterr().out
     assert out.startswith("lattice of 3 general policies (most general first):")
-    assert "n1 (level 1): 17 abstract states (8 its own) over open_door0.json" in out
+    assert "n1 (level 1): 17 abstract states (8 its own) over open_door0" in out
     assert main(["inspect", str(skill), "--node", "n2", "--format", "json"]) == 0
     assert len(json.loads(capsys.readouterr().out)) == 17
     assert main(["verify", str(skill), *policy_files[::-1]]) == 0       # any order
     assert main(["verify", str(skill), policy_files[0]]) == 2
-    assert "the skill maps 'open_door1.json', not given" in capsys.readouterr().err
+    assert "the skill maps 'open_door1', not given" in capsys.readouterr().err
 
 
 def test_cli_reuse_on_a_users_map(tmp_path, capsys):
@@ -293,9 +293,9 @@ def test_policy_files_keep_convergence_and_the_cli_refuses(tmp_path, graphs, cap
     back = load_policy(p)
     assert (back.graph["converged"], back.graph["value_gap"], back.graph["policy_id"]) == (False, 0.61, "open_door0")
     assert main(["abstract", str(p), "--out", str(tmp_path / "s.json")]) == 2
-    assert "policies: 'late.json' did not converge (value gap 0.61)" in capsys.readouterr().err
+    assert "policies: 'open_door0' (late.json) did not converge (value gap 0.61)" in capsys.readouterr().err
     assert main(["abstract", str(p), "--max-states", "3", "--allow-unconverged", "--json", "--out", str(tmp_path / "s.json")]) == 0
-    assert json.loads(capsys.readouterr().out)["unconverged"] == ["late.json"]
+    assert json.loads(capsys.readouterr().out)["unconverged"] == ["open_door0"]     # named by its policy_id
 
 
 def test_smdp_episode_starts_and_reuse_errors(tmp_path):

@@ -28,7 +28,7 @@ class BasePolicy:
     Parameters
     ----------
     name : str
-        How the policy is referred to (its file name, its graph's ``policy_id``, or ``WORLD#i``).
+        How the policy is referred to (its graph's ``policy_id``, its file name, or ``WORLD#i``).
     graph : networkx.MultiDiGraph
         The policy graph it was read from.
     actions : list of dict
@@ -91,8 +91,8 @@ def _from_graph(graph: nx.MultiDiGraph, name: str, file: str | None = None, sha:
 def prepare(policies) -> list[BasePolicy]:
     """Read policy graphs or policy files (paths) into :class:`BasePolicy` objects.
 
-    A policy is named by its file name, or its graph's ``policy_id`` attribute, or
-    ``WORLD#i`` (its position in the list). Nothing is cached between calls: a graph is
+    A policy is named by its graph's ``policy_id`` attribute (what ``polhom learn`` and
+    ``polhom run`` record), else by its file name, else ``WORLD#i`` (its position in the list). Nothing is cached between calls: a graph is
     read as it is now (the verifier must never see what the search saw of an older
     version); to read a graph once for several stages, pass them the prepared
     :class:`BasePolicy` objects this returns.
@@ -133,7 +133,8 @@ def prepare(policies) -> list[BasePolicy]:
                     sha = hashlib.sha256(fh.read()).hexdigest()
             except OSError as exc:
                 raise PolicyFormatError(f"{path}: cannot read policy file ({exc.strerror or exc})") from None
-            out.append(_from_graph(load_policy(path), os.path.basename(path), path, sha))
+            graph = load_policy(path)
+            out.append(_from_graph(graph, graph.graph.get("policy_id") or os.path.basename(path), path, sha))
     return out
 
 
@@ -171,7 +172,8 @@ def check_converged(bases: list[BasePolicy], allow: bool = False) -> list[str]:
     bad = [b for b in bases if b.info.get("converged") is False]
     if bad and not allow:
         b = bad[0]
-        raise ParameterError(f"policies: {b.name!r} did not converge (value gap {b.info.get('value_gap', float('nan')):.3g}); "
+        src = f" ({os.path.basename(b.file)})" if b.file and os.path.basename(b.file) != b.name else ""
+        raise ParameterError(f"policies: {b.name!r}{src} did not converge (value gap {b.info.get('value_gap', float('nan')):.3g}); "
                              f"abstracting it would generalise a wrong policy — learn it longer, or pass "
                              f"allow_unconverged=True to use it anyway (flagged in the skill)"
                              + (f"; {len(bad) - 1} more did not converge" if len(bad) > 1 else ""))

@@ -51,10 +51,11 @@ from constraint import BacktrackingSolver, Problem
 from ..exceptions import NoHomomorphism, ParameterError
 from ..features import FeatureSpace
 from ..rules import Conjunction, Literal, Rule, RuleInducer, RuleSet
-from ..rules.compiled import literal_interval
+from ..rules.compiled import CompiledRules, literal_interval
 from ..rules.simplify import name_literals, named_conditions
 from .base import BasePolicy, check_converged, prepare
 from .general import GOAL_ID, AbstractState, GeneralPolicy, PolicyMapping
+from .refine import widen_rules
 
 __all__ = ["abstract_policies", "continue_search", "SearchResult", "CoverageScore"]
 
@@ -201,6 +202,8 @@ class _State:
         self.guards = [(n, self.col_index[n]) for n in space.grammar_.guards if n in self.col_index]
         self.conditions = named_conditions(space.features_)
         self._sorted: dict = {}          # feature column -> (sorted values, row order), made on first use
+        self.before = (0, np.zeros(len(self.Xall), dtype=bool))   # (key, rows the rules so far hold on): see scope
+        self.foreign = False             # rules must also fail where other policies' actions differ (continue_search)
 
     def _reset_frontier(self) -> None:
         n = len(self.bases)
@@ -293,30 +296,54 @@ class _State:
             hit = self._compat[key] = _linf(dict(ki[1]), dict(kj[1])) <= self.eps + TOL
         return hit
 
-    def scope(self, policies) -> tuple:
-        """(key, mask, rows, negatives sample order) of the states a rule for ``policies`` must tell apart."""
-        key = tuple(sorted(policies))
+    def scope(self, policies, action=None) -> tuple:
+        """(key, mask, rows, negatives sample order) of the states a rule for ``policies`` must tell apart.
+
+        With ``action``, the states of the other base policies where a rule taking it would
+        be wrong (live, not a goal, and the policy does not take ``action`` there) are in
+        scope too: a lattice node decides on every policy's states, not only its own. Of
+        those, the ones where a rule of the states this search continued from holds are
+        left out: there an earlier abstract state decides (or the goal's rule ends the option).
+        """
+        pols = tuple(sorted(policies))
+        foreign = [i for i in range(len(self.bases)) if i not in pols]
+        key = (pols, action if foreign and action is not None else None)
+        if key[1] is not None:
+            key += (self.before[0],)
         hit = self._scopes.get(key)
         if hit is None:
             keep = np.zeros(len(self.Xall), dtype=bool)
-            for i in key:
+            for i in pols:
                 keep[self.offsets[i]:self.offsets[i + 1]] = True
+            if key[1] is not None:
+                for i in foreign:                 # less the rows an earlier abstract state decides (or the goal's ends)
+                    part = slice(self.offsets[i], self.offsets[i + 1])
+                    keep[part] = self._wrong_for(i, action) & ~self.before[1][part]
             hit = self._scopes[key] = (key, keep, np.flatnonzero(keep), self.order[keep[self.order]])
         return hit
 
-    def induce(self, positives: np.ndarray, policies=None, start: int = 400, rounds: int = 6):
+    def _wrong_for(self, i: int, action) -> np.ndarray:
+        """Policy ``i``'s live non-goal states where it does not take ``action``."""
+        b = self.bases[i]
+        return np.array([not b.terminal[s] and not b.goal[s] and action not in b.actions[s] for s in range(b.n_states)],
+                        dtype=bool)
+
+    def induce(self, positives: np.ndarray, policies=None, start: int = 400, rounds: int = 6, action=None):
         """(rule, covered mask) for a global positive mask; cached on the positive set.
 
-        The rule must hold on no other state of ``policies`` (default: all). Fitting a
+        The rule must hold on no other state of ``policies`` (default: all), nor — given the
+        candidate's ``action`` — on a state of another base policy where that action is not
+        the policy's (see :meth:`scope`). Fitting a
         tree against every state each time is the search's main cost, so the negatives
         start as a fixed sample of ``start`` states and grow by every state a trial rule
         wrongly covers, until none is left (or, after ``rounds`` rounds, against all).
         Where a trial rule holds is found through sorted feature columns (its most
         selective literal first), so a check costs the rows the rule nearly holds on,
-        not every state. A scope of at most ``3 * start`` states (one policy, say) is
+        not every state. A scope of at most ``3 * start`` states (one policy, say; ``6 * start``
+        with the other policies' states it must keep out) is
         fitted whole at once: sampling would save no fit there.
         """
-        key, in_scope, rows_all, order = self.scope(range(len(self.bases)) if policies is None else policies)
+        key, in_scope, rows_all, order = self.scope(range(len(self.bases)) if policies is None else policies, action)
         pos_idx = np.flatnonzero(positives)
         ckey = (key, pos_idx.tobytes())
         hit = self.cache.get(ckey)
@@ -330,7 +357,7 @@ class _State:
     def _induce(self, positives, pos_idx, in_scope, rows_all, first, rounds, key):
         self.evaluations += 1
         rows = np.union1d(pos_idx, first)
-        small = len(rows_all) <= 3 * len(first)
+        small = len(rows_all) <= (6 if key[1] is not None else 3) * len(first)
         for r in range(rounds + 1):
             prepared = None
             if r == rounds or small:
@@ -491,7 +518,7 @@ class _State:
             pos = np.zeros(len(self.Xall), dtype=bool)
             for i in in_play:
                 pos[self.offsets[i] + np.asarray(groups[i][sol[i]])] = True
-            rule, mask = self.induce(pos, in_play)
+            rule, mask = self.induce(pos, in_play, action=sol[in_play[0]][0] if self.foreign else None)
             if rule is None:
                 continue
             covered = {i: [s for s in groups[i][sol[i]] if mask[self.offsets[i] + s]] for i in in_play}
@@ -531,7 +558,8 @@ class _Frontier(Mapping):
 
 def abstract_policies(policies, *, grammar="door", epsilon: float = 0.0, max_states: int | None = None,
                       seed: int = 0, max_solutions: int = 5000, max_evaluations: int = 25,
-                      report_subsets: bool = True, scorer=None, allow_unconverged: bool = False) -> SearchResult:
+                      report_subsets: bool = True, scorer=None, allow_unconverged: bool = False,
+                      widen: bool = False) -> SearchResult:
     """Abstract one general policy from several situation-specific ones.
 
     Parameters
@@ -561,6 +589,12 @@ def abstract_policies(policies, *, grammar="door", epsilon: float = 0.0, max_sta
         A policy its learner recorded as not converged is refused (a ``ParameterError``
         naming it) unless this is set; it is then listed in the skill's
         ``search["unconverged"]``.
+    widen : bool
+        Move every rule's bounds out to the nearest state of any of the policies it must keep
+        excluding (:func:`~polhom_logic.abstraction.refine.widen_rules`: where each rule holds
+        on the policies' states is unchanged). By default the trees' thresholds are kept,
+        which stop where the training states end; a lattice
+        (:func:`polhom_logic.utility.abstract_lattice`) always widens its rules once assembled.
 
     Returns
     -------
@@ -609,13 +643,17 @@ def abstract_policies(policies, *, grammar="door", epsilon: float = 0.0, max_sta
     for i, b in enumerate(bases):
         for s in np.flatnonzero(b.goal):
             st.map(i, int(s), GOAL_ID)
-    return _grow(st, list(range(len(bases))), scorer, [], tic, max_states=max_states, max_solutions=max_solutions,
-                 max_evaluations=max_evaluations, report_subsets=report_subsets)
+    res = _grow(st, list(range(len(bases))), scorer, [], tic, max_states=max_states, max_solutions=max_solutions,
+                max_evaluations=max_evaluations, report_subsets=report_subsets)
+    if widen:
+        res.general = widen_rules(res.general, bases, space)[0]
+        res.seconds = time.perf_counter() - tic
+    return res
 
 
 def continue_search(result: SearchResult, subset, *, scorer=None, max_states: int | None = None,
                     max_solutions: int = 5000, max_evaluations: int = 25, report_subsets: bool = True,
-                    batch: bool = False) -> SearchResult:
+                    batch: bool = False, foreign: bool = False) -> SearchResult:
     """Carry the search of ``result`` on with a subset of its policies, from the shared prefix.
 
     The abstract states found so far are kept; new ones need only hold on the subset's
@@ -637,6 +675,11 @@ def continue_search(result: SearchResult, subset, *, scorer=None, max_states: in
     batch : bool
         Take, per step, every candidate tried whose states are disjoint from those taken
         and whose score is still positive (C5 holds as before); the lattice uses it for single policies.
+    foreign : bool
+        Each new rule must also fail on every state of the *other* policies where its action
+        is not theirs (unless a rule found before holds there): the policies a lattice
+        node was not fitted to meet its rules when the lattice runs as one option
+        (:func:`polhom_logic.utility.abstract_lattice` sets it).
 
     Returns
     -------
@@ -668,6 +711,10 @@ def continue_search(result: SearchResult, subset, *, scorer=None, max_states: in
         raise ParameterError("subset: expected at least one policy")
     tic = time.perf_counter()
     st = st0.fork()
+    st.foreign = bool(foreign) and len(idx) < len(names)
+    if st.foreign:
+        held = CompiledRules.from_matrix_columns(dict(st.rules), st.space.names_).holds_matrix(st.Xall).any(axis=1)
+        st.before = (tuple(b.id for b in st.states), held)
     scorer = scorer if scorer is not None else st0.scorer.fork()
     return _grow(st, idx, scorer, list(result.steps), tic, max_states=max_states,
                  max_solutions=max_solutions, max_evaluations=max_evaluations, report_subsets=report_subsets, batch=batch)

@@ -28,6 +28,16 @@ their file), not by position; a missing or extra policy is an error. A general p
 with a lattice is checked node by node, each node against its own policies
 (:meth:`~polhom_logic.abstraction.GeneralPolicy.node`); violations name the node.
 
+A lattice is then checked **as it executes**: an option decides by the most general node
+whose rule holds (:attr:`~polhom_logic.abstraction.GeneralPolicy.decision_states`),
+whichever policies that node was fitted to. At every non-terminal state of every base
+policy where the goal's rule does not hold and some other rule does, the first such rule's
+action must be one of the policy's actions there (C1 on the mapping the options run); a
+violation names the deciding node, the policy and the state (with its ``x, y, o, floor``
+where the policy has them). :attr:`VerificationReport.execution_precision` is the share of
+those states where it is. Closure and the abstract transitions (C2, C3) are each node's,
+checked above: across nodes the deciding blocks are not one homomorphic image.
+
 Beside the violations it reports **rule precision**: of the base-policy states where
 some non-goal rule holds (mapped or not), the share at which every such rule's action is
 one of the policy's own actions there.
@@ -35,7 +45,9 @@ one of the policy's own actions there.
 
 from __future__ import annotations
 
+import os
 from collections import deque
+from pathlib import Path
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -105,6 +117,9 @@ class VerificationReport:
         States checked (mapped, and left out but covered by a rule).
     epsilon : float
         The tolerance used.
+    executed_correct, executed_total : int
+        With a lattice: states of the base policies where the assembled lattice decides, and
+        those where its action is one of the policy's (see the module docstring).
 
     Examples
     --------
@@ -119,10 +134,17 @@ class VerificationReport:
     precision_total: int = 0
     checked_states: int = 0
     epsilon: float = 0.0
+    executed_correct: int = 0
+    executed_total: int = 0
 
     @property
     def ok(self) -> bool:
         return not self.violations
+
+    @property
+    def execution_precision(self) -> float | None:
+        """Of the base policies' states where the assembled lattice decides, the share where it takes one of their actions (``None``: no lattice)."""
+        return self.executed_correct / self.executed_total if self.executed_total else None
 
     @property
     def rule_precision(self) -> float | None:
@@ -138,12 +160,18 @@ class VerificationReport:
         return {"ok": self.ok, "epsilon": self.epsilon, "checked_states": self.checked_states,
                 "violations": self.counts(), "rule_precision": self.rule_precision,
                 "precision_counts": [self.precision_correct, self.precision_total],
+                "execution_precision": self.execution_precision,
+                "execution_counts": [self.executed_correct, self.executed_total],
                 "details": [{"condition": v.condition, "node": v.node, "policy": v.policy, "state": v.state,
                              "abstract": v.abstract, "detail": v.detail, "amount": v.amount} for v in self.violations]}
 
 
 def pair_policies(general: GeneralPolicy, bases: list) -> list:
     """The base policies in the order of ``general.mappings``, paired by name (or file SHA-256).
+
+    A policy's name is its recorded ``policy_id`` (:func:`~polhom_logic.abstraction.prepare`),
+    whatever its file is called; a mapping named after a file (skills that named policies so)
+    pairs with the policy read from a file of that name or stem.
 
     Parameters
     ----------
@@ -178,6 +206,9 @@ def pair_policies(general: GeneralPolicy, bases: list) -> list:
         b = by_name.get(m.name)
         if b is None and m.sha256:
             b = next((x for x in bases if x.sha256 == m.sha256 and x.name not in used), None)
+        if b is None:       # a skill written before policies were named by their policy_id: its file name
+            b = next((x for x in bases if x.name not in used and x.file is not None
+                      and m.name in (os.path.basename(x.file), Path(x.file).stem)), None)
         if b is None:
             missing.append(m.name)
             continue
@@ -232,7 +263,39 @@ def verify_homomorphism(general: GeneralPolicy, policies, *, epsilon: float | No
     for nid in nodes:
         gp = general.node(nid) if general.levels else general
         _check(gp, [by_name[m.name] for m in gp.mappings], eps, rep, nid if general.levels else None)
+    if general.levels:
+        _check_executed(general, [by_name[m.name] for m in general.mappings], rep)
     return rep
+
+
+def _check_executed(general: GeneralPolicy, bases: list, rep: VerificationReport) -> None:
+    """C1 where the assembled lattice decides: the first non-goal rule that holds, in decision order."""
+    states = general.decision_states
+    owner = {b.id: TOP for b in general.states}
+    owner.update({b.id: n.id for n in general.levels for b in n.states})
+    goal_id = general.goal.id
+    for base, m in zip(bases, general.mappings):
+        held = general.holds(base.observations)
+        inv_g: dict = {}
+        for a, alpha in m.g.items():
+            inv_g.setdefault(alpha, []).append(a)
+        obs = base.observations
+        live = [x for x in states if not x.is_goal]
+        H = np.column_stack([held[x.id] for x in live])
+        first = np.where(H.any(axis=1), np.argmax(H, axis=1), -1)
+        for s in range(base.n_states):
+            if base.terminal[s] or base.goal[s] or held[goal_id][s] or first[s] < 0:
+                continue
+            b = live[first[s]]
+            rep.executed_total += 1
+            if any(a in base.actions[s] for a in inv_g.get(b.action, [])):
+                rep.executed_correct += 1
+                continue
+            where = [f"{k} {int(obs[k][s])}" for k in ("x", "y", "o", "floor") if k in obs]
+            rep.violations.append(Violation(
+                "C1", m.name, s, b.id, f"the lattice as options run it decides {b.action} here"
+                f"{' (' + ', '.join(where) + ')' if where else ''}, by node {owner[b.id]}'s rule, but the policy takes "
+                f"{', '.join(sorted(base.actions[s])) or 'nothing'}", node=owner[b.id]))
 
 
 def _check(general: GeneralPolicy, bases: list, eps: float, rep: VerificationReport, node: str | None) -> None:

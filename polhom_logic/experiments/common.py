@@ -358,7 +358,7 @@ def learn_policies(specs: list[PolicySpec], *, seed: int = 0, jobs: int = 1, sou
     return graphs, infos
 
 
-def write_general(general, out: str | os.PathLike, name: str, *, regions: bool = True) -> dict:
+def write_general(general, out: str | os.PathLike, name: str, *, regions: bool = True, policy_files=None) -> dict:
     """Write a general policy (``NAME.json``), its rules (``.txt``, ``.md``, ``.tex``) and region plot.
 
     Parameters
@@ -370,6 +370,10 @@ def write_general(general, out: str | os.PathLike, name: str, *, regions: bool =
         The skill's name and the files' stem.
     regions : bool
         Also the region plot (needs matplotlib).
+    policy_files : list of path, optional
+        The base policies' files as written (:func:`learn_policies` with ``out``): each
+        mapping records the file of its policy (by ``policy_id``) and its SHA-256, so
+        ``polhom verify`` pairs them whatever they are called later.
 
     Returns
     -------
@@ -391,6 +395,12 @@ def write_general(general, out: str | os.PathLike, name: str, *, regions: bool =
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     general = dataclasses.replace(general, name=name)
+    if policy_files:
+        from ..abstraction import prepare
+
+        by_id = {b.name: b for b in prepare(policy_files)}
+        general.mappings = [dataclasses.replace(m, file=by_id[m.name].file, sha256=by_id[m.name].sha256)
+                            if m.name in by_id else m for m in general.mappings]
     paths = {"skill": str(out / f"{name}.json")}
     save_skill(general, paths["skill"])
     for fmt, ext in (("text", "txt"), ("markdown", "md"), ("latex", "tex")):

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 
 from ..abstraction import GeneralPolicy, abstract_policies, continue_search, prepare
 from ..abstraction.general import TOP, LatticeNode
+from ..abstraction.refine import secure_decisions, widen_rules
 from ..exceptions import ParameterError
 from ..rules import RuleSet
 from .estimate import sample_tasks, utility
@@ -51,10 +52,14 @@ class LatticeResult:
     searches : dict
         Node id -> the :class:`~polhom_logic.abstraction.SearchResult` that made it (dropped nodes too).
     dropped : list of str
-        Nodes utility dropped.
+        Nodes not in the lattice, by the ids they were searched under (the kept ones keep theirs).
     gains : dict
         Node id -> its utility beyond its parent.
     seconds : float
+    why_dropped : dict
+        Node id -> ``"utility"`` (it did not pay) or ``"unsafe"`` (its rules decide wrongly on
+        another policy's states in a way no conjunction can exclude; see
+        :func:`~polhom_logic.abstraction.refine.secure_decisions`).
 
     Examples
     --------
@@ -69,6 +74,7 @@ class LatticeResult:
     dropped: list = field(default_factory=list)
     gains: dict = field(default_factory=dict)
     seconds: float = 0.0
+    why_dropped: dict = field(default_factory=dict)
 
 
 def abstract_lattice(policies, *, grammar="door", epsilon: float = 0.0, seed: int = 0, trajectories: int | None = None,
@@ -141,7 +147,7 @@ def abstract_lattice(policies, *, grammar="door", epsilon: float = 0.0, seed: in
         nid = f"n{next(counter)}"
         cap = None if max_states is None else len(searches[parent].general.states) - 1 + max_states
         searches[nid] = continue_search(searches[parent], list(sub), max_states=cap, report_subsets=more,
-                                        batch=batch, **search)
+                                        batch=batch, foreign=True, **search)
         parent_of[nid], level_of[nid], subset_of[nid] = parent, level_of[parent] + 1, sub
         return nid
 
@@ -173,7 +179,11 @@ def abstract_lattice(policies, *, grammar="door", epsilon: float = 0.0, seed: in
         if n != TOP and gains[n] <= min_gain and not any(parent_of.get(c) == n for c in kept):
             kept.discard(n)
     general = _assemble(top, searches, parent_of, subset_of, names, [n for n in searches if n in kept], gains)
-    return LatticeResult(general, searches, [n for n in searches if n not in kept], gains, time.perf_counter() - tic)
+    general, secured = secure_decisions(general, bases, top.space)
+    general, _ = widen_rules(general, bases, top.space)
+    why = {n: "utility" for n in searches if n not in kept}
+    why.update({n: "unsafe" for n in secured["dropped"]})
+    return LatticeResult(general, searches, [n for n in searches if n in why], gains, time.perf_counter() - tic, why)
 
 
 def _assemble(top, searches, parent_of, subset_of, names, kept, gains) -> GeneralPolicy:
@@ -185,7 +195,7 @@ def _assemble(top, searches, parent_of, subset_of, names, kept, gains) -> Genera
     for n in kept:
         if n == TOP:
             continue
-        nid = f"n{len(levels) + 1}"             # numbered as kept, parents first
+        nid = n                                 # the id it was searched under: one namespace everywhere
         par = parent_of[n]
         g = searches[n].general
         n_par = len(searches[par].general.states)
