@@ -3,7 +3,8 @@
 For every world and door, the skill's option for that door (``general_options``: the most
 general lattice node whose rule holds decides) is compared with value iteration of the
 world's REACH DOOR task: at each state where the option is available, is the action it
-takes optimal (ties within 1e-9 counted as optimal)? Training worlds are the E1 worlds with
+takes optimal (ties within 1e-9 counted as optimal)? Each count is also split by the
+lattice node whose rule decided. Training worlds are the E1 worlds with
 their training doors; novel worlds every door of E1's three novel worlds. Coverage on maps
 2x and 4x the training size is reported too (generated worlds of 2 and 4 rooms, seeded):
 the share of live states where the option is available, and its optimal share there.
@@ -28,6 +29,7 @@ from polhom_logic.domain.generate import generate_map
 from polhom_logic.experiments.reuse import E1_NOVEL, E1_TRAINING
 from polhom_logic.learning import value_iteration
 from polhom_logic.reuse import general_options
+from polhom_logic.reuse.options import _decisions
 
 
 def optimal_share(skill, world_name, doors, grid=None) -> list[dict]:
@@ -39,11 +41,20 @@ def optimal_share(skill, world_name, doors, grid=None) -> list[dict]:
         q = value_iteration(world).q
         best = q.max(axis=1, keepdims=True)
         optimal = q >= best - 1e-9
-        opt = general_options(skill, world, goals=[g for g in _doors(world) if g["index"] == d])[0]
+        G = [g for g in _doors(world) if g["index"] == d][0]
+        opt = general_options(skill, world, goals=[G])[0]
         avail = np.flatnonzero(opt.available)
-        ok = int(optimal[avail, opt.action[avail]].sum())
+        right = optimal[avail, opt.action[avail]]
         live = int((~world.goal_mask).sum())
-        rows.append({"world": world_name, "door": d, "available": int(len(avail)), "optimal": ok, "live": live})
+        owner = ["top"] * len(skill.states) + [n.id for n in skill.levels for _ in n.states]
+        first, _ = _decisions(skill, world.attributes, G)
+        by_node: dict = {}
+        for s, r in zip(avail, right):
+            c = by_node.setdefault(owner[first[s]], [0, 0])
+            c[0] += int(r)
+            c[1] += 1
+        rows.append({"world": world_name, "door": d, "available": int(len(avail)), "optimal": int(right.sum()),
+                     "live": live, "by_node": by_node})
     return rows
 
 
@@ -53,11 +64,17 @@ def _doors(world):
 
 
 def _total(rows) -> dict:
+    nodes: dict = {}
+    for r in rows:
+        for n, (o, a) in r["by_node"].items():
+            c = nodes.setdefault(n, [0, 0])
+            c[0] += o
+            c[1] += a
     a = sum(r["available"] for r in rows)
     o = sum(r["optimal"] for r in rows)
     live = sum(r["live"] for r in rows)
     return {"available": a, "optimal": o, "live": live, "optimal_share": o / a if a else None,
-            "availability": a / live if live else None}
+            "availability": a / live if live else None, "by_node": nodes}
 
 
 def main(argv=None) -> dict:
@@ -88,6 +105,7 @@ def main(argv=None) -> dict:
               f"available at {t['availability']:.1%} of live states")
         for r in t["rows"]:
             print(f"  {r['world']} door {r['door']}: {r['optimal']}/{r['available']}")
+        print("  deciding node: " + ", ".join(f"{n} {o}/{a}" for n, (o, a) in t["by_node"].items()))
     for scale, t in larger.items():
         share = f"{t['optimal_share']:.1%}" if t["optimal_share"] is not None else "-"
         print(f"{scale} maps ({args.larger} generated): available at {t['availability']:.1%} of live states, "
