@@ -28,7 +28,7 @@ from polhom_logic.domain import GridWorld, ReachDoor, load_map
 from polhom_logic.domain.generate import generate_map
 from polhom_logic.experiments.reuse import E1_NOVEL, E1_TRAINING
 from polhom_logic.learning import value_iteration
-from polhom_logic.reuse import general_options
+from polhom_logic.reuse import bindings, general_options
 from polhom_logic.reuse.options import _decisions
 
 
@@ -36,17 +36,17 @@ def optimal_share(skill, world_name, doors, grid=None) -> list[dict]:
     """Per door: available states, those where the option's action is optimal, and the live states."""
     grid = load_map(world_name) if grid is None else grid
     rows = []
+    owner = skill.decision_nodes
     for d in doors:
         world = GridWorld(grid, ReachDoor(goal=d))
         q = value_iteration(world).q
         best = q.max(axis=1, keepdims=True)
         optimal = q >= best - 1e-9
-        G = [g for g in _doors(world) if g["index"] == d][0]
+        G = next(g for g in bindings(world, "door") if g["index"] == d)
         opt = general_options(skill, world, goals=[G])[0]
         avail = np.flatnonzero(opt.available)
         right = optimal[avail, opt.action[avail]]
         live = int((~world.goal_mask).sum())
-        owner = ["top"] * len(skill.states) + [n.id for n in skill.levels for _ in n.states]
         first, _ = _decisions(skill, world.attributes, G)
         by_node: dict = {}
         for s, r in zip(avail, right):
@@ -56,11 +56,6 @@ def optimal_share(skill, world_name, doors, grid=None) -> list[dict]:
         rows.append({"world": world_name, "door": d, "available": int(len(avail)), "optimal": int(right.sum()),
                      "live": live, "by_node": by_node})
     return rows
-
-
-def _doors(world):
-    from polhom_logic.reuse import bindings
-    return bindings(world, "door")
 
 
 def _total(rows) -> dict:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import glob
+import hashlib
 import json
 import os
 import tempfile
@@ -75,6 +76,12 @@ def remove_stale_temporaries(path: str | os.PathLike) -> list[Path]:
         except FileNotFoundError:
             pass
     return gone
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    """The SHA-256 of a file's bytes, in hex (``OSError`` where it cannot be read)."""
+    with open(path, "rb") as fh:
+        return hashlib.sha256(fh.read()).hexdigest()
 
 
 def atomic_write_json(path: str | os.PathLike, data: Any) -> Path:

@@ -7,13 +7,13 @@ action's outcome distribution, the role flags and the observations of ``(s, G)``
 
 from __future__ import annotations
 
-import hashlib
 import os
 from dataclasses import dataclass, field
 
 import networkx as nx
 import numpy as np
 
+from .._io import file_sha256
 from ..exceptions import ParameterError, PolicyFormatError
 from ..features.observe import graph_observations
 from ..policy import load_policy
@@ -129,8 +129,7 @@ def prepare(policies) -> list[BasePolicy]:
         else:
             path = os.fspath(p)
             try:
-                with open(path, "rb") as fh:
-                    sha = hashlib.sha256(fh.read()).hexdigest()
+                sha = file_sha256(path)
             except OSError as exc:
                 raise PolicyFormatError(f"{path}: cannot read policy file ({exc.strerror or exc})") from None
             graph = load_policy(path)

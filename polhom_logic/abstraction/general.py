@@ -119,6 +119,13 @@ class PolicyMapping:
     info: dict = field(default_factory=dict)
     where: dict = field(default_factory=dict)   # state id -> (x, y, o, floor), for reading the mapping
 
+    def inverse_g(self) -> dict:
+        """Abstract action -> the policy's actions ``g`` maps to it."""
+        inv: dict = {}
+        for a, alpha in self.g.items():
+            inv.setdefault(alpha, []).append(a)
+        return inv
+
 
 @dataclass
 class LatticeNode:
@@ -213,6 +220,11 @@ class GeneralPolicy:
         Without a lattice, :attr:`states`.
         """
         return list(self.states) + [b for n in self.levels for b in n.states]
+
+    @property
+    def decision_nodes(self) -> list:
+        """The lattice node of each of :attr:`decision_states`, in the same order (``"top"`` for its own states)."""
+        return [TOP] * len(self.states) + [n.id for n in self.levels for _ in n.states]
 
     def _level(self, node_id: str) -> LatticeNode:
         for n in self.levels:

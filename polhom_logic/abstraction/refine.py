@@ -85,20 +85,16 @@ def decided(general: GeneralPolicy, X: np.ndarray, columns) -> tuple[np.ndarray,
 
 def _node_policies(general: GeneralPolicy) -> tuple[list, dict]:
     """(node id of each decision state, node id -> its policies' names)."""
-    owner = [TOP] * len(general.states) + [n.id for n in general.levels for _ in n.states]
     pols = {TOP: {m.name for m in general.mappings}}
     pols.update({n.id: set(n.policies) for n in general.levels})
-    return owner, pols
+    return general.decision_nodes, pols
 
 
 def _takes(general: GeneralPolicy, base) -> dict:
     """Abstract action -> bool per state: the policy takes an action ``g`` maps to it there."""
     m = next(m for m in general.mappings if m.name == base.name)
-    inv: dict = {}
-    for a, alpha in m.g.items():
-        inv.setdefault(alpha, []).append(a)
     out = {}
-    for alpha, acts in inv.items():
+    for alpha, acts in m.inverse_g().items():
         out[alpha] = np.array([any(a in base.actions[s] for a in acts) for s in range(base.n_states)], dtype=bool)
     return out
 
@@ -161,9 +157,10 @@ def secure_decisions(general: GeneralPolicy, bases: list, space) -> tuple[Genera
             live = (first >= 0) & ~b.terminal & ~b.goal
             for s in np.flatnonzero(live):
                 k = int(first[s])
-                right = bool(takes[i].get(states[k].action, np.zeros(b.n_states, bool))[s])
                 if b.name in pols[owner[k]]:
                     continue                       # its own node's verification covers it
+                takes_k = takes[i].get(states[k].action)
+                right = takes_k is not None and bool(takes_k[s])
                 (prefer if right else wrong).setdefault(k, []).append((i, int(s)))
                 n_wrong += not right
         if report["wrong_before"] is None:

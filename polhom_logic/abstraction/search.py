@@ -43,7 +43,7 @@ import logging
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from itertools import combinations
+from itertools import combinations, count
 
 import numpy as np
 from constraint import BacktrackingSolver, Problem
@@ -61,6 +61,7 @@ __all__ = ["abstract_policies", "continue_search", "SearchResult", "CoverageScor
 
 TOL = 1e-9
 log = logging.getLogger(__name__)
+_BEFORE = count(1)     # tags the rows a continued search starts from (forks share their scope cache)
 
 
 @dataclass
@@ -714,7 +715,7 @@ def continue_search(result: SearchResult, subset, *, scorer=None, max_states: in
     st.foreign = bool(foreign) and len(idx) < len(names)
     if st.foreign:
         held = CompiledRules.from_matrix_columns(dict(st.rules), st.space.names_).holds_matrix(st.Xall).any(axis=1)
-        st.before = (tuple(b.id for b in st.states), held)
+        st.before = (next(_BEFORE), held)
     scorer = scorer if scorer is not None else st0.scorer.fork()
     return _grow(st, idx, scorer, list(result.steps), tic, max_states=max_states,
                  max_solutions=max_solutions, max_evaluations=max_evaluations, report_subsets=report_subsets, batch=batch)

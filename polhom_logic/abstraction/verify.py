@@ -270,17 +270,13 @@ def verify_homomorphism(general: GeneralPolicy, policies, *, epsilon: float | No
 
 def _check_executed(general: GeneralPolicy, bases: list, rep: VerificationReport) -> None:
     """C1 where the assembled lattice decides: the first non-goal rule that holds, in decision order."""
-    states = general.decision_states
-    owner = {b.id: TOP for b in general.states}
-    owner.update({b.id: n.id for n in general.levels for b in n.states})
+    owner = dict(zip((b.id for b in general.decision_states), general.decision_nodes))
+    live = [x for x in general.decision_states if not x.is_goal]
     goal_id = general.goal.id
     for base, m in zip(bases, general.mappings):
         held = general.holds(base.observations)
-        inv_g: dict = {}
-        for a, alpha in m.g.items():
-            inv_g.setdefault(alpha, []).append(a)
+        inv_g = m.inverse_g()
         obs = base.observations
-        live = [x for x in states if not x.is_goal]
         H = np.column_stack([held[x.id] for x in live])
         first = np.where(H.any(axis=1), np.argmax(H, axis=1), -1)
         for s in range(base.n_states):
@@ -327,9 +323,7 @@ def _check(general: GeneralPolicy, bases: list, eps: float, rep: VerificationRep
         held = general.holds(base.observations)
         H = np.column_stack([held[bid] for bid in order])
         first = np.where(H.any(axis=1), np.argmax(H, axis=1), -1)      # the rule-based mapping
-        inv_g: dict = {}
-        for a, alpha in m.g.items():
-            inv_g.setdefault(alpha, []).append(a)
+        inv_g = m.inverse_g()
         n = base.n_states
         for s, b in m.h.items():
             if not 0 <= s < n:

@@ -154,7 +154,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
         general[name] = {"abstract_states": len(res.general.states), "coverage": res.general.coverage(), "stopped": res.stopped,
                          "verified": rep.ok, "violations": rep.counts(), "rule_precision": rep.rule_precision,
                          "unconverged": res.general.search.get("unconverged", []),
-                         "files": write_general(res.general, out / "general", name, policy_files=[i["path"] for i in inf])}
+                         "files": write_general(res.general, out / "general", name, policy_files={i["id"]: i["path"] for i in inf})}
     timer.mark("learn_and_abstract")
     aset = choose_action_set({n: gp for n, (gp, _) in skills.items()}, all_graphs, trajectories=300, seed=seed)
     options = []

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import atomic_write_json, atomic_write_text
+from .._io import atomic_write_json, atomic_write_text, file_sha256
 from ..domain import GridWorld, load_map
 from ..exceptions import ParameterError
 from ..learning import q_learning, value_iteration
@@ -370,10 +370,10 @@ def write_general(general, out: str | os.PathLike, name: str, *, regions: bool =
         The skill's name and the files' stem.
     regions : bool
         Also the region plot (needs matplotlib).
-    policy_files : list of path, optional
-        The base policies' files as written (:func:`learn_policies` with ``out``): each
-        mapping records the file of its policy (by ``policy_id``) and its SHA-256, so
-        ``polhom verify`` pairs them whatever they are called later.
+    policy_files : dict, optional
+        ``policy_id`` -> the file :func:`learn_policies` wrote it to (with ``out``): each
+        mapping records its policy's file and SHA-256, so ``polhom verify`` pairs them
+        whatever they are called later.
 
     Returns
     -------
@@ -396,11 +396,8 @@ def write_general(general, out: str | os.PathLike, name: str, *, regions: bool =
     out.mkdir(parents=True, exist_ok=True)
     general = dataclasses.replace(general, name=name)
     if policy_files:
-        from ..abstraction import prepare
-
-        by_id = {b.name: b for b in prepare(policy_files)}
-        general.mappings = [dataclasses.replace(m, file=by_id[m.name].file, sha256=by_id[m.name].sha256)
-                            if m.name in by_id else m for m in general.mappings]
+        general.mappings = [dataclasses.replace(m, file=str(policy_files[m.name]), sha256=file_sha256(policy_files[m.name]))
+                            if m.name in policy_files else m for m in general.mappings]
     paths = {"skill": str(out / f"{name}.json")}
     save_skill(general, paths["skill"])
     for fmt, ext in (("text", "txt"), ("markdown", "md"), ("latex", "tex")):

@@ -227,7 +227,7 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
                            max_states=max_states, allow_unconverged=True)
     gp = lat.general
     rep = verify_homomorphism(gp, graphs, epsilon=eps, allow_unconverged=True)
-    files = write_general(gp, out / "general", "reach_door", policy_files=[i["path"] for i in infos])
+    files = write_general(gp, out / "general", "reach_door", policy_files={i["id"]: i["path"] for i in infos})
     aset = choose_action_set({"reach_door": gp}, graphs, trajectories=1000, seed=seed)
     weight = aset.weights.get("reach_door")
     timer.mark("abstract")
