@@ -384,7 +384,6 @@ def _widen_interval(f: str, old: list, v: np.ndarray) -> tuple[list, int]:
     """A number feature's literals moved out to just short of the blocker values ``v`` on each side; (literals, sides moved)."""
     integer = any(lit.integer for lit in old)
     lower = [lit for lit in old if lit.op in (">", ">=", "==")]
-    upper = [lit for lit in old if lit.op in ("<", "<=", "==")]
     low_ok = np.ones(len(v), dtype=bool)
     for lit in lower:
         low_ok &= (v > lit.value) if lit.op == ">" else (v >= lit.value)
@@ -395,6 +394,7 @@ def _widen_interval(f: str, old: list, v: np.ndarray) -> tuple[list, int]:
     if len(above):
         new.append(Literal(f, "<", float(above.min()), integer))
     merged = merge_intervals(new) if new else []
+
     def sides(lits):
         low = [str(x) for x in lits if x.op in (">", ">=", "==")]
         return low, [str(x) for x in lits if x.op in ("<", "<=", "==")]

@@ -1,0 +1,428 @@
+"""The abstraction search's working state: frontier groups, rule scopes and rule induction.
+
+:class:`_State` holds what one search (and every search continued from it) knows: the
+base policies' feature rows, the mapping found so far, each policy's *frontier groups*
+(unmapped states whose outcomes fall into mapped blocks, keyed by ``(action, block
+signature)``, kept up to date as states are mapped), the constraint problem over them
+(:meth:`_State.candidates`), and the rule induction for a candidate (:meth:`_State.induce`:
+a tree against every other state in scope). :mod:`.search` drives it (thesis Tables 6.1
+and 6.2); nothing outside the abstraction stage uses it.
+
+References
+----------
+S. Rajendran, *Autonomous abstraction of policies based on policy homomorphism*,
+PhD thesis, UT Arlington, 2009: Tables 6.1 and 6.2, Section 6.3.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from itertools import combinations
+
+import numpy as np
+from constraint import BacktrackingSolver, Problem
+
+from ..features import FeatureSpace
+from ..rules import Conjunction, Literal, Rule, RuleInducer
+from ..rules.compiled import literal_interval
+from ..rules.simplify import name_literals, named_conditions
+from .base import BasePolicy
+from .general import AbstractState
+
+TOL = 1e-9
+
+
+def _linf(a: dict, b: dict) -> float:
+    return max((abs(a.get(k, 0.0) - b.get(k, 0.0)) for k in set(a) | set(b)), default=0.0)
+
+
+class _State:
+    def __init__(self, bases: list[BasePolicy], space: FeatureSpace, eps: float, seed: int, grammar: str):
+        self.bases, self.space, self.eps, self.seed, self.grammar = bases, space, eps, seed, grammar
+        self.scorer = None               # the scorer of the last growth (continue_search forks it)
+        self.unconverged: list = []      # policies used although their learner said they had not converged
+        self.X = [space.transform(b.observations) for b in bases]
+        self.offsets = np.cumsum([0] + [b.n_states for b in bases])
+        self.Xall = np.vstack(self.X)
+        self.h: list[dict] = [dict() for _ in bases]
+        self.rules: dict[str, Rule] = {}
+        self.states: list[AbstractState] = []
+        self.cache: dict = {}
+        self._scopes: dict = {}
+        self._whole: dict = {}           # scope key -> its states' features, prepared once for the tree fits
+        self.evaluations = 0
+        # a fixed sample of states to start each rule's negatives from (see induce)
+        self.order = np.random.default_rng(seed).permutation(len(self.Xall))
+        # incremental frontier: mass of each unmapped (state, action) into mapped blocks, via predecessor
+        # lists, and the frontier groups kept up to date as states are mapped (see map)
+        self.pred = []
+        for base in bases:
+            pred: dict = {}
+            for s in range(base.n_states):
+                if base.terminal[s]:
+                    continue
+                for a, outs in base.actions[s].items():
+                    for s2, t in outs.items():
+                        pred.setdefault(s2, []).append((s, a, t))
+            self.pred.append(pred)
+        self._key_version: dict = {}     # group key -> changes in any policy (never reset: caches compare it)
+        self._kb: dict = {}
+        self._reset_frontier()
+        self._compat: dict = {}
+        self._bounds: dict = {}
+        self.col_index = {n: j for j, n in enumerate(space.names_)}
+        self.guards = [(n, self.col_index[n]) for n in space.grammar_.guards if n in self.col_index]
+        self.conditions = named_conditions(space.features_)
+        self._sorted: dict = {}          # feature column -> (sorted values, row order), made on first use
+        self.before = (0, np.zeros(len(self.Xall), dtype=bool))   # (key, rows the rules so far hold on): see scope
+        self.foreign = False             # rules must also fail where other policies' actions differ (continue_search)
+
+    def _reset_frontier(self) -> None:
+        n = len(self.bases)
+        self.mass = [{} for _ in range(n)]       # (s, a) -> {block: probability}, unmapped s only
+        self.key_of = [{} for _ in range(n)]     # (s, a) -> its frontier group (action, signature)
+        self.groups = [{} for _ in range(n)]     # group -> set of states
+        self._listed = [{} for _ in range(n)]    # group -> sorted list, while unchanged
+
+    def fork(self) -> "_State":
+        """An independent copy (rules found so far are shared; the mapping is copied)."""
+        new = object.__new__(_State)
+        new.__dict__.update(self.__dict__)
+        new.h = [dict(h) for h in self.h]
+        new.rules = dict(self.rules)
+        new.states = list(self.states)
+        new.mass = [{k: dict(v) for k, v in m.items()} for m in self.mass]
+        new.key_of = [dict(k) for k in self.key_of]
+        new.groups = [{k: set(v) for k, v in g.items()} for g in self.groups]
+        new._listed = [dict(x) for x in self._listed]
+        new._key_version = dict(self._key_version)
+        new._kb, new._bounds = {}, {}          # caches keyed on versions: each copy keeps its own
+        return new
+
+    def truncate(self, n: int) -> None:
+        """Keep the first ``n`` abstract states only (undo the later steps)."""
+        gone = {b.id for b in self.states[n:]}
+        self.states = self.states[:n]
+        for b in gone:
+            self.rules.pop(b, None)
+        old = self.h
+        self.h = [dict() for _ in old]
+        self._reset_frontier()
+        for i, h in enumerate(old):
+            for s, b in h.items():
+                if b not in gone:
+                    self.map(i, s, b)
+
+    def map(self, i: int, s: int, b: str) -> None:
+        """Map state ``s`` of policy ``i`` to ``b``; update its unmapped predecessors' block masses and groups.
+
+        The work is local: ``s`` leaves the frontier, and each predecessor ``(s0, a)``
+        moves to the group of its new signature (when its outcomes now fall into mapped
+        blocks up to ``epsilon``).
+        """
+        h, mass = self.h[i], self.mass[i]
+        h[s] = b
+        for a in self.bases[i].actions[s]:
+            mass.pop((s, a), None)
+            self._regroup(i, s, a, None)
+        eps = self.eps
+        for s0, a, t in self.pred[i].get(s, ()):
+            if s0 in h:
+                continue
+            m = mass.setdefault((s0, a), {})
+            m[b] = m.get(b, 0.0) + t
+            key = None
+            if 1.0 - sum(m.values()) <= eps + TOL:
+                key = (a, tuple(sorted((blk, round(p, 9)) for blk, p in m.items())))
+            self._regroup(i, s0, a, key)
+
+    def _regroup(self, i: int, s: int, a, key) -> None:
+        old = self.key_of[i].get((s, a))
+        if old == key:
+            return
+        groups, listed = self.groups[i], self._listed[i]
+        versions = self._key_version
+        for k in (old, key):
+            if k is not None:
+                versions[k] = versions.get(k, 0) + 1
+        if old is not None:
+            members = groups[old]
+            members.discard(s)
+            listed.pop(old, None)
+            if not members:
+                del groups[old]
+            del self.key_of[i][(s, a)]
+        if key is not None:
+            groups.setdefault(key, set()).add(s)
+            listed.pop(key, None)
+            self.key_of[i][(s, a)] = key
+
+    def compatible(self, ki, kj) -> bool:
+        if ki[0] != kj[0]:
+            return False
+        if self.eps == 0.0:
+            return ki[1] == kj[1]
+        key = (ki[1], kj[1])
+        hit = self._compat.get(key)
+        if hit is None:
+            hit = self._compat[key] = _linf(dict(ki[1]), dict(kj[1])) <= self.eps + TOL
+        return hit
+
+    def scope(self, policies, action=None) -> tuple:
+        """(key, mask, rows, negatives sample order) of the states a rule for ``policies`` must tell apart.
+
+        With ``action``, the states of the other base policies where a rule taking it would
+        be wrong (live, not a goal, and the policy does not take ``action`` there) are in
+        scope too: a lattice node decides on every policy's states, not only its own. Of
+        those, the ones where a rule of the states this search continued from holds are
+        left out: there an earlier abstract state decides (or the goal's rule ends the option).
+        """
+        pols = tuple(sorted(policies))
+        foreign = [i for i in range(len(self.bases)) if i not in pols]
+        key = (pols, action if foreign and action is not None else None)
+        if key[1] is not None:
+            key += (self.before[0],)
+        hit = self._scopes.get(key)
+        if hit is None:
+            keep = np.zeros(len(self.Xall), dtype=bool)
+            for i in pols:
+                keep[self.offsets[i]:self.offsets[i + 1]] = True
+            if key[1] is not None:
+                for i in foreign:                 # less the rows an earlier abstract state decides (or the goal's ends)
+                    part = slice(self.offsets[i], self.offsets[i + 1])
+                    keep[part] = self._wrong_for(i, action) & ~self.before[1][part]
+            hit = self._scopes[key] = (key, keep, np.flatnonzero(keep), self.order[keep[self.order]])
+        return hit
+
+    def _wrong_for(self, i: int, action) -> np.ndarray:
+        """Policy ``i``'s live non-goal states where it does not take ``action``."""
+        b = self.bases[i]
+        return np.array([not b.terminal[s] and not b.goal[s] and action not in b.actions[s] for s in range(b.n_states)],
+                        dtype=bool)
+
+    def induce(self, positives: np.ndarray, policies=None, start: int = 400, rounds: int = 6, action=None):
+        """(rule, covered mask) for a global positive mask; cached on the positive set.
+
+        The rule must hold on no other state of ``policies`` (default: all), nor — given the
+        candidate's ``action`` — on a state of another base policy where that action is not
+        the policy's (see :meth:`scope`). Fitting a
+        tree against every state each time is the search's main cost, so the negatives
+        start as a fixed sample of ``start`` states and grow by every state a trial rule
+        wrongly covers, until none is left (or, after ``rounds`` rounds, against all).
+        Where a trial rule holds is found through sorted feature columns (its most
+        selective literal first), so a check costs the rows the rule nearly holds on,
+        not every state. A scope of at most ``3 * start`` states (one policy, say; ``6 * start``
+        with the other policies' states it must keep out) is
+        fitted whole at once: sampling would save no fit there.
+        """
+        key, in_scope, rows_all, order = self.scope(range(len(self.bases)) if policies is None else policies, action)
+        pos_idx = np.flatnonzero(positives)
+        ckey = (key, pos_idx.tobytes())
+        hit = self.cache.get(ckey)
+        if hit is None:
+            hit = self.cache[ckey] = self._induce(positives, pos_idx, in_scope, rows_all, order[:start], rounds, key)
+        rule, rows = hit
+        mask = np.zeros(len(self.Xall), dtype=bool)
+        mask[rows] = True
+        return rule, mask
+
+    def _induce(self, positives, pos_idx, in_scope, rows_all, first, rounds, key):
+        self.evaluations += 1
+        rows = np.union1d(pos_idx, first)
+        small = len(rows_all) <= (6 if key[1] is not None else 3) * len(first)
+        for r in range(rounds + 1):
+            prepared = None
+            if r == rounds or small:
+                rows = rows_all
+                whole = self._whole.get(key)
+                if whole is None:    # a scope fitted whole is fitted many times: its matrix is prepared once
+                    X = self.Xall[rows_all]
+                    whole = self._whole[key] = (X, RuleInducer.prepare(X))
+                X, prepared = whole
+            else:
+                X = self.Xall[rows]
+            ind = RuleInducer(random_state=self.seed).fit(X, positives[rows], features=self.space.features_,
+                                                          check_input=False, prepared=prepared)
+            held = self._holds(ind.rule_, in_scope)
+            wrong = held[~positives[held]]
+            if not len(wrong):
+                return self._guarded(ind.rule_, held), held
+            if len(rows) == len(rows_all):      # fitted against every state already: a refit would be the same tree
+                break
+            rows = np.union1d(rows, wrong)
+        return None, np.zeros(0, dtype=np.intp)
+
+    def _guarded(self, rule: Rule, held: np.ndarray) -> Rule:
+        """``rule`` in the grammar's names, with the guards that hold on every state it holds on conjoined.
+
+        A threshold literal that states a named feature's condition is written as the name
+        (``DTB ≤ -1`` as ``AFHG``: the same condition on every integer state,
+        :func:`~polhom_logic.rules.simplify.name_literals`). A guard (``guard IGR`` in a
+        grammar: a room-aware condition, say) changes nothing on the policies the rule was
+        found for — it holds wherever the rule does — but keeps the rule from holding beyond
+        it in a new world (through a wall, in another room).
+        """
+        feats = self.space.features_
+        terms = [Conjunction(tuple(name_literals(t.literals, feats, self.conditions))) for t in rule.terms]
+        lits = [Literal(name, "is", True) for name, j in self.guards
+                if len(held) and bool(np.all(self.Xall[held, j] > 0.5))]
+        terms = [Conjunction(t.literals + tuple(l for l in lits if l not in t.literals)) for t in terms]
+        return Rule(tuple(terms))
+
+    def _column(self, j: int):
+        hit = self._sorted.get(j)
+        if hit is None:
+            order = np.argsort(self.Xall[:, j], kind="stable")
+            hit = self._sorted[j] = (self.Xall[order, j], order)
+        return hit
+
+    def _holds(self, rule: Rule, in_scope: np.ndarray) -> np.ndarray:
+        """Sorted row indices (within ``in_scope``) where ``rule`` holds."""
+        index = self.col_index
+        parts = []
+        for term in rule.terms:
+            if not term.literals:
+                parts.append(np.flatnonzero(in_scope))
+                continue
+            # the most selective literal by binary search on its sorted column, then the others on those rows
+            best = None
+            for lit in term.literals:
+                vals, order = self._column(index[lit.feature])
+                lo, hi = literal_interval(lit)
+                a, b = np.searchsorted(vals, lo, "left"), np.searchsorted(vals, hi, "right")
+                if best is None or b - a < best[0]:
+                    best = (b - a, lit, order[a:b])
+            _, first, cand = best
+            cand = cand[in_scope[cand]]
+            for lit in term.literals:
+                if lit is not first and len(cand):
+                    cand = cand[lit.evaluate(self.Xall[cand, index[lit.feature]])]
+            parts.append(cand)
+        return np.unique(np.concatenate(parts)) if parts else np.zeros(0, dtype=np.intp)
+
+    def frontier(self, i: int) -> "_Frontier":
+        """Groups ``(action, signature) -> [state ids]`` of policy ``i`` (a read-only view; sorted lists, kept until changed)."""
+        return _Frontier(self.groups[i], self._listed[i])
+
+    def _key_bounds(self, scorer, in_play, keys, groups) -> list[float]:
+        """Each common group's bound over the policies in play, cached until one policy's group ``key`` changes."""
+        hit = self._kb.get(id(scorer))
+        if hit is None or hit[0] is not scorer:
+            hit = self._kb[id(scorer)] = (scorer, {})
+        cache, versions, tag = hit[1], self._key_version, tuple(in_play)
+        out = []
+        for k in keys:
+            ver = versions.get(k, 0)
+            c = cache.get(k)
+            if c is None or c[0] != ver or c[1] != tag:
+                c = cache[k] = (ver, tag, float(sum(scorer.bound_part(i, groups[i][k]) for i in in_play)))
+            out.append(c[2])
+        return out
+
+    def bound_of(self, scorer, i: int, key, states) -> float:
+        """Policy ``i``'s bound term for its group ``key``, cached while the group is unchanged."""
+        cache = self._bounds.get(id(scorer))
+        if cache is None or cache[0] is not scorer:
+            cache = self._bounds[id(scorer)] = (scorer, [{} for _ in self.bases])
+        part = cache[1][i]
+        hit = part.get(key)
+        if hit is None or hit[0] is not states:
+            hit = part[key] = (states, scorer.bound_part(i, states))
+        return hit[1]
+
+    def candidates(self, in_play: list[int], groups: list[dict], max_solutions: int, scorer):
+        """Solutions of the constraint problem with their scorer's bound, best bound first.
+
+        With ``epsilon = 0`` the signatures must be equal, so the all-equal problem's
+        solutions are exactly the groups every policy has; they are listed directly (the
+        solver found the same ones, at 0.4 ms per solution on six policies). Otherwise
+        python-constraint's ``BacktrackingSolver`` enumerates them under pairwise
+        ``L∞ ≤ ε`` constraints.
+        """
+        if self.eps == 0.0:
+            common = set.intersection(*[set(groups[i]) for i in in_play])
+            keys = sorted(common)[:max_solutions]
+            if hasattr(scorer, "bound_part") and all(isinstance(groups[i], _Frontier) for i in in_play):
+                bounds = self._key_bounds(scorer, in_play, keys, groups)
+            else:
+                bounds = [scorer.bound({i: groups[i][k] for i in in_play}) for k in keys]
+            order = sorted(range(len(keys)), key=lambda j: (-bounds[j], keys[j]))
+            return [(bounds[j], {i: keys[j] for i in in_play}) for j in order]
+        else:
+            problem = Problem(BacktrackingSolver())
+            # prune the domains before the solver sees them: a value's action must occur in every policy
+            acts = set.intersection(*[{k[0] for k in groups[i]} for i in in_play])
+            for i in in_play:
+                dom = sorted((k for k in groups[i] if k[0] in acts), key=lambda k: (-len(groups[i][k]), k))
+                if not dom:
+                    return []
+                problem.addVariable(i, dom)
+            for i, j in combinations(in_play, 2):
+                problem.addConstraint(self.compatible, (i, j))
+            sols = []
+            for sol in problem.getSolutionIter():
+                sols.append(sol)
+                if len(sols) >= max_solutions:
+                    break
+        if hasattr(scorer, "bound_part"):
+            scored = [(float(sum(self.bound_of(scorer, i, sol[i], groups[i][sol[i]]) for i in in_play)), sol) for sol in sols]
+        else:
+            scored = [(scorer.bound({i: groups[i][sol[i]] for i in in_play}), sol) for sol in sols]
+        scored.sort(key=lambda bs: (-bs[0], [bs[1][i] for i in in_play]))
+        return scored
+
+    def best(self, in_play: list[int], groups: list[dict], max_solutions: int, max_evaluations: int, scorer,
+             keep_all: bool = False):
+        """The best-scoring candidate ``(score, solution, rule, covered)`` (or ``None``) and how many were tried.
+
+        With ``keep_all`` the third item is every candidate that had a rule, best first,
+        and candidates are tried up to ``max_evaluations`` whatever their bound.
+        """
+        best = None
+        found = []
+        tried = 0
+        for bound, sol in self.candidates(in_play, groups, max_solutions, scorer):
+            if best is not None and bound <= best[0] and not keep_all:
+                break
+            if tried >= max_evaluations:
+                break
+            tried += 1
+            pos = np.zeros(len(self.Xall), dtype=bool)
+            for i in in_play:
+                pos[self.offsets[i] + np.asarray(groups[i][sol[i]])] = True
+            rule, mask = self.induce(pos, in_play, action=sol[in_play[0]][0] if self.foreign else None)
+            if rule is None:
+                continue
+            covered = {i: [s for s in groups[i][sol[i]] if mask[self.offsets[i] + s]] for i in in_play}
+            if any(not covered[i] for i in in_play):
+                continue
+            score = scorer.gain(covered)
+            found.append((score, sol, rule, covered))
+            if best is None or score > best[0]:
+                best = found[-1]
+        if keep_all:
+            found.sort(key=lambda c: -c[0])       # stable: ties keep the order they were tried in
+            return best, tried, found
+        return best, tried
+
+
+class _Frontier(Mapping):
+    """Policy ``i``'s frontier groups as a mapping ``group -> sorted list of states`` (lists made on demand, kept)."""
+
+    def __init__(self, groups: dict, listed: dict):
+        self._groups, self._listed = groups, listed
+
+    def __getitem__(self, key):
+        v = self._listed.get(key)
+        if v is None:
+            v = self._listed[key] = sorted(self._groups[key])
+        return v
+
+    def __iter__(self):
+        return iter(self._groups)
+
+    def __len__(self):
+        return len(self._groups)
+
+    def __contains__(self, key):
+        return key in self._groups
