@@ -60,11 +60,12 @@ def test_numpydoc_sections(qualname):
 
 
 def test_compiled_kernels_document_parameters_returns_and_examples():
-    src = (Path(polhom_logic.__file__).parent / "kernels.py").read_text()
-    tree = ast.parse(src)
-    public = next(ast.literal_eval(n.value) for n in tree.body if isinstance(n, ast.Assign)
+    folder = Path(polhom_logic.__file__).parent / "kernels"
+    init = ast.parse((folder / "__init__.py").read_text())
+    public = next(ast.literal_eval(n.value) for n in init.body if isinstance(n, ast.Assign)
                   and any(getattr(t, "id", None) == "__all__" for t in n.targets))
-    funcs = [n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name in public]
+    funcs = [n for path in sorted(folder.glob("*.py")) for n in ast.parse(path.read_text()).body
+             if isinstance(n, ast.FunctionDef) and n.name in public]
     assert len(funcs) >= 6
     for f in funcs:
         doc = ast.get_docstring(f) or ""
