@@ -47,7 +47,7 @@ from .exceptions import ParameterError
 from .features.observe import observations
 from .features.space import feature_matrix
 from .reuse.options import bindings
-from .reuse.smdp import Curve
+from .reuse.curves import Curve
 
 __all__ = ["SkillOptions", "learn_with_options", "EnvLearning"]
 

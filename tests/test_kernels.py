@@ -10,7 +10,8 @@ from polhom_logic.exceptions import ParameterError, PolhomError
 from polhom_logic.kernels import MODEL_ENDS, model_backup, model_sweep, rollout_return
 from polhom_logic.learning import q_learning, value_iteration
 from polhom_logic.reuse import Option, macro_table, run_option, smdp_q_learning
-from polhom_logic.reuse.smdp import _option_arrays, _powers, rollout_reference, sweep_reference
+from polhom_logic.reuse.macro import _option_arrays, _powers
+from polhom_logic.reuse.reference import rollout_reference, sweep_reference
 
 ROOMS = "floor 0:\n#########\n#...#...#\n#...D...#\n#...#...#\n#########\n"
 

@@ -5,7 +5,7 @@ outcome probabilities, ``reward``, ``done``), the learner's tables and a buffer 
 numbers drawn from the caller's seeded :class:`numpy.random.Generator`; the kernels draw
 nothing themselves, so the same seed gives the same result whatever runs the loop. Each
 kernel has a readable pure-Python twin beside the code that calls it
-(:func:`polhom_logic.learning.q_block_reference`, :func:`polhom_logic.reuse.smdp.smdp_reference`),
+(:func:`polhom_logic.learning.q_block_reference`, :func:`polhom_logic.reuse.reference.smdp_reference`),
 and the tests pin every kernel to its twin exactly (same buffers in, same Q out).
 
 The kernels are grouped by the stage that runs them — :mod:`.learning` (Q-learning),

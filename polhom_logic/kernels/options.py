@@ -49,7 +49,7 @@ def option_outcome(s, k, opt_action, opt_avail, opt_arrived, bound, nxt, cum, re
     --------
     >>> from polhom_logic.domain import GridWorld, ReachDoor
     >>> from polhom_logic.reuse import general_options
-    >>> from polhom_logic.reuse.smdp import _option_arrays
+    >>> from polhom_logic.reuse.macro import _option_arrays
     >>> from polhom_logic.datasets import load_reach_door_skill
     >>> w = GridWorld("e4_types_open", ReachDoor(goal=0))
     >>> act, avail, arrived, bound = _option_arrays(w, general_options(load_reach_door_skill(), w))
@@ -199,7 +199,7 @@ def macro_outcomes(opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne
     --------
     >>> from polhom_logic.domain import GridWorld, ReachDoor
     >>> from polhom_logic.reuse import general_options
-    >>> from polhom_logic.reuse.smdp import _option_arrays
+    >>> from polhom_logic.reuse.macro import _option_arrays
     >>> from polhom_logic.datasets import load_reach_door_skill
     >>> w = GridWorld("e4_types_open", ReachDoor(goal=0))
     >>> act, avail, arrived, bound = _option_arrays(w, general_options(load_reach_door_skill(), w))

@@ -303,7 +303,7 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
     Parameters
     ----------
     Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts, nxt, cum, rew, dne, stochastic
-        See :func:`polhom_logic.reuse.smdp.smdp_reference`, its readable twin (the same arguments).
+        See :func:`polhom_logic.reuse.reference.smdp_reference`, its readable twin (the same arguments).
     tn, tr, tdone, ttau, path_ptr, path_s, path_a, path_r, path_s2, path_d
         The options' macro table and paths (deterministic worlds).
     opt_action, opt_avail, opt_arrived, bound

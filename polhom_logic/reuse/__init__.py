@@ -1,7 +1,9 @@
 """Stage 7 — reuse: general policies as options, SMDP Q-learning, learning curves, skills over skills (thesis Sections 3.2 and 6.1, Chapter 8)."""
 
 from .options import ChainOption, Option, bindings, general_options, run_option, source_options
-from .smdp import Curve, CurveSummary, LevelStats, SMDPResult, curve_summary, macro_table, smdp_q_learning, smdp_update
+from .curves import Curve, CurveSummary, LevelStats, curve_summary
+from .macro import macro_table
+from .smdp import SMDPResult, smdp_q_learning, smdp_update
 from .hierarchy import Roles, option_roles, skill_options, smdp_policy_graph, smdp_values
 
 __all__ = ["Option", "ChainOption", "bindings", "general_options", "run_option", "source_options", "Curve", "SMDPResult",

@@ -61,7 +61,7 @@ from ..domain import GridWorld
 from ..exceptions import ParameterError
 from ..policy import goal_binding, graph_skeleton
 from .options import ChainOption, Option, _action_index, _decisions
-from .smdp import MacroTable, macro_table
+from .macro import MacroTable, macro_table
 
 __all__ = ["Roles", "option_roles", "smdp_values", "smdp_policy_graph", "skill_options"]
 

@@ -1,0 +1,158 @@
+"""Learning curves and their figures of merit: steps to a share of the optimum, AUC, final return, over runs.
+
+References
+----------
+S. Rajendran, *Autonomous abstraction of policies based on policy homomorphism*,
+PhD thesis, UT Arlington, 2009: Section 7.1 (learning curves of SMDP Q-learning with options).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..exceptions import ParameterError
+
+__all__ = ["Curve", "LevelStats", "CurveSummary", "curve_summary"]
+
+@dataclass
+class Curve:
+    """Greedy expected return after each ``eval_every`` primitive steps.
+
+    ``floor`` is the return of never finishing (every step's cost, forever:
+    ``-0.25 / (1 - γ)``). Where the optimal return is positive, "90% of optimal" is
+    ``0.9 · optimal`` (as the thesis' curves, Chapter 7); where it is not (a long task whose discounted goal reward
+    does not outweigh its step costs, as in E6), it is 90% of the way from ``floor`` to
+    the optimum. The AUC is always the mean of ``(return − floor) / (optimal − floor)``.
+
+    Parameters
+    ----------
+    steps : ndarray of float
+        Primitive steps at each evaluation.
+    returns : ndarray of float
+        The greedy policy's expected return there.
+    optimal : float
+        The optimal return from the same starts.
+    floor : float
+
+    Examples
+    --------
+    >>> c = Curve(np.array([1000.0, 2000.0]), np.array([10.0, 95.0]), 100.0)
+    >>> c.steps_to(0.9), c.level(0.9)
+    (2000.0, 90.0)
+    """
+
+    steps: np.ndarray
+    returns: np.ndarray
+    optimal: float
+    floor: float = -25.0
+
+    def level(self, share: float) -> float:
+        if self.optimal > 0:
+            return share * self.optimal
+        return self.floor + share * (self.optimal - self.floor)
+
+    def steps_to(self, share: float) -> float | None:
+        """Primitive steps until the greedy return first reaches ``share`` of the optimal one (None: never)."""
+        hit = np.flatnonzero(self.returns >= self.level(share))
+        return None if not len(hit) else float(self.steps[hit[0]])
+
+    def normalised(self) -> np.ndarray:
+        return (self.returns - self.floor) / (self.optimal - self.floor)
+
+
+@dataclass(frozen=True)
+class LevelStats:
+    """Steps to a level of the optimal return, over runs.
+
+    Parameters
+    ----------
+    mean, std, median : float or None
+        Over the runs that reached it (``None`` if none did).
+    reached : int
+        How many runs reached it.
+    runs : int
+
+    Examples
+    --------
+    >>> LevelStats(1500.0, 0.0, 1500.0, 3, 3).reached
+    3
+    """
+
+    mean: float | None
+    std: float | None
+    median: float | None
+    reached: int
+    runs: int
+
+
+@dataclass(frozen=True)
+class CurveSummary:
+    """What a set of learning curves shows (:func:`curve_summary`).
+
+    ``to_dict()`` gives the JSON form written to ``results.json``; ``to_row()`` one flat row
+    of a tidy table.
+
+    Parameters
+    ----------
+    steps_to_90, steps_to_99 : LevelStats
+    auc : float
+        Mean normalised area under the curves.
+    final_return : float or None
+        Mean return at the last evaluation.
+    optimal_return : float
+
+    Examples
+    --------
+    >>> c = Curve(np.array([1.0, 2.0]), np.array([50.0, 99.5]), 100.0)
+    >>> curve_summary([c]).to_row()["steps_to_99_mean"]
+    2.0
+    """
+
+    steps_to_90: LevelStats
+    steps_to_99: LevelStats
+    auc: float
+    final_return: float | None
+    optimal_return: float
+
+    def to_dict(self) -> dict:
+        return {"steps_to_90": vars(self.steps_to_90).copy(), "steps_to_99": vars(self.steps_to_99).copy(),
+                "auc": self.auc, "final_return": self.final_return, "optimal_return": self.optimal_return}
+
+    def to_row(self) -> dict:
+        row = {f"{level}_{k}": v for level in ("steps_to_90", "steps_to_99") for k, v in vars(getattr(self, level)).items()}
+        return {**row, "auc": self.auc, "final_return": self.final_return, "optimal_return": self.optimal_return}
+
+
+def curve_summary(curves: list[Curve]) -> CurveSummary:
+    """Across runs: steps to 90% / 99% of the optimal return (mean over runs that got there), AUC, final return.
+
+    Parameters
+    ----------
+    curves : list of Curve
+        One per run, evaluated at the same steps.
+
+    Returns
+    -------
+    CurveSummary
+
+    Examples
+    --------
+    >>> c = Curve(np.array([1.0, 2.0, 3.0]), np.array([-25.0, 40.0, 95.0]), 100.0)
+    >>> s = curve_summary([c, c])
+    >>> s.steps_to_90.mean, s.steps_to_90.reached, s.steps_to_99.reached
+    (3.0, 2, 0)
+    """
+    if not curves:
+        raise ParameterError("curves: expected at least one learning curve")
+
+    def stat(vals):
+        got = [v for v in vals if v is not None]
+        return LevelStats(float(np.mean(got)) if got else None, float(np.std(got)) if got else None,
+                          float(np.median(got)) if got else None, len(got), len(vals))
+    R = np.array([c.returns for c in curves])
+    opt = np.array([c.optimal for c in curves])
+    return CurveSummary(stat([c.steps_to(0.9) for c in curves]), stat([c.steps_to(0.99) for c in curves]),
+                        float(np.mean([c.normalised().mean() for c in curves])),
+                        float(R[:, -1].mean()) if R.shape[1] else None, float(opt.mean()))
