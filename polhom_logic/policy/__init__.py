@@ -1,0 +1,205 @@
+"""Stage 2b — goal-based policies (Def. 1) as networkx graphs (thesis Section 3.1).
+
+This package builds policy graphs from action values (here); :mod:`.io` reads and writes
+them, :mod:`.sampling` samples trajectories from them. The goal bindings the grid domain
+supplies live in :mod:`polhom_logic.domain.bindings`; every name is importable from here.
+
+A policy graph is a :class:`networkx.MultiDiGraph`:
+
+* nodes are the world's integer state ids; each carries the raw state attributes
+  (``x``, ``y``, ``o``, ``floor``, the local view, nearest doors and objects), the
+  role flags ``initiation``, ``termination``, ``goal``, and ``q`` (the action values
+  the policy was built from, one per action of ``graph.graph["actions"]``);
+* an edge ``s -> s'`` keyed by the action name carries ``action``, ``pi`` (the
+  probability of choosing the action in ``s``), ``T`` (the probability that it leads
+  to ``s'``) and ``reward``;
+* ``graph.graph`` holds the world (name, map text, stochastic flag), the task,
+  the action names, ``gamma`` and the goal binding ``goal`` (the position ``G``).
+
+Greedy ties give a stochastic policy split evenly: every action whose value is
+within ``tie_tol`` of the best one is kept (see ``docs/learning.md``).
+
+Examples
+--------
+>>> from polhom_logic.domain import GridWorld
+>>> from polhom_logic.learning import value_iteration
+>>> w = GridWorld("e1_two_rooms")
+>>> _, q = value_iteration(w)
+>>> g = policy_graph(w, q)
+>>> s = w.state_id(8, 7, 1)
+>>> [(d["action"], d["pi"], d["T"]) for _, _, d in g.out_edges(s, data=True)]
+[('FORWARD', 1.0, 1.0)]
+>>> g.nodes[w.successor(s, 0)]["goal"]
+True
+"""
+
+from __future__ import annotations
+
+import networkx as nx
+import numpy as np
+
+from ..domain.bindings import (BINDING_KINDS, door_binding, goal_binding, grid_bindings, object_binding, stair_binding,
+                               tile_binding, trash_binding)
+from ..domain.maps import parse_map
+from ..domain.tasks import Task
+from ..domain.world import GridWorld
+from ..exceptions import ParameterError
+from .io import SCHEMA, VERSION, from_node_link, load_policy, policy_from_json, policy_to_json, save_policy, to_node_link
+from .sampling import sample_trajectories, sample_trajectory
+
+__all__ = [
+    "BINDING_KINDS",
+    "grid_bindings",
+    "SCHEMA",
+    "VERSION",
+    "policy_to_json",
+    "policy_from_json",
+    "to_node_link",
+    "from_node_link",
+    "policy_graph",
+    "policy_matrix",
+    "goal_binding",
+    "door_binding",
+    "object_binding",
+    "trash_binding",
+    "tile_binding",
+    "stair_binding",
+    "save_policy",
+    "load_policy",
+    "world_of",
+    "sample_trajectory",
+    "sample_trajectories",
+]
+
+
+def policy_graph(world: GridWorld, q: np.ndarray, *, tie_tol: float = 1e-6, gamma: float = 0.99) -> nx.MultiDiGraph:
+    """Build the goal-based policy graph of the greedy policy of ``q`` on ``world``.
+
+    Parameters
+    ----------
+    world : GridWorld
+    q : ndarray of shape (n_states, n_actions)
+        Action values (learned, or ``Q*`` from value iteration).
+    tie_tol : float, default 1e-6
+        Actions within ``tie_tol`` of the best value share the choice evenly.
+    gamma : float
+        Recorded in the graph (the discount ``q`` was computed with).
+
+    Returns
+    -------
+    networkx.MultiDiGraph
+        Nodes are state ids with raw attributes, roles (``initiation``, ``termination``,
+        ``goal``) and Q-values; an edge per action with ``pi > 0`` and outcome, with
+        ``action``, ``pi``, ``T`` and ``reward``.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> from polhom_logic.learning import value_iteration
+    >>> w = GridWorld("e1_two_rooms", ReachDoor(goal=0))
+    >>> g = policy_graph(w, value_iteration(w).q)
+    >>> g.number_of_nodes() == w.n_states, sorted(g.graph)[:3]
+    (True, ['actions', 'gamma', 'goal'])
+
+    References
+    ----------
+    Rajendran (2009), Chapter 4, Definition 1 (a goal-based policy).
+    """
+    q = np.asarray(q, dtype=float)
+    if q.shape != (world.n_states, world.n_actions):
+        raise ParameterError(f"q: expected shape {(world.n_states, world.n_actions)}, got {q.shape}")
+    if not tie_tol >= 0:
+        raise ParameterError(f"tie_tol: expected a tolerance >= 0, got {tie_tol!r}")
+    names = world.action_names
+    g = graph_skeleton(world, q.tolist(), names, gamma=gamma, tie_tol=tie_tol)
+    pi = policy_matrix_from_q(q, world.goal_mask, tie_tol)
+    for s in np.flatnonzero(~world.goal_mask):
+        for a in np.flatnonzero(pi[s] > 0):
+            for k in range(3):
+                p = world.prob[s, a, k]
+                if p > 0:
+                    g.add_edge(int(s), int(world.next_state[s, a, k]), key=names[a], action=names[a],
+                               pi=float(pi[s, a]), T=float(p), reward=float(world.reward[s, a, k]))
+    return g
+
+
+def graph_skeleton(world: GridWorld, q_rows: list, actions: list, *, gamma: float, tie_tol: float,
+                   attributes: dict | None = None, **meta) -> nx.MultiDiGraph:
+    """A policy graph's nodes and graph attributes, without edges (shared by flat and SMDP policy graphs).
+
+    Nodes are the world's state ids with their raw attributes (and any extra
+    ``attributes``, arrays over the states), roles and the row of ``q_rows``; the graph
+    carries the world, its map, the task, the goal binding, the action names and any ``meta``.
+    """
+    g = nx.MultiDiGraph()
+    g.graph.update(world=world.grid.name, map_text=world.grid.text, map_source=world.grid.source,
+                   stochastic=world.stochastic, task=world.task.to_dict(), actions=list(actions), gamma=gamma,
+                   goal=goal_binding(world), tie_tol=tie_tol, **meta)
+    start = np.zeros(world.n_states, dtype=bool)
+    start[world.start_states] = True
+    cols = {k: np.asarray(v).tolist() for k, v in {**world.attributes, **(attributes or {})}.items()}
+    for s in range(world.n_states):
+        node = {k: v[s] for k, v in cols.items()}
+        terminal = bool(world.goal_mask[s])
+        node.update(initiation=bool(start[s]) and not terminal, termination=terminal, goal=terminal, q=q_rows[s])
+        g.add_node(s, **node)
+    return g
+
+
+def policy_matrix_from_q(q: np.ndarray, goal_mask: np.ndarray, tie_tol: float) -> np.ndarray:
+    best = q >= q.max(axis=1, keepdims=True) - tie_tol
+    best[goal_mask] = False
+    counts = best.sum(axis=1, keepdims=True)
+    return np.divide(best, counts, out=np.zeros(q.shape), where=counts > 0)
+
+
+def policy_matrix(graph: nx.MultiDiGraph) -> np.ndarray:
+    """``pi[s, a]`` from a policy graph (rows of terminal states are zero).
+
+    Parameters
+    ----------
+    graph : networkx.MultiDiGraph
+
+    Returns
+    -------
+    ndarray of shape (n_states, n_actions)
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> g = load_reach_door_policies()[0]
+    >>> pi = policy_matrix(g)
+    >>> pi.shape, bool(abs(pi.sum(axis=1).max() - 1) < 1e-12)
+    ((846, 3), True)
+    """
+    names = graph.graph["actions"]
+    col = {n: i for i, n in enumerate(names)}
+    pi = np.zeros((graph.number_of_nodes(), len(names)))
+    for s, _, d in graph.edges(data=True):
+        pi[s, col[d["action"]]] = d["pi"]
+    return pi
+
+
+def world_of(graph: nx.MultiDiGraph) -> GridWorld:
+    """Rebuild the :class:`~polhom_logic.domain.GridWorld` a policy graph was learned in (from the embedded map).
+
+    Parameters
+    ----------
+    graph : networkx.MultiDiGraph
+
+    Returns
+    -------
+    GridWorld
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> g = load_reach_door_policies()[0]
+    >>> w = world_of(g)
+    >>> w.grid.name, w.n_states
+    ('e4_types_open', 846)
+    """
+    gr = parse_map(graph.graph["map_text"], source=graph.graph.get("map_source", "<policy>"), name=graph.graph["world"])
+    return GridWorld(gr, Task.from_dict(graph.graph["task"]), stochastic=graph.graph["stochastic"])
+
+
