@@ -23,7 +23,7 @@ from pathlib import Path
 from polhom_logic._io import validate_schema
 from polhom_logic.abstraction import load_skill, save_skill
 from polhom_logic.exceptions import SkillFormatError
-from polhom_logic.rules.export import ruleset_from_json
+from polhom_logic.rules.io import ruleset_from_json
 
 _FIRST = ("import sys, time; t = time.perf_counter(); from polhom_logic.abstraction import load_skill; "
           "i = time.perf_counter(); load_skill(sys.argv[1]); print(time.perf_counter() - i)")

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..features import FeatureSpace, graph_observations
 from ..policy import policy_matrix
-from .export import RuleSet
+from .ruleset import RuleSet
 from .induce import RuleInducer
 from .model import Rule
 
