@@ -5,7 +5,7 @@ base policies' feature rows, the mapping found so far, each policy's *frontier g
 (unmapped states whose outcomes fall into mapped blocks, keyed by ``(action, block
 signature)``, kept up to date as states are mapped), the constraint problem over them
 (:meth:`_State.candidates`), and the rule induction for a candidate (:meth:`_State.induce`:
-a tree against every other state in scope). :mod:`.search` drives it (thesis Tables 6.1
+a tree against every other state in scope). :mod:`~polhom_logic.abstraction.search` drives it (thesis Tables 6.1
 and 6.2); nothing outside the abstraction stage uses it.
 
 References

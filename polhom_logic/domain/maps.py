@@ -1,7 +1,7 @@
 """Plain-text map files for orientation grid worlds: parsing, validation and the built-in worlds.
 
 What a parsed map is (:class:`GridMap`, its cells, doorways and objects) lives in
-:mod:`.gridmap`; every name is importable from here too.
+:mod:`~polhom_logic.domain.gridmap`; every name is importable from here too.
 
 A map file is meant to be read and edited by a person::
 
@@ -50,14 +50,6 @@ from ..exceptions import MapError
 from .gridmap import COLOURS, DEFAULT_LEGEND, Cell, Door, GridMap, MapObject, Tile, TrashCan
 
 __all__ = [
-    "Cell",
-    "COLOURS",
-    "DEFAULT_LEGEND",
-    "Door",
-    "Tile",
-    "MapObject",
-    "TrashCan",
-    "GridMap",
     "parse_map",
     "load_map",
     "list_worlds",

@@ -8,9 +8,9 @@ kernel has a readable pure-Python twin beside the code that calls it
 (:func:`polhom_logic.learning.q_block_reference`, :func:`polhom_logic.reuse.reference.smdp_reference`),
 and the tests pin every kernel to its twin exactly (same buffers in, same Q out).
 
-The kernels are grouped by the stage that runs them — :mod:`.learning` (Q-learning),
-:mod:`.options` (option outcomes, rollouts), :mod:`.smdp` (SMDP Q-learning, model backups,
-the planning sweep), :mod:`.rules` (the first rule that holds), :mod:`.utility` — with
+The kernels are grouped by the stage that runs them — :mod:`~polhom_logic.kernels.learning` (Q-learning),
+:mod:`~polhom_logic.kernels.options` (option outcomes, rollouts), :mod:`~polhom_logic.kernels.smdp` (SMDP Q-learning, model backups,
+the planning sweep), :mod:`~polhom_logic.kernels.rules` (the first rule that holds), :mod:`~polhom_logic.kernels.utility` — with
 their shared helpers in ``_common``; every name is importable from this package.
 
 Compiled with numba (``cache=True``: a process loads the machine code a previous one

@@ -1,7 +1,7 @@
 """Stage 2b — goal-based policies (Def. 1) as networkx graphs (thesis Section 3.1).
 
-This package builds policy graphs from action values (here); :mod:`.io` reads and writes
-them, :mod:`.sampling` samples trajectories from them. The goal bindings the grid domain
+This package builds policy graphs from action values (here); :mod:`~polhom_logic.policy.io` reads and writes
+them, :mod:`~polhom_logic.policy.sampling` samples trajectories from them. The goal bindings the grid domain
 supplies live in :mod:`polhom_logic.domain.bindings`; every name is importable from here.
 
 A policy graph is a :class:`networkx.MultiDiGraph`:

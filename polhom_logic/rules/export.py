@@ -1,7 +1,7 @@
 """Reading and writing rules: text, Markdown, LaTeX, Python, SQL, sympy and JSON.
 
-The printers are in :mod:`.printers`, the rule set in :mod:`.ruleset`, its JSON form in
-:mod:`.io`; this module exports a whole rule set in any of :data:`FORMATS` and names them all.
+The printers are in :mod:`~polhom_logic.rules.printers`, the rule set in :mod:`~polhom_logic.rules.ruleset`, its JSON form in
+:mod:`~polhom_logic.rules.io`; this module exports a whole rule set in any of :data:`FORMATS`.
 
 A :class:`RuleSet` is a list of features (with their expression trees) and named rules
 over them. Its JSON form (``schema: "polhom_logic.rules"``, ``version: 1``) carries every
@@ -31,12 +31,11 @@ import keyword
 
 from ..exceptions import RuleError
 from ..features.latex import latex_escape as _latex_escape
-from .io import load_ruleset, ruleset_from_json, ruleset_to_json, save_ruleset
+from .io import ruleset_to_json
 from .printers import _IDENT, to_latex, to_markdown, to_python, to_sql, to_sympy, to_text
 from .ruleset import RuleSet
 
-__all__ = ["RuleSet", "to_text", "to_markdown", "to_latex", "to_python", "to_sql", "to_sympy",
-           "ruleset_to_json", "ruleset_from_json", "save_ruleset", "load_ruleset", "FORMATS", "export_ruleset"]
+__all__ = ["FORMATS", "export_ruleset"]
 
 
 FORMATS = ("text", "ascii", "markdown", "latex", "python", "sql", "sympy", "json")

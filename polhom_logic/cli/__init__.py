@@ -1,0 +1,94 @@
+"""The ``polhom`` command line.
+
+The parser is in :mod:`~polhom_logic.cli.parser`, argument types in :mod:`~polhom_logic.cli.arguments`, and the commands in
+:mod:`~polhom_logic.cli.worlds` (worlds, learning), :mod:`~polhom_logic.cli.abstraction` (features, rules, general policies,
+the store) and :mod:`~polhom_logic.cli.experiments`; this module runs them.
+
+Every subcommand prints a readable report, or JSON with ``--json``. Errors of the
+library (:class:`~polhom_logic.exceptions.PolhomError`) are printed as one line
+``polhom: error: ...`` with exit status 2, never as a traceback.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+
+from ..exceptions import PolhomError
+from .parser import build_parser
+
+__all__ = ["main", "build_parser"]
+
+
+class _StderrHandler(logging.StreamHandler):
+    """Writes to whatever ``sys.stderr`` is when a record comes (not the stream of the first call)."""
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value):
+        pass
+
+
+def _configure_logging(args) -> None:
+    """The library logs through ``polhom_logic.*`` loggers; the CLI shows them on stderr (warnings by default)."""
+    level = logging.INFO if args.verbose else logging.ERROR if args.quiet else logging.WARNING
+    logger = logging.getLogger("polhom_logic")
+    logger.setLevel(level)
+    if not any(isinstance(h, _StderrHandler) for h in logger.handlers):
+        handler = _StderrHandler()
+        handler.setFormatter(logging.Formatter("polhom: %(message)s"))
+        logger.addHandler(handler)
+    if args.quiet and hasattr(args, "no_progress"):
+        args.no_progress = True
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc)
+    return text if "\n" not in text and "\r" not in text else " ".join(text.split())
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the ``polhom`` command; bad input ends with a one-line error naming what was wrong.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: 0 on success, 1 when a check fails (``verify``, ``skills check``),
+        2 on bad input.
+
+    Examples
+    --------
+    >>> main(["worlds"]) == 0  # doctest: +ELLIPSIS
+    e1_four_rooms ...
+    True
+    """
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:       # --help, --version, or a bad argument (reported on one line)
+        return int(exc.code or 0)
+    _configure_logging(args)
+    try:
+        return args.func(args)
+    except PolhomError as exc:
+        print(f"polhom: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except OSError as exc:            # the file system said no: name the file, never a traceback
+        where = exc.filename if exc.filename is not None else ""
+        print(f"polhom: error: {where}{': ' if where else ''}{exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:  # output piped into head & co.
+        sys.stderr.close()
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

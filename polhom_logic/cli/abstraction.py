@@ -1,0 +1,281 @@
+"""``polhom features``, ``grammar check``, ``rules``, ``abstract``, ``verify``, ``inspect`` and ``skills``: features, rules, general policies and the store.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import sys
+from pathlib import Path
+
+from ..domain import GridWorld, PickObject, load_map
+from ..exceptions import TaskError
+from .arguments import _ints
+
+def _default_world(grammar_name: str) -> str:
+    return "e6_objects_four_rooms" if grammar_name == "object" else "e1_four_rooms"
+
+
+def _fitted_space(grammar, world_name: str | None, goal: dict | None):
+    from ..features import FeatureSpace, load_grammar, observations
+    from ..policy import goal_binding
+
+    g = load_grammar(grammar)
+    grid = load_map(world_name or _default_world(g.name))
+    world = GridWorld(grid, PickObject(obj=0) if g.name == "object" and grid.objects else None)
+    goal = goal or goal_binding(world)
+    obs = observations(world.attributes, goal)
+    return g, world, obs, FeatureSpace(g).fit(obs)
+
+
+def _cmd_features(args) -> int:
+    x, y, o, *f = _ints(args.state, "--state", (3, 4))
+    gx, gy, *gf = _ints(args.goal, "--goal", (2, 3))
+    goal = {"x": gx, "y": gy, "floor": gf[0] if gf else 0}
+    g, world, obs, space = _fitted_space(args.grammar, args.world, goal)
+    s = world.state_id(x, y, o, f[0] if f else 0)
+    row = space.transform(obs)[s]
+    feats = [{"name": ft.name, "expression": str(ft.expr), "text": ft.text, "kind": ft.kind,
+              "value": bool(v) if ft.kind == "boolean" else (int(v) if float(v).is_integer() else float(v))}
+             for ft, v in zip(space.features_, row)]
+    if args.json:
+        print(json.dumps({"grammar": g.name, "world": world.grid.name, "state": [x, y, o] + f, "goal": goal,
+                          "features": feats}, indent=1))
+        return 0
+    print(f"grammar {g.name}, world {world.grid.name}, state ({x}, {y}, {o}), goal ({gx}, {gy}): {len(feats)} features")
+    width = max(len(ft["name"]) for ft in feats)
+    for ft in feats:
+        print(f"{ft['name']:<{width}}  = {str(ft['value']):>6}    {ft['text'] if ft['text'] != ft['name'] else ''}")
+    return 0
+
+
+def _cmd_grammar_check(args) -> int:
+    g, world, obs, space = _fitted_space(args.file, args.world, None)
+    report = {"grammar": g.name, "title": g.title, "source": g.source,
+              "sorts": {s.name: s.kind for s in g.sorts.values()},
+              "attributes": {a.name: {"sort": a.sort, "raw": list(a.raw)} for a in g.attributes.values()},
+              "operators": {o.name: f"({', '.join(o.args)}) -> {o.result}" for o in g.operators.values()},
+              "rules": {r.name: r.sort for r in g.rules.values()}, "features_from": g.features, "limits": g.limits,
+              "names": list(g.names), "world": world.grid.name, "states": world.n_states,
+              "candidates": space.n_candidates_, "dropped": space.dropped_, "features": len(space.features_)}
+    if args.json:
+        print(json.dumps(report, indent=1))
+        return 0
+    print(f"{g.source}: grammar {g.name} is valid")
+    print(f"  sorts: {', '.join(f'{k} ({v})' for k, v in report['sorts'].items())}")
+    print(f"  attributes: {', '.join(report['attributes'])}")
+    print(f"  operators: {', '.join(f'{k}{v}' for k, v in report['operators'].items())}")
+    print(f"  rules: {', '.join(report['rules'])}; features from {', '.join(g.features)}")
+    print(f"  limits: {', '.join(f'{k} {v}' for k, v in g.limits.items())}")
+    print(f"  on the {world.n_states} states of {world.grid.name}: {space.n_candidates_} distinct expressions, "
+          f"{space.dropped_['duplicate']} duplicate and {space.dropped_['constant']} constant dropped, "
+          f"{len(space.features_)} features")
+    return 0
+
+
+def _cmd_rules_induce(args) -> int:
+    from ..policy import load_policy
+    from ..rules import save_ruleset
+    from ..rules.actions import action_rules
+
+    res = action_rules(load_policy(args.policy), grammar=args.grammar, seed=args.seed, dnf=args.dnf)
+    save_ruleset(res.ruleset, args.out)
+    report = res.report
+    if args.json:
+        print(json.dumps({"out": args.out, "features": res.features, "rules": report}, indent=1))
+    else:
+        for r in report:
+            flag = "" if r["consistent"] or args.dnf else "  (one conjunction does not cover them all: --dnf writes the union of the tree's rules)"
+            print(f"{r['id']} ({r['positives']} states): {r['rule']}{flag}")
+        print(f"wrote {args.out}")
+    return 0
+
+
+def _cmd_rules_export(args) -> int:
+    from .._io import read_json
+    from ..exceptions import SkillFormatError
+    from ..rules import export_ruleset, ruleset_from_json
+
+    data = read_json(args.file, SkillFormatError)
+    if isinstance(data, dict) and data.get("schema") == "polhom_logic.skill":   # a general policy: its rules
+        data = data.get("rules")
+        source = f"{args.file}: $.rules"
+    else:
+        source = args.file
+    sys.stdout.write(export_ruleset(ruleset_from_json(data, source=source), args.format))
+    return 0
+
+
+def _cmd_abstract(args) -> int:
+    from ..abstraction import abstract_policies, save_skill, verify_homomorphism
+
+    lattice = None
+    if args.depth is not None and args.score == "utility":
+        from ..utility import abstract_lattice
+        lattice = abstract_lattice(args.policies, grammar=args.grammar, epsilon=args.epsilon, seed=args.seed,
+                                   trajectories=args.trajectories, depth=args.depth, max_states=args.max_states,
+                                   allow_unconverged=args.allow_unconverged)
+        general, res, seconds = lattice.general, lattice.searches["top"], lattice.seconds
+    else:
+        scorer = None
+        if args.score == "utility":
+            from ..utility import UtilityGain, sample_tasks
+            scorer = UtilityGain(sample_tasks(args.policies, args.trajectories, seed=args.seed))
+        res = abstract_policies(args.policies, grammar=args.grammar, epsilon=args.epsilon, seed=args.seed,
+                                max_states=args.max_states, scorer=scorer, allow_unconverged=args.allow_unconverged)
+        general, seconds = res.general, res.seconds
+    stem = Path(args.out).stem
+    general.name = stem if re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}", stem) else ""
+    save_skill(general, args.out)
+    if args.regions:
+        from ..plots import save_region_plot
+        save_region_plot(general, args.regions)
+    rep = verify_homomorphism(general, args.policies, allow_unconverged=args.allow_unconverged)
+    summary = {"out": args.out, "abstract_states": len(general.states), "seconds": round(seconds, 3),
+               "score": "utility" if lattice is not None else args.score, "stopped": res.stopped,
+               "maximal_subsets": res.maximal_subsets, "coverage": general.coverage(),
+               "verified": rep.ok, "violations": rep.counts(), "rule_precision": rep.rule_precision,
+               "unconverged": general.search.get("unconverged", [])}
+    if lattice is not None:
+        g = general.lattice()
+        summary["lattice"] = [{"node": n, "level": d["level"], "policies": d["policies"], "abstract_states": d["abstract_states"],
+                               "gain": d["gain"]} for n, d in g.nodes(data=True)]
+        summary["lattice_dropped"] = lattice.dropped
+    if args.json:
+        print(json.dumps(summary, indent=1))
+        return 0
+    print(f"{args.out}: {len(general.states)} abstract states in {seconds:.2f} s; stopped: {res.stopped}")
+    for c in summary["coverage"]:
+        print(f"  {c['policy']}: {c['mapped']} of {c['live_states']} states covered ({100 * c['share']:.1f}%)")
+    if res.maximal_subsets:
+        print("  maximal subsets that could go on: " + "; ".join(", ".join(s) for s in res.maximal_subsets))
+    for row in summary.get("lattice", [])[1:]:
+        print(f"  lattice node {row['node']} (level {row['level']}): {row['abstract_states']} abstract states over "
+              f"{', '.join(row['policies'])}; utility gain {row['gain']:.4f}")
+    if summary.get("lattice_dropped"):
+        print(f"  dropped by utility: {', '.join(summary['lattice_dropped'])}")
+    if summary["unconverged"]:
+        print(f"  WARNING: used policies that did not converge: {', '.join(summary['unconverged'])}")
+    print(f"  verifier: {'no violation' if rep.ok else rep.counts()}; rule precision {rep.rule_precision:.3f}")
+    return 0
+
+
+def _cmd_verify(args) -> int:
+    from ..abstraction import load_skill, verify_homomorphism
+
+    rep = verify_homomorphism(load_skill(args.skill), args.policies, epsilon=args.epsilon,
+                              allow_unconverged=args.allow_unconverged)
+    if args.json:
+        print(json.dumps(rep.to_dict(), indent=1))
+    else:
+        for v in rep.violations:
+            print(v)
+        prec = "n/a" if rep.rule_precision is None else f"{rep.rule_precision:.3f}"
+        print(f"{'OK' if rep.ok else 'VIOLATED'}: {rep.checked_states} mapped states checked, "
+              f"violations {rep.counts()}, rule precision {prec} ({rep.precision_correct}/{rep.precision_total})")
+        if rep.execution_precision is not None:
+            print(f"lattice as options run it: options act as the policies at {rep.execution_precision:.1%} of the "
+                  f"{rep.executed_total} states where it decides ({rep.executed_correct}/{rep.executed_total})")
+    return 0 if rep.ok else 1
+
+
+def _cmd_inspect(args) -> int:
+    from ..abstraction import load_skill
+    from ..abstraction.tables import abstract_state_table
+
+    gp = load_skill(args.skill)
+    if args.trajectory:
+        from ..features import graph_observations
+        from ..policy import load_policy, sample_trajectory
+        graph = load_policy(args.trajectory)
+        x, y, o, *f = _ints(args.start, "--start", (3, 4))
+        start = next((s for s in graph.nodes if (graph.nodes[s]["x"], graph.nodes[s]["y"], graph.nodes[s]["o"],
+                                                 graph.nodes[s]["floor"]) == (x, y, o, f[0] if f else 0)), None)
+        if start is None:
+            raise TaskError(f"--start: ({x}, {y}, {o}) is not a state of {args.trajectory}")
+        traj = sample_trajectory(graph, seed=args.seed, start=start)
+        path = [start] + [s2 for _, _, s2 in traj]
+        obs = graph_observations(graph)
+        labels = gp.abstract_states(obs)
+        for s in path:
+            n = graph.nodes[s]
+            b = labels[s]
+            rule = "" if b is None else str(gp.ruleset.rules[b])
+            print(f"({n['x']}, {n['y']}, {n['o']})  {b or '-':>5}  {rule}")
+        return 0
+    if gp.levels and args.format == "text":
+        g = gp.lattice()
+        print(f"lattice of {len(g)} general policies (most general first):")
+        for n, d in g.nodes(data=True):
+            gain = "" if d["gain"] is None else f", utility gain {d['gain']:.4f}"
+            print(f"  {'  ' * d['level']}{n} (level {d['level']}): {d['abstract_states']} abstract states "
+                  f"({d['added']} its own) over {', '.join(d['policies'])}{gain}")
+        print()
+    print(abstract_state_table(gp if args.node is None else gp.node(args.node), args.format))
+    return 0
+
+
+def _cmd_skills(args) -> int:
+    from ..memory import SkillStore
+
+    store = SkillStore(args.store, create=args.skills_command == "add")
+    if args.skills_command == "choose":
+        from ..utility import choose_action_set
+        aset = choose_action_set(store, args.policies, trajectories=args.trajectories, seed=args.seed, boost=args.boost)
+        if args.json:
+            print(json.dumps(aset.to_dict(), indent=1))
+            return 0
+        print(f"action set for {len(aset.history)} tasks: primitive actions"
+              + "".join(f" + {n}" for n in aset.chosen) + f"  (utility {aset.utility.value:.4f} ± {aset.utility.stderr:.4f})")
+        for n in aset.chosen:
+            print(f"  {n:<20} incremental utility {aset.gains[n]:+.4f}  exploration weight {aset.weights[n]:.3f}")
+        for n, g in aset.rejected.items():
+            print(f"  {n:<20} left out: incremental utility {g:+.4f}")
+        return 0
+    if args.skills_command == "check":
+        report = store.check(repair=args.repair)
+        if args.json:
+            print(json.dumps({**report, "repaired": args.repair}, indent=1))
+        else:
+            for kind, paths in report.items():
+                for p in paths:
+                    fixed = " (deleted)" if args.repair and kind in ("orphans", "temporary") else ""
+                    print(f"{kind[:-1] if kind.endswith('s') else kind}: {p}{fixed}")
+            if not any(report.values()):
+                print(f"{args.store}: {len(store.names())} skills, nothing to repair")
+        return 1 if report["missing"] or report["mismatched"] else 0
+    if args.skills_command == "add":
+        name = args.name or Path(args.skill).stem
+        store.add(name, args.skill, replace=args.replace)
+        print(f"{args.store}: added {name}")
+    elif args.skills_command == "remove":
+        store.remove(args.name)
+        print(f"{args.store}: removed {args.name}")
+    elif args.skills_command == "show":
+        gp = store.load(args.name)
+        info = store.info(args.name)
+        if args.json:
+            print(json.dumps({"name": args.name, **info, "states": [
+                {"id": b.id, "action": b.action, "rule": str(gp.ruleset.rules[b.id])} for b in gp.states]}, indent=1))
+        else:
+            print(f"{args.name}: {info['abstract_states']} abstract states, grammar {info['grammar']}, "
+                  f"epsilon {info['epsilon']}, from {', '.join(info['policies'])}")
+            for b in gp.states:
+                print(f"{b.id:>5}  {b.action or 'goal':<10}  {gp.ruleset.rules[b.id]}")
+    elif args.skills_command == "concepts":
+        concepts = store.concepts()
+        if args.json:
+            print(json.dumps(concepts, indent=1))
+        else:
+            for name, c in concepts.items():
+                skills = sorted({u[0] for u in c["used_by"]})
+                print(f"{name:<14} {c['kind']:<8} used {len(c['used_by'])}x in {', '.join(skills)}    {c['text']}")
+    else:
+        rows = [{"name": n, **store.info(n)} for n in store.names()]
+        if args.json:
+            print(json.dumps(rows, indent=1))
+        else:
+            for r in rows:
+                print(f"{r['name']:<20} {r['abstract_states']:>4} abstract states  grammar {r['grammar']}  "
+                      f"epsilon {r['epsilon']}  from {len(r['policies'])} policies")
+    return 0

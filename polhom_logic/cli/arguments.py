@@ -1,0 +1,115 @@
+"""Argument types of the ``polhom`` command: bounded numbers, seeds, doors, sizes, paths inside an output folder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+from pathlib import Path
+
+from ..domain.maps import GridMap
+from ..exceptions import TaskError
+
+MAX_STEPS = 10**10          # primitive steps of one learning run
+
+
+MAX_SEED = 2**32 - 1
+
+
+MAX_COUNT = 10**6           # trajectories, abstract states
+
+
+def _int_in(lo: int, hi: int, what: str):
+    """An argparse type: an integer from ``lo`` to ``hi`` (argparse names the flag in its error)."""
+    def parse(text: str) -> int:
+        try:
+            v = int(text, 10)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what} (an integer from {lo:,} to {hi:,}), got {text!r:.40}") from None
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"expected {what} (an integer from {lo:,} to {hi:,}), got {v:,}")
+        return v
+    return parse
+
+
+def _float_in(lo: float, hi: float, what: str, *, open_lo=False, open_hi=False):
+    """An argparse type: a finite number in the interval (the ends open or closed)."""
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            v = float("nan")
+        ok = math.isfinite(v) and (v > lo if open_lo else v >= lo) and (v < hi if open_hi else v <= hi)
+        if not ok:
+            interval = f"{'(' if open_lo else '['}{lo}, {hi}{')' if open_hi else ']'}"
+            raise argparse.ArgumentTypeError(f"expected {what} in {interval}, got {text!r:.40}")
+        return v
+    return parse
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors as one line (``polhom CMD: error: ...``, exit status 2) and no usage dump."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+SEED = _int_in(0, MAX_SEED, "a seed")
+
+
+STEPS = _int_in(1, MAX_STEPS, "a number of steps")
+
+
+#: every condition's initial action value (0 by default; -25, the floor of these rewards, is no optimism)
+Q_INIT = _float_in(-1e6, 1e6, "an initial action value")
+
+
+Q_INIT_HELP = "every condition's initial action value (default 0; -25, the return of never finishing, explores without optimism)"
+
+
+def _door_arg(grid: GridMap, text: str) -> int:
+    """A door given as its index or as ``X,Y`` (or ``X,Y,FLOOR``)."""
+    parts = text.split(",")
+    try:
+        nums = [int(p) for p in parts]
+    except ValueError:
+        raise TaskError(f"--goal: expected a door index or X,Y, got {text!r}") from None
+    if len(nums) == 1:
+        k = nums[0]
+        if not 0 <= k < len(grid.doors):
+            raise TaskError(f"--goal: world {grid.name!r} has doors 0..{len(grid.doors) - 1}, got {k}")
+        return k
+    if len(nums) in (2, 3):
+        x, y, f = nums[0], nums[1], nums[2] if len(nums) == 3 else 0
+        d = grid.door_at(x, y, f)
+        if d is None:
+            raise TaskError(f"--goal: ({x}, {y}) on floor {f} is not a door of world {grid.name!r} (doors: "
+                            + ", ".join(f"{e.index}=({e.x},{e.y})" for e in grid.doors) + ")")
+        return d.index
+    raise TaskError(f"--goal: expected a door index or X,Y, got {text!r}")
+
+
+def _inside(folder: Path, name: str, flag: str) -> Path:
+    """``folder / name``, refused unless it is a plain file name inside ``folder`` (no separators, no '..')."""
+    if not name or name != Path(name).name or name in (".", "..") or "\\" in name or "\0" in name:
+        raise TaskError(f"{flag}: the output file name {name!r} would leave {str(folder)!r}")
+    return folder / name
+
+
+def _ints(text: str, what: str, n: tuple[int, ...]) -> list[int]:
+    try:
+        vals = [int(v) for v in text.split(",")]
+    except ValueError:
+        vals = []
+    if len(vals) not in n:
+        forms = " or ".join(("X,Y", "X,Y,O", "X,Y,O,FLOOR")[k - 2] for k in n)
+        raise TaskError(f"{what}: expected {forms}, got {text!r}")
+    return vals
+
+
+def _size_arg(text: str) -> tuple[int, int]:
+    m = re.fullmatch(r"\s*(\d{1,4})\s*[x×X]\s*(\d{1,4})\s*", text)
+    if not m:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT (e.g. 17x17), got {text!r}")
+    return int(m.group(1)), int(m.group(2))

@@ -1,0 +1,115 @@
+"""``polhom run``, ``reuse``, ``lifelong``, ``hierarchy`` and ``chores``: the experiments.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from ..exceptions import ParameterError, TaskError
+
+def _cmd_lifelong(args) -> int:
+    from ..experiments.lifelong import load_curriculum, run_lifelong, shipped_curriculum
+
+    c = shipped_curriculum(args.curriculum) if not args.curriculum.endswith(".toml") else load_curriculum(args.curriculum)
+    r = run_lifelong(c, args.store, args.out, world_shift=args.world_shift, progress=not args.json)
+    if args.json:
+        print(json.dumps({k: v for k, v in r.items() if k != "tasks"}, indent=1))
+        return 0
+    print(f"{r['tasks_done']} tasks: cumulative steps to 90% {r['cumulative_steps_to_90']:,} with memory, "
+          f"{r['cumulative_steps_to_90_no_memory']:,} without (ratio {r['ratio']:.3f}); store {r['store']}; "
+          f"{args.out}/results.json and results.md")
+    return 0
+
+
+def _cmd_hierarchy(args) -> int:
+    from ..experiments.hierarchy import run_hierarchy
+
+    r = run_hierarchy(args.out, runs=args.runs, seed=args.seed, jobs=args.jobs, steps=args.steps, slack=args.slack,
+                      first_skill=args.first_skill, progress=not args.no_progress)
+    if args.json:
+        print(json.dumps({k: r[k] for k in ("second_level", "worlds", "seconds")}, indent=1, default=str))
+        return 0
+    sys.stdout.write((Path(args.out) / "results.md").read_text())
+    return 0
+
+
+def _cmd_chores(args) -> int:
+    from ..experiments.chores import FIRST_SKILLS, run_chores
+
+    first = None
+    if args.first_skills:
+        first = {n: str(Path(args.first_skills) / f"{n}.json") for n, _, _ in FIRST_SKILLS}
+        missing = [f for f in first.values() if not Path(f).is_file()]
+        if missing:
+            raise ParameterError(f"--first-skills: expected {', '.join(Path(f).name for f in first.values())} "
+                                 f"in {args.first_skills}, missing {Path(missing[0]).name}")
+    r = run_chores(args.out, runs=args.runs, seed=args.seed, jobs=args.jobs, steps=args.steps, slack=args.slack,
+                   first_skills=first, progress=not args.no_progress)
+    if args.json:
+        print(json.dumps({k: r[k] for k in ("second_level", "worlds", "seconds")}, indent=1, default=str))
+        return 0
+    sys.stdout.write((Path(args.out) / "results.md").read_text())
+    return 0
+
+
+def _cmd_reuse(args) -> int:
+    from ..experiments.reuse import reuse_skill
+
+    conds = tuple(args.conditions.split(",")) if args.conditions else ("primitive", "general", "general_bound")
+    r = reuse_skill(args.skill, args.map, args.out, goal=args.goal, stochastic=args.stochastic, runs=args.runs,
+                    seed=args.seed, jobs=args.jobs, steps=args.steps, conditions=conds, progress=not args.no_progress,
+                    q_init=args.q_init)
+    if args.json:
+        print(json.dumps(r["worlds"], indent=1, default=str))
+        return 0
+    sys.stdout.write((Path(args.out) / "results.md").read_text())
+    return 0
+
+
+def _cmd_run(args) -> int:
+    from ..experiments import run_clean, run_reuse, run_task_types
+    from ..experiments.common import check_jobs
+
+    check = check_jobs(args.jobs)
+    where = dict(jobs=check, backend=args.backend, scheduler=args.scheduler, progress=not args.no_progress)
+    given = {k: getattr(args, k) for k in ("runs", "seed", "steps", "source", "q_init") if getattr(args, k) is not None}
+    settings: dict = {}
+    if args.config is not None:
+        from ..experiments.config import load_config
+        name, settings = load_config(args.config)
+        if args.experiment is not None and args.experiment != name:
+            raise TaskError(f"--config: {args.config} describes {name}, not {args.experiment}")
+        args.experiment = name
+    elif args.experiment is None:
+        raise TaskError("run: expected an experiment (E1-E6) or --config FILE")
+    settings.update(given)                      # flags given on the command line win over the file
+    if args.experiment in ("E4", "E5"):
+        if "q_init" in given:
+            raise TaskError(f"--q-init: {args.experiment} learns no new task (it is for E1-E3 and E6)")
+        settings.pop("runs", None), settings.pop("steps", None)
+    if args.experiment in ("E1", "E2", "E3", "E6"):
+        if args.experiment in ("E1", "E2"):
+            r = run_reuse(args.out, stochastic=args.experiment == "E2", **settings, **where)
+        else:
+            r = run_clean(args.out, experiment=args.experiment, **settings, **where)
+        if args.json:
+            print(json.dumps({k: r[k] for k in ("experiment", "runs", "worlds", "seconds")}, indent=1))
+            return 0
+        print(f"{r['experiment']}: {args.out}/results.json, results.md and curves_*.png in {r['seconds']['total']:.1f} s")
+        print((Path(args.out) / "results.md").read_text().split("\n\n", 3)[-1].rstrip())
+        return 0
+    if args.experiment in ("E4", "E5"):
+        r = run_task_types(args.out, stochastic=args.experiment == "E5", **settings, **where)
+        if args.json:
+            print(json.dumps({k: r[k] for k in ("experiment", "utility_single", "utility_split", "chosen", "task_types",
+                                                "task_types_match", "split_beats_single", "seconds")}, indent=1))
+            return 0
+        print(f"{r['experiment']}: {args.out}/results.json in {r['seconds']['total']:.1f} s")
+        for c in r["candidates"]:
+            print(f"  U({{{', '.join(c['set'])}}}) = {c['utility']:.4f} ± {c['stderr']:.4f}")
+        for name, t in zip(r["chosen"], r["task_types"]):
+            print(f"  task type {name}: {', '.join(t)}")
+        print(f"  task types are Task 1 / Task 2: {r['task_types_match']}; split beats GP1: {r['split_beats_single']}")
+        return 0

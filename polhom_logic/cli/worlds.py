@@ -1,0 +1,161 @@
+"""``polhom worlds``, ``show``, ``generate``, ``import-minigrid`` and ``learn``: worlds and the policies learned in them.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import time
+from pathlib import Path
+
+from ..domain import CleanRooms, DropObject, GridWorld, PickObject, ReachDoor, ReachTile, list_worlds, load_map
+from ..domain.maps import GridMap
+from ..exceptions import TaskError
+from ..learning import q_learning
+from ..policy import policy_graph, save_policy
+from .arguments import _door_arg, _inside
+
+
+def _cmd_worlds(args) -> int:
+    rows = []
+    for name in list_worlds():
+        m = load_map(name)
+        rows.append({"name": name, "title": m.title, "width": m.width, "height": m.height, "floors": m.n_floors,
+                     "doors": len(m.doors), "objects": len(m.objects), "goal_door": m.goal_door})
+    if args.json:
+        print(json.dumps(rows, indent=1))
+    else:
+        for r in rows:
+            print(f"{r['name']:24s} {r['width']}x{r['height']}x{r['floors']}  doors={r['doors']} objects={r['objects']}  {r['title']}")
+    return 0
+
+
+def _cmd_show(args) -> int:
+    m = load_map(args.world)
+    doors = [{"index": d.index, "x": d.x, "y": d.y, "floor": d.floor, "goal": d.index == m.goal_door,
+              "rooms": sorted(m.door_rooms[d.index])} for d in m.doors]
+    objects = [{"index": o.index, "x": o.x, "y": o.y, "floor": o.floor, "colour": o.colour} for o in m.objects]
+    trash = [{"x": t.x, "y": t.y, "floor": t.floor, "colour": t.colour} for t in m.trash]
+    tiles = [{"index": t.index, "x": t.x, "y": t.y, "floor": t.floor} for t in m.tiles]
+    if args.json:
+        print(json.dumps({"name": m.name, "title": m.title, "width": m.width, "height": m.height, "floors": m.n_floors,
+                          "map": m.render(), "doors": doors, "objects": objects, "trash": trash, "tiles": tiles}, indent=1))
+        return 0
+    print(f"{m.name}: {m.title}")
+    print(m.render(numbered=True))
+    for d in doors:
+        print(f"door {d['index']}: ({d['x']}, {d['y']}) floor {d['floor']}{'  [goal]' if d['goal'] else ''}")
+    for o in objects:
+        print(f"object {o['index']}: ({o['x']}, {o['y']}) floor {o['floor']} {o['colour']}")
+    for t in trash:
+        print(f"trash can: ({t['x']}, {t['y']}) floor {t['floor']} {t['colour']}")
+    for t in tiles:
+        print(f"goal tile {t['index']}: ({t['x']}, {t['y']}) floor {t['floor']}")
+    return 0
+
+
+def _tasks_for(args, grid: GridMap) -> list[tuple[str, object]]:
+    if args.task == "reach_door":
+        if args.all_doors:
+            goals = [d.index for d in grid.doors]
+            if not goals:
+                raise TaskError(f"--all-doors: world {grid.name!r} has no doors")
+        elif args.goal is not None:
+            goals = [_door_arg(grid, args.goal)]
+        elif grid.goal_door is not None:
+            goals = [grid.goal_door]
+        elif len(grid.doors) == 1:
+            goals = [0]
+        else:
+            raise TaskError(f"--goal: world {grid.name!r} marks no goal door and has {len(grid.doors)}; give --goal DOOR or --all-doors")
+        suffix = "_task2" if args.task2 else ""
+        return [(f"door{k}{suffix}", ReachDoor(goal=k, avoid_other_doors=args.task2)) for k in goals]
+    if args.task == "reach_tile":
+        if not grid.tiles:
+            raise TaskError(f"--task reach_tile: world {grid.name!r} has no goal tile ('*' in its map)")
+        tile = args.tile if args.tile is not None else 0
+        return [(f"tile{tile}", ReachTile(tile=tile))]
+    if args.task in ("pick_object", "drop_object"):
+        cls = PickObject if args.task == "pick_object" else DropObject
+        if not grid.objects:
+            raise TaskError(f"--task {args.task}: world {grid.name!r} has no objects")
+        objs = range(len(grid.objects)) if args.all_objects else [args.object if args.object is not None else 0]
+        return [(f"{args.task.split('_')[0]}{k}", cls(obj=k)) for k in objs]
+    return [("clean", CleanRooms(colours=tuple(args.colours.split(",")) if args.colours else None))]
+
+
+def _learn_one(grid: GridMap, label: str, task, args) -> dict:
+    tic = time.perf_counter()
+    world = GridWorld(grid, task, stochastic=args.stochastic)
+    res = q_learning(world, steps=args.steps, seed=args.seed, gamma=args.gamma, stop_when_optimal=True)
+    graph = policy_graph(world, res.q, gamma=args.gamma)
+    graph.graph["converged"], graph.graph["value_gap"] = bool(res.optimal), float(res.value_gap)   # polhom abstract checks
+    out = _inside(Path(args.out), f"{grid.name}_{label}{'_stochastic' if args.stochastic else ''}.json", "--out")
+    save_policy(graph, out)
+    return {"world": grid.name, "task": task.to_dict(), "stochastic": args.stochastic, "seed": args.seed,
+            "states": world.n_states, "steps": res.steps, "seconds": round(res.seconds, 4),
+            "total_seconds": round(time.perf_counter() - tic, 4), "value_gap": res.value_gap,
+            "optimal": res.optimal, "tolerance": res.tol, "path": str(out)}
+
+
+def _cmd_learn(args) -> int:
+    grid = load_map(args.world)
+    if args.jobs < 1:
+        raise TaskError(f"--jobs: expected a positive number of processes, got {args.jobs}")
+    tasks = _tasks_for(args, grid)
+    if args.jobs > 1 and len(tasks) > 1:
+        from joblib import Parallel, delayed
+        results = Parallel(n_jobs=min(args.jobs, len(tasks)))(delayed(_learn_one)(grid, lab, t, args) for lab, t in tasks)
+    else:
+        results = [_learn_one(grid, lab, t, args) for lab, t in tasks]
+    if args.json:
+        print(json.dumps(results if len(results) > 1 else results[0], indent=1))
+        return 0
+    for r in results:
+        flag = "optimal" if r["optimal"] else f"NOT optimal (tolerance {r['tolerance']})"
+        print(f"{r['path']}: {r['states']} states, {r['steps']} steps in {r['seconds']:.2f} s, value gap {r['value_gap']:.3g} — {flag}")
+    return 0
+
+
+def _cmd_import_minigrid(args) -> int:
+    try:
+        import gymnasium as gym
+        import minigrid  # noqa: F401  (registers the MiniGrid envs)
+    except ImportError:
+        raise TaskError("import-minigrid: needs MiniGrid: pip install 'polhom_logic[minigrid]'") from None
+    from .._io import atomic_write_text
+    from ..minigrid import minigrid_world
+
+    if args.env_id not in gym.registry:
+        known = sorted(k for k in gym.registry if k.startswith("MiniGrid-"))[:6]
+        raise TaskError(f"ENV-ID: {args.env_id!r} is not a registered Gymnasium env (e.g. {', '.join(known)}, ...)")
+    env = gym.make(args.env_id)
+    env.reset(seed=args.seed)
+    u = env.unwrapped
+    m = minigrid_world(env, name=re.sub(r"[^A-Za-z0-9_.-]", "_", f"{args.env_id}_seed{args.seed}"))   # validated
+    atomic_write_text(args.out, m.text)
+    print(f"{args.out}: {m.width}x{m.height}, {len(m.doors)} doors, {len(m.objects)} objects "
+          f"(agent at {tuple(int(v) for v in u.agent_pos)}, direction {int(u.agent_dir)})")
+    return 0
+
+
+def _cmd_generate(args) -> int:
+    from .._io import atomic_write_text
+    from ..domain.generate import generate_family, generate_map
+
+    name = Path(args.out).stem if re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}", Path(args.out).stem) else None
+    if args.family:
+        given = [f"--{k}" for k in ("rooms", "size", "floors", "objects", "trash", "obstacles", "tiles")
+                 if getattr(args, k) is not None]
+        if given:
+            raise TaskError(f"--family {args.family}: its parameters come from the family; drop {', '.join(given)}")
+        m = generate_family(args.family, args.seed, name=name)
+    else:
+        m = generate_map(seed=args.seed, rooms=args.rooms or 4, size=args.size or (17, 17), floors=args.floors or 1,
+                         objects=args.objects or 0, trash=args.trash or 0, obstacles=args.obstacles or 0.0,
+                         tiles=args.tiles or 0, name=name)
+    atomic_write_text(args.out, m.text)
+    tiles = f", {len(m.tiles)} tiles" if m.tiles else ""
+    print(f"{args.out}: {m.width}x{m.height}, {m.n_floors} floor(s), {len(m.doors)} doors, "
+          f"{len({int(r) for r in m.rooms.flat if r >= 0})} rooms, {len(m.objects)} objects, {len(m.trash)} trash cans{tiles}")
+    return 0
