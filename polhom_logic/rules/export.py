@@ -1,27 +1,15 @@
 """Reading and writing rules: text, Markdown, LaTeX, Python, SQL, sympy and JSON.
 
-The printers are in :mod:`~polhom_logic.rules.printers`, the rule set in :mod:`~polhom_logic.rules.ruleset`, its JSON form in
-:mod:`~polhom_logic.rules.io`; this module exports a whole rule set in any of :data:`FORMATS`.
-
-A :class:`RuleSet` is a list of features (with their expression trees) and named rules
-over them. Its JSON form (``schema: "polhom_logic.rules"``, ``version: 1``) carries every
-feature as a structured tree of allowlisted operators over named attributes, and every
-rule as conditions ``{"feature", "op", "value"}``. :func:`ruleset_from_json` rebuilds
-both by walking that tree — no string in the file is ever evaluated (sympy's
-``sympify``/``parse_expr``, ``srepr`` round-trips and ``lambdify`` of a hostile symbol
-name would all execute code). A bad document raises
-:class:`~polhom_logic.exceptions.SkillFormatError` naming the JSON path of the fault.
+The printers are in :mod:`~polhom_logic.rules.printers`, the rule set in
+:mod:`~polhom_logic.rules.ruleset`, and its JSON form — rebuilt by walking a tree of
+allowlisted operators, never by evaluating a string — in :mod:`~polhom_logic.rules.io`;
+this module exports a whole rule set in any of :data:`FORMATS`.
 
 Examples
 --------
->>> from polhom_logic.rules import Literal, Rule
->>> r = Rule.conjunction([Literal("DTF", "==", 2, True), Literal("ADFG", "==", 5, True), Literal("ALHG", "is", False)])
->>> to_text(r), to_text(r, ascii=True)
-('DTF = 2 ∧ ADFG = 5 ∧ ¬ALHG', 'DTF = 2 and ADFG = 5 and not ALHG')
->>> to_latex(r)
-'\\\\mathit{DTF} = 2 \\\\land \\\\mathit{ADFG} = 5 \\\\land \\\\neg \\\\mathit{ALHG}'
->>> to_sql(r)
-'CASE WHEN ("DTF" = 2 AND "ADFG" = 5 AND "ALHG" = 0) THEN 1 ELSE 0 END'
+>>> from polhom_logic.datasets import load_reach_door_skill
+>>> print(export_ruleset(load_reach_door_skill().ruleset, "ascii").splitlines()[1])
+S1: ADFG <= 1 and AFHG and IGR
 """
 
 from __future__ import annotations
