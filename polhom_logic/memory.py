@@ -38,7 +38,8 @@ import re
 from pathlib import Path
 
 from ._io import atomic_write_json, atomic_write_text, check_header, loads_json, read_json, validate_schema
-from .abstraction.general import GeneralPolicy, skill_from_json, skill_to_json
+from .abstraction.general import GeneralPolicy
+from .abstraction.skillfile import skill_from_json, skill_to_json
 from .exceptions import ParameterError, SkillFormatError
 
 __all__ = ["SkillStore", "STORE_SCHEMA", "STORE_VERSION"]

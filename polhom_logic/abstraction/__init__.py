@@ -1,7 +1,8 @@
 """Stage 5 — abstraction: the constraint search for maximal goal-based homomorphic subgraphs, and its verifier (thesis Chapter 4 and Section 6.3)."""
 
 from .base import BasePolicy, prepare
-from .general import AbstractState, GeneralPolicy, PolicyMapping, load_skill, save_skill, skill_from_json, skill_to_json
+from .general import AbstractState, GeneralPolicy, PolicyMapping
+from .skillfile import load_skill, save_skill, skill_from_json, skill_to_json
 from .search import CoverageScore, SearchResult, abstract_policies, continue_search
 from .verify import VerificationReport, Violation, is_homomorphic, verify_homomorphism
 
