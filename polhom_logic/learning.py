@@ -35,8 +35,7 @@ import numpy as np
 from scipy import sparse
 from scipy.sparse.linalg import spsolve
 
-from .domain.tasks import GOAL_REWARD
-from .domain.world import GridWorld
+from .domain.mdp import MDP, check_mdp, draw_outcome, terminal_states
 from .exceptions import ParameterError
 from .kernels import q_block
 
@@ -64,7 +63,7 @@ def _check_gamma(gamma: float) -> float:
     return float(gamma)
 
 
-def _backup(world: GridWorld, V: np.ndarray, gamma: float) -> np.ndarray:
+def _backup(world: MDP, V: np.ndarray, gamma: float) -> np.ndarray:
     """Q(s, a) = sum_k p_k (r_k + gamma * (1 - done_k) * V(s'_k)) for all s, a at once."""
     return np.einsum("sak,sak->sa", world.prob, world.reward + gamma * np.where(world.done, 0.0, V[world.next_state]))
 
@@ -96,13 +95,14 @@ class ValueIterationResult(NamedTuple):
         return f"ValueIterationResult(v=<{self.v.shape[0]} values>, q=<{self.q.shape[0]}x{self.q.shape[1]}>)"
 
 
-def value_iteration(world: GridWorld, *, gamma: float = 0.99, tol: float = 1e-10,
+def value_iteration(world: MDP, *, gamma: float = 0.99, tol: float = 1e-10,
                     max_iter: int = 100_000) -> ValueIterationResult:
     """Optimal values ``V*`` and action values ``Q*`` of ``world`` by value iteration.
 
     Parameters
     ----------
-    world : GridWorld
+    world : MDP
+        Any tabular MDP (:class:`~polhom_logic.domain.TabularMDP`, :class:`~polhom_logic.domain.GridWorld`).
     gamma : float, default 0.99
         The discount.
     tol : float
@@ -131,6 +131,7 @@ def value_iteration(world: GridWorld, *, gamma: float = 0.99, tol: float = 1e-10
     >>> value_iteration(w).q.shape
     (834, 3)
     """
+    check_mdp(world)
     gamma = _check_gamma(gamma)
     V = np.zeros(world.n_states)
     for _ in range(max_iter):
@@ -142,7 +143,7 @@ def value_iteration(world: GridWorld, *, gamma: float = 0.99, tol: float = 1e-10
     raise ParameterError(f"value_iteration: no convergence to tol={tol} within max_iter={max_iter} sweeps")
 
 
-def policy_evaluation(world: GridWorld, pi: np.ndarray, *, gamma: float = 0.99) -> np.ndarray:
+def policy_evaluation(world: MDP, pi: np.ndarray, *, gamma: float = 0.99) -> np.ndarray:
     """Exact values of the stochastic policy ``pi`` (shape ``(n_states, n_actions)``, rows sum to 1).
 
     Solves the linear system ``(I - gamma P_pi) V = r_pi`` with a sparse LU
@@ -150,7 +151,8 @@ def policy_evaluation(world: GridWorld, pi: np.ndarray, *, gamma: float = 0.99) 
 
     Parameters
     ----------
-    world : GridWorld
+    world : MDP
+        Any tabular MDP (:class:`~polhom_logic.domain.TabularMDP`, :class:`~polhom_logic.domain.GridWorld`).
     pi : ndarray of shape (n_states, n_actions)
     gamma : float
 
@@ -166,6 +168,7 @@ def policy_evaluation(world: GridWorld, pi: np.ndarray, *, gamma: float = 0.99) 
     >>> bool(np.allclose(policy_evaluation(w, greedy_policy(Q)), V))
     True
     """
+    check_mdp(world)
     gamma = _check_gamma(gamma)
     pi = np.asarray(pi, dtype=float)
     if pi.shape != (world.n_states, world.n_actions):
@@ -201,13 +204,14 @@ def greedy_policy(q: np.ndarray, *, tie_tol: float = 1e-9) -> np.ndarray:
     return best / best.sum(axis=1, keepdims=True)
 
 
-def value_gap(world: GridWorld, q: np.ndarray, *, gamma: float = 0.99, v_star: np.ndarray | None = None,
+def value_gap(world: MDP, q: np.ndarray, *, gamma: float = 0.99, v_star: np.ndarray | None = None,
               tie_tol: float = 1e-9) -> float:
     """Largest ``V*(s) - V^pi(s)`` over start states, ``pi`` the greedy policy of ``q``.
 
     Parameters
     ----------
-    world : GridWorld
+    world : MDP
+        Any tabular MDP (:class:`~polhom_logic.domain.TabularMDP`, :class:`~polhom_logic.domain.GridWorld`).
     q : ndarray of shape (n_states, n_actions)
     gamma : float
     v_star : ndarray, optional
@@ -226,6 +230,7 @@ def value_gap(world: GridWorld, q: np.ndarray, *, gamma: float = 0.99, v_star: n
     >>> value_gap(w, Q) < 1e-9, value_gap(w, np.zeros_like(Q)) > 1
     (True, True)
     """
+    check_mdp(world)
     if v_star is None:
         v_star, _ = value_iteration(world, gamma=gamma)
     v_pi = policy_evaluation(world, greedy_policy(q, tie_tol=tie_tol), gamma=gamma)
@@ -233,14 +238,15 @@ def value_gap(world: GridWorld, q: np.ndarray, *, gamma: float = 0.99, v_star: n
     return float(np.max(v_star[starts] - v_pi[starts]))
 
 
-def greedy_return(world: GridWorld, q: np.ndarray, *, gamma: float = 0.99, tie_tol: float = 1e-9) -> float:
+def greedy_return(world: MDP, q: np.ndarray, *, gamma: float = 0.99, tie_tol: float = 1e-9) -> float:
     """Expected discounted return of the greedy policy of ``q``, averaged over start states (exact, on the model).
 
     This is the y value of a learning curve: cheap and free of sampling noise.
 
     Parameters
     ----------
-    world : GridWorld
+    world : MDP
+        Any tabular MDP (:class:`~polhom_logic.domain.TabularMDP`, :class:`~polhom_logic.domain.GridWorld`).
     q : ndarray of shape (n_states, n_actions)
     gamma, tie_tol : float
 
@@ -256,11 +262,12 @@ def greedy_return(world: GridWorld, q: np.ndarray, *, gamma: float = 0.99, tie_t
     >>> round(greedy_return(w, Q), 3) == round(float(V[w.start_states].mean()), 3)
     True
     """
+    check_mdp(world)
     v = policy_evaluation(world, greedy_policy(q, tie_tol=tie_tol), gamma=gamma)
     return float(v[world.start_states].mean())
 
 
-def sampled_return(world: GridWorld, q: np.ndarray, *, episodes: int = 100, gamma: float = 0.99,
+def sampled_return(world: MDP, q: np.ndarray, *, episodes: int = 100, gamma: float = 0.99,
                    max_steps: int = 1000, seed: int | None = 0) -> tuple[float, float]:
     """Mean and standard error of the discounted return of the greedy policy of ``q`` over sampled episodes.
 
@@ -270,7 +277,8 @@ def sampled_return(world: GridWorld, q: np.ndarray, *, episodes: int = 100, gamm
 
     Parameters
     ----------
-    world : GridWorld
+    world : MDP
+        Any tabular MDP (:class:`~polhom_logic.domain.TabularMDP`, :class:`~polhom_logic.domain.GridWorld`).
     q : ndarray of shape (n_states, n_actions)
     episodes : int
     gamma : float
@@ -290,6 +298,7 @@ def sampled_return(world: GridWorld, q: np.ndarray, *, episodes: int = 100, gamm
     >>> abs(mean - greedy_return(w, Q)) < 20, se >= 0
     (True, True)
     """
+    check_mdp(world)
     if not isinstance(episodes, int) or episodes < 1:
         raise ParameterError(f"episodes: expected a positive int, got {episodes!r}")
     rng = np.random.default_rng(seed)
@@ -311,7 +320,7 @@ def sampled_return(world: GridWorld, q: np.ndarray, *, episodes: int = 100, gamm
     return float(arr.mean()), float(arr.std(ddof=1) / np.sqrt(len(arr))) if len(arr) > 1 else 0.0
 
 
-def default_tolerance(world: GridWorld) -> float:
+def default_tolerance(world: MDP) -> float:
     """The value-gap tolerance under which a learned policy counts as optimal.
 
     ``1e-6`` (exact up to rounding) in deterministic worlds; ``0.5`` in stochastic
@@ -320,7 +329,8 @@ def default_tolerance(world: GridWorld) -> float:
 
     Parameters
     ----------
-    world : GridWorld
+    world : MDP
+        Any tabular MDP (:class:`~polhom_logic.domain.TabularMDP`, :class:`~polhom_logic.domain.GridWorld`).
 
     Returns
     -------
@@ -332,6 +342,7 @@ def default_tolerance(world: GridWorld) -> float:
     >>> default_tolerance(GridWorld("e1_two_rooms")), default_tolerance(GridWorld("e1_two_rooms", stochastic=True))
     (1e-06, 0.5)
     """
+    check_mdp(world)
     return 0.5 if world.stochastic else 1e-6
 
 
@@ -378,7 +389,7 @@ class QLearningResult:
     checks: list = field(default_factory=list)
 
 
-def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99, alpha: float | None = None,
+def q_learning(world: MDP, *, steps: int = 1_000_000, gamma: float = 0.99, alpha: float | None = None,
                q_init: float | None = None, temperature: float = 1.0, decay: float = 2e-5,
                nongreedy_target: float = 0.10, max_episode_steps: int = 1000, seed: int | None = 0,
                stop_when_optimal: bool = False, check_every: int = 20_000, tol: float | None = None,
@@ -387,7 +398,8 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
 
     Parameters
     ----------
-    world : GridWorld
+    world : MDP
+        Any tabular MDP (:class:`~polhom_logic.domain.TabularMDP`, :class:`~polhom_logic.domain.GridWorld`).
     steps : int
         Budget of primitive steps.
     gamma : float, default 0.99
@@ -395,7 +407,7 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
         Constant learning rate; by default 1.0 in deterministic worlds and the
         visit-count rate ``(1 + visits(s, a))^-omega`` in stochastic ones.
     q_init : float, optional
-        Initial Q (default: the goal reward, an optimistic upper bound).
+        Initial Q (default: the MDP's ``goal_reward``, an optimistic upper bound on any return).
     temperature, decay : float
         ``rho_0`` and ``lambda`` of ``rho_t = rho_0 exp(-lambda t)``, in units of Q.
     nongreedy_target : float, default 0.10
@@ -435,6 +447,7 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
     ----------
     Rajendran (2009), Section 2.3 (Q-learning) and Section 7.1 (Boltzmann exploration).
     """
+    check_mdp(world)
     gamma = _check_gamma(gamma)
     for name, val in (("steps", steps), ("check_every", check_every), ("max_episode_steps", max_episode_steps)):
         if not isinstance(val, (int, np.integer)) or val < 1:
@@ -450,7 +463,7 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
     tol = default_tolerance(world) if tol is None else float(tol)
     visit_rate = alpha is None and world.stochastic
     alpha_c = 1.0 if alpha is None else float(alpha)
-    q0 = GOAL_REWARD if q_init is None else float(q_init)
+    q0 = float(world.goal_reward) if q_init is None else float(q_init)
 
     if engine not in ENGINES:
         raise ParameterError(f"engine: expected one of {', '.join(ENGINES)}, got {engine!r}")
@@ -458,7 +471,7 @@ def q_learning(world: GridWorld, *, steps: int = 1_000_000, gamma: float = 0.99,
 
     rng = np.random.default_rng(seed)
     S, A = world.n_states, world.n_actions
-    Q = np.where(world.goal_mask[:, None], 0.0, q0) * np.ones((S, A))
+    Q = np.where(terminal_states(world)[:, None], 0.0, q0) * np.ones((S, A))
     N = np.zeros((S, A), dtype=np.int64)
     nxt, cum, rew, dne = world.kernel_arrays
     rates = 1.0 / (1.0 + np.arange(1 << 16)) ** omega
@@ -553,7 +566,7 @@ def q_block_reference(Q, N, nxt, cum, rew, dne, choose, uni, restarts, rho, gamm
         weights = list(itertools.accumulate(math.exp((q - best) / rho) for q in Q[s]))
         a = next((b for b, c in enumerate(weights) if choose[i] * weights[-1] < c), A - 1)
         nongreedy += Q[s, a] < best
-        k = 0 if u < cum[s, a, 0] else (1 if u < cum[s, a, 1] else 2)
+        k = draw_outcome(cum[s, a], u)
         s2, r, end = int(nxt[s, a, k]), rew[s, a, k], bool(dne[s, a, k])
         target = r if end else r + gamma * max(Q[s2])
         if alpha > 0.0:

@@ -151,7 +151,8 @@ def test_skill_round_trip_and_refusals(tmp_path, e1):
         (lambda d: d.update(epsilon=2), r"\$\.epsilon: 2 is greater than or equal to the maximum of 1"),
         (lambda d: d["states"][1].update(id="nope"), r"\$\.states\[1\]\.id: expected the id of a rule in \$\.rules, got 'nope'"),
         (lambda d: d["states"][1]["transitions"].update(S1="0.5"), r"\$\.states\[1\]\.transitions\.S1: '0.5' is not of type 'number'"),
-        (lambda d: d["policies"][0]["h"].__setitem__(0, ["0", "goal"]), r"\$\.policies\[0\]\.h\[0\]: \['0', 'goal'\] is too short"),
+        (lambda d: d["policies"][0]["h"].__setitem__(0, ["0", "goal"]), r"\$\.policies\[0\]\.h\[0\]\[0\]: '0' is not of type 'integer'"),
+        (lambda d: d["policies"][0]["h"].__setitem__(0, [0]), r"\$\.policies\[0\]\.h\[0\]: \[0\] is too short"),
         (lambda d: next(f for f in d["rules"]["features"] if "op" in f["expr"])["expr"].update(op="__import__"),
          r"unknown operator '__import__'"),
     ]:

@@ -56,7 +56,7 @@ def test_installed_package_ships_the_worlds(tmp_path):
     code = ("import polhom_logic.domain as d, polhom_logic.features as f; "
             "print(len(d.list_worlds()), d.load_map('e6_two_floors').n_floors, f.list_grammars())")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=tmp_path)
-    assert out.stdout.strip() == "12 2 ['chores', 'door', 'fetch', 'object', 'skills']"
+    assert out.stdout.strip() == "12 2 ['chores', 'door', 'fetch', 'object', 'skills', 'taxi']"
     script = shutil.which("polhom")
     if script is None:
         pytest.skip("the polhom console script is not on PATH")

@@ -54,8 +54,8 @@ def test_numpydoc_sections(qualname):
     errors = [(c, m) for c, m in res["errors"] if c in CODES]
     obj = importlib.import_module(qualname.rsplit(".", 1)[0])
     obj = getattr(obj, qualname.rsplit(".", 1)[1])
-    if inspect.isclass(obj) and issubclass(obj, enum.Enum):
-        errors = [(c, m) for c, m in errors if c != "PR01"]       # the Enum machinery's own parameters
+    if inspect.isclass(obj) and (issubclass(obj, enum.Enum) or getattr(obj, "_is_protocol", False)):
+        errors = [(c, m) for c, m in errors if c != "PR01"]       # the Enum or Protocol machinery's own parameters
     assert not errors, f"{qualname}: " + "; ".join(f"{c} {m}" for c, m in errors)
 
 

@@ -154,7 +154,7 @@ def _nested(doc_kind):
         return [(("epsilon",), 1.5), (("epsilon",), -0.1), (("states",), []), (("states", 0, "id"), "nope"),
                 (("states", 0, "id"), ["unhashable"]), (("states", 0, "goal"), "yes"), (("states", 0, "transitions"), {"S9": 0.5}),
                 (("states", 0, "transitions"), {"goal": 2.0}), (("states", 0, "extra"), 1), (("policies", 0), {}),
-                (("policies", 0, "h"), [[0]]), (("policies", 0, "h"), [[0, "goal"]]), (("policies", 0, "h"), [[0, ["x"], 1, 1, 0, 0]]),
+                (("policies", 0, "h"), [[0]]), (("policies", 0, "h"), [[0, "goal", "x"]]), (("policies", 0, "h"), [[0, ["x"], 1, 1, 0, 0]]),
                 (("policies", 0, "h"), [[-1, "goal", 1, 1, 0, 0]]), (("policies", 0, "h"), {"0": "goal"}),
                 (("policies", 0, "g"), {"FORWARD": 1}), (("policies", 0, "info"), []), (("policies", 0, "file"), 3),
                 (("rules", "features", 0, "latex"), r"\write18{touch /tmp/polhom_pwned}"),

@@ -98,7 +98,7 @@ def _corrupt(tmp_path, graph, edit):
         (lambda d: d.update(schema="other"), r"\$\.schema: expected 'polhom_logic.policy', got 'other'"),
         (lambda d: d.update(version=99), r"\$\.version: expected one of 1, 2, got 99"),
         (lambda d: d.update(n_states="many"), r"\$\.n_states: 'many' is not of type 'integer'"),
-        (lambda d: d["attributes"].update(x=[1, 2]), r"\$\.attributes\.x: expected a list of 834 ints"),
+        (lambda d: d["attributes"].update(x=[1, 2]), r"\$\.attributes\.x: expected a list of 834 numbers \(ints or finite floats\)"),
         (lambda d: d["edges"].__setitem__(0, [0, 1, 0, 2.0, 1.0, -0.25]), r"\$\.edges\[0\]: pi and T must lie in \(0, 1\], got pi=2.0, T=1.0"),
         (lambda d: d["edges"].__setitem__(0, ["__import__('os')", 1, 0, 1.0, 1.0, 0]), r"\$\.edges\[0\]: expected \[s, s', action, pi, T, reward\]"),
         (lambda d: d["edges"].pop(0), r"\$\.edges: non-terminal state 0 has no action"),

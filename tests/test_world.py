@@ -7,7 +7,7 @@ import pytest
 
 from polhom_logic.domain import (DISPOSED, HELD, LYING, Action, CleanRooms, DropObject, GridWorld, PickObject,
                                  ReachDoor, ReachTile, Task, parse_map)
-from polhom_logic.exceptions import TaskError
+from polhom_logic.exceptions import ParameterError, TaskError
 from polhom_logic.learning import value_iteration
 from polhom_logic.policy import policy_graph
 
@@ -198,7 +198,6 @@ def test_truncation():
         (lambda: GridWorld("e3_clean_rooms", CleanRooms(colours=("mauve",))), "colours: unknown colour 'mauve' (known: red, green, blue, yellow, purple, grey, white, orange, black)"),
         (lambda: GridWorld("e1_two_rooms", "door"), "task: expected a Task (ReachDoor, ReachTile, PickObject, DropObject, CleanRooms), got str"),
         (lambda: GridWorld("e1_two_rooms").state_id(0, 0, 0), "state (x=0, y=0, o=0, floor=0, status=()) is not a reachable state of world 'e1_two_rooms'"),
-        (lambda: GridWorld("e1_two_rooms").step(0), "step() called before reset()"),
         (lambda: GridWorld("e1_two_rooms", max_episode_steps=0), "max_episode_steps: expected a positive int or None, got 0"),
     ],
 )
@@ -208,9 +207,24 @@ def test_task_errors_are_pinned(make, message):
     assert str(info.value) == message
 
 
+def test_step_before_reset_is_a_clear_error():
+    with pytest.raises(ParameterError, match=r"^step\(\) called before reset\(\)$"):
+        GridWorld("e1_two_rooms").step(0)
+
+
+def test_gridworld_no_longer_starts_with_an_unseeded_generator():
+    # issue 31: GridWorld held an unseeded generator, so reset() without a seed gave a different episode each run
+    w = GridWorld("e1_two_rooms")
+    with pytest.raises(ParameterError, match=r"^reset: this model has no random generator yet; pass seed="):
+        w.reset()
+    a = [w.reset(seed=3)[0]] + [w.reset()[0] for _ in range(5)]
+    b = [w.reset(seed=3)[0]] + [w.reset()[0] for _ in range(5)]
+    assert a == b
+
+
 def test_bad_action_is_a_clear_error(two_rooms):
     two_rooms.reset(seed=0)
-    with pytest.raises(TaskError, match=r"action: expected an int 0..2 \(FORWARD, TURN-LEFT, TURN-RIGHT\), got 7"):
+    with pytest.raises(ParameterError, match=r"action: expected an int 0..2 \(FORWARD, TURN-LEFT, TURN-RIGHT\), got 7"):
         two_rooms.step(7)
 
 

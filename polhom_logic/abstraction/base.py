@@ -44,6 +44,9 @@ class BasePolicy:
         when its learner recorded them.
     initiation : ndarray of bool, optional
         The task's start states.
+    describe : tuple of str
+        The raw attributes that describe a state to a person: the graph's ``describe``
+        attribute, the agent's pose ``x, y, o, floor`` on a grid world, else the first four.
 
     Examples
     --------
@@ -63,10 +66,23 @@ class BasePolicy:
     sha256: str | None = None
     info: dict = field(default_factory=dict)
     initiation: np.ndarray | None = None     # the task's start states (where its episodes begin)
+    describe: tuple = ()
+
+    def where(self, s: int) -> tuple:
+        """State ``s`` as the values of its :attr:`describe` attributes."""
+        return tuple(self.observations[k][s].item() for k in self.describe)
+
+    def where_text(self, s: int) -> str:
+        """State ``s`` for a person: ``name value`` of each :attr:`describe` attribute."""
+        return ", ".join(f"{k} {v}" for k, v in zip(self.describe, self.where(s)))
 
     @property
     def n_states(self) -> int:
         return len(self.actions)
+
+
+#: How a grid world's state is described: the agent's pose.
+GRID_POSE = ("x", "y", "o", "floor")
 
 
 def _from_graph(graph: nx.MultiDiGraph, name: str, file: str | None = None, sha: str | None = None) -> BasePolicy:
@@ -75,8 +91,16 @@ def _from_graph(graph: nx.MultiDiGraph, name: str, file: str | None = None, sha:
         raise ParameterError("policy graph nodes must be the state ids 0..n-1")
     actions = [dict() for _ in range(n)]
     for s, s2, d in graph.edges(data=True):
+        if "action" not in d or "T" not in d:
+            raise ParameterError(f"policy {name!r}: edge {s} -> {s2} lacks {'action' if 'action' not in d else 'T'} "
+                                 f"(a policy graph's edges carry action, pi, T and reward; polhom_logic.policy.policy_graph "
+                                 f"builds one from any MDP and its action values)")
         outs = actions[s].setdefault(d["action"], {})
         outs[s2] = outs.get(s2, 0.0) + d["T"]
+    roles = [k for k in ("termination", "goal") if n and k not in graph.nodes[0]]
+    if roles:
+        raise ParameterError(f"policy {name!r}: node 0 lacks the role flag {roles[0]!r} (a policy graph's nodes carry "
+                             f"initiation, termination, goal and q; polhom_logic.policy.policy_graph builds one)")
     terminal = np.array([bool(graph.nodes[s]["termination"]) for s in range(n)])
     goal = np.array([bool(graph.nodes[s]["goal"]) for s in range(n)])
     initiation = np.array([bool(graph.nodes[s].get("initiation", True)) for s in range(n)])
@@ -85,7 +109,12 @@ def _from_graph(graph: nx.MultiDiGraph, name: str, file: str | None = None, sha:
     for k in ("converged", "value_gap"):           # recorded by the learner; absent: not known
         if k in graph.graph:
             info[k] = graph.graph[k]
-    return BasePolicy(name, graph, actions, terminal, goal, graph_observations(graph), file, sha, info, initiation)
+    obs = graph_observations(graph)
+    raw = [k for k in graph.nodes[0] if k not in {"initiation", "termination", "goal", "q"}] if n else []
+    describe = graph.graph.get("describe") or [k for k in GRID_POSE if k in raw]
+    if len(describe) < len(GRID_POSE) and not graph.graph.get("describe"):
+        describe = raw[:4]
+    return BasePolicy(name, graph, actions, terminal, goal, obs, file, sha, info, initiation, tuple(describe))
 
 
 def prepare(policies) -> list[BasePolicy]:

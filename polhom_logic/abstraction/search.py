@@ -414,8 +414,7 @@ def _grow(st: _State, in_play: list[int], scorer, steps: list, tic: float, *, ma
         info["states"] = b.n_states
         # mapped states where the policy had several equally good actions (the search took one of them)
         info["tied_states"] = sum(1 for s in st.h[i] if len(b.actions[s]) > 1)
-        o = b.observations
-        where = {s: (int(o["x"][s]), int(o["y"][s]), int(o["o"][s]), int(o["floor"][s])) for s in st.h[i]}
+        where = {s: b.where(s) for s in st.h[i]}
         mappings.append(PolicyMapping(b.name, dict(st.h[i]), {a: a for a in acts}, b.file, b.sha256, info, where))
     named = [[bases[i].name for i in sub] for sub in subsets]
     search = {"stopped": stopped, "steps": len(steps), "rule_evaluations": st.evaluations,

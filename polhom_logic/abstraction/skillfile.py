@@ -114,15 +114,20 @@ def _read_state(source, p, b, ruleset, ids) -> AbstractState:
     return AbstractState(b["id"], b["action"], dict(tr), b["goal"])
 
 
+#: At most this many values describe a mapped state in a skill file.
+MAX_DESCRIBE = 16
+
+
 def _read_h(source, p, pairs, ids) -> tuple[dict, dict]:
     h, where = {}, {}
     if not isinstance(pairs, list):
         raise _fail(source, p, "expected a list of [state, abstract state] pairs")
     for j, pair in enumerate(pairs):
-        if (not isinstance(pair, list) or len(pair) != 6 or not isinstance(pair[0], int) or isinstance(pair[0], bool)
-                or pair[0] < 0 or not isinstance(pair[1], str) or pair[1] not in ids
-                or not all(isinstance(v, int) and not isinstance(v, bool) for v in pair[2:])):
-            raise _fail(source, f"{p}[{j}]", f"expected [state id, abstract state id, x, y, o, floor], got {pair!r}")
+        if (not isinstance(pair, list) or not 2 <= len(pair) <= 2 + MAX_DESCRIBE or not isinstance(pair[0], int)
+                or isinstance(pair[0], bool) or pair[0] < 0 or not isinstance(pair[1], str) or pair[1] not in ids
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in pair[2:])):
+            raise _fail(source, f"{p}[{j}]", f"expected [state id, abstract state id, then up to {MAX_DESCRIBE} numbers "
+                                             f"describing the state (x, y, o, floor in a grid world)], got {pair!r:.200}")
         if pair[0] in h:
             raise _fail(source, f"{p}[{j}]", f"state {pair[0]} is mapped twice")
         h[pair[0]] = pair[1]

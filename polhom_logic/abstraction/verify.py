@@ -276,7 +276,6 @@ def _check_executed(general: GeneralPolicy, bases: list, rep: VerificationReport
     for base, m in zip(bases, general.mappings):
         held = general.holds(base.observations)
         inv_g = m.inverse_g()
-        obs = base.observations
         H = np.column_stack([held[x.id] for x in live])
         first = np.where(H.any(axis=1), np.argmax(H, axis=1), -1)
         for s in range(base.n_states):
@@ -287,10 +286,10 @@ def _check_executed(general: GeneralPolicy, bases: list, rep: VerificationReport
             if any(a in base.actions[s] for a in inv_g.get(b.action, [])):
                 rep.executed_correct += 1
                 continue
-            where = [f"{k} {int(obs[k][s])}" for k in ("x", "y", "o", "floor") if k in obs]
+            where = base.where_text(s)
             rep.violations.append(Violation(
                 "C1", m.name, s, b.id, f"the lattice as options run it decides {b.action} here"
-                f"{' (' + ', '.join(where) + ')' if where else ''}, by node {owner[b.id]}'s rule, but the policy takes "
+                f"{' (' + where + ')' if where else ''}, by node {owner[b.id]}'s rule, but the policy takes "
                 f"{', '.join(sorted(base.actions[s])) or 'nothing'}", node=owner[b.id]))
 
 

@@ -32,13 +32,15 @@ The first steps of the thesis' Table 7.1 trajectory in E1 training world 1:
 
 from __future__ import annotations
 
+import os
 from collections import deque
 from functools import cached_property
 
 import numpy as np
 
-from ..exceptions import TaskError
+from ..exceptions import ParameterError, TaskError
 from .maps import COLOURS, Cell, GridMap, load_map
+from .mdp import TabularModel
 from .tasks import DISPOSED, GOAL_REWARD, HELD, LYING, STEP_REWARD, Action, ReachDoor, ReachTile, Task, action_name
 
 __all__ = ["GridWorld", "ORIENTATIONS", "VIEW_CELLS", "N_NEAREST"]
@@ -65,7 +67,7 @@ _BLOCKING = (Cell.WALL, Cell.OBSTACLE, Cell.TRASH)
 _UP, _DOWN = int(Cell.UP), int(Cell.DOWN)
 
 
-class GridWorld:
+class GridWorld(TabularModel):
     """A grid world with a task: an MDP over enumerated integer states.
 
     Parameters
@@ -103,8 +105,17 @@ class GridWorld:
     (834, ['FORWARD', 'TURN-LEFT', 'TURN-RIGHT'], [0.8, 0.1, 0.1])
     """
 
+    step_reward = STEP_REWARD
+    goal_reward = GOAL_REWARD
+    describe_attributes = ("x", "y", "o", "floor")
+
     def __init__(self, grid: GridMap | str, task: Task | None = None, *, stochastic: bool = False,
                  max_episode_steps: int | None = None):
+        if not isinstance(grid, (GridMap, str, os.PathLike)):
+            hint = ("; a Gymnasium environment becomes an MDP with polhom_logic.domain.TabularMDP.from_gymnasium(env)"
+                    if hasattr(grid, "action_space") else "")
+            raise ParameterError(f"grid: expected a GridMap, a built-in world name or a map file path, got "
+                                 f"{type(grid).__name__}{hint}")
         self.grid = grid if isinstance(grid, GridMap) else load_map(grid)
         if task is None:       # the marked goal door, else door 0; a world without doors: its goal tile
             task = (ReachTile(tile=0) if self.grid.tiles and not self.grid.doors else
@@ -126,11 +137,6 @@ class GridWorld:
         self._cells = cells.tolist()
         self._wall = np.pad(np.isin(cells, [int(c) for c in _BLOCKING]), ((0, 0), (1, 1), (1, 1)), constant_values=True).tolist()
         self._build()
-        self._rng = np.random.default_rng()
-        self._u_buf, self._u_i = [], 0
-        self._step_tables = None
-        self._state: int | None = None
-        self._t = 0
 
     # ------------------------------------------------------------------ model
     def _task2_cells(self) -> dict:
@@ -258,9 +264,6 @@ class GridWorld:
         self.states = states
         self._index = index
         self.next_state, self.prob, self.reward, self.done = nxt, prob, rew, done
-        # cumulative outcome probabilities: a uniform draw u picks the first outcome k with u < cum[s, a, k]
-        self.cum_prob = np.cumsum(prob, axis=2)
-        self.cum_prob[:, :, -1] = np.inf       # rounding can leave the last sum just under 1
         self.goal_mask = goal_mask
         self.start_states = np.arange(len(starts), dtype=np.int64)
 
@@ -269,14 +272,6 @@ class GridWorld:
         return r + self._penalty_cells.get((s2[0], s2[1], s2[2]), 0.0)
 
     # ------------------------------------------------------------------ queries
-    @property
-    def n_states(self) -> int:
-        return len(self.states)
-
-    @property
-    def n_actions(self) -> int:
-        return len(self.actions)
-
     @property
     def action_names(self) -> list[str]:
         return [action_name(a) for a in self.actions]
@@ -294,24 +289,7 @@ class GridWorld:
 
     def successor(self, s: int, action: Action) -> int:
         """The most likely successor of ``s`` under primitive ``action`` (the only one when deterministic)."""
-        a = self.actions.index(Action(action))
-        return int(self.next_state[s, a, int(np.argmax(self.prob[s, a]))])
-
-    @cached_property
-    def P(self) -> dict:
-        """Gymnasium toy-text model: ``P[s][a] = [(prob, next_state, reward, terminated)]``."""
-        model = {}
-        for s in range(self.n_states):
-            model[s] = {}
-            for a in range(self.n_actions):
-                model[s][a] = [(float(self.prob[s, a, k]), int(self.next_state[s, a, k]), float(self.reward[s, a, k]), bool(self.done[s, a, k]))
-                               for k in range(3) if self.prob[s, a, k] > 0]
-        return model
-
-    def raw_state(self, s: int) -> dict:
-        """The raw attributes of state ``s`` (thesis Section 7.1) as a dict of scalars."""
-        attrs = self.attributes
-        return {k: v[s].item() for k, v in attrs.items()}
+        return super().successor(s, self.actions.index(Action(action)))
 
     @cached_property
     def attributes(self) -> dict[str, np.ndarray]:
@@ -390,69 +368,45 @@ class GridWorld:
         assert all(len(v) == n for v in out.values())
         return out
 
-    # ------------------------------------------------------------------ Gymnasium API
+    # ------------------------------------------------------------------ Gymnasium API (TabularModel's reset/step)
+    def _start_from(self, start) -> int:
+        if isinstance(start, (int, np.integer)):
+            if not 0 <= start < self.n_states:
+                raise TaskError(f"options['state']: expected a state id 0..{self.n_states - 1}, got {start}")
+            return int(start)
+        x, y, o, *rest = start
+        return self.state_id(x, y, o, rest[0] if rest else 0)
+
+    def _info(self, s: int) -> dict:
+        return {"state": self.states[s]}
+
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[int, dict]:
         """Start an episode; ``options={"state": id or (x, y, o[, floor])}`` picks the start.
 
         Returns ``(obs, info)`` with ``obs`` the integer state id and ``info["state"]``
         its ``(floor, x, y, o, status)`` tuple.
         """
-        if seed is not None:
-            self.seed_generator(np.random.default_rng(seed))
-        start = (options or {}).get("state")
-        if start is None:
-            s = int(self.start_states[self._rng.integers(len(self.start_states))])
-        elif isinstance(start, (int, np.integer)):
-            if not 0 <= start < self.n_states:
-                raise TaskError(f"options['state']: expected a state id 0..{self.n_states - 1}, got {start}")
-            s = int(start)
-        else:
-            x, y, o, *rest = start
-            s = self.state_id(x, y, o, rest[0] if rest else 0)
-        self._state, self._t = s, 0
-        return s, {"state": self.states[s]}
+        return super().reset(seed=seed, options=options)
 
-    def step(self, action: int) -> tuple[int, float, bool, bool, dict]:
-        """Take the task's action number ``action``; returns ``(obs, reward, terminated, truncated, info)``.
+    def describe(self, s: int) -> str:
+        """State ``s`` for a person: ``x .., y .., o .., floor ..``."""
+        f, x, y, o, _ = self.states[s]
+        return f"x {x}, y {y}, o {o}, floor {f}"
 
-        Stochastic outcomes come from uniforms drawn from the world's generator in
-        blocks of 4,096 (deterministic worlds draw nothing).
-        """
-        s = self._state
-        if s is None:
-            raise TaskError("step() called before reset()")
-        if not isinstance(action, (int, np.integer)) or not 0 <= action < self.n_actions:
-            raise TaskError(f"action: expected an int 0..{self.n_actions - 1} ({', '.join(self.action_names)}), got {action!r}")
-        tables = self._step_tables
-        if tables is None:
-            tables = self._step_tables = (self.next_state.tolist(), self.reward.tolist(), self.done.tolist(),
-                                          self.cum_prob[:, :, :2].tolist())
-        nxt, rew, done, cum = tables
-        k = 0
-        if self.stochastic:
-            if self._u_i >= len(self._u_buf):
-                self._u_buf, self._u_i = self._rng.random(4096).tolist(), 0
-            u = self._u_buf[self._u_i]
-            self._u_i += 1
-            c = cum[s][action]
-            k = 0 if u < c[0] else (1 if u < c[1] else 2)
-        s2 = nxt[s][action][k]
-        term = done[s][action][k]
-        self._t += 1
-        trunc = self.max_episode_steps is not None and self._t >= self.max_episode_steps and not term
-        self._state = s2
-        return s2, rew[s][action][k], term, trunc, {"state": self.states[s2]}
+    @property
+    def name(self) -> str:
+        return self.grid.name
 
-    def seed_generator(self, rng: np.random.Generator) -> None:
-        """Draw this world's random outcomes and starts from ``rng`` from now on (e.g. a Gymnasium env's ``np_random``)."""
-        self._rng = rng
-        self._u_buf, self._u_i = [], 0
+    def policy_record(self) -> dict:
+        """What a policy graph records of this world: its name, map text and source, dynamics and task."""
+        return {"world": self.grid.name, "map_text": self.grid.text, "map_source": self.grid.source,
+                "stochastic": self.stochastic, "task": self.task.to_dict()}
 
-    @cached_property
-    def kernel_arrays(self) -> tuple:
-        """``(next_state, cum_prob, reward, done)`` as the compiled kernels take them (int64, float64, bool)."""
-        return (np.ascontiguousarray(self.next_state, dtype=np.int64), self.cum_prob,
-                np.ascontiguousarray(self.reward, dtype=np.float64), np.ascontiguousarray(self.done, dtype=np.bool_))
+    @property
+    def goal(self) -> dict:
+        """The goal binding ``G`` of the task (:func:`polhom_logic.domain.bindings.goal_binding`)."""
+        from .bindings import goal_binding
+        return goal_binding(self)
 
     def render_state(self, s: int) -> str:
         """The map as text with the agent drawn as an arrow (``> v < ^``)."""

@@ -606,7 +606,7 @@ def list_grammars() -> list[str]:
     Examples
     --------
     >>> list_grammars()
-    ['chores', 'door', 'fetch', 'object', 'skills']
+    ['chores', 'door', 'fetch', 'object', 'skills', 'taxi']
     """
     return sorted(_shipped())
 

@@ -1,9 +1,13 @@
 """Observations of ``(s, G)``: the raw attributes a grammar's base attributes read.
 
 Features are functions of a raw state ``s`` and a goal binding ``G``. This module
-turns the raw attributes of many states (from a :class:`~polhom_logic.domain.GridWorld`
-or a policy graph) plus one goal binding into a dict of equal-length numpy arrays:
-every raw attribute of the state, and
+turns the raw attributes of many states (from any MDP's ``attributes`` or a policy
+graph) plus one goal binding into a dict of equal-length numpy arrays: every raw
+attribute of the state, and ``goal_<name>`` for every number ``<name>`` of the goal
+binding — on any MDP, a goal ``{"row": 0, "col": 4}`` gives ``goal_row`` and ``goal_col``.
+
+A goal that binds a position ``x, y`` in states that have one (the grid worlds) gives
+more, the grid domain's observations:
 
 * ``goal_x, goal_y, goal_floor, goal_dfloor`` — the goal and its floor offset;
 * ``goal_ax, goal_ay`` — the goal door's passage axis (``ax, ay`` of the binding, 0 if absent);
@@ -68,8 +72,22 @@ def missing_hint(name: str) -> str:
     return ""
 
 
+def _spatial(attributes: dict, goal: dict) -> bool:
+    """Whether ``goal`` binds a grid position in states that have one (the grid domain's observations apply)."""
+    return isinstance(goal, dict) and "x" in goal and "y" in goal and "x" in attributes and "y" in attributes
+
+
+def _goal_numbers(goal) -> dict:
+    """``goal_<name>`` for every number of a goal binding (any domain)."""
+    if not isinstance(goal, dict):
+        raise ParameterError(f"goal: expected a mapping of attribute names to values, got {goal!r:.80}")
+    return {f"goal_{k}": v for k, v in goal.items() if isinstance(k, str)
+            and isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))}
+
+
 def observations(attributes: dict[str, np.ndarray], goal: dict) -> dict[str, np.ndarray]:
-    """Raw attributes of states plus the goal binding ``goal`` (keys ``x, y`` and optionally ``floor``, ``kind``, ``index``).
+    """Raw attributes of states plus the goal binding ``goal``: ``goal_<name>`` for each of its numbers, and the
+    grid domain's observations when it binds a position ``x, y`` (optionally ``floor``, ``kind``, ``index``).
 
     Parameters
     ----------
@@ -91,7 +109,20 @@ def observations(attributes: dict[str, np.ndarray], goal: dict) -> dict[str, np.
     >>> obs = observations(w.attributes, door_binding(w.grid, 0))
     >>> len(obs["x"]) == w.n_states, int(obs["goal_x"][0]) == w.grid.doors[0].x
     (True, True)
+
+    Any MDP: a goal binding's numbers become ``goal_<name>``:
+
+    >>> obs = observations({"row": np.array([0, 1]), "col": np.array([2, 3])}, {"row": 0, "col": 4})
+    >>> sorted(obs), obs["goal_col"].tolist()
+    (['col', 'goal_col', 'goal_row', 'row'], [4, 4])
     """
+    if not _spatial(attributes, goal):
+        if not attributes:
+            raise ParameterError("attributes: expected at least one raw attribute of the states, got none")
+        n = len(next(iter(attributes.values())))
+        out = {k: np.asarray(v) for k, v in attributes.items()}
+        out.update({k: np.full(n, v) for k, v in _goal_numbers(goal).items()})
+        return out
     try:
         gx, gy = int(goal["x"]), int(goal["y"])
     except (KeyError, TypeError, ValueError):
@@ -224,6 +255,8 @@ def observe_one(raw: dict, goal: dict) -> dict:
     >>> bool(one["goal_x"] == observations(w.attributes, door_binding(w.grid, 0))["goal_x"][5])
     True
     """
+    if not _spatial(raw, goal):
+        return {**raw, **_goal_numbers(goal)}
     try:
         gx, gy = int(goal["x"]), int(goal["y"])
     except (KeyError, TypeError, ValueError):
@@ -283,7 +316,7 @@ def graph_observations(graph: nx.MultiDiGraph, goal: dict | None = None) -> dict
     skip = {"initiation", "termination", "goal", "q"}
     attrs = {k: np.array([d[k] for d in data]) for k in data[0] if k not in skip}
     goal = dict(goal if goal is not None else graph.graph["goal"])
-    if "room_a" not in attrs or "rooms" not in goal or "room_hops" not in goal:   # written by an older version
+    if _spatial(attrs, goal) and ("room_a" not in attrs or "rooms" not in goal or "room_hops" not in goal):   # an older version's file
         grid = graph_map(graph)
         if grid is not None:
             if "room_a" not in attrs:

@@ -13,12 +13,11 @@ __all__ = ["SLIP_VISITS"]
 
 @njit(cache=True)
 def _outcome(cum_row, u):
-    # which of up to three outcomes a uniform u picks, for cumulative probabilities cum_row
-    if u < cum_row[0]:
-        return 0
-    if u < cum_row[1]:
-        return 1
-    return 2
+    # which outcome a uniform u picks, for cumulative probabilities cum_row (the last one is inf)
+    k = 0
+    while k < cum_row.shape[0] - 1 and u >= cum_row[k]:
+        k += 1
+    return k
 
 
 @njit(cache=True)

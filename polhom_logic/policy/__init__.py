@@ -41,6 +41,7 @@ import numpy as np
 from ..domain.bindings import (BINDING_KINDS, door_binding, goal_binding, grid_bindings, object_binding, stair_binding,
                                tile_binding, trash_binding)
 from ..domain.maps import parse_map
+from ..domain.mdp import MDP, TabularMDP, check_mdp, terminal_states
 from ..domain.tasks import Task
 from ..domain.world import GridWorld
 from ..exceptions import ParameterError
@@ -72,12 +73,13 @@ __all__ = [
 ]
 
 
-def policy_graph(world: GridWorld, q: np.ndarray, *, tie_tol: float = 1e-6, gamma: float = 0.99) -> nx.MultiDiGraph:
+def policy_graph(world: MDP, q: np.ndarray, *, tie_tol: float = 1e-6, gamma: float = 0.99) -> nx.MultiDiGraph:
     """Build the goal-based policy graph of the greedy policy of ``q`` on ``world``.
 
     Parameters
     ----------
-    world : GridWorld
+    world : MDP
+        Any tabular MDP (:class:`~polhom_logic.domain.TabularMDP`, :class:`~polhom_logic.domain.GridWorld`).
     q : ndarray of shape (n_states, n_actions)
         Action values (learned, or ``Q*`` from value iteration).
     tie_tol : float, default 1e-6
@@ -105,6 +107,7 @@ def policy_graph(world: GridWorld, q: np.ndarray, *, tie_tol: float = 1e-6, gamm
     ----------
     Rajendran (2009), Chapter 4, Definition 1 (a goal-based policy).
     """
+    check_mdp(world)
     q = np.asarray(q, dtype=float)
     if q.shape != (world.n_states, world.n_actions):
         raise ParameterError(f"q: expected shape {(world.n_states, world.n_actions)}, got {q.shape}")
@@ -112,10 +115,11 @@ def policy_graph(world: GridWorld, q: np.ndarray, *, tie_tol: float = 1e-6, gamm
         raise ParameterError(f"tie_tol: expected a tolerance >= 0, got {tie_tol!r}")
     names = world.action_names
     g = graph_skeleton(world, q.tolist(), names, gamma=gamma, tie_tol=tie_tol)
-    pi = policy_matrix_from_q(q, world.goal_mask, tie_tol)
-    for s in np.flatnonzero(~world.goal_mask):
+    ends = terminal_states(world)
+    pi = policy_matrix_from_q(q, ends, tie_tol)
+    for s in np.flatnonzero(~ends):
         for a in np.flatnonzero(pi[s] > 0):
-            for k in range(3):
+            for k in range(world.prob.shape[2]):
                 p = world.prob[s, a, k]
                 if p > 0:
                     g.add_edge(int(s), int(world.next_state[s, a, k]), key=names[a], action=names[a],
@@ -123,7 +127,16 @@ def policy_graph(world: GridWorld, q: np.ndarray, *, tie_tol: float = 1e-6, gamm
     return g
 
 
-def graph_skeleton(world: GridWorld, q_rows: list, actions: list, *, gamma: float, tie_tol: float,
+def domain_record(world: MDP) -> dict:
+    """The graph attributes a policy graph records of its MDP (``world.policy_record()``, or its name, dynamics and goal)."""
+    record = getattr(world, "policy_record", None)
+    if record is not None:
+        return record()
+    return {"world": str(getattr(world, "name", type(world).__name__)), "stochastic": bool(world.stochastic),
+            "task": {"kind": "reach", "goal": dict(getattr(world, "goal", {}) or {})}}
+
+
+def graph_skeleton(world: MDP, q_rows: list, actions: list, *, gamma: float, tie_tol: float,
                    attributes: dict | None = None, **meta) -> nx.MultiDiGraph:
     """A policy graph's nodes and graph attributes, without edges (shared by flat and SMDP policy graphs).
 
@@ -132,16 +145,17 @@ def graph_skeleton(world: GridWorld, q_rows: list, actions: list, *, gamma: floa
     carries the world, its map, the task, the goal binding, the action names and any ``meta``.
     """
     g = nx.MultiDiGraph()
-    g.graph.update(world=world.grid.name, map_text=world.grid.text, map_source=world.grid.source,
-                   stochastic=world.stochastic, task=world.task.to_dict(), actions=list(actions), gamma=gamma,
-                   goal=goal_binding(world), tie_tol=tie_tol, **meta)
+    g.graph.update(domain_record(world))
+    g.graph.update(actions=list(actions), gamma=gamma, goal=dict(getattr(world, "goal", {}) or {}), tie_tol=tie_tol, **meta)
     start = np.zeros(world.n_states, dtype=bool)
     start[world.start_states] = True
+    ends = terminal_states(world)
     cols = {k: np.asarray(v).tolist() for k, v in {**world.attributes, **(attributes or {})}.items()}
     for s in range(world.n_states):
         node = {k: v[s] for k, v in cols.items()}
-        terminal = bool(world.goal_mask[s])
-        node.update(initiation=bool(start[s]) and not terminal, termination=terminal, goal=terminal, q=q_rows[s])
+        terminal = bool(ends[s])
+        node.update(initiation=bool(start[s]) and not terminal, termination=terminal, goal=bool(world.goal_mask[s]),
+                    q=q_rows[s])
         g.add_node(s, **node)
     return g
 
@@ -180,8 +194,9 @@ def policy_matrix(graph: nx.MultiDiGraph) -> np.ndarray:
     return pi
 
 
-def world_of(graph: nx.MultiDiGraph) -> GridWorld:
-    """Rebuild the :class:`~polhom_logic.domain.GridWorld` a policy graph was learned in (from the embedded map).
+def world_of(graph: nx.MultiDiGraph) -> MDP:
+    """Rebuild the MDP a policy graph was learned in: a :class:`~polhom_logic.domain.GridWorld` from the
+    embedded map, a :class:`~polhom_logic.domain.TabularMDP` from the embedded model.
 
     Parameters
     ----------
@@ -189,7 +204,7 @@ def world_of(graph: nx.MultiDiGraph) -> GridWorld:
 
     Returns
     -------
-    GridWorld
+    GridWorld or TabularMDP
 
     Examples
     --------
@@ -199,6 +214,17 @@ def world_of(graph: nx.MultiDiGraph) -> GridWorld:
     >>> w.grid.name, w.n_states
     ('e4_types_open', 846)
     """
+    if "map_text" not in graph.graph:
+        if "mdp" not in graph.graph:
+            raise ParameterError("graph: expected a policy graph that embeds its world (a map in 'map_text' or a model "
+                                 "in 'mdp'), got neither")
+        n = graph.number_of_nodes()
+        skip = {"initiation", "termination", "goal", "q"}
+        names = [k for k in graph.nodes[0] if k not in skip] if n else []
+        attrs = {k: [graph.nodes[s][k] for s in range(n)] for k in names}
+        return TabularMDP.from_record(graph.graph["mdp"], attrs, actions=graph.graph["actions"],
+                                      goal=graph.graph.get("goal") or None, name=graph.graph.get("world", "mdp"),
+                                      describe=graph.graph.get("describe"))
     gr = parse_map(graph.graph["map_text"], source=graph.graph.get("map_source", "<policy>"), name=graph.graph["world"])
     return GridWorld(gr, Task.from_dict(graph.graph["task"]), stochastic=graph.graph["stochastic"])
 

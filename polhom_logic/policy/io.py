@@ -62,11 +62,12 @@ def policy_to_json(graph: nx.MultiDiGraph) -> dict:
     attr_names = [k for k in first if k not in skip]
     names = graph.graph["actions"]
     smdp = graph.graph.get("options") is not None
-    optional = ("policy_id", "converged", "value_gap") + (("options",) if smdp else ())
+    optional = ("policy_id", "converged", "value_gap", "mdp", "describe") + (("options",) if smdp else ())
     return {
         "schema": SCHEMA,
         "version": SMDP_VERSION if smdp else VERSION,
-        "graph": {**{k: graph.graph[k] for k in ("world", "map_text", "map_source", "stochastic", "task", "actions", "gamma", "goal", "tie_tol")},
+        "graph": {**{k: graph.graph[k] for k in ("world", "map_text", "map_source", "stochastic", "task", "actions", "gamma", "goal",
+                                                 "tie_tol") if k in graph.graph or k not in _DOMAIN_KEYS},
                   # optional: who the policy is, and whether its learner converged (the abstraction refuses one that did not)
                   **{k: graph.graph[k] for k in optional if graph.graph.get(k) is not None}},
         "n_states": n,
@@ -183,17 +184,24 @@ def from_node_link(data, *, source: str = "<node-link>") -> nx.MultiDiGraph:
     return policy_from_json(doc, source=source)
 
 
+#: Raw state attributes a grid world's policy file gives for each state (the agent's pose).
+GRID_ATTRIBUTES = ("x", "y", "o", "floor")
+
+
+def _is_number(v) -> bool:
+    return (isinstance(v, int) and not isinstance(v, bool)) or (isinstance(v, float) and math.isfinite(v))
+
+
 def _fail(path, where: str, msg: str) -> PolicyFormatError:
     return PolicyFormatError(f"{path}: {where}: {msg}")
 
 
-#: Raw state attributes every policy file must give for each state.
-REQUIRED_ATTRIBUTES = ("x", "y", "o", "floor")
-
-
 #: The graph attributes a policy file may carry (``save_policy`` writes these).
 GRAPH_KEYS = frozenset({"world", "map_text", "map_source", "stochastic", "task", "actions", "gamma", "goal", "tie_tol",
-                        "policy_id", "converged", "value_gap", "options"})
+                        "policy_id", "converged", "value_gap", "options", "mdp", "describe"})
+
+#: How a policy embeds its world: a grid world's map (``map_text``, ``map_source``) or a tabular MDP's model (``mdp``).
+_DOMAIN_KEYS = frozenset({"map_text", "map_source", "mdp"})
 
 
 def load_policy(path: str | os.PathLike) -> nx.MultiDiGraph:
@@ -258,7 +266,12 @@ def policy_from_json(data, *, source="<json>") -> nx.MultiDiGraph:
     meta = data.get("graph")
     if not isinstance(meta, dict):
         raise _fail(path, "$.graph", "expected an object")
-    for key, typ in (("world", str), ("map_text", str), ("stochastic", bool), ("task", dict), ("actions", list), ("goal", dict)):
+    if "map_text" not in meta and "mdp" not in meta:
+        raise _fail(path, "$.graph", "expected the policy's world: a map in 'map_text' or a model in 'mdp'")
+    for key, typ in (("world", str), ("map_text", str), ("stochastic", bool), ("task", dict), ("actions", list), ("goal", dict),
+                     ("mdp", dict), ("describe", list)):
+        if key in ("map_text", "mdp", "describe") and key not in meta:
+            continue
         if not isinstance(meta.get(key), typ):
             raise _fail(path, f"$.graph.{key}", f"expected {typ.__name__}, got {type(meta.get(key)).__name__}")
     extra = sorted(set(meta) - GRAPH_KEYS)
@@ -278,12 +291,16 @@ def policy_from_json(data, *, source="<json>") -> nx.MultiDiGraph:
     if not isinstance(attrs, dict):
         raise _fail(path, "$.attributes", "expected an object")
     for k, col in attrs.items():
-        if not isinstance(col, list) or len(col) != n or not all(isinstance(v, int) and not isinstance(v, bool) for v in col):
-            raise _fail(path, f"$.attributes.{k}", f"expected a list of {n} ints")
-    missing = [k for k in REQUIRED_ATTRIBUTES if k not in attrs]
-    if missing:
-        raise _fail(path, "$.attributes", f"missing the raw attribute {missing[0]!r} (a policy's states need "
-                                           f"{', '.join(REQUIRED_ATTRIBUTES)})")
+        if not isinstance(col, list) or len(col) != n or not all(_is_number(v) for v in col):
+            raise _fail(path, f"$.attributes.{k}", f"expected a list of {n} numbers (ints or finite floats)")
+    if "map_text" in meta:          # a grid world's states: the agent's pose describes them
+        missing = [k for k in GRID_ATTRIBUTES if k not in attrs]
+        if missing:
+            raise _fail(path, "$.attributes", f"missing the raw attribute {missing[0]!r} (a grid world's states need "
+                                               f"{', '.join(GRID_ATTRIBUTES)})")
+    unknown = [k for k in meta.get("describe", []) if k not in attrs]
+    if unknown:
+        raise _fail(path, "$.graph.describe", f"names {unknown[0]!r}, which is not an attribute of $.attributes")
     roles = data.get("roles")
     if not isinstance(roles, dict) or set(roles) != {"initiation", "termination", "goal"}:
         raise _fail(path, "$.roles", "expected an object with initiation, termination and goal")
@@ -298,6 +315,13 @@ def policy_from_json(data, *, source="<json>") -> nx.MultiDiGraph:
         # an SMDP policy's option is unavailable in some states: its value there is null
         if not isinstance(row, list) or len(row) != n_a or not all((v is None and smdp) or (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)) for v in row):
             raise _fail(path, f"$.q[{s}]", f"expected {n_a} finite numbers" + (" or nulls" if smdp else ""))
+    if "mdp" in meta:              # the embedded model must rebuild: check it here, where the file can be named
+        from ..domain.mdp import TabularMDP
+        try:
+            TabularMDP.from_record(meta["mdp"], attrs, actions=meta["actions"], goal=meta.get("goal") or None,
+                                   name=meta["world"], describe=meta.get("describe"))
+        except ParameterError as exc:
+            raise _fail(path, "$.graph.mdp", str(exc)) from None
     g = nx.MultiDiGraph()
     g.graph.update(meta)                 # never as keyword arguments: a key could name a constructor parameter
     role_sets = {r: set(ids) for r, ids in roles.items()}

@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..domain import GridWorld
+from ..domain.mdp import MDP
 from ..exceptions import ParameterError
 from ..kernels import macro_outcomes
 from .options import ChainOption, Option
@@ -60,7 +60,7 @@ class MacroTable(NamedTuple):
         return [(int(ps[j]), int(pa[j]), float(pr[j]), int(ps2[j]), bool(pd[j])) for j in range(lo, hi)]
 
 
-def _option_arrays(world: GridWorld, options: list[Option]):
+def _option_arrays(world: MDP, options: list[Option]):
     """The options' tables stacked for the kernels: action, available, arrived (``(K, S)``) and bounds."""
     chain = next((o.name for o in options if isinstance(o, ChainOption)), None)
     if chain is not None and world.stochastic:
@@ -80,7 +80,7 @@ def _powers(gamma: float, n: int) -> np.ndarray:
     return np.array([gamma ** k for k in range(n + 2)])
 
 
-def macro_table(world: GridWorld, options: list[Option], gamma: float) -> MacroTable:
+def macro_table(world: MDP, options: list[Option], gamma: float) -> MacroTable:
     """Deterministic worlds: every state's outcome under every action, primitive and option.
 
     Parameters
@@ -120,7 +120,7 @@ def macro_table(world: GridWorld, options: list[Option], gamma: float) -> MacroT
                       np.concatenate([world.done[:, :, 0], odone.T], axis=1), taus, ptr, tuple(path))
 
 
-def _with_chains(world: GridWorld, options: list, gamma: float) -> MacroTable:
+def _with_chains(world: MDP, options: list, gamma: float) -> MacroTable:
     """:func:`macro_table` when some options are :class:`ChainOption`: each one's outcome chains its called options'."""
     S, A, K = world.n_states, world.n_actions, len(options)
     flat = [o for o in options if not isinstance(o, ChainOption)]

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..domain import GridWorld
+from ..domain.mdp import MDP, draw_outcome
 from ..exceptions import ParameterError
 from ..features.observe import observations
 from ..kernels import SLIP_VISITS
@@ -146,7 +147,7 @@ def bindings(world: GridWorld, kind: str = "door") -> list[dict]:
     return grid_bindings(world.grid, kind)
 
 
-def general_options(general, world: GridWorld, *, name: str | None = None, kind: str = "door", goals=None,
+def general_options(general, world: MDP, *, name: str | None = None, kind: str = "door", goals=None,
                     weight: float = 1.0, bound: int = 100, local: bool = False) -> list[Option]:
     """One option per goal binding of ``kind`` (or per binding in ``goals``) from a general policy.
 
@@ -157,13 +158,16 @@ def general_options(general, world: GridWorld, *, name: str | None = None, kind:
     Parameters
     ----------
     general : GeneralPolicy
-    world : GridWorld
-        The world the options act in (any map: the rules read features of ``(s, G)``).
+    world : MDP
+        The world the options act in (any map, any MDP whose states carry the raw
+        attributes the rules read: they read features of ``(s, G)``).
     name : str, optional
     kind : {"door", "object", "trash", "tile", "stair"}
         What the goal binds to.
     goals : list of dict, optional
-        The bindings to make options for (default: every one of ``kind``).
+        The bindings to make options for (default: every one of ``kind`` in a grid world;
+        needed for any other MDP). An option is named by its binding's ``index``, else
+        by its position in ``goals``.
     weight : float
         Their exploration weight.
     bound : int
@@ -191,6 +195,9 @@ def general_options(general, world: GridWorld, *, name: str | None = None, kind:
     """
     name = name if name is not None else (general.name or "general")
     names = world.action_names
+    if goals is None and not hasattr(world, "grid"):
+        raise ParameterError(f"goals: expected the goal bindings to make options for (a list of dicts such as "
+                             f"{{'row': 0, 'col': 4}}); only a grid world has doors to default to, got {type(world).__name__}")
     goals = bindings(world, kind) if goals is None else list(goals)
     act_of = np.array([_action_index(b.action, names) for b in general.decision_states])
     out = []
@@ -301,16 +308,7 @@ def source_options(graphs, world: GridWorld, *, names=None, weight: float = 1.0,
     return out
 
 
-def outcome(cum, u: float) -> int:
-    """Which of a transition's (up to three) outcomes a uniform draw ``u`` picks, for cumulative probabilities ``cum``.
-
-    >>> outcome([0.8, 0.9, 1.0], 0.85)
-    1
-    """
-    return 0 if u < cum[0] else (1 if u < cum[1] else 2)
-
-
-def run_option(world: GridWorld, opt: Option, s: int, gamma: float, rng=None, path: list | None = None):
+def run_option(world: MDP, opt: Option, s: int, gamma: float, rng=None, path: list | None = None):
     """Execute ``opt`` from ``s`` until it terminates.
 
     Deterministic worlds need no ``rng``; stochastic ones draw each outcome from it.
@@ -363,7 +361,7 @@ def run_option(world: GridWorld, opt: Option, s: int, gamma: float, rng=None, pa
     cur = s
     while True:
         a = int(opt.action[cur])
-        k = outcome(cum[cur, a], rng.random()) if world.stochastic else 0
+        k = draw_outcome(cum[cur, a], rng.random()) if world.stochastic else 0
         s2 = int(nxt[cur, a, k])
         if path is not None:
             path.append((cur, a, float(rew[cur, a, k]), s2, bool(done[cur, a, k])))
@@ -380,7 +378,7 @@ def run_option(world: GridWorld, opt: Option, s: int, gamma: float, rng=None, pa
         cur = s2
 
 
-def _run_chain(world: GridWorld, opt: "ChainOption", s: int, gamma: float, rng, path):
+def _run_chain(world: MDP, opt: "ChainOption", s: int, gamma: float, rng, path):
     """:func:`run_option` of a :class:`ChainOption`: call and return, decision point by decision point."""
     if world.stochastic:
         raise ParameterError(f"option {opt.name!r}: a call-and-return skill runs in deterministic worlds "

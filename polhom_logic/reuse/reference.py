@@ -16,7 +16,8 @@ import math
 
 import numpy as np
 
-from .options import Option, outcome, run_option
+from ..domain.mdp import draw_outcome as outcome
+from .options import Option, run_option
 
 NEG = -math.inf
 

@@ -26,8 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..domain import GridWorld
-from ..domain.tasks import STEP_REWARD
+from ..domain.mdp import MDP, check_mdp, terminal_states
 from ..exceptions import ParameterError
 from ..kernels import MODEL_ENDS, SMDP_STATE, model_sweep, rollout_return, smdp_buffer_need, smdp_run
 from .curves import Curve
@@ -110,7 +109,7 @@ def smdp_update(q_so: float, reward: float, tau: int, q_next_max: float, alpha: 
 TIE_BIAS = 1e-9
 
 
-def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma: float = 0.99,
+def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: float = 0.99,
                     alpha: float | None = None, omega: float = 0.55, epsilon: float = 0.1, q_init: float = 0.0,
                     seed: int | None = 0, eval_every: int = 5_000, eval_starts: int = 100, eval_cap: int = 500,
                     max_episode_steps: int = 1000, v_star: np.ndarray | None = None, table=None,
@@ -120,7 +119,9 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
 
     Parameters
     ----------
-    world : GridWorld
+    world : MDP
+        Any tabular MDP (:class:`~polhom_logic.domain.TabularMDP`, :class:`~polhom_logic.domain.GridWorld`);
+        its ``step_reward`` sets the learning curve's floor.
     options : sequence of Option
     steps : int
         Budget of primitive steps (an option's steps all count).
@@ -223,6 +224,7 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
         if backup != "model" or not world.stochastic:
             raise ParameterError("plan_every: planning sweeps need backup='model' in a stochastic world, got "
                                  f"backup={backup!r} in a {'stochastic' if world.stochastic else 'deterministic'} world")
+    check_mdp(world)
     run = smdp_run if engine == "compiled" else smdp_reference
     sweep = model_sweep if engine == "compiled" else sweep_reference
     options = list(options)
@@ -240,7 +242,7 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
     avail = np.ones((S, A + K), dtype=bool)
     for k, o in enumerate(options):
         avail[:, A + k] = o.available
-    avail[world.goal_mask] = False
+    avail[terminal_states(world)] = False
     weights = np.concatenate([np.ones(A), [o.weight for o in options]])
     uniform_w = bool(np.all(weights == 1.0))
     Q = np.where(avail, float(q_init) + (TIE_BIAS * (weights - 1.0) if prefer_weighted else 0.0), NEG)
@@ -257,7 +259,7 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
     const_alpha = 1.0 if alpha is None else float(alpha)
     # the learned model: outcome counts of the primitives, the options' multi-time models
     ms, mk = (S, max(K, 1)) if model else (1, 1)
-    counts = np.zeros((ms, A if model else 1, 3), dtype=np.int64)
+    counts = np.zeros((ms, A if model else 1, world.next_state.shape[2]), dtype=np.int64)
     ends = np.full((ms, mk, MODEL_ENDS if model else 1), -1, dtype=np.int64)
     wts = np.zeros(ends.shape)
     rsum = np.zeros((ms, mk))
@@ -280,7 +282,7 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
     if episode_starts not in ("task", "any"):
         raise ParameterError(f"episode_starts: expected 'task' or 'any', got {episode_starts!r}")
     starts = world.start_states.astype(np.int64)
-    learn_from = starts if episode_starts == "task" else np.flatnonzero(~world.goal_mask).astype(np.int64)
+    learn_from = starts if episode_starts == "task" else np.flatnonzero(~terminal_states(world)).astype(np.int64)
     if det:
         optimal = float(v_star[starts].mean())
     else:
@@ -318,7 +320,7 @@ def smdp_q_learning(world: GridWorld, options=(), *, steps: int = 150_000, gamma
             eval_pts.append(next_eval)
             eval_ret.append(evaluate(len(eval_pts)))
             next_eval += eval_every
-    curve = Curve(np.array(eval_pts, dtype=float), np.array(eval_ret), optimal, STEP_REWARD / (1.0 - gamma))
+    curve = Curve(np.array(eval_pts, dtype=float), np.array(eval_ret), optimal, world.step_reward / (1.0 - gamma))
     names = list(world.action_names) + [o.name for o in options]
     return SMDPResult(Q, curve, int(st[5]), int(st[2]), int(st[3]), int(st[4]), time.perf_counter() - tic, names, int(st[8]))
 
