@@ -21,6 +21,7 @@ import numpy as np
 
 from polhom_logic.abstraction import verify_homomorphism
 from polhom_logic.domain import TabularMDP
+from polhom_logic.domain.mdp import blocked_attributes
 from polhom_logic.learning import q_learning, value_iteration
 from polhom_logic.policy import policy_graph
 from polhom_logic.reuse import curve_summary, general_options, run_option, smdp_q_learning
@@ -88,11 +89,7 @@ def taxi_from_gymnasium() -> TabularMDP:
 
 def with_walls(mdp: TabularMDP) -> TabularMDP:
     """Add ``blocked_<move>``: 1 where the move leaves the taxi where it is (a wall or the map's edge)."""
-    stay = {f"blocked_{a.lower()}": (mdp.next_state[:, i, 0] == np.arange(mdp.n_states)).astype(np.int64)
-            for i, a in enumerate(mdp.action_names)}
-    return TabularMDP(mdp.next_state, mdp.prob, mdp.reward, mdp.done, attributes={**mdp.attributes, **stay},
-                      action_names=mdp.action_names, start_states=mdp.start_states, name=mdp.name, source=mdp.source,
-                      describe_attributes=["taxi_row", "taxi_col"])
+    return mdp.with_attributes(blocked_attributes(mdp))
 
 
 def landmarks(desc: list[str]) -> list[dict]:

@@ -316,3 +316,53 @@ def test_restricting_taxi_to_one_passenger_keeps_the_moves():
     s = int(np.flatnonzero((nav.attributes["taxi_row"] == 0) & (nav.attributes["taxi_col"] == 1))[0])
     east = nav.action_names.index("EAST")
     assert nav.next_state[s, east, 0] == s                  # Taxi's wall right of (0, 1)
+
+
+# ---------------------------------------------------------------------- the command line on a Gymnasium MDP
+def test_cli_learns_abstracts_verifies_and_exports_taxi(tmp_path, capsys):
+    from polhom_logic.cli import main
+    goals = "taxi_row=0,taxi_col=0;taxi_row=4,taxi_col=0"
+    assert main(["learn", "gym:Taxi-v4", "--actions", "SOUTH,NORTH,EAST,WEST", "--blocked", "--goal", goals,
+                 "--out", str(tmp_path), "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["optimal"] for r in rows] == [True, True] and rows[0]["states"] == 500
+    files = sorted(str(p) for p in tmp_path.glob("Taxi-v4_*.json"))
+    g = load_policy(files[0])
+    assert g.graph["policy_id"] == "Taxi-v4_taxi_row0_taxi_col0" and g.graph["goal"] == {"taxi_row": 0, "taxi_col": 0}
+    assert main(["grammar", "check", "taxi", "--policy", files[0]]) == 0
+    assert "on the 500 states of" in capsys.readouterr().out
+    assert main(["abstract", *files, "--grammar", "taxi", "--out", str(tmp_path / "skill.json")]) == 0
+    assert main(["verify", str(tmp_path / "skill.json"), *files]) == 0
+    assert "options act as the policies at 100.0%" in capsys.readouterr().out
+    assert main(["rules", "export", str(tmp_path / "skill.json"), "--format", "text"]) == 0
+    assert "goal: DIST ≤ 0" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["learn", "gym:Taxi-v4", "--out", "o"], "--goal: expected a goal binding NAME=VALUE[,NAME=VALUE] for gym:Taxi-v4 "
+                                             "(its attributes: taxi_row, taxi_col, passenger, destination), e.g. --goal taxi_row=0,taxi_col=0"),
+    (["learn", "gym:Taxi-v4", "--goal", "taxi_row", "--out", "o"], "--goal: expected NAME=VALUE[,NAME=VALUE...] (e.g. row=0,col=4), got 'taxi_row'"),
+    (["learn", "gym:Taxi-v4", "--goal", "row=0", "--out", "o"], "goal: names attribute 'row', which the states do not have (they have: taxi_row, taxi_col, passenger, destination)"),
+    (["learn", "gym:Taxi-v9", "--goal", "taxi_row=0", "--out", "o"], "gym:Taxi-v9: not a registered Gymnasium environment id (did you mean Taxi-v4?)"),
+    (["learn", "gym:Taxi-v4", "--actions", "UP", "--goal", "taxi_row=0", "--out", "o"], "actions: expected action numbers or names (SOUTH, NORTH, EAST, WEST, PICKUP, DROPOFF), got 'UP'"),
+    (["learn", "gym:FrozenLake-v1", "--stochastic", "--goal", "tile=3", "--out", "o"], "--stochastic: a Gymnasium environment brings its own dynamics (e.g. FrozenLake-v1 slips)"),
+    (["learn", "e1_two_rooms", "--blocked", "--out", "o"], "--blocked: only for a Gymnasium environment (gym:ENV-ID), not the map 'e1_two_rooms'"),
+    (["grammar", "check", "taxi", "--attributes", "taxi_row"], "attribute 'C' reads raw attribute 'taxi_col', which --attributes does not supply (it has: taxi_row)"),
+    (["grammar", "check", "taxi", "--attributes", "a", "--world", "e1_two_rooms"], "--world, --attributes: give one of --world, --policy and --attributes"),
+])
+def test_cli_errors_on_a_gymnasium_mdp_are_one_line(argv, message, tmp_path, monkeypatch, capsys):
+    from polhom_logic.cli import main
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("grammar,attributes", [
+    ("chores", "holding,sub_hops,sub_dfloor,stair,sub_left"),
+    ("taxi", "taxi_row,taxi_col,goal_taxi_row,goal_taxi_col,blocked_north,blocked_south,blocked_east,blocked_west"),
+])
+def test_grammars_for_other_domains_check_clean_against_their_attributes(grammar, attributes, capsys):
+    from polhom_logic.cli import main
+    assert main(["grammar", "check", grammar, "--attributes", attributes]) == 0
+    assert "is valid and reads only the given attributes" in capsys.readouterr().out

@@ -50,13 +50,34 @@ def _cmd_features(args) -> int:
 
 
 def _cmd_grammar_check(args) -> int:
-    g, world, obs, space = _fitted_space(args.file, args.world, None)
+    from ..features import FeatureSpace, graph_observations, load_grammar
+    from ..features.space import require_attributes
+    given = [f for f in ("world", "policy", "attributes") if getattr(args, f)]
+    if len(given) > 1:
+        raise TaskError(f"--{given[0]}, --{given[1]}: give one of --world, --policy and --attributes")
+    if args.attributes:
+        g = load_grammar(args.file)
+        names = [a.strip() for a in args.attributes.split(",") if a.strip()]
+        require_attributes(g, names, "--attributes")
+        print(f"{g.source}: grammar {g.name} is valid and reads only the given attributes "
+              f"({', '.join(g.raw_attributes())})")
+        return 0
+    if args.policy:
+        from ..policy import load_policy
+        g = load_grammar(args.file)
+        obs = graph_observations(load_policy(args.policy))
+        require_attributes(g, obs, f"the policy {args.policy}")
+        space = FeatureSpace(g).fit(obs)
+        on, n = args.policy, len(next(iter(obs.values())))
+    else:
+        g, world, obs, space = _fitted_space(args.file, args.world, None)
+        on, n = world.grid.name, world.n_states
     report = {"grammar": g.name, "title": g.title, "source": g.source,
               "sorts": {s.name: s.kind for s in g.sorts.values()},
               "attributes": {a.name: {"sort": a.sort, "raw": list(a.raw)} for a in g.attributes.values()},
               "operators": {o.name: f"({', '.join(o.args)}) -> {o.result}" for o in g.operators.values()},
               "rules": {r.name: r.sort for r in g.rules.values()}, "features_from": g.features, "limits": g.limits,
-              "names": list(g.names), "world": world.grid.name, "states": world.n_states,
+              "names": list(g.names), "world": on, "states": n,
               "candidates": space.n_candidates_, "dropped": space.dropped_, "features": len(space.features_)}
     if args.json:
         print(json.dumps(report, indent=1))
@@ -67,7 +88,7 @@ def _cmd_grammar_check(args) -> int:
     print(f"  operators: {', '.join(f'{k}{v}' for k, v in report['operators'].items())}")
     print(f"  rules: {', '.join(report['rules'])}; features from {', '.join(g.features)}")
     print(f"  limits: {', '.join(f'{k} {v}' for k, v in g.limits.items())}")
-    print(f"  on the {world.n_states} states of {world.grid.name}: {space.n_candidates_} distinct expressions, "
+    print(f"  on the {n} states of {on}: {space.n_candidates_} distinct expressions, "
           f"{space.dropped_['duplicate']} duplicate and {space.dropped_['constant']} constant dropped, "
           f"{len(space.features_)} features")
     return 0

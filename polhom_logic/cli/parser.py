@@ -46,10 +46,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_show)
 
     s = sub.add_parser("learn", help="learn situation-specific policies by Q-learning and write their graphs")
-    s.add_argument("world", help="built-in world name or .map file")
+    s.add_argument("world", help="built-in world name, .map file, or gym:ENV-ID (a Gymnasium env with a discrete model, "
+                                 "e.g. gym:Taxi-v4, gym:FrozenLake-v1)")
     s.add_argument("--task", choices=["reach_door", "reach_tile", "pick_object", "drop_object", "clean_rooms"], default="reach_door")
     g = s.add_mutually_exclusive_group()
-    g.add_argument("--goal", help="goal door: index or X,Y (default: the map's marked goal door)")
+    g.add_argument("--goal", help="goal door: index or X,Y (default: the map's marked goal door); for gym:ENV-ID a goal "
+                                  "binding NAME=VALUE[,NAME=VALUE], several separated by ';' (e.g. taxi_row=0,taxi_col=0)")
     g.add_argument("--all-doors", action="store_true", help="one policy per door")
     s.add_argument("--task2", action="store_true", help="Task 2: keep away from the goal room's other doors")
     s.add_argument("--object", type=_int_in(0, 10**6, "an object index"), help="object index for pick_object / drop_object")
@@ -57,6 +59,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--all-objects", action="store_true", help="one policy per object")
     s.add_argument("--colours", help="clean_rooms: comma-separated colours to clean (default all)")
     s.add_argument("--stochastic", action="store_true", help="80/20 dynamics (thesis Section 7.1)")
+    s.add_argument("--actions", help="gym:ENV-ID: keep only these actions (numbers or names, comma-separated)")
+    s.add_argument("--blocked", action="store_true", help="gym:ENV-ID: add blocked_ACTION attributes (the action leaves "
+                                                         "the state unchanged: walls)")
     s.add_argument("--seed", type=SEED, default=0)
     s.add_argument("--steps", type=STEPS, default=10_000_000, help="budget of primitive steps (stops early once optimal)")
     s.add_argument("--gamma", type=_float_in(0, 1, "a discount", open_lo=True, open_hi=True), default=0.99)
@@ -78,6 +83,8 @@ def build_parser() -> argparse.ArgumentParser:
     c = gsub.add_parser("check", help="report a grammar's errors, or its sorts, operators and feature count")
     c.add_argument("file", help="a .grammar file or a shipped grammar name")
     c.add_argument("--world", help="world whose states the features are counted on (default: by grammar)")
+    c.add_argument("--policy", help="a policy file whose states (and goal) the features are counted on: any MDP's")
+    c.add_argument("--attributes", help="only check that the grammar reads these raw attributes (comma-separated)")
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=_cmd_grammar_check)
 

@@ -11,8 +11,7 @@ from pathlib import Path
 from ..domain import CleanRooms, DropObject, GridWorld, PickObject, ReachDoor, ReachTile, list_worlds, load_map
 from ..domain.maps import GridMap
 from ..exceptions import TaskError
-from ..learning import q_learning
-from ..policy import policy_graph, save_policy
+from ..policy import learn_policy, save_policy
 from .arguments import _door_arg, _inside
 
 
@@ -84,30 +83,19 @@ def _tasks_for(args, grid: GridMap) -> list[tuple[str, object]]:
     return [("clean", CleanRooms(colours=tuple(args.colours.split(",")) if args.colours else None))]
 
 
-def _learn_one(grid: GridMap, label: str, task, args) -> dict:
-    tic = time.perf_counter()
-    world = GridWorld(grid, task, stochastic=args.stochastic)
-    res = q_learning(world, steps=args.steps, seed=args.seed, gamma=args.gamma, stop_when_optimal=True)
-    graph = policy_graph(world, res.q, gamma=args.gamma)
-    graph.graph["converged"], graph.graph["value_gap"] = bool(res.optimal), float(res.value_gap)   # polhom abstract checks
-    out = _inside(Path(args.out), f"{grid.name}_{label}{'_stochastic' if args.stochastic else ''}.json", "--out")
-    save_policy(graph, out)
-    return {"world": grid.name, "task": task.to_dict(), "stochastic": args.stochastic, "seed": args.seed,
-            "states": world.n_states, "steps": res.steps, "seconds": round(res.seconds, 4),
-            "total_seconds": round(time.perf_counter() - tic, 4), "value_gap": res.value_gap,
-            "optimal": res.optimal, "tolerance": res.tol, "path": str(out)}
-
-
 def _cmd_learn(args) -> int:
-    grid = load_map(args.world)
-    if args.jobs < 1:
-        raise TaskError(f"--jobs: expected a positive number of processes, got {args.jobs}")
-    tasks = _tasks_for(args, grid)
-    if args.jobs > 1 and len(tasks) > 1:
-        from joblib import Parallel, delayed
-        results = Parallel(n_jobs=min(args.jobs, len(tasks)))(delayed(_learn_one)(grid, lab, t, args) for lab, t in tasks)
+    from ..experiments.common import parallel_map
+    if args.world.startswith("gym:"):
+        jobs = _gym_tasks(args)
     else:
-        results = [_learn_one(grid, lab, t, args) for lab, t in tasks]
+        for flag in ("actions", "blocked"):
+            if getattr(args, flag):
+                raise TaskError(f"--{flag}: only for a Gymnasium environment (gym:ENV-ID), not the map {args.world!r}")
+        grid = load_map(args.world)
+        jobs = [(GridWorld(grid, task, stochastic=args.stochastic), f"{grid.name}_{label}{'_stochastic' if args.stochastic else ''}")
+                for label, task in _tasks_for(args, grid)]
+    results = list(parallel_map(_learn_one, [(w, name, args.seed, args.steps, args.gamma, args.out) for w, name in jobs],
+                                jobs=args.jobs))
     if args.json:
         print(json.dumps(results if len(results) > 1 else results[0], indent=1))
         return 0
@@ -115,6 +103,37 @@ def _cmd_learn(args) -> int:
         flag = "optimal" if r["optimal"] else f"NOT optimal (tolerance {r['tolerance']})"
         print(f"{r['path']}: {r['states']} states, {r['steps']} steps in {r['seconds']:.2f} s, value gap {r['value_gap']:.3g} — {flag}")
     return 0
+
+
+def _gym_tasks(args) -> list:
+    """``polhom learn gym:ENV-ID``: one task per goal binding of ``--goal``."""
+    from ..domain.mdp import gymnasium_mdp, parse_binding
+    if args.stochastic:
+        raise TaskError("--stochastic: a Gymnasium environment brings its own dynamics (e.g. FrozenLake-v1 slips)")
+    mdp = gymnasium_mdp(args.world, actions=args.actions.split(",") if args.actions else None, blocked=args.blocked)
+    if not args.goal:
+        raise TaskError(f"--goal: expected a goal binding NAME=VALUE[,NAME=VALUE] for {args.world} "
+                        f"(its attributes: {', '.join(mdp.attributes)}), e.g. --goal "
+                        + ",".join(f"{k}={int(v[0])}" for k, v in list(mdp.attributes.items())[:2]))
+    base = re.sub(r"[^A-Za-z0-9_.-]", "_", args.world[4:])
+    out = []
+    for text in args.goal.split(";"):
+        goal = parse_binding(text)
+        label = "_".join(f"{k}{v}" for k, v in goal.items())
+        out.append((mdp.with_goal(goal, name=f"{base}_{label}"), f"{base}_{label}"))
+    return out
+
+
+def _learn_one(world, name: str, seed: int, steps: int, gamma: float, folder: str) -> dict:
+    tic = time.perf_counter()
+    graph, info = learn_policy(world, seed=seed, steps=steps, gamma=gamma, policy_id=name)
+    out = _inside(Path(folder), f"{name}.json", "--out")
+    save_policy(graph, out)
+    task = world.task.to_dict() if hasattr(world, "task") else {"kind": "reach", "goal": dict(world.goal)}
+    return {"world": world.name, "task": task, "stochastic": world.stochastic, "seed": seed,
+            "states": world.n_states, "steps": info["steps"], "seconds": round(info["seconds"], 4),
+            "total_seconds": round(time.perf_counter() - tic, 4), "value_gap": info["value_gap"],
+            "optimal": info["optimal"], "tolerance": info["tolerance"], "path": str(out)}
 
 
 def _cmd_import_minigrid(args) -> int:

@@ -50,7 +50,7 @@ import numpy as np
 from ..exceptions import ParameterError
 
 __all__ = ["MDP", "TabularMDP", "TabularModel", "check_mdp", "MODEL_ATTRIBUTES", "binding_mask", "draw_outcome",
-           "terminal_states"]
+           "terminal_states", "blocked_attributes", "parse_binding", "gymnasium_mdp"]
 
 #: What every stage reads of an MDP (the :class:`MDP` protocol's data).
 MODEL_ATTRIBUTES = ("n_states", "n_actions", "action_names", "next_state", "prob", "reward", "done",
@@ -187,7 +187,7 @@ def binding_mask(attributes: dict, binding: dict, param: str = "goal") -> np.nda
     for k, v in binding.items():
         if k not in attributes:
             raise ParameterError(f"{param}: names attribute {k!r}, which the states do not have "
-                                 f"(they have: {', '.join(sorted(attributes))})")
+                                 f"(they have: {', '.join(attributes)})")
         if not _is_number(v):
             raise ParameterError(f"{param}: expected a number for attribute {k!r}, got {v!r:.40}")
         mask &= np.asarray(attributes[k]) == v
@@ -218,6 +218,122 @@ def draw_outcome(cum, u: float) -> int:
     while k < last and u >= cum[k]:
         k += 1
     return k
+
+
+def blocked_attributes(mdp) -> dict:
+    """``blocked_<action>`` for every action: 1 where it surely leaves the state unchanged (a wall, the map's edge).
+
+    Read from the model alone, so any MDP has them: on Taxi they are the walls.
+
+    Parameters
+    ----------
+    mdp : MDP
+
+    Returns
+    -------
+    dict of ndarray
+
+    Examples
+    --------
+    >>> mdp = TabularMDP.from_arrays([[0, 1], [0, 1]], attributes={"i": [0, 1]}, action_names=["WEST", "EAST"])
+    >>> {k: v.tolist() for k, v in blocked_attributes(mdp).items()}
+    {'blocked_west': [1, 0], 'blocked_east': [0, 1]}
+    """
+    S = mdp.n_states
+    stays = ((mdp.next_state == np.arange(S)[:, None, None]) | (mdp.prob <= 0)).all(axis=2)
+    return {f"blocked_{_slug(a)}": stays[:, i].astype(np.int64) for i, a in enumerate(mdp.action_names)}
+
+
+def _slug(name: str) -> str:
+    out = "".join(c.lower() if c.isalnum() else "_" for c in str(name)).strip("_")
+    return out or "action"
+
+
+def parse_binding(text: str, param: str = "--goal") -> dict:
+    """A goal binding from text: ``"taxi_row=0,taxi_col=4"`` gives ``{"taxi_row": 0, "taxi_col": 4}``.
+
+    Parameters
+    ----------
+    text : str
+    param : str
+        Named in errors.
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> parse_binding("row=0, col=4"), parse_binding("level=2.5")
+    ({'row': 0, 'col': 4}, {'level': 2.5})
+    >>> parse_binding("row")
+    Traceback (most recent call last):
+    ...
+    polhom_logic.exceptions.ParameterError: --goal: expected NAME=VALUE[,NAME=VALUE...] (e.g. row=0,col=4), got 'row'
+    """
+    out = {}
+    for part in str(text).split(","):
+        name, eq, value = part.strip().partition("=")
+        name, value = name.strip(), value.strip()
+        if not eq or not name.isidentifier() or not value or name in out:
+            raise ParameterError(f"{param}: expected NAME=VALUE[,NAME=VALUE...] (e.g. row=0,col=4), got {text!r:.80}")
+        try:
+            num = int(value) if value.lstrip("+-").isdigit() and len(value) <= 18 else float(value)
+        except ValueError:
+            raise ParameterError(f"{param}: expected a number for {name!r}, got {value!r:.40}") from None
+        if not np.isfinite(num):
+            raise ParameterError(f"{param}: expected a finite number for {name!r}, got {value!r:.40}")
+        out[name] = num
+    return out
+
+
+def gymnasium_mdp(spec: str, *, actions=None, blocked: bool = False) -> TabularMDP:
+    """The MDP of a registered Gymnasium environment id (``"Taxi-v4"``, ``"gym:FrozenLake-v1"``).
+
+    Parameters
+    ----------
+    spec : str
+        An environment id, optionally prefixed ``gym:``.
+    actions : sequence of int or str, optional
+        Keep only these actions (numbers, or the names :meth:`TabularMDP.from_gymnasium` gives).
+    blocked : bool
+        Add :func:`blocked_attributes`.
+
+    Returns
+    -------
+    TabularMDP
+
+    Examples
+    --------
+    >>> lake = gymnasium_mdp("gym:FrozenLake-v1")
+    >>> lake.n_states, lake.stochastic, sorted(lake.attributes)
+    (16, True, ['col', 'row', 'tile'])
+    """
+    try:
+        import gymnasium as gym
+    except ImportError:
+        raise ParameterError(f"{spec}: a Gymnasium environment needs Gymnasium: pip install 'polhom_logic[gym]'") from None
+    env_id = spec[4:] if spec.startswith("gym:") else spec
+    if env_id not in gym.registry:
+        near = sorted(k for k in gym.registry if k.split("-")[0].lower() == env_id.split("-")[0].lower())
+        raise ParameterError(f"{spec}: not a registered Gymnasium environment id"
+                             + (f" (did you mean {', '.join(near)}?)" if near else ""))
+    env = gym.make(env_id)
+    keep = None
+    if actions is not None:
+        names = _GYM_ACTIONS.get(type(env.unwrapped).__name__, [])
+        keep = []
+        for a in actions:
+            a = str(a).strip()
+            if a.isdigit():
+                keep.append(int(a))
+            elif a.upper() in names:
+                keep.append(names.index(a.upper()))
+            else:
+                raise ParameterError(f"actions: expected action numbers or names ({', '.join(names) or 'numbers only'}), "
+                                     f"got {a!r}")
+    mdp = TabularMDP.from_gymnasium(env, actions=keep)
+    return mdp.with_attributes(blocked_attributes(mdp)) if blocked else mdp
 
 
 def _is_number(v) -> bool:
@@ -690,6 +806,8 @@ class TabularMDP(TabularModel):
         >>> float(g.reward[1, 0, 0]), bool(g.done[1, 0, 0]), g.next_state[2, :, 0].tolist()
         (9.0, True, [2, 2])
         """
+        if self.goal:
+            raise ParameterError(f"goal: {self.name!r} already has the goal {self.goal}; give with_goal the MDP without one")
         mask = binding_mask(self.attributes, goal)
         if not mask.any():
             raise ParameterError(f"goal: no state of {self.name!r} has {goal!r}")
@@ -709,6 +827,29 @@ class TabularMDP(TabularModel):
                           start_states=starts if len(starts) else None, goal=goal, name=name or self.name,
                           step_reward=self.step_reward if step_reward is None else step_reward, goal_reward=gr,
                           source=self.source, describe_attributes=self.describe_attributes)
+
+    def with_attributes(self, extra: dict) -> TabularMDP:
+        """The same MDP with more raw attributes (for example :func:`blocked_attributes`).
+
+        Parameters
+        ----------
+        extra : dict of array_like
+            Name to one number per state; a name already there is replaced.
+
+        Returns
+        -------
+        TabularMDP
+
+        Examples
+        --------
+        >>> mdp = TabularMDP.from_arrays([[1], [1]], attributes={"i": [0, 1]}).with_attributes({"odd": [0, 1]})
+        >>> list(mdp.attributes)
+        ['i', 'odd']
+        """
+        return TabularMDP(self.next_state, self.prob, self.reward, self.done, attributes={**self.attributes, **extra},
+                          action_names=self.action_names, start_states=self.start_states, goal=self.goal or None,
+                          name=self.name, step_reward=self.step_reward, goal_reward=self.goal_reward, source=self.source,
+                          describe_attributes=self.describe_attributes)
 
     def restrict(self, states, *, attributes=None, name: str | None = None) -> TabularMDP:
         """The MDP over a subset of states closed under the model (renumbered in order).

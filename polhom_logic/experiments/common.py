@@ -15,8 +15,7 @@ import numpy as np
 from .._io import atomic_write_json, atomic_write_text, file_sha256
 from ..domain import GridWorld, load_map
 from ..exceptions import ParameterError
-from ..learning import q_learning, value_iteration
-from ..policy import policy_graph, save_policy
+from ..policy import learn_policy, save_policy
 from ..rules import export_ruleset
 
 __all__ = ["PolicySpec", "learn_policies", "write_general", "progress_bar", "check_jobs", "check_runs", "check_q_init", "Timer",
@@ -284,17 +283,8 @@ class _engine:
 def _learn(spec: PolicySpec, seed: int, source: str, steps: int):
     tic = time.perf_counter()
     world = spec.build()
-    if source == "optimal":
-        q = value_iteration(world)[1]
-        info = {"source": "value iteration", "steps": 0, "value_gap": 0.0, "optimal": True}
-    else:
-        res = q_learning(world, steps=steps, seed=seed, stop_when_optimal=True)
-        q = res.q
-        info = {"source": "q-learning", "steps": int(res.steps), "value_gap": float(res.value_gap), "optimal": bool(res.optimal)}
-    graph = policy_graph(world, q)
-    graph.graph["policy_id"] = spec.id
-    graph.graph["converged"] = bool(info["optimal"])
-    graph.graph["value_gap"] = float(info["value_gap"])
+    graph, learned = learn_policy(world, seed=seed, steps=steps, source=source, policy_id=spec.id)
+    info = {k: learned[k] for k in ("source", "steps", "value_gap", "optimal")}
     info.update({"id": spec.id, "world": world.grid.name, "task": spec.task.to_dict(), "stochastic": spec.stochastic,
                  "states": world.n_states, "seconds": round(time.perf_counter() - tic, 3)})
     return graph, info

@@ -68,6 +68,7 @@ __all__ = [
     "save_policy",
     "load_policy",
     "world_of",
+    "learn_policy",
     "sample_trajectory",
     "sample_trajectories",
 ]
@@ -134,6 +135,58 @@ def domain_record(world: MDP) -> dict:
         return record()
     return {"world": str(getattr(world, "name", type(world).__name__)), "stochastic": bool(world.stochastic),
             "task": {"kind": "reach", "goal": dict(getattr(world, "goal", {}) or {})}}
+
+
+def learn_policy(world: MDP, *, seed: int = 0, steps: int = 10_000_000, gamma: float = 0.99, source: str = "learned",
+                 policy_id: str | None = None) -> tuple[nx.MultiDiGraph, dict]:
+    """Learn one situation-specific policy of ``world`` and return its policy graph, recording how it was learned.
+
+    ``source="learned"`` runs Q-learning until the greedy policy is optimal (within
+    :func:`~polhom_logic.learning.default_tolerance`) or ``steps`` run out; ``"optimal"`` is value
+    iteration. The graph records ``policy_id``, ``converged`` and ``value_gap`` (the
+    abstraction refuses a policy that did not converge unless told otherwise).
+
+    Parameters
+    ----------
+    world : MDP
+    seed : int
+    steps : int
+        Q-learning's budget of primitive steps.
+    gamma : float
+    source : {"learned", "optimal"}
+    policy_id : str, optional
+
+    Returns
+    -------
+    graph : networkx.MultiDiGraph
+    info : dict
+        ``source``, ``steps``, ``value_gap``, ``optimal``, ``tolerance`` and ``seconds`` (learning time).
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> g, info = learn_policy(GridWorld("e1_two_rooms"), steps=400_000, policy_id="two_rooms")
+    >>> g.graph["policy_id"], g.graph["converged"], info["optimal"]
+    ('two_rooms', True, True)
+    """
+    from ..learning import default_tolerance, q_learning, value_iteration
+    if source not in ("learned", "optimal"):
+        raise ParameterError(f"source: expected 'learned' or 'optimal', got {source!r}")
+    if source == "optimal":
+        q = value_iteration(world, gamma=gamma)[1]
+        info = {"source": "value iteration", "steps": 0, "value_gap": 0.0, "optimal": True,
+                "tolerance": default_tolerance(world), "seconds": 0.0}
+    else:
+        res = q_learning(world, steps=steps, seed=seed, gamma=gamma, stop_when_optimal=True)
+        q = res.q
+        info = {"source": "q-learning", "steps": int(res.steps), "value_gap": float(res.value_gap),
+                "optimal": bool(res.optimal), "tolerance": res.tol, "seconds": res.seconds}
+    graph = policy_graph(world, q, gamma=gamma)
+    if policy_id is not None:
+        graph.graph["policy_id"] = str(policy_id)
+    graph.graph["converged"] = bool(info["optimal"])
+    graph.graph["value_gap"] = float(info["value_gap"])
+    return graph, info
 
 
 def graph_skeleton(world: MDP, q_rows: list, actions: list, *, gamma: float, tie_tol: float,
