@@ -323,9 +323,10 @@ def sampled_return(world: MDP, q: np.ndarray, *, episodes: int = 100, gamma: flo
 def default_tolerance(world: MDP) -> float:
     """The value-gap tolerance under which a learned policy counts as optimal.
 
-    ``1e-6`` (exact up to rounding) in deterministic worlds; ``0.5`` in stochastic
-    ones, where tabular Q-learning with visit-count step sizes converges slowly and
-    0.5 is two primitive steps' cost (see ``docs/learning.md``).
+    ``1e-6`` (exact up to rounding) in deterministic worlds; in stochastic ones, where
+    tabular Q-learning with visit-count step sizes converges slowly, two primitive
+    steps' cost, ``2 |step_reward|`` (0.5 in the grid worlds, see ``docs/learning.md``),
+    or where steps cost nothing (FrozenLake) half a percent of ``goal_reward``.
 
     Parameters
     ----------
@@ -343,7 +344,9 @@ def default_tolerance(world: MDP) -> float:
     (1e-06, 0.5)
     """
     check_mdp(world)
-    return 0.5 if world.stochastic else 1e-6
+    if not world.stochastic:
+        return 1e-6
+    return 2.0 * abs(float(world.step_reward)) or 0.005 * abs(float(world.goal_reward)) or 1e-6
 
 
 @dataclass

@@ -15,9 +15,10 @@ CASES = {
     "reuse_stored_skill.py": (["--runs", "1", "--steps", "3000", "--max-states", "10"], "with REACH DOOR: steps to 90%"),
     "clean_rooms.py": (["--steps", "3000", "--max-states", "5"], "option calls took"),
     "minigrid_skill.py": (["--max-states", "20"], "the option of door 0 is available in"),
+    "frozenlake_skill.py": (["--runs", "2", "--steps", "2000", "--test", "2", "--json"], "unseen lakes: available in"),
     "taxi_navigation.py": (["--runs", "2", "--steps", "3000", "--json"], "5x5: available in 96/96 (landmark, state) pairs, reaches the landmark from 96/96"),
 }
-NEEDS = {"minigrid_skill.py": "minigrid", "taxi_navigation.py": "gymnasium"}
+NEEDS = {"minigrid_skill.py": "minigrid", "taxi_navigation.py": "gymnasium", "frozenlake_skill.py": "gymnasium"}
 
 
 def test_every_example_has_a_case():
