@@ -93,25 +93,45 @@ def atomic_write_json(path: str | os.PathLike, data: Any) -> Path:
 MAX_INT_DIGITS = 18
 
 
-class _Refused(Exception):
-    pass
+class _Refused:
+    """A value the reader refuses, kept in place while parsing so the fault can be located by its JSON path."""
+
+    __slots__ = ("message",)
+
+    def __init__(self, message: str):
+        self.message = message
 
 
-def _int(text: str) -> int:
+def _int(text: str):
     if len(text.lstrip("-")) > MAX_INT_DIGITS:
-        raise _Refused(f"an integer of {len(text.lstrip('-'))} digits (at most {MAX_INT_DIGITS})")
+        return _Refused(f"an integer of {len(text.lstrip('-'))} digits (at most {MAX_INT_DIGITS})")
     return int(text)
 
 
-def _float(text: str) -> float:
+def _float(text: str):
     v = float(text)
     if v in (float("inf"), float("-inf")):
-        raise _Refused(f"the number {text[:40]} is out of range (finite numbers only)")
+        return _Refused(f"the number {text[:40]} is out of range (finite numbers only)")
     return v
 
 
 def _constant(text: str):
-    raise _Refused(f"{text} is not a number JSON allows (finite numbers only)")
+    return _Refused(f"{text} is not a number JSON allows (finite numbers only)")
+
+
+def _first_refused(doc, path: str = "$"):
+    """``(JSON path, message)`` of the first refused value in a parsed document, depth first, or ``None``."""
+    stack = [(doc, path)]
+    while stack:
+        v, p = stack.pop()
+        if isinstance(v, _Refused):
+            return p, v.message
+        if isinstance(v, dict):
+            stack.extend(reversed([(x, f"{p}.{k}" if str(k).isidentifier() else f"{p}[{json.dumps(k)}]")
+                                   for k, x in v.items()]))
+        elif isinstance(v, list):
+            stack.extend(reversed([(x, f"{p}[{i}]") for i, x in enumerate(v)]))
+    return None
 
 
 def loads_json(data: bytes | str, error: type[Exception], source: str) -> Any:
@@ -126,21 +146,34 @@ def loads_json(data: bytes | str, error: type[Exception], source: str) -> Any:
     >>> loads_json('{"a": NaN}', ValueError, "x.json")
     Traceback (most recent call last):
     ...
-    ValueError: x.json: NaN is not a number JSON allows (finite numbers only)
+    ValueError: x.json: $.a: NaN is not a number JSON allows (finite numbers only)
     """
     if isinstance(data, bytes):
         try:
             data = data.decode("utf-8")
         except UnicodeDecodeError as exc:
             raise error(f"{source}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
+    refused = []
+
+    def hook(fn):
+        def parse(text):
+            v = fn(text)
+            if isinstance(v, _Refused):
+                refused.append(v)
+            return v
+        return parse
     try:
-        return json.loads(data, parse_int=_int, parse_float=_float, parse_constant=_constant)
+        doc = json.loads(data, parse_int=hook(_int), parse_float=hook(_float), parse_constant=hook(_constant))
     except json.JSONDecodeError as exc:
         raise error(f"{source}:{exc.lineno}:{exc.colno}: not valid JSON ({exc.msg})") from None
-    except _Refused as exc:
-        raise error(f"{source}: {exc}") from None
     except RecursionError:
         raise error(f"{source}: JSON nested too deeply to read") from None
+    if not refused:
+        return doc
+    found = _first_refused(doc)
+    if found is not None:
+        raise error(f"{source}: {found[0]}: {found[1]}")
+    return doc
 
 
 def read_json(path: str | os.PathLike, error: type[Exception]) -> Any:

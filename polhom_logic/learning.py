@@ -424,6 +424,8 @@ def q_learning(world: MDP, *, steps: int = 1_000_000, gamma: float = 0.99, alpha
         Every ``check_every`` steps, evaluate the greedy policy on the model and stop
         once its value gap is at most ``tol`` (:func:`default_tolerance`).
     check_every : int
+        Steps between checks; the loop runs in blocks of 1,000 steps, so a check falls
+        at the first block's end at or after each multiple of ``check_every``.
     tol : float, optional
         Default :func:`default_tolerance`.
     v_star : ndarray, optional
@@ -489,6 +491,7 @@ def q_learning(world: MDP, *, steps: int = 1_000_000, gamma: float = 0.99, alpha
     t = 0
     st = np.array([int(starts[rng.integers(len(starts))]), 0, 1], dtype=np.int64)
     checks = []
+    next_check = check_every         # the first step count at which the greedy policy is checked
     gap = math.inf
     seconds = 0.0
     while t < steps:
@@ -506,7 +509,8 @@ def q_learning(world: MDP, *, steps: int = 1_000_000, gamma: float = 0.99, alpha
                 held = True
             else:
                 rho *= math.exp(-decay * n_block)
-        if stop_when_optimal and (t % check_every == 0 or t >= steps):
+        if stop_when_optimal and (t >= next_check or t >= steps):
+            next_check += check_every * max(1, (t - next_check) // check_every + 1)
             gap = value_gap(world, Q, gamma=gamma, v_star=v_star)
             checks.append((t, gap))
             if gap <= tol:

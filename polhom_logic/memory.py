@@ -109,6 +109,19 @@ class SkillStore:
                                        f"the store), got {entry['file']!r:.80}")
             if not _SHA.match(entry["sha256"]):
                 raise SkillFormatError(f"{where}.sha256: expected 64 hex digits, got {entry['sha256']!r:.80}")
+        for name, c in data["concepts"].items():
+            where = f"{src}: $.concepts[{json.dumps(name)}]"
+            if not isinstance(c, dict):
+                raise SkillFormatError(f"{where}: expected an object, got {type(c).__name__}")
+            for key in ("text", "kind"):
+                if not isinstance(c.get(key), str):
+                    raise SkillFormatError(f"{where}.{key}: expected a string, got {c.get(key)!r:.60}")
+            if not isinstance(c.get("expr"), (str, dict)):       # a feature's expression tree (rules' JSON form)
+                raise SkillFormatError(f"{where}.expr: expected an expression tree, got {c.get('expr')!r:.60}")
+            used = c.get("used_by")
+            if not isinstance(used, list) or not all(isinstance(u, list) and len(u) == 2 and all(isinstance(v, str) for v in u)
+                                                     for u in used):
+                raise SkillFormatError(f"{where}.used_by: expected a list of [skill, abstract state] pairs, got {used!r:.60}")
         return data
 
     def _file(self, name: str) -> Path:

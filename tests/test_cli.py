@@ -56,7 +56,7 @@ def test_installed_package_ships_the_worlds(tmp_path):
     code = ("import polhom_logic.domain as d, polhom_logic.features as f; "
             "print(len(d.list_worlds()), d.load_map('e6_two_floors').n_floors, f.list_grammars())")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=tmp_path)
-    assert out.stdout.strip() == "12 2 ['chores', 'door', 'fetch', 'object', 'skills', 'taxi']"
+    assert out.stdout.strip() == "12 2 ['chores', 'door', 'fetch', 'frozenlake', 'object', 'skills', 'taxi']"
     script = shutil.which("polhom")
     if script is None:
         pytest.skip("the polhom console script is not on PATH")
@@ -155,3 +155,17 @@ def test_learn_reach_tile(tmp_path, capsys):
     assert main(["learn", "e1_two_rooms", "--task", "reach_tile", "--out", str(tmp_path)]) == 2
     assert capsys.readouterr().err == ("polhom: error: --task reach_tile: world 'e1_two_rooms' has no goal tile "
                                        "('*' in its map)\n")
+
+
+def test_a_broken_pipe_ends_quietly_not_with_the_oserror_message(monkeypatch, capsys):
+    # issue 31: `except BrokenPipeError` came after `except OSError`, its base class, so `polhom worlds | head -1`
+    # printed "polhom: error: Broken pipe" and exited 2
+    import io
+    import polhom_logic.cli.parser as parser
+
+    def pipe_closed(args):
+        raise BrokenPipeError(32, "Broken pipe")
+    monkeypatch.setattr(parser, "_cmd_worlds", pipe_closed)
+    monkeypatch.setattr(sys, "stdout", io.StringIO())
+    assert main(["worlds"]) == 0
+    assert capsys.readouterr().err == ""

@@ -44,8 +44,27 @@ def _public():
 PUBLIC = _public()
 
 
-def test_the_public_api_is_large_enough_to_mean_something():
-    assert len(PUBLIC) > 150
+#: Public-looking names deliberately left out of ``__all__`` (and so of the checks below): the grammar's
+#: parse-tree records and helpers one experiment module shares with another.
+INTERNAL = {"polhom_logic.features.grammar." + n for n in ("Tok", "Sort", "Attribute", "Operator", "Rule", "Named")} | {
+    "polhom_logic.experiments.chores.call_ends", "polhom_logic.experiments.common.write_results",
+    "polhom_logic.experiments.hierarchy.begin_houses", "polhom_logic.experiments.reuse.lattice_summary",
+    "polhom_logic.policy.domain_record", "polhom_logic.policy.graph_skeleton", "polhom_logic.policy.policy_matrix_from_q"}
+
+
+def test_every_public_looking_function_and_class_is_listed_and_so_checked():
+    # issue 31: `len(PUBLIC) > 150` rewarded size; what matters is that nothing public escapes the checks below
+    missed = []
+    for info in pkgutil.walk_packages(polhom_logic.__path__, "polhom_logic."):
+        name = info.name
+        if any(p.startswith("_") for p in name.split(".")[1:]) or name in SKIP_MODULES or name.startswith("polhom_logic.cli"):
+            continue
+        mod = importlib.import_module(name)
+        listed = set(getattr(mod, "__all__", []))
+        missed += [f"{name}.{k}" for k, v in vars(mod).items() if not k.startswith("_") and k not in listed
+                   and (inspect.isfunction(v) or inspect.isclass(v)) and v.__module__ == name
+                   and f"{name}.{k}" not in INTERNAL]
+    assert not missed, f"public but in no __all__ (so never checked): {missed}"
 
 
 @pytest.mark.parametrize("qualname", PUBLIC)

@@ -143,7 +143,7 @@ def test_other_door_absent_is_far():
 
 
 def test_shipped_grammars():
-    assert list_grammars() == ["chores", "door", "fetch", "object", "skills", "taxi"]
+    assert list_grammars() == ["chores", "door", "fetch", "frozenlake", "object", "skills", "taxi"]
     assert load_grammar("object").name == "object"
 
 
@@ -259,7 +259,7 @@ def test_user_grammar_file(tmp_path):
     obs = observations(w.attributes, {"x": 8, "y": 8})
     space = FeatureSpace(str(p)).fit(obs)
     assert space.names_ == ["DIST"] and space.transform(obs)[w.state_id(6, 5, 0), 0] == 5
-    with pytest.raises(GrammarError, match=r"unknown grammar 'nope': expected one of chores, door, fetch, object, skills, taxi or a path to a .grammar file"):
+    with pytest.raises(GrammarError, match=r"unknown grammar 'nope': expected one of chores, door, fetch, frozenlake, object, skills, taxi or a path to a .grammar file"):
         load_grammar("nope")
 
 

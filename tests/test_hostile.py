@@ -588,3 +588,16 @@ def test_the_compiled_schema_check_agrees_with_jsonschema(good, kind, walk, valu
     except (ValueError, TypeError, OverflowError):          # a number it cannot read: the full check decides
         return
     assert quick == (next(_validator(kind).iter_errors(doc), None) is None)
+
+
+@pytest.mark.parametrize("text,where", [
+    ('{"schema": "polhom_logic.policy", "q": [[1.0, NaN]]}', r"\$\.q\[0\]\[1\]: NaN is not a number JSON allows"),
+    ('{"epsilon": 1e999}', r"\$\.epsilon: the number 1e999 is out of range"),
+    ('{"rules": {"S1": [{"value": -Infinity}]}}', r"\$\.rules\.S1\[0\]\.value: -Infinity is not a number JSON allows"),
+])
+def test_non_finite_numbers_in_json_are_refused_naming_their_json_path(tmp_path, text, where):
+    # issue 31: NaN/Infinity/1e999 were refused without the JSON path every other error names
+    p = tmp_path / "bad.json"
+    p.write_text(text)
+    with pytest.raises(PolhomError, match=r"bad\.json: " + where):
+        load_policy(p)

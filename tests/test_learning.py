@@ -117,3 +117,11 @@ def test_sampled_return_agrees_with_the_exact_greedy_return():
     exact = greedy_return(w, Q)
     mean, se = sampled_return(w, Q, episodes=2000, seed=1)
     assert abs(mean - exact) < 4 * se + 1e-9 and se > 0
+
+
+def test_check_every_that_is_not_a_multiple_of_the_block_still_checks_that_often(two_rooms):
+    # issue 31: t advances in blocks of 1,000 and `t % check_every == 0` checked 1,500 only at 3,000, 6,000, ...
+    res = q_learning(two_rooms, steps=9_000, seed=0, stop_when_optimal=True, check_every=1_500, tol=-1.0)
+    assert [t for t, _ in res.checks] == [2_000, 3_000, 5_000, 6_000, 8_000, 9_000]
+    res = q_learning(two_rooms, steps=60_000, seed=0, stop_when_optimal=True, check_every=20_000, tol=-1.0)
+    assert [t for t, _ in res.checks] == [20_000, 40_000, 60_000]

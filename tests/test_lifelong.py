@@ -193,7 +193,10 @@ def test_a_clean_rooms_task_is_learned_with_the_object_skills_and_not_abstracted
     assert set(clean[0]["action_set"]) == {"pick_object_1", "drop_object_3"}
     assert all(t["steps_to_90"] is not None for t in clean)
     assert len(list((tmp_path / "out" / "policies").glob("task00[45]_obj*_clean_rooms.json"))) == 2
-    assert "| 4 | obj2 | clean_rooms | " in (tmp_path / "out" / "results.md").read_text()
+    md = (tmp_path / "out" / "results.md").read_text()
+    assert "| 4 | obj2 | clean_rooms | " in md
+    # issue 31: the heading named the curriculum's source ("<curriculum default>" for a built-in one), not the curriculum
+    assert md.startswith(f"# Lifelong agent: curriculum {load_curriculum(c).name}\n")
     # action_set = "all": every stored skill is offered (the same tasks, the same store)
     c.write_text(c.read_text().replace("max_states = 40\n", 'max_states = 40\naction_set = "all"\n'))
     r_all = run_lifelong(load_curriculum(c), tmp_path / "store_all", tmp_path / "out_all", stop_after=5)

@@ -75,7 +75,10 @@ def test_room_split_by_wall():
         ("floor 0:\n#####\n#.v.#\n#####\n", "m.map:3:3: stairway down at (2, 1) on floor 0 has no partner: expected '^' at (2, 1) on floor -1, found no such floor"),
         ("goal: 1,1\nfloor 0:\n#D#\n#.#\n###\n", "m.map:1:7: goal (1, 1) on floor 0 is not a door (the cell is '.')"),
         ("goal: 9,9\nfloor 0:\n#D#\n#.#\n###\n", "m.map:1:7: goal (9, 9) on floor 0 is not a door (it is outside the map)"),
-        ("goal: here\nfloor 0:\n#D#\n#.#\n###\n", "m.map:1:7: goal 'here': expected 'X,Y' or 'X,Y,FLOOR'"),
+        ("goal: here\nfloor 0:\n#D#\n#.#\n###\n", "m.map:1:7: goal 'here': expected 'X,Y' or 'X,Y,FLOOR' (numbers of at most 9 digits)"),
+        # issue 31: a 5,000-digit goal escaped as int()'s "Exceeds the limit (4300 digits)" ValueError
+        ("goal: " + "9" * 5000 + ",1\nfloor 0:\n#D#\n#.#\n###\n",
+         "m.map:1:7: goal '" + "9" * 40 + "'...: expected 'X,Y' or 'X,Y,FLOOR' (numbers of at most 9 digits)"),
         ("floor 0:\n#G#G#\n#...#\n#####\n", "m.map:2:4: second goal door 'G' at (3, 0); expected at most one (first at (1, 0))"),
         ("colour: red\nfloor 0:\n#D#\n#.#\n###\n", "m.map:1:1: unknown key 'colour' (known: name, title, legend, goal)"),
         ("legend: m = object mauve\nfloor 0:\n#D#\n#m#\n###\n", "m.map:1:20: unknown colour 'mauve' (known: red, green, blue, yellow, purple, grey, white, orange, black)"),

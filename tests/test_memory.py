@@ -124,3 +124,22 @@ def test_cli_choose_puts_one_of_two_duplicates_in_the_action_set(tmp_path, skill
     r = json.loads(capsys.readouterr().out)
     assert len(r["chosen"]) == 1 and len(r["rejected"]) == 1 and list(r["rejected"].values())[0] <= 0
     assert r["weights"] == {r["chosen"][0]: 2.0}
+
+
+@pytest.mark.parametrize("concepts,where", [
+    ({"ADFG": 3}, r"\$\.concepts\[\"ADFG\"\]: expected an object, got int"),
+    ({"ADFG": {"text": "d", "kind": "number", "expr": "x", "used_by": 5}}, r"\$\.concepts\[\"ADFG\"\]\.used_by: expected a list of \[skill, abstract state\] pairs"),
+    ({"ADFG": {"text": 1, "kind": "number", "expr": "x", "used_by": []}}, r"\$\.concepts\[\"ADFG\"\]\.text: expected a string"),
+])
+def test_a_concepts_index_of_the_wrong_shape_is_refused_where_it_is_wrong(tmp_path, concepts, where):
+    # issue 31: `polhom skills concepts STORE` on such an index gave TypeError: 'int' object is not iterable
+    from polhom_logic.exceptions import SkillFormatError
+    from polhom_logic.memory import SkillStore
+    store = tmp_path / "store"
+    SkillStore(store, create=True)
+    index = store / "index.json"
+    doc = json.loads(index.read_text())
+    doc["concepts"] = concepts
+    index.write_text(json.dumps(doc))
+    with pytest.raises(SkillFormatError, match=where):
+        SkillStore(store).concepts()

@@ -12,6 +12,7 @@ library (:class:`~polhom_logic.exceptions.PolhomError`) are printed as one line
 from __future__ import annotations
 
 import logging
+import os
 import sys
 
 from ..exceptions import PolhomError
@@ -81,13 +82,16 @@ def main(argv: list[str] | None = None) -> int:
     except PolhomError as exc:
         print(f"polhom: error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except BrokenPipeError:           # output piped into head & co. (before OSError, its base class)
+        try:                          # nothing more reaches the pipe; quiet the flush at exit
+            sys.stdout = open(os.devnull, "w")
+        except OSError:
+            pass
+        return 0
     except OSError as exc:            # the file system said no: name the file, never a traceback
         where = exc.filename if exc.filename is not None else ""
         print(f"polhom: error: {where}{': ' if where else ''}{exc.strerror or exc}", file=sys.stderr)
         return 2
-    except BrokenPipeError:  # output piped into head & co.
-        sys.stderr.close()
-        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

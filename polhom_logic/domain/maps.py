@@ -260,9 +260,10 @@ def parse_map(text: str, *, source: str = "<map>", name: str | None = None) -> G
         goal_door = next(d.index for d in door_list if (d.floor, d.x, d.y) == (f, x, y))
     if "goal" in header:
         value, lineno, col = header["goal"]
-        gm = re.fullmatch(r"(\d+)\s*,\s*(\d+)(?:\s*,\s*(\d+))?", value)
-        if not gm:
-            raise err(lineno, col, f"goal {value!r}: expected 'X,Y' or 'X,Y,FLOOR'")
+        gm = re.fullmatch(r"(\d{1,9})\s*,\s*(\d{1,9})(?:\s*,\s*(\d{1,9}))?", value)
+        if not gm:        # at most nine digits each: a longer number is no cell, and int() refuses 4,300 digits
+            raise err(lineno, col, f"goal {value[:40]!r}{'...' if len(value) > 40 else ''}: "
+                                   f"expected 'X,Y' or 'X,Y,FLOOR' (numbers of at most 9 digits)")
         gx, gy, gf = int(gm.group(1)), int(gm.group(2)), int(gm.group(3) or 0)
         d = next((d for d in door_list if (d.floor, d.x, d.y) == (gf, gx, gy)), None)
         if d is None:

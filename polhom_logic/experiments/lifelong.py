@@ -390,7 +390,7 @@ def _summary(c: Curriculum, state: dict, seconds: float) -> dict:
     mem, none = total("steps_to_90"), total("steps_to_90_no_memory")
     over = [r for r in rows if r.get("second_level")]      # tasks offered a second-level skill
     both = {k: total(k, over) for k in ("steps_to_90", "steps_to_90_first_level")}
-    return {"curriculum": c.source, "digest": c.digest, "tasks_done": state["done"], "tasks": rows,
+    return {"curriculum": c.source, "name": c.name, "digest": c.digest, "tasks_done": state["done"], "tasks": rows,
             "cumulative_steps_to_90": mem, "cumulative_steps_to_90_no_memory": none,
             "ratio": mem / none if none else None,
             "second_level": {"tasks": [r["index"] for r in over], **both,
@@ -408,7 +408,7 @@ def _steps(v) -> str:
 
 
 def _markdown(r: dict) -> str:
-    lines = [f"# Lifelong agent: {r['curriculum']}", "",
+    lines = [f"# Lifelong agent: curriculum {r.get('name') or r['curriculum']}", "",
              f"{r['tasks_done']} tasks; cumulative primitive steps to 90% of optimal: {r['cumulative_steps_to_90']:,} "
              f"with memory, {r['cumulative_steps_to_90_no_memory']:,} without (ratio "
              f"{r['ratio']:.3f}; runs that never reached 90% count their budget)." if r["ratio"] is not None else "", "",

@@ -605,8 +605,8 @@ def list_grammars() -> list[str]:
 
     Examples
     --------
-    >>> list_grammars()
-    ['chores', 'door', 'fetch', 'object', 'skills', 'taxi']
+    ['chores', 'door', 'fetch', 'frozenlake', 'object', 'skills', 'taxi']
+    ['chores', 'door', 'fetch', 'object', 'frozenlake', 'skills', 'taxi']
     """
     return sorted(_shipped())
 

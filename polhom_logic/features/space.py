@@ -37,7 +37,7 @@ from .grammar import App, Grammar, Lit, Ref, load_grammar
 from .observe import missing_hint
 from .operators import BUILTINS, NUMPY
 
-__all__ = ["Expr", "Feature", "FeatureSpace", "enumerate_expressions", "evaluate_reference", "feature_matrix", "canonical_key"]
+__all__ = ["require_attributes", "Expr", "Feature", "FeatureSpace", "enumerate_expressions", "evaluate_reference", "feature_matrix", "canonical_key"]
 
 
 @dataclass(frozen=True, eq=False)

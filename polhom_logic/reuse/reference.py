@@ -21,7 +21,7 @@ from .options import Option, run_option
 
 NEG = -math.inf
 
-__all__ = ["smdp_reference", "rollout_reference"]
+__all__ = ["sweep_reference", "smdp_reference", "rollout_reference"]
 
 def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
                    nxt, cum, rew, dne, stochastic,
@@ -218,6 +218,36 @@ def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, sta
 
 def sweep_reference(Q, visits, counts, nxt, rew, dne, gamma, ends, wts, rsum, n_opt, V, backwards):
     """The readable twin of :func:`polhom_logic.kernels.model_sweep` (same arguments, same result).
+
+    One planning sweep over a learned model: every visited (state, action) backed up from
+    its outcome counts, every option from its multi-time model, in place.
+
+    Parameters
+    ----------
+    Q : ndarray, shape (S, A + K)
+        Action values (primitive actions, then options), updated in place.
+    visits : ndarray of int, shape (S, A)
+        How often each primitive was taken in each state.
+    counts : ndarray of int, shape (S, A, outcomes)
+        How often each outcome followed it.
+    nxt, rew, dne : ndarray, shape (S, A, outcomes)
+        The world's outcomes, rewards and episode ends.
+    gamma : float
+    ends, wts : ndarray, shape (S, K, MODEL_ENDS)
+        Each option's end states (-1: unused) and their discounted weights.
+    rsum : ndarray, shape (S, K)
+        Summed discounted rewards of each option's calls.
+    n_opt : ndarray of int, shape (S, K)
+        How often each option was called in each state.
+    V : ndarray, shape (S,)
+        Scratch for the state values the sweep reads.
+    backwards : bool
+        Sweep from the last state to the first.
+
+    Returns
+    -------
+    float
+        The largest change of an action value.
 
     Examples
     --------

@@ -2,9 +2,11 @@
 
 A :class:`CompiledRules` turns a :class:`~polhom_logic.rules.RuleSet` into
 
-* the features as two functions made once by ``sympy.lambdify`` (with dummy symbol
-  names, so no name from a file reaches generated code): one over numpy columns for
-  many states, one over Python scalars (``math``) for a single state;
+* the features, evaluated for many states at once over numpy columns (the feature
+  space's compiled function, :func:`polhom_logic.features.space.feature_matrix`), and
+  for a single state over Python scalars by one function ``sympy.lambdify`` makes on
+  first use (``math``, with dummy symbol names, so no name from a file reaches
+  generated code);
 * every literal of every rule as an interval ``lo ≤ x[col] ≤ hi`` (strict bounds moved
   to the next float, ``is True`` as ``> 0.5``), each literal tagged with its
   conjunction and each conjunction with its rule.
