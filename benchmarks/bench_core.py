@@ -32,7 +32,8 @@ from polhom_logic.abstraction import abstract_policies
 from polhom_logic.domain import GridWorld, ReachDoor, load_map
 from polhom_logic.experiments import reach_door_specs
 from polhom_logic.learning import q_learning, value_iteration
-from polhom_logic.policy import door_binding, policy_graph
+from polhom_logic.domain import door_binding
+from polhom_logic.policy import policy_graph
 from polhom_logic.reuse import general_options, macro_table, smdp_q_learning
 
 PYTHON_LOOP_BEFORE = 780_344      # steps/s of the pure-Python q_learning, bench_learning.py before the kernels

@@ -19,7 +19,7 @@ import numpy as np
 from polhom_logic.domain import GridWorld, ReachDoor
 from polhom_logic.features import FeatureSpace, observations
 from polhom_logic.features import space as space_mod
-from polhom_logic.policy import goal_binding
+from polhom_logic.domain import goal_binding
 
 E1 = [("e1_two_rooms", 0), ("e1_four_rooms", 0), ("e1_four_rooms", 1), ("e1_four_rooms", 2), ("e1_four_rooms", 3)]
 

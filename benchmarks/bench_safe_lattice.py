@@ -25,7 +25,7 @@ import numpy as np
 
 from polhom_logic.abstraction import load_skill
 from polhom_logic.domain import GridWorld, ReachDoor, load_map
-from polhom_logic.domain.generate import generate_map
+from polhom_logic.domain.grid.generate import generate_map
 from polhom_logic.experiments.reuse import E1_NOVEL, E1_TRAINING
 from polhom_logic.learning import value_iteration
 from polhom_logic.reuse import bindings, general_options

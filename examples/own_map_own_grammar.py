@@ -10,7 +10,8 @@ from __future__ import annotations
 from polhom_logic.domain import GridWorld, ReachDoor, parse_map
 from polhom_logic.features import FeatureSpace, observations, parse_grammar
 from polhom_logic.learning import value_iteration
-from polhom_logic.policy import goal_binding, policy_graph, policy_matrix
+from polhom_logic.domain import goal_binding
+from polhom_logic.policy import policy_graph, policy_matrix
 from polhom_logic.rules import RuleInducer
 
 MAP = """

@@ -126,7 +126,7 @@ def load_reach_door_lattice(world: str = "e4_types_open", *, max_states: int = 1
 @lru_cache(maxsize=None)
 def _chores(max_states: int) -> dict:
     from .domain import DropObject, PickObject, ReachTile
-    from .domain.generate import generate_map
+    from .domain.grid.generate import generate_map
 
     def skill(tasks, grammar, name):
         graphs = []

@@ -46,9 +46,9 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 
 import numpy as np
 
-from .domain.maps import Cell
-from .domain.tasks import LYING, Action, Task
-from .domain.world import GridWorld
+from .domain.grid.maps import Cell
+from .domain.grid.tasks import LYING, Action, Task
+from .domain.grid.world import GridWorld
 from .exceptions import ParameterError
 
 __all__ = ["GridWorldEnv", "ENV_ID", "MINIGRID_ACTIONS"]

@@ -40,7 +40,7 @@ from __future__ import annotations
 
 from collections import deque
 
-from .domain.maps import GridMap, parse_map
+from .domain.grid.maps import GridMap, parse_map
 from .exceptions import MapError, ParameterError
 
 __all__ = ["grid_to_map_text", "minigrid_world", "env_map_text", "map_from_text", "OBJECT_SYMBOLS"]

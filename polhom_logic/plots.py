@@ -12,7 +12,7 @@ import os
 
 import numpy as np
 
-from .domain.maps import Cell, parse_map
+from .domain.grid.maps import Cell, parse_map
 from .exceptions import ParameterError
 
 __all__ = ["region_image", "plot_regions", "plot_lattice_regions", "level_mappings", "save_region_plot", "plot_curves",

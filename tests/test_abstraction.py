@@ -325,7 +325,7 @@ def test_guards_change_nothing_where_the_rules_were_found(e1):
     guard finds the same abstract states and mappings, and its rules hold on the same training states; in a new
     world the guarded rules hold on fewer states, none outside the goal door's rooms."""
     from polhom_logic.features import graph_observations, load_grammar, observations, parse_grammar
-    from polhom_logic.policy import door_binding
+    from polhom_logic.domain import door_binding
     graphs, res = e1
     gp = res.general
     assert all(any(lit.feature == "IGR" for t in r.terms for lit in t.literals) for r in gp.ruleset.rules.values())

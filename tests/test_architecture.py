@@ -118,3 +118,55 @@ def test_the_suite_collects_without_the_gym_extra(tmp_path):
                        cwd=PKG.parent, env=env, capture_output=True, text=True)
     assert r.returncode == 0 and "errors during collection" not in r.stdout, r.stdout[-2000:] + r.stderr[-2000:]
     assert "gymnasium_env.py" not in r.stdout          # its doctests are left out, not failed
+
+
+#: The domain-independent core: every stage that takes any MDP. Its modules import nothing of the grid domain.
+CORE = ("learning", "policy", "features", "rules", "abstraction", "utility", "memory", "reuse", "kernels", "domain.mdp")
+#: The grid domain's own second levels (rooms, stairways, CLEAN ROOMS), which live beside the generic reuse stage.
+GRID_LAYER = ("reuse.hierarchy", "reuse.chores")
+GRID_MODULES = ("domain.grid", "domain.gridmap", "domain.maps", "domain.tasks", "domain.world", "domain.bindings",
+                "domain.generate")
+
+
+def _grid_names() -> set[str]:
+    import polhom_logic.domain as d
+    return {n for n in d.__all__ if getattr(getattr(d, n), "__module__", "").startswith("polhom_logic.domain.grid")}
+
+
+def test_the_core_imports_nothing_of_the_grid_domain():
+    grid_names = _grid_names()
+    bad = []
+    for path in PKG.rglob("*.py"):
+        mod = ".".join(path.relative_to(PKG).with_suffix("").parts).removesuffix(".__init__")
+        if not mod.startswith(CORE) or mod.startswith(GRID_LAYER):
+            continue
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if not isinstance(node, ast.ImportFrom):
+                continue
+            for target in _imports_of(node, path):
+                if target.startswith(GRID_MODULES):
+                    bad.append(f"{mod} imports {target}")
+                elif target == "domain":
+                    bad += [f"{mod} imports domain.{a.name}" for a in node.names if a.name in grid_names]
+    assert not bad, "grid-specific imports in the core: " + "; ".join(bad)
+
+
+def _imports_of(node: ast.ImportFrom, path: Path) -> list[str]:
+    parts = list(path.relative_to(PKG).with_suffix("").parts[:-1])
+    if node.level:
+        base = parts[: len(parts) - node.level + 1] if node.level > 1 else parts
+        mod = ".".join(base + ([node.module] if node.module else []))
+        return [mod] if mod else [a.name for a in node.names]
+    if node.module and node.module.startswith("polhom_logic."):
+        return [node.module.split(".", 1)[1]]
+    return []
+
+
+def test_the_grid_check_sees_a_grid_import(tmp_path):
+    # the check above must be able to fail: a core-style module importing GridWorld is caught
+    probe = PKG / "learning.py"
+    node = ast.parse("from .domain import GridWorld").body[0]
+    assert _imports_of(node, probe) == ["domain"] and "GridWorld" in _grid_names()
+    node = ast.parse("from ..domain.grid.world import GridWorld").body[0]
+    assert _imports_of(node, PKG / "policy" / "io.py")[0].startswith(GRID_MODULES)

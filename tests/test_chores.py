@@ -9,9 +9,9 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from polhom_logic.domain import HELD, LYING, CleanRooms, GridWorld, ReachDoor, parse_map
-from polhom_logic.domain.generate import generate_map
+from polhom_logic.domain.grid.generate import generate_map
 from polhom_logic.exceptions import ParameterError
-from polhom_logic.policy import grid_bindings, stair_binding
+from polhom_logic.domain import grid_bindings, stair_binding
 from polhom_logic.reuse import general_options, run_option
 from polhom_logic.reuse.chores import (chore_attributes, chore_bindings, chore_candidates, chore_roles,
                                        chore_subgoals, climb_options, job_at_hand, own_chore_options)

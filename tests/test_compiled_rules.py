@@ -10,7 +10,8 @@ from polhom_logic.domain import GridWorld, ReachDoor
 from polhom_logic.features import observations
 from polhom_logic.features.observe import observe_one
 from polhom_logic.learning import value_iteration
-from polhom_logic.policy import door_binding, policy_graph
+from polhom_logic.domain import door_binding
+from polhom_logic.policy import policy_graph
 from polhom_logic.rules import Literal, Rule
 from polhom_logic.rules.compiled import CompiledRules
 

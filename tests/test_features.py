@@ -10,8 +10,9 @@ from hypothesis import strategies as st
 
 from polhom_logic.domain import GridWorld, ReachDoor, load_map
 from polhom_logic.exceptions import GrammarError, NotFittedError, ParameterError
-from polhom_logic.policy import door_binding, goal_binding
-from polhom_logic.features import (FAR, FeatureSpace, evaluate_reference, list_grammars, load_grammar, observations,
+from polhom_logic.domain import door_binding, goal_binding
+from polhom_logic.domain.grid.observe import FAR
+from polhom_logic.features import (FeatureSpace, evaluate_reference, list_grammars, load_grammar, observations,
                                    parse_grammar)
 
 
@@ -299,8 +300,8 @@ def test_goal_room_is_the_goal_door_s_rooms():
 
 def test_goal_rooms_from_the_states_equal_the_binding_s():
     from polhom_logic.domain import list_worlds
-    from polhom_logic.features.observe import _rooms_around
-    from polhom_logic.policy import object_binding, trash_binding
+    from polhom_logic.domain.grid.observe import _rooms_around
+    from polhom_logic.domain import object_binding, trash_binding
     for name in list_worlds():
         m = load_map(name)
         attrs = GridWorld(m).attributes

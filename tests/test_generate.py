@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from polhom_logic.cli import main
 from polhom_logic.domain import Cell, GridWorld, ReachDoor, load_map, parse_map
-from polhom_logic.domain.generate import FAMILIES, generate_family, generate_map
+from polhom_logic.domain.grid.generate import FAMILIES, generate_family, generate_map
 from polhom_logic.exceptions import ParameterError
 
 

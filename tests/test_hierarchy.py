@@ -8,12 +8,13 @@ import pytest
 from polhom_logic.abstraction import abstract_policies, save_skill, load_skill, verify_homomorphism
 from polhom_logic.cli import main
 from polhom_logic.domain import GridWorld, ReachDoor, parse_map
-from polhom_logic.domain.generate import generate_map
+from polhom_logic.domain.grid.generate import generate_map
 from polhom_logic.exceptions import ParameterError, PolicyFormatError
 from polhom_logic.experiments.hierarchy import _smdp_graph, far_door, house, own_door_options
 from polhom_logic.features.observe import observations, observe_one
 from polhom_logic.learning import value_iteration
-from polhom_logic.policy import door_binding, load_policy, policy_graph, policy_to_json, save_policy
+from polhom_logic.domain import door_binding
+from polhom_logic.policy import load_policy, policy_graph, policy_to_json, save_policy
 from polhom_logic.reuse import ChainOption, bindings, macro_table, run_option, smdp_q_learning
 from polhom_logic.reuse.hierarchy import option_roles, skill_options, smdp_policy_graph, smdp_values
 

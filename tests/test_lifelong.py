@@ -149,7 +149,7 @@ def test_a_checkpoint_of_another_curriculum_is_refused(tmp_path):
 def test_object_tasks_get_object_skills_and_keep_the_door_skill(tmp_path):
     """REACH DOOR then PICK OBJECT tasks: each kind's policies are abstracted with its own grammar, a PICK skill is
     stored and then offered, and the door skill is judged on door tasks only (so it is not retired meanwhile)."""
-    from polhom_logic.domain.generate import generate_map
+    from polhom_logic.domain.grid.generate import generate_map
     maps = []
     for s in (1, 2, 3):
         p = tmp_path / f"obj{s}.map"
@@ -171,7 +171,7 @@ def test_a_clean_rooms_task_is_learned_with_the_object_skills_and_not_abstracted
     """PICK and DROP tasks give object skills; a CLEAN ROOMS task then offers them (one option per object, per trash
     can), learns with its own budget, keeps its policy in the history, and with ``second_level = false`` is not
     abstracted (no first-level grammar)."""
-    from polhom_logic.domain.generate import generate_map
+    from polhom_logic.domain.grid.generate import generate_map
     maps = []
     for s in (1, 2, 3):
         p = tmp_path / f"obj{s}.map"
@@ -209,7 +209,7 @@ def test_clean_rooms_tasks_build_a_second_level_skill_and_later_ones_use_it(tmp_
     policies over skills (the ``chores`` grammar, verified) into a CLEAN ROOMS skill; the third is offered it, calling
     one stored skill of each kind, beside a learner with the first level only; a stop and a resume change nothing."""
     from polhom_logic.abstraction import load_skill
-    from polhom_logic.domain.generate import generate_map
+    from polhom_logic.domain.grid.generate import generate_map
     maps = []
     for s in (1, 2, 3, 4):
         p = tmp_path / f"obj{s}.map"
@@ -276,9 +276,9 @@ def test_on_a_cleaning_task_a_reach_tile_skill_climbs_the_stairways():
     several floors as one option per stairway end, which takes UP/DOWN on the stairway's cell (the climbing skill)."""
     from polhom_logic.datasets import load_chores_skills
     from polhom_logic.domain import CleanRooms, GridWorld, ReachTile
-    from polhom_logic.domain.generate import generate_family, generate_map
+    from polhom_logic.domain.grid.generate import generate_family, generate_map
     from polhom_logic.experiments.curriculum import CurriculumTask
-    from polhom_logic.policy import grid_bindings
+    from polhom_logic.domain import grid_bindings
     tile = load_chores_skills()["climb"]                     # a REACH TILE lattice
     house = GridWorld(generate_map(seed=1, rooms=2, size=(11, 9), floors=2, objects=1, trash=1), CleanRooms())
     opts = lifelong._options(tile, house, "reach_tile_4", 1.5, CurriculumTask("x", "clean_rooms", None))
@@ -297,7 +297,7 @@ def test_the_shipped_tower_curriculum_reads_and_its_worlds_have_floors_and_tiles
     c = lifelong.shipped_curriculum("tower")
     kinds = [t.kind for t in c.tasks]
     assert kinds.count("reach_tile") == 3 and kinds.count("clean_rooms") == 6 and c.evaluations == 100
-    from polhom_logic.domain.generate import generate_family
+    from polhom_logic.domain.grid.generate import generate_family
     towers = [generate_family("tower", int(t.world.split(":")[2])) for t in c.tasks if t.kind == "clean_rooms"]
     assert {m.n_floors for m in towers} == {2, 3}
     assert all(len(generate_family("tiles", int(t.world.split(":")[2])).tiles) == 2 for t in c.tasks if t.kind == "reach_tile")

@@ -34,7 +34,7 @@ def test_every_cell_type_converts():
     m = parse_map(grid_to_map_text(_handmade(), agent=(1, 3), name="hand"), name="hand")
     assert [(d.x, d.y) for d in m.doors] == [(4, 2), (4, 4)]          # locked and open doors are doorways
     assert sorted((o.x, o.y, o.colour) for o in m.objects) == [(1, 1, "red"), (2, 5, "green"), (6, 1, "grey")]
-    from polhom_logic.domain.maps import Cell
+    from polhom_logic.domain.grid.maps import Cell
     assert m.cells[0, 3, 6] == Cell.OBSTACLE                         # lava
     assert m.cells[0, 5, 7] == Cell.EMPTY and m.tiles == (Tile(0, 0, 7, 5),)   # the Goal tile: a goal tile
     w = GridWorld(m, ReachTile(tile=0))

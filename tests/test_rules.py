@@ -14,7 +14,8 @@ from polhom_logic.domain import GridWorld
 from polhom_logic.exceptions import NotFittedError, RuleError, SkillFormatError
 from polhom_logic.features import FeatureSpace, observations
 from polhom_logic.learning import value_iteration
-from polhom_logic.policy import goal_binding, policy_graph, policy_matrix
+from polhom_logic.domain import goal_binding
+from polhom_logic.policy import policy_graph, policy_matrix
 from polhom_logic.rules import (Conjunction, Literal, Rule, RuleInducer, RuleSet, export_ruleset, load_ruleset,
                                 ruleset_from_json, ruleset_to_json, save_ruleset, simplify_conjunction, simplify_rule,
                                 to_latex, to_python, to_sql, to_sympy, to_text)
@@ -360,7 +361,7 @@ def test_a_prepared_matrix_gives_the_same_rules_and_is_checked(forward_data):
 
 @pytest.fixture(scope="module")
 def door_space():
-    from polhom_logic.policy import door_binding
+    from polhom_logic.domain import door_binding
     worlds = [GridWorld("e1_four_rooms"), GridWorld("e4_types_walls")]
     obs = [observations(w.attributes, door_binding(w.grid, k)) for w in worlds for k in range(len(w.grid.doors))]
     obs = {key: np.concatenate([o[key] for o in obs]) for key in obs[0]}

@@ -206,9 +206,9 @@ def test_a_skill_of_another_kind_is_judged_on_a_cleaning_task_under_every_bindin
     on a task of another single kind (PICK OBJECT) it is still never available."""
     from polhom_logic.datasets import load_reach_door_skill
     from polhom_logic.domain import CleanRooms, PickObject
-    from polhom_logic.domain.generate import generate_map
+    from polhom_logic.domain.grid.generate import generate_map
     from polhom_logic.features import graph_observations
-    from polhom_logic.policy import door_binding
+    from polhom_logic.domain import door_binding
     from polhom_logic.utility.estimate import option_table
     grid = parse_map(generate_map(seed=3, rooms=3, size=(13, 9), objects=1, trash=1, name="clean3").text)
     assert len(grid.doors) >= 2

@@ -241,7 +241,7 @@ TILE_MAP = "name: tiles\nfloor 0:\n#######\n#..#..#\n#..D.*#\n#..#..#\n#######\n
 
 
 def test_reach_tile_ends_on_the_goal_tile_facing_any_way():
-    from polhom_logic.policy import tile_binding
+    from polhom_logic.domain import tile_binding
     m = parse_map(TILE_MAP)
     assert [(t.x, t.y) for t in m.tiles] == [(5, 2)] and m.render().splitlines()[2] == "#..D.*#"
     w = GridWorld(m, ReachTile(tile=0))

@@ -365,7 +365,8 @@ class CompiledPolicy:
     --------
     >>> from polhom_logic.domain import GridWorld, ReachDoor
     >>> from polhom_logic.learning import value_iteration
-    >>> from polhom_logic.policy import door_binding, policy_graph
+    >>> from polhom_logic.domain import door_binding
+    >>> from polhom_logic.policy import policy_graph
     >>> from polhom_logic.abstraction import abstract_policies
     >>> from polhom_logic.datasets import load_reach_door_policies
     >>> graphs = load_reach_door_policies()      # the two doors of e4_types_open, optimal

@@ -18,7 +18,7 @@ def _default_world(grammar_name: str) -> str:
 
 def _fitted_space(grammar, world_name: str | None, goal: dict | None):
     from ..features import FeatureSpace, load_grammar, observations
-    from ..policy import goal_binding
+    from ..domain import goal_binding
 
     g = load_grammar(grammar)
     grid = load_map(world_name or _default_world(g.name))

@@ -8,7 +8,7 @@ import math
 import re
 from pathlib import Path
 
-from ..domain.maps import GridMap
+from ..domain.grid.maps import GridMap
 from ..exceptions import TaskError
 
 MAX_STEPS = 10**10          # primitive steps of one learning run

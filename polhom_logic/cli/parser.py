@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..domain.generate import FAMILIES
+from ..domain.grid.generate import FAMILIES
 from ..experiments.common import MAX_JOBS, MAX_RUNS
 from ..rules import FORMATS
 from .abstraction import (_cmd_abstract, _cmd_features, _cmd_grammar_check, _cmd_inspect, _cmd_rules_export,

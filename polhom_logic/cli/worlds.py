@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 from ..domain import CleanRooms, DropObject, GridWorld, PickObject, ReachDoor, ReachTile, list_worlds, load_map
-from ..domain.maps import GridMap
+from ..domain.grid.maps import GridMap
 from ..exceptions import TaskError
 from ..policy import learn_policy, save_policy
 from .arguments import _door_arg, _inside
@@ -160,7 +160,7 @@ def _cmd_import_minigrid(args) -> int:
 
 def _cmd_generate(args) -> int:
     from .._io import atomic_write_text
-    from ..domain.generate import generate_family, generate_map
+    from ..domain.grid.generate import generate_family, generate_map
 
     name = Path(args.out).stem if re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}", Path(args.out).stem) else None
     if args.family:

@@ -1,15 +1,21 @@
-"""Stage 1 — the domain: any tabular MDP (:class:`TabularMDP`, the :class:`MDP` interface), and the thesis' orientation grid worlds built on it — map files, tasks, :class:`GridWorld` (thesis Section 7.1)."""
+"""Stage 1 — the domain: any tabular MDP (:class:`TabularMDP`, the :class:`MDP` interface, :mod:`.mdp`), and the
+thesis' orientation grid worlds built on it (:mod:`.grid`: map files, tasks, :class:`GridWorld`, goal bindings,
+generated houses; thesis Section 7.1)."""
 
-from .gridmap import COLOURS, Cell, Door, GridMap, MapObject, Tile, TrashCan
-from .maps import list_worlds, load_map, parse_map
-from .tasks import (DISPOSED, GOAL_REWARD, HELD, LYING, STEP_REWARD, Action, CleanRooms, DropObject, PickObject,
+from .grid.gridmap import COLOURS, Cell, Door, GridMap, MapObject, Tile, TrashCan
+from .grid.maps import list_worlds, load_map, parse_map
+from .grid.tasks import (DISPOSED, GOAL_REWARD, HELD, LYING, STEP_REWARD, Action, CleanRooms, DropObject, PickObject,
                     ReachDoor, ReachTile, Task, action_name, parse_action)
 from .mdp import MDP, TabularMDP, check_mdp
-from .world import N_NEAREST, ORIENTATIONS, VIEW_CELLS, GridWorld
+from .grid.bindings import (BINDING_KINDS, door_binding, goal_binding, grid_bindings, object_binding, stair_binding,
+                            tile_binding, trash_binding)
+from .grid.world import N_NEAREST, ORIENTATIONS, VIEW_CELLS, GridWorld
 
 __all__ = [
     "COLOURS", "Cell", "Door", "GridMap", "MapObject", "Tile", "TrashCan", "list_worlds", "load_map", "parse_map",
     "DISPOSED", "GOAL_REWARD", "HELD", "LYING", "STEP_REWARD", "Action", "CleanRooms", "DropObject",
     "PickObject", "ReachDoor", "ReachTile", "Task", "action_name", "parse_action",
     "N_NEAREST", "ORIENTATIONS", "VIEW_CELLS", "GridWorld", "MDP", "TabularMDP", "check_mdp",
+    "BINDING_KINDS", "door_binding", "goal_binding", "grid_bindings", "object_binding", "stair_binding", "tile_binding",
+    "trash_binding",
 ]

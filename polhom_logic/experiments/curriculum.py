@@ -41,8 +41,8 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
-from ..domain.generate import FAMILIES
-from ..domain.maps import MAX_FLOORS
+from ..domain.grid.generate import FAMILIES
+from ..domain.grid.maps import MAX_FLOORS
 from ..exceptions import ParameterError
 
 __all__ = ["Curriculum", "CurriculumTask", "load_curriculum", "shipped_curriculum", "KINDS"]

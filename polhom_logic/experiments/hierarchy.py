@@ -33,7 +33,7 @@ import numpy as np
 
 from ..abstraction import GeneralPolicy, abstract_policies, load_skill, verify_homomorphism
 from ..domain import GridWorld, ReachDoor
-from ..domain.generate import generate_family, generate_map
+from ..domain.grid.generate import generate_family, generate_map
 from ..exceptions import ParameterError
 from ..learning import value_iteration
 from ..policy import policy_graph, save_policy

@@ -60,7 +60,7 @@ import numpy as np
 from .._io import atomic_write_json, atomic_write_text, read_json
 from ..abstraction import abstract_policies, save_skill, verify_homomorphism
 from ..domain import CleanRooms, DropObject, GridWorld, PickObject, ReachDoor, ReachTile, load_map
-from ..domain.generate import generate_family
+from ..domain.grid.generate import generate_family
 from ..exceptions import NoHomomorphism, ParameterError
 from ..learning import q_learning, value_iteration
 from ..memory import SkillStore

@@ -6,9 +6,9 @@ removes duplicates and evaluates all features of all states at once.
 """
 
 from .grammar import Grammar, list_grammars, load_grammar, parse_grammar
-from .observe import FAR, graph_observations, observations
+from .observe import graph_observations, observations
 from .operators import BUILTINS
 from .space import Expr, Feature, FeatureSpace, enumerate_expressions, evaluate_reference, feature_matrix
 
-__all__ = ["Grammar", "list_grammars", "load_grammar", "parse_grammar", "FAR", "graph_observations", "observations",
+__all__ = ["Grammar", "list_grammars", "load_grammar", "parse_grammar", "graph_observations", "observations",
            "BUILTINS", "Expr", "Feature", "FeatureSpace", "enumerate_expressions", "evaluate_reference", "feature_matrix"]

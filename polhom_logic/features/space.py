@@ -99,7 +99,7 @@ class Feature:
     --------
     >>> from polhom_logic.domain import GridWorld
     >>> from polhom_logic.features import observations
-    >>> from polhom_logic.policy import door_binding
+    >>> from polhom_logic.domain import door_binding
     >>> w = GridWorld("e4_types_open")
     >>> obs = observations(w.attributes, door_binding(w.grid, 0))
     >>> space = FeatureSpace("door").fit(obs)
@@ -421,7 +421,7 @@ def feature_matrix(features: list[Feature], observations: dict) -> np.ndarray:
     --------
     >>> from polhom_logic.domain import GridWorld
     >>> from polhom_logic.features import observations
-    >>> from polhom_logic.policy import door_binding
+    >>> from polhom_logic.domain import door_binding
     >>> w = GridWorld("e4_types_open")
     >>> obs = observations(w.attributes, door_binding(w.grid, 0))
     >>> space = FeatureSpace("door").fit(obs)
@@ -460,7 +460,7 @@ def evaluate_reference(features: list[Feature], state: dict) -> list[float]:
     --------
     >>> from polhom_logic.domain import GridWorld
     >>> from polhom_logic.features import observations
-    >>> from polhom_logic.policy import door_binding
+    >>> from polhom_logic.domain import door_binding
     >>> w = GridWorld("e4_types_open")
     >>> obs = observations(w.attributes, door_binding(w.grid, 0))
     >>> space = FeatureSpace("door").fit(obs)
@@ -505,7 +505,7 @@ class FeatureSpace(TransformerMixin, BaseEstimator):
     --------
     >>> from polhom_logic.domain import GridWorld
     >>> from polhom_logic.features import observations
-    >>> from polhom_logic.policy import door_binding
+    >>> from polhom_logic.domain import door_binding
     >>> w = GridWorld("e4_types_open")
     >>> X = FeatureSpace("door").fit_transform(observations(w.attributes, door_binding(w.grid, 0)))
     >>> X.shape

@@ -2,7 +2,7 @@
 
 This package builds policy graphs from action values (here); :mod:`~polhom_logic.policy.io` reads and writes
 them, :mod:`~polhom_logic.policy.sampling` samples trajectories from them. The goal bindings the grid domain
-supplies live in :mod:`polhom_logic.domain.bindings`; every name is importable from here.
+supplies live in :mod:`polhom_logic.domain.grid.bindings`; every name is importable from here.
 
 A policy graph is a :class:`networkx.MultiDiGraph`:
 
@@ -38,19 +38,12 @@ from __future__ import annotations
 import networkx as nx
 import numpy as np
 
-from ..domain.bindings import (BINDING_KINDS, door_binding, goal_binding, grid_bindings, object_binding, stair_binding,
-                               tile_binding, trash_binding)
-from ..domain.maps import parse_map
-from ..domain.mdp import MDP, TabularMDP, check_mdp, terminal_states
-from ..domain.tasks import Task
-from ..domain.world import GridWorld
+from ..domain.mdp import MDP, check_mdp, rebuild_mdp, terminal_states
 from ..exceptions import ParameterError
 from .io import SCHEMA, VERSION, from_node_link, load_policy, policy_from_json, policy_to_json, save_policy, to_node_link
 from .sampling import sample_trajectories, sample_trajectory
 
 __all__ = [
-    "BINDING_KINDS",
-    "grid_bindings",
     "SCHEMA",
     "VERSION",
     "policy_to_json",
@@ -59,12 +52,6 @@ __all__ = [
     "from_node_link",
     "policy_graph",
     "policy_matrix",
-    "goal_binding",
-    "door_binding",
-    "object_binding",
-    "trash_binding",
-    "tile_binding",
-    "stair_binding",
     "save_policy",
     "load_policy",
     "world_of",
@@ -267,18 +254,19 @@ def world_of(graph: nx.MultiDiGraph) -> MDP:
     >>> w.grid.name, w.n_states
     ('e4_types_open', 846)
     """
-    if "map_text" not in graph.graph:
-        if "mdp" not in graph.graph:
-            raise ParameterError("graph: expected a policy graph that embeds its world (a map in 'map_text' or a model "
-                                 "in 'mdp'), got neither")
-        n = graph.number_of_nodes()
-        skip = {"initiation", "termination", "goal", "q"}
-        names = [k for k in graph.nodes[0] if k not in skip] if n else []
-        attrs = {k: [graph.nodes[s][k] for s in range(n)] for k in names}
-        return TabularMDP.from_record(graph.graph["mdp"], attrs, actions=graph.graph["actions"],
-                                      goal=graph.graph.get("goal") or None, name=graph.graph.get("world", "mdp"),
-                                      describe=graph.graph.get("describe"))
-    gr = parse_map(graph.graph["map_text"], source=graph.graph.get("map_source", "<policy>"), name=graph.graph["world"])
-    return GridWorld(gr, Task.from_dict(graph.graph["task"]), stochastic=graph.graph["stochastic"])
+    return rebuild_mdp(graph)
 
 
+#: The grid's goal bindings, once importable from here; now from :mod:`polhom_logic.domain`.
+_MOVED = {"BINDING_KINDS", "grid_bindings", "goal_binding", "door_binding", "object_binding", "trash_binding",
+          "tile_binding", "stair_binding"}
+
+
+def __getattr__(name: str):
+    if name in _MOVED:
+        import importlib
+        import warnings
+        warnings.warn(f"polhom_logic.policy.{name} moved to polhom_logic.domain.{name} (the grid domain's goal "
+                      f"bindings); import it from there", DeprecationWarning, stacklevel=2)
+        return getattr(importlib.import_module("polhom_logic.domain"), name)
+    raise AttributeError(f"module 'polhom_logic.policy' has no attribute {name!r}")

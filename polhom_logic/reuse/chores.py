@@ -48,10 +48,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..domain import DISPOSED, HELD, LYING, GridWorld
-from ..domain.maps import Cell
+from ..domain.grid.maps import Cell
 from ..exceptions import ParameterError
-from ..features.observe import hops_from_rooms
-from ..policy import goal_binding, grid_bindings
+from ..domain.grid.observe import hops_from_rooms
+from ..domain.grid.bindings import goal_binding, grid_bindings
 from .hierarchy import Roles, option_roles, skill_options, smdp_policy_graph
 from .options import Option, general_options, in_binding_rooms
 
@@ -423,7 +423,7 @@ def climb_options(general, world: GridWorld, *, name: str = "climb", weight: flo
     Examples
     --------
     >>> from polhom_logic.domain import GridWorld, CleanRooms
-    >>> from polhom_logic.domain.generate import generate_map
+    >>> from polhom_logic.domain.grid.generate import generate_map
     >>> from polhom_logic.datasets import load_reach_door_skill
     >>> w = GridWorld(generate_map(seed=1, rooms=2, size=(11, 9), floors=2, objects=1, trash=1), CleanRooms())
     >>> up, down = climb_options(load_reach_door_skill(), w)

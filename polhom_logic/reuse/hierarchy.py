@@ -37,7 +37,7 @@ level is made of the same pieces as the first:
 Examples
 --------
 >>> from polhom_logic.domain import GridWorld, ReachTile
->>> from polhom_logic.domain.generate import generate_map
+>>> from polhom_logic.domain.grid.generate import generate_map
 >>> from polhom_logic.datasets import load_reach_door_skill
 >>> from polhom_logic.reuse import general_options, bindings
 >>> w = GridWorld(generate_map(seed=3, rooms=4, size=(17, 13), tiles=1), ReachTile(tile=0))
@@ -59,7 +59,8 @@ import numpy as np
 
 from ..domain import GridWorld
 from ..exceptions import ParameterError
-from ..policy import goal_binding, graph_skeleton
+from ..domain.grid.bindings import goal_binding
+from ..policy import graph_skeleton
 from .options import ChainOption, Option, _action_index, _decisions
 from .macro import MacroTable, macro_table
 

@@ -29,12 +29,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..domain import GridWorld
 from ..domain.mdp import MDP, draw_outcome
 from ..exceptions import ParameterError
 from ..features.observe import observations
 from ..kernels import SLIP_VISITS
-from ..policy import grid_bindings, world_of
+from ..policy import world_of
 
 __all__ = ["Option", "ChainOption", "general_options", "source_options", "run_option", "bindings", "in_binding_rooms"]
 
@@ -125,18 +124,21 @@ def _action_index(name, names: list) -> int:
     return -1
 
 
-def bindings(world: GridWorld, kind: str = "door") -> list[dict]:
-    """Every goal binding of a kind in the world: each door, object or trash can.
+def bindings(world: MDP, kind: str = "door") -> list[dict]:
+    """Every goal binding of a kind the world offers (a grid world: each door, object, trash can, tile, stairway).
 
     Parameters
     ----------
-    world : GridWorld
-    kind : {"door", "object", "trash", "tile", "stair"}
+    world : MDP
+        One whose domain lists goal bindings (``world.goal_bindings(kind)``, as
+        :class:`~polhom_logic.domain.GridWorld` does).
+    kind : str
+        In a grid world: ``"door"``, ``"object"``, ``"trash"``, ``"tile"`` or ``"stair"``.
 
     Returns
     -------
     list of dict
-        The bindings (``polhom_logic.policy.door_binding`` and friends), in index order.
+        The bindings (``polhom_logic.domain.door_binding`` and friends), in index order.
 
     Examples
     --------
@@ -144,7 +146,11 @@ def bindings(world: GridWorld, kind: str = "door") -> list[dict]:
     >>> [b["index"] for b in bindings(GridWorld("e1_novel_three_rooms"))]
     [0, 1, 2]
     """
-    return grid_bindings(world.grid, kind)
+    offer = getattr(world, "goal_bindings", None)
+    if offer is None:
+        raise ParameterError(f"goals: expected the goal bindings to make options for (a list of dicts such as "
+                             f"{{'row': 0, 'col': 4}}); only a grid world has doors to default to, got {type(world).__name__}")
+    return offer(kind)
 
 
 def general_options(general, world: MDP, *, name: str | None = None, kind: str = "door", goals=None,
@@ -195,9 +201,6 @@ def general_options(general, world: MDP, *, name: str | None = None, kind: str =
     """
     name = name if name is not None else (general.name or "general")
     names = world.action_names
-    if goals is None and not hasattr(world, "grid"):
-        raise ParameterError(f"goals: expected the goal bindings to make options for (a list of dicts such as "
-                             f"{{'row': 0, 'col': 4}}); only a grid world has doors to default to, got {type(world).__name__}")
     goals = bindings(world, kind) if goals is None else list(goals)
     act_of = np.array([_action_index(b.action, names) for b in general.decision_states])
     out = []
@@ -212,12 +215,12 @@ def general_options(general, world: MDP, *, name: str | None = None, kind: str =
     return out
 
 
-def in_binding_rooms(world: GridWorld, binding: dict) -> np.ndarray:
+def in_binding_rooms(world: MDP, binding: dict) -> np.ndarray:
     """The states on a binding's floor in the rooms it lies in or joins (where a room-local option of it is available).
 
     Parameters
     ----------
-    world : GridWorld
+    world : MDP
     binding : dict
         A goal binding with ``rooms`` (and ``floor``).
 
@@ -246,7 +249,7 @@ def _decisions(general, attributes: dict, G: dict):
     return fast.state_index(obs, include_goal=False, held=held), held[:, fast.goal]
 
 
-def source_options(graphs, world: GridWorld, *, names=None, weight: float = 1.0, bound: int = 100) -> list[Option]:
+def source_options(graphs, world: MDP, *, names=None, weight: float = 1.0, bound: int = 100) -> list[Option]:
     """Untransformed source policies as options in ``world`` (the naive-transfer baseline).
 
     Each is keyed on the raw state ``(floor, x, y, o, status)`` (only ``(floor, x, y, o)``
@@ -257,7 +260,7 @@ def source_options(graphs, world: GridWorld, *, names=None, weight: float = 1.0,
     ----------
     graphs : list of networkx.MultiDiGraph
         The source policies.
-    world : GridWorld
+    world : MDP
     names : list of str, optional
         Option names (default ``source[POLICY_ID]``).
     weight : float
@@ -318,7 +321,7 @@ def run_option(world: MDP, opt: Option, s: int, gamma: float, rng=None, path: li
 
     Parameters
     ----------
-    world : GridWorld
+    world : MDP
     opt : Option
     s : int
         The start state (the option must be available there).

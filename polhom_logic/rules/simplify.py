@@ -294,7 +294,7 @@ def named_conditions(features) -> dict:
     --------
     >>> from polhom_logic.domain import GridWorld
     >>> from polhom_logic.features import FeatureSpace, observations
-    >>> from polhom_logic.policy import door_binding
+    >>> from polhom_logic.domain import door_binding
     >>> w = GridWorld("e1_four_rooms")
     >>> space = FeatureSpace("door").fit(observations(w.attributes, door_binding(w.grid, 0)))
     >>> sorted(named_conditions(space.features_).values())

@@ -31,8 +31,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..abstraction.base import BasePolicy, prepare
-from ..features.observe import graph_map, graph_observations
-from ..policy import BINDING_KINDS, grid_bindings
+from ..domain.mdp import domain_bindings
+from ..features.observe import graph_observations
 from ..exceptions import ParameterError
 
 __all__ = ["TaskSample", "sample_tasks", "Utility", "utility", "incremental_utility", "option_table"]
@@ -237,8 +237,7 @@ def _compound_table(skill, task: TaskSample, kind: str) -> tuple[np.ndarray, np.
     skill's options is, reproducing where one of those reproduces the policy (a choice among them counts once)."""
     avail = np.zeros(task.base.n_states, dtype=bool)
     ok = avail.copy()
-    grid = graph_map(task.base.graph)
-    for binding in (grid_bindings(grid, kind) if grid is not None and kind in BINDING_KINDS else []):
+    for binding in domain_bindings(task.base.graph, kind):
         a, o = _table(skill, task, graph_observations(task.base.graph, binding))
         avail |= a
         ok |= o

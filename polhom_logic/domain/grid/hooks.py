@@ -1,0 +1,68 @@
+"""The grid domain's hooks: how the generic stages rebuild a grid world from a policy file, list its goal
+bindings and observe ``(s, G)`` in it (registered with :func:`polhom_logic.domain.mdp.register_domain`).
+
+Examples
+--------
+>>> from polhom_logic.domain.mdp import domain_of
+>>> domain_of({"map_text": "..."}).name
+'grid'
+"""
+
+from __future__ import annotations
+
+from ..mdp import DomainHooks, register_domain
+from .bindings import BINDING_KINDS, grid_bindings
+from .maps import parse_map
+from .observe import graph_map, grid_observations, grid_observe_one, upgrade_observations
+from .tasks import Task
+from .world import GridWorld
+
+__all__ = ["rebuild_grid_world", "grid_graph_bindings"]
+
+
+def rebuild_grid_world(graph) -> GridWorld:
+    """The :class:`GridWorld` a policy graph was learned in, from its embedded map, task and dynamics.
+
+    Parameters
+    ----------
+    graph : networkx.MultiDiGraph
+
+    Returns
+    -------
+    GridWorld
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> rebuild_grid_world(load_reach_door_policies()[0]).grid.name
+    'e4_types_open'
+    """
+    gr = parse_map(graph.graph["map_text"], source=graph.graph.get("map_source", "<policy>"), name=graph.graph["world"])
+    return GridWorld(gr, Task.from_dict(graph.graph["task"]), stochastic=graph.graph["stochastic"])
+
+
+def grid_graph_bindings(graph, kind: str) -> list:
+    """Every binding of ``kind`` (door, object, trash, tile, stair) in the map a policy graph embeds.
+
+    Parameters
+    ----------
+    graph : networkx.MultiDiGraph
+    kind : str
+
+    Returns
+    -------
+    list of dict
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> len(grid_graph_bindings(load_reach_door_policies()[0], "door"))
+    2
+    """
+    grid = graph_map(graph)
+    return grid_bindings(grid, kind) if grid is not None and kind in BINDING_KINDS else []
+
+
+register_domain(DomainHooks("grid", claims=lambda meta: "map_text" in meta, rebuild=rebuild_grid_world,
+                            bindings=grid_graph_bindings, observe=grid_observations, observe_one=grid_observe_one,
+                            upgrade=upgrade_observations))
