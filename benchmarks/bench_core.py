@@ -139,7 +139,7 @@ def decision(gp) -> dict:
 def gym_step(n: int) -> dict:
     import gymnasium as gym
 
-    import polhom_logic.gymnasium_env  # noqa: F401
+    import polhom_logic.envs.gymnasium_env  # noqa: F401
 
     out = {}
     for observation in ("id", "dict"):

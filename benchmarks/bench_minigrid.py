@@ -1,7 +1,7 @@
 """A REACH DOOR skill inside live MiniGrid envs: how often its options reach their door, and one decision's cost.
 
-For each family and seed the env is reset, its grid converted (``polhom_logic.minigrid``)
-and wrapped in :class:`~polhom_logic.skill_wrapper.SkillOptions`; then, for each door and
+For each family and seed the env is reset, its grid converted (``polhom_logic.envs.minigrid``)
+and wrapped in :class:`~polhom_logic.envs.skill_wrapper.SkillOptions`; then, for each door and
 each state where that door's option is available (its rule holds), the env is reset with
 the same seed, its doors unlocked and opened (REACH DOOR fetches no key; the issue's
 DoorKey figure had the door open too) and its Goal tile lifted (stepping on it ends a
@@ -36,7 +36,7 @@ import minigrid  # noqa: E402,F401
 from polhom_logic.abstraction import load_skill  # noqa: E402
 from polhom_logic.domain import GridWorld  # noqa: E402
 from polhom_logic.reuse import general_options, run_option  # noqa: E402
-from polhom_logic.skill_wrapper import SkillOptions  # noqa: E402
+from polhom_logic.envs.skill_wrapper import SkillOptions  # noqa: E402
 
 FAMILIES = ("MiniGrid-MultiRoom-N2-S4-v0", "MiniGrid-MultiRoom-N4-S5-v0", "MiniGrid-FourRooms-v0",
             "MiniGrid-DoorKey-8x8-v0", "MiniGrid-LockedRoom-v0")

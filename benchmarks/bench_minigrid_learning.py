@@ -1,7 +1,7 @@
 """SMDP learning of MiniGrid's own task through the skill wrapper: with the REACH DOOR skill vs primitives only.
 
 Each run is one MultiRoom-N4-S5 layout (seed r): the agent learns to reach its Goal tile by
-tabular SMDP Q-learning (:func:`polhom_logic.skill_wrapper.learn_with_options`) over
+tabular SMDP Q-learning (:func:`polhom_logic.envs.skill_wrapper.learn_with_options`) over
 MiniGrid's left, right, forward and toggle, with or without the skill's options
 (``reach_door[k]`` for the layout's doors), the same learner settings for both. The
 learning episodes start anywhere in the layout (exploring starts: from the env's own start
@@ -33,7 +33,7 @@ import gymnasium as gym  # noqa: E402
 import minigrid  # noqa: E402,F401
 
 from polhom_logic.abstraction import load_skill  # noqa: E402
-from polhom_logic.skill_wrapper import SkillOptions, learn_with_options  # noqa: E402
+from polhom_logic.envs.skill_wrapper import SkillOptions, learn_with_options  # noqa: E402
 
 ENV = "MiniGrid-MultiRoom-N4-S5-v0"
 ACTIONS = [0, 1, 2, 5]          # left, right, forward, toggle

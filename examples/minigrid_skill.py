@@ -1,7 +1,7 @@
 """A REACH DOOR skill inside a MiniGrid env: convert the layout, offer the skill as options, watch one run.
 
 1. Abstract REACH DOOR from this library's shipped policies (two doors of one room).
-2. Make a MiniGrid MultiRoom env, convert its layout (``polhom_logic.minigrid``) and wrap
+2. Make a MiniGrid MultiRoom env, convert its layout (``polhom_logic.envs.minigrid``) and wrap
    the env so that each door's option is one more action (``SkillOptions``).
 3. From every state where the option of the first door is available, run it inside the
    live env (it opens the closed door with TOGGLE) and count how often it gets there.
@@ -23,7 +23,7 @@ import minigrid  # noqa: E402,F401  (registers the MiniGrid envs)
 
 from polhom_logic.abstraction import abstract_policies  # noqa: E402
 from polhom_logic.datasets import load_reach_door_policies  # noqa: E402
-from polhom_logic.skill_wrapper import SkillOptions  # noqa: E402
+from polhom_logic.envs.skill_wrapper import SkillOptions  # noqa: E402
 
 
 def main(env_id: str, seed: int, max_states: int) -> None:

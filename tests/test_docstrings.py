@@ -23,7 +23,8 @@ numpydoc_validate = pytest.importorskip("numpydoc.validate")
 import polhom_logic  # noqa: E402
 
 CODES = {"GL08", "PR01", "PR02", "RT01", "EX01"}
-SKIP_MODULES = {"polhom_logic.gymnasium_env", "polhom_logic.skill_wrapper"}   # the gym extra; checked below when present
+SKIP_MODULES = {"polhom_logic.envs.gymnasium_env", "polhom_logic.envs.skill_wrapper",
+                "polhom_logic.gymnasium_env", "polhom_logic.skill_wrapper"}   # the gym extra; checked below when present
 
 
 def _public():
@@ -95,7 +96,7 @@ def test_compiled_kernels_document_parameters_returns_and_examples():
             assert a.arg in params, f"kernels.{f.name}: parameter {a.arg!r} not documented"
 
 
-@pytest.mark.parametrize("qualname", ["polhom_logic.gymnasium_env.GridWorldEnv", "polhom_logic.skill_wrapper.SkillOptions"])
+@pytest.mark.parametrize("qualname", ["polhom_logic.envs.gymnasium_env.GridWorldEnv", "polhom_logic.envs.skill_wrapper.SkillOptions"])
 def test_the_gymnasium_modules_document_themselves(qualname):
     pytest.importorskip("gymnasium")
     res = numpydoc_validate.validate(qualname)

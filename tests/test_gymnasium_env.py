@@ -6,7 +6,7 @@ gym = pytest.importorskip("gymnasium", exc_type=ImportError)
 
 
 def test_env_checker_and_determinism():
-    import polhom_logic.gymnasium_env  # noqa: F401  (registers the id)
+    import polhom_logic.envs.gymnasium_env  # noqa: F401  (registers the id)
     from gymnasium.utils.env_checker import check_env
 
     from polhom_logic.domain import ReachDoor
@@ -34,7 +34,7 @@ def test_env_checker_passes_without_a_warning(observation, codes):
 
     from gymnasium.utils.env_checker import check_env
 
-    import polhom_logic.gymnasium_env  # noqa: F401
+    import polhom_logic.envs.gymnasium_env  # noqa: F401
     from polhom_logic.domain import CleanRooms, parse_map
 
     tiny = parse_map("floor 0:\n#######\n#b.#..#\n#..D.T#\n#r.#..#\n#######\n", name="tiny")   # two objects, a trash can
@@ -46,7 +46,7 @@ def test_env_checker_passes_without_a_warning(observation, codes):
 
 
 def test_registered_time_limit_and_seeding():
-    import polhom_logic.gymnasium_env  # noqa: F401
+    import polhom_logic.envs.gymnasium_env  # noqa: F401
     env = gym.make("polhom_logic/GridWorld-v0", world="e1_two_rooms", stochastic=True)
     assert env.spec.max_episode_steps == 1000
     obs, _ = env.reset(seed=5)
@@ -63,7 +63,7 @@ def test_registered_time_limit_and_seeding():
 
 def test_minigrid_action_codes_and_observation():
     from polhom_logic.domain import CleanRooms, ReachDoor
-    from polhom_logic.gymnasium_env import MINIGRID_ACTIONS, GridWorldEnv
+    from polhom_logic.envs.gymnasium_env import MINIGRID_ACTIONS, GridWorldEnv
 
     env = GridWorldEnv("e1_two_rooms", ReachDoor(goal=0), action_codes="minigrid")
     assert env.action_space.n == 7 and set(MINIGRID_ACTIONS) == set(range(7))
@@ -86,7 +86,7 @@ def test_rgb_array_draws_the_agent_where_it_is():
     import numpy as np
 
     from polhom_logic.domain import ReachDoor
-    from polhom_logic.gymnasium_env import GridWorldEnv
+    from polhom_logic.envs.gymnasium_env import GridWorldEnv
 
     env = GridWorldEnv("e1_two_rooms", ReachDoor(goal=0), render_mode="rgb_array")
     env.reset(seed=0, options={"state": (6, 5, 0)})

@@ -13,7 +13,7 @@ from minigrid.core.world_object import Ball, Box, Door, Goal, Key, Lava, Wall  #
 from polhom_logic.cli import main  # noqa: E402
 from polhom_logic.domain import GridWorld, ReachDoor, ReachTile, Tile, load_map, parse_map  # noqa: E402
 from polhom_logic.exceptions import ParameterError  # noqa: E402
-from polhom_logic.minigrid import grid_to_map_text, minigrid_world  # noqa: E402
+from polhom_logic.envs.minigrid import grid_to_map_text, minigrid_world  # noqa: E402
 
 
 def _handmade():
@@ -95,7 +95,7 @@ def test_skill_options_in_a_live_minigrid_env_toggle_closed_doors():
     import numpy as np
 
     from polhom_logic.datasets import load_reach_door_skill
-    from polhom_logic.skill_wrapper import SkillOptions
+    from polhom_logic.envs.skill_wrapper import SkillOptions
 
     env = SkillOptions(gym.make("MiniGrid-MultiRoom-N2-S4-v0"), load_reach_door_skill(), n_options=2)
     with warnings.catch_warnings():
@@ -125,7 +125,7 @@ def _multiroom(seed=0):
     import warnings
 
     from polhom_logic.datasets import load_reach_door_skill
-    from polhom_logic.skill_wrapper import SkillOptions
+    from polhom_logic.envs.skill_wrapper import SkillOptions
     base = gym.make("MiniGrid-MultiRoom-N2-S4-v0")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)
@@ -173,7 +173,7 @@ def test_a_wrapper_step_equals_the_hand_stepped_episode():
 
 
 def test_learning_minigrid_s_own_task_through_the_wrapper():
-    from polhom_logic.skill_wrapper import learn_with_options
+    from polhom_logic.envs.skill_wrapper import learn_with_options
     env = _multiroom()
     u = env.env.unwrapped
     key = env.state_key()
@@ -228,7 +228,7 @@ def test_an_option_decides_in_the_live_env_wherever_its_world_does():
     import numpy as np
 
     from polhom_logic.datasets import load_reach_door_skill
-    from polhom_logic.skill_wrapper import SkillOptions
+    from polhom_logic.envs.skill_wrapper import SkillOptions
     env = SkillOptions(gym.make("MiniGrid-MultiRoom-N4-S5-v0"), load_reach_door_skill(), n_options=4)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)

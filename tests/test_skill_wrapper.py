@@ -7,12 +7,12 @@ import pytest
 
 gym = pytest.importorskip("gymnasium", exc_type=ImportError)
 
-import polhom_logic.gymnasium_env  # noqa: E402,F401
+import polhom_logic.envs.gymnasium_env  # noqa: E402,F401
 from polhom_logic.datasets import load_reach_door_skill  # noqa: E402
 from polhom_logic.domain import ReachDoor  # noqa: E402
 from polhom_logic.exceptions import ParameterError  # noqa: E402
 from polhom_logic.reuse import general_options, run_option  # noqa: E402
-from polhom_logic.skill_wrapper import SkillOptions  # noqa: E402
+from polhom_logic.envs.skill_wrapper import SkillOptions  # noqa: E402
 
 
 def test_a_wrapper_step_is_the_option_run_to_its_end():
@@ -62,7 +62,7 @@ def _door1_env():
 
 
 def test_learning_through_the_wrapper_finds_the_optimum_and_is_seeded():
-    from polhom_logic.skill_wrapper import learn_with_options
+    from polhom_logic.envs.skill_wrapper import learn_with_options
     env = _door1_env()
     runs = [learn_with_options(env, steps=30_000, seed=3, optimal=96.8, layout_seed=0, eval_every=5000,
                                exploring_starts=True, use_options=use) for use in (True, True, False)]
@@ -82,7 +82,7 @@ def test_learning_through_the_wrapper_finds_the_optimum_and_is_seeded():
     ({"actions": [7]}, r"actions: expected primitive actions 0..2, got \[7\]"),
 ])
 def test_learning_errors_are_pinned(kwargs, message):
-    from polhom_logic.skill_wrapper import learn_with_options
+    from polhom_logic.envs.skill_wrapper import learn_with_options
     args = {"steps": 10, "seed": 0, "optimal": 1.0, **kwargs}
     with pytest.raises(ParameterError, match=message):
         learn_with_options(_door1_env(), **args)

@@ -143,7 +143,7 @@ def _cmd_import_minigrid(args) -> int:
     except ImportError:
         raise TaskError("import-minigrid: needs MiniGrid: pip install 'polhom_logic[minigrid]'") from None
     from .._io import atomic_write_text
-    from ..minigrid import minigrid_world
+    from ..envs.minigrid import minigrid_world
 
     if args.env_id not in gym.registry:
         known = sorted(k for k in gym.registry if k.startswith("MiniGrid-"))[:6]
