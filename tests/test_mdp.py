@@ -336,6 +336,12 @@ def test_cli_learns_abstracts_verifies_and_exports_taxi(tmp_path, capsys):
     assert "options act as the policies at 100.0%" in capsys.readouterr().out
     assert main(["rules", "export", str(tmp_path / "skill.json"), "--format", "text"]) == 0
     assert "goal: DIST ≤ 0" in capsys.readouterr().out
+    # reuse on the task a policy file embeds, with an option for another landmark too
+    assert main(["reuse", str(tmp_path / "skill.json"), files[1], "--goals", "taxi_row=0,taxi_col=0", "--runs", "2",
+                 "--steps", "2000", "--out", str(tmp_path / "reuse"), "--no-progress", "--json"]) == 0
+    row = json.loads(capsys.readouterr().out)["Taxi-v4_taxi_row4_taxi_col0"]
+    assert [o["name"] for o in row["_options"]["general"]] == ["skill[0]", "skill[1]"]
+    assert row["primitive"]["steps_to_90"]["runs"] == 2
 
 
 @pytest.mark.parametrize("argv,message", [
@@ -347,6 +353,7 @@ def test_cli_learns_abstracts_verifies_and_exports_taxi(tmp_path, capsys):
     (["learn", "gym:Taxi-v4", "--actions", "UP", "--goal", "taxi_row=0", "--out", "o"], "actions: expected action numbers or names (SOUTH, NORTH, EAST, WEST, PICKUP, DROPOFF), got 'UP'"),
     (["learn", "gym:FrozenLake-v1", "--stochastic", "--goal", "tile=3", "--out", "o"], "--stochastic: a Gymnasium environment brings its own dynamics (e.g. FrozenLake-v1 slips)"),
     (["learn", "e1_two_rooms", "--blocked", "--out", "o"], "--blocked: only for a Gymnasium environment (gym:ENV-ID), not the map 'e1_two_rooms'"),
+    (["reuse", "s.json", "e1_two_rooms", "--goals", "x=1", "--out", "o"], "cannot read"),
     (["grammar", "check", "taxi", "--attributes", "taxi_row"], "attribute 'C' reads raw attribute 'taxi_col', which --attributes does not supply (it has: taxi_row)"),
     (["grammar", "check", "taxi", "--attributes", "a", "--world", "e1_two_rooms"], "--world, --attributes: give one of --world, --policy and --attributes"),
 ])

@@ -57,10 +57,12 @@ def _cmd_chores(args) -> int:
 def _cmd_reuse(args) -> int:
     from ..experiments.reuse import reuse_skill
 
+    from ..domain.mdp import parse_binding
     conds = tuple(args.conditions.split(",")) if args.conditions else ("primitive", "general", "general_bound")
+    goals = [parse_binding(t, "--goals") for t in args.goals.split(";")] if args.goals else None
     r = reuse_skill(args.skill, args.map, args.out, goal=args.goal, stochastic=args.stochastic, runs=args.runs,
                     seed=args.seed, jobs=args.jobs, steps=args.steps, conditions=conds, progress=not args.no_progress,
-                    q_init=args.q_init)
+                    q_init=args.q_init, goals=goals)
     if args.json:
         print(json.dumps(r["worlds"], indent=1, default=str))
         return 0

@@ -202,8 +202,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("reuse", help="learn a door of your own map with a stored skill as options, against primitive actions only")
     s.add_argument("skill", help="a skill JSON file (from polhom abstract or polhom run)")
-    s.add_argument("map", help="a .map file or a built-in world name")
+    s.add_argument("map", help="a .map file or a built-in world name; or a policy file (.json) of any MDP, whose task is learned")
     s.add_argument("--goal", type=_int_in(0, 255, "a door number"), help="the door to reach (default: the map's goal door, else 0)")
+    s.add_argument("--goals", help="with a policy file: more goal bindings to offer options for, NAME=VALUE[,...] "
+                                   "separated by ';' (default: the task's own goal only)")
     s.add_argument("--stochastic", action="store_true", help="the 80/20 dynamics")
     s.add_argument("--runs", type=_int_in(1, MAX_RUNS, "a number of runs"), default=30)
     s.add_argument("--steps", type=STEPS, help="primitive steps per run (default 150,000; 400,000 stochastic)")

@@ -344,15 +344,17 @@ def _world_outputs(out: Path, label: str, r: dict, conds: dict, title: str):
 def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: bool = False, runs: int = 30,
                 seed: int = 0, jobs: int = 1, steps: int | None = None, weight: float = 2.0,
                 conditions=("primitive", "general", "general_bound"), progress: bool = True,
-                backend: str = "loky", scheduler: str | None = None, q_init: float = 0.0) -> dict:
-    """How much faster a stored REACH DOOR skill learns a door of the user's own map; writes ``out``.
+                backend: str = "loky", scheduler: str | None = None, q_init: float = 0.0, goals=None) -> dict:
+    """How much faster a stored skill learns a task of the user's own: a door of a map, or the task of a policy
+    file of any MDP; writes ``out``.
 
     Parameters
     ----------
     skill : GeneralPolicy or path
         A skill (a general policy, with or without a lattice) or its file.
     world_map : str or path
-        A built-in map name or a ``.map`` file.
+        A built-in map name or a ``.map`` file; or a policy file (``.json``) of any MDP,
+        whose embedded model and goal binding are the task.
     out : path
         Where ``results.json``, ``results.md``, ``results.csv`` and the curves go.
     goal : int, optional
@@ -365,8 +367,10 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
         The options' exploration weight (primitives have 1). Action-set control gives a
         lone skill that pays the boost weight, 2.
     conditions : sequence of str
-        Of ``primitive``, ``general`` (an option per door), ``general_bound`` (the goal
-        door's option only).
+        Of ``primitive``, ``general`` (an option per door, or per binding of ``goals``),
+        ``general_bound`` (the goal's option only).
+    goals : list of dict, optional
+        With a policy file: the goal bindings of ``general``'s options (default: the task's own).
     progress : bool
         A progress bar on stderr.
 
@@ -389,6 +393,12 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
     if bad or not conditions:
         raise ParameterError(f"conditions: expected some of primitive, general, general_bound, got {list(conditions)}")
     gp = skill if isinstance(skill, GeneralPolicy) else load_skill(skill)
+    if str(world_map).endswith(".json"):
+        return _reuse_on_policy(gp, world_map, out, goal=goal, goals=goals, stochastic=stochastic, runs=runs, seed=seed,
+                                jobs=jobs, steps=steps, weight=weight, conditions=conditions, progress=progress,
+                                backend=backend, scheduler=scheduler, q_init=q_init)
+    if goals is not None:
+        raise ParameterError(f"goals: only with a policy file (any MDP); a map's options are one per door ({world_map})")
     grid = load_map(world_map)
     if not grid.doors:
         raise ParameterError(f"{world_map}: the map has no door to reach")
@@ -418,13 +428,49 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
     return results
 
 
+def _reuse_on_policy(gp, policy_file, out, *, goal, goals, stochastic, runs, seed, jobs, steps, weight, conditions,
+                     progress, backend, scheduler, q_init) -> dict:
+    """:func:`reuse_skill` on the MDP and goal a policy file embeds (any MDP)."""
+    from ..policy import load_policy, world_of
+    if goal is not None or stochastic:
+        raise ParameterError(f"{policy_file}: a policy file brings its own goal and dynamics; drop "
+                             f"{'goal' if goal is not None else 'stochastic'}")
+    world = world_of(load_policy(policy_file))
+    task_goal = dict(getattr(world, "goal", {}) or {})
+    if not task_goal:
+        raise ParameterError(f"{policy_file}: the policy's task has no goal binding to reach")
+    offered = [task_goal] + [g for g in (goals or []) if g != task_goal]
+    name = gp.name or "skill"
+    opts = general_options(gp, world, goals=offered, name=name, weight=weight)
+    conds = {c: ([] if c == "primitive" else opts if c == "general" else opts[:1]) for c in conditions}
+    settings = _learner_settings(world.stochastic, steps, q_init)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    timer = Timer()
+    label = Path(str(policy_file)).stem
+    bar = progress_bar(len(conds) * runs, f"reuse {label}", progress)
+    r = run_conditions(world, conds, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
+                       backend=backend, scheduler=scheduler)
+    bar.close()
+    summary, plot = _world_outputs(out, label, r, conds, f"{name} in {label}, goal {task_goal}")
+    timer.mark("reuse")
+    results = {"experiment": "reuse", "seed": seed, "runs": runs, "stochastic": world.stochastic, "goal": task_goal,
+               "map": str(policy_file), "skill": gp.name, "learner": settings, "weight": weight,
+               "general_policy": {"abstract_states": len(gp.decision_states), "lattice": lattice_summary(gp)},
+               "worlds": {label: summary}, "curve_plots": {label: plot}, "seconds": {**timer.parts, "total": timer.total}}
+    write_results(out, results, _markdown(results))
+    return results
+
+
 def _fmt(v, scale=1.0, digits=0):
     return "—" if v is None else f"{v / scale:,.{digits}f}"
 
 
 def _markdown(r: dict) -> str:
     g = r["general_policy"]
-    what = "CLEAN ROOMS with general policies as options" if "general_policies" in r else "REACH DOOR reused in novel worlds"
+    what = ("CLEAN ROOMS with general policies as options" if "general_policies" in r else
+            f"a skill reused on the task {r['goal']} of {r['map']}" if isinstance(r.get("goal"), dict) else
+            "REACH DOOR reused in novel worlds")
     learner = {k: r["learner"][k] for k in ("epsilon", "q_init", "alpha", "omega", "backup", "plan_every", "prefer_weighted") if k in r["learner"]}
     lines = [f"# {r['experiment']}: {what} ({'stochastic' if r['stochastic'] else 'deterministic'})", "",
              f"seed {r['seed']}, {r['runs']} runs per condition, {r['learner']['steps']:,} primitive steps per run, "
