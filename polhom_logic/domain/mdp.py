@@ -982,10 +982,9 @@ class TabularMDP(TabularModel):
         prob[mask, :, 0] = 1.0
         starts = self.start_states[~mask[self.start_states]]
         gr = None if goal_reward is None and self.goal_reward == 0 else max(self.goal_reward, float(rew.max()))
-        return TabularMDP(nxt, prob, rew, done, attributes=self.attributes, action_names=self.action_names,
-                          start_states=starts if len(starts) else None, goal=goal, name=name or self.name,
-                          step_reward=self.step_reward if step_reward is None else step_reward, goal_reward=gr,
-                          source=self.source, describe_attributes=self.describe_attributes)
+        return self._derived((nxt, prob, rew, done), start_states=starts if len(starts) else None, goal=goal,
+                             name=name or self.name, goal_reward=gr,
+                             step_reward=self.step_reward if step_reward is None else step_reward)
 
     def with_attributes(self, extra: dict) -> TabularMDP:
         """The same MDP with more raw attributes (for example :func:`blocked_attributes`).
@@ -1005,10 +1004,7 @@ class TabularMDP(TabularModel):
         >>> list(mdp.attributes)
         ['i', 'odd']
         """
-        return TabularMDP(self.next_state, self.prob, self.reward, self.done, attributes={**self.attributes, **extra},
-                          action_names=self.action_names, start_states=self.start_states, goal=self.goal or None,
-                          name=self.name, step_reward=self.step_reward, goal_reward=self.goal_reward, source=self.source,
-                          describe_attributes=self.describe_attributes)
+        return self._derived(attributes={**self.attributes, **extra})
 
     def restrict(self, states, *, attributes=None, name: str | None = None) -> TabularMDP:
         """The MDP over a subset of states closed under the model (renumbered in order).
@@ -1052,12 +1048,19 @@ class TabularMDP(TabularModel):
         if unknown:
             raise ParameterError(f"attributes: names {', '.join(map(repr, unknown))}, which the states do not have")
         starts = new[self.start_states]
-        return TabularMDP(np.where(self.prob[keep] > 0, new[nxt], np.arange(len(keep))[:, None, None]), self.prob[keep],
-                          self.reward[keep], self.done[keep], attributes={k: self.attributes[k][keep] for k in names},
-                          action_names=self.action_names, start_states=starts[starts >= 0], goal=self.goal or None,
-                          name=name or self.name, step_reward=self.step_reward,
-                          goal_reward=self.goal_reward, source=self.source,
-                          describe_attributes=[k for k in self.describe_attributes if k in names] or None)
+        model = (np.where(self.prob[keep] > 0, new[nxt], np.arange(len(keep))[:, None, None]), self.prob[keep],
+                 self.reward[keep], self.done[keep])
+        return self._derived(model, attributes={k: self.attributes[k][keep] for k in names},
+                             start_states=starts[starts >= 0], name=name or self.name,
+                             describe_attributes=[k for k in self.describe_attributes if k in names] or None)
+
+    def _derived(self, model=None, **changes) -> TabularMDP:
+        """A new MDP like this one: ``model`` (next states, probabilities, rewards, ends) and ``changes`` replaced."""
+        kw = dict(attributes=self.attributes, action_names=self.action_names, start_states=self.start_states,
+                  goal=self.goal or None, name=self.name, step_reward=self.step_reward, goal_reward=self.goal_reward,
+                  source=self.source, describe_attributes=self.describe_attributes)
+        kw.update(changes)
+        return TabularMDP(*(model or (self.next_state, self.prob, self.reward, self.done)), **kw)
 
     @property
     def terminal_mask(self) -> np.ndarray:

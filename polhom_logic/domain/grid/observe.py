@@ -70,6 +70,14 @@ def spatial(attributes: dict, goal) -> bool:
     return isinstance(goal, dict) and "x" in goal and "y" in goal and "x" in attributes and "y" in attributes
 
 
+def _goal_cell(goal: dict) -> tuple[int, int, int]:
+    """The goal binding's cell ``(x, y, floor)``, as ints."""
+    try:
+        return int(goal["x"]), int(goal["y"]), int(goal.get("floor", 0))
+    except (KeyError, TypeError, ValueError):
+        raise ParameterError(f"goal: expected a mapping with integer 'x' and 'y', got {goal!r}") from None
+
+
 def grid_observations(attributes: dict, goal: dict):
     """The grid's observations of many states under ``goal``, or ``None`` when the goal binds no position.
 
@@ -92,11 +100,7 @@ def grid_observations(attributes: dict, goal: dict):
     """
     if not spatial(attributes, goal):
         return None
-    try:
-        gx, gy = int(goal["x"]), int(goal["y"])
-    except (KeyError, TypeError, ValueError):
-        raise ParameterError(f"goal: expected a mapping with integer 'x' and 'y', got {goal!r}") from None
-    gf = int(goal.get("floor", 0))
+    gx, gy, gf = _goal_cell(goal)
     x = np.asarray(attributes["x"])
     n = len(x)
     out = {k: np.asarray(v) for k, v in attributes.items()}
@@ -217,11 +221,7 @@ def grid_observe_one(raw: dict, goal: dict):
     """
     if not spatial(raw, goal):
         return None
-    try:
-        gx, gy = int(goal["x"]), int(goal["y"])
-    except (KeyError, TypeError, ValueError):
-        raise ParameterError(f"goal: expected a mapping with integer 'x' and 'y', got {goal!r}") from None
-    gf = int(goal.get("floor", 0))
+    gx, gy, gf = _goal_cell(goal)
     out = dict(raw)
     floor = raw.get("floor", 0)
     out.update(goal_x=gx, goal_y=gy, goal_floor=gf, goal_dfloor=gf - floor,
