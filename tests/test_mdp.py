@@ -355,6 +355,10 @@ def test_cli_learns_abstracts_verifies_and_exports_taxi(tmp_path, capsys):
     (["learn", "e1_two_rooms", "--blocked", "--out", "o"], "--blocked: only for a Gymnasium environment (gym:ENV-ID), not the map 'e1_two_rooms'"),
     (["reuse", "s.json", "e1_two_rooms", "--goals", "x=1", "--out", "o"], "cannot read"),
     (["grammar", "check", "taxi", "--attributes", "taxi_row"], "attribute 'C' reads raw attribute 'taxi_col', which --attributes does not supply (it has: taxi_row)"),
+    (["grammar", "check", "taxi"], "which the observations do not supply (they have: blocked_back, blocked_back_left, "
+                                   "blocked_back_right, blocked_front, blocked_front_left, blocked_front_right, blocked_left, "
+                                   "blocked_right, door0_floor, door0_index, door0_present, door0_x, ...); a grammar of "
+                                   "another domain is checked against a policy of it (--policy FILE) or its attribute names"),
     (["grammar", "check", "taxi", "--attributes", "a", "--world", "e1_two_rooms"], "--world, --attributes: give one of --world, --policy and --attributes"),
 ])
 def test_cli_errors_on_a_gymnasium_mdp_are_one_line(argv, message, tmp_path, monkeypatch, capsys):
@@ -368,8 +372,24 @@ def test_cli_errors_on_a_gymnasium_mdp_are_one_line(argv, message, tmp_path, mon
 @pytest.mark.parametrize("grammar,attributes", [
     ("chores", "holding,sub_hops,sub_dfloor,stair,sub_left"),
     ("taxi", "taxi_row,taxi_col,goal_taxi_row,goal_taxi_col,blocked_north,blocked_south,blocked_east,blocked_west"),
+    ("frozenlake", "row,col,goal_row,goal_col,hole_north,hole_south,hole_east,hole_west,blocked_up,blocked_down,"
+                   "blocked_right,blocked_left"),
 ])
 def test_grammars_for_other_domains_check_clean_against_their_attributes(grammar, attributes, capsys):
     from polhom_logic.cli import main
     assert main(["grammar", "check", grammar, "--attributes", attributes]) == 0
     assert "is valid and reads only the given attributes" in capsys.readouterr().out
+
+
+def test_every_shipped_grammar_checks_clean_with_the_command_its_docs_give(capsys):
+    import re
+    import shlex
+    from pathlib import Path
+    from polhom_logic.cli import main
+    from polhom_logic.features import list_grammars
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "grammar.md").read_text()
+    commands = [shlex.split(line.split("#")[0])[1:] for line in re.findall(r"^polhom grammar check .*$", doc, re.M)]
+    assert sorted(c[2] for c in commands) == list_grammars()
+    for argv in commands:
+        assert main(argv) == 0, argv
+    capsys.readouterr()

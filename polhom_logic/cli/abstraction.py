@@ -70,7 +70,14 @@ def _cmd_grammar_check(args) -> int:
         space = FeatureSpace(g).fit(obs)
         on, n = args.policy, len(next(iter(obs.values())))
     else:
-        g, world, obs, space = _fitted_space(args.file, args.world, None)
+        from ..exceptions import GrammarError
+        try:
+            g, world, obs, space = _fitted_space(args.file, args.world, None)
+        except GrammarError as exc:
+            if args.world is not None or "which the observations do not supply" not in str(exc):
+                raise
+            raise GrammarError(f"{exc}; a grammar of another domain is checked against a policy of it (--policy FILE) "
+                               f"or its attribute names (--attributes A,B,...)") from None
         on, n = world.grid.name, world.n_states
     report = {"grammar": g.name, "title": g.title, "source": g.source,
               "sorts": {s.name: s.kind for s in g.sorts.values()},
