@@ -98,6 +98,6 @@ def test_compiled_kernels_document_parameters_returns_and_examples():
 
 @pytest.mark.parametrize("qualname", ["polhom_logic.envs.gymnasium_env.GridWorldEnv", "polhom_logic.envs.skill_wrapper.SkillOptions"])
 def test_the_gymnasium_modules_document_themselves(qualname):
-    pytest.importorskip("gymnasium")
+    pytest.importorskip("gymnasium", exc_type=ImportError)
     res = numpydoc_validate.validate(qualname)
     assert not [e for e in res["errors"] if e[0] in CODES], [e for e in res["errors"] if e[0] in CODES]

@@ -18,7 +18,7 @@ from polhom_logic.policy import load_policy, policy_graph, policy_to_json, save_
 from polhom_logic.reuse import general_options, run_option, smdp_q_learning
 from polhom_logic.rules import export_ruleset
 
-gym = pytest.importorskip("gymnasium")
+gym = pytest.importorskip("gymnasium", exc_type=ImportError)
 
 
 def frozen_lake(slippery=True):
