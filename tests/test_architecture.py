@@ -171,3 +171,29 @@ def test_the_grid_check_sees_a_grid_import(tmp_path):
     assert _imports_of(node, probe) == ["domain"] and "GridWorld" in _grid_names()
     node = ast.parse("from ..domain.grid.world import GridWorld").body[0]
     assert _imports_of(node, PKG / "policy" / "io.py")[0].startswith(GRID_MODULES)
+
+
+def test_the_core_depends_on_one_json_schema_validator():
+    # issue 31: the core required both jsonschema and jsonschema-rs; the compiled one is the `fast` extra
+    import tomllib
+    project = tomllib.loads((PKG.parent / "pyproject.toml").read_text())["project"]
+    names = [d.split(">")[0].split("=")[0].split("<")[0].strip() for d in project["dependencies"]]
+    assert [n for n in names if n.startswith("jsonschema")] == ["jsonschema"]
+    assert any(d.startswith("jsonschema-rs") for d in project["optional-dependencies"]["fast"])
+
+
+def test_files_are_checked_the_same_without_the_fast_extra(monkeypatch, tmp_path):
+    import json
+    import pytest
+    from polhom_logic import _io
+    from polhom_logic.datasets import load_reach_door_policies
+    from polhom_logic.exceptions import PolicyFormatError
+    from polhom_logic.policy import load_policy, policy_to_json
+    monkeypatch.setattr(_io, "_fast_validator", lambda kind: None)
+    doc = policy_to_json(load_reach_door_policies()[0])
+    (tmp_path / "ok.json").write_text(json.dumps(doc))
+    assert load_policy(tmp_path / "ok.json").number_of_nodes() == 846
+    doc["graph"]["actions"] = []
+    (tmp_path / "bad.json").write_text(json.dumps(doc))
+    with pytest.raises(PolicyFormatError, match=r"bad\.json: \$\.graph\.actions: \[\] should be non-empty"):
+        load_policy(tmp_path / "bad.json")
