@@ -141,3 +141,15 @@ def test_learner_errors_name_the_parameter():
         smdp_q_learning(w, [], steps=0)
     with pytest.raises(PolhomError, match=r"^macro_table: the world is stochastic"):
         macro_table(_corridor(stochastic=True), [], 0.99)
+
+
+def test_smdp_result_reads_the_kernel_state_by_its_field_names():
+    # issue 31: smdp_q_learning read the kernel's state vector as st[5], st[6], st[2] and built SMDPResult positionally
+    import ast
+    import inspect
+    from polhom_logic.kernels import SMDP_STATE
+    from polhom_logic.reuse import smdp
+    src = inspect.getsource(smdp.smdp_q_learning)
+    literal = [n for n in ast.walk(ast.parse(src)) if isinstance(n, ast.Subscript) and isinstance(n.value, ast.Name)
+               and n.value.id == "st" and isinstance(n.slice, ast.Constant)]
+    assert not literal and set(SMDP_STATE) >= {"t", "bi", "episodes", "calls", "opt_steps", "model_overflow"}

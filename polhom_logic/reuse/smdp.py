@@ -298,30 +298,34 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
 
     need = smdp_buffer_need(max_bound)
     st = np.zeros(len(SMDP_STATE), dtype=np.int64)
+    T, BI, EPISODES, CALLS, OPT_STEPS, OVERFLOW = (SMDP_STATE.index(k) for k in
+                                                   ("t", "bi", "episodes", "calls", "opt_steps", "model_overflow"))
     seen = np.zeros((S, 2), dtype=np.int64)
     buf = rng.random(max(65536, 4 * need))
     eval_pts, eval_ret = [], []
     next_eval = eval_every
     next_plan, n_plans = (plan_every or steps + 1), 0
     vwork = np.zeros(S)
-    while st[5] < steps:
-        if st[6] + need > len(buf):
+    while st[T] < steps:
+        if st[BI] + need > len(buf):
             buf = rng.random(len(buf))
-            st[6] = 0
+            st[BI] = 0
         run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, learn_from, nxt_w, cum, rew_w, done_w, not det,
             tn, tr, tdone, ttau, path_ptr, *path, opt_action, opt_avail, opt_arrived, bound,
             gamma, gpow, epsilon, const_alpha, omega, counting, intra_option, max_episode_steps, steps,
             min(next_eval, next_plan, steps), buf, need, st, seen, model, counts, ends, wts, rsum, n_opt)
-        while plan_every and st[5] >= next_plan:      # an option may carry t past several sweep points: one sweep each
+        while plan_every and st[T] >= next_plan:      # an option may carry t past several sweep points: one sweep each
             sweep(Q, visits, counts, nxt_w, rew_w, done_w, gamma, ends, wts, rsum, n_opt, vwork, n_plans % 2 == 1)
             n_plans += 1
             next_plan += plan_every
-        while st[5] >= next_eval and next_eval <= steps:
+        while st[T] >= next_eval and next_eval <= steps:
             eval_pts.append(next_eval)
             eval_ret.append(evaluate(len(eval_pts)))
             next_eval += eval_every
     curve = Curve(np.array(eval_pts, dtype=float), np.array(eval_ret), optimal, world.step_reward / (1.0 - gamma))
     names = list(world.action_names) + [o.name for o in options]
-    return SMDPResult(Q, curve, int(st[5]), int(st[2]), int(st[3]), int(st[4]), time.perf_counter() - tic, names, int(st[8]))
+    return SMDPResult(q=Q, curve=curve, steps=int(st[T]), episodes=int(st[EPISODES]), option_calls=int(st[CALLS]),
+                      option_steps=int(st[OPT_STEPS]), seconds=time.perf_counter() - tic, names=names,
+                      model_overflow=int(st[OVERFLOW]))
 
 
