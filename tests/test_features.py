@@ -287,6 +287,20 @@ def test_feature_space_is_a_scikit_learn_transformer(e1_space):
         warnings.simplefilter("ignore")
         results = check_estimator(FeatureSpace(), on_fail=None)
     assert results and not [r for r in results if r["status"] == "failed"]
+    # issue 31: "no check failed" also held when nothing was checked. A transformer of dicts declares no 2-D input,
+    # so check_estimator runs only its cloning check; run the checks that take no data by name, and the data ones
+    # (pickling, idempotent fit, parameters untouched by fit) on observations here
+    import pickle
+
+    import sklearn.utils.estimator_checks as ec
+    for name in ("check_no_attributes_set_in_init", "check_get_params_invariance", "check_set_params",
+                 "check_parameters_default_constructible", "check_estimator_repr", "check_valid_tag_types"):
+        getattr(ec, name)("FeatureSpace", FeatureSpace())
+    fitted = FeatureSpace("door").fit(obs)
+    params = fitted.get_params()
+    again = pickle.loads(pickle.dumps(fitted))
+    assert np.array_equal(again.transform(obs), fitted.transform(obs))
+    assert np.array_equal(fitted.fit(obs).transform(obs), again.transform(obs)) and fitted.get_params() == params
 
 
 def test_goal_room_is_the_goal_door_s_rooms():

@@ -24,7 +24,17 @@ def test_env_checker_and_determinism():
                 obs, _ = env.reset()
         return seq
     assert rollout(3) == rollout(3)
-    assert env.unwrapped.P[0][0][0][0] > 0
+    # issue 31: P was only checked to have one positive probability; it is the world's model, outcome by outcome
+    from polhom_logic.domain import GridWorld
+    P = env.unwrapped.P
+    w = GridWorld("e1_four_rooms", ReachDoor(goal=2), stochastic=True)
+    assert len(P) == w.n_states
+    for s in range(w.n_states):
+        for a in range(w.n_actions):
+            live = w.prob[s, a] > 0
+            expected = sorted(zip(w.prob[s, a][live].tolist(), w.next_state[s, a][live].tolist(),
+                                  w.reward[s, a][live].tolist(), w.done[s, a][live].tolist()))
+            assert sorted(P[s][a]) == expected, (s, a)
 
 
 @pytest.mark.parametrize("observation", ["dict", "id"])

@@ -153,3 +153,18 @@ def test_smdp_result_reads_the_kernel_state_by_its_field_names():
     literal = [n for n in ast.walk(ast.parse(src)) if isinstance(n, ast.Subscript) and isinstance(n.value, ast.Name)
                and n.value.id == "st" and isinstance(n.slice, ast.Constant)]
     assert not literal and set(SMDP_STATE) >= {"t", "bi", "episodes", "calls", "opt_steps", "model_overflow"}
+
+
+def test_the_monte_carlo_evaluation_agrees_with_exact_policy_evaluation():
+    # issue 31: the stochastic curve's Monte-Carlo estimate was never compared with policy_evaluation
+    from polhom_logic.learning import policy_evaluation
+    w = GridWorld("e1_two_rooms", ReachDoor(goal=0), stochastic=True)
+    res = smdp_q_learning(w, [], steps=100_000, seed=0, eval_every=100_000, eval_starts=600)
+    greedy = np.zeros_like(res.q)
+    greedy[np.arange(w.n_states), np.argmax(res.q, axis=1)] = 1.0
+    v = policy_evaluation(w, greedy)
+    starts = w.start_states.astype(np.int64)
+    ev = np.random.default_rng([0, 7]).choice(starts, size=min(600, len(starts)), replace=False)   # the curve's starts
+    exact, mc = float(v[ev].mean()), float(res.curve.returns[-1])
+    # one episode per start, returns spread over about ±15: a standard error near 0.6
+    assert abs(mc - exact) < 2.5, (mc, exact)
