@@ -109,3 +109,29 @@ def test_rgb_array_draws_the_agent_where_it_is():
     env.step(0)
     assert not np.array_equal(env.render(), img)
     assert GridWorldEnv(render_mode="ansi").render() is None      # nothing before reset
+
+
+def test_the_adapters_use_no_private_state_of_the_world_or_env():
+    # issue 31: the adapter wrote world._t and read world._rng, the wrapper read u._last and u._obs
+    import ast
+    from pathlib import Path
+    envs = Path(__file__).resolve().parents[1] / "polhom_logic" / "envs"
+    bad = []
+    for name, owners in (("gymnasium_env.py", {"world"}), ("skill_wrapper.py", {"u", "world"})):
+        for node in ast.walk(ast.parse((envs / name).read_text())):
+            if isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__"):
+                base = node.value
+                owner = base.attr if isinstance(base, ast.Attribute) else getattr(base, "id", None)
+                if owner in owners:
+                    bad.append(f"{name}:{node.lineno} {owner}.{node.attr}")
+    assert not bad, bad
+
+
+def test_a_minigrid_code_the_task_lacks_lets_a_step_pass_at_the_step_cost():
+    import polhom_logic.envs.gymnasium_env  # noqa: F401
+    from polhom_logic.domain import ReachDoor
+    env = gym.make("polhom_logic/GridWorld-v0", world="e1_two_rooms", task=ReachDoor(goal=0), action_codes="minigrid",
+                   max_episode_steps=None)
+    obs, _ = env.reset(seed=0)
+    obs2, r, term, trunc, info = env.step(3)          # MiniGrid's "pickup": REACH DOOR has no such action
+    assert obs2 == obs and r == env.unwrapped.world.step_reward and info["no_op"] and not term

@@ -625,6 +625,26 @@ class TabularModel:
         self._rng = rng
         self._u_buf, self._u_i = [], 0
 
+    @property
+    def generator(self) -> np.random.Generator | None:
+        """The generator outcomes and starts are drawn from (``None`` until :meth:`reset` is given a seed)."""
+        return self._rng
+
+    @property
+    def state(self) -> int | None:
+        """The current episode's state (``None`` before :meth:`reset`)."""
+        return self._state
+
+    def idle(self) -> tuple[int, float, bool, bool, dict]:
+        """Let one step pass where the agent is (an action the task does not have): ``step``'s tuple, with
+        the model's ``step_reward`` and the episode's truncation counted as for any step."""
+        s = self._state
+        if s is None:
+            raise ParameterError("idle() called before reset()")
+        self._t += 1
+        trunc = self.max_episode_steps is not None and self._t >= self.max_episode_steps
+        return s, float(self.step_reward), False, bool(trunc), self._info(s)
+
 
 class TabularMDP(TabularModel):
     """A tabular MDP with an explicit model and named raw state attributes.

@@ -137,7 +137,13 @@ class GridWorldEnv(gymnasium.Env):
         self.P = self.world.P
         self._last = None
 
-    def _obs(self, s: int):
+    @property
+    def current_state(self) -> int | None:
+        """The state id of the current episode (``None`` before ``reset``)."""
+        return self._last
+
+    def observe(self, s: int):
+        """The observation of state ``s`` in this env's ``observation`` mode."""
         if self.observation_mode == "id":
             return s
         f, x, y, o, _ = self.world.states[s]
@@ -146,29 +152,27 @@ class GridWorldEnv(gymnasium.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Start an episode (``options={"state": id or (x, y, o[, floor])}`` picks the start); ``(obs, info)``."""
         super().reset(seed=seed)
-        if seed is not None or self.world._rng is not self.np_random:
+        if seed is not None or self.world.generator is not self.np_random:
             self.world.seed_generator(self.np_random)      # every draw comes from the env's np_random
         s, info = self.world.reset(options=options)
         self._last = s
-        return self._obs(s), info
+        return self.observe(s), info
 
     def step(self, action):
         """Take action ``action`` (in this env's ``action_codes``); ``(obs, reward, terminated, truncated, info)``."""
         if self.action_codes == "polhom":
             s, r, term, trunc, info = self.world.step(action)          # it checks the action
             self._last = s
-            return self._obs(s), r, term, trunc, info
+            return self.observe(s), r, term, trunc, info
         if not isinstance(action, (int, np.integer)) or not 0 <= action < 7:
             raise ParameterError(f"action: expected an int 0..6 (MiniGrid's codes), got {action!r}")
         a = self._code[action]
         if a < 0:              # a MiniGrid code the task has no action for: the state stays, a step passes
-            s = self._last
-            self.world._t += 1
-            trunc = self.world.max_episode_steps is not None and self.world._t >= self.world.max_episode_steps
-            return self._obs(s), -0.25, False, bool(trunc), {"state": self.world.states[s], "no_op": True}
+            s, r, term, trunc, info = self.world.idle()
+            return self.observe(s), r, term, trunc, {**info, "no_op": True}
         s, r, term, trunc, info = self.world.step(a)
         self._last = s
-        return self._obs(s), r, term, trunc, info
+        return self.observe(s), r, term, trunc, info
 
     def render(self):
         """The current state as text (``"ansi"``) or an RGB image (``"rgb_array"``); ``None`` without a render mode."""

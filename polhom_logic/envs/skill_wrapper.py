@@ -166,7 +166,7 @@ class SkillOptions(gymnasium.Wrapper):
         u = self.env.unwrapped
         if self._minigrid:
             return self._cell_state[k].get((int(u.agent_pos[0]), int(u.agent_pos[1]), int(u.agent_dir)))
-        return int(u._last)
+        return int(u.current_state)
 
     def option_world(self, k: int) -> GridWorld:
         """The world option ``k`` acts in: the current layout with its binding as the goal.
@@ -211,7 +211,7 @@ class SkillOptions(gymnasium.Wrapper):
         """
         u = self.env.unwrapped
         if not self._minigrid:
-            return int(u._last)
+            return int(u.current_state)
         doors = tuple(bool(o.is_open) for o in self._doors)
         carrying = None if u.carrying is None else (u.carrying.type, u.carrying.color)
         return (int(u.agent_pos[0]), int(u.agent_pos[1]), int(u.agent_dir), doors, carrying)
@@ -232,7 +232,7 @@ class SkillOptions(gymnasium.Wrapper):
 
     def _current_obs(self):
         u = self.env.unwrapped
-        return u.gen_obs() if self._minigrid else u._obs(u._last)
+        return u.gen_obs() if self._minigrid else u.observe(u.current_state)
 
     def decide(self, k: int) -> str | None:
         """The primitive action option ``k`` takes in the current state (``None``: it is not available here)."""
