@@ -52,9 +52,37 @@ __all__ = [
     "sampled_return",
     "q_block_reference",
     "ENGINES",
+    "check_engine",
 ]
 
 ENGINES = ("compiled", "reference")
+
+
+def check_engine(engine: str) -> str:
+    """``engine`` if it is one of :data:`ENGINES` (the compiled kernel or its readable twin), else a ``ParameterError``.
+
+    Every learner and scorer that has both takes this parameter and checks it here.
+
+    Parameters
+    ----------
+    engine : str
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> check_engine("reference")
+    'reference'
+    >>> check_engine("gpu")
+    Traceback (most recent call last):
+    ...
+    polhom_logic.exceptions.ParameterError: engine: expected 'compiled' or 'reference', got 'gpu'
+    """
+    if engine not in ENGINES:
+        raise ParameterError(f"engine: expected 'compiled' or 'reference', got {engine!r}")
+    return engine
 
 
 def _check_gamma(gamma: float) -> float:
@@ -470,8 +498,7 @@ def q_learning(world: MDP, *, steps: int = 1_000_000, gamma: float = 0.99, alpha
     alpha_c = 1.0 if alpha is None else float(alpha)
     q0 = float(world.goal_reward) if q_init is None else float(q_init)
 
-    if engine not in ENGINES:
-        raise ParameterError(f"engine: expected one of {', '.join(ENGINES)}, got {engine!r}")
+    check_engine(engine)
     block_fn = q_block if engine == "compiled" else q_block_reference
 
     rng = np.random.default_rng(seed)

@@ -235,7 +235,8 @@ def test_rollout_kernel_equals_reference():
 
 def test_unknown_engine_is_refused():
     w = _rooms(False)
-    with pytest.raises(PolhomError, match=r"^engine: expected one of compiled, reference, got 'fast'$"):
+    # issue 31: the two learners worded this error differently; one check_engine serves all three
+    with pytest.raises(PolhomError, match=r"^engine: expected 'compiled' or 'reference', got 'fast'$"):
         q_learning(w, steps=10, engine="fast")
     with pytest.raises(PolhomError, match=r"^engine: expected 'compiled' or 'reference', got 'fast'$"):
         smdp_q_learning(w, [], steps=10, engine="fast")

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..domain.mdp import MDP, check_mdp, terminal_states
+from ..learning import check_engine
 from ..exceptions import ParameterError
 from ..kernels import MODEL_ENDS, SMDP_STATE, model_sweep, rollout_return, smdp_buffer_need, smdp_run
 from .curves import Curve
@@ -214,8 +215,7 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
         raise ParameterError(f"epsilon: expected a probability in [0, 1], got {epsilon!r}")
     if alpha is not None and not 0.0 < alpha <= 1.0:
         raise ParameterError(f"alpha: expected a learning rate in (0, 1] or None, got {alpha!r}")
-    if engine not in ("compiled", "reference"):
-        raise ParameterError(f"engine: expected 'compiled' or 'reference', got {engine!r}")
+    check_engine(engine)
     if backup not in ("sample", "model"):
         raise ParameterError(f"backup: expected 'sample' or 'model', got {backup!r}")
     if plan_every is not None:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..learning import check_engine
 from ..exceptions import ParameterError
 from ..kernels import utility_delta, utility_terms
 from .estimate import TaskSample
@@ -49,8 +50,7 @@ class UtilityGain:
     def __init__(self, tasks: list[TaskSample], engine: str = "compiled"):
         if not tasks:
             raise ParameterError("tasks: expected at least one sampled task")
-        if engine not in ("compiled", "reference"):
-            raise ParameterError(f"engine: expected 'compiled' or 'reference', got {engine!r}")
+        check_engine(engine)
         self.tasks = tasks
         self.engine = engine
         self.e_dec = float(sum(t.weight * t.lengths.mean() for t in tasks))
