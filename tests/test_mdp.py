@@ -336,6 +336,14 @@ def test_cli_learns_abstracts_verifies_and_exports_taxi(tmp_path, capsys):
     assert "options act as the policies at 100.0%" in capsys.readouterr().out
     assert main(["rules", "export", str(tmp_path / "skill.json"), "--format", "text"]) == 0
     assert "goal: DIST ≤ 0" in capsys.readouterr().out
+    # a trajectory of any MDP's policy, its start named by attributes (issue 31: inspect looked states up by x, y, o)
+    assert main(["inspect", str(tmp_path / "skill.json"), "--trajectory", files[0],
+                 "--start", "taxi_row=3,taxi_col=3,passenger=0,destination=1"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("taxi_row 3, taxi_col 3, passenger 0, destination 1") and "goal" in lines[-1]
+    assert main(["inspect", str(tmp_path / "skill.json"), "--trajectory", files[0], "--start", "taxi_row=3"]) == 2
+    assert "100 states have taxi_row 3; give more attributes to tell them apart (taxi_col, passenger, destination" \
+        in capsys.readouterr().err
     # reuse on the task a policy file embeds, with an option for another landmark too
     assert main(["reuse", str(tmp_path / "skill.json"), files[1], "--goals", "taxi_row=0,taxi_col=0", "--runs", "2",
                  "--steps", "2000", "--out", str(tmp_path / "reuse"), "--no-progress", "--json"]) == 0

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from ..domain import GridWorld, PickObject, load_map
-from ..exceptions import TaskError
+from ..exceptions import ParameterError, TaskError
 from .arguments import _ints
 
 def _default_world(grammar_name: str) -> str:
@@ -215,21 +215,33 @@ def _cmd_inspect(args) -> int:
     if args.trajectory:
         from ..features import graph_observations
         from ..policy import load_policy, sample_trajectory
+        from ..abstraction.base import prepare
+        from ..domain.mdp import parse_binding
+        from ..policy import state_where
         graph = load_policy(args.trajectory)
-        x, y, o, *f = _ints(args.start, "--start", (3, 4))
-        start = next((s for s in graph.nodes if (graph.nodes[s]["x"], graph.nodes[s]["y"], graph.nodes[s]["o"],
-                                                 graph.nodes[s]["floor"]) == (x, y, o, f[0] if f else 0)), None)
-        if start is None:
-            raise TaskError(f"--start: ({x}, {y}, {o}) is not a state of {args.trajectory}")
+        grid = "x" in graph.nodes[0] and "o" in graph.nodes[0]
+        if args.start is not None and "=" in args.start:
+            start = state_where(graph, parse_binding(args.start, "--start"))
+        elif grid:
+            x, y, o, *f = _ints(args.start or "6,5,0", "--start", (3, 4))
+            try:
+                start = state_where(graph, {"x": x, "y": y, "o": o, "floor": f[0] if f else 0})
+            except ParameterError:
+                raise TaskError(f"--start: ({x}, {y}, {o}) is not a state of {args.trajectory}") from None
+        elif args.start is None:
+            start = next(s for s in sorted(graph.nodes) if graph.nodes[s]["initiation"])
+        else:
+            raise TaskError(f"--start: {args.trajectory} is not a grid world's policy; give NAME=VALUE[,...] of its "
+                            f"attributes, got {args.start!r}")
+        base = prepare([graph])[0]
         traj = sample_trajectory(graph, seed=args.seed, start=start)
         path = [start] + [s2 for _, _, s2 in traj]
-        obs = graph_observations(graph)
-        labels = gp.abstract_states(obs)
+        labels = gp.abstract_states(graph_observations(graph))
         for s in path:
-            n = graph.nodes[s]
             b = labels[s]
             rule = "" if b is None else str(gp.ruleset.rules[b])
-            print(f"({n['x']}, {n['y']}, {n['o']})  {b or '-':>5}  {rule}")
+            where = f"({', '.join(str(v) for v in base.where(s)[:3])})" if grid else base.where_text(s)
+            print(f"{where}  {b or '-':>5}  {rule}")
         return 0
     if gp.levels and args.format == "text":
         g = gp.lattice()

@@ -137,7 +137,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("skill")
     s.add_argument("--format", default="text", choices=["text", "markdown", "latex", "json"])
     s.add_argument("--trajectory", help="a policy file: follow one of its trajectories and show its abstract states")
-    s.add_argument("--start", default="6,5,0", help="X,Y,O start of the trajectory")
+    s.add_argument("--start", help="the trajectory's start: X,Y,O[,FLOOR] in a grid world (default 6,5,0), or "
+                                   "NAME=VALUE[,...] of any MDP's attributes (default: its first start state)")
     s.add_argument("--seed", type=SEED, default=0)
     s.add_argument("--node", help="the abstract states of one lattice node (e.g. n3) as a general policy of its own")
     s.set_defaults(func=_cmd_inspect)

@@ -56,6 +56,7 @@ __all__ = [
     "load_policy",
     "world_of",
     "learn_policy",
+    "state_where",
     "sample_trajectory",
     "sample_trajectories",
 ]
@@ -174,6 +175,59 @@ def learn_policy(world: MDP, *, seed: int = 0, steps: int = 10_000_000, gamma: f
     graph.graph["converged"] = bool(info["optimal"])
     graph.graph["value_gap"] = float(info["value_gap"])
     return graph, info
+
+
+def state_where(graph: nx.MultiDiGraph, binding: dict, param: str = "--start") -> int:
+    """The one state of a policy graph whose raw attributes take the values of ``binding``.
+
+    Parameters
+    ----------
+    graph : networkx.MultiDiGraph
+    binding : dict
+        Attribute name to value (a grid world's ``{"x": 6, "y": 5, "o": 0}``, Taxi's
+        ``{"taxi_row": 0, "taxi_col": 1, "passenger": 0, "destination": 1}``).
+    param : str
+        Named in errors.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ParameterError
+        When no state, or more than one, has those values, or an attribute is unknown.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> g = load_reach_door_policies()[0]
+    >>> s = state_where(g, {"x": 2, "y": 2, "o": 0})
+    >>> (g.nodes[s]["x"], g.nodes[s]["y"], g.nodes[s]["o"])
+    (2, 2, 0)
+    >>> state_where(g, {"x": 2})
+    Traceback (most recent call last):
+    ...
+    polhom_logic.exceptions.ParameterError: --start: 56 states have x 2; give more attributes to tell them apart (y, o, floor, ...)
+    """
+    if not binding:
+        raise ParameterError(f"{param}: expected attribute values of one state, got none")
+    roles = {"initiation", "termination", "goal", "q"}
+    names = [k for k in graph.nodes[0] if k not in roles]
+    unknown = [k for k in binding if k not in names]
+    if unknown:
+        raise ParameterError(f"{param}: the policy's states have no attribute {unknown[0]!r} (they have: "
+                             f"{', '.join(names[:12])}{', ...' if len(names) > 12 else ''})")
+    hits = [s for s in sorted(graph.nodes) if all(graph.nodes[s][k] == v for k, v in binding.items())]
+    what = ", ".join(f"{k} {v}" for k, v in binding.items())
+    if not hits:
+        raise ParameterError(f"{param}: no state of the policy has {what}")
+    if len(hits) > 1:
+        order = list(graph.graph.get("describe") or []) + names         # the attributes that describe a state first
+        more = [k for k in dict.fromkeys(order) if k not in binding][:3]
+        raise ParameterError(f"{param}: {len(hits)} states have {what}; give more attributes to tell them apart "
+                             f"({', '.join(more)}, ...)")
+    return hits[0]
 
 
 def graph_skeleton(world: MDP, q_rows: list, actions: list, *, gamma: float, tie_tol: float,
