@@ -51,7 +51,7 @@ def _cmd_features(args) -> int:
 
 def _cmd_grammar_check(args) -> int:
     from ..features import FeatureSpace, graph_observations, load_grammar
-    from ..features.space import require_attributes
+    from ..features.observe import require_attributes
     given = [f for f in ("world", "policy", "attributes") if getattr(args, f)]
     if len(given) > 1:
         raise TaskError(f"--{given[0]}, --{given[1]}: give one of --world, --policy and --attributes")

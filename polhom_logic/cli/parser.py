@@ -14,6 +14,17 @@ from .arguments import MAX_COUNT, Q_INIT, Q_INIT_HELP, SEED, STEPS, _float_in, _
 from .experiments import _cmd_chores, _cmd_hierarchy, _cmd_lifelong, _cmd_reuse, _cmd_run
 from .worlds import _cmd_generate, _cmd_import_minigrid, _cmd_learn, _cmd_show, _cmd_worlds
 
+def _second_level_args(s, *, steps: int, skill: str) -> None:
+    """The arguments ``polhom hierarchy`` and ``polhom chores`` share: output, runs, budget, seed, processes, slack."""
+    s.add_argument("--out", required=True, help="output folder")
+    s.add_argument("--runs", type=_int_in(1, MAX_RUNS, "a number of runs"), default=30, help="learning runs per condition")
+    s.add_argument("--steps", type=STEPS, default=steps, help=f"primitive steps per run (default {steps:,})")
+    s.add_argument("--seed", type=SEED, default=0)
+    s.add_argument("--jobs", type=_int_in(1, MAX_JOBS, "a number of processes"), default=1)
+    s.add_argument("--slack", type=_float_in(0, 1e6, "a value"), default=10.0,
+                   help=f"value {skill} may give up to be chosen in the SMDP policies (reward units; a step costs 0.25)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``polhom`` command's argument parser (one sub-command per pipeline stage and experiment).
 
@@ -173,13 +184,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("hierarchy", help="skills over skills: abstract a second-level REACH DOOR skill over door skills "
                                          "in generated houses and measure its reuse in unseen ones")
-    s.add_argument("--out", required=True, help="output folder")
-    s.add_argument("--runs", type=_int_in(1, MAX_RUNS, "a number of runs"), default=30, help="learning runs per condition")
-    s.add_argument("--steps", type=STEPS, default=150_000, help="primitive steps per run (default 150,000)")
-    s.add_argument("--seed", type=SEED, default=0)
-    s.add_argument("--jobs", type=_int_in(1, MAX_JOBS, "a number of processes"), default=1)
-    s.add_argument("--slack", type=_float_in(0, 1e6, "a value"), default=10.0,
-                   help="value a door skill may give up to be chosen in the SMDP policies (reward units; a step costs 0.25)")
+    _second_level_args(s, steps=150_000, skill="a door skill")
     s.add_argument("--first-skill", help="a first-level REACH DOOR skill file (default: abstracted from E1 and four generated worlds)")
     s.add_argument("--no-progress", action="store_true")
     s.add_argument("--json", action="store_true")
@@ -187,13 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("chores", help="skills over skills: abstract a second-level CLEAN ROOMS skill over door, stairway, "
                                       "PICK and DROP skills in two-floor houses and measure its reuse in unseen three-floor ones")
-    s.add_argument("--out", required=True, help="output folder")
-    s.add_argument("--runs", type=_int_in(1, MAX_RUNS, "a number of runs"), default=30, help="learning runs per condition")
-    s.add_argument("--steps", type=STEPS, default=4_000_000, help="primitive steps per run (default 4,000,000)")
-    s.add_argument("--seed", type=SEED, default=0)
-    s.add_argument("--jobs", type=_int_in(1, MAX_JOBS, "a number of processes"), default=1)
-    s.add_argument("--slack", type=_float_in(0, 1e6, "a value"), default=10.0,
-                   help="value a skill may give up to be chosen in the SMDP policies (reward units; a step costs 0.25)")
+    _second_level_args(s, steps=4_000_000, skill="a skill")
     s.add_argument("--first-skills", metavar="DIR",
                    help="a folder with the first-level skill files reach_door.json, climb.json, pick_object.json, "
                         "drop_object.json (e.g. an earlier run's first/; default: abstracted here)")

@@ -107,7 +107,8 @@ def _cmd_learn(args) -> int:
 
 def _gym_tasks(args) -> list:
     """``polhom learn gym:ENV-ID``: one task per goal binding of ``--goal``."""
-    from ..domain.mdp import gymnasium_mdp, parse_binding
+    from ..domain.mdp import parse_binding
+    from ..domain.gymnasium import gymnasium_mdp
     if args.stochastic:
         raise TaskError("--stochastic: a Gymnasium environment brings its own dynamics (e.g. FrozenLake-v1 slips)")
     mdp = gymnasium_mdp(args.world, actions=args.actions.split(",") if args.actions else None, blocked=args.blocked)

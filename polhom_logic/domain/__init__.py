@@ -1,12 +1,13 @@
-"""Stage 1 — the domain: any tabular MDP (:class:`TabularMDP`, the :class:`MDP` interface, :mod:`.mdp`), and the
+"""Stage 1 — the domain: any tabular MDP (:class:`TabularMDP`, :mod:`.tabular`; the :class:`MDP` interface, :mod:`.mdp`; the domain hooks, :mod:`.registry`), and the
 thesis' orientation grid worlds built on it (:mod:`.grid`: map files, tasks, :class:`GridWorld`, goal bindings,
 generated houses; thesis Section 7.1)."""
 
+from .mdp import MDP, check_mdp               # first: the tabular domain registers its hooks before the grid's
+from .tabular import TabularMDP
 from .grid.gridmap import COLOURS, Cell, Door, GridMap, MapObject, Tile, TrashCan
 from .grid.maps import list_worlds, load_map, parse_map
 from .grid.tasks import (DISPOSED, GOAL_REWARD, HELD, LYING, STEP_REWARD, Action, CleanRooms, DropObject, PickObject,
                     ReachDoor, ReachTile, Task, action_name, parse_action)
-from .mdp import MDP, TabularMDP, check_mdp
 from .grid.bindings import (BINDING_KINDS, door_binding, goal_binding, grid_bindings, object_binding, stair_binding,
                             tile_binding, trash_binding)
 from .grid.world import N_NEAREST, ORIENTATIONS, VIEW_CELLS, GridWorld

@@ -9,7 +9,7 @@ binding — on any MDP, a goal ``{"row": 0, "col": 4}`` gives ``goal_row`` and `
 A domain may derive more: the grid worlds, where a goal binds a cell ``x, y``, add the
 nearest other door, the goal's rooms and the doorways to it
 (:mod:`polhom_logic.domain.grid.observe`). Those come through the domain's registered
-hooks (:func:`polhom_logic.domain.mdp.domain_observations`); this stage imports no domain.
+hooks (:func:`polhom_logic.domain.registry.domain_observations`); this stage imports no domain.
 
 Examples
 --------
@@ -29,10 +29,10 @@ from __future__ import annotations
 import networkx as nx
 import numpy as np
 
-from ..domain.mdp import domain_observations, domain_of
-from ..exceptions import ParameterError
+from ..domain.registry import domain_observations, domain_of
+from ..exceptions import GrammarError, ParameterError
 
-__all__ = ["observations", "observe_one", "graph_observations", "missing_hint"]
+__all__ = ["observations", "observe_one", "graph_observations", "missing_hint", "require_attributes"]
 
 
 def missing_hint(name: str) -> str:
@@ -55,6 +55,36 @@ def missing_hint(name: str) -> str:
         return ("; goal_room needs the states' room_a, room_b (GridWorld.attributes has them) and, for one state, "
                 "the goal binding's 'rooms' (door_binding and friends give them)")
     return ""
+
+
+def require_attributes(g, names, what: str = "the observations") -> None:
+    """Raise a located :class:`GrammarError` unless every raw attribute the grammar reads is among ``names``.
+
+    Parameters
+    ----------
+    g : Grammar
+    names : iterable of str
+        The raw attributes on offer (an observation dict's keys, a policy file's attributes).
+    what : str
+        What supplies them, for the message.
+
+    Examples
+    --------
+    >>> from polhom_logic.features import load_grammar
+    >>> require_attributes(load_grammar("taxi"), ["taxi_row"], "the policy")
+    Traceback (most recent call last):
+    ...
+    polhom_logic.exceptions.GrammarError: ...: attribute 'C' reads raw attribute 'taxi_col', which the policy does not supply (it has: taxi_row)
+    """
+    names = set(names)
+    missing = [r for r in g.raw_attributes() if r not in names]
+    if missing:
+        attr = next(a for a in g.attributes.values() if missing[0] in a.raw)
+        have = sorted(names)
+        raise GrammarError(f"{g.source}:{attr.line}:{attr.col}: attribute {attr.name!r} reads raw attribute {missing[0]!r}, "
+                           f"which {what} do{'es' if what != 'the observations' else ''} not supply "
+                           f"({'it has' if what != 'the observations' else 'they have'}: {', '.join(have[:12])}"
+                           f"{', ...' if len(have) > 12 else ''}){missing_hint(missing[0])}")
 
 
 def _goal_numbers(goal) -> dict:

@@ -34,10 +34,10 @@ from sklearn.base import BaseEstimator, TransformerMixin
 
 from ..exceptions import GrammarError, NotFittedError, ParameterError
 from .grammar import App, Grammar, Lit, Ref, load_grammar
-from .observe import missing_hint
+from .observe import require_attributes
 from .operators import BUILTINS, NUMPY
 
-__all__ = ["require_attributes", "Expr", "Feature", "FeatureSpace", "enumerate_expressions", "evaluate_reference", "feature_matrix", "canonical_key"]
+__all__ = ["Expr", "Feature", "FeatureSpace", "enumerate_expressions", "evaluate_reference", "feature_matrix", "canonical_key"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -611,36 +611,6 @@ class FeatureSpace(TransformerMixin, BaseEstimator):
 
 def _free(expr):
     return expr.free_symbols if isinstance(expr, sympy.Basic) else set()
-
-
-def require_attributes(g: Grammar, names, what: str = "the observations") -> None:
-    """Raise a located :class:`GrammarError` unless every raw attribute the grammar reads is among ``names``.
-
-    Parameters
-    ----------
-    g : Grammar
-    names : iterable of str
-        The raw attributes on offer (an observation dict's keys, a policy file's attributes).
-    what : str
-        What supplies them, for the message.
-
-    Examples
-    --------
-    >>> from polhom_logic.features import load_grammar
-    >>> require_attributes(load_grammar("taxi"), ["taxi_row"], "the policy")
-    Traceback (most recent call last):
-    ...
-    polhom_logic.exceptions.GrammarError: ...: attribute 'C' reads raw attribute 'taxi_col', which the policy does not supply (it has: taxi_row)
-    """
-    names = set(names)
-    missing = [r for r in g.raw_attributes() if r not in names]
-    if missing:
-        attr = next(a for a in g.attributes.values() if missing[0] in a.raw)
-        have = sorted(names)
-        raise GrammarError(f"{g.source}:{attr.line}:{attr.col}: attribute {attr.name!r} reads raw attribute {missing[0]!r}, "
-                           f"which {what} do{'es' if what != 'the observations' else ''} not supply "
-                           f"({'it has' if what != 'the observations' else 'they have'}: {', '.join(have[:12])}"
-                           f"{', ...' if len(have) > 12 else ''}){missing_hint(missing[0])}")
 
 
 def _check_observations(observations, g: Grammar) -> int:

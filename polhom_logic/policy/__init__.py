@@ -38,7 +38,8 @@ from __future__ import annotations
 import networkx as nx
 import numpy as np
 
-from ..domain.mdp import MDP, check_mdp, rebuild_mdp, terminal_states
+from ..domain.mdp import MDP, check_mdp, terminal_states
+from ..domain.registry import rebuild_mdp
 from ..exceptions import ParameterError
 from .io import SCHEMA, VERSION, from_node_link, load_policy, policy_from_json, policy_to_json, save_policy, to_node_link
 from .sampling import sample_trajectories, sample_trajectory
@@ -298,7 +299,7 @@ def world_of(graph: nx.MultiDiGraph) -> MDP:
 
     Returns
     -------
-    GridWorld or TabularMDP
+    GridWorld or polhom_logic.domain.tabular.TabularMDP
 
     Examples
     --------

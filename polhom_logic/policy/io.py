@@ -316,7 +316,7 @@ def policy_from_json(data, *, source="<json>") -> nx.MultiDiGraph:
         if not isinstance(row, list) or len(row) != n_a or not all((v is None and smdp) or (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)) for v in row):
             raise _fail(path, f"$.q[{s}]", f"expected {n_a} finite numbers" + (" or nulls" if smdp else ""))
     if "mdp" in meta:              # the embedded model must rebuild: check it here, where the file can be named
-        from ..domain.mdp import TabularMDP
+        from ..domain.tabular import TabularMDP
         try:
             TabularMDP.from_record(meta["mdp"], attrs, actions=meta["actions"], goal=meta.get("goal") or None,
                                    name=meta["world"], describe=meta.get("describe"))

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..abstraction.base import BasePolicy, prepare
-from ..domain.mdp import domain_bindings
+from ..domain.registry import domain_bindings
 from ..features.observe import graph_observations
 from ..exceptions import ParameterError
 

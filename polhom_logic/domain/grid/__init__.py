@@ -6,7 +6,7 @@
 ``generate`` (seeded generated houses). The stages after the domain read none of these
 modules: they take any MDP, and what they need of a grid world (its goal bindings, its
 derived observations, how to rebuild it from a policy file) the grid supplies through
-the hooks of :mod:`polhom_logic.domain.mdp`.
+the hooks of :mod:`polhom_logic.domain.registry`.
 """
 
 from . import hooks  # noqa: F401,E402  (registers the grid's hooks with the generic stages)

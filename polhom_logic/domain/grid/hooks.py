@@ -1,16 +1,16 @@
 """The grid domain's hooks: how the generic stages rebuild a grid world from a policy file, list its goal
-bindings and observe ``(s, G)`` in it (registered with :func:`polhom_logic.domain.mdp.register_domain`).
+bindings and observe ``(s, G)`` in it (registered with :func:`polhom_logic.domain.registry.register_domain`).
 
 Examples
 --------
->>> from polhom_logic.domain.mdp import domain_of
+>>> from polhom_logic.domain.registry import domain_of
 >>> domain_of({"map_text": "..."}).name
 'grid'
 """
 
 from __future__ import annotations
 
-from ..mdp import DomainHooks, register_domain
+from ..registry import DomainHooks, register_domain
 from .bindings import BINDING_KINDS, grid_bindings
 from .maps import parse_map
 from .observe import graph_map, grid_observations, grid_observe_one, upgrade_observations

@@ -20,7 +20,7 @@ Section 7.1 and Chapter 5):
   goal's rooms are the binding's ``rooms`` (the bindings of :mod:`polhom_logic.domain.grid.bindings` list them),
   or else the rooms of the states on and beside the goal cell.
 
-These functions are the grid's hooks (:func:`polhom_logic.domain.mdp.register_domain`);
+These functions are the grid's hooks (:func:`polhom_logic.domain.registry.register_domain`);
 the features stage calls them through the registry, never by name.
 
 Examples
