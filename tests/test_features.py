@@ -379,3 +379,18 @@ def test_a_policy_written_before_room_hops_observes_like_a_current_one():
     assert "goal_hops" in new and sorted(was) == sorted(new)
     for k in new:
         np.testing.assert_array_equal(was[k], new[k], err_msg=k)
+
+
+def test_module_caches_hand_out_shared_mutable_objects_no_more():
+    # issue 31: `_ENUMERATED` handed every caller the same list and dict; one caller's edit changed
+    # every later feature space of that grammar. What it hands out is now read-only.
+    from polhom_logic.features.space import _enumerate
+    g = load_grammar("door")
+    exprs, named = _enumerate(g)
+    assert isinstance(exprs, tuple)
+    with pytest.raises(TypeError):
+        named["X"] = None
+    with pytest.raises(AttributeError):
+        exprs[0].key = "changed"                    # the expressions themselves are frozen
+    again, _ = _enumerate(g)
+    assert again is exprs                           # still one enumeration per grammar, shared safely

@@ -27,6 +27,8 @@ from __future__ import annotations
 import keyword
 from dataclasses import dataclass, field
 import threading
+from collections.abc import Mapping
+from types import MappingProxyType
 
 import numpy as np
 import sympy
@@ -280,13 +282,14 @@ _ENUMERATED: dict = {}        # the grammar's whole content -> its enumeration
 _MAX_ENUMERATED = 16
 
 
-def _enumerate(grammar: Grammar) -> tuple[list[Expr], dict[str, Expr]]:
+def _enumerate(grammar: Grammar) -> tuple[tuple[Expr, ...], Mapping[str, Expr]]:
     """The grammar's expressions and named expressions; enumerated once per grammar content.
 
     The enumeration reads nothing but the grammar (its canonical forms cost about a second
     for the door grammar), and every abstraction fits a feature space of its grammar anew:
     it is kept, keyed on the grammar's whole parsed content (``repr``), so an edited
-    grammar is enumerated again. Callers must not change what it returns.
+    grammar is enumerated again. What it hands out cannot be changed (a tuple of frozen
+    expressions and a read-only mapping), so no caller can alter another's enumeration.
     """
     key = repr(grammar)
     with _COMPILING:
@@ -300,7 +303,7 @@ def _enumerate(grammar: Grammar) -> tuple[list[Expr], dict[str, Expr]]:
     return hit
 
 
-def _enumerate_now(grammar: Grammar) -> tuple[list[Expr], dict[str, Expr]]:
+def _enumerate_now(grammar: Grammar) -> tuple[tuple[Expr, ...], Mapping[str, Expr]]:
     en = _Enumerator(grammar)
     table = en.run()
     seen: dict[str, Expr] = {}
@@ -313,7 +316,7 @@ def _enumerate_now(grammar: Grammar) -> tuple[list[Expr], dict[str, Expr]]:
             old = seen.get(e.key)
             if old is None:
                 seen[e.key] = e
-    return sorted(seen.values(), key=lambda e: (e.size, e.depth, e.key)), en.named
+    return tuple(sorted(seen.values(), key=lambda e: (e.size, e.depth, e.key))), MappingProxyType(dict(en.named))
 
 
 # ---------------------------------------------------------------------- printing
