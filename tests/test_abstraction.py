@@ -12,7 +12,7 @@ from polhom_logic.abstraction import (abstract_policies, load_skill, save_skill,
                                       verify_homomorphism)
 from polhom_logic.cli import main
 from polhom_logic.domain import GridWorld, ReachDoor, parse_map
-from polhom_logic.exceptions import SkillFormatError
+from polhom_logic.exceptions import ParameterError, SkillFormatError
 from polhom_logic.learning import value_iteration
 from polhom_logic.policy import policy_graph, save_policy
 
@@ -347,3 +347,48 @@ def test_guards_change_nothing_where_the_rules_were_found(e1):
         assert not (on & ~off).any() and not (on & (obs["goal_room"] == 0)).any()
         fewer += int((off & ~on).sum())
     assert fewer > 0
+
+
+def test_best_returns_one_shape_whether_or_not_it_keeps_all():
+    # issue 31: `best()` returned 2 or 3 values depending on keep_all, and candidates were bare tuples read as found[3]
+    from polhom_logic.abstraction import Candidate, Choice, CoverageScore
+    from polhom_logic.datasets import load_reach_door_policies
+    res = abstract_policies(load_reach_door_policies(), max_states=2)
+    st = res._state
+    groups = [st.frontier(i) for i in range(len(st.bases))]
+    one = st.best([0, 1], groups, 5000, 25, CoverageScore())
+    every = st.best([0, 1], groups, 5000, 25, CoverageScore(), keep_all=True)
+    assert isinstance(one, Choice) and isinstance(every, Choice)
+    assert one.candidates == [] and every.candidates[0].score == every.best.score
+    assert isinstance(one.best, Candidate) and one.best.score == every.best.score
+    assert set(one.best.covered) == {0, 1} and all(one.best.covered.values())
+
+
+def test_a_scorer_is_checked_against_the_protocol_not_by_hasattr():
+    # issue 31: the scorer protocol was detected with hasattr; an object lacking a method failed deep in the search
+    from polhom_logic.datasets import load_reach_door_policies
+
+    class OnlyGain:
+        def gain(self, covered):
+            return 1.0
+
+    with pytest.raises(ParameterError, match=r"^scorer: expected a Scorer \(check, bound_part, gain, commit, fork, value\), "
+                                             r"got OnlyGain, which lacks check, bound_part, commit, fork, value$"):
+        abstract_policies(load_reach_door_policies(), scorer=OnlyGain())
+
+
+def test_the_lattice_is_built_by_the_abstraction_stage_with_utility_as_its_scorer():
+    # issue 31: the lattice's construction lived in utility/ only because it created a UtilityGain
+    from polhom_logic.abstraction import build_lattice
+    from polhom_logic.datasets import load_reach_door_policies
+    from polhom_logic.utility import UtilityGain, abstract_lattice, sample_tasks
+    graphs = load_reach_door_policies()
+    thesis = abstract_lattice(graphs, max_states=15, seed=3)
+    built = build_lattice(graphs, scorer=UtilityGain(sample_tasks(graphs, seed=3)), max_states=15, seed=3)
+    assert thesis.gains == built.gains and thesis.dropped == built.dropped
+    assert [b.id for b in thesis.general.decision_states] == [b.id for b in built.general.decision_states]
+    covered = build_lattice(graphs, max_states=15, seed=3)           # the default scorer: states mapped
+    top = {m.name: len(m.h) for m in covered.searches["top"].general.mappings}
+    for n, g in covered.gains.items():
+        (m,) = covered.searches[n].general.mappings
+        assert g == len(m.h) - top[m.name] > 0

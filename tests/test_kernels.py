@@ -261,7 +261,7 @@ def test_the_utility_kernels_equal_their_numpy_twin():
         if step % 3 == 0:
             a.commit(cand, "FORWARD")
             b.commit(cand, "FORWARD")
-            assert a.value == b.value and all(np.array_equal(x, y) for x, y in zip(a.runs, b.runs))
+            assert a.total == b.total and all(np.array_equal(x, y) for x, y in zip(a.runs, b.runs))
     runs = [abstract_policies(graphs, scorer=UtilityGain(sample_tasks(graphs, seed=0), engine=e), max_states=25).steps
             for e in ("compiled", "reference")]
     assert runs[0] == runs[1]

@@ -143,7 +143,7 @@ def test_scorer_total_equals_the_utility_of_its_result():
     graphs = list(_two_door_graphs())
     tasks = sample_tasks(graphs, seed=0)
     res = abstract_policies(graphs, scorer=UtilityGain(tasks), max_states=40)
-    assert res.scorer.value == pytest.approx(utility([res.general], tasks).value, abs=1e-12)
+    assert res.scorer.total == pytest.approx(utility([res.general], tasks).value, abs=1e-12)
     assert res.steps[0]["score"] <= 0 < res.steps[1]["score"]      # one reproduced step saves nothing yet
 
 

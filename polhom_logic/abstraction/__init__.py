@@ -3,9 +3,11 @@
 from .base import BasePolicy, prepare
 from .general import AbstractState, GeneralPolicy, PolicyMapping
 from .skillfile import load_skill, save_skill, skill_from_json, skill_to_json
-from .search import CoverageScore, SearchResult, abstract_policies, continue_search
+from .scoring import Candidate, Choice, CoverageScore, Scorer, check_scorer
+from .search import SearchResult, abstract_policies, continue_search
+from .lattice import LatticeResult, build_lattice
 from .verify import VerificationReport, Violation, is_homomorphic, verify_homomorphism
 
 __all__ = ["BasePolicy", "prepare", "AbstractState", "GeneralPolicy", "PolicyMapping", "load_skill", "save_skill",
-           "skill_from_json", "skill_to_json", "SearchResult", "abstract_policies", "continue_search", "CoverageScore", "VerificationReport", "Violation",
-           "is_homomorphic", "verify_homomorphism"]
+           "skill_from_json", "skill_to_json", "SearchResult", "abstract_policies", "continue_search", "Scorer", "CoverageScore", "Candidate", "Choice", "check_scorer", "VerificationReport", "Violation",
+           "is_homomorphic", "verify_homomorphism", "LatticeResult", "build_lattice"]

@@ -28,6 +28,7 @@ from ..rules.compiled import literal_interval
 from ..rules.simplify import name_literals, named_conditions
 from .base import BasePolicy
 from .general import AbstractState
+from .scoring import Candidate, Choice
 
 TOL = 1e-9
 
@@ -342,10 +343,10 @@ class _State:
         if self.eps == 0.0:
             common = set.intersection(*[set(groups[i]) for i in in_play])
             keys = sorted(common)[:max_solutions]
-            if hasattr(scorer, "bound_part") and all(isinstance(groups[i], _Frontier) for i in in_play):
+            if all(isinstance(groups[i], _Frontier) for i in in_play):
                 bounds = self._key_bounds(scorer, in_play, keys, groups)
             else:
-                bounds = [scorer.bound({i: groups[i][k] for i in in_play}) for k in keys]
+                bounds = [float(sum(scorer.bound_part(i, groups[i][k]) for i in in_play)) for k in keys]
             order = sorted(range(len(keys)), key=lambda j: (-bounds[j], keys[j]))
             return [(bounds[j], {i: keys[j] for i in in_play}) for j in order]
         else:
@@ -364,25 +365,23 @@ class _State:
                 sols.append(sol)
                 if len(sols) >= max_solutions:
                     break
-        if hasattr(scorer, "bound_part"):
-            scored = [(float(sum(self.bound_of(scorer, i, sol[i], groups[i][sol[i]]) for i in in_play)), sol) for sol in sols]
-        else:
-            scored = [(scorer.bound({i: groups[i][sol[i]] for i in in_play}), sol) for sol in sols]
+        scored = [(float(sum(self.bound_of(scorer, i, sol[i], groups[i][sol[i]]) for i in in_play)), sol) for sol in sols]
         scored.sort(key=lambda bs: (-bs[0], [bs[1][i] for i in in_play]))
         return scored
 
     def best(self, in_play: list[int], groups: list[dict], max_solutions: int, max_evaluations: int, scorer,
-             keep_all: bool = False):
-        """The best-scoring candidate ``(score, solution, rule, covered)`` (or ``None``) and how many were tried.
+             keep_all: bool = False) -> Choice:
+        """The best-scoring :class:`~polhom_logic.abstraction.scoring.Candidate` and how many were tried.
 
-        With ``keep_all`` the third item is every candidate that had a rule, best first,
-        and candidates are tried up to ``max_evaluations`` whatever their bound.
+        With ``keep_all`` the :class:`~polhom_logic.abstraction.scoring.Choice` also lists
+        every candidate that had a rule, best first, and candidates are tried up to
+        ``max_evaluations`` whatever their bound; otherwise that list is empty.
         """
         best = None
         found = []
         tried = 0
         for bound, sol in self.candidates(in_play, groups, max_solutions, scorer):
-            if best is not None and bound <= best[0] and not keep_all:
+            if best is not None and bound <= best.score and not keep_all:
                 break
             if tried >= max_evaluations:
                 break
@@ -396,14 +395,13 @@ class _State:
             covered = {i: [s for s in groups[i][sol[i]] if mask[self.offsets[i] + s]] for i in in_play}
             if any(not covered[i] for i in in_play):
                 continue
-            score = scorer.gain(covered)
-            found.append((score, sol, rule, covered))
-            if best is None or score > best[0]:
+            found.append(Candidate(scorer.gain(covered), sol, rule, covered))
+            if best is None or found[-1].score > best.score:
                 best = found[-1]
-        if keep_all:
-            found.sort(key=lambda c: -c[0])       # stable: ties keep the order they were tried in
-            return best, tried, found
-        return best, tried
+        if not keep_all:
+            return Choice(best, tried, [])
+        found.sort(key=lambda c: -c.score)       # stable: ties keep the order they were tried in
+        return Choice(best, tried, found)
 
 
 class _Frontier(Mapping):

@@ -54,8 +54,9 @@ from .base import check_converged, prepare
 from .frontier import TOL, _State
 from .general import GOAL_ID, AbstractState, GeneralPolicy, PolicyMapping
 from .refine import widen_rules
+from .scoring import CoverageScore, check_scorer
 
-__all__ = ["abstract_policies", "continue_search", "SearchResult", "CoverageScore"]
+__all__ = ["abstract_policies", "continue_search", "SearchResult"]
 
 log = logging.getLogger(__name__)
 _BEFORE = count(1)     # tags the rows a continued search starts from (forks share their scope cache)
@@ -125,39 +126,6 @@ class SearchResult:
         return out
 
 
-class CoverageScore:
-    """The default scorer: the number of states a candidate newly maps.
-
-    A scorer has ``bound(groups)`` (an upper bound on the score of any candidate drawn from
-    ``groups``, ``{policy index: [state ids]}``; optionally ``bound_part(i, states)``, its
-    term for one policy, when the bound is a sum of fixed per-policy terms), ``gain(covered)`` (the score of mapping
-    ``covered``), ``commit(covered, action)`` (the candidate was taken) and ``fork()`` (an
-    independent copy, for :func:`continue_search`).
-
-    Examples
-    --------
-    >>> sc = CoverageScore()
-    >>> sc.bound({0: [1, 2, 3], 1: [4]}), sc.gain({0: [1, 2]})
-    (4.0, 2.0)
-    """
-
-    def bound(self, groups: dict) -> float:
-        return float(sum(len(v) for v in groups.values()))
-
-    def bound_part(self, i: int, states) -> float:
-        """Policy ``i``'s term of :meth:`bound` (bounds add up over policies; the search caches the terms)."""
-        return len(states)
-
-    def gain(self, covered: dict) -> float:
-        return float(sum(len(v) for v in covered.values()))
-
-    def commit(self, covered: dict, action: str) -> None:
-        pass
-
-    def fork(self) -> "CoverageScore":
-        return self
-
-
 def abstract_policies(policies, *, grammar="door", epsilon: float = 0.0, max_states: int | None = None,
                       seed: int = 0, max_solutions: int = 5000, max_evaluations: int = 25,
                       report_subsets: bool = True, scorer=None, allow_unconverged: bool = False,
@@ -184,7 +152,8 @@ def abstract_policies(policies, *, grammar="door", epsilon: float = 0.0, max_sta
         Where the search stops for want of an extension covering every policy, find the
         maximal subsets that could go on (``SearchResult.maximal_subsets``).
     scorer : object, optional
-        Values candidate extensions (see :class:`CoverageScore`, the default, and
+        Values candidate extensions: a :class:`~polhom_logic.abstraction.scoring.Scorer`
+        (:class:`~polhom_logic.abstraction.scoring.CoverageScore`, the default, or
         :class:`polhom_logic.utility.UtilityGain`, whose tasks must be these policies in
         this order).
     allow_unconverged : bool
@@ -225,10 +194,9 @@ def abstract_policies(policies, *, grammar="door", epsilon: float = 0.0, max_sta
     if not bases:
         raise ParameterError("policies: expected at least one policy")
     unconverged = check_converged(bases, allow_unconverged)
-    if scorer is None:
-        scorer = CoverageScore()
-    elif hasattr(scorer, "check"):
-        scorer.check(bases)
+    scorer = CoverageScore() if scorer is None else scorer
+    check_scorer(scorer)
+    scorer.check(bases)
     obs = {k: np.concatenate([b.observations[k] for b in bases]) for k in bases[0].observations}
     space = FeatureSpace(grammar).fit(obs)
     st = _State(bases, space, float(epsilon), seed, grammar if isinstance(grammar, str) else space.grammar_.name)
@@ -367,29 +335,25 @@ def _grow(st: _State, in_play: list[int], scorer, steps: list, tic: float, *, ma
             stopped = f"no extension raised the score in {patience} steps"
             break
         groups = [st.frontier(i) if i in in_play else {} for i in range(len(bases))]
-        if batch:
-            found, tried, others = st.best(in_play, groups, max_solutions, max_evaluations, scorer, keep_all=True)
-        else:
-            found, tried = st.best(in_play, groups, max_solutions, max_evaluations, scorer)
-            others = []
+        found, tried, others = st.best(in_play, groups, max_solutions, max_evaluations, scorer, keep_all=batch)
         if found is None:
             stopped = "no extension covers every policy in play"
             if report_subsets and len(in_play) > 1:
                 subsets = _maximal_subsets(st, in_play, groups, max_solutions, max_evaluations, scorer)
             break
         take(*found)
-        total += found[0]
-        used = {(i, s) for i in in_play for s in found[3][i]}
+        total += found.score
+        used = {(i, s) for i in in_play for s in found.covered[i]}
         for cand in others:
             if cand is found or (max_states is not None and len(st.states) - 1 >= max_states):
                 continue
-            cov = cand[3]
+            cov = cand.covered
             if any((i, s) in used for i in in_play for s in cov[i]):
                 continue
             score = scorer.gain(cov)
             if score <= TOL:
                 continue
-            take(score, *cand[1:])
+            take(score, cand.solution, cand.rule, cov)
             total += score
             used.update((i, s) for i in in_play for s in cov[i])
         if total > best_total + TOL:
@@ -436,8 +400,7 @@ def _maximal_subsets(st: _State, in_play, groups, max_solutions, max_evaluations
         for sub in combinations(in_play, size):
             if any(set(sub) <= set(f) for f in found):
                 continue
-            best, _ = st.best(list(sub), groups, max_solutions, max_evaluations, scorer)
-            if best is not None:
+            if st.best(list(sub), groups, max_solutions, max_evaluations, scorer).best is not None:
                 found.append(sub)
         if found and size == 1:
             break

@@ -1,22 +1,11 @@
-"""The generalisation lattice: general policies over policy subsets, most general first, kept by utility.
+"""The thesis' generalisation lattice: :func:`~polhom_logic.abstraction.lattice.build_lattice` kept by utility.
 
-The abstraction search over all policies stops where no extension covers every policy in
-play, and names the maximal subsets of policies that could go on (thesis Section 6.1).
-Each such subset continues from the shared prefix (:func:`continue_search`), and so on
-for ``depth`` levels; then each policy alone continues from the deepest node holding it.
-Every node is a general policy over its subset whose abstract states include its
-parent's: a child covers every state its parent covers, and more.
-
-Utility decides what is kept (the thesis' utility stopping rule, Chapter 5, applied across
-levels): a node's *gain* is the utility of its general policy over its own policies'
-sampled tasks minus its parent's on the same tasks. A node whose gain is at most
-``min_gain`` and that has no kept child is dropped (a node with kept children stays: its
-abstract states are their prefix).
-
-The result is one :class:`~polhom_logic.abstraction.GeneralPolicy` — the top — whose
-:attr:`~polhom_logic.abstraction.GeneralPolicy.levels` hold the kept nodes; it decides by
-the most general node whose rule holds, and
-:meth:`~polhom_logic.abstraction.GeneralPolicy.lattice` gives the networkx DiGraph.
+The abstraction stage builds the lattice (maximal subsets, each policy alone, rules
+secured and widened: :mod:`polhom_logic.abstraction.lattice`); this stage supplies its
+scorer. The policies' trajectories are sampled once, and :class:`UtilityGain` over them
+scores every search and values every node: a node's *gain* is the utility of its general
+policy over its own policies' sampled tasks minus its parent's on the same tasks (the
+thesis' utility stopping rule, Chapter 5, applied across levels).
 
 References
 ----------
@@ -27,82 +16,33 @@ PhD thesis, UT Arlington, 2009: Section 6.1 (maximal subsets), Chapter 5 (utilit
 
 from __future__ import annotations
 
-import time
-from dataclasses import dataclass, field
-
-from ..abstraction import GeneralPolicy, abstract_policies, continue_search, prepare
-from ..abstraction.general import TOP, LatticeNode
-from ..abstraction.refine import secure_decisions, widen_rules
-from ..exceptions import ParameterError
-from ..rules import RuleSet
-from .estimate import sample_tasks, utility
+from ..abstraction import prepare
+from ..abstraction.lattice import LatticeResult, build_lattice
+from .estimate import sample_tasks
 from .scoring import UtilityGain
 
 __all__ = ["LatticeResult", "abstract_lattice"]
 
 
-@dataclass
-class LatticeResult:
-    """What :func:`abstract_lattice` found.
-
-    Parameters
-    ----------
-    general : GeneralPolicy
-        The top general policy, with the kept nodes as its ``levels``.
-    searches : dict
-        Node id -> the :class:`~polhom_logic.abstraction.SearchResult` that made it (dropped nodes too).
-    dropped : list of str
-        Nodes not in the lattice, by the ids they were searched under (the kept ones keep theirs).
-    gains : dict
-        Node id -> its utility beyond its parent.
-    seconds : float
-    why_dropped : dict
-        Node id -> ``"utility"`` (it did not pay) or ``"unsafe"`` (its rules decide wrongly on
-        another policy's states in a way no conjunction can exclude; see
-        :func:`~polhom_logic.abstraction.refine.secure_decisions`).
-
-    Examples
-    --------
-    >>> from polhom_logic.datasets import load_reach_door_policies
-    >>> res = abstract_lattice(load_reach_door_policies(), max_states=5)
-    >>> sorted(res.searches), res.dropped
-    (['n1', 'n2', 'top'], [])
-    """
-
-    general: GeneralPolicy
-    searches: dict = field(default_factory=dict)
-    dropped: list = field(default_factory=list)
-    gains: dict = field(default_factory=dict)
-    seconds: float = 0.0
-    why_dropped: dict = field(default_factory=dict)
-
-
 def abstract_lattice(policies, *, grammar="door", epsilon: float = 0.0, seed: int = 0, trajectories: int | None = None,
                      depth: int = 1, singletons: bool = True, min_gain: float = 0.0, max_states: int | None = None,
                      allow_unconverged: bool = False, **search) -> LatticeResult:
-    """Abstract a lattice of general policies from several situation-specific ones.
+    """Abstract a lattice of general policies from several situation-specific ones, kept by utility.
 
     Parameters
     ----------
     policies : list
         Policy graphs, policy files, or prepared base policies.
     grammar, epsilon, seed
-        As for :func:`~polhom_logic.abstraction.abstract_policies`.
-    max_states : int, optional
-        Caps the top's abstract states, and the states each node adds to its parent's.
+        As for :func:`~polhom_logic.abstraction.abstract_policies` (``seed`` also seeds the
+        trajectory sample).
     trajectories : int, optional
         Trajectories sampled per policy for the utility that scores the search and the nodes
         (default: one from every start state).
-    depth : int
-        Levels of maximal subsets below the top (0: none).
-    singletons : bool
-        Whether each policy alone continues, from the deepest node that holds it.
+    depth, singletons, max_states, allow_unconverged, **search
+        As for :func:`~polhom_logic.abstraction.lattice.build_lattice`.
     min_gain : float
         A node must raise utility above its parent's by more than this to be kept.
-    allow_unconverged : bool
-        Use policies their learner recorded as not converged (refused otherwise).
-    **search
-        Passed to the searches (``max_evaluations``, ``max_solutions``).
 
     Returns
     -------
@@ -122,96 +62,8 @@ def abstract_lattice(policies, *, grammar="door", epsilon: float = 0.0, seed: in
     ----------
     Rajendran (2009), Section 6.1 and Chapter 5.
     """
-    tic = time.perf_counter()
-    if isinstance(depth, bool) or not isinstance(depth, int) or depth < 0:
-        raise ParameterError(f"depth: expected a whole number >= 0, got {depth!r}")
     bases = prepare(policies)
-    if not bases:
-        raise ParameterError("policies: expected at least one policy")
-    names = [b.name for b in bases]
-    if len(set(names)) != len(names):
-        raise ParameterError(f"policies: expected distinct policy names, got {names}")
-    tasks = sample_tasks(bases, trajectories, seed=seed)
-    top = abstract_policies(bases, grammar=grammar, epsilon=epsilon, seed=seed, scorer=UtilityGain(tasks),
-                            max_states=max_states, allow_unconverged=allow_unconverged, **search)
-    searches = {TOP: top}
-    parent_of, level_of, subset_of = {}, {TOP: 0}, {TOP: tuple(top.in_play)}
-    seen = {subset_of[TOP]}
-    counter = iter(range(1, 1 << 30))
-
-    def grow(parent: str, subset, more: bool, batch: bool = False) -> str | None:
-        sub = tuple(sorted(subset))
-        if sub in seen:
-            return None
-        seen.add(sub)
-        nid = f"n{next(counter)}"
-        cap = None if max_states is None else len(searches[parent].general.states) - 1 + max_states
-        searches[nid] = continue_search(searches[parent], list(sub), max_states=cap, report_subsets=more,
-                                        batch=batch, foreign=True, **search)
-        parent_of[nid], level_of[nid], subset_of[nid] = parent, level_of[parent] + 1, sub
-        return nid
-
-    layer = [TOP]
-    for lv in range(depth):
-        nxt = []
-        for par in layer:
-            for sub in searches[par].maximal_subsets:
-                nid = grow(par, [names.index(n) for n in sub], lv + 1 < depth)
-                if nid is not None:
-                    nxt.append(nid)
-        layer = nxt
-    if singletons and len(bases) > 1:
-        for i in range(len(bases)):
-            holders = [n for n in searches if i in subset_of[n]]
-            par = max(holders, key=lambda n: (level_of[n], -list(searches).index(n)))
-            grow(par, [i], False, batch=True)
-
-    # utility of each node beyond its parent, on its own policies' tasks
-    generals = {n: r.general for n, r in searches.items()}
-    gains = {}
-    for n in searches:
-        if n == TOP:
-            continue
-        mine = [t for t in tasks if t.base.name in {names[i] for i in subset_of[n]}]
-        gains[n] = utility([generals[n]], mine).value - utility([generals[parent_of[n]]], mine).value
-    kept = set(searches)
-    for n in reversed(list(searches)):
-        if n != TOP and gains[n] <= min_gain and not any(parent_of.get(c) == n for c in kept):
-            kept.discard(n)
-    general = _assemble(top, searches, parent_of, subset_of, names, [n for n in searches if n in kept], gains)
-    general, secured = secure_decisions(general, bases, top.space)
-    general, _ = widen_rules(general, bases, top.space)
-    why = {n: "utility" for n in searches if n not in kept}
-    why.update({n: "unsafe" for n in secured["dropped"]})
-    return LatticeResult(general, searches, [n for n in searches if n in why], gains, time.perf_counter() - tic, why)
-
-
-def _assemble(top, searches, parent_of, subset_of, names, kept, gains) -> GeneralPolicy:
-    """The top's general policy with the kept nodes as levels (their added states renamed ``ID_S...``)."""
-    gp = top.general
-    rename = {TOP: {b.id: b.id for b in gp.states}}
-    rules = {b.id: gp.ruleset.rules[b.id] for b in gp.states}
-    levels, nid_of = [], {TOP: TOP}
-    for n in kept:
-        if n == TOP:
-            continue
-        nid = n                                 # the id it was searched under: one namespace everywhere
-        par = parent_of[n]
-        g = searches[n].general
-        n_par = len(searches[par].general.states)
-        added = g.states[n_par:]
-        ren = dict(rename[par])
-        ren.update({b.id: f"{nid}_{b.id}" for b in added})
-        rename[n] = ren
-        states = [type(b)(ren[b.id], b.action, {ren[t]: p for t, p in b.transitions.items()}, b.is_goal) for b in added]
-        ids = {b.id for b in added}
-        for b in added:
-            rules[ren[b.id]] = g.ruleset.rules[b.id]
-        h = {m.name: {s: ren[a] for s, a in m.h.items() if a in ids} for m in g.mappings}
-        where = {m.name: {s: m.where[s] for s in h[m.name]} for m in g.mappings}
-        levels.append(LatticeNode(nid, nid_of[par], [names[i] for i in subset_of[n]], states, h, where,
-                                  float(gains[n]), dict(g.search)))
-        nid_of[n] = nid
-    space = top.space
-    ruleset = RuleSet.from_space(space, rules, title=gp.ruleset.title)
-    return GeneralPolicy(list(gp.states), ruleset, gp.mappings, gp.epsilon, gp.grammar, dict(gp.search), gp.name, levels)
+    scorer = UtilityGain(sample_tasks(bases, trajectories, seed=seed)) if bases else None
+    return build_lattice(bases, scorer=scorer, grammar=grammar, epsilon=epsilon, seed=seed, depth=depth,
+                         singletons=singletons, min_gain=min_gain, max_states=max_states,
+                         allow_unconverged=allow_unconverged, **search)

@@ -15,7 +15,7 @@ import numpy as np
 from ..learning import check_engine
 from ..exceptions import ParameterError
 from ..kernels import utility_delta, utility_terms
-from .estimate import TaskSample
+from .estimate import TaskSample, utility
 
 __all__ = ["UtilityGain"]
 
@@ -58,7 +58,7 @@ class UtilityGain:
         self.matched = [np.zeros(t.n) for t in tasks]                     # per trajectory
         self.runs = [np.zeros(t.n) for t in tasks]
         self.seen = [np.zeros(t.n, dtype=bool) for t in tasks]
-        self.value = 0.0                                                  # U({GP}) so far
+        self.total = 0.0                                                  # U({GP}) so far
         self._where = []
         self._cap = []
         for t in tasks:
@@ -143,18 +143,20 @@ class UtilityGain:
     def gain(self, covered: dict) -> float:
         return float(sum(g for *_, g in self._deltas(covered)))
 
-    def bound(self, groups: dict) -> float:
-        return float(sum(self.bound_part(i, v) for i, v in groups.items()))
-
     def bound_part(self, i: int, states) -> float:
         """Policy ``i``'s term of :meth:`bound` (fixed caps: the search caches it per frontier group)."""
         return self._cap[i][np.asarray(states, dtype=np.int64)].sum()
 
     def commit(self, covered: dict, action: str) -> None:
         for i, pos, h, matched, runs, g in list(self._deltas(covered)):
-            self.value += g
+            self.total += g
             self.m[i][pos] = True
             self.matched[i][h], self.runs[i][h], self.seen[i][h] = matched, runs, True
+
+    def value(self, general, names) -> float:
+        """The utility of ``general`` alone over the sampled tasks of the policies ``names`` (a lattice node's worth)."""
+        names = set(names)
+        return utility([general], [t for t in self.tasks if t.base.name in names]).value
 
     def fork(self) -> "UtilityGain":
         new = object.__new__(UtilityGain)
