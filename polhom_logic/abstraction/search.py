@@ -367,6 +367,15 @@ def _grow(st: _State, in_play: list[int], scorer, steps: list, tic: float, *, ma
         stopped += f"; the last {drop} did not pay and were undone"
     st.scorer = scorer
 
+    gp = _general_policy(st, in_play, steps, stopped, subsets)
+    seconds = time.perf_counter() - tic
+    log.info("general policy of %d policies: %d abstract states in %.1f s (%s)", len(in_play), len(gp.states), seconds, stopped)
+    return SearchResult(gp, steps, stopped, gp.search["maximal_subsets"], seconds, list(in_play), st)
+
+
+def _general_policy(st: _State, in_play: list[int], steps: list, stopped: str, subsets: list) -> GeneralPolicy:
+    """The general policy a search state holds over ``in_play``: its abstract states, rules and each policy's mapping."""
+    bases = st.bases
     space = st.space
     ruleset = RuleSet.from_space(space, st.rules, title="general policy")
     mappings = []
@@ -382,15 +391,12 @@ def _grow(st: _State, in_play: list[int], scorer, steps: list, tic: float, *, ma
         mappings.append(PolicyMapping(b.name, dict(st.h[i]), {a: a for a in acts}, b.file, b.sha256, info, where))
     named = [[bases[i].name for i in sub] for sub in subsets]
     search = {"stopped": stopped, "steps": len(steps), "rule_evaluations": st.evaluations,
-              "maximal_subsets": named, "features": len(space.features_), "scorer": type(scorer).__name__,
+              "maximal_subsets": named, "features": len(space.features_), "scorer": type(st.scorer).__name__,
               "ties": "where a policy has several equally good actions, the abstract action is the one its state's "
                       "frontier group was formed with (groups are (action, signature) pairs, tried best bound first, "
                       "then in sorted order); info.tied_states counts such mapped states per policy",
               "unconverged": [n for n in st.unconverged if n in {bases[i].name for i in in_play}]}
-    gp = GeneralPolicy(list(st.states), ruleset, mappings, float(st.eps), st.grammar, search)
-    seconds = time.perf_counter() - tic
-    log.info("general policy of %d policies: %d abstract states in %.1f s (%s)", len(in_play), len(gp.states), seconds, stopped)
-    return SearchResult(gp, steps, stopped, named, seconds, list(in_play), st)
+    return GeneralPolicy(list(st.states), ruleset, mappings, float(st.eps), st.grammar, search)
 
 
 def _maximal_subsets(st: _State, in_play, groups, max_solutions, max_evaluations, scorer) -> list:
@@ -402,6 +408,4 @@ def _maximal_subsets(st: _State, in_play, groups, max_solutions, max_evaluations
                 continue
             if st.best(list(sub), groups, max_solutions, max_evaluations, scorer).best is not None:
                 found.append(sub)
-        if found and size == 1:
-            break
     return [list(f) for f in found]
