@@ -47,7 +47,7 @@ PUBLIC = _public()
 
 #: Public-looking names deliberately left out of ``__all__`` (and so of the checks below): the grammar's
 #: parse-tree records and helpers one experiment module shares with another.
-INTERNAL = {"polhom_logic.features.grammar." + n for n in ("Tok", "Sort", "Attribute", "Operator", "Rule", "Named")} | {
+INTERNAL = {"polhom_logic.features.grammar." + n for n in ("Tok", "Sort", "Attribute", "Operator", "Production", "Named")} | {
     "polhom_logic.experiments.chores.call_ends", "polhom_logic.experiments.common.write_results",
     "polhom_logic.experiments.hierarchy.begin_houses", "polhom_logic.experiments.reuse.lattice_summary",
     "polhom_logic.policy.domain_record", "polhom_logic.policy.graph_skeleton", "polhom_logic.policy.policy_matrix_from_q"}

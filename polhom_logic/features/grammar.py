@@ -165,7 +165,9 @@ class Operator:
 
 
 @dataclass
-class Rule:
+class Production:
+    """A grammar rule: the alternatives a non-terminal of one sort derives (not an abstraction rule, :class:`polhom_logic.rules.Rule`)."""
+
     name: str
     sort: str
     alternatives: list
@@ -200,7 +202,7 @@ class Grammar:
     operators : dict
         The operators it allows, from the built-in allowlist.
     rules : dict
-        Rule name -> its productions.
+        Rule name -> its :class:`Production` (the alternatives it derives).
     features : list
         The rules whose expansions are features.
     limits : dict
@@ -478,7 +480,7 @@ def parse_grammar(text: str, *, source: str = "<grammar>") -> Grammar:
             if name.text in g.rules:
                 raise err(name.line, name.col, f"rule {name.text!r} is defined twice (first at line {g.rules[name.text].line})")
             define(name, "a rule")
-            g.rules[name.text] = Rule(name.text, sort.text, alts, name.line)
+            g.rules[name.text] = Production(name.text, sort.text, alts, name.line)
         elif k == "features":
             refs = [p.ident("a rule name")]
             while p.accept("punct", ","):

@@ -8,6 +8,7 @@ conjunctions. Rules are evaluated on a whole feature matrix at once.
 Examples
 --------
 >>> import numpy as np
+import sympy
 >>> r = Rule.conjunction([Literal("DTF", "==", 2, integer=True), Literal("ALHG", "is", False)])
 >>> X = np.array([[2, 0], [2, 1], [3, 0]], dtype=float)
 >>> r.evaluate(X, ["DTF", "ALHG"]).tolist()
@@ -25,7 +26,7 @@ import numpy as np
 
 from ..exceptions import RuleError
 
-__all__ = ["Literal", "Conjunction", "Rule", "NUMBER_OPS"]
+__all__ = ["Literal", "Conjunction", "Rule", "NUMBER_OPS", "boolean_of"]
 
 NUMBER_OPS = ("<=", "<", ">=", ">", "==")
 
@@ -95,6 +96,33 @@ class Literal:
 def _num(v) -> str:
     f = float(v)
     return str(int(f)) if f.is_integer() else repr(f)
+
+
+def boolean_of(terms, atom):
+    """The disjunction of ``terms`` (conjunctions) as one sympy boolean, each literal mapped by ``atom``.
+
+    The one translation of a rule's structure into sympy: with relational atoms it is the
+    rule's meaning (:func:`~polhom_logic.rules.printers.to_sympy`), with propositional
+    atoms the form :func:`~polhom_logic.rules.simplify.simplify_rule` minimises.
+
+    Parameters
+    ----------
+    terms : iterable of Conjunction
+    atom : callable
+        ``Literal -> sympy boolean``.
+
+    Returns
+    -------
+    sympy.logic.boolalg.Boolean
+
+    Examples
+    --------
+    >>> import sympy
+    >>> t = Conjunction((Literal("DTF", "<=", 2.0, True), Literal("AFHG", "is", True)))
+    >>> boolean_of([t], lambda lit: sympy.Symbol(lit.feature))
+    AFHG & DTF
+    """
+    return sympy.Or(*[sympy.And(*[atom(lit) for lit in t.literals]) for t in terms])
 
 
 @dataclass(frozen=True)

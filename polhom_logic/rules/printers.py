@@ -22,7 +22,7 @@ import sympy
 from ..exceptions import RuleError
 from ..features.latex import latex_escape as _latex_escape
 from ..features.space import Feature
-from .model import Conjunction, Literal, Rule, _num
+from .model import Conjunction, Literal, Rule, _num, boolean_of
 from .ruleset import RuleSet
 
 __all__ = ["to_text", "to_markdown", "to_latex", "to_python", "to_sql", "to_sympy"]
@@ -217,7 +217,7 @@ def to_sympy(rule: Rule, features: list[Feature] | None = None):
         v = sympy.Integer(int(l.value)) if float(l.value).is_integer() else sympy.Float(l.value)
         return {"<=": sympy.Le, "<": sympy.Lt, ">=": sympy.Ge, ">": sympy.Gt, "==": sympy.Eq}[l.op](s, v)
 
-    return sympy.Or(*[sympy.And(*[lit(l) for l in t.literals]) for t in rule.terms])
+    return boolean_of(rule.terms, lit)
 
 
 def to_markdown(ruleset: RuleSet) -> str:

@@ -34,7 +34,7 @@ import sympy
 from sympy.logic.boolalg import simplify_logic
 
 from ..exceptions import RuleError
-from .model import Conjunction, Literal, Rule
+from .model import Conjunction, Literal, Rule, boolean_of
 
 __all__ = ["simplify_conjunction", "simplify_rule", "merge_intervals", "named_conditions", "name_literals"]
 
@@ -216,7 +216,7 @@ def simplify_rule(rule: Rule, *, training: tuple | None = None, force: bool = Fa
     if len(atoms) > SIMPLIFY_LOGIC_MAX_ATOMS and not force:
         raise RuleError(f"the rule's union has {len(atoms)} atoms; sympy's simplify_logic minimises only up to "
                         f"{SIMPLIFY_LOGIC_MAX_ATOMS} unless forced: pass force=True (cost grows exponentially)")
-    expr = sympy.Or(*[sympy.And(*[atoms[lit] for lit in t.literals]) for t in terms])
+    expr = boolean_of(terms, atoms.__getitem__)
     simple = simplify_logic(expr, form="dnf", force=force)
     back = {v: k for k, v in atoms.items()}
     out_terms = []
