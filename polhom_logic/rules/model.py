@@ -8,7 +8,6 @@ conjunctions. Rules are evaluated on a whole feature matrix at once.
 Examples
 --------
 >>> import numpy as np
-import sympy
 >>> r = Rule.conjunction([Literal("DTF", "==", 2, integer=True), Literal("ALHG", "is", False)])
 >>> X = np.array([[2, 0], [2, 1], [3, 0]], dtype=float)
 >>> r.evaluate(X, ["DTF", "ALHG"]).tolist()
@@ -23,6 +22,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import sympy
 
 from ..exceptions import RuleError
 
