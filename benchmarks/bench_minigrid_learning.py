@@ -120,12 +120,12 @@ def main(argv=None) -> dict:
     ap.add_argument("--epsilon", type=float, default=0.1)
     ap.add_argument("--alpha", type=float, default=0.5)
     ap.add_argument("--gamma", type=float, default=0.9)
-    ap.add_argument("--q0", type=float, default=0.0)
+    ap.add_argument("--q-init", type=float, default=0.0)
     ap.add_argument("--no-exploring-starts", action="store_true", help="every episode from the env's own start")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "minigrid_learning.json"))
     a = ap.parse_args(argv)
-    settings = {"epsilon": a.epsilon, "alpha": a.alpha, "gamma": a.gamma, "q0": a.q0,
+    settings = {"epsilon": a.epsilon, "alpha": a.alpha, "gamma": a.gamma, "q_init": a.q_init,
                 "exploring_starts": not a.no_exploring_starts}
     tic = time.perf_counter()
     with ProcessPoolExecutor(a.jobs) as pool:

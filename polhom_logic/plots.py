@@ -234,7 +234,7 @@ def plot_curves(curves: dict, *, ax=None, title: str = ""):
     --------
     >>> import numpy as np
     >>> from polhom_logic.reuse import Curve
-    >>> c = Curve(np.array([1.0, 2.0]), np.array([10.0, 90.0]), 100.0)
+    >>> c = Curve(np.array([1.0, 2.0]), np.array([10.0, 90.0]), 100.0, -25.0)
     >>> fig = plot_curves({"primitive": [c, c]})
     >>> fig.axes[0].get_xlabel()
     'primitive steps'
@@ -275,7 +275,7 @@ def save_curves_plot(curves: dict, path: str | os.PathLike, *, title: str = "") 
     >>> import os, tempfile
     >>> import numpy as np
     >>> from polhom_logic.reuse import Curve
-    >>> c = Curve(np.array([1.0, 2.0]), np.array([10.0, 90.0]), 100.0)
+    >>> c = Curve(np.array([1.0, 2.0]), np.array([10.0, 90.0]), 100.0, -25.0)
     >>> with tempfile.TemporaryDirectory() as d:
     ...     save_curves_plot({"primitive": [c]}, os.path.join(d, "curves.png"))
     ...     os.path.getsize(os.path.join(d, "curves.png")) > 0

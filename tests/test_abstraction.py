@@ -301,7 +301,7 @@ def test_plots_return_figures_draw_into_given_axes_and_keep_the_backend(e1):
     assert isinstance(fig, Figure) and len(fig.axes) == len(res.general.mappings)
     mine = Figure()
     ax = mine.subplots()
-    c = Curve(np.array([1.0, 2.0]), np.array([10.0, 90.0]), 100.0)
+    c = Curve(np.array([1.0, 2.0]), np.array([10.0, 90.0]), 100.0, -25.0)
     assert plot_curves({"general": [c]}, ax=ax) is mine and len(ax.lines) == 3     # the mean and two levels
     axes = mine.subplots(1, len(res.general.mappings), squeeze=False)[0]
     assert plot_regions(res.general, axes=axes) is mine

@@ -5,10 +5,10 @@ import pytest
 
 from polhom_logic.abstraction import abstract_policies
 from polhom_logic.domain import GridWorld, ReachDoor, parse_map
-from polhom_logic.exceptions import PolhomError
+from polhom_logic.exceptions import ParameterError, PolhomError
 from polhom_logic.learning import value_iteration
 from polhom_logic.policy import policy_graph
-from polhom_logic.reuse import (Curve, Option, curve_summary, general_options, macro_table, run_option, smdp_q_learning,
+from polhom_logic.reuse import (Curve, LevelStats, Option, curve_summary, general_options, macro_table, run_option, smdp_q_learning,
                                 smdp_update, source_options)
 
 CORRIDOR = "floor 0:\n#######\n#.....D\n#######\n"
@@ -127,9 +127,9 @@ def test_stochastic_learning_and_its_monte_carlo_evaluation():
 
 
 def test_curve_levels():
-    c = Curve(np.array([1.0, 2.0, 3.0]), np.array([-25.0, 40.0, 95.0]), 100.0)
+    c = Curve(np.array([1.0, 2.0, 3.0]), np.array([-25.0, 40.0, 95.0]), 100.0, -25.0)
     assert c.steps_to(0.9) == 3.0 and c.steps_to(0.99) is None
-    neg = Curve(np.array([1.0, 2.0]), np.array([-20.0, -8.0]), -7.0)       # a long task: optimum below 0
+    neg = Curve(np.array([1.0, 2.0]), np.array([-20.0, -8.0]), -7.0, -25.0)       # a long task: optimum below 0
     assert neg.level(0.9) == pytest.approx(-25 + 0.9 * 18) and neg.steps_to(0.9) == 2.0
 
 
@@ -168,3 +168,22 @@ def test_the_monte_carlo_evaluation_agrees_with_exact_policy_evaluation():
     exact, mc = float(v[ev].mean()), float(res.curve.returns[-1])
     # one episode per start, returns spread over about ±15: a standard error near 0.6
     assert abs(mc - exact) < 2.5, (mc, exact)
+
+
+def test_steps_to_share_in_chores_is_curve_steps_to_not_its_own_copy():
+    # issue 31: experiments/chores.py `_steps_to_share` re-implemented Curve.steps_to without its rule for a
+    # non-positive optimum (there 50% "of" a negative optimum lay above it: never reached)
+    from polhom_logic.reuse import level_stats
+    neg = Curve(np.array([1.0, 2.0, 3.0]), np.array([-24.0, -15.0, -8.0]), -7.0, -25.0)
+    assert neg.level(0.5) == -16.0
+    assert level_stats([neg], 0.5) == LevelStats(2.0, 0.0, 2.0, 1, 1)
+
+
+def test_a_curve_floor_is_the_tasks_never_finishing_return_with_no_silent_default():
+    # issue 31: three floors for one concept (0.0 in the env learner, step_reward/(1-γ) in SMDP, -25 as Curve's default)
+    from polhom_logic.reuse import never_finishing_return
+    with pytest.raises(TypeError):
+        Curve(np.array([1.0]), np.array([0.0]), 1.0)                 # the floor is the task's: no default
+    assert never_finishing_return(-0.25, 0.99) == pytest.approx(-25.0)
+    with pytest.raises(ParameterError, match=r"^gamma: expected a discount in \(0, 1\) for a curve's floor, got 1$"):
+        never_finishing_return(-0.25, 1)

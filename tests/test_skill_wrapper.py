@@ -72,6 +72,8 @@ def test_learning_through_the_wrapper_finds_the_optimum_and_is_seeded():
     # the greedy return from the fixed start ends at the optimum: 13 steps of -0.25, the last one +100 at the door
     # (primitives only, at this budget: a path two steps longer)
     assert a.curve.returns[-1] == pytest.approx(100 - 13 * 0.25) and prim.curve.returns[-1] == pytest.approx(96.25)
+    # issue 31: the env learner's curve floor was 0.0 whatever the task; it is the task's never-finishing return
+    assert a.curve.floor == pytest.approx(-25.0) and env.step_reward == -0.25
     assert a.steps >= 30_000 and len(a.actions) == 3 + len(env.option_names)
 
 

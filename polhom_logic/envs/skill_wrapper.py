@@ -47,7 +47,8 @@ from ..exceptions import ParameterError
 from ..features.observe import observations
 from ..features.space import feature_matrix
 from ..reuse.options import bindings
-from ..reuse.curves import Curve
+from ..reuse.smdp import smdp_update
+from ..reuse.curves import Curve, never_finishing_return
 
 __all__ = ["SkillOptions", "learn_with_options", "EnvLearning"]
 
@@ -121,6 +122,11 @@ class SkillOptions(gymnasium.Wrapper):
         elif isinstance(self._n_opt, bool) or not isinstance(self._n_opt, int) or self._n_opt < 1:
             raise ParameterError(f"n_options: expected a positive number of options, got {n_options!r}")
         self.action_space = spaces.Discrete(self._n_prim + self._n_opt)
+
+    @property
+    def step_reward(self) -> float:
+        """The reward of a step that does not end the episode: the world's step cost, 0 in MiniGrid."""
+        return 0.0 if self._minigrid else float(self.env.unwrapped.world.step_reward)
 
     # ------------------------------------------------------------------ layout
     def _bind(self, world: GridWorld, *, per_binding: bool = False) -> None:
@@ -322,14 +328,18 @@ class EnvLearning:
 
 
 def learn_with_options(env, *, steps: int, seed: int, optimal: float, actions=None, layout_seed: int | None = None,
-                       epsilon: float = 0.1, alpha: float = 1.0, q0: float = 0.0, gamma: float = 0.99,
+                       epsilon: float = 0.1, alpha: float = 1.0, q_init: float = 0.0, gamma: float = 0.99,
                        eval_every: int = 1000, max_eval_steps: int = 1000, use_options: bool = True,
                        exploring_starts: bool = False) -> EnvLearning:
     """Tabular SMDP Q-learning through a :class:`SkillOptions` wrapper (primitives and, optionally, its options).
 
-    An option's update is the SMDP one, ``Q(s, o) += α (R + γ^k max Q(s') − Q(s, o))``
-    with ``R`` the discounted reward and ``k`` the primitive steps the wrapper reports
-    (thesis Section 6.4, Eq. 6.3); a primitive is the ``k = 1`` case. Actions are drawn
+    An option's update is the SMDP one (:func:`polhom_logic.reuse.smdp_update`, the
+    compiled learner's), ``Q(s, o) += α (R + γ^k max Q(s') − Q(s, o))`` with ``R`` the
+    discounted reward and ``k`` the primitive steps the wrapper reports (thesis Section
+    6.4, Eq. 6.3); a primitive is the ``k = 1`` case. Unlike
+    :func:`~polhom_logic.reuse.smdp_q_learning` it reads no model: it steps the wrapped
+    environment (a MiniGrid env itself), keeps its values in a dict by
+    :meth:`SkillOptions.state_key`, and evaluates by running the greedy policy. Actions are drawn
     ε-greedily among those available (an option where its rules decide), ties broken by
     the seeded generator. After the first episode that ends past each ``eval_every``
     primitive steps, the greedy policy (ties to the lowest action) runs one episode from
@@ -350,8 +360,8 @@ def learn_with_options(env, *, steps: int, seed: int, optimal: float, actions=No
         The primitive actions to learn over (default: all of the env's).
     layout_seed : int, optional
         Every episode resets with this seed (a fixed MiniGrid layout and start).
-    epsilon, alpha, q0, gamma : float
-        Exploration rate, step size, initial values, discount.
+    epsilon, alpha, q_init, gamma : float
+        Exploration rate, step size, initial values (named as :func:`~polhom_logic.reuse.smdp_q_learning` names them), discount.
     eval_every : int
     max_eval_steps : int
         A greedy evaluation stops after this many wrapper steps.
@@ -398,7 +408,7 @@ def learn_with_options(env, *, steps: int, seed: int, optimal: float, actions=No
     def values(key):
         v = q.get(key)
         if v is None:
-            v = q[key] = np.full(len(acts), float(q0))
+            v = q[key] = np.full(len(acts), float(q_init))
         return v
 
     def allowed():
@@ -446,15 +456,16 @@ def learn_with_options(env, *, steps: int, seed: int, optimal: float, actions=No
                     calls, opt_steps = calls + 1, opt_steps + k
                 taken += k
                 key2, av2 = env.state_key(), allowed()       # the next state's actions serve its turn too
-                target = disc
+                best_next = 0.0
                 if not terminated:
                     v2 = values(key2)
-                    target += gamma ** k * max(v2[col[b]] for b in av2)
-                v[col[a]] += alpha * (target - v[col[a]])
+                    best_next = max(v2[col[b]] for b in av2)
+                v[col[a]] = smdp_update(v[col[a]], disc, k, best_next, alpha, gamma, terminated)
                 key, av, done = key2, av2, terminated or truncated
         xs.append(float(taken))
         ys.append(greedy_return())
-    return EnvLearning(q, acts, Curve(np.array(xs), np.array(ys), float(optimal), 0.0), taken, episodes, calls, opt_steps)
+    floor = never_finishing_return(env.step_reward, gamma)
+    return EnvLearning(q, acts, Curve(np.array(xs), np.array(ys), float(optimal), floor), taken, episodes, calls, opt_steps)
 
 
 @contextmanager

@@ -41,7 +41,8 @@ from ..domain.grid.generate import generate_family, generate_map
 from ..exceptions import ParameterError
 from ..learning import value_iteration
 from ..policy import policy_graph, save_policy
-from ..reuse import general_options, run_option
+from ..reuse import general_options, level_stats, run_option
+
 from ..reuse.chores import (chore_bindings, chore_policy_graph, chore_skill_option, climb_options, job_at_hand,
                             own_chore_options)
 from ..utility import abstract_lattice
@@ -186,13 +187,6 @@ def first_level_options(skills: dict, world: GridWorld, *, weight: float = FIRST
     return opts, [b for _, b in binds]
 
 
-def _steps_to_share(curves, share: float, optimal: float) -> dict:
-    """Steps until the greedy policy's return first reaches ``share`` of the optimal return (a positive one), over the runs."""
-    hit = [float(c.steps[np.argmax(c.returns >= share * optimal)]) for c in curves if (c.returns >= share * optimal).any()]
-    return {"mean": float(np.mean(hit)) if hit else None, "median": float(np.median(hit)) if hit else None,
-            "reached": len(hit), "runs": len(curves)}
-
-
 def call_ends(w: GridWorld, opt, limit: int = 400) -> dict:
     """Where the cleaning skill is available, and how its calls from (up to ``limit`` evenly spaced) such states end.
 
@@ -320,7 +314,7 @@ def run_chores(out, *, runs: int = 30, seed: int = 0, jobs: int = 1, steps: int 
                            settings=dict(HIERARCHY_LEARNER, steps=steps, eval_every=max(250, steps // 600)))
         summary, curves[w.grid.name] = _world_outputs(out, w.grid.name, r, conds, f"CLEAN ROOMS over skills: {w.grid.name}")
         for c, cs in r["curves"].items():
-            summary[c]["steps_to_50"] = _steps_to_share(cs, 0.5, summary[c]["optimal_return"])
+            summary[c]["steps_to_50"] = vars(level_stats(cs, 0.5)).copy()
         for key in ("steps_to_90", "steps_to_50"):
             b, v = summary["first"][key]["mean"], summary["second"][key]["mean"]
             summary["second"][f"{key}_vs_first"] = None if (b is None or v is None) else v / b

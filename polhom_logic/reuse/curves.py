@@ -14,14 +14,41 @@ import numpy as np
 
 from ..exceptions import ParameterError
 
-__all__ = ["Curve", "LevelStats", "CurveSummary", "curve_summary"]
+__all__ = ["Curve", "LevelStats", "CurveSummary", "curve_summary", "level_stats", "never_finishing_return"]
+
+
+def never_finishing_return(step_reward: float, gamma: float) -> float:
+    """The discounted return of never reaching the goal: every step's reward, forever (a curve's floor).
+
+    Parameters
+    ----------
+    step_reward : float
+        The reward of every step that does not end the episode (``-0.25`` in the thesis'
+        grid worlds, ``0`` in MiniGrid).
+    gamma : float
+        The discount, in (0, 1).
+
+    Returns
+    -------
+    float
+        ``step_reward / (1 - gamma)``.
+
+    Examples
+    --------
+    >>> round(never_finishing_return(-0.25, 0.99), 9), never_finishing_return(0.0, 0.99)
+    (-25.0, 0.0)
+    """
+    if not 0 < gamma < 1:
+        raise ParameterError(f"gamma: expected a discount in (0, 1) for a curve's floor, got {gamma!r}")
+    return float(step_reward) / (1.0 - float(gamma))
+
 
 @dataclass
 class Curve:
     """Greedy expected return after each ``eval_every`` primitive steps.
 
     ``floor`` is the return of never finishing (every step's cost, forever:
-    ``-0.25 / (1 - γ)``). Where the optimal return is positive, "90% of optimal" is
+    :func:`never_finishing_return`, ``-0.25 / (1 - γ) = -25`` in the thesis' worlds). Where the optimal return is positive, "90% of optimal" is
     ``0.9 · optimal`` (as the thesis' curves, Chapter 7); where it is not (a long task whose discounted goal reward
     does not outweigh its step costs, as in E6), it is 90% of the way from ``floor`` to
     the optimum. The AUC is always the mean of ``(return − floor) / (optimal − floor)``.
@@ -35,10 +62,12 @@ class Curve:
     optimal : float
         The optimal return from the same starts.
     floor : float
+        The return of never finishing (no default: it is the task's, see
+        :func:`never_finishing_return`).
 
     Examples
     --------
-    >>> c = Curve(np.array([1000.0, 2000.0]), np.array([10.0, 95.0]), 100.0)
+    >>> c = Curve(np.array([1000.0, 2000.0]), np.array([10.0, 95.0]), 100.0, -25.0)
     >>> c.steps_to(0.9), c.level(0.9)
     (2000.0, 90.0)
     """
@@ -46,7 +75,7 @@ class Curve:
     steps: np.ndarray
     returns: np.ndarray
     optimal: float
-    floor: float = -25.0
+    floor: float
 
     def level(self, share: float) -> float:
         if self.optimal > 0:
@@ -105,7 +134,7 @@ class CurveSummary:
 
     Examples
     --------
-    >>> c = Curve(np.array([1.0, 2.0]), np.array([50.0, 99.5]), 100.0)
+    >>> c = Curve(np.array([1.0, 2.0]), np.array([50.0, 99.5]), 100.0, -25.0)
     >>> curve_summary([c]).to_row()["steps_to_99_mean"]
     2.0
     """
@@ -125,6 +154,36 @@ class CurveSummary:
         return {**row, "auc": self.auc, "final_return": self.final_return, "optimal_return": self.optimal_return}
 
 
+def level_stats(curves: list[Curve], share: float) -> LevelStats:
+    """Steps to ``share`` of the optimal return (:meth:`Curve.steps_to`), over runs: mean, spread, how many got there.
+
+    Parameters
+    ----------
+    curves : list of Curve
+        One per run.
+    share : float
+        The level, a share of the optimal return (see :meth:`Curve.level` for a
+        non-positive optimum).
+
+    Returns
+    -------
+    LevelStats
+        Mean, standard deviation and median over the runs that reached the level;
+        ``reached`` of ``runs``.
+
+    Examples
+    --------
+    >>> up = Curve(np.array([1.0, 2.0]), np.array([10.0, 60.0]), 100.0, -25.0)
+    >>> flat = Curve(np.array([1.0, 2.0]), np.array([10.0, 20.0]), 100.0, -25.0)
+    >>> level_stats([up, flat], 0.5)
+    LevelStats(mean=2.0, std=0.0, median=2.0, reached=1, runs=2)
+    """
+    vals = [c.steps_to(share) for c in curves]
+    got = [v for v in vals if v is not None]
+    return LevelStats(float(np.mean(got)) if got else None, float(np.std(got)) if got else None,
+                      float(np.median(got)) if got else None, len(got), len(vals))
+
+
 def curve_summary(curves: list[Curve]) -> CurveSummary:
     """Across runs: steps to 90% / 99% of the optimal return (mean over runs that got there), AUC, final return.
 
@@ -139,20 +198,15 @@ def curve_summary(curves: list[Curve]) -> CurveSummary:
 
     Examples
     --------
-    >>> c = Curve(np.array([1.0, 2.0, 3.0]), np.array([-25.0, 40.0, 95.0]), 100.0)
+    >>> c = Curve(np.array([1.0, 2.0, 3.0]), np.array([-25.0, 40.0, 95.0]), 100.0, -25.0)
     >>> s = curve_summary([c, c])
     >>> s.steps_to_90.mean, s.steps_to_90.reached, s.steps_to_99.reached
     (3.0, 2, 0)
     """
     if not curves:
         raise ParameterError("curves: expected at least one learning curve")
-
-    def stat(vals):
-        got = [v for v in vals if v is not None]
-        return LevelStats(float(np.mean(got)) if got else None, float(np.std(got)) if got else None,
-                          float(np.median(got)) if got else None, len(got), len(vals))
     R = np.array([c.returns for c in curves])
     opt = np.array([c.optimal for c in curves])
-    return CurveSummary(stat([c.steps_to(0.9) for c in curves]), stat([c.steps_to(0.99) for c in curves]),
+    return CurveSummary(level_stats(curves, 0.9), level_stats(curves, 0.99),
                         float(np.mean([c.normalised().mean() for c in curves])),
                         float(R[:, -1].mean()) if R.shape[1] else None, float(opt.mean()))

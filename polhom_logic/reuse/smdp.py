@@ -30,7 +30,7 @@ from ..domain.mdp import MDP, check_mdp, terminal_states
 from ..learning import check_engine
 from ..exceptions import ParameterError
 from ..kernels import MODEL_ENDS, SMDP_STATE, model_sweep, rollout_return, smdp_buffer_need, smdp_run
-from .curves import Curve
+from .curves import Curve, never_finishing_return
 from .macro import _exact_return, _option_arrays, _powers, macro_table
 from .reference import NEG, smdp_reference, sweep_reference
 
@@ -77,7 +77,12 @@ class SMDPResult:
 
 
 def smdp_update(q_so: float, reward: float, tau: int, q_next_max: float, alpha: float, gamma: float, done: bool) -> float:
-    """One SMDP backup: ``(1−α) q + α (r + γ^τ max Q(s', ·))`` (no bootstrap at the episode's end).
+    """One SMDP backup: ``q + α (r + γ^τ max Q(s', ·) − q)`` (no bootstrap at the episode's end).
+
+    Thesis Section 6.4, Eq. 6.3; a primitive action is the ``τ = 1`` case. The compiled
+    learner (:func:`smdp_q_learning`) and the learner through a Gymnasium wrapper
+    (:func:`polhom_logic.envs.skill_wrapper.learn_with_options`) make this update, in this
+    arithmetic form.
 
     Parameters
     ----------
@@ -103,7 +108,7 @@ def smdp_update(q_so: float, reward: float, tau: int, q_next_max: float, alpha: 
     3.8
     """
     target = reward + (0.0 if done else gamma ** tau * q_next_max)
-    return (1.0 - alpha) * q_so + alpha * target
+    return q_so + alpha * (target - q_so)
 
 
 #: ``prefer_weighted``: an action's initial value is ``q_init + TIE_BIAS · (weight − 1)`` (primitive actions weigh 1).
@@ -322,7 +327,7 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
             eval_pts.append(next_eval)
             eval_ret.append(evaluate(len(eval_pts)))
             next_eval += eval_every
-    curve = Curve(np.array(eval_pts, dtype=float), np.array(eval_ret), optimal, world.step_reward / (1.0 - gamma))
+    curve = Curve(np.array(eval_pts, dtype=float), np.array(eval_ret), optimal, never_finishing_return(world.step_reward, gamma))
     names = list(world.action_names) + [o.name for o in options]
     return SMDPResult(q=Q, curve=curve, steps=int(st[T]), episodes=int(st[EPISODES]), option_calls=int(st[CALLS]),
                       option_steps=int(st[OPT_STEPS]), seconds=time.perf_counter() - tic, names=names,
