@@ -37,7 +37,7 @@ from ..domain.grid.generate import generate_family, generate_map
 from ..exceptions import ParameterError
 from ..learning import value_iteration
 from ..policy import policy_graph, save_policy
-from ..reuse import bindings, general_options, macro_table, run_option, source_options
+from ..reuse import bindings, chain_return, general_options, run_option, source_options
 from ..reuse.hierarchy import option_roles, skill_options, smdp_policy_graph
 from ..utility import abstract_lattice
 from .common import Timer, check_backend, check_jobs, check_runs, learn_policies, on_engine, progress_bar, write_general, write_results
@@ -142,21 +142,14 @@ def _smdp_graph(w: GridWorld, slack: float):
 
 def _policy_return(g, v_star: np.ndarray, starts) -> float:
     """The mean return of the graph's policy (first listed action at each state) from ``starts``, over the optimum's."""
-    nxt, rew, disc = {}, {}, {}
-    gamma = g.graph["gamma"]
+    n = len(v_star)
+    nxt, rew, disc = np.full(n, -1, dtype=np.int64), np.zeros(n), np.zeros(n)
+    gamma, done = g.graph["gamma"], set()
     for s, s2, d in g.edges(data=True):
-        if s not in nxt:
+        if s not in done:
+            done.add(s)
             nxt[s], rew[s], disc[s] = s2, d["reward"], gamma ** d.get("tau", 1)
-    total = []
-    for s0 in starts:
-        s, ret, k, seen = int(s0), 0.0, 1.0, set()
-        while s in nxt and s not in seen:
-            seen.add(s)
-            ret += k * rew[s]
-            k *= disc[s]
-            s = nxt[s]
-        total.append(ret)
-    return float(np.mean(total) / np.mean(v_star[list(starts)]))
+    return float(chain_return(nxt, rew, disc, list(starts)).mean() / np.mean(v_star[list(starts)]))
 
 
 def _reach(w: GridWorld, opt) -> dict:

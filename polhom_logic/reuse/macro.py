@@ -20,7 +20,7 @@ from ..exceptions import ParameterError
 from ..kernels import macro_outcomes
 from .options import ChainOption, Option
 
-__all__ = ["MacroTable", "macro_table"]
+__all__ = ["MacroTable", "macro_table", "chain_return"]
 
 class MacroTable(NamedTuple):
     """Every state's outcome under every action, primitive and option, in a deterministic world.
@@ -195,10 +195,8 @@ def _with_chains(world: MDP, options: list, gamma: float) -> MacroTable:
 def _exact_return(q: np.ndarray, table, starts: np.ndarray, doublings: int = 12) -> float:
     """The greedy policy's return from each start, averaged: exact on a deterministic world.
 
-    Each state's greedy choice is one known transition ``(next, reward, discount)``, so the
-    returns follow the chain of choices; pointer doubling sums ``2^doublings`` (4,096)
-    transitions in ``doublings`` vectorised steps — beyond that the discount left is
-    ``0.99^4096 < 1e-17`` (and 0 past the end of an episode).
+    Each state's greedy choice (``argmax``, ties to the first) is one known transition
+    ``(next, reward, discount)`` of the macro table; :func:`chain_return` follows them.
     """
     nxt, rew, disc, done = table[:4]
     rows = np.arange(q.shape[0])
@@ -206,9 +204,47 @@ def _exact_return(q: np.ndarray, table, starts: np.ndarray, doublings: int = 12)
     N = nxt[rows, choice]
     R = rew[rows, choice].astype(float)
     D = disc[rows, choice] * ~done[rows, choice]
-    N = np.where(N < 0, rows, N)
+    return float(chain_return(N, R, D, starts, doublings).mean())
+
+
+def chain_return(nxt: np.ndarray, rew: np.ndarray, disc: np.ndarray, starts, doublings: int = 12) -> np.ndarray:
+    """The discounted return from each start of a deterministic policy given as one transition per state.
+
+    The one computation of a fixed choice's exact return in a deterministic world: the
+    greedy return of a learning curve and the return of an SMDP policy graph both use it.
+    Pointer doubling sums ``2^doublings`` (4,096) transitions in ``doublings`` vectorised
+    steps — beyond that the discount left is ``0.99^4096 < 1e-17``; a policy that cycles
+    is summed round its cycle as its return is.
+
+    Parameters
+    ----------
+    nxt : ndarray of int, shape (n_states,)
+        The state each state's choice leads to (``< 0``: it stays, a self-loop at ``disc``).
+    rew : ndarray of float, shape (n_states,)
+        The (discounted) reward of that choice.
+    disc : ndarray of float, shape (n_states,)
+        ``γ^τ`` of that choice, ``0`` where it ends the episode (or the state has no choice).
+    starts : array-like of int
+    doublings : int
+
+    Returns
+    -------
+    ndarray of float
+        The return from each start.
+
+    Examples
+    --------
+    A corridor 0 → 1 → 2 (the goal, reward 1 on entering it):
+
+    >>> chain_return(np.array([1, 2, -1]), np.array([0.0, 1.0, 0.0]), np.array([0.9, 0.0, 0.0]), [0, 1, 2])
+    array([0.9, 1. , 0. ])
+    """
+    rows = np.arange(len(nxt))
+    N = np.where(np.asarray(nxt) < 0, rows, nxt)
+    R = np.asarray(rew, dtype=float)
+    D = np.asarray(disc, dtype=float)
     for _ in range(doublings):
         R = R + D * R[N]
         D = D * D[N]
         N = N[N]
-    return float(R[starts].mean())
+    return R[np.asarray(starts, dtype=np.int64)]
