@@ -89,3 +89,18 @@ def test_the_general_policy_speeds_up_learning_in_a_novel_world(tmp_path):
     w = r["worlds"]["e1_novel_two_rooms"]
     assert w["primitive"]["steps_to_90"]["reached"] == w["general"]["steps_to_90"]["reached"] == 4
     assert w["general"]["steps_to_90_ratio"] < 0.5        # 0.33 here; 0.32 over 30 runs with the whole lattice (docs/results.md)
+
+
+def test_jobs_is_bounded_by_the_work(monkeypatch):
+    # issue 31: `polhom run E1 --runs 1 --jobs 12` started 8 processes for 3 chunks of work
+    import joblib
+    from polhom_logic.experiments import common
+    asked = []
+    real = joblib.parallel_config
+
+    def spy(**kwargs):
+        asked.append(kwargs["n_jobs"])
+        return real(**kwargs)
+    monkeypatch.setattr(joblib, "parallel_config", spy)
+    assert list(common.parallel_map(abs, [(-1,), (-2,), (-3,)], jobs=12)) == [1, 2, 3]
+    assert asked == [3]                       # three tasks: three processes, not twelve

@@ -414,7 +414,8 @@ def learn_with_options(env, *, steps: int, seed: int, optimal: float, actions=No
     def allowed():
         return prims + env.available_options() if opts else prims
 
-    def greedy_return() -> float:
+    def greedy_episode() -> float:
+        """The greedy policy's return over one episode from the layout's start: the env has no model to evaluate it on."""
         env.reset(seed=layout_seed)
         total = 0.0
         for _ in range(max_eval_steps):
@@ -433,7 +434,7 @@ def learn_with_options(env, *, steps: int, seed: int, optimal: float, actions=No
         while taken < steps:
             if taken >= next_eval:
                 xs.append(float(taken))
-                ys.append(greedy_return())
+                ys.append(greedy_episode())
                 next_eval += eval_every
             env.reset(seed=layout_seed)
             if exploring_starts:
@@ -463,7 +464,7 @@ def learn_with_options(env, *, steps: int, seed: int, optimal: float, actions=No
                 v[col[a]] = smdp_update(v[col[a]], disc, k, best_next, alpha, gamma, terminated)
                 key, av, done = key2, av2, terminated or truncated
         xs.append(float(taken))
-        ys.append(greedy_return())
+        ys.append(greedy_episode())
     floor = never_finishing_return(env.step_reward, gamma)
     return EnvLearning(q, acts, Curve(np.array(xs), np.array(ys), float(optimal), floor), taken, episodes, calls, opt_steps)
 
