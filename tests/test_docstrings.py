@@ -101,3 +101,18 @@ def test_the_gymnasium_modules_document_themselves(qualname):
     pytest.importorskip("gymnasium", exc_type=ImportError)
     res = numpydoc_validate.validate(qualname)
     assert not [e for e in res["errors"] if e[0] in CODES], [e for e in res["errors"] if e[0] in CODES]
+
+
+def test_docs_api_lists_every_stages_public_names_once():
+    # issue 31: the public API listed once (`__all__` per stage, documented in docs/api.md)
+    import re
+    from pathlib import Path
+    text = (Path(__file__).resolve().parents[1] / "docs" / "api.md").read_text(encoding="utf-8")
+    listed = dict(re.findall(r"^- \*\*`(polhom_logic\.[\w.]+)`\*\* \([^\n]*?\): (.*)$", text, flags=re.M))
+    assert listed, "docs/api.md lists no stage"
+    for module, names in listed.items():
+        mod = importlib.import_module(module)
+        assert re.findall(r"`(\w+)`", names) == list(mod.__all__), f"docs/api.md's list for {module} is not its __all__"
+    stages = {"polhom_logic." + p for p in ("domain", "learning", "policy", "features", "rules", "abstraction", "utility",
+                                             "memory", "reuse", "experiments", "kernels", "exceptions")}
+    assert stages <= set(listed), f"docs/api.md lists no names for {sorted(stages - set(listed))}"
