@@ -115,12 +115,12 @@ def build_lattice(policies, *, scorer=None, grammar="door", epsilon: float = 0.0
 
     Examples
     --------
-    >>> from polhom_logic.datasets import load_reach_door_policies
-    >>> res = build_lattice(load_reach_door_policies(), max_states=15)
-    >>> sorted(res.general.lattice().nodes(data="level"))
-    [('n1', 1), ('n2', 1), ('top', 0)]
-    >>> res.gains["n1"] > 0                  # each door's own node maps states the top cannot
-    True
+    With the default scorer a node's gain is the states it maps beyond its parent:
+
+    >>> from polhom_logic import datasets
+    >>> lat = build_lattice(datasets.load_reach_door_policies(), max_states=15).general.lattice()
+    >>> sorted(lat.nodes(data="level")), sorted(lat.edges())
+    ([('n1', 1), ('n2', 1), ('top', 0)], [('top', 'n1'), ('top', 'n2')])
 
     References
     ----------

@@ -9,9 +9,8 @@ thesis' utility stopping rule, Chapter 5, applied across levels).
 
 References
 ----------
-S. Rajendran, *Autonomous abstraction of policies based on policy homomorphism*,
-PhD thesis, UT Arlington, 2009: Section 6.1 (maximal subsets), Chapter 5 (utility), Chapter 8
-(abstraction at several levels).
+Rajendran (2009), Chapter 5 (utility as the stopping rule); the lattice's own references are
+:mod:`polhom_logic.abstraction.lattice`'s.
 """
 
 from __future__ import annotations
