@@ -37,7 +37,7 @@ from ..rules import RuleSet
 from .base import prepare
 from .general import TOP, GeneralPolicy, LatticeNode
 from .refine import secure_decisions, widen_rules
-from .scoring import CoverageScore, check_scorer
+from .scoring import CoverageScore
 from .search import abstract_policies, continue_search
 
 __all__ = ["LatticeResult", "build_lattice"]
@@ -45,7 +45,7 @@ __all__ = ["LatticeResult", "build_lattice"]
 
 @dataclass
 class LatticeResult:
-    """What :func:`abstract_lattice` found.
+    """What :func:`build_lattice` (and :func:`polhom_logic.utility.abstract_lattice`) found.
 
     Parameters
     ----------
@@ -135,8 +135,7 @@ def build_lattice(policies, *, scorer=None, grammar="door", epsilon: float = 0.0
     names = [b.name for b in bases]
     if len(set(names)) != len(names):
         raise ParameterError(f"policies: expected distinct policy names, got {names}")
-    scorer = CoverageScore() if scorer is None else scorer
-    check_scorer(scorer)
+    scorer = CoverageScore() if scorer is None else scorer       # abstract_policies checks it before any work
     top = abstract_policies(bases, grammar=grammar, epsilon=epsilon, seed=seed, scorer=scorer,
                             max_states=max_states, allow_unconverged=allow_unconverged, **search)
     searches = {TOP: top}

@@ -144,10 +144,9 @@ def _policy_return(g, v_star: np.ndarray, starts) -> float:
     """The mean return of the graph's policy (first listed action at each state) from ``starts``, over the optimum's."""
     n = len(v_star)
     nxt, rew, disc = np.full(n, -1, dtype=np.int64), np.zeros(n), np.zeros(n)
-    gamma, done = g.graph["gamma"], set()
+    gamma = g.graph["gamma"]
     for s, s2, d in g.edges(data=True):
-        if s not in done:
-            done.add(s)
+        if nxt[s] < 0:                      # the first listed edge of each state
             nxt[s], rew[s], disc[s] = s2, d["reward"], gamma ** d.get("tau", 1)
     return float(chain_return(nxt, rew, disc, list(starts)).mean() / np.mean(v_star[list(starts)]))
 
