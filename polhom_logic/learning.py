@@ -26,6 +26,7 @@ Examples
 from __future__ import annotations
 
 import itertools
+import logging
 import math
 import time
 from dataclasses import dataclass, field
@@ -54,6 +55,8 @@ __all__ = [
     "ENGINES",
     "check_engine",
 ]
+
+log = logging.getLogger(__name__)
 
 ENGINES = ("compiled", "reference")
 
@@ -540,12 +543,15 @@ def q_learning(world: MDP, *, steps: int = 1_000_000, gamma: float = 0.99, alpha
             next_check += check_every * max(1, (t - next_check) // check_every + 1)
             gap = value_gap(world, Q, gamma=gamma, v_star=v_star)
             checks.append((t, gap))
+            log.debug("q-learning: %d steps, %d episodes, value gap %.3g (tolerance %.3g)", t, int(st[2]), gap, tol)
             if gap <= tol:
                 break
     if v_star is None:
         v_star, _ = value_iteration(world, gamma=gamma)
     if not checks or checks[-1][0] != t:
         gap = value_gap(world, Q, gamma=gamma, v_star=v_star)
+    log.info("q-learning: %s after %d steps (%d episodes, %.2f s): value gap %.3g, tolerance %.3g",
+             "optimal" if gap <= tol else "not optimal", t, int(st[2]), seconds, gap, tol)
     return QLearningResult(q=Q, steps=t, seconds=seconds, value_gap=gap, optimal=gap <= tol,
                            temperature=rho, episodes=int(st[2]), tol=tol, checks=checks)
 

@@ -120,8 +120,10 @@ def _from_graph(graph: nx.MultiDiGraph, name: str, file: str | None = None, sha:
 def prepare(policies) -> list[BasePolicy]:
     """Read policy graphs or policy files (paths) into :class:`BasePolicy` objects.
 
-    A policy is named by its graph's ``policy_id`` attribute (what ``polhom learn`` and
-    ``polhom run`` record), else by its file name, else ``WORLD#i`` (its position in the list). Nothing is cached between calls: a graph is
+    A policy is named by its graph's ``policy_id`` attribute (what ``polhom learn``,
+    ``polhom run`` and :func:`~polhom_logic.policy.policy_graph` record: world and task, e.g.
+    ``e1_four_rooms_door0``), else by its file name, else ``WORLD#i`` (its position in the
+    list); a graph whose name an earlier one in the list has takes ``#i`` after it. Nothing is cached between calls: a graph is
     read as it is now (the verifier must never see what the search saw of an older
     version); to read a graph once for several stages, pass them the prepared
     :class:`BasePolicy` objects this returns.
@@ -154,6 +156,8 @@ def prepare(policies) -> list[BasePolicy]:
         elif isinstance(p, nx.MultiDiGraph):
             g = p.graph
             name = g.get("policy_id") or f"{g.get('world', 'policy')}#{i}"
+            if any(b.name == name for b in out):          # two graphs of one world and task: tell them apart
+                name = f"{name}#{i}"
             out.append(_from_graph(p, name))
         else:
             path = os.fspath(p)

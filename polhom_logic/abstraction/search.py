@@ -218,7 +218,42 @@ def abstract_policies(policies, *, grammar="door", epsilon: float = 0.0, max_sta
     if widen:
         res.general = widen_rules(res.general, bases, space)[0]
         res.seconds = time.perf_counter() - tic
+    why = _nothing_covered(res.general, epsilon)
+    if why:
+        log.warning(why)
     return res
+
+
+def _nothing_covered(general: GeneralPolicy, epsilon: float) -> str | None:
+    """Why a general policy decides nowhere beyond the goal, with what to try; ``None`` if it decides somewhere.
+
+    An exact homomorphism (``epsilon`` 0) of stochastic policies groups states only where
+    their outcome distributions over abstract states agree exactly, which slips rarely
+    allow; a stochastic and a deterministic policy never agree.
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> res = abstract_policies(load_reach_door_policies(), max_states=3)
+    >>> _nothing_covered(res.general, 0.0) is None
+    True
+    """
+    cov = general.coverage()
+    if any(c["mapped"] for c in cov):
+        return None
+    kinds = {m.name: m.info.get("stochastic") for m in general.mappings}
+    stoch = [n for n, k in kinds.items() if k]
+    det = [n for n, k in kinds.items() if k is False]
+    head = ("the general policy covers no state beyond the goal" if len(cov) == 1 else
+            f"the general policy of all {len(cov)} policies covers no state beyond the goal")
+    if stoch and det:
+        return (f"{head}: {', '.join(stoch)} {'is' if len(stoch) == 1 else 'are'} stochastic and {', '.join(det)} "
+                f"deterministic, and no abstract state maps both kinds; abstract each kind on its own")
+    if stoch and epsilon == 0:
+        return (f"{head}: the policies are stochastic, and an exact homomorphism (epsilon=0) groups states only where "
+                f"their outcome probabilities agree exactly; an approximate one allows for the slips, e.g. epsilon=0.2 "
+                f"(the thesis' 80/20 dynamics)")
+    return f"{head}: no rule over the grammar's features groups states that act alike; try another grammar"
 
 
 def continue_search(result: SearchResult, subset, *, scorer=None, max_states: int | None = None,

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 import os
+import re
 import sys
 
 from ..exceptions import PolhomError
@@ -33,6 +34,36 @@ class _StderrHandler(logging.StreamHandler):
         pass
 
 
+# library parameters that library messages name ("pass allow_unconverged=True", "epsilon=0.2"), as the CLI's flags
+FLAGS = {"allow_unconverged": "--allow-unconverged", "replace": "--replace", "epsilon": "--epsilon",
+         "trajectories": "--trajectories", "max_states": "--max-states", "grammar": "--grammar", "seed": "--seed"}
+
+
+def cli_words(text: str) -> str:
+    """A library message as the CLI says it: its Python keyword arguments become the flags that set them.
+
+    Examples
+    --------
+    >>> cli_words("learn it longer, or pass allow_unconverged=True to use it anyway")
+    'learn it longer, or give --allow-unconverged to use it anyway'
+    >>> cli_words("an exact homomorphism (epsilon=0); try epsilon=0.2")
+    'an exact homomorphism (--epsilon 0); try --epsilon 0.2'
+    """
+    def switch(m):
+        return f"give {FLAGS[m[1]]}" if m[1] in FLAGS else m[0]
+
+    def value(m):
+        return f"{FLAGS[m[1]]} {m[2]}" if m[1] in FLAGS else m[0]
+
+    text = re.sub(r"\bpass ([a-z_]+)=True\b", switch, text)
+    return re.sub(r"(?<![\w.-])([a-z_]+)=(-?[0-9][0-9.]*|'[^']*')", value, text)
+
+
+class _CliFormatter(logging.Formatter):
+    def format(self, record):
+        return cli_words(super().format(record))
+
+
 def _configure_logging(args) -> None:
     """The library logs through ``polhom_logic.*`` loggers; the CLI shows them on stderr (warnings by default)."""
     level = logging.INFO if args.verbose else logging.ERROR if args.quiet else logging.WARNING
@@ -40,14 +71,14 @@ def _configure_logging(args) -> None:
     logger.setLevel(level)
     if not any(isinstance(h, _StderrHandler) for h in logger.handlers):
         handler = _StderrHandler()
-        handler.setFormatter(logging.Formatter("polhom: %(message)s"))
+        handler.setFormatter(_CliFormatter("polhom: %(message)s"))
         logger.addHandler(handler)
     if args.quiet and hasattr(args, "no_progress"):
         args.no_progress = True
 
 
 def _one_line(exc: BaseException) -> str:
-    text = str(exc)
+    text = cli_words(str(exc))
     return text if "\n" not in text and "\r" not in text else " ".join(text.split())
 
 
@@ -76,6 +107,9 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:       # --help, --version, or a bad argument (reported on one line)
         return int(exc.code or 0)
+    if args.verbose and args.quiet:
+        print("polhom: error: -v/--verbose, -q/--quiet: give one of them, not both", file=sys.stderr)
+        return 2
     _configure_logging(args)
     try:
         return args.func(args)

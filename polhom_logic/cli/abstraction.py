@@ -12,26 +12,56 @@ from ..domain import GridWorld, PickObject, load_map
 from ..exceptions import ParameterError, TaskError
 from .arguments import _ints
 
-def _default_world(grammar_name: str) -> str:
-    return "e6_objects_four_rooms" if grammar_name == "object" else "e1_four_rooms"
+def _share(value: float | None) -> str:
+    """A precision as the CLI prints it; ``n/a`` where nothing was there to count."""
+    return "n/a" if value is None else f"{value:.3f}"
+
+
+# the world a shipped grammar's features are shown on when none is given (the door grammars': e1_four_rooms)
+DEFAULT_WORLDS = {"object": "e6_objects_four_rooms", "chores": "e6_two_floors"}
 
 
 def _fitted_space(grammar, world_name: str | None, goal: dict | None):
     from ..features import FeatureSpace, load_grammar, observations
-    from ..domain import goal_binding
+    from ..domain import CleanRooms, goal_binding
 
     g = load_grammar(grammar)
-    grid = load_map(world_name or _default_world(g.name))
-    world = GridWorld(grid, PickObject(obj=0) if g.name == "object" and grid.objects else None)
+    grid = load_map(world_name or DEFAULT_WORLDS.get(g.name, "e1_four_rooms"))
+    if g.name == "chores":              # a second level's attributes: CLEAN ROOMS and its subgoals
+        from ..reuse.chores import chore_attributes
+        world = GridWorld(grid, CleanRooms())
+        attributes = {**world.attributes, **chore_attributes(world)}
+    else:
+        world = GridWorld(grid, PickObject(obj=0) if g.name == "object" and grid.objects else None)
+        attributes = world.attributes
     goal = goal or goal_binding(world)
-    obs = observations(world.attributes, goal)
+    obs = observations(attributes, goal)
     return g, world, obs, FeatureSpace(g).fit(obs)
+
+
+def _goal_at(args, x: int, y: int, floor: int) -> dict:
+    """``--goal`` as a goal binding: a door's whole binding (its passage axis and rooms) where G is a door."""
+    from ..domain import Cell, ReachDoor, goal_binding, list_worlds
+    from ..features import load_grammar
+    name = args.world or DEFAULT_WORLDS.get(load_grammar(args.grammar).name, "e1_four_rooms")
+    grid = load_map(name)
+    inside = 0 <= floor < grid.n_floors and 0 <= x < grid.width and 0 <= y < grid.height
+    if not inside or grid.cells[floor, y, x] == Cell.WALL:
+        doors = [w for w in list_worlds() if load_map(w).door_at(x, y, floor) is not None][:3]
+        where = f" (it is a door of {', '.join(doors)})" if doors else ""
+        default = "" if args.world else " (the grammar's default world)"
+        raise TaskError(f"--goal: ({x}, {y}) on floor {floor} is {'a wall' if inside else 'outside'} of world "
+                        f"{grid.name!r}{default}; give a free cell or door of it, or --world WORLD{where}")
+    door = grid.door_at(x, y, floor)
+    if door is not None and load_grammar(args.grammar).name != "object":
+        return goal_binding(GridWorld(grid, ReachDoor(goal=door.index)))
+    return {"x": x, "y": y, "floor": floor}
 
 
 def _cmd_features(args) -> int:
     x, y, o, *f = _ints(args.state, "--state", (3, 4))
     gx, gy, *gf = _ints(args.goal, "--goal", (2, 3))
-    goal = {"x": gx, "y": gy, "floor": gf[0] if gf else 0}
+    goal = _goal_at(args, gx, gy, gf[0] if gf else 0)
     g, world, obs, space = _fitted_space(args.grammar, args.world, goal)
     s = world.state_id(x, y, o, f[0] if f else 0)
     row = space.transform(obs)[s]
@@ -184,7 +214,7 @@ def _cmd_abstract(args) -> int:
         print(f"  dropped by utility: {', '.join(summary['lattice_dropped'])}")
     if summary["unconverged"]:
         print(f"  WARNING: used policies that did not converge: {', '.join(summary['unconverged'])}")
-    print(f"  verifier: {'no violation' if rep.ok else rep.counts()}; rule precision {rep.rule_precision:.3f}")
+    print(f"  verifier: {'no violation' if rep.ok else rep.counts()}; rule precision {_share(rep.rule_precision)}")
     return 0
 
 
@@ -198,9 +228,9 @@ def _cmd_verify(args) -> int:
     else:
         for v in rep.violations:
             print(v)
-        prec = "n/a" if rep.rule_precision is None else f"{rep.rule_precision:.3f}"
         print(f"{'OK' if rep.ok else 'VIOLATED'}: {rep.checked_states} mapped states checked, "
-              f"violations {rep.counts()}, rule precision {prec} ({rep.precision_correct}/{rep.precision_total})")
+              f"violations {rep.counts()}, rule precision {_share(rep.rule_precision)} "
+              f"({rep.precision_correct}/{rep.precision_total})")
         if rep.execution_precision is not None:
             print(f"lattice as options run it: options act as the policies at {rep.execution_precision:.1%} of the "
                   f"{rep.executed_total} states where it decides ({rep.executed_correct}/{rep.executed_total})")
@@ -243,6 +273,10 @@ def _cmd_inspect(args) -> int:
             where = f"({', '.join(str(v) for v in base.where(s)[:3])})" if grid else base.where_text(s)
             print(f"{where}  {b or '-':>5}  {rule}")
         return 0
+    try:                                # an unknown node is refused before anything prints
+        shown = gp if args.node is None else gp.node(args.node)
+    except ParameterError as exc:
+        raise ParameterError(f"--{exc}") from None
     if gp.levels and args.format == "text":
         g = gp.lattice()
         print(f"lattice of {len(g)} general policies (most general first):")
@@ -251,7 +285,7 @@ def _cmd_inspect(args) -> int:
             print(f"  {'  ' * d['level']}{n} (level {d['level']}): {d['abstract_states']} abstract states "
                   f"({d['added']} its own) over {', '.join(d['policies'])}{gain}")
         print()
-    print(abstract_state_table(gp if args.node is None else gp.node(args.node), args.format))
+    print(abstract_state_table(shown, args.format))
     return 0
 
 

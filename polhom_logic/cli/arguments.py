@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import math
 import re
+import sys
 from pathlib import Path
 
 from ..domain.grid.maps import GridMap
@@ -49,10 +50,37 @@ def _float_in(lo: float, hi: float, what: str, *, open_lo=False, open_hi=False):
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse, with its errors as one line (``polhom CMD: error: ...``, exit status 2) and no usage dump."""
+    """argparse, with its errors as one line (``polhom CMD: error: ...``, exit status 2) and no usage dump.
+
+    A flag the command does not know is reported before a missing required one (argparse
+    checks the required ones first, so ``learn W --bogus`` would ask for ``--out``).
+    """
+
+    _argv: list[str] = []
+
+    def parse_known_args(self, args=None, namespace=None):
+        if self.prog == "polhom":               # the root: remember what the sub-commands are parsing
+            _Parser._argv = list(sys.argv[1:] if args is None else args)
+        return super().parse_known_args(args, namespace)
 
     def error(self, message: str):
+        if message.startswith("the following arguments are required"):
+            unknown = self._unknown_flags()
+            if unknown:
+                message = f"unrecognized arguments: {' '.join(unknown)}"
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+    def _unknown_flags(self) -> list[str]:
+        """The tokens after this (sub-)command's name that look like flags it does not have."""
+        argv, words = _Parser._argv, self.prog.split()[1:]
+        i = 0
+        for w in words:                          # skip to just after this command's own name
+            while i < len(argv) and argv[i] != w:
+                i += 1
+            i += 1
+        known = self._option_string_actions
+        return [t for t in argv[i:] if t.startswith("-") and t != "--" and not re.fullmatch(r"-\d[\d.e-]*", t)
+                and t.split("=", 1)[0] not in known]
 
 
 SEED = _int_in(0, MAX_SEED, "a seed")

@@ -42,9 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = _Parser(prog="polhom", description="Policy homomorphism with readable rules.")
     p.add_argument("--version", action="version", version=f"polhom_logic {__version__}")
-    loud = p.add_mutually_exclusive_group()
-    loud.add_argument("-v", "--verbose", action="store_true", help="report each stage's progress on stderr")
-    loud.add_argument("-q", "--quiet", action="store_true", help="no progress bars, and only errors on stderr")
+    _loudness(p, False)
     sub = p.add_subparsers(dest="command", required=True)
 
     s = sub.add_parser("worlds", help="list the built-in worlds")
@@ -265,4 +263,26 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_run)
+    _loudness_everywhere(p)
     return p
+
+
+def _loudness(parser, default) -> None:
+    loud = parser.add_mutually_exclusive_group()
+    loud.add_argument("-v", "--verbose", action="store_true", default=default,
+                      help="report each stage's progress on stderr")
+    loud.add_argument("-q", "--quiet", action="store_true", default=default,
+                      help="no progress bars, and only errors on stderr")
+
+
+def _loudness_everywhere(root) -> None:
+    """``-v``/``-q`` before the sub-command or after it (a sub-command's default leaves the root's value alone)."""
+    todo = [root]
+    while todo:
+        p = todo.pop()
+        for action in p._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for sp in dict.fromkeys(action.choices.values()):
+                    if not any(isinstance(a, argparse._SubParsersAction) for a in sp._actions):
+                        _loudness(sp, argparse.SUPPRESS)
+                    todo.append(sp)

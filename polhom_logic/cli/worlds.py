@@ -53,7 +53,7 @@ def _cmd_show(args) -> int:
     return 0
 
 
-def _tasks_for(args, grid: GridMap) -> list[tuple[str, object]]:
+def _tasks_for(args, grid: GridMap) -> list:
     if args.task == "reach_door":
         if args.all_doors:
             goals = [d.index for d in grid.doors]
@@ -67,20 +67,19 @@ def _tasks_for(args, grid: GridMap) -> list[tuple[str, object]]:
             goals = [0]
         else:
             raise TaskError(f"--goal: world {grid.name!r} marks no goal door and has {len(grid.doors)}; give --goal DOOR or --all-doors")
-        suffix = "_task2" if args.task2 else ""
-        return [(f"door{k}{suffix}", ReachDoor(goal=k, avoid_other_doors=args.task2)) for k in goals]
+        return [ReachDoor(goal=k, avoid_other_doors=args.task2) for k in goals]
     if args.task == "reach_tile":
         if not grid.tiles:
             raise TaskError(f"--task reach_tile: world {grid.name!r} has no goal tile ('*' in its map)")
         tile = args.tile if args.tile is not None else 0
-        return [(f"tile{tile}", ReachTile(tile=tile))]
+        return [ReachTile(tile=tile)]
     if args.task in ("pick_object", "drop_object"):
         cls = PickObject if args.task == "pick_object" else DropObject
         if not grid.objects:
             raise TaskError(f"--task {args.task}: world {grid.name!r} has no objects")
         objs = range(len(grid.objects)) if args.all_objects else [args.object if args.object is not None else 0]
-        return [(f"{args.task.split('_')[0]}{k}", cls(obj=k)) for k in objs]
-    return [("clean", CleanRooms(colours=tuple(args.colours.split(",")) if args.colours else None))]
+        return [cls(obj=k) for k in objs]
+    return [CleanRooms(colours=tuple(args.colours.split(",")) if args.colours else None)]
 
 
 def _cmd_learn(args) -> int:
@@ -92,16 +91,18 @@ def _cmd_learn(args) -> int:
             if getattr(args, flag):
                 raise TaskError(f"--{flag}: only for a Gymnasium environment (gym:ENV-ID), not the map {args.world!r}")
         grid = load_map(args.world)
-        jobs = [(GridWorld(grid, task, stochastic=args.stochastic), f"{grid.name}_{label}{'_stochastic' if args.stochastic else ''}")
-                for label, task in _tasks_for(args, grid)]
+        worlds = [GridWorld(grid, task, stochastic=args.stochastic) for task in _tasks_for(args, grid)]
+        jobs = [(w, w.policy_id) for w in worlds]
     results = list(parallel_map(_learn_one, [(w, name, args.seed, args.steps, args.gamma, args.out) for w, name in jobs],
                                 jobs=args.jobs))
     if args.json:
         print(json.dumps(results if len(results) > 1 else results[0], indent=1))
         return 0
     for r in results:
-        flag = "optimal" if r["optimal"] else f"NOT optimal (tolerance {r['tolerance']})"
-        print(f"{r['path']}: {r['states']} states, {r['steps']} steps in {r['seconds']:.2f} s, value gap {r['value_gap']:.3g} — {flag}")
+        flag = (f"≤ tolerance {r['tolerance']:.3g}: optimal" if r["optimal"]
+                else f"> tolerance {r['tolerance']:.3g}: NOT optimal")
+        print(f"{r['path']}: {r['states']} states, {r['steps']:,} steps in {r['seconds']:.2f} s, "
+              f"value gap {r['value_gap']:.3g} {flag}")
     return 0
 
 

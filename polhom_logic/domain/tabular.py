@@ -462,6 +462,19 @@ class TabularMDP(TabularModel):
     def terminal_mask(self) -> np.ndarray:
         return self._terminal
 
+    @property
+    def policy_id(self) -> str:
+        """The name a policy of this MDP goes by: its name and goal, e.g. ``shop_stock10``.
+
+        Examples
+        --------
+        >>> mdp = TabularMDP.from_arrays([[1, 0], [1, 1]], attributes={"i": [0, 1]}, name="two")
+        >>> mdp.policy_id, mdp.with_goal({"i": 1}).policy_id
+        ('two', 'two_i1')
+        """
+        label = "_".join(f"{k}{v}" for k, v in self.goal.items())
+        return self.name if not label or self.name.endswith(label) else f"{self.name}_{label}"
+
     # ------------------------------------------------------------------ policy files
     def policy_record(self) -> dict:
         """What a policy graph records of this MDP (its graph attributes), enough for :meth:`from_record`.
@@ -487,7 +500,7 @@ class TabularMDP(TabularModel):
         def take(a):
             return np.take_along_axis(a, order, axis=2).tolist()
         return {"world": self.name, "stochastic": self.stochastic, "task": {"kind": "reach", "goal": dict(self.goal)},
-                "describe": list(self.describe_attributes),
+                "policy_id": self.policy_id, "describe": list(self.describe_attributes),
                 "mdp": {"next_state": take(self.next_state), "prob": take(self.prob), "reward": take(self.reward),
                         "done": take(self.done), "start_states": self.start_states.tolist(),
                         "step_reward": self.step_reward, "goal_reward": self.goal_reward, "source": dict(self.source)}}

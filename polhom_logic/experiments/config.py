@@ -2,7 +2,9 @@
 
 A file names one experiment and the settings it changes; anything it leaves out keeps the
 experiment's default. Every key is checked (its name, type and range) before any work
-starts, and a fault is one line naming the file and the key.
+starts, and a fault is one line naming the file and the key. A world or grammar that is
+not built in is a file, relative to the TOML file's folder; each is read (and a training
+world's goal doors checked) before any work starts too.
 
 .. code-block:: toml
 
@@ -142,6 +144,7 @@ def load_config(path: str | os.PathLike) -> tuple[str, dict]:
         ok, what = allowed[key](value)
         if not ok:
             raise ParameterError(f"{path}: {key}: expected {what}, got {value!r:.80}")
+    _resolve_files(data, path)
     kwargs = {k: v for k, v in data.items() if k != "experiment"}
     for key in ("training", "door_training"):
         if key in kwargs:
@@ -152,6 +155,49 @@ def load_config(path: str | os.PathLike) -> tuple[str, dict]:
     if "conditions" in kwargs:
         kwargs["conditions"] = tuple(kwargs["conditions"])
     return name, kwargs
+
+
+def _resolve_files(data: dict, path: Path) -> None:
+    """Make every world and grammar file of ``data`` a path from the TOML file's folder, and read each once.
+
+    A built-in world or shipped grammar is kept by name; anything else is a file, relative to
+    the folder of ``path``. A file that does not load, or a goal door a world lacks, is a
+    one-line error naming the TOML file and the key, before any work starts.
+    """
+    from ..domain import list_worlds, load_map
+    from ..exceptions import PolhomError
+    from ..features import list_grammars, load_grammar
+
+    base, builtin = path.parent, set(list_worlds())
+
+    def local(name: str, known) -> str:
+        return name if name in known or Path(name).is_absolute() else str(base / name)
+
+    def world(name: str, key: str):
+        try:
+            return load_map(name)
+        except PolhomError as exc:
+            raise ParameterError(f"{path}: {key}: {exc}") from None
+
+    for key in ("novel", "object_training", "worlds"):
+        if key in data:
+            data[key] = [local(v, builtin) for v in data[key]]
+            for i, v in enumerate(data[key]):
+                world(v, f"{key}[{i}]")
+    for key in ("training", "door_training"):
+        for i, t in enumerate(data.get(key, [])):
+            t["world"] = local(t["world"], builtin)
+            grid = world(t["world"], f"{key}[{i}].world")
+            bad = [g for g in t["goals"] if g >= len(grid.doors)]
+            if bad:
+                raise ParameterError(f"{path}: {key}[{i}].goals: world {grid.name!r} has doors 0..{len(grid.doors) - 1}, "
+                                     f"got {bad[0]}")
+    if "grammar" in data:
+        data["grammar"] = local(data["grammar"], set(list_grammars()))
+        try:
+            load_grammar(data["grammar"])
+        except PolhomError as exc:
+            raise ParameterError(f"{path}: grammar: {exc}") from None
 
 
 def run_config(path: str | os.PathLike, out, **where) -> dict:

@@ -35,6 +35,8 @@ True
 
 from __future__ import annotations
 
+import logging
+
 import networkx as nx
 import numpy as np
 
@@ -61,6 +63,8 @@ __all__ = [
     "sample_trajectory",
     "sample_trajectories",
 ]
+
+log = logging.getLogger(__name__)
 
 
 def policy_graph(world: MDP, q: np.ndarray, *, tie_tol: float = 1e-6, gamma: float = 0.99) -> nx.MultiDiGraph:
@@ -161,6 +165,9 @@ def learn_policy(world: MDP, *, seed: int = 0, steps: int = 10_000_000, gamma: f
     from ..learning import default_tolerance, q_learning, value_iteration
     if source not in ("learned", "optimal"):
         raise ParameterError(f"source: expected 'learned' or 'optimal', got {source!r}")
+    log.info("learning %s on %s by %s (%d states, %d actions)", policy_id or "a policy", getattr(world, "name", world),
+             "value iteration" if source == "optimal" else f"Q-learning, seed {seed}, at most {steps:,} steps",
+             world.n_states, world.n_actions)
     if source == "optimal":
         q = value_iteration(world, gamma=gamma)[1]
         info = {"source": "value iteration", "steps": 0, "value_gap": 0.0, "optimal": True,

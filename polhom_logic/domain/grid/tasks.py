@@ -140,6 +140,11 @@ class Task:
 
     kind = "task"
 
+    @property
+    def label(self) -> str:
+        """The task in a policy's name, e.g. ``door2`` (with its world's name: ``e1_four_rooms_door2``)."""
+        return self.kind
+
     def default_actions(self, n_floors: int) -> tuple[Action, ...]:
         return _movement(n_floors)
 
@@ -220,6 +225,10 @@ class ReachDoor(Task):
 
     kind = "reach_door"
 
+    @property
+    def label(self) -> str:
+        return f"door{self.goal}{'_task2' if self.avoid_other_doors else ''}"
+
     def validate(self, grid: GridMap) -> None:
         if not isinstance(self.goal, int) or not 0 <= self.goal < len(grid.doors):
             raise TaskError(f"goal: expected a door index 0..{len(grid.doors) - 1} of world {grid.name!r}, got {self.goal!r}")
@@ -263,6 +272,10 @@ class ReachTile(Task):
 
     kind = "reach_tile"
 
+    @property
+    def label(self) -> str:
+        return f"tile{self.tile}"
+
     def validate(self, grid: GridMap) -> None:
         if not isinstance(self.tile, int) or isinstance(self.tile, bool) or not 0 <= self.tile < len(grid.tiles):
             if not grid.tiles:
@@ -295,6 +308,10 @@ class PickObject(Task):
 
     kind = "pick_object"
 
+    @property
+    def label(self) -> str:
+        return f"pick{self.obj}"
+
     def default_actions(self, n_floors):
         return _movement(n_floors) + (Action.PICK,)
 
@@ -325,6 +342,10 @@ class DropObject(Task):
     obj: int = 0
 
     kind = "drop_object"
+
+    @property
+    def label(self) -> str:
+        return f"drop{self.obj}"
 
     def default_actions(self, n_floors):
         return _movement(n_floors) + (Action.DROP,)
@@ -362,6 +383,10 @@ class CleanRooms(Task):
     colours: tuple[str, ...] | None = None
 
     kind = "clean_rooms"
+
+    @property
+    def label(self) -> str:
+        return "clean"
 
     def default_actions(self, n_floors):
         return _movement(n_floors) + (Action.PICK_DROP,)

@@ -405,7 +405,12 @@ class GridWorld(TabularModel):
     def policy_record(self) -> dict:
         """What a policy graph records of this world: its name, map text and source, dynamics and task."""
         return {"world": self.grid.name, "map_text": self.grid.text, "map_source": self.grid.source,
-                "stochastic": self.stochastic, "task": self.task.to_dict()}
+                "stochastic": self.stochastic, "task": self.task.to_dict(), "policy_id": self.policy_id}
+
+    @property
+    def policy_id(self) -> str:
+        """The name a policy of this world and task goes by (``polhom learn`` names its file so)."""
+        return f"{self.grid.name}_{self.task.label}{'_stochastic' if self.stochastic else ''}"
 
     @property
     def goal(self) -> dict:

@@ -1,0 +1,186 @@
+"""The newcomer's path: each break a first walk through the README and the docs met, pinned by a test named after it."""
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from polhom_logic.cli import FLAGS, build_parser, cli_words, main
+from polhom_logic.domain import GridWorld, ReachDoor
+from polhom_logic.policy import learn_policy, save_policy
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def policy_files(tmp_path_factory):
+    """A stochastic and a deterministic REACH DOOR policy of e1_two_rooms, as ``polhom learn`` writes them."""
+    folder = tmp_path_factory.mktemp("policies")
+    out = {}
+    for stochastic in (True, False):
+        world = GridWorld("e1_two_rooms", ReachDoor(goal=0), stochastic=stochastic)
+        graph, _ = learn_policy(world, policy_id=world.policy_id)
+        out[stochastic] = str(folder / f"{world.policy_id}.json")
+        save_policy(graph, out[stochastic])
+    return out
+
+
+def test_abstracting_one_stochastic_policy_names_epsilon_instead_of_a_traceback(policy_files, tmp_path, capsys):
+    assert main(["abstract", policy_files[True], "--out", str(tmp_path / "s.json")]) == 0
+    out, err = capsys.readouterr()
+    assert "Traceback" not in err and "rule precision n/a" in out
+    assert err == ("polhom: the general policy covers no state beyond the goal: the policies are stochastic, and an "
+                   "exact homomorphism (--epsilon 0) groups states only where their outcome probabilities agree exactly; "
+                   "an approximate one allows for the slips, e.g. --epsilon 0.2 (the thesis' 80/20 dynamics)\n")
+
+
+def test_a_stochastic_and_a_deterministic_policy_together_warn_that_the_top_covers_nothing(policy_files, tmp_path, capsys):
+    assert main(["abstract", policy_files[True], policy_files[False], "--no-lattice", "--score", "coverage",
+                 "--out", str(tmp_path / "s.json")]) == 0
+    err = capsys.readouterr().err
+    assert err == ("polhom: the general policy of all 2 policies covers no state beyond the goal: "
+                   "e1_two_rooms_door0_stochastic is stochastic and e1_two_rooms_door0 deterministic, and no abstract "
+                   "state maps both kinds; abstract each kind on its own\n")
+
+
+def test_inspect_an_unknown_node_prints_nothing_before_the_error(policy_files, tmp_path, capsys):
+    skill = tmp_path / "d.json"
+    assert main(["abstract", policy_files[False], "--max-states", "3", "--out", str(skill)]) == 0
+    capsys.readouterr()
+    assert main(["inspect", str(skill), "--node", "n99"]) == 2
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert err == "polhom: error: --node: expected 'top' or a node of the lattice (it has none), got 'n99'\n"
+
+
+def test_cli_errors_name_flags_not_python_parameters(policy_files, tmp_path, capsys):
+    doc = json.loads(Path(policy_files[False]).read_text())
+    doc["graph"]["converged"] = False
+    unconverged = tmp_path / "unconverged.json"
+    unconverged.write_text(json.dumps(doc))
+    assert main(["abstract", str(unconverged), "--out", str(tmp_path / "s.json")]) == 2
+    err = capsys.readouterr().err
+    assert "or give --allow-unconverged to use it anyway" in err and "allow_unconverged" not in err
+    skill = tmp_path / "skill.json"
+    assert main(["abstract", policy_files[False], "--max-states", "2", "--out", str(skill)]) == 0
+    store = tmp_path / "store"
+    assert main(["skills", "add", str(store), str(skill)]) == 0
+    capsys.readouterr()
+    assert main(["skills", "add", str(store), str(skill)]) == 2
+    assert capsys.readouterr().err.endswith("a skill called 'skill' is stored already (give --replace to overwrite it)\n")
+
+
+def _flags_of(parser) -> set[str]:
+    out = set()
+    for action in parser._actions:
+        out.update(s for s in action.option_strings if s.startswith("--"))
+        if isinstance(action.choices, dict):           # sub-commands
+            for sub in action.choices.values():
+                out |= _flags_of(sub)
+    return out
+
+
+def test_every_parameter_a_library_message_names_reads_as_its_cli_flag():
+    flags = _flags_of(build_parser())
+    named = set()
+    for path in (ROOT / "polhom_logic").rglob("*.py"):
+        named |= set(re.findall(r"pass ([a-z_]+)=", path.read_text()))
+    assert {"allow_unconverged", "replace"} <= named
+    for name in named:
+        flag = "--" + name.replace("_", "-")
+        if flag in flags:                    # a parameter the CLI sets: its messages must say the flag
+            assert FLAGS.get(name) == flag, name
+    assert all(f in flags for f in FLAGS.values())
+    assert cli_words("pass force=True (cost grows)") == "pass force=True (cost grows)"      # no such flag: kept
+
+
+def test_loudness_flags_work_after_the_subcommand_too(tmp_path, capsys):
+    assert main(["learn", "e1_two_rooms", "--steps", "2000", "--out", str(tmp_path), "-q"]) == 0
+    assert capsys.readouterr().err == ""
+    assert main(["learn", "e1_two_rooms", "--out", str(tmp_path), "-v"]) == 0
+    err = capsys.readouterr().err
+    assert err.startswith("polhom: learning e1_two_rooms_door0 on e1_two_rooms by Q-learning, seed 0")
+    assert "polhom: q-learning: optimal after " in err
+    assert main(["-v", "worlds", "-q"]) == 2
+    assert capsys.readouterr().err == "polhom: error: -v/--verbose, -q/--quiet: give one of them, not both\n"
+
+
+def test_an_unknown_flag_is_reported_before_a_missing_required_one(capsys):
+    assert main(["learn", "e1_two_rooms", "--goal", "0", "--bogus"]) == 2
+    assert capsys.readouterr().err == "polhom learn: error: unrecognized arguments: --bogus (see polhom learn --help)\n"
+    assert main(["learn", "e1_two_rooms", "--goal", "0"]) == 2
+    assert "the following arguments are required: --out" in capsys.readouterr().err
+    assert main(["reuse", "s.json", "m.map", "--q-init", "-25"]) == 2          # a negative value is no flag
+    assert "the following arguments are required: --out" in capsys.readouterr().err
+
+
+def test_learn_prints_the_tolerance_its_optimal_is_judged_by(tmp_path, capsys):
+    assert main(["learn", "e1_two_rooms", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert re.search(r"value gap \S+ ≤ tolerance 1e-06: optimal$", out.strip())
+
+
+CONFIG = """experiment = "E1"
+runs = 1
+steps = 2000
+novel = ["e1_novel_two_rooms", "maps/my_house.map"]
+
+[[training]]
+world = "e1_two_rooms"
+goals = [0]
+"""
+
+
+def test_config_files_are_checked_whole_with_paths_relative_to_the_file_before_any_work(tmp_path, monkeypatch, capsys):
+    from polhom_logic.experiments.config import load_config
+    folder = tmp_path / "exp"
+    folder.mkdir()
+    (folder / "exp.toml").write_text(CONFIG)
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--config", "exp/exp.toml", "--out", "out"]) == 2
+    assert capsys.readouterr().err == ("polhom: error: exp/exp.toml: novel[1]: exp/maps/my_house.map: cannot read map "
+                                       "file (No such file or directory)\n")
+    assert not (tmp_path / "out").exists()
+    (folder / "maps").mkdir()
+    assert main(["generate", "--seed", "3", "--out", "exp/maps/my_house.map"]) == 0
+    name, kwargs = load_config(folder / "exp.toml")
+    assert kwargs["novel"] == ("e1_novel_two_rooms", str(folder / "maps" / "my_house.map"))
+    (folder / "exp.toml").write_text(CONFIG.replace("goals = [0]", "goals = [0, 4]"))
+    assert main(["run", "--config", "exp/exp.toml", "--out", "out"]) == 2
+    assert capsys.readouterr().err == ("polhom: error: exp/exp.toml: training[0].goals: world 'e1_two_rooms' has "
+                                       "doors 0..0, got 4\n")
+    (folder / "exp.toml").write_text('grammar = "mine.grammar"\n' + CONFIG)
+    assert main(["run", "--config", "exp/exp.toml", "--out", "out"]) == 2
+    assert capsys.readouterr().err.startswith("polhom: error: exp/exp.toml: grammar: exp/mine.grammar: cannot read")
+
+
+@pytest.mark.parametrize("argv", [["grammar", "check", "grammar/chores.grammar"],
+                                  ["grammar", "check", "chores", "--world", "e6_two_floors"]])
+def test_grammar_check_of_the_chores_grammar_reads_clean_rooms_subgoals(argv, monkeypatch, capsys):
+    monkeypatch.chdir(ROOT)
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "on the 27724 states of e6_two_floors: 8 distinct expressions" in out and out.rstrip().endswith("8 features")
+
+
+def test_features_of_the_thesis_state_show_fada_and_the_documented_count(capsys):
+    assert main(["features", "--state", "6,5,0", "--goal", "8,8", "--world", "e1_two_rooms", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    names = {f["name"]: f["value"] for f in r["features"]}
+    assert len(names) == 29 and names["FADA"] is False and names["IGR"] is True
+    assert (names["DTF"], names["DTR"], names["ADFG"]) == (2, 3, 5)
+    assert main(["features", "--state", "6,5,0", "--goal", "8,8"]) == 2
+    assert capsys.readouterr().err == (
+        "polhom: error: --goal: (8, 8) on floor 0 is a wall of world 'e1_four_rooms' (the grammar's default world); "
+        "give a free cell or door of it, or --world WORLD (it is a door of e1_two_rooms, e4_types_open, e4_types_pillars)\n")
+
+
+def test_a_policy_graph_is_named_by_its_world_and_task_not_its_list_position():
+    from polhom_logic.abstraction import prepare
+    from polhom_logic.learning import value_iteration
+    from polhom_logic.policy import policy_graph
+    graphs = [policy_graph(w, value_iteration(w).q) for w in
+              (GridWorld("e1_four_rooms", ReachDoor(goal=k)) for k in (1, 0, 0))]
+    assert [g.graph["policy_id"] for g in graphs] == ["e1_four_rooms_door1", "e1_four_rooms_door0", "e1_four_rooms_door0"]
+    assert [b.name for b in prepare(graphs)] == ["e1_four_rooms_door1", "e1_four_rooms_door0", "e1_four_rooms_door0#2"]
