@@ -273,7 +273,7 @@ def test_rules_export_reads_a_skill_file(tmp_path, e1, capsys):
     save_skill(res.general, p)
     assert main(["rules", "export", str(p), "--format", "text"]) == 0
     out = capsys.readouterr().out.splitlines()
-    assert out[0] == "goal: ADFG ≤ 0 ∧ IGR" and out[1] == "S1: ADFG ≤ 1 ∧ AFHG ∧ IGR" and len(out) == len(res.general.states)
+    assert out[0] == "goal: ADFG = 0 ∧ IGR" and out[1] == "S1: ADFG ≤ 1 ∧ AFHG ∧ IGR" and len(out) == len(res.general.states)
 
 
 def test_an_edited_graph_is_read_as_it_is_now():

@@ -98,7 +98,7 @@ def test_generator_errors_are_pinned(kwargs, message):
 def test_generate_command(tmp_path, capsys):
     out = tmp_path / "house.map"
     assert main(["generate", "--seed", "5", "--rooms", "3", "--size", "15x11", "--floors", "2", "--out", str(out)]) == 0
-    assert capsys.readouterr().out == f"{out}: 15x11, 2 floor(s), 4 doors, 6 rooms, 0 objects, 0 trash cans\n"
+    assert capsys.readouterr().out == f"{out}: 15x11, 2 floors, 4 doors, 6 rooms, 0 objects, 0 trash cans\n"
     m = load_map(str(out))
     assert m.name == "house" and m.text == generate_map(seed=5, rooms=3, size=(15, 11), floors=2, name="house").text
     assert main(["generate", "--family", "open", "--seed", "1", "--out", str(out)]) == 0

@@ -184,3 +184,58 @@ def test_a_policy_graph_is_named_by_its_world_and_task_not_its_list_position():
               (GridWorld("e1_four_rooms", ReachDoor(goal=k)) for k in (1, 0, 0))]
     assert [g.graph["policy_id"] for g in graphs] == ["e1_four_rooms_door1", "e1_four_rooms_door0", "e1_four_rooms_door0"]
     assert [b.name for b in prepare(graphs)] == ["e1_four_rooms_door1", "e1_four_rooms_door0", "e1_four_rooms_door0#2"]
+
+
+def test_rules_induce_names_actions_as_everywhere_and_thresholds_by_the_grammars_names(tmp_path, capsys):
+    from polhom_logic.datasets import load_reach_door_policies
+    pol = tmp_path / "p.json"
+    save_policy(load_reach_door_policies()[0], pol)
+    assert main(["rules", "induce", str(pol), "--out", str(tmp_path / "r.json")]) == 0
+    out = capsys.readouterr().out
+    assert [line.split(" ")[0] for line in out.splitlines()[:-1]] == ["FORWARD", "TURN-LEFT", "TURN-RIGHT"]
+    assert "DTB ≤ -1" not in out and "DTL ≥ 1" not in out
+    assert main(["rules", "export", str(tmp_path / "r.json"), "--format", "python"]) == 0
+    assert re.findall(r"^def (\w+)\(f\)", capsys.readouterr().out, re.M) == ["FORWARD", "TURN_LEFT", "TURN_RIGHT"]
+
+
+def test_a_nonnegative_feature_bounded_at_zero_reads_as_an_equality():
+    from polhom_logic.datasets import load_reach_door_skill
+    from polhom_logic.rules import Literal
+    from polhom_logic.rules.simplify import name_literals
+    features = load_reach_door_skill().ruleset.features
+    lits = [Literal("ADFG", "<=", 0, True), Literal("|DTR|", "<=", 0.5, True), Literal("DTR", "<=", 0, True)]
+    assert [str(x) for x in name_literals(lits, features)] == ["ADFG = 0", "|DTR| = 0", "DTR ≤ 0"]
+
+
+def test_reports_count_in_words_not_1_policies(policy_files, tmp_path, capsys):
+    assert main(["abstract", policy_files[False], "--max-states", "1", "--out", str(tmp_path / "one.json")]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f"{tmp_path / 'one.json'}: 1 abstract state in ")
+    store = tmp_path / "store"
+    assert main(["skills", "add", str(store), str(tmp_path / "one.json")]) == 0
+    capsys.readouterr()
+    assert main(["skills", "list", str(store)]) == 0
+    assert "from 1 policy" in capsys.readouterr().out
+    assert main(["generate", "--seed", "0", "--out", str(tmp_path / "g.map")]) == 0
+    assert ", 1 floor, " in capsys.readouterr().out
+
+
+def test_verify_names_states_by_their_attributes_and_says_what_it_counts(policy_files, tmp_path, capsys):
+    from polhom_logic.datasets import load_reach_door_policies
+    pols = []
+    for g in load_reach_door_policies():
+        pols.append(str(tmp_path / f"{g.graph['policy_id']}.json"))
+        save_policy(g, pols[-1])
+    skill = tmp_path / "s.json"
+    assert main(["abstract", *pols, "--max-states", "6", "--out", str(skill)]) == 0
+    capsys.readouterr()
+    assert main(["verify", str(skill), *pols]) == 0
+    out = capsys.readouterr().out
+    assert re.search(r"^OK: \d+ mapped states checked over 3 lattice nodes \(a state counts once per node that maps it\)",
+                     out, re.M)
+    doc = json.loads(skill.read_text())
+    doc["states"][1]["action"] = "TURN-LEFT" if doc["states"][1]["action"] != "TURN-LEFT" else "FORWARD"
+    skill.write_text(json.dumps(doc))
+    assert main(["verify", str(skill), *pols]) == 1
+    first = capsys.readouterr().out.splitlines()[0]
+    assert re.match(r"C1 \[node top, policy open_door\d, state \d+ \(x \d+, y \d+, o \d, floor 0\), abstract state S1\]", first)

@@ -46,6 +46,7 @@ from itertools import combinations, count
 
 import numpy as np
 
+from .._text import counted
 from ..exceptions import NoHomomorphism, ParameterError
 from ..features import FeatureSpace
 from ..rules import RuleSet
@@ -245,7 +246,7 @@ def _nothing_covered(general: GeneralPolicy, epsilon: float) -> str | None:
     stoch = [n for n, k in kinds.items() if k]
     det = [n for n, k in kinds.items() if k is False]
     head = ("the general policy covers no state beyond the goal" if len(cov) == 1 else
-            f"the general policy of all {len(cov)} policies covers no state beyond the goal")
+            f"the general policy of all {counted(len(cov), 'policy')} covers no state beyond the goal")
     if stoch and det:
         return (f"{head}: {', '.join(stoch)} {'is' if len(stoch) == 1 else 'are'} stochastic and {', '.join(det)} "
                 f"deterministic, and no abstract state maps both kinds; abstract each kind on its own")
@@ -404,7 +405,8 @@ def _grow(st: _State, in_play: list[int], scorer, steps: list, tic: float, *, ma
 
     gp = _general_policy(st, in_play, steps, stopped, subsets)
     seconds = time.perf_counter() - tic
-    log.info("general policy of %d policies: %d abstract states in %.1f s (%s)", len(in_play), len(gp.states), seconds, stopped)
+    log.info("general policy of %s: %s in %.1f s (%s)", counted(len(in_play), "policy"),
+             counted(len(gp.states), "abstract state"), seconds, stopped)
     return SearchResult(gp, steps, stopped, gp.search["maximal_subsets"], seconds, list(in_play), st)
 
 

@@ -48,7 +48,7 @@ from __future__ import annotations
 import os
 from collections import deque
 from pathlib import Path
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -81,6 +81,9 @@ class Violation:
         By how much (C2, C3).
     node : str, optional
         The lattice node checked (``None``: a general policy without a lattice).
+    where : str, optional
+        The state for a person (its describing attributes, ``x 6, y 5, o 0``), filled in by
+        :func:`verify_homomorphism`.
 
     Examples
     --------
@@ -95,10 +98,12 @@ class Violation:
     detail: str
     amount: float | None = None
     node: str | None = None        # the lattice node checked (None: a general policy without a lattice)
+    where: str | None = None       # the state for a person (x 6, y 5, o 0), "" where the detail says it
 
     def __str__(self) -> str:
+        state = f"state {self.state}{f' ({self.where})' if self.where else ''}"
         where = ", ".join(x for x in (self.node and f"node {self.node}", self.policy and f"policy {self.policy}",
-                                      self.state is not None and f"state {self.state}",
+                                      self.state is not None and state,
                                       self.abstract and f"abstract state {self.abstract}") if x)
         return f"{self.condition} [{where}]: {self.detail}"
 
@@ -114,7 +119,10 @@ class VerificationReport:
         States where every rule that holds names one of the policy's actions, of those where
         some rule holds.
     checked_states : int
-        States checked (mapped, and left out but covered by a rule).
+        States checked (mapped, and left out but covered by a rule), once for each lattice
+        node that maps them.
+    nodes : int
+        The general policies checked: the lattice's nodes, or 1.
     epsilon : float
         The tolerance used.
     executed_correct, executed_total : int
@@ -134,6 +142,7 @@ class VerificationReport:
     precision_total: int = 0
     checked_states: int = 0
     epsilon: float = 0.0
+    nodes: int = 1
     executed_correct: int = 0
     executed_total: int = 0
 
@@ -157,7 +166,7 @@ class VerificationReport:
         return out
 
     def to_dict(self) -> dict:
-        return {"ok": self.ok, "epsilon": self.epsilon, "checked_states": self.checked_states,
+        return {"ok": self.ok, "epsilon": self.epsilon, "checked_states": self.checked_states, "nodes": self.nodes,
                 "violations": self.counts(), "rule_precision": self.rule_precision,
                 "precision_counts": [self.precision_correct, self.precision_total],
                 "execution_precision": self.execution_precision,
@@ -265,6 +274,9 @@ def verify_homomorphism(general: GeneralPolicy, policies, *, epsilon: float | No
         _check(gp, [by_name[m.name] for m in gp.mappings], eps, rep, nid if general.levels else None)
     if general.levels:
         _check_executed(general, [by_name[m.name] for m in general.mappings], rep)
+    rep.nodes = len(nodes) if general.levels else 1
+    rep.violations = [v if v.where is not None or v.state is None or v.policy not in by_name
+                      else replace(v, where=by_name[v.policy].where_text(v.state)) for v in rep.violations]
     return rep
 
 
@@ -290,7 +302,7 @@ def _check_executed(general: GeneralPolicy, bases: list, rep: VerificationReport
             rep.violations.append(Violation(
                 "C1", m.name, s, b.id, f"the lattice as options run it decides {b.action} here"
                 f"{' (' + where + ')' if where else ''}, by node {owner[b.id]}'s rule, but the policy takes "
-                f"{', '.join(sorted(base.actions[s])) or 'nothing'}", node=owner[b.id]))
+                f"{', '.join(sorted(base.actions[s])) or 'nothing'}", node=owner[b.id], where=""))
 
 
 def _check(general: GeneralPolicy, bases: list, eps: float, rep: VerificationReport, node: str | None) -> None:

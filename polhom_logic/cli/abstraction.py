@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from ..domain import GridWorld, PickObject, load_map
+from .._text import counted
 from ..exceptions import ParameterError, TaskError
 from .arguments import _ints
 
@@ -202,16 +203,18 @@ def _cmd_abstract(args) -> int:
     if args.json:
         print(json.dumps(summary, indent=1))
         return 0
-    print(f"{args.out}: {len(general.states)} abstract states in {seconds:.2f} s; stopped: {res.stopped}")
+    print(f"{args.out}: {counted(len(general.states), 'abstract state')} in {seconds:.2f} s; stopped: {res.stopped}")
     for c in summary["coverage"]:
         print(f"  {c['policy']}: {c['mapped']} of {c['live_states']} states covered ({100 * c['share']:.1f}%)")
     if res.maximal_subsets:
         print("  maximal subsets that could go on: " + "; ".join(", ".join(s) for s in res.maximal_subsets))
     for row in summary.get("lattice", [])[1:]:
-        print(f"  lattice node {row['node']} (level {row['level']}): {row['abstract_states']} abstract states over "
+        print(f"  lattice node {row['node']} (level {row['level']}): {counted(row['abstract_states'], 'abstract state')} over "
               f"{', '.join(row['policies'])}; utility gain {row['gain']:.4f}")
     if summary.get("lattice_dropped"):
         print(f"  dropped by utility: {', '.join(summary['lattice_dropped'])}")
+    if lattice is None and args.depth is not None:
+        print("  no lattice: --score coverage gives one general policy (a lattice keeps its nodes by utility)")
     if summary["unconverged"]:
         print(f"  WARNING: used policies that did not converge: {', '.join(summary['unconverged'])}")
     print(f"  verifier: {'no violation' if rep.ok else rep.counts()}; rule precision {_share(rep.rule_precision)}")
@@ -228,7 +231,8 @@ def _cmd_verify(args) -> int:
     else:
         for v in rep.violations:
             print(v)
-        print(f"{'OK' if rep.ok else 'VIOLATED'}: {rep.checked_states} mapped states checked, "
+        over = f" over {rep.nodes} lattice nodes (a state counts once per node that maps it)" if rep.nodes > 1 else ""
+        print(f"{'OK' if rep.ok else 'VIOLATED'}: {rep.checked_states} mapped states checked{over}, "
               f"violations {rep.counts()}, rule precision {_share(rep.rule_precision)} "
               f"({rep.precision_correct}/{rep.precision_total})")
         if rep.execution_precision is not None:
@@ -332,7 +336,7 @@ def _cmd_skills(args) -> int:
             print(json.dumps({"name": args.name, **info, "states": [
                 {"id": b.id, "action": b.action, "rule": str(gp.ruleset.rules[b.id])} for b in gp.states]}, indent=1))
         else:
-            print(f"{args.name}: {info['abstract_states']} abstract states, grammar {info['grammar']}, "
+            print(f"{args.name}: {counted(info['abstract_states'], 'abstract state')}, grammar {info['grammar']}, "
                   f"epsilon {info['epsilon']}, from {', '.join(info['policies'])}")
             for b in gp.states:
                 print(f"{b.id:>5}  {b.action or 'goal':<10}  {gp.ruleset.rules[b.id]}")
@@ -350,6 +354,6 @@ def _cmd_skills(args) -> int:
             print(json.dumps(rows, indent=1))
         else:
             for r in rows:
-                print(f"{r['name']:<20} {r['abstract_states']:>4} abstract states  grammar {r['grammar']}  "
-                      f"epsilon {r['epsilon']}  from {len(r['policies'])} policies")
+                print(f"{r['name']:<20} {counted(r['abstract_states'], 'abstract state'):>19}  grammar {r['grammar']}  "
+                      f"epsilon {r['epsilon']}  from {counted(len(r['policies']), 'policy')}")
     return 0

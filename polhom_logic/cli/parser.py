@@ -119,7 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--max-states", type=_int_in(1, MAX_COUNT, "a number of abstract states"), help="stop after this many abstract states")
     s.add_argument("--score", choices=["utility", "coverage"], default="utility",
                    help="score extensions by utility gain (thesis Chapter 4 and Section 6.3, default) or by states covered "
-                        "(faster; one general policy, no lattice: its nodes are kept by utility)")
+                        "(faster; gives one general policy and no lattice, whose nodes are kept by utility)")
     s.add_argument("--trajectories", type=_int_in(1, MAX_COUNT, "a number of trajectories"), help="trajectories per policy for the utility (default: one per state)")
     s.add_argument("--seed", type=SEED, default=0)
     s.add_argument("--out", required=True, help="skill JSON file to write")

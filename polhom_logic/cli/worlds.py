@@ -8,6 +8,7 @@ import re
 import time
 from pathlib import Path
 
+from .._text import counted
 from ..domain import CleanRooms, DropObject, GridWorld, PickObject, ReachDoor, ReachTile, list_worlds, load_map
 from ..domain.grid.maps import GridMap
 from ..exceptions import TaskError
@@ -155,7 +156,7 @@ def _cmd_import_minigrid(args) -> int:
     u = env.unwrapped
     m = minigrid_world(env, name=re.sub(r"[^A-Za-z0-9_.-]", "_", f"{args.env_id}_seed{args.seed}"))   # validated
     atomic_write_text(args.out, m.text)
-    print(f"{args.out}: {m.width}x{m.height}, {len(m.doors)} doors, {len(m.objects)} objects "
+    print(f"{args.out}: {m.width}x{m.height}, {counted(len(m.doors), 'door')}, {counted(len(m.objects), 'object')} "
           f"(agent at {tuple(int(v) for v in u.agent_pos)}, direction {int(u.agent_dir)})")
     return 0
 
@@ -176,7 +177,8 @@ def _cmd_generate(args) -> int:
                          objects=args.objects or 0, trash=args.trash or 0, obstacles=args.obstacles or 0.0,
                          tiles=args.tiles or 0, name=name)
     atomic_write_text(args.out, m.text)
-    tiles = f", {len(m.tiles)} tiles" if m.tiles else ""
-    print(f"{args.out}: {m.width}x{m.height}, {m.n_floors} floor(s), {len(m.doors)} doors, "
-          f"{len({int(r) for r in m.rooms.flat if r >= 0})} rooms, {len(m.objects)} objects, {len(m.trash)} trash cans{tiles}")
+    tiles = f", {counted(len(m.tiles), 'tile')}" if m.tiles else ""
+    rooms = len({int(r) for r in m.rooms.flat if r >= 0})
+    print(f"{args.out}: {m.width}x{m.height}, {counted(m.n_floors, 'floor')}, {counted(len(m.doors), 'door')}, "
+          f"{counted(rooms, 'room')}, {counted(len(m.objects), 'object')}, {counted(len(m.trash), 'trash can')}{tiles}")
     return 0

@@ -57,6 +57,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._text import steps_text
 from .._io import atomic_write_json, atomic_write_text, read_json
 from ..abstraction import abstract_policies, save_skill, verify_homomorphism
 from ..domain import CleanRooms, DropObject, GridWorld, PickObject, ReachDoor, ReachTile, load_map
@@ -178,9 +179,10 @@ def run_lifelong(curriculum: Curriculum, store, out, *, world_shift: int = 0, pr
         _apply(skills, state, out, state_file)
         if progress:
             what = row["kind"] if row["goal"] is None else f"{row['kind']} {row['goal']}"
-            first = f", {row['steps_to_90_first_level']} with the first level only" if row["second_level"] else ""
-            print(f"task {i}: {row['world']} {what}: steps to 90% {row['steps_to_90']} with memory, "
-                  f"{row['steps_to_90_no_memory']} without{first}; options {row['action_set']}; "
+            first = (f", {steps_text(row['steps_to_90_first_level'])} with the first level only"
+                     if row["second_level"] else "")
+            print(f"task {i}: {row['world']} {what}: steps to 90% {steps_text(row['steps_to_90'])} with memory, "
+                  f"{steps_text(row['steps_to_90_no_memory'])} without{first}; options {row['action_set']}; "
                   f"stored {row['stored']}, retired {row['retired']}; store {row['store']}", flush=True)
     result = _summary(curriculum, state, time.perf_counter() - tic)
     if result["tasks"]:

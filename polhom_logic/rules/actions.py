@@ -11,7 +11,7 @@ Examples
 >>> res = action_rules(policy_graph(w, value_iteration(w)[1]))
 >>> [(r["action"], r["positives"]) for r in res.report]
 [('FORWARD', 208), ('TURN-LEFT', 122), ('TURN-RIGHT', 132)]
->>> sorted(res.ruleset.rules) == ["FORWARD", "TURN_LEFT", "TURN_RIGHT"]
+>>> sorted(res.ruleset.rules) == ["FORWARD", "TURN-LEFT", "TURN-RIGHT"]
 True
 
 References
@@ -30,7 +30,8 @@ from ..features import FeatureSpace, graph_observations
 from ..policy import policy_matrix
 from .ruleset import RuleSet
 from .induce import RuleInducer
-from .model import Rule
+from .model import Conjunction, Rule
+from .simplify import name_literals, named_conditions
 
 __all__ = ["ActionRules", "action_rules"]
 
@@ -42,8 +43,9 @@ class ActionRules:
     Parameters
     ----------
     ruleset : RuleSet
-        One rule per action the policy takes alone somewhere (ids: the action names with
-        ``-`` and ``/`` as ``_``), over the features the rules use.
+        One rule per action the policy takes alone somewhere (ids: the action names), over
+        the features the rules use, its thresholds written as the grammar's named features
+        where they state one (:func:`~polhom_logic.rules.simplify.name_literals`).
     report : list of dict
         Per rule: ``id``, ``action``, ``rule`` (text), ``positives`` (states), ``consistent``
         (one conjunction holds on exactly those states) and ``leaf_rules`` (the tree's).
@@ -55,7 +57,7 @@ class ActionRules:
     >>> from polhom_logic.datasets import load_reach_door_policies
     >>> ar = action_rules(load_reach_door_policies()[0])
     >>> sorted(ar.ruleset.rules), ar.features
-    (['FORWARD', 'TURN_LEFT', 'TURN_RIGHT'], 31)
+    (['FORWARD', 'TURN-LEFT', 'TURN-RIGHT'], 31)
     """
 
     ruleset: RuleSet
@@ -94,14 +96,16 @@ def action_rules(graph, *, grammar="door", seed: int = 0, dnf: bool = False) -> 
     X = space.transform(obs)
     pi = policy_matrix(graph)
     live = np.array([not graph.nodes[s]["termination"] for s in sorted(graph.nodes)])
-    rules, report = {}, []
+    rules, report, conditions = {}, [], named_conditions(space.features_)
     for j, name in enumerate(graph.graph["actions"]):
         y = pi[live, j] == 1.0
         if not y.any():
             continue
         ind = RuleInducer(random_state=seed).fit(X[live], y, features=space.features_)
-        rid = name.replace("-", "_").replace("/", "_")
-        rules[rid] = Rule(tuple(t for r in ind.rules_ for t in r.terms)) if dnf and not ind.consistent_ else ind.rule_
+        rid = name
+        rule = Rule(tuple(t for r in ind.rules_ for t in r.terms)) if dnf and not ind.consistent_ else ind.rule_
+        rules[rid] = Rule(tuple(Conjunction(tuple(name_literals(t.literals, space.features_, conditions)))
+                                for t in rule.terms))
         report.append({"id": rid, "action": name, "rule": str(rules[rid]), "positives": int(y.sum()),
                        "consistent": bool(ind.consistent_), "leaf_rules": len(ind.rules_)})
     rs = RuleSet.from_space(space, rules, title=f"where the {graph.graph['world']} policy takes each action alone")

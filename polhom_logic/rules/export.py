@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import keyword
+import re
 
 from ..exceptions import RuleError
 from ..features.latex import latex_escape as _latex_escape
@@ -61,7 +62,8 @@ def export_ruleset(rs: RuleSet, fmt: str) -> str:
     if fmt == "python":
         out = []
         for i, (rid, r) in enumerate(rs.rules.items()):
-            fname = rid if _IDENT.match(rid) and not keyword.iskeyword(rid) else f"rule_{i}"
+            fname = re.sub(r"\W", "_", rid)                     # TURN-LEFT: def TURN_LEFT(f)
+            fname = fname if _IDENT.match(fname) and not keyword.iskeyword(fname) else f"rule_{i}"
             out.append(to_python(r, fname))
         return "\n\n".join(out)
     if fmt == "sql":

@@ -318,7 +318,8 @@ def name_literals(literals, features, conditions: dict | None = None) -> list[Li
     was fitted to: both sides are reduced to ``lo ≤ e ≤ hi`` for one integer-valued sympy
     expression ``e`` (the literal on ``DTB = −DTF`` with ``DTB ≤ −1`` is ``DTF ≥ 1``, which
     is ``AFHG = DTF > 0``), so a rule's value never changes. A name already in the
-    conjunction is not repeated.
+    conjunction is not repeated. A bound ``≤ 0`` on a feature sympy shows is never
+    negative (``|DTR|``, ``ADFG``) is the equality ``= 0``.
 
     Parameters
     ----------
@@ -365,6 +366,8 @@ def _named(lit: Literal, f, conditions: dict) -> Literal:
     if f is None or lit.boolean or not lit.integer or f.kind != "number":
         return lit
     th = _threshold(lit)
+    if th == ("<=", 0) and f.expr.is_nonnegative:           # |DTR| ≤ 0 on a feature that is never negative: |DTR| = 0
+        return Literal(lit.feature, "==", 0, True)
     cond = None if th is None else _interval(_linear(f.expr), *th)
     if cond is None:
         return lit
