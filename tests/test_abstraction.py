@@ -212,7 +212,9 @@ def test_cli_abstract_verify_inspect(tmp_path, capsys):
     assert capsys.readouterr().out.startswith("| id | rule | action |")
     assert main(["inspect", str(skill), "--trajectory", files[0], "--start", "2,2,0"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert lines[0].startswith("(2, 2, 0)") and "goal" in lines[-1]
+    assert lines[0].split() == ["state", "action", "abstract", "rule"]
+    assert lines[1].startswith("(2, 2, 0)") and "goal" in lines[-1] and lines[-1].split()[3] == "-"
+    assert lines[1].split()[3] in ("FORWARD", "TURN-LEFT", "TURN-RIGHT")         # the action the policy took there
 
 
 def test_region_plot(tmp_path, e1):

@@ -340,7 +340,7 @@ def test_cli_learns_abstracts_verifies_and_exports_taxi(tmp_path, capsys):
     assert main(["inspect", str(tmp_path / "skill.json"), "--trajectory", files[0],
                  "--start", "taxi_row=3,taxi_col=3,passenger=0,destination=1"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert lines[0].startswith("taxi_row 3, taxi_col 3, passenger 0, destination 1") and "goal" in lines[-1]
+    assert lines[1].startswith("taxi_row 3, taxi_col 3, passenger 0, destination 1") and "goal" in lines[-1]
     assert main(["inspect", str(tmp_path / "skill.json"), "--trajectory", files[0], "--start", "taxi_row=3"]) == 2
     assert "100 states have taxi_row 3; give more attributes to tell them apart (taxi_col, passenger, destination" \
         in capsys.readouterr().err

@@ -83,7 +83,7 @@ def test_the_five_families_convert_with_their_doors(env_id):
 def test_import_minigrid_command(tmp_path, capsys):
     out = tmp_path / "doorkey.map"
     assert main(["import-minigrid", "MiniGrid-DoorKey-8x8-v0", "--seed", "2", "--out", str(out)]) == 0
-    assert capsys.readouterr().out.startswith(f"{out}: 8x8, 1 doors, 1 objects")
+    assert capsys.readouterr().out.startswith(f"{out}: 8x8, 1 door, 1 object")
     assert load_map(str(out)).name == "MiniGrid-DoorKey-8x8-v0_seed2"
     assert main(["import-minigrid", "MiniGrid-Nowhere-v0", "--out", str(out)]) == 2
     assert "is not a registered Gymnasium env" in capsys.readouterr().err

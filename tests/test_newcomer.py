@@ -239,3 +239,32 @@ def test_verify_names_states_by_their_attributes_and_says_what_it_counts(policy_
     assert main(["verify", str(skill), *pols]) == 1
     first = capsys.readouterr().out.splitlines()[0]
     assert re.match(r"C1 \[node top, policy open_door\d, state \d+ \(x \d+, y \d+, o \d, floor 0\), abstract state S1\]", first)
+
+
+def test_the_ascii_export_is_ascii_feature_names_included(capsys, tmp_path):
+    from polhom_logic.abstraction import save_skill
+    from polhom_logic.datasets import load_reach_door_skill
+    skill = tmp_path / "s.json"
+    save_skill(load_reach_door_skill(), skill)
+    assert main(["rules", "export", str(skill), "--format", "ascii"]) == 0
+    out = capsys.readouterr().out
+    assert out.isascii() and " and " in out and "(BF and AFHG)" in out
+
+
+def test_show_letters_objects_apart_from_numbered_doors_with_a_legend(capsys):
+    assert main(["show", "e6_two_floors"]) == 0
+    out = capsys.readouterr().out
+    assert "#......#..a....#" in out and "#......0.......#" in out
+    assert "legend: 0-9 doors (then A-Z), a-z objects, T trash can, ^ v stairways up/down, # wall" in out
+    assert "object 0 (a): (10, 10) floor 0 blue" in out
+
+
+def test_inspect_trajectory_shows_the_action_taken(policy_files, tmp_path, capsys):
+    skill = tmp_path / "s.json"
+    assert main(["abstract", policy_files[False], "--max-states", "8", "--out", str(skill)]) == 0
+    capsys.readouterr()
+    assert main(["inspect", str(skill), "--trajectory", policy_files[False], "--start", "8,5,1"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split() == ["state", "action", "abstract", "rule"]
+    assert [line.split()[3] for line in lines[1:]] == ["FORWARD", "FORWARD", "FORWARD", "-"]
+    assert lines[-1].split()[4] == "goal"

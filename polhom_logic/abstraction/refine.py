@@ -40,7 +40,7 @@ import numpy as np
 
 from ..rules import Conjunction, Literal, Rule, RuleSet
 from ..rules.compiled import CompiledRules
-from ..rules.simplify import merge_intervals
+from ..rules.simplify import merge_intervals, name_literals, named_conditions
 from .general import TOP, GeneralPolicy
 
 __all__ = ["decided", "secure_decisions", "widen_rules"]
@@ -305,7 +305,7 @@ def widen_rules(general: GeneralPolicy, bases: list, space) -> tuple[GeneralPoli
     >>> all((before[k] == after[k]).all() for k in before)
     True
     >>> str(res.general.ruleset.rules["S7"]), str(wide.ruleset.rules["S7"])
-    ('|DTR| ≤ 0 ∧ DTB ≤ -7 ∧ IGR', '|DTR| ≤ 0 ∧ DTB ≤ -7 ∧ IGR')
+    ('|DTR| = 0 ∧ DTB ≤ -7 ∧ IGR', '|DTR| = 0 ∧ DTB ≤ -7 ∧ IGR')
     """
     cols = list(space.names_)
     index = {c: j for j, c in enumerate(cols)}
@@ -313,15 +313,18 @@ def widen_rules(general: GeneralPolicy, bases: list, space) -> tuple[GeneralPoli
     boolean = {f.name: f.kind == "boolean" for f in space.features_}
     guards = set(space.grammar_.guards)
     report = {"widened": 0, "dropped_literals": 0, "rules": 0}
-    rules = {}
+    rules, conditions = {}, named_conditions(space.features_)
+    nonneg = {f.name for f in space.features_ if f.kind == "number" and f.expr.is_nonnegative}
     for b in general.decision_states:
         rule = general.ruleset.rules[b.id]
         target = rule.evaluate(X, index)
         terms = []
         for term in rule.terms:
-            lits = list(merge_intervals(term.literals) or term.literals)
+            # a never-negative feature's "= 0" is the bound "≤ 0" it was found as: widened (and counted) as that
+            lits = [Literal(x.feature, "<=", 0, True) if x.op == "==" and x.value == 0 and x.feature in nonneg else x
+                    for x in merge_intervals(term.literals) or term.literals]
             new, stats = _widen_term(lits, X, index, target, boolean, guards)
-            terms.append(Conjunction(tuple(new)))
+            terms.append(Conjunction(tuple(name_literals(new, space.features_, conditions))))   # as the search wrote it
             report["widened"] += stats[0]
             report["dropped_literals"] += stats[1]
         new_rule = Rule(tuple(terms))

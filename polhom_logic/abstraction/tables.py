@@ -95,6 +95,7 @@ def abstract_state_table(general, fmt: str = "text") -> str:
         return "\n".join(out + ["\\hline", "\\end{tabular}"])
     out = []
     for r in rows:
-        counts = ", ".join(f"{n}: {len(v)}" for n, v in r["states"].items())
+        counts = "; ".join(f"{n}: {len(v)} " + " ".join(f"({','.join(map(str, st))})" for st in v[:2])
+                           + (" …" if len(v) > 2 else "") for n, v in r["states"].items() if v)
         out.append(f"{r['id']:>5}  {r['action'] or 'goal':<10}  {r['rule']}    [{counts}]")
     return "\n".join(out)

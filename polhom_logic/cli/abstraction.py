@@ -270,12 +270,15 @@ def _cmd_inspect(args) -> int:
         base = prepare([graph])[0]
         traj = sample_trajectory(graph, seed=args.seed, start=start)
         path = [start] + [s2 for _, _, s2 in traj]
+        taken = [a for _, a, _ in traj] + [""]           # the policy's action at each state (none at the last)
         labels = gp.abstract_states(graph_observations(graph))
-        for s in path:
+        wheres = [f"({', '.join(str(v) for v in base.where(s)[:3])})" if grid else base.where_text(s) for s in path]
+        width, act = max(len(w) for w in wheres), max(len(str(a)) for a in taken + ["action"])
+        print(f"{'state':<{width}}  {'action':<{act}}  {'abstract':>8}  rule")
+        for s, where, a in zip(path, wheres, taken):
             b = labels[s]
             rule = "" if b is None else str(gp.ruleset.rules[b])
-            where = f"({', '.join(str(v) for v in base.where(s)[:3])})" if grid else base.where_text(s)
-            print(f"{where}  {b or '-':>5}  {rule}")
+            print(f"{where:<{width}}  {a or '-':<{act}}  {b or '-':>8}  {rule}")
         return 0
     try:                                # an unknown node is refused before anything prints
         shown = gp if args.node is None else gp.node(args.node)

@@ -49,7 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_worlds)
 
-    s = sub.add_parser("show", help="print a world's map with its doors and objects numbered")
+    s = sub.add_parser("show", help="print a world's map with its doors numbered (0-9) and its objects lettered (a-z)")
     s.add_argument("world", help="built-in world name or .map file")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_show)
@@ -153,7 +153,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_inspect)
 
     s = sub.add_parser("import-minigrid", help="convert a MiniGrid env's grid (after reset with --seed) into a .map file")
-    s.add_argument("env_id", metavar="ENV-ID", help="e.g. MiniGrid-MultiRoom-N4-S5-v0")
+    s.add_argument("env_id", metavar="ENV-ID", help="e.g. MiniGrid-MultiRoom-N4-S5-v1")
     s.add_argument("--seed", type=SEED, default=0)
     s.add_argument("--out", required=True, help="the .map file to write")
     s.set_defaults(func=_cmd_import_minigrid)

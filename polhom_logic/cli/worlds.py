@@ -10,6 +10,7 @@ from pathlib import Path
 
 from .._text import counted
 from ..domain import CleanRooms, DropObject, GridWorld, PickObject, ReachDoor, ReachTile, list_worlds, load_map
+from ..domain.grid.gridmap import Cell
 from ..domain.grid.maps import GridMap
 from ..exceptions import TaskError
 from ..policy import learn_policy, save_policy
@@ -43,10 +44,15 @@ def _cmd_show(args) -> int:
         return 0
     print(f"{m.name}: {m.title}")
     print(m.render(numbered=True))
+    legend = ["0-9 doors (then A-Z)", "a-z objects" if objects else "", "T trash can" if trash else "",
+              "* goal tile" if tiles else "", "^ v stairways up/down" if m.n_floors > 1 else "",
+              "X obstacle" if (m.cells == Cell.OBSTACLE).any() else "", "# wall"]
+    print("legend: " + ", ".join(x for x in legend if x))
     for d in doors:
         print(f"door {d['index']}: ({d['x']}, {d['y']}) floor {d['floor']}{'  [goal]' if d['goal'] else ''}")
     for o in objects:
-        print(f"object {o['index']}: ({o['x']}, {o['y']}) floor {o['floor']} {o['colour']}")
+        print(f"object {o['index']} ({'abcdefghijklmnopqrstuvwxyz'[o['index'] % 26]}): ({o['x']}, {o['y']}) "
+              f"floor {o['floor']} {o['colour']}")
     for t in trash:
         print(f"trash can: ({t['x']}, {t['y']}) floor {t['floor']} {t['colour']}")
     for t in tiles:

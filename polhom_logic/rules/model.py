@@ -84,13 +84,30 @@ class Literal:
         return {"<=": col <= v, "<": col < v, ">=": col >= v, ">": col > v, "==": col == v}[self.op]
 
     def text(self, *, ascii: bool = False) -> str:
+        name = ascii_text(self.feature) if ascii else self.feature
         if self.op == "is":
-            return self.feature if self.value else (("not " if ascii else "¬") + self.feature)
+            return name if self.value else (("not " if ascii else "¬") + name)
         sym = {"<=": "<=" if ascii else "≤", "<": "<", ">=": ">=" if ascii else "≥", ">": ">", "==": "="}[self.op]
-        return f"{self.feature} {sym} {_num(self.value)}"
+        return f"{name} {sym} {_num(self.value)}"
 
     def __str__(self) -> str:
         return self.text()
+
+
+_ASCII = {"∧": "and", "∨": "or", "¬": "not ", "−": "-", "≤": "<=", "≥": ">=", "≠": "!=", "‖": "||", "·": "*",
+          "×": "x", "→": "->"}
+
+
+def ascii_text(text: str) -> str:
+    """A feature name or rule in ASCII: ``(BF ∧ AFHG)`` is ``(BF and AFHG)``, ``(DTF − DTR)`` is ``(DTF - DTR)``.
+
+    Examples
+    --------
+    >>> ascii_text("(DTF − DTR) ≥ 1 ∧ ¬(BF ∧ AFHG) ∧ ‖G − A‖₁")
+    '(DTF - DTR) >= 1 and not (BF and AFHG) and ||G - A||1'
+    """
+    out = "".join(_ASCII.get(c, c) for c in text)
+    return out.translate(str.maketrans("₀₁₂₃₄₅₆₇₈₉", "0123456789"))
 
 
 def _num(v) -> str:

@@ -317,8 +317,18 @@ class GridMap:
         return (0, 0)
 
     def render(self, *, numbered: bool = False) -> str:
-        """The map as text; with ``numbered`` doors and objects show their index (0-9, then letters)."""
+        """The map as text; with ``numbered`` doors show their index (0-9, then A-Z) and objects theirs as a letter (a-z).
+
+        Examples
+        --------
+        >>> from polhom_logic.domain import load_map
+        >>> load_map("e6_two_floors").render(numbered=True).splitlines()[5]
+        '#......0.......#'
+        >>> load_map("e6_two_floors").render(numbered=True).splitlines()[11]
+        '#......#..a....#'
+        """
         digits = "0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ"
+        letters = "abcdefghijklmnopqrstuvwxyz"
         out = []
         for f in range(self.n_floors):
             grid = [[_CELL_SYMBOL[Cell(int(c))] for c in row] for row in self.cells[f]]
@@ -327,7 +337,7 @@ class GridMap:
                     grid[t.y][t.x] = "*"
             for o in self.objects:
                 if o.floor == f:
-                    grid[o.y][o.x] = digits[o.index % 36].lower() if numbered else _colour_symbol(o.colour)
+                    grid[o.y][o.x] = letters[o.index % 26] if numbered else _colour_symbol(o.colour)
             for d in self.doors:
                 if d.floor == f:
                     grid[d.y][d.x] = digits[d.index % 36] if numbered else ("G" if d.index == self.goal_door else "D")
