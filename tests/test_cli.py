@@ -124,7 +124,7 @@ def test_verbose_reports_stages_and_quiet_only_errors(tmp_path, capsys):
     assert main(["-v", "abstract", str(pol), "--max-states", "3", "--score", "coverage", "--allow-unconverged",
                  "--out", str(tmp_path / "s.json")]) == 0
     err = capsys.readouterr().err
-    assert err.startswith("polhom: general policy of 1 policy: 4 abstract states in ") and err.endswith("(reached max_states = 3)\n")
+    assert err.startswith("polhom: general policy of 1 policy: 4 abstract states in ") and err.endswith("(reached --max-states 3)\n")
     assert main(["abstract", str(pol), "--max-states", "3", "--score", "coverage", "--allow-unconverged",
                  "--out", str(tmp_path / "t.json")]) == 0
     assert capsys.readouterr().err == ""                 # by default: warnings only

@@ -335,7 +335,7 @@ def test_cli_learns_abstracts_verifies_and_exports_taxi(tmp_path, capsys):
     assert main(["verify", str(tmp_path / "skill.json"), *files]) == 0
     assert "options act as the policies at 100.0%" in capsys.readouterr().out
     assert main(["rules", "export", str(tmp_path / "skill.json"), "--format", "text"]) == 0
-    assert "goal: DIST ≤ 0" in capsys.readouterr().out
+    assert "goal: DIST = 0" in capsys.readouterr().out
     # a trajectory of any MDP's policy, its start named by attributes (issue 31: inspect looked states up by x, y, o)
     assert main(["inspect", str(tmp_path / "skill.json"), "--trajectory", files[0],
                  "--start", "taxi_row=3,taxi_col=3,passenger=0,destination=1"]) == 0

@@ -268,3 +268,28 @@ def test_inspect_trajectory_shows_the_action_taken(policy_files, tmp_path, capsy
     assert lines[0].split() == ["state", "action", "abstract", "rule"]
     assert [line.split()[3] for line in lines[1:]] == ["FORWARD", "FORWARD", "FORWARD", "-"]
     assert lines[-1].split()[4] == "goal"
+
+
+def test_rules_induce_on_a_pick_policy_takes_the_object_grammar_and_says_so(tmp_path, capsys):
+    assert main(["learn", "e6_objects_four_rooms", "--task", "pick_object", "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    pol = str(tmp_path / "e6_objects_four_rooms_pick0.json")
+    assert main(["rules", "induce", pol, "--out", str(tmp_path / "r.json"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["grammar"] == "object"
+    assert main(["rules", "induce", pol, "--out", str(tmp_path / "r.json")]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == (f"wrote {tmp_path / 'r.json'}: grammar object "
+                                                        "(for the pick_object task; --grammar to choose)")
+    assert main(["rules", "induce", pol, "--grammar", "fetch", "--out", str(tmp_path / "r.json"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["grammar"] == "fetch"
+
+
+def test_abstract_without_a_grammar_for_a_foreign_task_asks_for_one(tmp_path, capsys):
+    import numpy as np
+    from polhom_logic.domain import TabularMDP
+    nxt = np.array([[max(s - 1, 0), min(s + 1, 9)] for s in range(10)])
+    shop = TabularMDP.from_arrays(nxt, reward=-1.0, attributes={"stock": np.arange(10)}, name="shop")
+    graph, _ = learn_policy(shop.with_goal({"stock": 3}))
+    save_policy(graph, tmp_path / "p.json")
+    assert main(["abstract", str(tmp_path / "p.json"), "--out", str(tmp_path / "s.json")]) == 2
+    assert capsys.readouterr().err.startswith("polhom: error: --grammar: no shipped grammar is the default for "
+                                              "policies of task reach; give --grammar (a .grammar file, or one of ")

@@ -46,8 +46,8 @@ def cli_words(text: str) -> str:
     --------
     >>> cli_words("learn it longer, or pass allow_unconverged=True to use it anyway")
     'learn it longer, or give --allow-unconverged to use it anyway'
-    >>> cli_words("an exact homomorphism (epsilon=0); try epsilon=0.2")
-    'an exact homomorphism (--epsilon 0); try --epsilon 0.2'
+    >>> cli_words("an exact homomorphism (epsilon=0); try epsilon=0.2; reached max_states = 3")
+    'an exact homomorphism (--epsilon 0); try --epsilon 0.2; reached --max-states 3'
     """
     def switch(m):
         return f"give {FLAGS[m[1]]}" if m[1] in FLAGS else m[0]
@@ -56,7 +56,7 @@ def cli_words(text: str) -> str:
         return f"{FLAGS[m[1]]} {m[2]}" if m[1] in FLAGS else m[0]
 
     text = re.sub(r"\bpass ([a-z_]+)=True\b", switch, text)
-    return re.sub(r"(?<![\w.-])([a-z_]+)=(-?[0-9][0-9.]*|'[^']*')", value, text)
+    return re.sub(r"(?<![\w.-])([a-z_]+) ?= ?(-?[0-9][0-9.]*|'[^']*')", value, text)
 
 
 class _CliFormatter(logging.Formatter):

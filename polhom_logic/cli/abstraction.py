@@ -40,6 +40,24 @@ def _fitted_space(grammar, world_name: str | None, goal: dict | None):
     return g, world, obs, FeatureSpace(g).fit(obs)
 
 
+# the shipped grammar for a policy's task when --grammar is not given
+TASK_GRAMMARS = {"reach_door": "door", "reach_tile": "door", "pick_object": "object", "drop_object": "object",
+                 "clean_rooms": "object"}
+
+
+def _grammar_for(args, tasks) -> tuple[str, str]:
+    """``--grammar``, or the shipped grammar of the policies' task (their graphs' ``task``); (grammar, why) for the report."""
+    if args.grammar is not None:
+        return args.grammar, ""
+    kinds = sorted({(t or {}).get("kind", "?") for t in tasks})
+    names = sorted({TASK_GRAMMARS.get(k, "") for k in kinds})
+    if len(names) != 1 or not names[0]:
+        from ..features import list_grammars
+        raise TaskError(f"--grammar: no shipped grammar is the default for policies of task {', '.join(kinds)}; "
+                        f"give --grammar (a .grammar file, or one of {', '.join(list_grammars())})")
+    return names[0], f" (for the {'/'.join(kinds)} task; --grammar to choose)"
+
+
 def _goal_at(args, x: int, y: int, floor: int) -> dict:
     """``--goal`` as a goal binding: a door's whole binding (its passage axis and rooms) where G is a door."""
     from ..domain import Cell, ReachDoor, goal_binding, list_worlds
@@ -137,16 +155,18 @@ def _cmd_rules_induce(args) -> int:
     from ..rules import save_ruleset
     from ..rules.actions import action_rules
 
-    res = action_rules(load_policy(args.policy), grammar=args.grammar, seed=args.seed, dnf=args.dnf)
+    graph = load_policy(args.policy)
+    grammar, why = _grammar_for(args, [graph.graph.get("task")])
+    res = action_rules(graph, grammar=grammar, seed=args.seed, dnf=args.dnf)
     save_ruleset(res.ruleset, args.out)
     report = res.report
     if args.json:
-        print(json.dumps({"out": args.out, "features": res.features, "rules": report}, indent=1))
+        print(json.dumps({"out": args.out, "grammar": grammar, "features": res.features, "rules": report}, indent=1))
     else:
         for r in report:
             flag = "" if r["consistent"] or args.dnf else "  (one conjunction does not cover them all: --dnf writes the union of the tree's rules)"
             print(f"{r['id']} ({r['positives']} states): {r['rule']}{flag}")
-        print(f"wrote {args.out}")
+        print(f"wrote {args.out}: grammar {grammar}{why}")
     return 0
 
 
@@ -166,12 +186,15 @@ def _cmd_rules_export(args) -> int:
 
 
 def _cmd_abstract(args) -> int:
-    from ..abstraction import abstract_policies, save_skill, verify_homomorphism
+    from . import cli_words
+    from ..abstraction import abstract_policies, prepare, save_skill, verify_homomorphism
 
+    bases = prepare(args.policies)
+    grammar, why = _grammar_for(args, [b.info.get("task") for b in bases])
     lattice = None
     if args.depth is not None and args.score == "utility":
         from ..utility import abstract_lattice
-        lattice = abstract_lattice(args.policies, grammar=args.grammar, epsilon=args.epsilon, seed=args.seed,
+        lattice = abstract_lattice(bases, grammar=grammar, epsilon=args.epsilon, seed=args.seed,
                                    trajectories=args.trajectories, depth=args.depth, max_states=args.max_states,
                                    allow_unconverged=args.allow_unconverged)
         general, res, seconds = lattice.general, lattice.searches["top"], lattice.seconds
@@ -179,8 +202,8 @@ def _cmd_abstract(args) -> int:
         scorer = None
         if args.score == "utility":
             from ..utility import UtilityGain, sample_tasks
-            scorer = UtilityGain(sample_tasks(args.policies, args.trajectories, seed=args.seed))
-        res = abstract_policies(args.policies, grammar=args.grammar, epsilon=args.epsilon, seed=args.seed,
+            scorer = UtilityGain(sample_tasks(bases, args.trajectories, seed=args.seed))
+        res = abstract_policies(bases, grammar=grammar, epsilon=args.epsilon, seed=args.seed,
                                 max_states=args.max_states, scorer=scorer, allow_unconverged=args.allow_unconverged)
         general, seconds = res.general, res.seconds
     stem = Path(args.out).stem
@@ -191,7 +214,7 @@ def _cmd_abstract(args) -> int:
         save_region_plot(general, args.regions)
     rep = verify_homomorphism(general, args.policies, allow_unconverged=args.allow_unconverged)
     summary = {"out": args.out, "abstract_states": len(general.states), "seconds": round(seconds, 3),
-               "score": "utility" if lattice is not None else args.score, "stopped": res.stopped,
+               "grammar": grammar, "score": "utility" if lattice is not None else args.score, "stopped": res.stopped,
                "maximal_subsets": res.maximal_subsets, "coverage": general.coverage(),
                "verified": rep.ok, "violations": rep.counts(), "rule_precision": rep.rule_precision,
                "unconverged": general.search.get("unconverged", [])}
@@ -203,7 +226,8 @@ def _cmd_abstract(args) -> int:
     if args.json:
         print(json.dumps(summary, indent=1))
         return 0
-    print(f"{args.out}: {counted(len(general.states), 'abstract state')} in {seconds:.2f} s; stopped: {res.stopped}")
+    print(f"{args.out}: {counted(len(general.states), 'abstract state')} in {seconds:.2f} s, grammar {grammar}{why}; "
+          f"stopped: {cli_words(res.stopped)}")
     for c in summary["coverage"]:
         print(f"  {c['policy']}: {c['mapped']} of {c['live_states']} states covered ({100 * c['share']:.1f}%)")
     if res.maximal_subsets:

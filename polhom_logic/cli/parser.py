@@ -105,7 +105,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.set_defaults(func=_cmd_rules_export)
     c = rsub.add_parser("induce", help="for each action, the rule of the states where a policy takes only that action")
     c.add_argument("policy", help="a policy JSON file (from polhom learn)")
-    c.add_argument("--grammar", default="door")
+    c.add_argument("--grammar", help="shipped grammar name or .grammar file (default: the policy's task's, e.g. door "
+                                     "for REACH DOOR, object for PICK and DROP)")
     c.add_argument("--seed", type=SEED, default=0)
     c.add_argument("--dnf", action="store_true", help="write the union of the tree's rules where one conjunction is not enough")
     c.add_argument("--out", required=True, help="rules JSON file to write")
@@ -114,7 +115,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("abstract", help="abstract a general policy from situation-specific policies")
     s.add_argument("policies", nargs="+", help="policy JSON files")
-    s.add_argument("--grammar", default="door")
+    s.add_argument("--grammar", help="shipped grammar name or .grammar file (default: the policies' task's, e.g. door "
+                                     "for REACH DOOR, object for PICK and DROP)")
     s.add_argument("--epsilon", type=_float_in(0, 1, "an approximation bound", open_hi=True), default=0.0, help="0: partial homomorphism; > 0: approximate")
     s.add_argument("--max-states", type=_int_in(1, MAX_COUNT, "a number of abstract states"), help="stop after this many abstract states")
     s.add_argument("--score", choices=["utility", "coverage"], default="utility",
