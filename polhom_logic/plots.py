@@ -108,8 +108,9 @@ def plot_regions(general, *, axes=None, title: str | None = None):
         g = m.info.get("goal") or {}
         if "x" in g:
             ax.scatter([g["x"]], [g["y"]], marker="*", s=120, c="#e8a33d", edgecolors="black", linewidths=0.5, zorder=3)
-        share = 100 * len(m.h) / max(1, m.info.get("states", len(m.h)))
-        ax.set_title(f"{m.name}\n{len(m.h)} states ({share:.0f}%)", fontsize=8)
+        mapped = sum(1 for b in m.h.values() if b != "goal")          # as GeneralPolicy.coverage counts them
+        live = m.info.get("live_states") or m.info.get("states") or max(1, len(m.h))
+        ax.set_title(f"{m.name}\n{mapped} of {live} states ({100 * mapped / live:.1f}%)", fontsize=8)
         ax.set_xticks([])
         ax.set_yticks([])
     fig.suptitle(title or f"states covered by the general policy ({len(general.states)} abstract states); "
@@ -139,6 +140,11 @@ def level_mappings(general) -> list[list]:
     >>> [[len(m.h) for m in row] for row in rows][0] < [[len(m.h) for m in row] for row in rows][1]
     True
     """
+    return [[m for _, m in row] for row in _level_nodes(general)]
+
+
+def _level_nodes(general) -> list[list[tuple]]:
+    """:func:`level_mappings` with the node each mapping is from: ``(node id, mapping)``."""
     g = general.lattice()
     depth = max(d for _, d in g.nodes(data="level"))
     names = [m.name for m in general.mappings]
@@ -148,7 +154,7 @@ def level_mappings(general) -> list[list]:
         for nm in names:
             holders = [n for n, d in g.nodes(data=True) if d["level"] <= k and nm in d["policies"]]
             node = max(holders, key=lambda n: g.nodes[n]["level"])        # ties: the first found
-            row.append(next(m for m in general.node(node).mappings if m.name == nm))
+            row.append((node, next(m for m in general.node(node).mappings if m.name == nm)))
         out.append(row)
     return out
 
@@ -177,15 +183,15 @@ def plot_lattice_regions(general, *, title: str | None = None):
     >>> len(fig.axes)
     4
     """
-    rows = level_mappings(general)
+    rows = _level_nodes(general)
     fig = _figure((3.2 * len(general.mappings), 3.4 * len(rows)))
     grid = fig.subplots(len(rows), len(general.mappings), squeeze=False)
-    for k, (axes, maps) in enumerate(zip(grid, rows)):
-        plot_regions(_Mappings(maps, general.states), axes=axes)
-        for ax in axes:
-            ax.set_title(f"level {k}: " + ax.get_title(), fontsize=8)
+    for k, (axes, row) in enumerate(zip(grid, rows)):
+        plot_regions(_Mappings([m for _, m in row], general.states), axes=axes)
+        for ax, (node, _) in zip(axes, row):
+            ax.set_title(f"level {k}, node {node}: " + ax.get_title(), fontsize=8)
     fig.suptitle(title or f"states covered at each level of the lattice ({len(general.decision_states)} abstract states); "
-                 "darker = more orientations", fontsize=9)
+                 "each panel: the policy's deepest node at that level; darker = more orientations", fontsize=9)
     return fig
 
 

@@ -293,3 +293,98 @@ def test_abstract_without_a_grammar_for_a_foreign_task_asks_for_one(tmp_path, ca
     assert main(["abstract", str(tmp_path / "p.json"), "--out", str(tmp_path / "s.json")]) == 2
     assert capsys.readouterr().err.startswith("polhom: error: --grammar: no shipped grammar is the default for "
                                               "policies of task reach; give --grammar (a .grammar file, or one of ")
+
+
+def test_the_region_plot_counts_states_as_the_cli_does_and_names_each_panels_node():
+    pytest.importorskip("matplotlib")
+    from polhom_logic.datasets import load_reach_door_lattice
+    from polhom_logic.plots import plot_lattice_regions, plot_regions
+    gp = load_reach_door_lattice()
+    cov = gp.coverage()
+    titles = [ax.get_title() for ax in plot_regions(gp).axes]
+    assert titles == [f"{c['policy']}\n{c['mapped']} of {c['live_states']} states ({100 * c['share']:.1f}%)" for c in cov]
+    titles = [ax.get_title().split(":")[0] for ax in plot_lattice_regions(gp).axes]
+    assert titles == ["level 0, node top", "level 0, node top", "level 1, node n1", "level 1, node n2"]
+
+
+def test_verify_transfer_measures_a_skill_on_policies_of_another_world(policy_files, tmp_path, capsys):
+    from polhom_logic.abstraction import transfer_agreement
+    from polhom_logic.datasets import load_reach_door_skill
+    skill = tmp_path / "s.json"
+    from polhom_logic.abstraction import save_skill
+    save_skill(load_reach_door_skill(), skill)
+    assert main(["verify", str(skill), policy_files[False]]) == 2          # not the skill's own: refused
+    assert "not the skill's" in capsys.readouterr().err
+    assert main(["verify", str(skill), policy_files[False], "--transfer", "--json"]) == 0
+    row, = json.loads(capsys.readouterr().out)
+    expect, = transfer_agreement(load_reach_door_skill(), [policy_files[False]])
+    assert row == expect and row["policy"] == "e1_two_rooms_door0" and row["live_states"] == 832
+    assert 0 < row["decided"] <= 832 and 0 <= row["agree"] <= row["decided"]
+    assert main(["verify", str(skill), policy_files[False], "--transfer", "--epsilon", "0.1"]) == 2
+    assert "--epsilon: only for checking the skill's own policies" in capsys.readouterr().err
+
+
+def test_transfer_agreement_against_a_brute_force_count(policy_files):
+    from polhom_logic.abstraction import prepare, transfer_agreement
+    from polhom_logic.datasets import load_reach_door_skill
+    gp = load_reach_door_skill()
+    base, = prepare([policy_files[False]])
+    row, = transfer_agreement(gp, [base])
+    decided = agree = 0
+    for s in range(base.n_states):
+        if base.terminal[s] or base.goal[s]:
+            continue
+        obs = {k: v[s:s + 1] for k, v in base.observations.items()}
+        act = gp.actions(obs)[0]
+        if act is not None:
+            decided += 1
+            agree += act in base.actions[s]
+    assert (row["decided"], row["agree"]) == (decided, agree)
+
+
+def test_reuse_takes_a_store_and_a_skill_name(tmp_path, capsys):
+    from polhom_logic.abstraction import save_skill
+    from polhom_logic.datasets import load_reach_door_skill
+    save_skill(load_reach_door_skill(), tmp_path / "door.json")
+    store = str(tmp_path / "store")
+    assert main(["skills", "add", store, str(tmp_path / "door.json")]) == 0
+    assert main(["reuse", "--store", store, "nope", "e4_types_open", "--out", str(tmp_path / "r")]) == 2
+    assert capsys.readouterr().err.endswith("no skill called 'nope' (stored: door)\n")
+    assert main(["reuse", "--store", store, "door", "e4_types_open", "--runs", "1", "--steps", "2000",
+                 "--conditions", "general", "--out", str(tmp_path / "r"), "--json", "-q"]) == 0
+    assert "e4_types_open" in json.loads(capsys.readouterr().out)
+
+
+def test_plot_compares_curve_files_of_one_task(tmp_path, capsys):
+    import numpy as np
+    from polhom_logic.reuse import Curve, save_curves
+    steps = np.array([1000.0, 2000.0, 3000.0])
+    a = {"primitive": [Curve(steps, np.array([0.0, 50.0, 95.0]), 100.0, -25.0)] * 2,
+         "general": [Curve(steps, np.array([95.0, 99.5, 100.0]), 100.0, -25.0)] * 2}
+    save_curves(tmp_path / "seed0.npz", a)
+    save_curves(tmp_path / "seed1.npz", {"primitive": [Curve(steps, np.array([0.0, 0.0, 0.0]), 100.0, -25.0)]})
+    assert main(["plot", str(tmp_path / "seed0.npz"), str(tmp_path / "seed1.npz"), "--json"]) == 0
+    rows = {r["curves"]: r for r in json.loads(capsys.readouterr().out)}
+    assert rows["seed0: general"]["steps_to_90"] == 1000.0 and rows["seed0: general"]["reached_99"] == 2
+    assert rows["seed0: primitive"]["steps_to_90"] == 3000.0 and rows["seed1: primitive"]["reached_90"] == 0
+    assert main(["plot", str(tmp_path / "seed1.npz")]) == 0
+    assert capsys.readouterr().out.splitlines()[1].split() == ["primitive", "not", "reached", "0/1", "not", "reached",
+                                                              "0/1", "0.200"]
+    save_curves(tmp_path / "other.npz", {"primitive": [Curve(steps, np.zeros(3), 50.0, -25.0)]})
+    assert main(["plot", str(tmp_path / "seed1.npz"), str(tmp_path / "other.npz")]) == 2
+    assert "the files are of different tasks" in capsys.readouterr().err
+    np.savez(tmp_path / "old.npz", primitive_steps=steps, primitive_returns=np.zeros((1, 3)))
+    assert main(["plot", str(tmp_path / "old.npz")]) == 2
+    assert "no optimal return in the file" in capsys.readouterr().err
+
+
+def test_abstract_reports_its_progress_with_v(tmp_path, capsys):
+    from polhom_logic.datasets import load_reach_door_policies
+    pols = []
+    for g in load_reach_door_policies():
+        pols.append(str(tmp_path / f"{g.graph['policy_id']}.json"))
+        save_policy(g, pols[-1])
+    assert main(["abstract", *pols, "--max-states", "25", "--out", str(tmp_path / "s.json"), "-v"]) == 0
+    err = capsys.readouterr().err
+    assert "polhom:   10 abstract states so far over 2 policies (" in err
+    assert "polhom: lattice node n1 (level 1): searching over open_door0" in err

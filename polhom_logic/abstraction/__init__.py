@@ -6,8 +6,8 @@ from .skillfile import load_skill, save_skill, skill_from_json, skill_to_json
 from .scoring import Candidate, Choice, CoverageScore, Scorer, check_scorer
 from .search import SearchResult, abstract_policies, continue_search
 from .lattice import LatticeResult, build_lattice
-from .verify import VerificationReport, Violation, is_homomorphic, verify_homomorphism
+from .verify import VerificationReport, Violation, is_homomorphic, transfer_agreement, verify_homomorphism
 
 __all__ = ["BasePolicy", "prepare", "AbstractState", "GeneralPolicy", "PolicyMapping", "load_skill", "save_skill",
            "skill_from_json", "skill_to_json", "SearchResult", "abstract_policies", "continue_search", "Scorer", "CoverageScore", "Candidate", "Choice", "check_scorer", "VerificationReport", "Violation",
-           "is_homomorphic", "verify_homomorphism", "LatticeResult", "build_lattice"]
+           "is_homomorphic", "verify_homomorphism", "transfer_agreement", "LatticeResult", "build_lattice"]

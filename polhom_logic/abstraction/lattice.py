@@ -29,6 +29,7 @@ PhD thesis, UT Arlington, 2009: Section 6.1 (maximal subsets), Chapter 5 (utilit
 
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import dataclass, field
 
@@ -41,6 +42,8 @@ from .scoring import CoverageScore
 from .search import abstract_policies, continue_search
 
 __all__ = ["LatticeResult", "build_lattice"]
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -149,6 +152,8 @@ def build_lattice(policies, *, scorer=None, grammar="door", epsilon: float = 0.0
             return None
         seen.add(sub)
         nid = f"n{next(counter)}"
+        log.info("lattice node %s (level %d): searching over %s", nid, level_of[parent] + 1,
+                 ", ".join(searches[TOP]._state.bases[i].name for i in sub))
         cap = None if max_states is None else len(searches[parent].general.states) - 1 + max_states
         searches[nid] = continue_search(searches[parent], list(sub), max_states=cap, report_subsets=more,
                                         batch=batch, foreign=True, **search)

@@ -363,6 +363,7 @@ def _grow(st: _State, in_play: list[int], scorer, steps: list, tic: float, *, ma
         steps.append({"id": bid, "action": action, "rule": str(rule), "mapped": {bases[i].name: len(covered[i]) for i in in_play},
                       "candidates_tried": tried, "score": round(float(score), 9)})
 
+    logged = len(st.states) - len(st.states) % 10
     while True:
         if max_states is not None and len(st.states) - 1 >= max_states:
             stopped = f"reached max_states = {max_states}"
@@ -394,6 +395,10 @@ def _grow(st: _State, in_play: list[int], scorer, steps: list, tic: float, *, ma
             used.update((i, s) for i in in_play for s in cov[i])
         if total > best_total + TOL:
             best_total, best_len, best_scorer = total, len(st.states), scorer.fork()
+        if len(st.states) >= logged + 10:                    # progress, for -v
+            logged = len(st.states) - len(st.states) % 10
+            log.info("  %s so far over %s (%.1f s)", counted(len(st.states), "abstract state"),
+                     counted(len(in_play), "policy"), time.perf_counter() - tic)
     if best_len < len(st.states):
         # the last steps did not pay: return the best prefix
         drop = len(st.states) - best_len

@@ -6,7 +6,7 @@ Examples
 --------
 >>> from polhom_logic.datasets import load_reach_door_skill
 >>> print(abstract_state_table(load_reach_door_skill(), "text").splitlines()[1])
-   S1  FORWARD     ADFG ≤ 1 ∧ AFHG ∧ IGR    [open_door0: 2, open_door1: 2]
+   S1  FORWARD     ADFG ≤ 1 ∧ AFHG ∧ IGR    [open_door0: 2 (4,7,1) (4,9,3); open_door1: 2 (8,7,1) (8,9,3)]
 """
 
 from __future__ import annotations

@@ -56,7 +56,8 @@ from ..exceptions import ParameterError
 from .base import check_converged, prepare
 from .general import TOP, GeneralPolicy
 
-__all__ = ["Violation", "VerificationReport", "verify_homomorphism", "is_homomorphic", "pair_policies"]
+__all__ = ["Violation", "VerificationReport", "verify_homomorphism", "is_homomorphic", "pair_policies",
+           "transfer_agreement"]
 
 TOL = 1e-9
 
@@ -438,3 +439,44 @@ def is_homomorphic(general: GeneralPolicy, policies, *, epsilon: float | None = 
     True
     """
     return verify_homomorphism(general, policies, epsilon=epsilon, allow_unconverged=allow_unconverged).ok
+
+
+def transfer_agreement(general: GeneralPolicy, policies) -> list[dict]:
+    """Where a skill decides on policies it was not abstracted from, and how often it acts as they do.
+
+    The verifier's conditions hold only on the skill's own base policies; on a policy of
+    a new world (the same task, another map) this measures transfer: at each live state
+    where the skill decides (as its options run it: the first rule that holds, the goal's
+    excepted), whether its action is one the policy takes there. Actions are matched by
+    name.
+
+    Parameters
+    ----------
+    general : GeneralPolicy
+    policies : list
+        Policy graphs, files or prepared base policies, of any world with the skill's
+        grammar's attributes.
+
+    Returns
+    -------
+    list of dict
+        Per policy: ``policy``, ``live_states``, ``decided`` (states where the skill
+        decides), ``agree`` (where its action is one the policy takes), ``availability``
+        (decided over live) and ``agreement`` (agree over decided; ``None`` if it decides nowhere).
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_lattice, load_reach_door_policies
+    >>> [(r["decided"] > 0, r["agreement"]) for r in transfer_agreement(load_reach_door_lattice(), load_reach_door_policies())]
+    [(True, 1.0), (True, 1.0)]
+    """
+    out = []
+    for base in prepare(policies):
+        acts = general.actions(base.observations)
+        live = [s for s in range(base.n_states) if not base.terminal[s] and not base.goal[s]]
+        decided = [s for s in live if acts[s] is not None]
+        agree = sum(1 for s in decided if acts[s] in base.actions[s])
+        out.append({"policy": base.name, "live_states": len(live), "decided": len(decided), "agree": agree,
+                    "availability": len(decided) / len(live) if live else None,
+                    "agreement": agree / len(decided) if decided else None})
+    return out

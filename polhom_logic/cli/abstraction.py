@@ -246,8 +246,21 @@ def _cmd_abstract(args) -> int:
 
 
 def _cmd_verify(args) -> int:
-    from ..abstraction import load_skill, verify_homomorphism
+    from ..abstraction import load_skill, transfer_agreement, verify_homomorphism
 
+    if args.transfer:
+        if args.epsilon is not None or args.allow_unconverged:
+            raise TaskError(f"--{'epsilon' if args.epsilon is not None else 'allow-unconverged'}: only for checking "
+                            f"the skill's own policies, not with --transfer")
+        rows = transfer_agreement(load_skill(args.skill), args.policies)
+        if args.json:
+            print(json.dumps(rows, indent=1))
+            return 0
+        for r in rows:
+            share = "" if r["agreement"] is None else f", acts as the policy at {r['agree']} ({r['agreement']:.1%})"
+            print(f"{r['policy']}: the skill decides at {r['decided']} of {r['live_states']} live states "
+                  f"({r['availability']:.1%}){share}")
+        return 0
     rep = verify_homomorphism(load_skill(args.skill), args.policies, epsilon=args.epsilon,
                               allow_unconverged=args.allow_unconverged)
     if args.json:

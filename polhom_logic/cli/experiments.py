@@ -60,7 +60,11 @@ def _cmd_reuse(args) -> int:
     from ..domain.mdp import parse_binding
     conds = tuple(args.conditions.split(",")) if args.conditions else ("primitive", "general", "general_bound")
     goals = [parse_binding(t, "--goals") for t in args.goals.split(";")] if args.goals else None
-    r = reuse_skill(args.skill, args.map, args.out, goal=args.goal, stochastic=args.stochastic, runs=args.runs,
+    skill = args.skill
+    if args.store is not None:
+        from ..memory import SkillStore
+        skill = SkillStore(args.store).load(args.skill)         # an unknown name is refused naming the store's skills
+    r = reuse_skill(skill, args.map, args.out, goal=args.goal, stochastic=args.stochastic, runs=args.runs,
                     seed=args.seed, jobs=args.jobs, steps=args.steps, conditions=conds, progress=not args.no_progress,
                     q_init=args.q_init, goals=goals)
     if args.json:
@@ -115,3 +119,39 @@ def _cmd_run(args) -> int:
             print(f"  task type {name}: {', '.join(t)}")
         print(f"  task types are Task 1 / Task 2: {r['task_types_match']}; split beats GP1: {r['split_beats_single']}")
         return 0
+
+
+def _cmd_plot(args) -> int:
+    from .._text import steps_text
+    from ..reuse import curve_summary, load_curves
+
+    sets = [(Path(f).stem, load_curves(f)) for f in args.curves]
+    optima = {f: round(next(iter(c.values()))[0].optimal, 9) for f, c in sets}
+    if len(set(optima.values())) > 1:
+        raise TaskError("curves: the files are of different tasks (optimal returns "
+                        + ", ".join(f"{f} {v:g}" for f, v in optima.items()) + "); plot each on its own")
+    merged = {}
+    for stem, curves in sets:
+        for cond, runs in curves.items():
+            merged[f"{stem}: {cond}" if len(sets) > 1 else cond] = runs
+    rows = []
+    for label, runs in merged.items():
+        s = curve_summary(runs)
+        rows.append({"curves": label, "runs": len(runs), "steps_to_90": s.steps_to_90.mean,
+                     "reached_90": s.steps_to_90.reached, "steps_to_99": s.steps_to_99.mean,
+                     "reached_99": s.steps_to_99.reached, "auc": s.auc, "final_return": s.final_return,
+                     "optimal": s.optimal_return})
+    if args.out:
+        from ..plots import save_curves_plot
+        save_curves_plot(merged, args.out, title=args.title or ", ".join(stem for stem, _ in sets))
+    if args.json:
+        print(json.dumps(rows, indent=1))
+        return 0
+    width = max(len(r["curves"]) for r in rows)
+    print(f"{'curves':<{width}}  {'steps to 90%':>12}  reached  {'steps to 99%':>12}  reached   AUC")
+    for r in rows:
+        print(f"{r['curves']:<{width}}  {steps_text(r['steps_to_90']):>12}  {r['reached_90']:>3}/{r['runs']:<3}  "
+              f"{steps_text(r['steps_to_99']):>12}  {r['reached_99']:>3}/{r['runs']:<3}  {r['auc']:.3f}")
+    print(f"(steps: mean over the runs that reached the level; optimal return {rows[0]['optimal']:.4g})"
+          + (f"; wrote {args.out}" if args.out else ""))
+    return 0

@@ -11,7 +11,7 @@ from ..rules import FORMATS
 from .abstraction import (_cmd_abstract, _cmd_features, _cmd_grammar_check, _cmd_inspect, _cmd_rules_export,
                           _cmd_rules_induce, _cmd_skills, _cmd_verify)
 from .arguments import MAX_COUNT, Q_INIT, Q_INIT_HELP, SEED, STEPS, _float_in, _int_in, _Parser, _size_arg
-from .experiments import _cmd_chores, _cmd_hierarchy, _cmd_lifelong, _cmd_reuse, _cmd_run
+from .experiments import _cmd_chores, _cmd_hierarchy, _cmd_lifelong, _cmd_plot, _cmd_reuse, _cmd_run
 from .worlds import _cmd_generate, _cmd_import_minigrid, _cmd_learn, _cmd_show, _cmd_worlds
 
 def _second_level_args(s, *, steps: int, skill: str) -> None:
@@ -141,6 +141,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("policies", nargs="+")
     s.add_argument("--epsilon", type=_float_in(0, 1, "an approximation bound", open_hi=True), help="default: the skill's own epsilon")
     s.add_argument("--allow-unconverged", action="store_true", help="check policies their learner recorded as not converged")
+    s.add_argument("--transfer", action="store_true",
+                   help="the policies are of other worlds (not the skill's own): report where the skill decides on "
+                        "them and how often it acts as they do, instead of checking C1-C5")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_verify)
 
@@ -201,7 +204,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_chores)
 
     s = sub.add_parser("reuse", help="learn a door of your own map with a stored skill as options, against primitive actions only")
-    s.add_argument("skill", help="a skill JSON file (from polhom abstract or polhom run)")
+    s.add_argument("skill", help="a skill JSON file (from polhom abstract or polhom run), or with --store a stored skill's name")
+    s.add_argument("--store", help="a skill store (polhom skills): SKILL names one of its skills")
     s.add_argument("map", help="a .map file or a built-in world name; or a policy file (.json) of any MDP, whose task is learned")
     s.add_argument("--goal", type=_int_in(0, 255, "a door number"), help="the door to reach (default: the map's goal door, else 0)")
     s.add_argument("--goals", help="with a policy file: more goal bindings to offer options for, NAME=VALUE[,...] "
@@ -265,6 +269,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_run)
+
+    s = sub.add_parser("plot", help="learning curves of one task from curves_*.npz files (runs, seeds, conditions): "
+                                    "a table of steps to 90%% / 99%% of optimal, and a plot")
+    s.add_argument("curves", nargs="+", metavar="CURVES.npz", help="curve files of polhom run / reuse (one task)")
+    s.add_argument("--out", help="the PNG to write (needs matplotlib); default: the table only")
+    s.add_argument("--title")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_cmd_plot)
     _loudness_everywhere(p)
     return p
 

@@ -31,7 +31,7 @@ from ..abstraction import GeneralPolicy, load_skill, verify_homomorphism
 from ..domain import GridWorld, ReachDoor, load_map
 from ..exceptions import ParameterError
 from ..learning import value_iteration
-from ..reuse import curve_summary, general_options, macro_table, smdp_q_learning, source_options
+from ..reuse import curve_summary, general_options, macro_table, save_curves, smdp_q_learning, source_options
 from ..utility import abstract_lattice, choose_action_set
 from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init, check_runs, learn_policies,
                      on_engine, parallel_map, progress_bar, write_general, write_results)
@@ -335,8 +335,7 @@ def _world_outputs(out: Path, label: str, r: dict, conds: dict, title: str):
     summary["_options"] = {c: [{"name": o.name, "available_states": int(o.available.sum())} for o in opts]
                            for c, opts in conds.items() if opts}
     plot = _plot_curves(out / f"curves_{label}.png", title, r["curves"])
-    np.savez_compressed(out / f"curves_{label}.npz", **{f"{c}_steps": cs[0].steps for c, cs in r["curves"].items()},
-                        **{f"{c}_returns": np.array([k.returns for k in cs]) for c, cs in r["curves"].items()})
+    save_curves(out / f"curves_{label}.npz", r["curves"])
     return summary, plot
 
 

@@ -14,7 +14,8 @@ import numpy as np
 
 from ..exceptions import ParameterError
 
-__all__ = ["Curve", "LevelStats", "CurveSummary", "curve_summary", "level_stats", "never_finishing_return"]
+__all__ = ["Curve", "LevelStats", "CurveSummary", "curve_summary", "level_stats", "never_finishing_return",
+           "save_curves", "load_curves"]
 
 
 def never_finishing_return(step_reward: float, gamma: float) -> float:
@@ -210,3 +211,82 @@ def curve_summary(curves: list[Curve]) -> CurveSummary:
     return CurveSummary(level_stats(curves, 0.9), level_stats(curves, 0.99),
                         float(np.mean([c.normalised().mean() for c in curves])),
                         float(R[:, -1].mean()) if R.shape[1] else None, float(opt.mean()))
+
+
+def save_curves(path, curves: dict) -> None:
+    """Write learning curves to ``path`` (``.npz``, atomically): per condition its steps and runs' returns, and the optimum.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    curves : dict of str to list of Curve
+        Per condition, one curve per run; every curve of the file has the same optimum
+        and floor (one task).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> c = Curve(np.array([1.0, 2.0]), np.array([10.0, 95.0]), 100.0, -25.0)
+    >>> p = os.path.join(tempfile.mkdtemp(), "curves.npz")
+    >>> save_curves(p, {"primitive": [c, c]})
+    >>> back = load_curves(p)["primitive"]
+    >>> len(back), back[0].optimal, back[0].steps_to(0.9)
+    (2, 100.0, 2.0)
+    """
+    import io
+
+    from .._io import atomic_write_bytes
+    first = next(iter(curves.values()))[0]
+    buf = io.BytesIO()
+    np.savez_compressed(buf, optimal=np.float64(first.optimal), floor=np.float64(first.floor),
+                        **{f"{c}_steps": cs[0].steps for c, cs in curves.items()},
+                        **{f"{c}_returns": np.array([k.returns for k in cs]) for c, cs in curves.items()})
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def load_curves(path) -> dict:
+    """The learning curves :func:`save_curves` wrote (``polhom run``'s ``curves_*.npz``); nothing in the file is executed.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    dict of str to list of Curve
+
+    Raises
+    ------
+    ParameterError
+        A file that is not a curves file, naming it and what it lacks.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> p = os.path.join(tempfile.mkdtemp(), "curves.npz")
+    >>> save_curves(p, {"general": [Curve(np.array([1.0, 2.0]), np.array([95.0, 100.0]), 100.0, -25.0)]})
+    >>> {c: [k.steps_to(0.9) for k in runs] for c, runs in load_curves(p).items()}
+    {'general': [1.0]}
+    """
+    import zipfile
+
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+    except (OSError, ValueError, zipfile.BadZipFile) as exc:
+        raise ParameterError(f"{path}: cannot read learning curves ({exc})") from None
+    if "optimal" not in arrays or "floor" not in arrays:
+        raise ParameterError(f"{path}: no optimal return in the file (curve files written before it was recorded; "
+                             f"rerun the experiment to write them again)")
+    conds = [k[:-6] for k in arrays if k.endswith("_steps")]
+    out = {}
+    for c in conds:
+        steps, returns = arrays[f"{c}_steps"], arrays.get(f"{c}_returns")
+        if returns is None or returns.ndim != 2 or steps.ndim != 1 or returns.shape[1] != len(steps):
+            raise ParameterError(f"{path}: {c}_returns: expected runs x {len(steps)} returns, got "
+                                 f"{None if returns is None else returns.shape}")
+        out[c] = [Curve(steps.astype(float), r.astype(float), float(arrays["optimal"]), float(arrays["floor"]))
+                  for r in returns]
+    if not out:
+        raise ParameterError(f"{path}: no learning curves in the file (expected CONDITION_steps and CONDITION_returns)")
+    return out

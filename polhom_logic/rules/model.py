@@ -84,7 +84,7 @@ class Literal:
         return {"<=": col <= v, "<": col < v, ">=": col >= v, ">": col > v, "==": col == v}[self.op]
 
     def text(self, *, ascii: bool = False) -> str:
-        name = ascii_text(self.feature) if ascii else self.feature
+        name = _ascii_text(self.feature) if ascii else self.feature
         if self.op == "is":
             return name if self.value else (("not " if ascii else "¬") + name)
         sym = {"<=": "<=" if ascii else "≤", "<": "<", ">=": ">=" if ascii else "≥", ">": ">", "==": "="}[self.op]
@@ -98,12 +98,12 @@ _ASCII = {"∧": "and", "∨": "or", "¬": "not ", "−": "-", "≤": "<=", "≥
           "×": "x", "→": "->"}
 
 
-def ascii_text(text: str) -> str:
+def _ascii_text(text: str) -> str:
     """A feature name or rule in ASCII: ``(BF ∧ AFHG)`` is ``(BF and AFHG)``, ``(DTF − DTR)`` is ``(DTF - DTR)``.
 
     Examples
     --------
-    >>> ascii_text("(DTF − DTR) ≥ 1 ∧ ¬(BF ∧ AFHG) ∧ ‖G − A‖₁")
+    >>> _ascii_text("(DTF − DTR) ≥ 1 ∧ ¬(BF ∧ AFHG) ∧ ‖G − A‖₁")
     '(DTF - DTR) >= 1 and not (BF and AFHG) and ||G - A||1'
     """
     out = "".join(_ASCII.get(c, c) for c in text)
