@@ -91,7 +91,7 @@ def _cmd_features(args) -> int:
         print(json.dumps({"grammar": g.name, "world": world.grid.name, "state": [x, y, o] + f, "goal": goal,
                           "features": feats}, indent=1))
         return 0
-    print(f"grammar {g.name}, world {world.grid.name}, state ({x}, {y}, {o}), goal ({gx}, {gy}): {len(feats)} features")
+    print(f"grammar {g.name}, world {world.grid.name}, state ({x}, {y}, {o}), goal ({gx}, {gy}): {counted(len(feats), 'feature')}")
     width = max(len(ft["name"]) for ft in feats)
     for ft in feats:
         print(f"{ft['name']:<{width}}  = {str(ft['value']):>6}    {ft['text'] if ft['text'] != ft['name'] else ''}")
@@ -146,7 +146,7 @@ def _cmd_grammar_check(args) -> int:
     print(f"  limits: {', '.join(f'{k} {v}' for k, v in g.limits.items())}")
     print(f"  on the {n} states of {on}: {space.n_candidates_} distinct expressions, "
           f"{space.dropped_['duplicate']} duplicate and {space.dropped_['constant']} constant dropped, "
-          f"{len(space.features_)} features")
+          f"{counted(len(space.features_), 'feature')}")
     return 0
 
 
@@ -343,7 +343,7 @@ def _cmd_skills(args) -> int:
         if args.json:
             print(json.dumps(aset.to_dict(), indent=1))
             return 0
-        print(f"action set for {len(aset.history)} tasks: primitive actions"
+        print(f"action set for {counted(len(aset.history), 'task')}: primitive actions"
               + "".join(f" + {n}" for n in aset.chosen) + f"  (utility {aset.utility.value:.4f} ± {aset.utility.stderr:.4f})")
         for n in aset.chosen:
             print(f"  {n:<20} incremental utility {aset.gains[n]:+.4f}  exploration weight {aset.weights[n]:.3f}")
@@ -360,7 +360,7 @@ def _cmd_skills(args) -> int:
                     fixed = " (deleted)" if args.repair and kind in ("orphans", "temporary") else ""
                     print(f"{kind[:-1] if kind.endswith('s') else kind}: {p}{fixed}")
             if not any(report.values()):
-                print(f"{args.store}: {len(store.names())} skills, nothing to repair")
+                print(f"{args.store}: {counted(len(store.names()), 'skill')}, nothing to repair")
         return 1 if report["missing"] or report["mismatched"] else 0
     if args.skills_command == "add":
         name = args.name or Path(args.skill).stem

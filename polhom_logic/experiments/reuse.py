@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._text import counted
 from ..abstraction import GeneralPolicy, load_skill, verify_homomorphism
 from ..domain import GridWorld, ReachDoor, load_map
 from ..exceptions import ParameterError
@@ -219,7 +220,7 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     timer = Timer()
     specs = reach_door_specs(stochastic, training)
     bar = progress_bar(len(novel) * len(conditions) * runs, name, progress)
-    bar.set_postfix_str(f"learning {len(specs)} policies")
+    bar.set_postfix_str(f"learning {counted(len(specs), 'policy')}")
     graphs, infos = learn_policies(specs, seed=seed, jobs=jobs, source=source, out=out, backend=backend, scheduler=scheduler)
     timer.mark("learn")
     bar.set_postfix_str("abstracting REACH DOOR")

@@ -86,7 +86,11 @@ class Literal:
     def text(self, *, ascii: bool = False) -> str:
         name = _ascii_text(self.feature) if ascii else self.feature
         if self.op == "is":
-            return name if self.value else (("not " if ascii else "¬") + name)
+            if self.value:
+                return name
+            if " " in name and not _enclosed(name):       # ¬(DTF < 0), not ¬DTF < 0
+                name = f"({name})"
+            return ("not " if ascii else "¬") + name
         sym = {"<=": "<=" if ascii else "≤", "<": "<", ">=": ">=" if ascii else "≥", ">": ">", "==": "="}[self.op]
         return f"{name} {sym} {_num(self.value)}"
 
@@ -108,6 +112,18 @@ def _ascii_text(text: str) -> str:
     """
     out = "".join(_ASCII.get(c, c) for c in text)
     return out.translate(str.maketrans("₀₁₂₃₄₅₆₇₈₉", "0123456789"))
+
+
+def _enclosed(text: str) -> bool:
+    """Whether ``text`` is one parenthesised whole: ``(BF ∧ AFHG)`` is, ``(DTF + DTR) = 0`` is not."""
+    if not (text.startswith("(") and text.endswith(")")):
+        return False
+    depth = 0
+    for i, c in enumerate(text):
+        depth += (c == "(") - (c == ")")
+        if depth == 0 and i < len(text) - 1:
+            return False
+    return True
 
 
 def _num(v) -> str:
