@@ -252,7 +252,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("experiment", nargs="?", choices=["E1", "E2", "E3", "E4", "E5", "E6"], type=str.upper,
                    help="E1/E2: REACH DOOR reused in novel worlds (deterministic/stochastic); E3: clean rooms with "
                         "REACH DOOR; E4/E5: task types (deterministic/stochastic); E6: clean rooms on two floors")
-    s.add_argument("--out", required=True, help="output folder")
+    s.add_argument("--out", required=True, help="output folder; rerun the same command to resume a stopped run "
+                                                "(its finished learning runs are kept in OUT/.runs)")
     s.add_argument("--config", metavar="FILE.toml", help="the experiment and its settings from a TOML file "
                    "(worlds, grammar, epsilon, budgets, conditions, runs; see docs/reuse.md); flags given here win")
     s.add_argument("--runs", type=_int_in(1, MAX_RUNS, "a number of runs"), help="learning runs per condition (E1-E3, E6; default 30)")

@@ -48,6 +48,7 @@ from ..reuse.chores import (chore_bindings, chore_policy_graph, chore_skill_opti
 from ..utility import abstract_lattice
 from .common import on_engine, write_general, write_results
 from .hierarchy import FIRST_WEIGHT, HIERARCHY_LEARNER, SECOND_WEIGHT, _first_skill, _policy_return, begin_houses
+from .checkpoint import RUNS_FOLDER
 from .reuse import _fmt, _world_outputs, run_conditions
 
 __all__ = ["run_chores", "chores_house", "first_level_skills", "first_level_options", "FIRST_SKILLS"]
@@ -311,7 +312,7 @@ def run_chores(out, *, runs: int = 30, seed: int = 0, jobs: int = 1, steps: int 
         conds = {"primitive": [], "first": opts, "second": opts + [clean]}
         bar.set_postfix_str(w.grid.name)
         r = run_conditions(w, conds, runs=runs, seed=seed, jobs=jobs, bar=bar, backend=backend, scheduler=scheduler,
-                           settings=dict(HIERARCHY_LEARNER, steps=steps, eval_every=max(250, steps // 600)))
+                           checkpoint=out / RUNS_FOLDER, settings=dict(HIERARCHY_LEARNER, steps=steps, eval_every=max(250, steps // 600)))
         summary, curves[w.grid.name] = _world_outputs(out, w.grid.name, r, conds, f"CLEAN ROOMS over skills: {w.grid.name}")
         for c, cs in r["curves"].items():
             summary[c]["steps_to_50"] = vars(level_stats(cs, 0.5)).copy()

@@ -26,6 +26,7 @@ from ..reuse import general_options, source_options
 from ..utility import UtilityGain, choose_action_set, sample_tasks
 from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init, check_runs, learn_policies, on_engine,
                      progress_bar, write_general, write_results)
+from .checkpoint import RUNS_FOLDER
 from .reuse import E1_TRAINING, LEARNER, _markdown, _world_outputs, reach_door_specs, run_conditions
 
 __all__ = ["run_clean", "object_specs", "CLEAN_STEPS", "CLEAN_EVAL_EVERY", "CLEAN_LEARNER"]
@@ -166,7 +167,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
                     eval_every=min(CLEAN_EVAL_EVERY, max(1000, steps // 50)))
     bar.set_postfix_str(world.grid.name)
     r = run_conditions(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
-                       backend=backend, scheduler=scheduler)
+                       backend=backend, scheduler=scheduler, checkpoint=out / RUNS_FOLDER)
     bar.close()
     timer.mark("reuse")
     summary, plot = _world_outputs(out, world.grid.name, r, conditions, f"{experiment}: {world.grid.name} (clean rooms, stochastic)")

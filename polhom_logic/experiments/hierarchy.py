@@ -41,6 +41,7 @@ from ..reuse import bindings, chain_return, general_options, run_option, source_
 from ..reuse.hierarchy import option_roles, skill_options, smdp_policy_graph
 from ..utility import abstract_lattice
 from .common import Timer, check_backend, check_jobs, check_runs, learn_policies, on_engine, progress_bar, write_general, write_results
+from .checkpoint import RUNS_FOLDER
 from .reuse import LEARNER, _fmt, _plot_curves, _summaries, reach_door_specs, run_conditions
 
 __all__ = ["run_hierarchy", "far_door", "house", "own_door_options", "HIERARCHY_LEARNER", "FIRST_WEIGHT", "SECOND_WEIGHT"]
@@ -265,7 +266,7 @@ def run_hierarchy(out, *, runs: int = 30, seed: int = 0, jobs: int = 1, steps: i
         conds = {"primitive": [], "first": doors, "second": doors + [far]}
         bar.set_postfix_str(w.grid.name)
         r = run_conditions(w, conds, runs=runs, seed=seed, jobs=jobs, bar=bar, backend=backend, scheduler=scheduler,
-                           settings=dict(HIERARCHY_LEARNER, steps=steps, eval_every=max(250, steps // 600)))
+                           checkpoint=out / RUNS_FOLDER, settings=dict(HIERARCHY_LEARNER, steps=steps, eval_every=max(250, steps // 600)))
         summary = _summaries(r)
         b, v = summary["first"]["steps_to_90"]["mean"], summary["second"]["steps_to_90"]["mean"]
         summary["second"]["steps_to_90_vs_first"] = None if (b is None or v is None) else v / b

@@ -34,6 +34,7 @@ from ..exceptions import ParameterError
 from ..learning import value_iteration
 from ..reuse import curve_summary, general_options, macro_table, save_curves, smdp_q_learning, source_options
 from ..utility import abstract_lattice, choose_action_set
+from .checkpoint import RUNS_FOLDER, condition_fingerprint, load_run, save_run
 from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init, check_runs, learn_policies,
                      on_engine, parallel_map, progress_bar, write_general, write_results)
 
@@ -83,7 +84,7 @@ def _runs(world, options, table, v_star, run_seeds, settings):
 
 
 def run_conditions(world: GridWorld, conditions: dict, *, runs: int, seed: int, jobs: int, settings: dict,
-                   bar=None, backend: str = "loky", scheduler: str | None = None) -> dict:
+                   bar=None, backend: str = "loky", scheduler: str | None = None, checkpoint=None) -> dict:
     """Learn ``world``'s task ``runs`` times under each condition (name -> options); curves per condition.
 
     Runs go to the processes in chunks (a world and its option tables are sent once per
@@ -101,6 +102,9 @@ def run_conditions(world: GridWorld, conditions: dict, *, runs: int, seed: int, 
     bar : progress bar, optional
     backend, scheduler
         See :func:`~polhom_logic.experiments.common.parallel_map`.
+    checkpoint : path, optional
+        A folder that keeps each finished run (:mod:`~polhom_logic.experiments.checkpoint`):
+        runs found there are read back, not repeated, so a stopped experiment resumes.
 
     Returns
     -------
@@ -116,19 +120,34 @@ def run_conditions(world: GridWorld, conditions: dict, *, runs: int, seed: int, 
     (2, [1000.0, 2000.0])
     """
     v_star = value_iteration(world)[0]
-    tables = {c: (None if world.stochastic else macro_table(world, opts, 0.99)) for c, opts in conditions.items()}
-    size = max(1, -(-runs // (2 * jobs))) if jobs > 1 or backend != "loky" else runs
-    chunks = [(c, list(range(r, min(runs, r + size)))) for c in conditions for r in range(0, runs, size)]
-    args = [(world, conditions[c], tables[c], v_star, [seed * 100_000 + r for r in rs], settings) for c, rs in chunks]
-    gen = parallel_map(_runs, args, jobs=jobs, backend=backend, scheduler=scheduler)
-    out: dict = {c: [] for c in conditions}
-    calls: dict = {c: [] for c in conditions}
-    for (c, rs), results in zip(chunks, gen):
-        for curve, n_calls, _ in results:
-            out[c].append(curve)
-            calls[c].append(n_calls)
+    seeds = [seed * 100_000 + r for r in range(runs)]
+    done: dict = {}                     # (condition, run) -> (curve, calls, steps) read back from the checkpoint
+    marks = {}
+    if checkpoint is not None:
+        marks = {c: condition_fingerprint(world, opts, settings) for c, opts in conditions.items()}
+        for c in conditions:
+            for r in range(runs):
+                got = load_run(checkpoint, marks[c], seeds[r])
+                if got is not None:
+                    done[c, r] = got
+        if done and bar is not None:
+            bar.update(len(done))
+    todo = {c: [r for r in range(runs) if (c, r) not in done] for c in conditions}
+    tables = {c: (None if world.stochastic or not todo[c] else macro_table(world, opts, 0.99))
+              for c, opts in conditions.items()}
+    n_todo = max([len(v) for v in todo.values()] + [1])
+    size = max(1, -(-n_todo // (2 * jobs))) if jobs > 1 or backend != "loky" else n_todo
+    chunks = [(c, todo[c][i:i + size]) for c in conditions for i in range(0, len(todo[c]), size)]
+    args = [(world, conditions[c], tables[c], v_star, [seeds[r] for r in rs], settings) for c, rs in chunks]
+    for (c, rs), results in zip(chunks, parallel_map(_runs, args, jobs=jobs, backend=backend, scheduler=scheduler)):
+        for r, res in zip(rs, results):
+            done[c, r] = res
+            if checkpoint is not None:
+                save_run(checkpoint, marks[c], seeds[r], *res)
         if bar is not None:
             bar.update(len(rs))
+    out = {c: [done[c, r][0] for r in range(runs)] for c in conditions}
+    calls = {c: [done[c, r][1] for r in range(runs)] for c in conditions}
     return {"curves": out, "option_calls": calls, "v_star": v_star}
 
 
@@ -241,7 +260,7 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
         label = _label(wname)
         bar.set_postfix_str(label)
         r = run_conditions(world, conds, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
-                           backend=backend, scheduler=scheduler)
+                           backend=backend, scheduler=scheduler, checkpoint=out / RUNS_FOLDER)
         worlds[label], curve_files[label] = _world_outputs(out, label, r, conds,
                                                            f"{name}: {label} ({'stochastic' if stochastic else 'deterministic'})")
     bar.close()
@@ -415,7 +434,7 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
     label = _label(world_map)
     bar = progress_bar(len(conds) * runs, f"reuse {label}", progress)
     r = run_conditions(world, conds, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
-                       backend=backend, scheduler=scheduler)
+                       backend=backend, scheduler=scheduler, checkpoint=out / RUNS_FOLDER)
     bar.close()
     summary, plot = _world_outputs(out, label, r, conds, f"{gp.name or 'skill'} in {label}, door {goal} "
                                    f"({'stochastic' if stochastic else 'deterministic'})")
@@ -450,7 +469,7 @@ def _reuse_on_policy(gp, policy_file, out, *, goal, goals, stochastic, runs, see
     label = Path(str(policy_file)).stem
     bar = progress_bar(len(conds) * runs, f"reuse {label}", progress)
     r = run_conditions(world, conds, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
-                       backend=backend, scheduler=scheduler)
+                       backend=backend, scheduler=scheduler, checkpoint=out / RUNS_FOLDER)
     bar.close()
     summary, plot = _world_outputs(out, label, r, conds, f"{name} in {label}, goal {task_goal}")
     timer.mark("reuse")
