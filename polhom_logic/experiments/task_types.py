@@ -146,7 +146,7 @@ def _markdown(r: dict) -> str:
              "", f"seed {r['seed']}; policies from {r['source']}; {r['seconds']['total']:.1f} s", ""]
     if r.get("unconverged"):
         gaps = {p["id"]: p["value_gap"] for p in r["policies"]}
-        lines += [f"Policies that did not converge (used, flagged): "
+        lines += ["Policies that did not converge (used, flagged): "
                   + ", ".join(f"{n} (value gap {gaps.get(n, float('nan')):.2f})" for n in r["unconverged"]) + ".", ""]
     lines += [
              "| set of general policies | utility | ± s.e. | saved | complexity | penalty |", "|---|---|---|---|---|---|"]

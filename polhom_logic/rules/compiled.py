@@ -111,7 +111,7 @@ class CompiledRules:
         self.lit_term = np.array(lit_term, dtype=np.intp)
         self.term_rule = np.array(term_rule, dtype=np.intp)
         self.term_ptr = np.searchsorted(self.lit_term, np.arange(len(term_rule) + 1)).astype(np.intp)
-        n_terms, n_rules = len(term_rule), len(self.names)
+        n_rules = len(self.names)
         # literals are grouped by conjunction and conjunctions by rule, in order: a conjunction fails
         # where any of its literals fails, a rule holds where any of its conjunctions holds (segment
         # reductions over the columns; empty segments are set apart, as reduceat does not skip them)
