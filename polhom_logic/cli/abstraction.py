@@ -40,17 +40,13 @@ def _fitted_space(grammar, world_name: str | None, goal: dict | None):
     return g, world, obs, FeatureSpace(g).fit(obs)
 
 
-# the shipped grammar for a policy's task when --grammar is not given
-TASK_GRAMMARS = {"reach_door": "door", "reach_tile": "door", "pick_object": "object", "drop_object": "object",
-                 "clean_rooms": "object"}
-
-
-def _grammar_for(args, tasks) -> tuple[str, str]:
-    """``--grammar``, or the shipped grammar of the policies' task (their graphs' ``task``); (grammar, why) for the report."""
+def _grammar_for(args, metas) -> tuple[str, str]:
+    """``--grammar``, or the shipped grammar of the policies' task (their graph attributes); (grammar, why) for the report."""
+    from ..domain.registry import domain_grammar
     if args.grammar is not None:
         return args.grammar, ""
-    kinds = sorted({(t or {}).get("kind", "?") for t in tasks})
-    names = sorted({TASK_GRAMMARS.get(k, "") for k in kinds})
+    kinds = sorted({(m.get("task") or {}).get("kind", "?") for m in metas})
+    names = sorted({domain_grammar(m) or "" for m in metas})
     if len(names) != 1 or not names[0]:
         from ..features import list_grammars
         raise TaskError(f"--grammar: no shipped grammar is the default for policies of task {', '.join(kinds)}; "
@@ -156,7 +152,7 @@ def _cmd_rules_induce(args) -> int:
     from ..rules.actions import action_rules
 
     graph = load_policy(args.policy)
-    grammar, why = _grammar_for(args, [graph.graph.get("task")])
+    grammar, why = _grammar_for(args, [graph.graph])
     res = action_rules(graph, grammar=grammar, seed=args.seed, dnf=args.dnf)
     save_ruleset(res.ruleset, args.out)
     report = res.report
@@ -190,7 +186,7 @@ def _cmd_abstract(args) -> int:
     from ..abstraction import abstract_policies, prepare, save_skill, verify_homomorphism
 
     bases = prepare(args.policies)
-    grammar, why = _grammar_for(args, [b.info.get("task") for b in bases])
+    grammar, why = _grammar_for(args, [{k: v for k, v in b.info.items() if v is not None} for b in bases])
     lattice = None
     if args.depth is not None and args.score == "utility":
         from ..utility import abstract_lattice

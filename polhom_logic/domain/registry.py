@@ -15,7 +15,8 @@ from typing import Callable
 
 from ..exceptions import ParameterError
 
-__all__ = ["DomainHooks", "register_domain", "domain_of", "rebuild_mdp", "domain_bindings", "domain_observations"]
+__all__ = ["DomainHooks", "register_domain", "domain_of", "rebuild_mdp", "domain_bindings", "domain_observations",
+           "domain_grammar"]
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,9 @@ class DomainHooks:
         The same for one state's scalar attributes.
     upgrade : callable, optional
         ``upgrade(graph, attributes, goal) -> (attributes, goal)``: what a file of an older version lacks.
+    grammar : callable, optional
+        ``grammar(graph_attributes) -> str or None``: the shipped feature grammar for a
+        policy of this domain's task (``None``: none is the default).
 
     Examples
     --------
@@ -55,6 +59,7 @@ class DomainHooks:
     observe: Callable | None = None
     observe_one: Callable | None = None
     upgrade: Callable | None = None
+    grammar: Callable | None = None
 
 
 _DOMAINS: list = []
@@ -173,3 +178,25 @@ def domain_observations(attributes: dict, goal, *, one: bool = False):
             if out is not None:
                 return out
     return None
+
+
+def domain_grammar(meta: dict) -> str | None:
+    """The shipped grammar for a policy with these graph attributes, as its domain says (``None``: no default).
+
+    Parameters
+    ----------
+    meta : dict
+        A policy graph's ``graph.graph``.
+
+    Returns
+    -------
+    str or None
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_reach_door_policies
+    >>> domain_grammar(load_reach_door_policies()[0].graph), domain_grammar({"mdp": {}})
+    ('door', None)
+    """
+    d = domain_of(meta)
+    return None if d is None or d.grammar is None else d.grammar(meta)

@@ -63,6 +63,16 @@ def grid_graph_bindings(graph, kind: str) -> list:
     return grid_bindings(grid, kind) if grid is not None and kind in BINDING_KINDS else []
 
 
+#: the shipped grammar of each grid task (what ``polhom rules induce`` and ``polhom abstract`` take by default)
+TASK_GRAMMARS = {"reach_door": "door", "reach_tile": "door", "pick_object": "object", "drop_object": "object",
+                 "clean_rooms": "object"}
+
+
+def _grid_grammar(meta: dict) -> str | None:
+    """The shipped grammar for a grid policy's task (:data:`TASK_GRAMMARS`)."""
+    return TASK_GRAMMARS.get((meta.get("task") or {}).get("kind"))
+
+
 register_domain(DomainHooks("grid", claims=lambda meta: "map_text" in meta, rebuild=rebuild_grid_world,
                             bindings=grid_graph_bindings, observe=grid_observations, observe_one=grid_observe_one,
-                            upgrade=upgrade_observations))
+                            upgrade=upgrade_observations, grammar=_grid_grammar))
