@@ -388,3 +388,21 @@ def test_abstract_reports_its_progress_with_v(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "polhom:   10 abstract states so far over 2 policies (" in err
     assert "polhom: lattice node n1 (level 1): searching over open_door0" in err
+
+
+def test_the_readme_lists_every_export_format():
+    from polhom_logic.rules import FORMATS
+    readme = (ROOT / "README.md").read_text()
+    row = next(line for line in readme.splitlines() if "polhom rules export" in line)
+    assert re.search(r"--format ([a-z\\|]+)", row)[1].split("\\|") == list(FORMATS)
+
+
+def test_score_coverage_says_it_builds_no_lattice(tmp_path, capsys):
+    from polhom_logic.datasets import load_reach_door_policies
+    pols = []
+    for g in load_reach_door_policies():
+        pols.append(str(tmp_path / f"{g.graph['policy_id']}.json"))
+        save_policy(g, pols[-1])
+    assert main(["abstract", *pols, "--max-states", "4", "--score", "coverage", "--out", str(tmp_path / "s.json")]) == 0
+    assert "  no lattice: --score coverage gives one general policy (a lattice keeps its nodes by utility)" in \
+        capsys.readouterr().out.splitlines()
