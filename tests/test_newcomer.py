@@ -406,3 +406,10 @@ def test_score_coverage_says_it_builds_no_lattice(tmp_path, capsys):
     assert main(["abstract", *pols, "--max-states", "4", "--score", "coverage", "--out", str(tmp_path / "s.json")]) == 0
     assert "  no lattice: --score coverage gives one general policy (a lattice keeps its nodes by utility)" in \
         capsys.readouterr().out.splitlines()
+
+
+def test_python_dash_m_runs_the_command():
+    import subprocess
+    import sys
+    run = subprocess.run([sys.executable, "-m", "polhom_logic.cli", "worlds", "--json"], capture_output=True, text=True)
+    assert run.returncode == 0 and {"e1_two_rooms", "e1_four_rooms"} <= {w["name"] for w in json.loads(run.stdout)}

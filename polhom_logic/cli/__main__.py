@@ -1,0 +1,8 @@
+"""``python -m polhom_logic.cli ...`` runs the ``polhom`` command (as ``benchmarks/bench_lifelong.py`` does)."""
+
+import sys
+
+from . import main
+
+if __name__ == "__main__":
+    sys.exit(main())
