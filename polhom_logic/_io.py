@@ -12,7 +12,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-__all__ = ["atomic_write_text", "remove_stale_temporaries", "validate_schema", "SCHEMAS", "atomic_write_json", "read_json", "loads_json", "read_user_file", "check_header", "MAX_INT_DIGITS"]
+__all__ = ["atomic_write_text", "atomic_write_npz", "read_npz", "remove_stale_temporaries", "validate_schema", "SCHEMAS", "atomic_write_json", "read_json", "loads_json", "read_user_file", "check_header", "MAX_INT_DIGITS"]
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
@@ -54,6 +54,39 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
             pass
         raise
     return path
+
+
+def atomic_write_npz(path: str | os.PathLike, **arrays) -> Path:
+    """Write numpy arrays to ``path`` as a compressed ``.npz``, atomically (:func:`atomic_write_bytes`)."""
+    import io
+
+    import numpy as np
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def read_npz(path: str | os.PathLike) -> dict:
+    """The arrays of an ``.npz`` file, read without pickles (nothing in it is executed).
+
+    Raises ``OSError`` for a file that cannot be read and ``ValueError`` (a
+    :class:`~polhom_logic.exceptions.ParameterError` naming the file, for one that is no zip
+    archive) for one that is not an ``.npz`` or holds pickled objects.
+    """
+    import zipfile
+
+    import numpy as np
+
+    from .exceptions import ParameterError
+    with open(path, "rb"):                      # an unreadable file: the OSError that says why
+        pass
+    if not zipfile.is_zipfile(path):            # np.load would try it as a pickle (and say so)
+        raise ParameterError(f"{path}: not an .npz file (no zip archive)")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {k: data[k] for k in data.files}
+    except zipfile.BadZipFile as exc:
+        raise ParameterError(f"{path}: not an .npz file ({exc})") from None
 
 
 def remove_stale_temporaries(path: str | os.PathLike) -> list[Path]:

@@ -22,12 +22,17 @@ def _share(value: float | None) -> str:
 DEFAULT_WORLDS = {"object": "e6_objects_four_rooms", "chores": "e6_two_floors"}
 
 
+def _world_for(grammar_name: str, world_name: str | None) -> str:
+    """``--world``, or the world a grammar's features are shown on by default."""
+    return world_name or DEFAULT_WORLDS.get(grammar_name, "e1_four_rooms")
+
+
 def _fitted_space(grammar, world_name: str | None, goal: dict | None):
     from ..features import FeatureSpace, load_grammar, observations
     from ..domain import CleanRooms, goal_binding
 
     g = load_grammar(grammar)
-    grid = load_map(world_name or DEFAULT_WORLDS.get(g.name, "e1_four_rooms"))
+    grid = load_map(_world_for(g.name, world_name))
     if g.name == "chores":              # a second level's attributes: CLEAN ROOMS and its subgoals
         from ..reuse.chores import chore_attributes
         world = GridWorld(grid, CleanRooms())
@@ -58,8 +63,8 @@ def _goal_at(args, x: int, y: int, floor: int) -> dict:
     """``--goal`` as a goal binding: a door's whole binding (its passage axis and rooms) where G is a door."""
     from ..domain import Cell, ReachDoor, goal_binding, list_worlds
     from ..features import load_grammar
-    name = args.world or DEFAULT_WORLDS.get(load_grammar(args.grammar).name, "e1_four_rooms")
-    grid = load_map(name)
+    grammar = load_grammar(args.grammar).name
+    grid = load_map(_world_for(grammar, args.world))
     inside = 0 <= floor < grid.n_floors and 0 <= x < grid.width and 0 <= y < grid.height
     if not inside or grid.cells[floor, y, x] == Cell.WALL:
         doors = [w for w in list_worlds() if load_map(w).door_at(x, y, floor) is not None][:3]
@@ -68,7 +73,7 @@ def _goal_at(args, x: int, y: int, floor: int) -> dict:
         raise TaskError(f"--goal: ({x}, {y}) on floor {floor} is {'a wall' if inside else 'outside'} of world "
                         f"{grid.name!r}{default}; give a free cell or door of it, or --world WORLD{where}")
     door = grid.door_at(x, y, floor)
-    if door is not None and load_grammar(args.grammar).name != "object":
+    if door is not None and grammar != "object":
         return goal_binding(GridWorld(grid, ReachDoor(goal=door.index)))
     return {"x": x, "y": y, "floor": floor}
 

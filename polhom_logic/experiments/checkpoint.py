@@ -13,11 +13,11 @@ from __future__ import annotations
 
 import hashlib
 import json
-import zipfile
 from pathlib import Path
 
 import numpy as np
 
+from .._io import atomic_write_npz, read_npz
 from ..reuse import Curve
 
 __all__ = ["RUNS_FOLDER", "condition_fingerprint", "load_run", "save_run"]
@@ -104,14 +104,9 @@ def save_run(folder, fingerprint: str, run_seed: int, curve: Curve, option_calls
     >>> os.listdir(d)
     ['abc_7.npz']
     """
-    import io
-
-    from .._io import atomic_write_bytes
-    buf = io.BytesIO()
-    np.savez_compressed(buf, steps=curve.steps, returns=curve.returns, optimal=np.float64(curve.optimal),
-                        floor=np.float64(curve.floor), option_calls=np.asarray(option_calls),
-                        primitive_steps=np.asarray(steps))
-    atomic_write_bytes(_path(folder, fingerprint, run_seed), buf.getvalue())
+    atomic_write_npz(_path(folder, fingerprint, run_seed), steps=curve.steps, returns=curve.returns,
+                     optimal=np.float64(curve.optimal), floor=np.float64(curve.floor),
+                     option_calls=np.asarray(option_calls), primitive_steps=np.asarray(steps))
 
 
 def load_run(folder, fingerprint: str, run_seed: int):
@@ -141,9 +136,8 @@ def load_run(folder, fingerprint: str, run_seed: int):
     if not path.is_file():
         return None
     try:
-        with np.load(path, allow_pickle=False) as f:
-            curve = Curve(f["steps"], f["returns"], float(f["optimal"]), float(f["floor"]))
-            calls = f["option_calls"]
-            return curve, (calls.item() if calls.ndim == 0 else calls), f["primitive_steps"].item()
-    except (OSError, ValueError, KeyError, zipfile.BadZipFile):
+        f = read_npz(path)
+        curve = Curve(f["steps"], f["returns"], float(f["optimal"]), float(f["floor"]))
+        return curve, f["option_calls"].item(), f["primitive_steps"].item()
+    except (OSError, ValueError, KeyError):
         return None

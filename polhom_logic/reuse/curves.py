@@ -233,15 +233,11 @@ def save_curves(path, curves: dict) -> None:
     >>> len(back), back[0].optimal, back[0].steps_to(0.9)
     (2, 100.0, 2.0)
     """
-    import io
-
-    from .._io import atomic_write_bytes
+    from .._io import atomic_write_npz
     first = next(iter(curves.values()))[0]
-    buf = io.BytesIO()
-    np.savez_compressed(buf, optimal=np.float64(first.optimal), floor=np.float64(first.floor),
-                        **{f"{c}_steps": cs[0].steps for c, cs in curves.items()},
-                        **{f"{c}_returns": np.array([k.returns for k in cs]) for c, cs in curves.items()})
-    atomic_write_bytes(path, buf.getvalue())
+    atomic_write_npz(path, optimal=np.float64(first.optimal), floor=np.float64(first.floor),
+                     **{f"{c}_steps": cs[0].steps for c, cs in curves.items()},
+                     **{f"{c}_returns": np.array([k.returns for k in cs]) for c, cs in curves.items()})
 
 
 def load_curves(path) -> dict:
@@ -268,13 +264,13 @@ def load_curves(path) -> dict:
     >>> {c: [k.steps_to(0.9) for k in runs] for c, runs in load_curves(p).items()}
     {'general': [1.0]}
     """
-    import zipfile
-
+    from .._io import read_npz
     try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {k: data[k] for k in data.files}
-    except (OSError, ValueError, zipfile.BadZipFile) as exc:
-        raise ParameterError(f"{path}: cannot read learning curves ({exc})") from None
+        arrays = read_npz(path)
+    except ParameterError:
+        raise
+    except (OSError, ValueError) as exc:
+        raise ParameterError(f"{path}: cannot read learning curves ({getattr(exc, 'strerror', None) or exc})") from None
     if "optimal" not in arrays or "floor" not in arrays:
         raise ParameterError(f"{path}: no optimal return in the file (curve files written before it was recorded; "
                              f"rerun the experiment to write them again)")
