@@ -153,8 +153,8 @@ def test_learn_reach_tile(tmp_path, capsys):
     assert main(["show", str(m)]) == 0
     assert "goal tile 0: (5, 2) floor 0" in capsys.readouterr().out
     assert main(["learn", "e1_two_rooms", "--task", "reach_tile", "--out", str(tmp_path)]) == 2
-    assert capsys.readouterr().err == ("polhom: error: --task reach_tile: world 'e1_two_rooms' has no goal tile "
-                                       "('*' in its map)\n")
+    assert capsys.readouterr().err == ("polhom: error: --task: world 'e1_two_rooms' has no goal tile "
+                                       "('*' in its map), which --task reach_tile needs\n")
 
 
 def test_a_broken_pipe_ends_quietly_not_with_the_oserror_message(monkeypatch, capsys):

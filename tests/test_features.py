@@ -394,3 +394,20 @@ def test_module_caches_hand_out_shared_mutable_objects_no_more():
         exprs[0].key = "changed"                    # the expressions themselves are frozen
     again, _ = _enumerate(g)
     assert again is exprs                           # still one enumeration per grammar, shared safely
+
+
+def test_a_grammar_is_shown_on_its_world_by_the_library_not_the_cli():
+    from polhom_logic.exceptions import TaskError
+    from polhom_logic.experiments import grammar_goal, grammar_on_world, grammar_world
+    assert [grammar_world(n) for n in ("door", "door_rooms", "object", "chores")] == [
+        "e1_four_rooms", "e1_four_rooms", "e6_objects_four_rooms", "e6_two_floors"]
+    g, world, obs, space = grammar_on_world("chores")
+    assert world.task.kind == "clean_rooms" and "sub_hops" in obs          # the second level's attributes
+    door = grammar_goal("door", 8, 8, world="e1_two_rooms")
+    assert door["kind"] == "door" and door["rooms"] == [0, 1]
+    assert grammar_goal("object", 8, 8, world="e1_two_rooms") == {"x": 8, "y": 8, "floor": 0}   # a cell, not a door
+    with pytest.raises(TaskError, match=r"^goal: \(0, 0\) on floor 0 is a wall of world 'e1_four_rooms' \(the grammar's "
+                                        r"default world\); give a free cell or door of it, or pass world=WORLD$"):
+        grammar_goal("door", 0, 0)
+    with pytest.raises(TaskError, match=r"is outside of world 'e1_two_rooms'; "):
+        grammar_goal("door", 99, 0, world="e1_two_rooms")

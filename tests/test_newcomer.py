@@ -173,7 +173,7 @@ def test_features_of_the_thesis_state_show_fada_and_the_documented_count(capsys)
     assert main(["features", "--state", "6,5,0", "--goal", "8,8"]) == 2
     assert capsys.readouterr().err == (
         "polhom: error: --goal: (8, 8) on floor 0 is a wall of world 'e1_four_rooms' (the grammar's default world); "
-        "give a free cell or door of it, or --world WORLD (it is a door of e1_two_rooms, e4_types_open, e4_types_pillars)\n")
+        "give a free cell or door of it, or give --world WORLD (it is a door of e1_two_rooms, e4_types_open, e4_types_pillars)\n")
 
 
 def test_a_policy_graph_is_named_by_its_world_and_task_not_its_list_position():

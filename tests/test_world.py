@@ -266,3 +266,27 @@ def test_reach_tile_errors_are_pinned(text, task, message):
 def test_a_world_without_doors_defaults_to_its_goal_tile():
     w = GridWorld(parse_map("floor 0:\n#####\n#..*#\n#####\n"))
     assert w.task == ReachTile(tile=0)
+
+
+def test_grid_tasks_chooses_the_default_goal_in_the_library_not_the_cli():
+    from polhom_logic.domain import grid_tasks, load_map
+    four = load_map("e1_four_rooms")
+    assert [t.goal for t in grid_tasks(four, all_doors=True, avoid_other_doors=True)] == [0, 1, 2, 3]
+    assert grid_tasks(four, goal=(four.doors[2].x, four.doors[2].y))[0].goal == 2
+    with pytest.raises(TaskError, match=r"^goal: world 'e1_four_rooms' marks no goal door and has 4 doors; "
+                                        r"pass goal=DOOR or all_doors=True$"):
+        grid_tasks(four)
+    with pytest.raises(TaskError, match=r"^goal: world 'e1_four_rooms' has doors 0\.\.3, got 9$"):
+        grid_tasks(four, goal=9)
+    with pytest.raises(TaskError, match=r"^task: expected one of clean_rooms, drop_object, pick_object, reach_door, "
+                                        r"reach_tile, got 'fly'$"):
+        grid_tasks(four, "fly")
+    objects = load_map("e6_objects_four_rooms")
+    assert [t.obj for t in grid_tasks(objects, "drop_object", all_objects=True)] == list(range(len(objects.objects)))
+
+
+def test_grid_tasks_errors_reach_the_cli_as_flags(capsys):
+    from polhom_logic.cli import main
+    assert main(["learn", "e1_four_rooms", "--out", "unused"]) == 2
+    assert capsys.readouterr().err == ("polhom: error: --goal: world 'e1_four_rooms' marks no goal door and has 4 doors; "
+                                       "give --goal DOOR or --all-doors\n")

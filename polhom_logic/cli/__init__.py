@@ -36,7 +36,12 @@ class _StderrHandler(logging.StreamHandler):
 
 # library parameters that library messages name ("pass allow_unconverged=True", "epsilon=0.2"), as the CLI's flags
 FLAGS = {"allow_unconverged": "--allow-unconverged", "replace": "--replace", "epsilon": "--epsilon",
-         "trajectories": "--trajectories", "max_states": "--max-states", "grammar": "--grammar", "seed": "--seed"}
+         "trajectories": "--trajectories", "max_states": "--max-states", "grammar": "--grammar", "seed": "--seed",
+         "goal": "--goal", "all_doors": "--all-doors", "all_objects": "--all-objects", "tile": "--tile",
+         "obj": "--object", "colours": "--colours", "task": "--task", "world": "--world"}
+
+# library messages that begin "world: ..." are about a world the code built, not a --world the user gave
+_NOT_LEADING = {"world"}
 
 
 def cli_words(text: str) -> str:
@@ -48,15 +53,30 @@ def cli_words(text: str) -> str:
     'learn it longer, or give --allow-unconverged to use it anyway'
     >>> cli_words("an exact homomorphism (epsilon=0); try epsilon=0.2; reached max_states = 3")
     'an exact homomorphism (--epsilon 0); try --epsilon 0.2; reached --max-states 3'
+    >>> cli_words("goal: world 'w' marks no goal door; pass goal=DOOR or all_doors=True, or task='reach_tile'")
+    "--goal: world 'w' marks no goal door; give --goal DOOR or --all-doors, or --task reach_tile"
     """
     def switch(m):
         return f"give {FLAGS[m[1]]}" if m[1] in FLAGS else m[0]
 
     def value(m):
-        return f"{FLAGS[m[1]]} {m[2]}" if m[1] in FLAGS else m[0]
+        word = m[2][1:-1] if re.fullmatch(r"'[\w.-]+'", m[2]) else m[2]     # a quoted plain word, as a shell takes it
+        return f"{FLAGS[m[1]]} {word}" if m[1] in FLAGS else m[0]
 
+    def leading(m):                   # "goal: ..." names the parameter the message is about
+        return f"{FLAGS[m[1]]}:" if m[1] in FLAGS and m[1] not in _NOT_LEADING else m[0]
+
+    def give(m):                      # "pass goal=DOOR": the CLI's user gives a flag
+        return "give " if m[1] in FLAGS else m[0]
+
+    def on(m):                        # "or all_doors=True"
+        return FLAGS[m[1]] if m[1] in FLAGS else m[0]
+
+    text = re.sub(r"^([a-z_]+):(?= )", leading, text)
     text = re.sub(r"\bpass ([a-z_]+)=True\b", switch, text)
-    return re.sub(r"(?<![\w.-])([a-z_]+) ?= ?(-?[0-9][0-9.]*|'[^']*')", value, text)
+    text = re.sub(r"\bpass (?=([a-z_]+)=)", give, text)
+    text = re.sub(r"(?<![\w.-])([a-z_]+)=True\b", on, text)
+    return re.sub(r"(?<![\w.-])([a-z_]+) ?= ?(-?[0-9][0-9.]*|'[^']*'|[A-Z][A-Z_]*\b)", value, text)
 
 
 class _CliFormatter(logging.Formatter):

@@ -8,7 +8,6 @@ import re
 import sys
 from pathlib import Path
 
-from ..domain import GridWorld, PickObject, load_map
 from .._text import counted
 from ..exceptions import ParameterError, TaskError
 from .arguments import _ints
@@ -16,33 +15,6 @@ from .arguments import _ints
 def _share(value: float | None) -> str:
     """A precision as the CLI prints it; ``n/a`` where nothing was there to count."""
     return "n/a" if value is None else f"{value:.3f}"
-
-
-# the world a shipped grammar's features are shown on when none is given (the door grammars': e1_four_rooms)
-DEFAULT_WORLDS = {"object": "e6_objects_four_rooms", "chores": "e6_two_floors"}
-
-
-def _world_for(grammar_name: str, world_name: str | None) -> str:
-    """``--world``, or the world a grammar's features are shown on by default."""
-    return world_name or DEFAULT_WORLDS.get(grammar_name, "e1_four_rooms")
-
-
-def _fitted_space(grammar, world_name: str | None, goal: dict | None):
-    from ..features import FeatureSpace, load_grammar, observations
-    from ..domain import CleanRooms, goal_binding
-
-    g = load_grammar(grammar)
-    grid = load_map(_world_for(g.name, world_name))
-    if g.name == "chores":              # a second level's attributes: CLEAN ROOMS and its subgoals
-        from ..reuse.chores import chore_attributes
-        world = GridWorld(grid, CleanRooms())
-        attributes = {**world.attributes, **chore_attributes(world)}
-    else:
-        world = GridWorld(grid, PickObject(obj=0) if g.name == "object" and grid.objects else None)
-        attributes = world.attributes
-    goal = goal or goal_binding(world)
-    obs = observations(attributes, goal)
-    return g, world, obs, FeatureSpace(g).fit(obs)
 
 
 def _grammar_for(args, metas) -> tuple[str, str]:
@@ -59,30 +31,12 @@ def _grammar_for(args, metas) -> tuple[str, str]:
     return names[0], f" (for the {'/'.join(kinds)} task; --grammar to choose)"
 
 
-def _goal_at(args, x: int, y: int, floor: int) -> dict:
-    """``--goal`` as a goal binding: a door's whole binding (its passage axis and rooms) where G is a door."""
-    from ..domain import Cell, ReachDoor, goal_binding, list_worlds
-    from ..features import load_grammar
-    grammar = load_grammar(args.grammar).name
-    grid = load_map(_world_for(grammar, args.world))
-    inside = 0 <= floor < grid.n_floors and 0 <= x < grid.width and 0 <= y < grid.height
-    if not inside or grid.cells[floor, y, x] == Cell.WALL:
-        doors = [w for w in list_worlds() if load_map(w).door_at(x, y, floor) is not None][:3]
-        where = f" (it is a door of {', '.join(doors)})" if doors else ""
-        default = "" if args.world else " (the grammar's default world)"
-        raise TaskError(f"--goal: ({x}, {y}) on floor {floor} is {'a wall' if inside else 'outside'} of world "
-                        f"{grid.name!r}{default}; give a free cell or door of it, or --world WORLD{where}")
-    door = grid.door_at(x, y, floor)
-    if door is not None and grammar != "object":
-        return goal_binding(GridWorld(grid, ReachDoor(goal=door.index)))
-    return {"x": x, "y": y, "floor": floor}
-
-
 def _cmd_features(args) -> int:
+    from ..experiments.showcase import grammar_goal, grammar_on_world
     x, y, o, *f = _ints(args.state, "--state", (3, 4))
     gx, gy, *gf = _ints(args.goal, "--goal", (2, 3))
-    goal = _goal_at(args, gx, gy, gf[0] if gf else 0)
-    g, world, obs, space = _fitted_space(args.grammar, args.world, goal)
+    goal = grammar_goal(args.grammar, gx, gy, gf[0] if gf else 0, world=args.world)
+    g, world, obs, space = grammar_on_world(args.grammar, args.world, goal)
     s = world.state_id(x, y, o, f[0] if f else 0)
     row = space.transform(obs)[s]
     feats = [{"name": ft.name, "expression": str(ft.expr), "text": ft.text, "kind": ft.kind,
@@ -121,8 +75,9 @@ def _cmd_grammar_check(args) -> int:
         on, n = args.policy, len(next(iter(obs.values())))
     else:
         from ..exceptions import GrammarError
+        from ..experiments.showcase import grammar_on_world
         try:
-            g, world, obs, space = _fitted_space(args.file, args.world, None)
+            g, world, obs, space = grammar_on_world(args.file, args.world)
         except GrammarError as exc:
             if args.world is not None or "which the observations do not supply" not in str(exc):
                 raise

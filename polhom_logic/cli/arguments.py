@@ -9,7 +9,6 @@ import re
 import sys
 from pathlib import Path
 
-from ..domain.grid.maps import GridMap
 from ..exceptions import TaskError
 
 MAX_STEPS = 10**10          # primitive steps of one learning run
@@ -96,26 +95,15 @@ Q_INIT = _float_in(-1e6, 1e6, "an initial action value")
 Q_INIT_HELP = "every condition's initial action value (default 0; -25, the return of never finishing, explores without optimism)"
 
 
-def _door_arg(grid: GridMap, text: str) -> int:
-    """A door given as its index or as ``X,Y`` (or ``X,Y,FLOOR``)."""
-    parts = text.split(",")
+def _door_arg(text: str) -> int | tuple[int, ...]:
+    """``--goal`` of a door: its index, or its cell ``X,Y`` / ``X,Y,FLOOR`` (the map looks it up)."""
     try:
-        nums = [int(p) for p in parts]
+        nums = tuple(int(p) for p in text.split(","))
     except ValueError:
-        raise TaskError(f"--goal: expected a door index or X,Y, got {text!r}") from None
-    if len(nums) == 1:
-        k = nums[0]
-        if not 0 <= k < len(grid.doors):
-            raise TaskError(f"--goal: world {grid.name!r} has doors 0..{len(grid.doors) - 1}, got {k}")
-        return k
-    if len(nums) in (2, 3):
-        x, y, f = nums[0], nums[1], nums[2] if len(nums) == 3 else 0
-        d = grid.door_at(x, y, f)
-        if d is None:
-            raise TaskError(f"--goal: ({x}, {y}) on floor {f} is not a door of world {grid.name!r} (doors: "
-                            + ", ".join(f"{e.index}=({e.x},{e.y})" for e in grid.doors) + ")")
-        return d.index
-    raise TaskError(f"--goal: expected a door index or X,Y, got {text!r}")
+        nums = ()
+    if len(nums) not in (1, 2, 3):
+        raise TaskError(f"--goal: expected a door index or X,Y, got {text!r}")
+    return nums[0] if len(nums) == 1 else nums
 
 
 def _inside(folder: Path, name: str, flag: str) -> Path:

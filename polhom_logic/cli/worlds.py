@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 from .._text import counted
-from ..domain import CleanRooms, DropObject, GridWorld, PickObject, ReachDoor, ReachTile, list_worlds, load_map
+from ..domain import GridWorld, list_worlds, load_map
 from ..domain.grid.gridmap import Cell
 from ..domain.grid.maps import GridMap
 from ..exceptions import TaskError
@@ -61,32 +61,11 @@ def _cmd_show(args) -> int:
 
 
 def _tasks_for(args, grid: GridMap) -> list:
-    if args.task == "reach_door":
-        if args.all_doors:
-            goals = [d.index for d in grid.doors]
-            if not goals:
-                raise TaskError(f"--all-doors: world {grid.name!r} has no doors")
-        elif args.goal is not None:
-            goals = [_door_arg(grid, args.goal)]
-        elif grid.goal_door is not None:
-            goals = [grid.goal_door]
-        elif len(grid.doors) == 1:
-            goals = [0]
-        else:
-            raise TaskError(f"--goal: world {grid.name!r} marks no goal door and has {len(grid.doors)}; give --goal DOOR or --all-doors")
-        return [ReachDoor(goal=k, avoid_other_doors=args.task2) for k in goals]
-    if args.task == "reach_tile":
-        if not grid.tiles:
-            raise TaskError(f"--task reach_tile: world {grid.name!r} has no goal tile ('*' in its map)")
-        tile = args.tile if args.tile is not None else 0
-        return [ReachTile(tile=tile)]
-    if args.task in ("pick_object", "drop_object"):
-        cls = PickObject if args.task == "pick_object" else DropObject
-        if not grid.objects:
-            raise TaskError(f"--task {args.task}: world {grid.name!r} has no objects")
-        objs = range(len(grid.objects)) if args.all_objects else [args.object if args.object is not None else 0]
-        return [cls(obj=k) for k in objs]
-    return [CleanRooms(colours=tuple(args.colours.split(",")) if args.colours else None)]
+    """The tasks ``polhom learn`` means by its flags (the library chooses the default goal)."""
+    from ..domain.grid.tasks import grid_tasks
+    return grid_tasks(grid, args.task, goal=None if args.goal is None else _door_arg(args.goal),
+                      all_doors=args.all_doors, avoid_other_doors=args.task2, tile=args.tile, obj=args.object,
+                      all_objects=args.all_objects, colours=args.colours.split(",") if args.colours else None)
 
 
 def _cmd_learn(args) -> int:

@@ -7,7 +7,7 @@ from .tabular import TabularMDP
 from .grid.gridmap import COLOURS, Cell, Door, GridMap, MapObject, Tile, TrashCan
 from .grid.maps import list_worlds, load_map, parse_map
 from .grid.tasks import (DISPOSED, GOAL_REWARD, HELD, LYING, STEP_REWARD, Action, CleanRooms, DropObject, PickObject,
-                    ReachDoor, ReachTile, Task, action_name, parse_action)
+                    ReachDoor, ReachTile, Task, action_name, grid_tasks, parse_action)
 from .grid.bindings import (BINDING_KINDS, door_binding, goal_binding, grid_bindings, object_binding, stair_binding,
                             tile_binding, trash_binding)
 from .grid.world import N_NEAREST, ORIENTATIONS, VIEW_CELLS, GridWorld
@@ -15,7 +15,7 @@ from .grid.world import N_NEAREST, ORIENTATIONS, VIEW_CELLS, GridWorld
 __all__ = [
     "COLOURS", "Cell", "Door", "GridMap", "MapObject", "Tile", "TrashCan", "list_worlds", "load_map", "parse_map",
     "DISPOSED", "GOAL_REWARD", "HELD", "LYING", "STEP_REWARD", "Action", "CleanRooms", "DropObject",
-    "PickObject", "ReachDoor", "ReachTile", "Task", "action_name", "parse_action",
+    "PickObject", "ReachDoor", "ReachTile", "Task", "action_name", "grid_tasks", "parse_action",
     "N_NEAREST", "ORIENTATIONS", "VIEW_CELLS", "GridWorld", "MDP", "TabularMDP", "check_mdp",
     "BINDING_KINDS", "door_binding", "goal_binding", "grid_bindings", "object_binding", "stair_binding", "tile_binding",
     "trash_binding",

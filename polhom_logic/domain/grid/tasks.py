@@ -38,6 +38,7 @@ __all__ = [
     "PickObject",
     "DropObject",
     "CleanRooms",
+    "grid_tasks",
 ]
 
 STEP_REWARD = -0.25
@@ -410,3 +411,93 @@ class CleanRooms(Task):
 
 
 _TASKS = {c.kind: c for c in (ReachDoor, ReachTile, PickObject, DropObject, CleanRooms)}
+
+
+def _door_index(grid: GridMap, goal) -> int:
+    """A door given as its index or as its cell ``(x, y)`` / ``(x, y, floor)``."""
+    if isinstance(goal, (tuple, list)) and len(goal) in (2, 3) and all(isinstance(v, int) for v in goal):
+        x, y, floor = (*goal, 0) if len(goal) == 2 else goal
+        d = grid.door_at(x, y, floor)
+        if d is None:
+            raise TaskError(f"goal: ({x}, {y}) on floor {floor} is not a door of world {grid.name!r} (doors: "
+                            + ", ".join(f"{e.index}=({e.x},{e.y})" for e in grid.doors) + ")")
+        return d.index
+    if isinstance(goal, int) and not isinstance(goal, bool):
+        if not 0 <= goal < len(grid.doors):
+            raise TaskError(f"goal: world {grid.name!r} has doors 0..{len(grid.doors) - 1}, got {goal}")
+        return goal
+    raise TaskError(f"goal: expected a door index or its cell (x, y) or (x, y, floor), got {goal!r:.60}")
+
+
+def grid_tasks(grid: GridMap, task: str = "reach_door", *, goal=None, all_doors: bool = False,
+               avoid_other_doors: bool = False, tile: int | None = None, obj: int | None = None,
+               all_objects: bool = False, colours=None) -> list[Task]:
+    """The tasks of a map that a user means by a task kind and (optionally) a goal.
+
+    Without a goal, REACH DOOR takes the map's marked goal door, or its only door; other
+    tasks take goal tile 0 or object 0.
+
+    Parameters
+    ----------
+    grid : GridMap
+    task : {'reach_door', 'reach_tile', 'pick_object', 'drop_object', 'clean_rooms'}
+    goal : int or tuple of int, optional
+        REACH DOOR's door: its index, or its cell ``(x, y)`` or ``(x, y, floor)``.
+    all_doors : bool
+        One REACH DOOR task per door of the map.
+    avoid_other_doors : bool
+        Task 2 (:class:`ReachDoor`).
+    tile, obj : int, optional
+        The goal tile of REACH TILE; the object of PICK / DROP OBJECT.
+    all_objects : bool
+        One PICK / DROP OBJECT task per object.
+    colours : sequence of str, optional
+        The colours CLEAN ROOMS cleans (default all).
+
+    Returns
+    -------
+    list of Task
+
+    Raises
+    ------
+    TaskError
+        Naming the parameter, where the map lacks what the task needs or the goal is ambiguous.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import load_map
+    >>> grid_tasks(load_map("e1_two_rooms"))
+    [ReachDoor(actions=None, goal=0, avoid_other_doors=False, penalty=-5.0, radius=4)]
+    >>> [t.goal for t in grid_tasks(load_map("e1_four_rooms"), all_doors=True)]
+    [0, 1, 2, 3]
+    >>> grid_tasks(load_map("e1_four_rooms"))
+    Traceback (most recent call last):
+    polhom_logic.exceptions.TaskError: goal: world 'e1_four_rooms' marks no goal door and has 4 doors; pass goal=DOOR or all_doors=True
+    """
+    if task == "reach_door":
+        if all_doors:
+            if not grid.doors:
+                raise TaskError(f"all_doors: world {grid.name!r} has no doors")
+            goals = [d.index for d in grid.doors]
+        elif goal is not None:
+            goals = [_door_index(grid, goal)]
+        elif grid.goal_door is not None:
+            goals = [grid.goal_door]
+        elif len(grid.doors) == 1:
+            goals = [0]
+        else:
+            raise TaskError(f"goal: world {grid.name!r} marks no goal door and has {len(grid.doors)} doors; "
+                            "pass goal=DOOR or all_doors=True")
+        return [ReachDoor(goal=k, avoid_other_doors=avoid_other_doors) for k in goals]
+    if task == "reach_tile":
+        if not grid.tiles:
+            raise TaskError(f"task: world {grid.name!r} has no goal tile ('*' in its map), which task='reach_tile' needs")
+        return [ReachTile(tile=0 if tile is None else tile)]
+    if task in ("pick_object", "drop_object"):
+        if not grid.objects:
+            raise TaskError(f"task: world {grid.name!r} has no objects, which task='{task}' needs")
+        objs = range(len(grid.objects)) if all_objects else [0 if obj is None else obj]
+        return [_TASKS[task](obj=k) for k in objs]
+    if task == "clean_rooms":
+        return [CleanRooms(colours=None if colours is None else tuple(colours))]
+    raise TaskError(f"task: expected one of {', '.join(sorted(_TASKS))}, got {task!r:.40}")
