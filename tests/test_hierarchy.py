@@ -10,7 +10,8 @@ from polhom_logic.cli import main
 from polhom_logic.domain import GridWorld, ReachDoor, parse_map
 from polhom_logic.domain.grid.generate import generate_map
 from polhom_logic.exceptions import ParameterError, PolicyFormatError
-from polhom_logic.experiments.hierarchy import _smdp_graph, far_door, house, own_door_options
+from polhom_logic.experiments.hierarchy import _smdp_graph, far_door, house
+from polhom_logic.reuse.hierarchy import own_door_options
 from polhom_logic.features.observe import observations, observe_one
 from polhom_logic.learning import value_iteration
 from polhom_logic.domain import door_binding
@@ -185,3 +186,28 @@ def test_far_door_and_houses():
 def test_cli_refuses_a_negative_slack(capsys):
     assert main(["hierarchy", "--out", "x", "--slack", "-1"]) == 2
     assert "argument --slack: expected a value in [0, 1000000.0], got '-1'" in capsys.readouterr().err
+
+
+def test_own_options_are_one_shortest_path_solver_checked_against_networkx():
+    # issue 31: own-door options (hierarchy) and own chore options (CLEAN ROOMS) had two solvers
+    import networkx as nx
+    from polhom_logic.reuse import shortest_path_option
+    w = GridWorld("e1_four_rooms", ReachDoor(goal=2))
+    done = w.goal_mask
+    opt = shortest_path_option(w, "door2", done)
+    nxt = w.next_state[:, :, 0]
+    g = nx.DiGraph((int(s), int(nxt[s, a])) for s in range(w.n_states) for a in range(w.n_actions) if not done[s])
+    dist = nx.multi_source_dijkstra_path_length(g.reverse(), [int(s) for s in np.flatnonzero(done)])
+    for s in np.flatnonzero(opt.available):
+        a = opt.action[s]
+        assert dist[int(nxt[s, a])] == dist[int(s)] - 1                          # one step nearer
+        assert all(dist.get(int(nxt[s, b]), np.inf) >= dist[int(s)] - 1 for b in range(a))   # the lowest such action
+    assert set(np.flatnonzero(opt.available)) == {s for s in dist if not done[s]}
+    q = value_iteration(GridWorld("e1_four_rooms", ReachDoor(goal=1))).q
+    row = GridWorld("e1_four_rooms", ReachDoor(goal=1))
+    door1 = own_door_options(row)[1]
+    best = np.isclose(q, q.max(axis=1, keepdims=True), atol=1e-9)
+    live = np.flatnonzero(door1.available)
+    assert best[live, door1.action[live]].all()              # the own option takes an optimal action of its own task
+    with pytest.raises(ParameterError, match=r"^world: expected a deterministic world \(option 'x' is solved on its dynamics\)$"):
+        shortest_path_option(GridWorld("e1_two_rooms", stochastic=True), "x", done[:0])

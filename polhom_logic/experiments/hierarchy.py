@@ -37,14 +37,14 @@ from ..domain.grid.generate import generate_family, generate_map
 from ..exceptions import ParameterError
 from ..learning import value_iteration
 from ..policy import policy_graph, save_policy
-from ..reuse import bindings, chain_return, general_options, run_option, source_options
-from ..reuse.hierarchy import option_roles, skill_options, smdp_policy_graph
+from ..reuse import bindings, chain_return, general_options, run_option
+from ..reuse.hierarchy import option_roles, own_door_options, skill_options, smdp_policy_graph
 from ..utility import abstract_lattice
 from .common import Timer, check_backend, check_jobs, check_runs, learn_policies, on_engine, progress_bar, write_general, write_results
 from .checkpoint import RUNS_FOLDER
 from .reuse import LEARNER, _fmt, _plot_curves, _summaries, reach_door_specs, run_conditions
 
-__all__ = ["run_hierarchy", "far_door", "house", "own_door_options", "HIERARCHY_LEARNER", "FIRST_WEIGHT", "SECOND_WEIGHT"]
+__all__ = ["run_hierarchy", "far_door", "house", "HIERARCHY_LEARNER", "FIRST_WEIGHT", "SECOND_WEIGHT"]
 
 #: Every condition's learner: :data:`~polhom_logic.experiments.LEARNER` (among actions of
 #: equal value the one of highest exploration weight is taken: ``prefer_weighted``).
@@ -110,26 +110,6 @@ def _first_skill(seed: int, out: Path, max_states) -> GeneralPolicy:
         save_policy(g, out / "first" / "policies" / f"rooms_{s}_door{d}.json")
         graphs.append(g)
     return abstract_lattice(graphs, grammar="door", seed=seed, max_states=max_states).general
-
-
-def own_door_options(w: GridWorld) -> list:
-    """The world's own REACH DOOR policies (value iteration) as options ``reach_door[k]``, one per door.
-
-    Parameters
-    ----------
-    w : GridWorld
-
-    Returns
-    -------
-    list of Option
-
-    Examples
-    --------
-    >>> [o.name for o in own_door_options(GridWorld("e1_two_rooms"))]
-    ['reach_door[0]']
-    """
-    doors = [policy_graph(wk, value_iteration(wk).q) for wk in (GridWorld(w.grid, ReachDoor(goal=k)) for k in range(len(w.grid.doors)))]
-    return source_options(doors, w, names=[f"reach_door[{k}]" for k in range(len(doors))], bound=10 * w.n_states)
 
 
 def _smdp_graph(w: GridWorld, slack: float):

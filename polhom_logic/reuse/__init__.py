@@ -1,12 +1,13 @@
 """Stage 7 — reuse: general policies as options, SMDP Q-learning, learning curves, skills over skills (thesis Sections 3.2 and 6.1, Chapter 8)."""
 
-from .options import ChainOption, Option, bindings, general_options, run_option, source_options
+from .options import ChainOption, Option, bindings, general_options, run_option, shortest_path_option, source_options
 from .curves import (Curve, CurveSummary, LevelStats, curve_summary, level_stats, load_curves, never_finishing_return,
                      save_curves)
 from .macro import chain_return, macro_table
 from .smdp import SMDPResult, smdp_q_learning, smdp_update
-from .hierarchy import Roles, option_roles, skill_options, smdp_policy_graph, smdp_values
+from .hierarchy import Roles, option_roles, own_door_options, skill_options, smdp_policy_graph, smdp_values
 
-__all__ = ["Option", "ChainOption", "bindings", "general_options", "run_option", "source_options", "Curve", "SMDPResult",
+__all__ = ["Option", "ChainOption", "bindings", "general_options", "run_option", "shortest_path_option", "source_options",
+           "Curve", "SMDPResult",
            "curve_summary", "CurveSummary", "LevelStats", "level_stats", "never_finishing_return", "save_curves", "load_curves", "macro_table", "chain_return", "smdp_q_learning", "smdp_update",
-           "Roles", "option_roles", "skill_options", "smdp_policy_graph", "smdp_values"]
+           "Roles", "option_roles", "own_door_options", "skill_options", "smdp_policy_graph", "smdp_values"]

@@ -53,7 +53,7 @@ from ..exceptions import ParameterError
 from ..domain.grid.observe import hops_from_rooms
 from ..domain.grid.bindings import goal_binding, grid_bindings
 from .hierarchy import Roles, option_roles, skill_options, smdp_policy_graph
-from .options import Option, general_options, in_binding_rooms
+from .options import Option, general_options, in_binding_rooms, shortest_path_option
 
 __all__ = ["chore_candidates", "chore_subgoals", "chore_attributes", "chore_roles", "chore_policy_graph",
            "chore_skill_option", "chore_bindings", "own_chore_options", "climb_options", "job_at_hand", "SKILL_KINDS", "PASSAGES"]
@@ -447,12 +447,13 @@ def climb_options(general, world: GridWorld, *, name: str = "climb", weight: flo
     return out
 
 
-def own_chore_options(world: GridWorld, *, gamma: float = 0.99, weight: float = 1.0) -> tuple[list[Option], list[dict]]:
+def own_chore_options(world: GridWorld, *, weight: float = 1.0) -> tuple[list[Option], list[dict]]:
     """The world's own optimal first-level options, one per binding of :func:`chore_bindings` (for training a second level).
 
     Each does its job (on a door's cell, on the far floor of a stairway, holding its
-    object, empty-handed facing its trash can) by the fewest steps (value iteration on the
-    world's deterministic dynamics, the job's states terminal). It is available where it
+    object, empty-handed facing its trash can) by the fewest steps
+    (:func:`~polhom_logic.reuse.options.shortest_path_option` on the world's deterministic
+    dynamics, the job's states terminal). It is available where it
     can do the job from, on its binding's floor in the binding's rooms (as
     ``general_options(..., local=True)``), and where the job is the one at hand: a PICK
     option where its object lies and the agent holds nothing, a DROP option where the
@@ -464,7 +465,6 @@ def own_chore_options(world: GridWorld, *, gamma: float = 0.99, weight: float = 
     ----------
     world : GridWorld
         A deterministic world with a CLEAN ROOMS task.
-    gamma : float
     weight : float
 
     Returns
@@ -489,20 +489,10 @@ def own_chore_options(world: GridWorld, *, gamma: float = 0.99, weight: float = 
     if world.stochastic:
         raise ParameterError("world: expected a deterministic world (own options are solved on its dynamics)")
     status = _status(world)
-    nxt = world.next_state[:, :, 0]
     options, goals = [], []
     for name, b in chore_bindings(world):
         done = _arrival(world, b["kind"], b, status)
-        v = np.where(done, 0.0, -np.inf)
-        for _ in range(world.n_states):
-            q = -1.0 + gamma * v[nxt]
-            v_new = np.where(done, 0.0, q.max(axis=1))
-            if np.array_equal(v_new, v):
-                break
-            v = v_new
-        q = -1.0 + gamma * v[nxt]
-        available = in_binding_rooms(world, b) & job_at_hand(world, b) & ~done & np.isfinite(v) & ~world.goal_mask
-        action = np.where(available, q.argmax(axis=1), -1)
-        options.append(Option(f"{name}[{b['index']}]", available, action, done, weight, 10 * world.n_states))
+        options.append(shortest_path_option(world, f"{name}[{b['index']}]", done,
+                                            in_binding_rooms(world, b) & job_at_hand(world, b), weight=weight))
         goals.append(b)
     return options, goals

@@ -57,14 +57,57 @@ from dataclasses import dataclass
 import networkx as nx
 import numpy as np
 
-from ..domain import GridWorld
+from ..domain import GridWorld, ReachDoor
 from ..exceptions import ParameterError
 from ..domain.grid.bindings import goal_binding
 from ..policy import graph_skeleton
-from .options import ChainOption, Option, _action_index, _decisions
+from .options import ChainOption, Option, _action_index, _decisions, shortest_path_option
 from .macro import MacroTable, macro_table
 
-__all__ = ["Roles", "option_roles", "smdp_values", "smdp_policy_graph", "skill_options"]
+__all__ = ["Roles", "own_door_options", "option_roles", "smdp_values", "smdp_policy_graph", "skill_options"]
+
+
+def own_door_options(world: GridWorld) -> list[Option]:
+    """A house's own REACH DOOR options ``reach_door[k]``, one per door: the fewest steps to it.
+
+    Each is solved on the map's deterministic dynamics with door ``k`` as the only goal
+    (:func:`~polhom_logic.reuse.options.shortest_path_option`), so a path may cross the
+    house's other doors, its own goal door among them; it is available wherever ``world``
+    is not at its goal, and so also in a stochastic ``world`` of the map. It arrives on
+    door ``k``'s cell in the orientations its own world's goal has.
+
+    Parameters
+    ----------
+    world : GridWorld
+        A REACH DOOR world (the options' states are its states).
+
+    Returns
+    -------
+    list of Option
+
+    Raises
+    ------
+    ParameterError
+        Where the world's task is not REACH DOOR.
+
+    Examples
+    --------
+    >>> [o.name for o in own_door_options(GridWorld("e1_four_rooms", ReachDoor(goal=1)))]
+    ['reach_door[0]', 'reach_door[1]', 'reach_door[2]', 'reach_door[3]']
+    """
+    if world.task.kind != "reach_door":
+        raise ParameterError(f"world: expected a REACH DOOR world, got a {world.task.kind} world of {world.grid.name!r}")
+    out = []
+    for k in range(len(world.grid.doors)):
+        wk = GridWorld(world.grid, ReachDoor(goal=k))      # its states, numbered (and at door k, oriented) by its goal
+        own = shortest_path_option(wk, f"reach_door[{k}]", wk.goal_mask)
+        at = {st: j for j, st in enumerate(wk.states)}
+        j = np.array([at.get(st, -1) for st in world.states])
+        known = j >= 0
+        available = known & own.available[j] & ~world.goal_mask
+        out.append(Option(own.name, available, np.where(available, own.action[j], -1), known & own.arrived[j],
+                          1.0, 10 * world.n_states))
+    return out
 
 
 @dataclass

@@ -35,7 +35,8 @@ from ..features.observe import observations
 from ..kernels import SLIP_VISITS
 from ..policy import world_of
 
-__all__ = ["Option", "ChainOption", "general_options", "source_options", "run_option", "bindings", "in_binding_rooms"]
+__all__ = ["Option", "ChainOption", "general_options", "source_options", "shortest_path_option", "run_option", "bindings",
+           "in_binding_rooms"]
 
 
 @dataclass
@@ -309,6 +310,65 @@ def source_options(graphs, world: MDP, *, names=None, weight: float = 1.0, bound
         label = names[k] if names is not None else f"source[{graph.graph.get('policy_id') or k}]"
         out.append(Option(label, available, np.where(available, action, -1), arrived, weight, bound))
     return out
+
+
+def shortest_path_option(world: MDP, name: str, done, available=None, *, weight: float = 1.0,
+                         bound: int | None = None) -> Option:
+    """The option that reaches ``done`` by the fewest steps of a deterministic world.
+
+    The distances are exact integers (a breadth-first relaxation on the world's
+    dynamics); the option takes, at each state, the lowest-numbered action whose next state
+    is one step nearer. It is available where ``available`` holds, ``done`` does not, the
+    world's own goal does not, and ``done`` can be reached at all.
+
+    Parameters
+    ----------
+    world : MDP
+        A deterministic world.
+    name : str
+    done : ndarray of bool, shape (n_states,)
+        Where the option has arrived.
+    available : ndarray of bool, shape (n_states,), optional
+        Where it may start (default everywhere).
+    weight : float
+    bound : int, optional
+        Its step bound (default ``10 * n_states``).
+
+    Returns
+    -------
+    Option
+
+    Raises
+    ------
+    ParameterError
+        For a stochastic world, or masks of the wrong shape.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> w = GridWorld("e1_two_rooms")
+    >>> opt = shortest_path_option(w, "door", w.goal_mask)
+    >>> int(opt.available.sum()), int(opt.arrived.sum()), w.action_names[opt.action[w.state_id(1, 1, 0)]]
+    (832, 2, 'FORWARD')
+    """
+    if world.stochastic:
+        raise ParameterError(f"world: expected a deterministic world (option {name!r} is solved on its dynamics)")
+    n = world.n_states
+    done = np.asarray(done, dtype=bool)
+    available = np.ones(n, dtype=bool) if available is None else np.asarray(available, dtype=bool)
+    if done.shape != (n,) or available.shape != (n,):
+        raise ParameterError(f"done, available: expected boolean arrays of shape ({n},), got {done.shape} and "
+                             f"{available.shape}")
+    nxt = world.next_state[:, :, 0]
+    dist = np.where(done, 0.0, np.inf)
+    while True:
+        new = np.where(done, 0.0, np.minimum(dist, 1.0 + dist[nxt].min(axis=1)))
+        if np.array_equal(new, dist):
+            break
+        dist = new
+    ok = available & ~done & np.isfinite(dist) & ~world.goal_mask
+    action = np.where(ok, dist[nxt].argmin(axis=1), -1)
+    return Option(name, ok, action, done, weight, 10 * n if bound is None else bound)
 
 
 def run_option(world: MDP, opt: Option, s: int, gamma: float, rng=None, path: list | None = None):
