@@ -123,7 +123,7 @@ def test_the_suite_collects_without_the_gym_extra(tmp_path):
 
 #: The domain-independent core: every stage that takes any MDP. Its modules import nothing of the grid domain.
 CORE = ("learning", "policy", "features", "rules", "abstraction", "utility", "memory", "reuse", "kernels", "domain.mdp",
-        "domain.registry", "domain.tabular", "domain.gymnasium")
+        "domain.registry", "domain.tabular", "domain.graphs", "domain.gymnasium")
 #: The grid domain's own second levels (rooms, stairways, CLEAN ROOMS), which live beside the generic reuse stage.
 GRID_LAYER = ("reuse.hierarchy", "reuse.chores")
 GRID_MODULES = ("domain.grid", "domain.gridmap", "domain.maps", "domain.tasks", "domain.world", "domain.bindings",

@@ -42,6 +42,7 @@ from collections import Counter
 import numpy as np
 
 from ..exceptions import ParameterError
+from .graphs import networkx_model
 from .gymnasium import gymnasium_model
 from .mdp import TabularModel, binding_mask
 from .registry import DomainHooks, register_domain
@@ -282,58 +283,9 @@ class TabularMDP(TabularModel):
         >>> TabularMDP.from_networkx(G, goal={"pos": 1}).next_state[0, :, 0].tolist()
         [1, 0]
         """
-        nodes = list(G.nodes)
-        if not nodes:
-            raise ParameterError("G: expected a graph with at least one node, got an empty graph")
-        index = {v: i for i, v in enumerate(nodes)}
-        acts: list = []
-        out: dict = {}
-        for u, v, d in G.edges(data=True):
-            if "action" not in d:
-                raise ParameterError(f"G: expected every edge to carry 'action', got edge {u!r} -> {v!r} with {sorted(d)}")
-            a = str(d["action"])
-            if a not in acts:
-                acts.append(a)
-            out.setdefault((index[u], a), []).append((index[v], float(d.get("prob", 1.0)), float(d.get("reward", 0.0)),
-                                                      d.get("done")))
-        order = kw.pop("action_names", None)
-        if order is not None:
-            if sorted(map(str, order)) != sorted(acts):
-                raise ParameterError(f"action_names: expected the actions on G's edges ({', '.join(sorted(acts))}), "
-                                     f"got {list(order)!r:.120}")
-            acts = [str(a) for a in order]
-        S, A = len(nodes), max(len(acts), 1)
-        K = max((len(o) for o in out.values()), default=1)
-        nxt = np.repeat(np.arange(S)[:, None, None], A, axis=1).repeat(K, axis=2)
-        prob, rew = np.zeros(nxt.shape), np.zeros(nxt.shape)
-        done = np.zeros(nxt.shape, dtype=bool)
-        has_out = {s for s, _ in out}
-        for i, v in enumerate(nodes):
-            for j, a in enumerate(acts):
-                outs = out.get((i, a))
-                if outs is None:
-                    if i in has_out:
-                        raise ParameterError(f"G: node {v!r} has no edge for action {a!r}; every node with out-edges "
-                                             f"needs every action ({', '.join(acts)})")
-                    prob[i, j, 0], done[i, j, 0] = 1.0, True         # a node without out-edges: terminal
-                    continue
-                for k, (s2, p, r, dn) in enumerate(outs):
-                    nxt[i, j, k], prob[i, j, k], rew[i, j, k] = s2, p, r
-                    done[i, j, k] = (s2 not in has_out) if dn is None else bool(dn)
-        names = list(dict.fromkeys(k for _, d in G.nodes(data=True) for k in d))      # as first met
-        attrs = {}
-        for k in names:
-            missing = [v for v in nodes if k not in G.nodes[v]]
-            if missing:
-                raise ParameterError(f"G: expected every node to carry attribute {k!r}, got node {missing[0]!r} without it")
-            attrs[k] = [G.nodes[v][k] for v in nodes]
-        if start_states is not None:
-            unknown = [v for v in start_states if v not in index]
-            if unknown:
-                raise ParameterError(f"start_states: expected nodes of G, got {unknown[0]!r}")
-            start_states = [index[v] for v in start_states]
-        return cls(nxt, prob, rew, done, attributes=attrs, action_names=acts or ["a0"], start_states=start_states,
-                   goal=goal, name=name or G.graph.get("name") or "graph", **kw)
+        model = networkx_model(G, action_names=kw.pop("action_names", None), start_states=start_states)
+        return cls(*model["arrays"], attributes=model["attributes"], action_names=model["action_names"],
+                   start_states=model["start_states"], goal=goal, name=name or G.graph.get("name") or "graph", **kw)
 
     # ------------------------------------------------------------------ derived MDPs
     def with_goal(self, goal: dict, *, goal_reward: float | None = None, step_reward: float | None = None,
