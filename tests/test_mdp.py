@@ -109,16 +109,17 @@ def test_every_mdp_implements_the_interface(mdp):
 
 def test_step_draws_the_models_outcomes_from_the_seed(mdp):
     def episode(seed):
-        s, _ = mdp.reset(seed=seed)
+        ep = mdp.episode(seed=seed)
+        s, _ = ep.reset()
         out = [s]
         for t in range(30):
             a = t % mdp.n_actions
-            s2, r, term, trunc, _ = mdp.step(a)
+            s2, r, term, trunc, _ = ep.step(a)
             k = [k for k in range(mdp.prob.shape[2]) if mdp.prob[s, a, k] > 0 and mdp.next_state[s, a, k] == s2]
             assert k and r in mdp.reward[s, a, k] and term in mdp.done[s, a, k]
             out.append(s2)
             if term:
-                s, _ = mdp.reset()
+                s, _ = ep.reset()
             else:
                 s = s2
         return out

@@ -92,11 +92,11 @@ def test_stochastic_sampled_frequencies_match_the_model():
     w = GridWorld("e1_two_rooms", stochastic=True)
     s0 = w.state_id(5, 5, 0)
     counts = {}
-    w.reset(seed=123, options={"state": s0})
+    ep = w.episode(seed=123)
     n = 20_000
     for _ in range(n):
-        w.reset(options={"state": s0})
-        s2, *_ = w.step(w.actions.index(F))
+        ep.reset(options={"state": s0})
+        s2, *_ = ep.step(w.actions.index(F))
         counts[w.states[s2][1:4]] = counts.get(w.states[s2][1:4], 0) + 1
     freq = {k: v / n for k, v in counts.items()}
     assert freq.keys() == {(6, 5, 0), (5, 5, 3), (5, 5, 1)}
@@ -104,8 +104,9 @@ def test_stochastic_sampled_frequencies_match_the_model():
 
 
 def test_goal_reward_and_termination(two_rooms):
-    s, _ = two_rooms.reset(seed=0, options={"state": (8, 7, 1)})
-    s2, r, term, trunc, info = two_rooms.step(two_rooms.actions.index(F))
+    ep = two_rooms.episode(seed=0)
+    s, _ = ep.reset(options={"state": (8, 7, 1)})
+    s2, r, term, trunc, info = ep.step(two_rooms.actions.index(F))
     assert (r, term, trunc) == (99.75, True, False) and info["state"][1:3] == (8, 8)
     assert two_rooms.goal_mask[s2] and two_rooms.P[s2][0] == [(1.0, s2, 0.0, True)]
 
@@ -163,9 +164,10 @@ def test_clean_rooms_needs_every_target_object():
 
 
 def test_gymnasium_api_and_model(two_rooms):
-    obs, info = two_rooms.reset(seed=5)
+    ep = two_rooms.episode()
+    obs, info = ep.reset(seed=5)
     assert isinstance(obs, int) and obs in set(two_rooms.start_states.tolist()) and "state" in info
-    out = two_rooms.step(0)
+    out = ep.step(0)
     assert len(out) == 5
     s = two_rooms.state_id(5, 5, 0)
     assert two_rooms.P[s][0] == [(1.0, two_rooms.state_id(6, 5, 0), -0.25, False)]
@@ -174,10 +176,11 @@ def test_gymnasium_api_and_model(two_rooms):
 def test_same_seed_same_rollout():
     def rollout(seed):
         w = GridWorld("e1_four_rooms", stochastic=True)
-        obs, _ = w.reset(seed=seed)
+        ep = w.episode(seed=seed)
+        obs, _ = ep.reset()
         seq = [obs]
         for t in range(200):
-            obs, *_ = w.step(t % 3)
+            obs, *_ = ep.step(t % 3)
             seq.append(obs)
         return seq
     assert rollout(7) == rollout(7) and rollout(7) != rollout(8)
@@ -185,8 +188,9 @@ def test_same_seed_same_rollout():
 
 def test_truncation():
     w = GridWorld("e1_two_rooms", max_episode_steps=2)
-    w.reset(seed=0, options={"state": (1, 1, 2)})
-    assert w.step(0)[3] is False and w.step(0)[3] is True
+    ep = w.episode()
+    ep.reset(options={"state": (1, 1, 2)})
+    assert ep.step(0)[3] is False and ep.step(0)[3] is True
 
 
 @pytest.mark.parametrize(
@@ -209,23 +213,44 @@ def test_task_errors_are_pinned(make, message):
 
 def test_step_before_reset_is_a_clear_error():
     with pytest.raises(ParameterError, match=r"^step\(\) called before reset\(\)$"):
-        GridWorld("e1_two_rooms").step(0)
+        GridWorld("e1_two_rooms").episode().step(0)
 
 
 def test_gridworld_no_longer_starts_with_an_unseeded_generator():
     # issue 31: GridWorld held an unseeded generator, so reset() without a seed gave a different episode each run
     w = GridWorld("e1_two_rooms")
-    with pytest.raises(ParameterError, match=r"^reset: this model has no random generator yet; pass seed="):
-        w.reset()
-    a = [w.reset(seed=3)[0]] + [w.reset()[0] for _ in range(5)]
-    b = [w.reset(seed=3)[0]] + [w.reset()[0] for _ in range(5)]
+    with pytest.raises(ParameterError, match=r"^reset: this episode has no random generator yet; pass seed="):
+        w.episode().reset()
+    ep = w.episode()
+    a = [ep.reset(seed=3)[0]] + [ep.reset()[0] for _ in range(5)]
+    b = [ep.reset(seed=3)[0]] + [ep.reset()[0] for _ in range(5)]
     assert a == b
 
 
+def test_gridworld_holds_the_model_and_an_episode_holds_the_episode():
+    # issue 31: GridWorld held both the model and one episode, so two users of one world moved each other's agent
+    w = GridWorld("e1_four_rooms", stochastic=True)
+    def run(ep, n):
+        out = [ep.reset()[0]]
+        out += [ep.step(t % 3)[0] for t in range(n)]
+        return out
+    alone = run(w.episode(seed=4), 50)
+    a, b = w.episode(seed=4), w.episode(seed=4)
+    first = run(a, 25)
+    run(b, 10)                                    # another episode of the same world, interleaved
+    assert first + [a.step(t % 3)[0] for t in range(25, 50)] == alone
+    assert "_state" not in vars(w) and "_rng" not in vars(w)
+    with pytest.warns(DeprecationWarning, match=r"use model\.episode\(seed=\.\.\.\)"):
+        assert w.reset(seed=4)[0] == alone[0]     # the old spelling still works, for now
+    with pytest.raises(ParameterError, match=r"^seed, rng: give one of them, not both$"):
+        w.episode(seed=1, rng=np.random.default_rng(1))
+
+
 def test_bad_action_is_a_clear_error(two_rooms):
-    two_rooms.reset(seed=0)
+    ep = two_rooms.episode(seed=0)
+    ep.reset()
     with pytest.raises(ParameterError, match=r"action: expected an int 0..2 \(FORWARD, TURN-LEFT, TURN-RIGHT\), got 7"):
-        two_rooms.step(7)
+        ep.step(7)
 
 
 def test_user_map_world():

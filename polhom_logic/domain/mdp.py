@@ -27,7 +27,7 @@ import numpy as np
 
 from ..exceptions import ParameterError
 
-__all__ = ["MDP", "TabularModel", "check_mdp", "MODEL_ATTRIBUTES", "binding_mask", "draw_outcome", "terminal_states",
+__all__ = ["MDP", "TabularModel", "Episode", "check_mdp", "MODEL_ATTRIBUTES", "binding_mask", "draw_outcome", "terminal_states",
            "blocked_attributes", "parse_binding"]
 
 #: What every stage reads of an MDP (the :class:`MDP` protocol's data).
@@ -272,7 +272,7 @@ def _is_number(v) -> bool:
 
 class TabularModel:
     """What an explicit model gives for free: cumulative outcome probabilities, the kernels' arrays,
-    Gymnasium's ``P``, and ``reset`` / ``step`` over integer state ids.
+    Gymnasium's ``P``, and episodes (:class:`Episode`: ``reset`` / ``step`` over integer state ids).
 
     A subclass sets ``next_state, prob, reward, done, start_states, goal_mask``,
     ``stochastic`` and ``attributes``; :class:`~polhom_logic.domain.tabular.TabularMDP` and
@@ -282,16 +282,11 @@ class TabularModel:
     --------
     >>> from polhom_logic.domain import GridWorld
     >>> w = GridWorld("e1_two_rooms")
-    >>> w.reset(seed=0)[0] in set(w.start_states.tolist())
+    >>> w.episode(seed=0).reset()[0] in set(w.start_states.tolist())
     True
     """
 
     max_episode_steps: int | None = None
-    _rng: np.random.Generator | None = None
-    _u_buf: list | tuple = ()          # uniforms of the current block (an instance gets its own list)
-    _u_i = 0
-    _state: int | None = None
-    _t = 0
 
     @property
     def n_states(self) -> int:
@@ -339,7 +334,7 @@ class TabularModel:
         """State ``s`` for a person: its first few raw attributes, ``name value``."""
         return ", ".join(f"{k} {self.attributes[k][s].item()}" for k in list(self.attributes)[:4])
 
-    # ------------------------------------------------------------------ Gymnasium API
+    # ------------------------------------------------------------------ episodes
     def _start_from(self, start) -> int:
         if not isinstance(start, (int, np.integer)) or not 0 <= start < self.n_states:
             raise ParameterError(f"options['state']: expected a state id 0..{self.n_states - 1}, got {start!r}")
@@ -348,37 +343,190 @@ class TabularModel:
     def _info(self, s: int) -> dict:
         return {"state": s}
 
+    def episode(self, *, seed: int | None = None, rng: np.random.Generator | None = None,
+                max_episode_steps: int | None = None) -> "Episode":
+        """A new episode of this model (Gymnasium's ``reset`` / ``step``); the model itself holds none.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Seeds the episode's own generator (starts and stochastic outcomes).
+        rng : numpy.random.Generator, optional
+            Or draw from this generator (e.g. a Gymnasium env's ``np_random``).
+        max_episode_steps : int, optional
+            Truncate after this many steps (default: the model's ``max_episode_steps``).
+
+        Returns
+        -------
+        Episode
+
+        Examples
+        --------
+        >>> from polhom_logic.domain import GridWorld
+        >>> w = GridWorld("e1_two_rooms")
+        >>> a, b = w.episode(seed=0), w.episode(seed=0)
+        >>> a.reset()[0] == b.reset()[0]          # two episodes of one world run apart
+        True
+        """
+        return Episode(self, seed=seed, rng=rng,
+                       max_episode_steps=self.max_episode_steps if max_episode_steps is None else max_episode_steps)
+
+    def _shared_episode(self) -> "Episode":
+        import warnings
+        warnings.warn("a model's reset()/step() are deprecated: episodes live apart from the model; use "
+                      "model.episode(seed=...) (or a Gymnasium env) and its reset()/step()", DeprecationWarning, stacklevel=3)
+        ep = self.__dict__.get("_episode")
+        if ep is None:
+            ep = self.__dict__["_episode"] = self.episode()
+        return ep
+
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[int, dict]:
-        """Start an episode (at a uniform start state, or ``options={"state": id}``); returns ``(obs, info)``."""
-        if seed is not None:
-            self.seed_generator(np.random.default_rng(seed))
-        if self._rng is None:
-            raise ParameterError("reset: this model has no random generator yet; pass seed= (every random choice "
-                                 "flows from an explicit seed)")
-        start = (options or {}).get("state")
-        s = int(self.start_states[self._rng.integers(len(self.start_states))]) if start is None else self._start_from(start)
-        self._state, self._t = s, 0
-        return s, self._info(s)
+        """Deprecated: ``model.episode(seed=...).reset()``. Starts the model's one shared episode.
+
+        Parameters
+        ----------
+        seed : int, optional
+        options : dict, optional
+
+        Returns
+        -------
+        (int, dict)
+        """
+        return self._shared_episode().reset(seed=seed, options=options)
 
     def step(self, action: int) -> tuple[int, float, bool, bool, dict]:
-        """Take action number ``action``; returns ``(obs, reward, terminated, truncated, info)``.
+        """Deprecated: ``Episode.step``. A step of the model's one shared episode.
 
-        Stochastic outcomes come from uniforms drawn from the model's generator in
-        blocks of 4,096 (deterministic models draw nothing).
+        Parameters
+        ----------
+        action : int
+
+        Returns
+        -------
+        tuple
         """
-        s = self._state
+        return self._shared_episode().step(action)
+
+
+class Episode:
+    """One episode over a tabular model: Gymnasium's ``reset`` / ``step`` over integer state ids.
+
+    The model (:class:`TabularModel`: a :class:`~polhom_logic.domain.TabularMDP` or a
+    :class:`~polhom_logic.domain.GridWorld`) is only read; the episode holds the state, the
+    step count and the generator, so any number of episodes of one model run apart.
+
+    Parameters
+    ----------
+    model : TabularModel
+    seed : int, optional
+        Seeds the episode's generator.
+    rng : numpy.random.Generator, optional
+        Or draw from this one (shared with its owner, e.g. a Gymnasium env).
+    max_episode_steps : int, optional
+        Truncate after this many steps.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld
+    >>> ep = Episode(GridWorld("e1_two_rooms"), seed=0)
+    >>> s, info = ep.reset(options={"state": (8, 7, 1)})
+    >>> ep.step(0)[1:3]                 # FORWARD onto the door: the goal reward less a step's cost, terminated
+    (99.75, True)
+    """
+
+    def __init__(self, model, *, seed: int | None = None, rng: np.random.Generator | None = None,
+                 max_episode_steps: int | None = None):
+        if seed is not None and rng is not None:
+            raise ParameterError("seed, rng: give one of them, not both")
+        self.model = model
+        self.max_episode_steps = max_episode_steps
+        self._rng = np.random.default_rng(seed) if seed is not None else rng
+        self._u_buf: list = []
+        self._u_i = 0
+        self._state: int | None = None
+        self._t = 0
+
+    def seed_generator(self, rng: np.random.Generator) -> None:
+        """Draw starts and outcomes from ``rng`` from now on (e.g. a Gymnasium env's ``np_random``).
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+        """
+        self._rng = rng
+        self._u_buf, self._u_i = [], 0
+
+    @property
+    def generator(self) -> np.random.Generator | None:
+        """The generator starts and outcomes are drawn from (``None`` until seeded)."""
+        return self._rng
+
+    @property
+    def state(self) -> int | None:
+        """The current state (``None`` before :meth:`reset`)."""
+        return self._state
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[int, dict]:
+        """Start the episode at a uniform start state, or at ``options={"state": ...}``.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Reseed the generator first.
+        options : dict, optional
+            ``{"state": id}`` (a :class:`~polhom_logic.domain.GridWorld` also takes ``(x, y, o[, floor])``).
+
+        Returns
+        -------
+        obs : int
+            The state id.
+        info : dict
+            ``{"state": ...}`` (a grid world's ``(floor, x, y, o, status)``).
+        """
+        if seed is not None:
+            self.seed_generator(np.random.default_rng(seed))
+        start = (options or {}).get("state")
+        m = self.model
+        if start is None:
+            if self._rng is None:
+                raise ParameterError("reset: this episode has no random generator yet; pass seed= (every random "
+                                     "choice flows from an explicit seed), or options={'state': ...}")
+            s = int(m.start_states[self._rng.integers(len(m.start_states))])
+        else:
+            s = m._start_from(start)
+        self._state, self._t = s, 0
+        return s, m._info(s)
+
+    def step(self, action: int) -> tuple[int, float, bool, bool, dict]:
+        """Take action number ``action``.
+
+        Stochastic outcomes come from uniforms drawn from the episode's generator in
+        blocks of 4,096 (deterministic models draw nothing).
+
+        Parameters
+        ----------
+        action : int
+
+        Returns
+        -------
+        tuple
+            ``(obs, reward, terminated, truncated, info)``.
+        """
+        s, m = self._state, self.model
         if s is None:
             raise ParameterError("step() called before reset()")
-        if not isinstance(action, (int, np.integer)) or not 0 <= action < self.n_actions:
-            raise ParameterError(f"action: expected an int 0..{self.n_actions - 1} ({', '.join(self.action_names)}), "
+        if not isinstance(action, (int, np.integer)) or not 0 <= action < m.n_actions:
+            raise ParameterError(f"action: expected an int 0..{m.n_actions - 1} ({', '.join(m.action_names)}), "
                                  f"got {action!r}")
-        tables = self.__dict__.get("_step_tables")
+        tables = m.__dict__.get("_step_tables")
         if tables is None:
-            tables = self.__dict__["_step_tables"] = (self.next_state.tolist(), self.reward.tolist(), self.done.tolist(),
-                                                      self.cum_prob.tolist())
+            tables = m.__dict__["_step_tables"] = (m.next_state.tolist(), m.reward.tolist(), m.done.tolist(),
+                                                   m.cum_prob.tolist())
         nxt, rew, done, cum = tables
         k = 0
-        if self.stochastic:
+        if m.stochastic:
+            if self._rng is None:
+                raise ParameterError("step: a stochastic model's outcomes need a generator; pass seed= to the episode")
             if self._u_i >= len(self._u_buf):
                 self._u_buf, self._u_i = self._rng.random(4096).tolist(), 0
             u = self._u_buf[self._u_i]
@@ -389,29 +537,20 @@ class TabularModel:
         self._t += 1
         trunc = self.max_episode_steps is not None and self._t >= self.max_episode_steps and not term
         self._state = s2
-        return s2, rew[s][action][k], term, trunc, self._info(s2)
-
-    def seed_generator(self, rng: np.random.Generator) -> None:
-        """Draw this model's random outcomes and starts from ``rng`` from now on (e.g. a Gymnasium env's ``np_random``)."""
-        self._rng = rng
-        self._u_buf, self._u_i = [], 0
-
-    @property
-    def generator(self) -> np.random.Generator | None:
-        """The generator outcomes and starts are drawn from (``None`` until :meth:`reset` is given a seed)."""
-        return self._rng
-
-    @property
-    def state(self) -> int | None:
-        """The current episode's state (``None`` before :meth:`reset`)."""
-        return self._state
+        return s2, rew[s][action][k], term, trunc, m._info(s2)
 
     def idle(self) -> tuple[int, float, bool, bool, dict]:
-        """Let one step pass where the agent is (an action the task does not have): ``step``'s tuple, with
-        the model's ``step_reward`` and the episode's truncation counted as for any step."""
+        """Let one step pass where the agent is (an action the task does not have).
+
+        Returns
+        -------
+        tuple
+            :meth:`step`'s tuple, with the model's ``step_reward`` and the truncation counted
+            as for any step.
+        """
         s = self._state
         if s is None:
             raise ParameterError("idle() called before reset()")
         self._t += 1
         trunc = self.max_episode_steps is not None and self._t >= self.max_episode_steps
-        return s, float(self.step_reward), False, bool(trunc), self._info(s)
+        return s, float(self.model.step_reward), False, bool(trunc), self.model._info(s)

@@ -135,6 +135,7 @@ class GridWorldEnv(gymnasium.Env):
             self.action_space = spaces.Discrete(len(acts))
         self.render_mode = render_mode
         self.P = self.world.P
+        self._episode = self.world.episode()          # seeded from np_random at reset
         self._last = None
 
     @property
@@ -152,25 +153,25 @@ class GridWorldEnv(gymnasium.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Start an episode (``options={"state": id or (x, y, o[, floor])}`` picks the start); ``(obs, info)``."""
         super().reset(seed=seed)
-        if seed is not None or self.world.generator is not self.np_random:
-            self.world.seed_generator(self.np_random)      # every draw comes from the env's np_random
-        s, info = self.world.reset(options=options)
+        if seed is not None or self._episode.generator is not self.np_random:
+            self._episode.seed_generator(self.np_random)      # every draw comes from the env's np_random
+        s, info = self._episode.reset(options=options)
         self._last = s
         return self.observe(s), info
 
     def step(self, action):
         """Take action ``action`` (in this env's ``action_codes``); ``(obs, reward, terminated, truncated, info)``."""
         if self.action_codes == "polhom":
-            s, r, term, trunc, info = self.world.step(action)          # it checks the action
+            s, r, term, trunc, info = self._episode.step(action)          # it checks the action
             self._last = s
             return self.observe(s), r, term, trunc, info
         if not isinstance(action, (int, np.integer)) or not 0 <= action < 7:
             raise ParameterError(f"action: expected an int 0..6 (MiniGrid's codes), got {action!r}")
         a = self._code[action]
         if a < 0:              # a MiniGrid code the task has no action for: the state stays, a step passes
-            s, r, term, trunc, info = self.world.idle()
+            s, r, term, trunc, info = self._episode.idle()
             return self.observe(s), r, term, trunc, {**info, "no_op": True}
-        s, r, term, trunc, info = self.world.step(a)
+        s, r, term, trunc, info = self._episode.step(a)
         self._last = s
         return self.observe(s), r, term, trunc, info
 

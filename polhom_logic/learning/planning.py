@@ -295,13 +295,13 @@ def sampled_return(world: MDP, q: np.ndarray, *, episodes: int = 100, gamma: flo
     rng = np.random.default_rng(seed)
     q = np.asarray(q, dtype=float)
     returns = []
-    world.reset(seed=int(rng.integers(2**31)))
+    episode = world.episode(seed=int(rng.integers(2**31)))      # the caller's world keeps no state of it
     for _ in range(episodes):
-        s, _ = world.reset()
+        s, _ = episode.reset()
         g, disc = 0.0, 1.0
         for _ in range(max_steps):
             best = np.flatnonzero(q[s] >= q[s].max() - 1e-9)
-            s, r, term, trunc, _ = world.step(int(best[rng.integers(len(best))]))
+            s, r, term, trunc, _ = episode.step(int(best[rng.integers(len(best))]))
             g += disc * r
             disc *= gamma
             if term or trunc:

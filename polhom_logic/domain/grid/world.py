@@ -4,8 +4,8 @@
 :class:`~polhom_logic.domain.grid.tasks.Task`. It enumerates every state reachable from
 the start states, holds the transition model as dense numpy arrays (for value
 iteration and verification) and as Gymnasium's toy-text ``P[s][a] = [(prob,
-next_state, reward, terminated)]``, and offers the Gymnasium ``reset`` / ``step``
-API over integer state ids.
+next_state, reward, terminated)]``; its episodes (:meth:`episode`, Gymnasium's
+``reset`` / ``step`` over integer state ids) hold their own state and generator.
 
 Coordinates: ``x`` column, ``y`` row (growing downward); orientation ``o``: 0 faces
 +x, 1 faces +y, 2 faces -x, 3 faces -y; TURN-RIGHT is ``o+1 mod 4``.
@@ -25,8 +25,9 @@ The first steps of the thesis' Table 7.1 trajectory in E1 training world 1:
 (8, 5, 1)
 (8, 6, 1)
 (8, 7, 1)
->>> s, r, term, trunc, info = w.reset(seed=0, options={"state": (8, 7, 1)})[0], None, None, None, None
->>> w.step(w.actions.index(Action.FORWARD))[1:4]
+>>> episode = w.episode(seed=0)
+>>> s, info = episode.reset(options={"state": (8, 7, 1)})
+>>> episode.step(w.actions.index(Action.FORWARD))[1:4]
 (99.75, True, False)
 """
 
@@ -368,7 +369,7 @@ class GridWorld(TabularModel):
         assert all(len(v) == n for v in out.values())
         return out
 
-    # ------------------------------------------------------------------ Gymnasium API (TabularModel's reset/step)
+    # ------------------------------------------------------------------ episodes (TabularModel.episode)
     def _start_from(self, start) -> int:
         if isinstance(start, (int, np.integer)):
             if not 0 <= start < self.n_states:
@@ -379,14 +380,6 @@ class GridWorld(TabularModel):
 
     def _info(self, s: int) -> dict:
         return {"state": self.states[s]}
-
-    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[int, dict]:
-        """Start an episode; ``options={"state": id or (x, y, o[, floor])}`` picks the start.
-
-        Returns ``(obs, info)`` with ``obs`` the integer state id and ``info["state"]``
-        its ``(floor, x, y, o, status)`` tuple.
-        """
-        return super().reset(seed=seed, options=options)
 
     def describe(self, s: int) -> str:
         """State ``s`` for a person: ``x .., y .., o .., floor ..``."""
