@@ -236,17 +236,15 @@ def _cmd_verify(args) -> int:
 
 def _cmd_inspect(args) -> int:
     from ..abstraction import load_skill
-    from ..abstraction.tables import abstract_state_table
+    from ..abstraction.tables import abstract_state_table, trajectory_table
 
     gp = load_skill(args.skill)
     if args.trajectory:
-        from ..features import graph_observations
-        from ..policy import load_policy, sample_trajectory
-        from ..abstraction.base import prepare
+        from ..policy import load_policy
         from ..domain.mdp import parse_binding
         from ..policy import state_where
         graph = load_policy(args.trajectory)
-        grid = "x" in graph.nodes[0] and "o" in graph.nodes[0]
+        grid = "x" in graph.nodes[0] and "o" in graph.nodes[0]         # a start given as X,Y,O
         if args.start is not None and "=" in args.start:
             start = state_where(graph, parse_binding(args.start, "--start"))
         elif grid:
@@ -260,18 +258,7 @@ def _cmd_inspect(args) -> int:
         else:
             raise TaskError(f"--start: {args.trajectory} is not a grid world's policy; give NAME=VALUE[,...] of its "
                             f"attributes, got {args.start!r}")
-        base = prepare([graph])[0]
-        traj = sample_trajectory(graph, seed=args.seed, start=start)
-        path = [start] + [s2 for _, _, s2 in traj]
-        taken = [a for _, a, _ in traj] + [""]           # the policy's action at each state (none at the last)
-        labels = gp.abstract_states(graph_observations(graph))
-        wheres = [f"({', '.join(str(v) for v in base.where(s)[:3])})" if grid else base.where_text(s) for s in path]
-        width, act = max(len(w) for w in wheres), max(len(str(a)) for a in taken + ["action"])
-        print(f"{'state':<{width}}  {'action':<{act}}  {'abstract':>8}  rule")
-        for s, where, a in zip(path, wheres, taken):
-            b = labels[s]
-            rule = "" if b is None else str(gp.ruleset.rules[b])
-            print(f"{where:<{width}}  {a or '-':<{act}}  {b or '-':>8}  {rule}")
+        print(trajectory_table(gp, graph, start, seed=args.seed))
         return 0
     try:                                # an unknown node is refused before anything prints
         shown = gp if args.node is None else gp.node(args.node)
