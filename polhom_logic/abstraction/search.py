@@ -441,13 +441,86 @@ def _general_policy(st: _State, in_play: list[int], steps: list, stopped: str, s
     return GeneralPolicy(list(st.states), ruleset, mappings, float(st.eps), st.grammar, search)
 
 
+#: Within a support of at most this many policies whose whole set has no extension, every subset is
+#: tried (largest first); in a larger one, one maximal subset is built greedily (see _maximal_subsets).
+EXACT_SUPPORT = 12
+
+
+def _supports(st: _State, in_play, groups) -> list[tuple]:
+    """The policy sets of the largest compatible group choices: every subset with an extension lies in one.
+
+    An extension for a subset picks one frontier group per policy, all of one action and,
+    pairwise, of signatures within ε (equal at ε = 0). The choices form cliques of the
+    graph whose nodes are ``(policy, group)`` and whose edges join compatible groups of
+    different policies; a subset with an extension is inside the policy set of a maximal
+    clique. At ε = 0 compatibility is equality, and the cliques are the groups themselves.
+    Returned maximal by inclusion, each as a tuple in ``in_play``'s order.
+    """
+    order = {i: n for n, i in enumerate(in_play)}
+    sets = set()
+    if st.eps == 0.0:
+        holders: dict = {}
+        for i in in_play:
+            for k in groups[i]:
+                holders.setdefault(k, []).append(i)
+        sets = {tuple(h) for h in holders.values()}
+    else:
+        import networkx as nx
+        by_action: dict = {}
+        for i in in_play:
+            for k in groups[i]:
+                by_action.setdefault(k[0], []).append((i, k))
+        for nodes in by_action.values():
+            g = nx.Graph()
+            g.add_nodes_from(range(len(nodes)))
+            g.add_edges_from((a, b) for a in range(len(nodes)) for b in range(a + 1, len(nodes))
+                             if nodes[a][0] != nodes[b][0] and st.compatible(nodes[a][1], nodes[b][1]))
+            for clique in nx.find_cliques(g):
+                sets.add(tuple(sorted({nodes[c][0] for c in clique}, key=order.get)))
+    ranked = sorted(sets, key=lambda t: (-len(t), [order[i] for i in t]))
+    out: list[tuple] = []
+    for t in ranked:
+        if not any(set(t) <= set(u) for u in out):
+            out.append(t)
+    return out
+
+
 def _maximal_subsets(st: _State, in_play, groups, max_solutions, max_evaluations, scorer) -> list:
-    """The largest subsets of the policies in play for which some extension exists (maximal by inclusion)."""
+    """The largest subsets of the policies in play for which some extension exists (maximal by inclusion).
+
+    Without enumerating the subsets of ``in_play``: each subset with an extension lies in
+    a support (:func:`_supports`), so a support that has one is maximal, and only inside a
+    support that has none (the whole set in play has none: the search stopped) are its
+    subsets tried — all of them, largest first, in a support of at most
+    :data:`EXACT_SUPPORT` policies; in a larger one a single maximal subset, grown a
+    policy at a time in ``in_play``'s order. Listed largest first, then in ``in_play``'s
+    order (as an enumeration of all subsets would list them).
+    """
+    order = {i: n for n, i in enumerate(in_play)}
+    full = tuple(in_play)
+
+    def extends(sub) -> bool:
+        return st.best(list(sub), groups, max_solutions, max_evaluations, scorer).best is not None
+
     found: list[tuple] = []
-    for size in range(len(in_play) - 1, 0, -1):
-        for sub in combinations(in_play, size):
-            if any(set(sub) <= set(f) for f in found):
-                continue
-            if st.best(list(sub), groups, max_solutions, max_evaluations, scorer).best is not None:
-                found.append(sub)
-    return [list(f) for f in found]
+    for support in _supports(st, in_play, groups):
+        if support != full and extends(support):
+            found.append(support)
+        elif len(support) <= EXACT_SUPPORT:
+            for size in range(len(support) - 1, 0, -1):
+                for sub in combinations(support, size):
+                    if not any(set(sub) <= set(f) for f in found) and extends(sub):
+                        found.append(sub)
+        else:
+            grown: list = []
+            for i in support:
+                if extends(grown + [i]):
+                    grown.append(i)
+            if grown:
+                found.append(tuple(grown))
+    ranked = sorted(set(found), key=lambda t: (-len(t), [order[i] for i in t]))
+    out: list[tuple] = []
+    for t in ranked:
+        if not any(set(t) < set(u) for u in out):
+            out.append(t)
+    return [list(t) for t in out]

@@ -1,0 +1,105 @@
+"""The search at scale (issue 34): the maximal policy subsets are found without enumerating subsets."""
+
+from __future__ import annotations
+
+from itertools import combinations
+from types import SimpleNamespace
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as hs
+
+import polhom_logic.abstraction.search as search
+from polhom_logic.abstraction.search import EXACT_SUPPORT, _maximal_subsets, _supports
+from polhom_logic.experiments.common import learn_policies
+from polhom_logic.experiments.reuse import reach_door_specs
+from polhom_logic.experiments.task_types import task_type_specs
+
+
+def enumerate_every_subset(st, in_play, groups, max_solutions, max_evaluations, scorer):
+    """The readable reference: every subset of the policies in play, largest first (exponential)."""
+    found = []
+    for size in range(len(in_play) - 1, 0, -1):
+        for sub in combinations(in_play, size):
+            if any(set(sub) <= set(f) for f in found):
+                continue
+            if st.best(list(sub), groups, max_solutions, max_evaluations, scorer).best is not None:
+                found.append(sub)
+    return [list(f) for f in found]
+
+
+class Planted:
+    """A search state whose extensions are planted: a subset extends iff it lies in one of ``passing``."""
+
+    eps = 0.0
+
+    def __init__(self, passing):
+        self.passing = [set(p) for p in passing]
+        self.calls = 0
+
+    def best(self, sub, groups, max_solutions, max_evaluations, scorer):
+        self.calls += 1
+        ok = any(set(sub) <= p for p in self.passing)
+        return SimpleNamespace(best=object() if ok else None)
+
+
+def planted_case(n, families, passing_picks):
+    """Policies 0..n-1; group ``j`` is held by the policies of ``families[j]``; what extends is inside a family."""
+    groups = [{("F", j): [0] for j, fam in enumerate(families) if i in fam} for i in range(n)]
+    passing = []
+    for j, pick in passing_picks:               # a passing set is part of a family (a rule may fail for the rest)
+        fam = sorted(families[j % len(families)])
+        passing.append([p for k, p in enumerate(fam) if pick >> k & 1])
+    return Planted(passing), groups
+
+
+@settings(max_examples=150, deadline=None)
+@given(hs.integers(2, 9).flatmap(lambda n: hs.tuples(
+    hs.just(n),
+    hs.lists(hs.sets(hs.integers(0, n - 1), min_size=1), min_size=1, max_size=5),
+    hs.lists(hs.tuples(hs.integers(0, 10), hs.integers(0, 2 ** n - 1)), max_size=6))))
+def test_maximal_subsets_equal_the_enumeration_of_every_subset(case):
+    n, families, picks = case
+    st, groups = planted_case(n, families, picks)
+    in_play = list(range(n))
+    expected = enumerate_every_subset(st, in_play, groups, 0, 0, None)
+    st_new, _ = planted_case(n, families, picks)
+    assert _maximal_subsets(st_new, in_play, groups, 0, 0, None) == expected
+
+
+def test_maximal_subsets_of_forty_similar_policies_take_a_few_searches_not_two_to_the_forty():
+    # issue 34: 40 policies spent over 594 s here; one support of 39 and one of 37 need two searches
+    n = 40
+    families = [set(range(39)), set(range(37)) | {39}]
+    st, groups = planted_case(n, families, [(0, 2 ** 39 - 1), (1, 2 ** 38 - 1)])
+    assert _maximal_subsets(st, list(range(n)), groups, 0, 0, None) == [list(range(39)), list(range(37)) + [39]]
+    assert st.calls <= 3
+    # a support larger than EXACT_SUPPORT with no extension of its own: one maximal subset, grown greedily
+    big = set(range(EXACT_SUPPORT + 5))
+    st, groups = planted_case(len(big), [big], [(0, 2 ** (len(big) - 2) - 1)])
+    got = _maximal_subsets(st, sorted(big), groups, 0, 0, None)
+    assert got == [list(range(len(big) - 2))] and st.calls <= len(big) + 1
+
+
+def test_supports_at_epsilon_are_the_policy_sets_of_maximal_compatible_choices():
+    st = SimpleNamespace(eps=0.2, compatible=lambda a, b: a[0] == b[0] and abs(a[1] - b[1]) <= 0.2)
+    groups = [{("F", 0.0): [1], ("L", 0.5): [2]}, {("F", 0.15): [3]}, {("F", 0.3): [4], ("L", 0.6): [5]}]
+    assert _supports(st, [0, 1, 2], groups) == [(0, 1), (0, 2), (1, 2)]      # F: 0~1, 1~2, not 0~2; L: 0~2
+
+
+@pytest.mark.parametrize("which", ["E4", "E5", "E1"])
+def test_the_thesis_cases_give_the_same_maximal_subsets_as_the_enumeration(which, monkeypatch):
+    from polhom_logic.abstraction import abstract_policies
+    stochastic = which == "E5"
+    specs = task_type_specs(stochastic) if which in ("E4", "E5") else reach_door_specs(stochastic)
+    graphs, _ = learn_policies(specs, seed=0, source="optimal")
+    seen = []
+    new = search._maximal_subsets
+
+    def both(*args):
+        got = new(*args)
+        seen.append((got, enumerate_every_subset(*args)))
+        return got
+    monkeypatch.setattr(search, "_maximal_subsets", both)
+    abstract_policies(graphs, epsilon=0.2 if stochastic else 0.0, seed=0)
+    assert seen and all(got == expected for got, expected in seen)
