@@ -168,14 +168,6 @@ def rollout_return(choice, starts, nxt, cum, rew, dne, opt_action, opt_avail, op
 
 
 @njit(cache=True)
-def _grown(a, n, cap):
-    """``a``'s first ``n`` entries in a new array of ``cap``."""
-    b = np.empty(cap, dtype=a.dtype)
-    b[:n] = a[:n]
-    return b
-
-
-@njit(cache=True)
 def macro_outcomes(opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne, gamma):
     """Deterministic worlds: every option's outcome from every state where it is available.
 
@@ -232,8 +224,11 @@ def macro_outcomes(opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne
                 room = min(bound[k], S + 1)
                 if n + room > cap:
                     cap = max(2 * cap, n + room)
-                    path_s, path_a, path_r = _grown(path_s, n, cap), _grown(path_a, n, cap), _grown(path_r, n, cap)
-                    path_s2, path_d = _grown(path_s2, n, cap), _grown(path_d, n, cap)
+                    grown_s, grown_a, grown_r = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap, np.float64)
+                    grown_s2, grown_d = np.empty(cap, np.int64), np.empty(cap, np.bool_)
+                    grown_s[:n], grown_a[:n], grown_r[:n], grown_s2[:n], grown_d[:n] = (
+                        path_s[:n], path_a[:n], path_r[:n], path_s2[:n], path_d[:n])
+                    path_s, path_a, path_r, path_s2, path_d = grown_s, grown_a, grown_r, grown_s2, grown_d
                 stamp += 1
                 s2, r, tau, d, _ = option_outcome(s, k, opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne,
                                                   False, gamma, buf, 0, seen, stamp, path_s[n:], path_a[n:], path_r[n:],
