@@ -11,7 +11,7 @@ World size is ``bench_abstraction.py``'s. Prints the figures and writes
 lattice <= 60 s; 160 policies single <= 60 s and lattice <= 4 min; time per policy flat
 or falling from 20 to 160. Not a test: targets are reported beside the figures.
 
-    python benchmarks/bench_scale.py [--policies 5 10 20 40 80 160] [--lattice-up-to 40]
+    python benchmarks/bench_scale.py [--policies 5 10 20 40 80 160] [--lattice-up-to 40] [--plot docs/img/scale.png]
 """
 
 from __future__ import annotations
@@ -65,6 +65,24 @@ def _measure(n: int, lattice: bool) -> dict:
             "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1), **detail}
 
 
+def plot(rows: list, path: str) -> None:
+    """Seconds against policies (log-log), the single general policy and the lattice (needs the ``plot`` extra)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(5.5, 3.6))
+    for lattice, label in ((False, "single general policy"), (True, "lattice")):
+        pts = [(r["policies"], r["seconds"]) for r in rows if r["lattice"] == lattice]
+        if pts:
+            ax.plot(*zip(*pts), marker="o", label=label)
+    ax.set(xscale="log", yscale="log", xlabel="policies (REACH DOOR, generated 4-room worlds)",
+           ylabel="seconds", title="Abstraction time against the number of policies")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
 TARGETS = {(40, False): 20.0, (40, True): 60.0, (160, False): 60.0, (160, True): 240.0}
 
 
@@ -73,6 +91,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--policies", type=int, nargs="*", default=[5, 10, 20, 40, 80, 160])
     ap.add_argument("--lattice-up-to", type=int, default=40, help="measure the lattice only up to this many policies")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "scale.json"))
+    ap.add_argument("--plot", default=None, help="also draw the figures into this PNG (e.g. docs/img/scale.png)")
     args = ap.parse_args(argv)
     rows = []
     for lattice in (False, True):
@@ -91,6 +110,8 @@ def main(argv=None) -> dict:
                                                                  f"{'met' if row['met'] else 'NOT met'}]"), flush=True)
     result = {"rows": rows, "note": "each row its own process; seconds are the abstraction call only"}
     Path(args.out).write_text(json.dumps(result, indent=1) + "\n")
+    if args.plot:
+        plot(rows, args.plot)
     return result
 
 

@@ -385,7 +385,11 @@ def test_abstract_reports_its_progress_with_v(tmp_path, capsys):
         pols.append(str(tmp_path / f"{g.graph['policy_id']}.json"))
         save_policy(g, pols[-1])
     assert main(["abstract", *pols, "--max-states", "25", "--out", str(tmp_path / "s.json"), "-v"]) == 0
-    err = capsys.readouterr().err
+    captured = capsys.readouterr()
+    err = captured.err
+    # issue 34: the report states how many nodes the lattice kept of how many searches
+    assert re.search(r"^  lattice: 3 nodes kept of 3 searches \(the top, 0 policy subsets, 2 single policies\)$",
+                     captured.out, flags=re.M), captured.out
     assert "polhom:   10 abstract states so far over 2 policies (" in err
     assert "polhom: lattice node n1 (level 1): searching over open_door0" in err
 

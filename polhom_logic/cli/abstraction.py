@@ -179,6 +179,9 @@ def _cmd_abstract(args) -> int:
         summary["lattice"] = [{"node": n, "level": d["level"], "policies": d["policies"], "abstract_states": d["abstract_states"],
                                "gain": d["gain"]} for n, d in g.nodes(data=True)]
         summary["lattice_dropped"] = lattice.dropped
+        sizes = [len(r.in_play) for n, r in lattice.searches.items() if n != "top"]
+        summary["lattice_searches"] = {"total": len(lattice.searches), "top": 1,
+                                       "subsets": sum(1 for k in sizes if k > 1), "single_policies": sizes.count(1)}
     if args.json:
         print(json.dumps(summary, indent=1))
         return 0
@@ -193,6 +196,10 @@ def _cmd_abstract(args) -> int:
               f"{', '.join(row['policies'])}; utility gain {row['gain']:.4f}")
     if summary.get("lattice_dropped"):
         print(f"  dropped by utility: {', '.join(summary['lattice_dropped'])}")
+    if lattice is not None:
+        done = summary["lattice_searches"]
+        print(f"  lattice: {counted(len(summary['lattice']), 'node')} kept of {counted(done['total'], 'search', 'searches')} "
+              f"(the top, {counted(done['subsets'], 'policy subset')}, {counted(done['single_policies'], 'single policy', 'single policies')})")
     if lattice is None and args.depth is not None:
         print("  no lattice: --score coverage gives one general policy (a lattice keeps its nodes by utility)")
     if summary["unconverged"]:
