@@ -35,6 +35,7 @@ import minigrid  # noqa: E402,F401
 
 from polhom_logic.abstraction import load_skill  # noqa: E402
 from polhom_logic.domain import GridWorld  # noqa: E402
+from polhom_logic.exceptions import MapError  # noqa: E402
 from polhom_logic.reuse import general_options, run_option  # noqa: E402
 from polhom_logic.envs.skill_wrapper import SkillOptions  # noqa: E402
 
@@ -73,13 +74,17 @@ def open_doors(env) -> None:
             g.grid[i] = None
 
 
-def family(env_id: str, skill, seeds: int, max_starts: int) -> dict:
-    runs = arrived = model_arrived = infeasible = 0
+def family(env_id: str, skill, seeds: int, max_starts: int, first_seed: int = 0) -> dict:
+    runs = arrived = model_arrived = infeasible = live_errors = unconverted = 0
     ratios, model_ratios, decide_us = [], [], []
     ends = {"left its region": 0, "blocked or repeated": 0, "step cap": 0}
-    for seed in range(seeds):
+    for seed in range(first_seed, first_seed + seeds):
         env = SkillOptions(gym.make(env_id), skill, n_options=8)
-        env.reset(seed=seed)
+        try:
+            env.reset(seed=seed)
+        except MapError:            # a layout this library's maps cannot hold (a door on the border, say)
+            unconverted += 1
+            continue
         u = env.env.unwrapped
         for k in range(len(env.option_names)):
             model = world = env.option_world(k)        # the layout with option k's door as the goal
@@ -109,12 +114,16 @@ def family(env_id: str, skill, seeds: int, max_starts: int) -> dict:
                 tic = time.perf_counter()
                 env.decide(k)
                 decide_us.append(1e6 * (time.perf_counter() - tic))
-                _, _, _, _, info = env.step(u.action_space.n + k)
                 runs += 1
+                try:
+                    _, _, _, _, info = env.step(u.action_space.n + k)
+                except AssertionError:      # MiniGrid steps off its grid from a door in the outer wall (GoToDoor)
+                    live_errors += 1
+                    continue
                 if tuple(int(v) for v in u.agent_pos) == (door.x, door.y):
                     arrived += 1
                     ratios.append(info["primitive_steps"] / dist[m])
-    return {"runs": runs, "unreachable_starts": infeasible,
+    return {"runs": runs, "unreachable_starts": infeasible, "live_env_errors": live_errors, "unconverted_seeds": unconverted,
             "reach_model": model_arrived / runs if runs else None,
             "reach": arrived / runs if runs else None,
             "model_misses": ends,
@@ -123,18 +132,43 @@ def family(env_id: str, skill, seeds: int, max_starts: int) -> dict:
             "decision_us_median": float(np.median(decide_us)) if decide_us else None}
 
 
+def door_families() -> list[str]:
+    """Every registered MiniGrid family (its newest version) whose seed-0 layout converts and has a door."""
+    from polhom_logic.envs.minigrid import minigrid_world
+    newest: dict = {}
+    for k in sorted(gym.registry):
+        if k.startswith("MiniGrid-") and "WFC" not in k:
+            base, _, ver = k.rpartition("-v")
+            newest[base] = max(newest.get(base, k), k, key=lambda x: int(x.rpartition("-v")[2]))
+    out = []
+    for env_id in newest.values():
+        try:
+            env = gym.make(env_id)
+            env.reset(seed=0)
+            if minigrid_world(env).doors:
+                out.append(env_id)
+        except Exception:          # a family whose layouts this library's maps cannot hold (noted by family())
+            continue
+    return out
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--skill", required=True)
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--max-starts", type=int, default=60, help="starts per door and layout, at most")
+    ap.add_argument("--first-seed", type=int, default=0, help="seeds first-seed .. first-seed + seeds - 1")
+    ap.add_argument("--families", nargs="*", default=list(FAMILIES),
+                    help="MiniGrid ids, or 'all': every registered family whose layouts have doors and convert")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "minigrid.json"))
     args = ap.parse_args(argv)
     skill = load_skill(args.skill)
-    out = {"skill": args.skill, "seeds": args.seeds, "families": {}}
-    for env_id in FAMILIES:
-        r = out["families"][env_id] = family(env_id, skill, args.seeds, args.max_starts)
-        print(f"{env_id:30s} runs {r['runs']:5d} (+{r['unreachable_starts']} unreachable)  reach: converted "
+    families = door_families() if args.families == ["all"] else args.families
+    out = {"skill": args.skill, "seeds": args.seeds, "first_seed": args.first_seed, "families": {}}
+    for env_id in families:
+        r = out["families"][env_id] = family(env_id, skill, args.seeds, args.max_starts, args.first_seed)
+        print(f"{env_id:32s} runs {r['runs']:5d} (+{r['unreachable_starts']} unreachable, {r['live_env_errors']} live errors, "
+              f"{r['unconverted_seeds']} seeds unconverted)  reach: converted "
               f"{100 * (r['reach_model'] or 0):5.1f}%, live {100 * (r['reach'] or 0):5.1f}%  steps / shortest "
               f"{r['steps_over_shortest_model'] or float('nan'):.3f}, {r['steps_over_shortest'] or float('nan'):.3f}  "
               f"decision {r['decision_us_median']:.1f} µs  misses {r['model_misses']}")
