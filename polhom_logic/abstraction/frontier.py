@@ -4,8 +4,8 @@
 base policies' feature rows, the mapping found so far, each policy's *frontier groups*
 (unmapped states whose outcomes fall into mapped blocks, keyed by ``(action, block
 signature)``, kept up to date as states are mapped), the constraint problem over them
-(:meth:`_State.candidates`), and the rule induction for a candidate (:meth:`_State.induce`:
-a tree against every other state in scope). :mod:`~polhom_logic.abstraction.search` drives it (thesis Tables 6.1
+(:meth:`_State.candidates`), and, through its :class:`~polhom_logic.abstraction.fitting.RuleFitter`,
+the rule induction for a candidate (:meth:`_State.induce`: a tree against every other state in scope). :mod:`~polhom_logic.abstraction.search` drives it (thesis Tables 6.1
 and 6.2); nothing outside the abstraction stage uses it.
 
 References
@@ -23,10 +23,9 @@ import numpy as np
 from constraint import BacktrackingSolver, Problem
 
 from ..features import FeatureSpace
-from ..rules import Conjunction, Literal, Rule, RuleInducer
-from ..rules.compiled import literal_interval
-from ..rules.simplify import name_literals, named_conditions
+from ..rules import Rule
 from .base import BasePolicy
+from .fitting import RuleFitter
 from .general import AbstractState
 from .scoring import Candidate, Choice
 
@@ -42,18 +41,12 @@ class _State:
         self.bases, self.space, self.eps, self.seed, self.grammar = bases, space, eps, seed, grammar
         self.scorer = None               # the scorer of the last growth (continue_search forks it)
         self.unconverged: list = []      # policies used although their learner said they had not converged
-        self.X = [space.transform(b.observations) for b in bases]
-        self.offsets = np.cumsum([0] + [b.n_states for b in bases])
-        self.Xall = np.vstack(self.X)
+        self.fitter = RuleFitter(bases, space, seed)   # shared by every search continued from this one
+        self.offsets, self.Xall = self.fitter.offsets, self.fitter.Xall
         self.h: list[dict] = [dict() for _ in bases]
         self.rules: dict[str, Rule] = {}
         self.states: list[AbstractState] = []
-        self.cache: dict = {}
-        self._scopes: dict = {}
-        self._whole: dict = {}           # scope key -> its states' features, prepared once for the tree fits
-        self.evaluations = 0
-        # a fixed sample of states to start each rule's negatives from (see induce)
-        self.order = np.random.default_rng(seed).permutation(len(self.Xall))
+        self.evaluations = 0             # rule inductions this search (and the one it continued from) ran
         # incremental frontier: mass of each unmapped (state, action) into mapped blocks, via predecessor
         # lists, and the frontier groups kept up to date as states are mapped (see map)
         self.pred = []
@@ -71,10 +64,6 @@ class _State:
         self._reset_frontier()
         self._compat: dict = {}
         self._bounds: dict = {}
-        self.col_index = {n: j for j, n in enumerate(space.names_)}
-        self.guards = [(n, self.col_index[n]) for n in space.grammar_.guards if n in self.col_index]
-        self.conditions = named_conditions(space.features_)
-        self._sorted: dict = {}          # feature column -> (sorted values, row order), made on first use
         self.before = (0, np.zeros(len(self.Xall), dtype=bool))   # (key, rows the rules so far hold on): see scope
         self.foreign = False             # rules must also fail where other policies' actions differ (continue_search)
 
@@ -170,136 +159,14 @@ class _State:
         return hit
 
     def scope(self, policies, action=None) -> tuple:
-        """(key, mask, rows, negatives sample order) of the states a rule for ``policies`` must tell apart.
-
-        With ``action``, the states of the other base policies where a rule taking it would
-        be wrong (live, not a goal, and the policy does not take ``action`` there) are in
-        scope too: a lattice node decides on every policy's states, not only its own. Of
-        those, the ones where a rule of the states this search continued from holds are
-        left out: there an earlier abstract state decides (or the goal's rule ends the option).
-        """
-        pols = tuple(sorted(policies))
-        foreign = [i for i in range(len(self.bases)) if i not in pols]
-        key = (pols, action if foreign and action is not None else None)
-        if key[1] is not None:
-            key += (self.before[0],)
-        hit = self._scopes.get(key)
-        if hit is None:
-            keep = np.zeros(len(self.Xall), dtype=bool)
-            for i in pols:
-                keep[self.offsets[i]:self.offsets[i + 1]] = True
-            if key[1] is not None:
-                for i in foreign:                 # less the rows an earlier abstract state decides (or the goal's ends)
-                    part = slice(self.offsets[i], self.offsets[i + 1])
-                    keep[part] = self._wrong_for(i, action) & ~self.before[1][part]
-            hit = self._scopes[key] = (key, keep, np.flatnonzero(keep), self.order[keep[self.order]])
-        return hit
-
-    def _wrong_for(self, i: int, action) -> np.ndarray:
-        """Policy ``i``'s live non-goal states where it does not take ``action``."""
-        b = self.bases[i]
-        return np.array([not b.terminal[s] and not b.goal[s] and action not in b.actions[s] for s in range(b.n_states)],
-                        dtype=bool)
+        """The states a rule for ``policies`` must tell apart (:meth:`RuleFitter.scope`, given this search's prefix)."""
+        return self.fitter.scope(policies, action, self.before)
 
     def induce(self, positives: np.ndarray, policies=None, start: int = 400, rounds: int = 6, action=None):
-        """(rule, covered mask) for a global positive mask; cached on the positive set.
-
-        The rule must hold on no other state of ``policies`` (default: all), nor — given the
-        candidate's ``action`` — on a state of another base policy where that action is not
-        the policy's (see :meth:`scope`). Fitting a
-        tree against every state each time is the search's main cost, so the negatives
-        start as a fixed sample of ``start`` states and grow by every state a trial rule
-        wrongly covers, until none is left (or, after ``rounds`` rounds, against all).
-        Where a trial rule holds is found through sorted feature columns (its most
-        selective literal first), so a check costs the rows the rule nearly holds on,
-        not every state. A scope of at most ``3 * start`` states (one policy, say; ``6 * start``
-        with the other policies' states it must keep out) is
-        fitted whole at once: sampling would save no fit there.
-        """
-        key, in_scope, rows_all, order = self.scope(range(len(self.bases)) if policies is None else policies, action)
-        pos_idx = np.flatnonzero(positives)
-        ckey = (key, pos_idx.tobytes())
-        hit = self.cache.get(ckey)
-        if hit is None:
-            hit = self.cache[ckey] = self._induce(positives, pos_idx, in_scope, rows_all, order[:start], rounds, key)
-        rule, rows = hit
-        mask = np.zeros(len(self.Xall), dtype=bool)
-        mask[rows] = True
+        """(rule, covered mask) for a global positive mask (:meth:`RuleFitter.induce`); counts the fits it made."""
+        rule, mask, fitted = self.fitter.induce(positives, policies, start, rounds, action, self.before)
+        self.evaluations += fitted
         return rule, mask
-
-    def _induce(self, positives, pos_idx, in_scope, rows_all, first, rounds, key):
-        self.evaluations += 1
-        rows = np.union1d(pos_idx, first)
-        small = len(rows_all) <= (6 if key[1] is not None else 3) * len(first)
-        for r in range(rounds + 1):
-            prepared = None
-            if r == rounds or small:
-                rows = rows_all
-                whole = self._whole.get(key)
-                if whole is None:    # a scope fitted whole is fitted many times: its matrix is prepared once
-                    X = self.Xall[rows_all]
-                    whole = self._whole[key] = (X, RuleInducer.prepare(X))
-                X, prepared = whole
-            else:
-                X = self.Xall[rows]
-            ind = RuleInducer(random_state=self.seed).fit(X, positives[rows], features=self.space.features_,
-                                                          check_input=False, prepared=prepared)
-            held = self._holds(ind.rule_, in_scope)
-            wrong = held[~positives[held]]
-            if not len(wrong):
-                return self._guarded(ind.rule_, held), held
-            if len(rows) == len(rows_all):      # fitted against every state already: a refit would be the same tree
-                break
-            rows = np.union1d(rows, wrong)
-        return None, np.zeros(0, dtype=np.intp)
-
-    def _guarded(self, rule: Rule, held: np.ndarray) -> Rule:
-        """``rule`` in the grammar's names, with the guards that hold on every state it holds on conjoined.
-
-        A threshold literal that states a named feature's condition is written as the name
-        (``DTB ≤ -1`` as ``AFHG``: the same condition on every integer state,
-        :func:`~polhom_logic.rules.simplify.name_literals`). A guard (``guard IGR`` in a
-        grammar: a room-aware condition, say) changes nothing on the policies the rule was
-        found for — it holds wherever the rule does — but keeps the rule from holding beyond
-        it in a new world (through a wall, in another room).
-        """
-        feats = self.space.features_
-        terms = [Conjunction(tuple(name_literals(t.literals, feats, self.conditions))) for t in rule.terms]
-        lits = [Literal(name, "is", True) for name, j in self.guards
-                if len(held) and bool(np.all(self.Xall[held, j] > 0.5))]
-        terms = [Conjunction(t.literals + tuple(l for l in lits if l not in t.literals)) for t in terms]
-        return Rule(tuple(terms))
-
-    def _column(self, j: int):
-        hit = self._sorted.get(j)
-        if hit is None:
-            order = np.argsort(self.Xall[:, j], kind="stable")
-            hit = self._sorted[j] = (self.Xall[order, j], order)
-        return hit
-
-    def _holds(self, rule: Rule, in_scope: np.ndarray) -> np.ndarray:
-        """Sorted row indices (within ``in_scope``) where ``rule`` holds."""
-        index = self.col_index
-        parts = []
-        for term in rule.terms:
-            if not term.literals:
-                parts.append(np.flatnonzero(in_scope))
-                continue
-            # the most selective literal by binary search on its sorted column, then the others on those rows
-            best = None
-            for lit in term.literals:
-                vals, order = self._column(index[lit.feature])
-                lo, hi = literal_interval(lit)
-                a, b = np.searchsorted(vals, lo, "left"), np.searchsorted(vals, hi, "right")
-                if best is None or b - a < best[0]:
-                    best = (b - a, lit, order[a:b])
-            _, first, cand = best
-            cand = cand[in_scope[cand]]
-            for lit in term.literals:
-                if lit is not first and len(cand):
-                    cand = cand[lit.evaluate(self.Xall[cand, index[lit.feature]])]
-            parts.append(cand)
-        return np.unique(np.concatenate(parts)) if parts else np.zeros(0, dtype=np.intp)
 
     def frontier(self, i: int) -> "_Frontier":
         """Groups ``(action, signature) -> [state ids]`` of policy ``i`` (a read-only view; sorted lists, kept until changed)."""

@@ -123,7 +123,7 @@ class SearchResult:
         out = []
         for i, b in enumerate(st.bases):
             live = np.array([s for s in range(b.n_states) if not b.terminal[s] and s not in st.h[i]], dtype=np.int64)
-            out.append((b, live, st.X[i][live]))
+            out.append((b, live, st.Xall[st.offsets[i] + live]))
         return out
 
 
