@@ -43,7 +43,7 @@ def generated_policies(n: int) -> list:
     return out[:n]
 
 
-def _measure(n: int, lattice: bool) -> dict:
+def _measure(n: int, lattice: bool, jobs: int = 1) -> dict:
     from polhom_logic.abstraction import abstract_policies
     from polhom_logic.datasets import load_reach_door_policies
     from polhom_logic.utility import abstract_lattice
@@ -52,8 +52,8 @@ def _measure(n: int, lattice: bool) -> dict:
     base_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     tic = time.perf_counter()
     if lattice:
-        r = abstract_lattice(graphs, seed=0)
-        detail = {"nodes": len(r.general.levels) + 1, "searches": len(r.searches), "dropped": len(r.dropped),
+        r = abstract_lattice(graphs, seed=0, jobs=jobs)
+        detail = {"jobs": jobs, "nodes": len(r.general.levels) + 1, "searches": len(r.searches), "dropped": len(r.dropped),
                   "abstract_states": len(r.general.decision_states)}
     else:
         r = abstract_policies(graphs, seed=0)
@@ -90,6 +90,7 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--policies", type=int, nargs="*", default=[5, 10, 20, 40, 80, 160])
     ap.add_argument("--lattice-up-to", type=int, default=40, help="measure the lattice only up to this many policies")
+    ap.add_argument("--lattice-jobs", type=int, default=1, help="processes for the lattice's node searches")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "scale.json"))
     ap.add_argument("--plot", default=None, help="also draw the figures into this PNG (e.g. docs/img/scale.png)")
     args = ap.parse_args(argv)
@@ -99,11 +100,11 @@ def main(argv=None) -> dict:
             if lattice and n > args.lattice_up_to:
                 continue
             with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool:
-                row = pool.submit(_measure, n, lattice).result()
+                row = pool.submit(_measure, n, lattice, args.lattice_jobs).result()
             target = TARGETS.get((n, lattice))
             row["target_seconds"], row["met"] = target, None if target is None else row["seconds"] <= target
             rows.append(row)
-            what = (f"lattice of {row['nodes']} nodes ({row['searches']} searches)" if lattice
+            what = (f"lattice of {row['nodes']} nodes ({row['searches']} searches, {row['jobs']} process(es))" if lattice
                     else f"single, {row['abstract_states']} abstract states, maximal subsets {row['maximal_subsets']}")
             print(f"{n:4d} policies: {row['seconds']:8.2f} s ({row['seconds_per_policy']:.3f} s per policy), {what}; "
                   f"peak memory {row['peak_rss_mb']:.0f} MB" + ("" if target is None else f"  [target {target:.0f} s: "

@@ -103,3 +103,20 @@ def test_the_thesis_cases_give_the_same_maximal_subsets_as_the_enumeration(which
     monkeypatch.setattr(search, "_maximal_subsets", both)
     abstract_policies(graphs, epsilon=0.2 if stochastic else 0.0, seed=0)
     assert seen and all(got == expected for got, expected in seen)
+
+
+def test_a_lattice_searched_in_two_processes_is_the_lattice_searched_in_one():
+    # issue 34: the lattice's node searches of one level run in worker processes; each continues from its parent
+    # alone, so the skill is the same to the byte
+    import json
+    from polhom_logic.abstraction import skill_to_json
+    from polhom_logic.datasets import load_reach_door_policies
+    from polhom_logic.exceptions import ParameterError
+    from polhom_logic.utility import abstract_lattice
+    one = abstract_lattice(load_reach_door_policies(), max_states=12, seed=0)
+    two = abstract_lattice(load_reach_door_policies(), max_states=12, seed=0, jobs=2)
+    assert len(one.searches) == 3
+    assert json.dumps(skill_to_json(one.general), sort_keys=True) == json.dumps(skill_to_json(two.general), sort_keys=True)
+    assert one.dropped == two.dropped and one.gains == two.gains
+    with pytest.raises(ParameterError, match=r"^jobs: expected a positive whole number of processes, got 0$"):
+        abstract_lattice(load_reach_door_policies(), max_states=3, jobs=0)

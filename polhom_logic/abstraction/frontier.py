@@ -67,6 +67,12 @@ class _State:
         self.before = (0, np.zeros(len(self.Xall), dtype=bool))   # (key, rows the rules so far hold on): see scope
         self.foreign = False             # rules must also fail where other policies' actions differ (continue_search)
 
+    def __getstate__(self) -> dict:
+        """What a worker process needs (the bound caches are keyed on a scorer's ``id``: meaningless elsewhere)."""
+        state = dict(self.__dict__)
+        state["_kb"], state["_bounds"] = {}, {}
+        return state
+
     def _reset_frontier(self) -> None:
         n = len(self.bases)
         self.mass = [{} for _ in range(n)]       # (s, a) -> {block: probability}, unmapped s only

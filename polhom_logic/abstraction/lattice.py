@@ -86,7 +86,7 @@ class LatticeResult:
 
 def build_lattice(policies, *, scorer=None, grammar="door", epsilon: float = 0.0, seed: int = 0, depth: int = 1,
                   singletons: bool = True, min_gain: float = 0.0, max_states: int | None = None,
-                  allow_unconverged: bool = False, **search) -> LatticeResult:
+                  allow_unconverged: bool = False, jobs: int = 1, **search) -> LatticeResult:
     """Build a lattice of general policies from several situation-specific ones, kept by ``scorer``.
 
     Parameters
@@ -109,6 +109,9 @@ def build_lattice(policies, *, scorer=None, grammar="door", epsilon: float = 0.0
         A node must raise its scorer's value above its parent's by more than this to be kept.
     allow_unconverged : bool
         Use policies their learner recorded as not converged (refused otherwise).
+    jobs : int
+        Processes for the searches of one level (the maximal subsets; the single policies).
+        Each continues from its parent alone, so the lattice does not depend on ``jobs``.
     **search
         Passed to the searches (``max_evaluations``, ``max_solutions``).
 
@@ -132,6 +135,8 @@ def build_lattice(policies, *, scorer=None, grammar="door", epsilon: float = 0.0
     tic = time.perf_counter()
     if isinstance(depth, bool) or not isinstance(depth, int) or depth < 0:
         raise ParameterError(f"depth: expected a whole number >= 0, got {depth!r}")
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ParameterError(f"jobs: expected a positive whole number of processes, got {jobs!r}")
     bases = prepare(policies)
     if not bases:
         raise ParameterError("policies: expected at least one policy")
@@ -146,34 +151,49 @@ def build_lattice(policies, *, scorer=None, grammar="door", epsilon: float = 0.0
     seen = {subset_of[TOP]}
     counter = iter(range(1, 1 << 30))
 
-    def grow(parent: str, subset, more: bool, batch: bool = False) -> str | None:
+    def plan(parent: str, subset, more: bool, batch: bool = False):
+        """A node to search (its id, parent, subset, options), or ``None`` for a subset searched already."""
         sub = tuple(sorted(subset))
         if sub in seen:
             return None
         seen.add(sub)
         nid = f"n{next(counter)}"
-        log.info("lattice node %s (level %d): searching over %s", nid, level_of[parent] + 1,
-                 ", ".join(searches[TOP]._state.bases[i].name for i in sub))
-        cap = None if max_states is None else len(searches[parent].general.states) - 1 + max_states
-        searches[nid] = continue_search(searches[parent], list(sub), max_states=cap, report_subsets=more,
-                                        batch=batch, foreign=True, **search)
         parent_of[nid], level_of[nid], subset_of[nid] = parent, level_of[parent] + 1, sub
-        return nid
+        cap = None if max_states is None else len(searches[parent].general.states) - 1 + max_states
+        return nid, parent, sub, dict(max_states=cap, report_subsets=more, batch=batch, foreign=True, **search)
+
+    def run(planned) -> list[str]:
+        """Search the planned nodes (in ``jobs`` processes: each continues from its parent alone, so the
+        results do not depend on ``jobs``)."""
+        planned = [p for p in planned if p is not None]
+        for nid, parent, sub, _ in planned:
+            log.info("lattice node %s (level %d): searching over %s", nid, level_of[nid],
+                     ", ".join(searches[TOP]._state.bases[i].name for i in sub))
+        tasks = [(searches[parent], list(sub), opts) for _, parent, sub, opts in planned]
+        if jobs > 1 and len(tasks) > 1:
+            from joblib import Parallel, delayed
+            n = min(jobs, len(tasks))          # one chunk per process: a parent shared by its tasks travels once
+            chunks = Parallel(n_jobs=n, backend="loky")(delayed(_continue_all)(tasks[k::n]) for k in range(n))
+            found = [None] * len(tasks)
+            for k, chunk in enumerate(chunks):
+                found[k::n] = chunk
+        else:
+            found = _continue_all(tasks)
+        for (nid, *_), res in zip(planned, found):
+            searches[nid] = res
+        return [nid for nid, *_ in planned]
 
     layer = [TOP]
     for lv in range(depth):
-        nxt = []
-        for par in layer:
-            for sub in searches[par].maximal_subsets:
-                nid = grow(par, [names.index(n) for n in sub], lv + 1 < depth)
-                if nid is not None:
-                    nxt.append(nid)
-        layer = nxt
+        layer = run([plan(par, [names.index(n) for n in sub], lv + 1 < depth)
+                     for par in layer for sub in searches[par].maximal_subsets])
     if singletons and len(bases) > 1:
+        planned = []
         for i in range(len(bases)):
             holders = [n for n in searches if i in subset_of[n]]
             par = max(holders, key=lambda n: (level_of[n], -list(searches).index(n)))
-            grow(par, [i], False, batch=True)
+            planned.append(plan(par, [i], False, batch=True))
+        run(planned)
 
     # each node's value beyond its parent's, over its own policies
     generals = {n: r.general for n, r in searches.items()}
@@ -193,6 +213,11 @@ def build_lattice(policies, *, scorer=None, grammar="door", epsilon: float = 0.0
     why = {n: "utility" for n in searches if n not in kept}
     why.update({n: "unsafe" for n in secured["dropped"]})
     return LatticeResult(general, searches, [n for n in searches if n in why], gains, time.perf_counter() - tic, why)
+
+
+def _continue_all(tasks: list) -> list:
+    """Lattice nodes' searches, each ``(parent, subset, options)`` (module level, so that worker processes run it)."""
+    return [continue_search(parent, subset, **opts) for parent, subset, opts in tasks]
 
 
 def _assemble(top, searches, parent_of, subset_of, names, kept, gains) -> GeneralPolicy:

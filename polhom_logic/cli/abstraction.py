@@ -152,7 +152,7 @@ def _cmd_abstract(args) -> int:
         from ..utility import abstract_lattice
         lattice = abstract_lattice(bases, grammar=grammar, epsilon=args.epsilon, seed=args.seed,
                                    trajectories=args.trajectories, depth=args.depth, max_states=args.max_states,
-                                   allow_unconverged=args.allow_unconverged)
+                                   allow_unconverged=args.allow_unconverged, jobs=args.jobs)
         general, res, seconds = lattice.general, lattice.searches["top"], lattice.seconds
     else:
         scorer = None

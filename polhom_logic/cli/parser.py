@@ -133,6 +133,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="one general policy, no lattice (then --score applies)")
     s.add_argument("--allow-unconverged", action="store_true",
                    help="use policies their learner recorded as not converged (flagged in the skill)")
+    s.add_argument("--jobs", type=_int_in(1, MAX_JOBS, "a number of processes"), default=1,
+                   help="processes for the lattice's node searches (the lattice does not depend on it)")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_abstract)
 
