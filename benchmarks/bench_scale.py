@@ -5,7 +5,7 @@ rooms=4)``, every door of each, value iteration), the first N for N in ``--polic
 the single general policy (``abstract_policies``, with its maximal subsets) and, up to
 ``--lattice-up-to`` policies, the lattice (``utility.abstract_lattice``). Each
 measurement runs in its own process (its peak memory is its own; the compiled kernels
-load from numba's cache), after one warm-up abstraction of the five E1 policies there.
+load from numba's cache), a fresh interpreter each, after one warm-up abstraction of the five E1 policies there.
 World size is ``bench_abstraction.py``'s. Prints the figures and writes
 ``benchmarks/results/scale.json``. Targets (issue 34): 40 policies single <= 20 s and
 lattice <= 60 s; 160 policies single <= 60 s and lattice <= 4 min; time per policy flat
@@ -18,10 +18,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import multiprocessing
 import resource
+import subprocess
+import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 
@@ -93,14 +93,20 @@ def main(argv=None) -> dict:
     ap.add_argument("--lattice-jobs", type=int, default=1, help="processes for the lattice's node searches")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "scale.json"))
     ap.add_argument("--plot", default=None, help="also draw the figures into this PNG (e.g. docs/img/scale.png)")
+    ap.add_argument("--one", nargs=3, type=int, metavar=("N", "LATTICE", "JOBS"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.one:                     # one measurement, in this fresh process: its row as JSON
+        print(json.dumps(_measure(args.one[0], bool(args.one[1]), args.one[2])))
+        return {}
     rows = []
     for lattice in (False, True):
         for n in args.policies:
             if lattice and n > args.lattice_up_to:
                 continue
-            with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool:
-                row = pool.submit(_measure, n, lattice, args.lattice_jobs).result()
+            # a fresh interpreter (not a multiprocessing worker, in which the lattice's own worker pool would hang)
+            done = subprocess.run([sys.executable, __file__, "--one", str(n), str(int(lattice)), str(args.lattice_jobs)],
+                                  capture_output=True, text=True, check=True)
+            row = json.loads(done.stdout.strip().splitlines()[-1])
             target = TARGETS.get((n, lattice))
             row["target_seconds"], row["met"] = target, None if target is None else row["seconds"] <= target
             rows.append(row)

@@ -194,6 +194,11 @@ def build_lattice(policies, *, scorer=None, grammar="door", epsilon: float = 0.0
             par = max(holders, key=lambda n: (level_of[n], -list(searches).index(n)))
             planned.append(plan(par, [i], False, batch=True))
         run(planned)
+    if jobs > 1:
+        # the worker processes would idle on for minutes holding this process's pipes: a caller that is itself a
+        # worker (of concurrent.futures, say) could not end until they do
+        from joblib.externals.loky import get_reusable_executor
+        get_reusable_executor().shutdown(wait=True)
 
     # each node's value beyond its parent's, over its own policies
     generals = {n: r.general for n, r in searches.items()}
