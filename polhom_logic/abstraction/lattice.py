@@ -173,10 +173,10 @@ def build_lattice(policies, *, scorer=None, grammar="door", epsilon: float = 0.0
         if jobs > 1 and len(tasks) > 1:
             from joblib import Parallel, delayed
             n = min(jobs, len(tasks))          # one chunk per process: a parent shared by its tasks travels once
-            chunks = Parallel(n_jobs=n, backend="loky")(delayed(_continue_all)(tasks[k::n]) for k in range(n))
+            chunks = Parallel(n_jobs=n, backend="loky")(delayed(_continue_all)(tasks[k::n], True) for k in range(n))
             found = [None] * len(tasks)
             for k, chunk in enumerate(chunks):
-                found[k::n] = chunk
+                found[k::n] = [_relink(res, tasks[k + n * j][0]) for j, res in enumerate(chunk)]
         else:
             found = _continue_all(tasks)
         for (nid, *_), res in zip(planned, found):
@@ -220,9 +220,35 @@ def build_lattice(policies, *, scorer=None, grammar="door", epsilon: float = 0.0
     return LatticeResult(general, searches, [n for n in searches if n in why], gains, time.perf_counter() - tic, why)
 
 
-def _continue_all(tasks: list) -> list:
-    """Lattice nodes' searches, each ``(parent, subset, options)`` (module level, so that worker processes run it)."""
-    return [continue_search(parent, subset, **opts) for parent, subset, opts in tasks]
+def _continue_all(tasks: list, light: bool = False) -> list:
+    """Lattice nodes' searches, each ``(parent, subset, options)`` (module level, so that worker processes run it).
+
+    With ``light`` (in a worker) each result leaves out what its search state and scorer share with
+    the parent's — the policies, the fitter, the sampled tasks: most of its size — and the caller
+    puts the parent's own back (:func:`_relink`), as a search in the caller's process would share them.
+    """
+    out = []
+    for parent, subset, opts in tasks:
+        res = continue_search(parent, subset, **opts)
+        if light:
+            res._shared = {}
+            for name, mine, theirs in (("state", res._state, parent._state), ("scorer", res._state.scorer, parent._state.scorer)):
+                same = [k for k, v in vars(mine).items() if k in vars(theirs) and vars(theirs)[k] is v]
+                res._shared[name] = same
+                for k in same:
+                    setattr(mine, k, None)
+        out.append(res)
+    return out
+
+
+def _relink(res, parent):
+    """Put back into a worker's result what it left out (see :func:`_continue_all`)."""
+    shared = res.__dict__.pop("_shared", None)
+    if shared is not None:
+        for name, mine, theirs in (("state", res._state, parent._state), ("scorer", res._state.scorer, parent._state.scorer)):
+            for k in shared[name]:
+                setattr(mine, k, getattr(theirs, k))
+    return res
 
 
 def _assemble(top, searches, parent_of, subset_of, names, kept, gains) -> GeneralPolicy:
