@@ -118,16 +118,10 @@ def test_a_lattice_searched_in_two_processes_is_the_lattice_searched_in_one():
     assert len(one.searches) == 3
     assert json.dumps(skill_to_json(one.general), sort_keys=True) == json.dumps(skill_to_json(two.general), sort_keys=True)
     assert one.dropped == two.dropped and one.gains == two.gains
-    with pytest.raises(ParameterError, match=r"^jobs: expected a positive whole number of processes, got 0$"):
-        abstract_lattice(load_reach_door_policies(), max_states=3, jobs=0)
-
-
-def test_a_lattice_in_processes_leaves_no_worker_behind():
     # the pool's idle workers held the caller's pipes for minutes: a concurrent.futures worker that built a lattice
-    # with jobs=2 returned its result, then could not end
+    # with jobs=2 returned its result, then could not end. None is left behind
     from joblib.externals.loky import reusable_executor
-    from polhom_logic.datasets import load_reach_door_policies
-    from polhom_logic.utility import abstract_lattice
-    assert len(abstract_lattice(load_reach_door_policies(), max_states=12, seed=0, jobs=2).searches) == 3
     pool = reusable_executor._executor
     assert pool is None or not any(p.is_alive() for p in (pool._processes or {}).values())
+    with pytest.raises(ParameterError, match=r"^jobs: expected a positive whole number of processes, got 0$"):
+        abstract_lattice(load_reach_door_policies(), max_states=3, jobs=0)
