@@ -136,10 +136,9 @@ def door_families() -> list[str]:
     """Every registered MiniGrid family (its newest version) whose seed-0 layout converts and has a door."""
     from polhom_logic.envs.minigrid import minigrid_world
     newest: dict = {}
-    for k in sorted(gym.registry):
+    for k in sorted(gym.registry, key=lambda k: int(k.rpartition("-v")[2]) if k.rpartition("-v")[2].isdigit() else 0):
         if k.startswith("MiniGrid-") and "WFC" not in k:
-            base, _, ver = k.rpartition("-v")
-            newest[base] = max(newest.get(base, k), k, key=lambda x: int(x.rpartition("-v")[2]))
+            newest[k.rpartition("-v")[0]] = k          # ascending versions: the last one kept is the newest
     out = []
     for env_id in newest.values():
         try:

@@ -164,10 +164,6 @@ class _State:
             hit = self._compat[key] = _linf(dict(ki[1]), dict(kj[1])) <= self.eps + TOL
         return hit
 
-    def scope(self, policies, action=None) -> tuple:
-        """The states a rule for ``policies`` must tell apart (:meth:`RuleFitter.scope`, given this search's prefix)."""
-        return self.fitter.scope(policies, action, self.before)
-
     def induce(self, positives: np.ndarray, policies=None, start: int = 400, rounds: int = 6, action=None):
         """(rule, covered mask) for a global positive mask (:meth:`RuleFitter.induce`); counts the fits it made."""
         rule, mask, fitted = self.fitter.induce(positives, policies, start, rounds, action, self.before)

@@ -232,7 +232,7 @@ def _continue_all(tasks: list, light: bool = False) -> list:
         res = continue_search(parent, subset, **opts)
         if light:
             res._shared = {}
-            for name, mine, theirs in (("state", res._state, parent._state), ("scorer", res._state.scorer, parent._state.scorer)):
+            for name, mine, theirs in _sharing(res, parent):
                 same = [k for k, v in vars(mine).items() if k in vars(theirs) and vars(theirs)[k] is v]
                 res._shared[name] = same
                 for k in same:
@@ -241,11 +241,16 @@ def _continue_all(tasks: list, light: bool = False) -> list:
     return out
 
 
+def _sharing(res, parent) -> tuple:
+    """The objects of a node's search that may share attributes with its parent's: its state and its scorer."""
+    return (("state", res._state, parent._state), ("scorer", res._state.scorer, parent._state.scorer))
+
+
 def _relink(res, parent):
     """Put back into a worker's result what it left out (see :func:`_continue_all`)."""
     shared = res.__dict__.pop("_shared", None)
     if shared is not None:
-        for name, mine, theirs in (("state", res._state, parent._state), ("scorer", res._state.scorer, parent._state.scorer)):
+        for name, mine, theirs in _sharing(res, parent):
             for k in shared[name]:
                 setattr(mine, k, getattr(theirs, k))
     return res

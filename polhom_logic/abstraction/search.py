@@ -477,9 +477,13 @@ def _supports(st: _State, in_play, groups) -> list[tuple]:
                              if nodes[a][0] != nodes[b][0] and st.compatible(nodes[a][1], nodes[b][1]))
             for clique in nx.find_cliques(g):
                 sets.add(tuple(sorted({nodes[c][0] for c in clique}, key=order.get)))
-    ranked = sorted(sets, key=lambda t: (-len(t), [order[i] for i in t]))
+    return _maximal_first(sets, order)
+
+
+def _maximal_first(sets, order: dict) -> list[tuple]:
+    """The sets no other contains, largest first, then in ``order`` (as an enumeration of all subsets lists them)."""
     out: list[tuple] = []
-    for t in ranked:
+    for t in sorted(set(sets), key=lambda t: (-len(t), [order[i] for i in t])):
         if not any(set(t) <= set(u) for u in out):
             out.append(t)
     return out
@@ -518,9 +522,4 @@ def _maximal_subsets(st: _State, in_play, groups, max_solutions, max_evaluations
                     grown.append(i)
             if grown:
                 found.append(tuple(grown))
-    ranked = sorted(set(found), key=lambda t: (-len(t), [order[i] for i in t]))
-    out: list[tuple] = []
-    for t in ranked:
-        if not any(set(t) < set(u) for u in out):
-            out.append(t)
-    return [list(t) for t in out]
+    return [list(t) for t in _maximal_first(found, order)]

@@ -33,10 +33,12 @@ def _grammar_for(args, metas) -> tuple[str, str]:
 
 def _cmd_features(args) -> int:
     from ..experiments.showcase import grammar_goal, grammar_on_world
+    from ..features import load_grammar
     x, y, o, *f = _ints(args.state, "--state", (3, 4))
     gx, gy, *gf = _ints(args.goal, "--goal", (2, 3))
-    goal = grammar_goal(args.grammar, gx, gy, gf[0] if gf else 0, world=args.world)
-    g, world, obs, space = grammar_on_world(args.grammar, args.world, goal)
+    g = load_grammar(args.grammar)           # once, for the goal binding and the features
+    goal = grammar_goal(g, gx, gy, gf[0] if gf else 0, world=args.world)
+    g, world, obs, space = grammar_on_world(g, args.world, goal)
     s = world.state_id(x, y, o, f[0] if f else 0)
     row = space.transform(obs)[s]
     feats = [{"name": ft.name, "expression": str(ft.expr), "text": ft.text, "kind": ft.kind,

@@ -534,8 +534,7 @@ class Episode:
             k = draw_outcome(cum[s][action], u)
         s2 = nxt[s][action][k]
         term = done[s][action][k]
-        self._t += 1
-        trunc = self.max_episode_steps is not None and self._t >= self.max_episode_steps and not term
+        trunc = self._tick() and not term
         self._state = s2
         return s2, rew[s][action][k], term, trunc, m._info(s2)
 
@@ -551,6 +550,9 @@ class Episode:
         s = self._state
         if s is None:
             raise ParameterError("idle() called before reset()")
+        return s, float(self.model.step_reward), False, bool(self._tick()), self.model._info(s)
+
+    def _tick(self) -> bool:
+        """Count a step; whether the episode has now reached its step limit."""
         self._t += 1
-        trunc = self.max_episode_steps is not None and self._t >= self.max_episode_steps
-        return s, float(self.model.step_reward), False, bool(trunc), self.model._info(s)
+        return self.max_episode_steps is not None and self._t >= self.max_episode_steps

@@ -18,6 +18,12 @@ __all__ = ["GRAMMAR_WORLDS", "grammar_world", "grammar_goal", "grammar_on_world"
 GRAMMAR_WORLDS = {"object": "e6_objects_four_rooms", "chores": "e6_two_floors"}
 
 
+def _loaded(grammar):
+    """A loaded :class:`~polhom_logic.features.Grammar` as it is, else the grammar of that name or file."""
+    from ..features import Grammar, load_grammar
+    return grammar if isinstance(grammar, Grammar) else load_grammar(grammar)
+
+
 def grammar_world(grammar_name: str, world: str | None = None) -> str:
     """``world``, or the world a grammar's features are shown on by default.
 
@@ -70,8 +76,7 @@ def grammar_goal(grammar, x: int, y: int, floor: int = 0, *, world: str | None =
     >>> grammar_goal("door", 2, 3)
     {'x': 2, 'y': 3, 'floor': 0}
     """
-    from ..features import load_grammar
-    name = grammar.name if hasattr(grammar, "sorts") else load_grammar(grammar).name
+    name = _loaded(grammar).name
     grid = load_map(grammar_world(name, world))
     inside = 0 <= floor < grid.n_floors and 0 <= x < grid.width and 0 <= y < grid.height
     if not inside or grid.cells[floor, y, x] == Cell.WALL:
@@ -111,8 +116,8 @@ def grammar_on_world(grammar, world: str | None = None, goal: dict | None = None
     >>> g.name, world.n_states, len(space.features_)
     ('door', 834, 29)
     """
-    from ..features import FeatureSpace, load_grammar, observations
-    g = grammar if hasattr(grammar, "sorts") else load_grammar(grammar)
+    from ..features import FeatureSpace, observations
+    g = _loaded(grammar)
     grid = load_map(grammar_world(g.name, world))
     if g.name == "chores":              # a second level's attributes: CLEAN ROOMS and its subgoals
         from ..reuse.chores import chore_attributes
