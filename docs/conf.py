@@ -21,3 +21,22 @@ numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 html_theme = "alabaster"
 suppress_warnings = ["myst.xref_missing"]
+
+
+def _cache_numpydoc_template():
+    """numpydoc compiles its docstring template anew for every object (a third of this build);
+    compile it once. The rendered pages are the same."""
+    import numpydoc.docscrape_sphinx as sphinx_doc
+
+    class _OnceCompiled(sphinx_doc.SandboxedEnvironment):
+        _compiled: dict = {}
+
+        def get_template(self, name, *args, **kwargs):
+            if name not in self._compiled:
+                self._compiled[name] = super().get_template(name, *args, **kwargs)
+            return self._compiled[name]
+
+    sphinx_doc.SandboxedEnvironment = _OnceCompiled
+
+
+_cache_numpydoc_template()

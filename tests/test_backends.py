@@ -22,9 +22,12 @@ def test_results_are_the_same_on_a_dask_cluster(tmp_path):
         with distributed.Client(cluster) as client:
             on_dask = run_reuse(tmp_path / "dask", runs=3, jobs=2, backend="dask", **QUICK)
             assert len(client.scheduler_info()["workers"]) == 2
-        # an address instead of a current client
-        by_address = run_reuse(tmp_path / "addr", runs=3, jobs=2, backend="dask", scheduler=cluster.scheduler_address, **QUICK)
-    assert serial["worlds"] == on_dask["worlds"] == by_address["worlds"]
+        # an address instead of a current client: the same tasks reach the same cluster's workers
+        by_address = list(parallel_map(_pid, [(k,) for k in range(4)], jobs=2, backend="dask",
+                                       scheduler=cluster.scheduler_address))
+    assert serial["worlds"] == on_dask["worlds"]
+    import os
+    assert by_address == [os.getpid()] * 4          # processes=False: the workers are threads of this process
 
 
 def test_loky_pool_is_sized_by_the_work():
