@@ -267,3 +267,43 @@ def test_the_utility_kernels_equal_their_numpy_twin():
     assert runs[0] == runs[1]
     with pytest.raises(ParameterError, match=r"^engine: expected 'compiled' or 'reference', got 'gpu'$"):
         UtilityGain(tasks, engine="gpu")
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 10_000), st.sampled_from([0.0, 1.0, 2.0]))
+def test_the_compiled_greedy_return_is_its_numpy_twin_to_the_bit(seed, ties):
+    """Issue 35: the learning curve's evaluation in a deterministic world, compiled; the same returns."""
+    from polhom_logic.datasets import load_reach_door_skill
+    from polhom_logic.kernels import greedy_chain_returns
+    from polhom_logic.reuse import general_options
+    from polhom_logic.reuse.macro import _exact_return
+    w = _novel_three_rooms()
+    opts = general_options(load_reach_door_skill(), w, weight=2.0)
+    table = macro_table(w, opts, 0.99)
+    rng = np.random.default_rng(seed)
+    q = np.round(rng.normal(size=(w.n_states, w.n_actions + len(opts))), 0) * ties      # ties: first maximum wins
+    arrays = [np.ascontiguousarray(x) for x in table[:4]]
+    assert float(greedy_chain_returns(q, *arrays, w.start_states, 12).mean()) == _exact_return(q, table, w.start_states)
+
+
+_WORLDS = {}
+
+
+def _novel_three_rooms():
+    if "w" not in _WORLDS:
+        g = load_map("e1_novel_three_rooms")
+        _WORLDS["w"] = GridWorld(g, ReachDoor(goal=g.goal_door))
+    return _WORLDS["w"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.lists(st.floats(0.01, 5.0), min_size=0, max_size=6), min_size=1, max_size=8))
+def test_cumulative_weights_are_numpy_s_per_state(segments):
+    from polhom_logic.kernels import cumulative_weights
+    w = np.array([x for seg in segments for x in seg], dtype=float)
+    ptr = np.concatenate([[0], np.cumsum([len(seg) for seg in segments])]).astype(np.int64)
+    got = cumulative_weights(w, ptr)
+    for s, seg in enumerate(segments):
+        if seg:
+            c = np.cumsum(np.array(seg))
+            assert got[ptr[s]:ptr[s + 1]].tolist() == (c / c[-1]).tolist()

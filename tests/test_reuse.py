@@ -176,7 +176,9 @@ def test_steps_to_share_in_chores_is_curve_steps_to_not_its_own_copy():
     from polhom_logic.reuse import level_stats
     neg = Curve(np.array([1.0, 2.0, 3.0]), np.array([-24.0, -15.0, -8.0]), -7.0, -25.0)
     assert neg.level(0.5) == -16.0
-    assert level_stats([neg], 0.5) == LevelStats(2.0, 0.0, 2.0, 1, 1)
+    got = level_stats([neg], 0.5)
+    assert (got.mean, got.std, got.median, got.reached, got.runs) == (2.0, 0.0, 2.0, 1, 1)
+    assert got == LevelStats(2.0, 0.0, 2.0, 1, 1, budget=3.0, censored_mean=2.0, km_median=2.0, ci=None)
 
 
 def test_a_curve_floor_is_the_tasks_never_finishing_return_with_no_silent_default():

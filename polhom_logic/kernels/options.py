@@ -237,3 +237,72 @@ def macro_outcomes(opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne
                 n += tau
             ptr[s * K + k + 1] = n
     return out_n, out_r, out_t, out_d, ptr, path_s[:n], path_a[:n], path_r[:n], path_s2[:n], path_d[:n]
+
+
+@njit(cache=True)
+def greedy_chain_returns(q, nxt, rew, disc, done, starts, doublings):
+    """The greedy policy's exact return from each start of a deterministic world (the learning curve's evaluation).
+
+    The compiled twin of :func:`polhom_logic.reuse.macro._exact_return` before its mean:
+    each state's greedy choice (the first maximum of its row of ``q``) is one transition
+    of the macro table (``nxt``, ``rew``, ``disc``, ``done``), and pointer doubling sums
+    ``2^doublings`` of them (:func:`polhom_logic.reuse.chain_return`), operation for
+    operation, so the returns are the same to the bit.
+
+    Parameters
+    ----------
+    q : ndarray of float, shape (n_states, n_actions)
+        The learner's values (primitive actions, then options).
+    nxt, rew, disc, done : ndarray, shape (n_states, n_actions)
+        The macro table's next state (``< 0``: it stays), reward, ``γ^τ`` and end flag.
+    starts : ndarray of int
+    doublings : int
+        ``2^doublings`` transitions are summed (fewer once every chain has ended).
+
+    Returns
+    -------
+    ndarray of float
+        The return from each start.
+
+    Examples
+    --------
+    A corridor 0 → 1 → 2, one action; entering 2 ends the episode with reward 1:
+
+    >>> q = np.zeros((3, 1))
+    >>> nxt = np.array([[1], [2], [-1]]); rew = np.array([[0.0], [1.0], [0.0]])
+    >>> disc = np.full((3, 1), 0.9); done = np.array([[False], [True], [True]])
+    >>> greedy_chain_returns(q, nxt, rew, disc, done, np.array([0, 1]), 12)
+    array([0.9, 1. ])
+    """
+    n = q.shape[0]
+    N = np.empty(n, dtype=np.int64)
+    R = np.empty(n)
+    D = np.empty(n)
+    for s in range(n):
+        a = 0
+        best = q[s, 0]
+        for b in range(1, q.shape[1]):
+            if q[s, b] > best:
+                best = q[s, b]
+                a = b
+        t = nxt[s, a]
+        N[s] = s if t < 0 else t
+        R[s] = float(rew[s, a])
+        D[s] = disc[s, a] * (0.0 if done[s, a] else 1.0)
+    R2 = np.empty(n)
+    D2 = np.empty(n)
+    N2 = np.empty(n, dtype=np.int64)
+    for _ in range(doublings):
+        if D.max() == 0.0:            # every chain has ended: more doublings add exactly nothing
+            break
+        for s in range(n):
+            R2[s] = R[s] + D[s] * R[N[s]]
+            D2[s] = D[s] * D[N[s]]
+            N2[s] = N[N[s]]
+        R, R2 = R2, R
+        D, D2 = D2, D
+        N, N2 = N2, N
+    out = np.empty(len(starts))
+    for i in range(len(starts)):
+        out[i] = R[starts[i]]
+    return out

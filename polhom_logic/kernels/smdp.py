@@ -469,3 +469,41 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
             in_ep = 0
     st[0], st[1], st[2], st[3], st[4], st[5], st[6], st[7] = s, ep_t, episodes, calls, opt_steps, t, bi, in_ep
     return t
+
+
+@njit(cache=True)
+def cumulative_weights(weights, ptr):
+    """Per state, the normalised cumulative exploration weights of its available actions.
+
+    ``weights[ptr[s]:ptr[s + 1]]`` are state ``s``'s; each segment becomes its running sum
+    over its total (the same sums, in the same order, as ``np.cumsum(w) / np.cumsum(w)[-1]``
+    per state). Empty segments stay empty.
+
+    Parameters
+    ----------
+    weights : ndarray of float
+        The available actions' weights, state after state.
+    ptr : ndarray of int
+        Where each state's segment begins (``len(ptr) = n_states + 1``).
+
+    Returns
+    -------
+    ndarray of float
+
+    Examples
+    --------
+    >>> cumulative_weights(np.array([1.0, 1.0, 2.0, 5.0]), np.array([0, 3, 3, 4]))
+    array([0.25, 0.5 , 1.  , 1.  ])
+    """
+    out = np.empty(weights.shape[0])
+    for s in range(ptr.shape[0] - 1):
+        lo, hi = ptr[s], ptr[s + 1]
+        if hi == lo:
+            continue
+        acc = 0.0
+        for j in range(lo, hi):
+            acc += weights[j]
+            out[j] = acc
+        for j in range(lo, hi):
+            out[j] = out[j] / acc
+    return out

@@ -13,8 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import ParameterError
+from .evaluation import LEVELS, bootstrap_interval, censored_times, compare_times, kaplan_meier_median
 
-__all__ = ["Curve", "LevelStats", "CurveSummary", "curve_summary", "level_stats", "never_finishing_return",
+__all__ = ["Curve", "LevelStats", "CurveSummary", "curve_summary", "level_stats", "summarise_conditions", "never_finishing_return",
            "save_curves", "load_curves"]
 
 
@@ -91,10 +92,31 @@ class Curve:
     def normalised(self) -> np.ndarray:
         return (self.returns - self.floor) / (self.optimal - self.floor)
 
+    def auc(self) -> float:
+        """The area under the normalised curve over the budget, each evaluation standing for the steps since the one before.
+
+        ``Σ_k n_k (t_k − t_{k−1}) / t_last`` with ``t_{−1} = 0``: the mean of the normalised
+        returns when evaluations are evenly spaced from ``eval_every``, and not weighted
+        towards a finely evaluated start when they are not (an evaluation at step 0 has no
+        width). ``nan`` for a curve without evaluations.
+        """
+        if not len(self.steps) or self.steps[-1] <= 0:
+            return float("nan") if not len(self.steps) else float(self.normalised().mean())
+        width = np.diff(np.concatenate([[0.0], self.steps]))
+        return float((self.normalised() * width).sum() / self.steps[-1])
+
 
 @dataclass(frozen=True)
 class LevelStats:
-    """Steps to a level of the optimal return, over runs.
+    """Steps to a level of the optimal return, over runs, with the runs that never got there said.
+
+    A run that does not reach the level is *censored* at its last evaluation (the
+    budget): its steps are at least that. ``censored_mean`` counts it there, so it is the
+    mean when no run is censored and a lower bound otherwise; ``km_median`` is the
+    Kaplan–Meier median (``None``: beyond the budget, half the runs or more censored);
+    ``ci`` is the 95% bootstrap interval of ``censored_mean``
+    (:func:`~polhom_logic.reuse.evaluation.bootstrap_interval`). ``mean``, ``std`` and
+    ``median`` are over the runs that reached the level only, named as such in every table.
 
     Parameters
     ----------
@@ -103,11 +125,17 @@ class LevelStats:
     reached : int
         How many runs reached it.
     runs : int
+    budget : float, optional
+        Where unreached runs are censored (their last evaluation).
+    censored_mean, km_median : float, optional
+    ci : tuple of float, optional
 
     Examples
     --------
     >>> LevelStats(1500.0, 0.0, 1500.0, 3, 3).reached
     3
+    >>> LevelStats(None, None, None, 0, 10, budget=20_000.0, censored_mean=20_000.0).text()
+    '≥ 20,000 (0/10 reached)'
     """
 
     mean: float | None
@@ -115,23 +143,60 @@ class LevelStats:
     median: float | None
     reached: int
     runs: int
+    budget: float | None = None
+    censored_mean: float | None = None
+    km_median: float | None = None
+    ci: tuple | None = None
+
+    @property
+    def censored(self) -> int:
+        """Runs that never reached the level."""
+        return self.runs - self.reached
+
+    def text(self, statistic: str = "censored_mean") -> str:
+        """``statistic`` as a table prints it: "≥" where censored runs make it a lower bound, the reached runs counted.
+
+        ``statistic`` is ``"censored_mean"`` or ``"km_median"`` (a median beyond the
+        budget prints as "> budget").
+        """
+        value = getattr(self, statistic)
+        if value is None:
+            body = "—" if self.budget is None else f"> {self.budget:,.0f}"
+        else:
+            lower = self.censored > 0 and statistic == "censored_mean"
+            body = f"{'≥ ' if lower else ''}{value:,.0f}"
+        return f"{body} ({self.reached}/{self.runs} reached)"
+
+    def to_dict(self) -> dict:
+        out = {k: getattr(self, k) for k in ("mean", "std", "median", "reached", "runs", "budget", "censored_mean",
+                                             "km_median")}
+        return {**out, "censored": self.censored, "ci": None if self.ci is None else list(self.ci)}
 
 
 @dataclass(frozen=True)
 class CurveSummary:
-    """What a set of learning curves shows (:func:`curve_summary`).
+    """What a set of learning curves shows (:func:`curve_summary`), in the transfer literature's terms.
 
     ``to_dict()`` gives the JSON form written to ``results.json``; ``to_row()`` one flat row
     of a tidy table.
 
     Parameters
     ----------
-    steps_to_90, steps_to_99 : LevelStats
+    steps_to_90, steps_to_99, steps_to_50 : LevelStats
+        Time to threshold (Taylor & Stone 2009), censoring counted.
     auc : float
-        Mean normalised area under the curves.
+        Total reward: the mean over runs of :meth:`Curve.auc`, the normalised area.
     final_return : float or None
         Mean return at the last evaluation.
     optimal_return : float
+    jumpstart : float, optional
+        Mean normalised return of the greedy policy before any learning (the curves'
+        evaluation at step 0; ``None`` where they have none).
+    asymptotic : float, optional
+        Asymptotic performance: the mean normalised return over the evaluations of the
+        last 10% of the budget.
+    auc_ci, final_return_ci : tuple of float, optional
+        95% bootstrap intervals over runs.
 
     Examples
     --------
@@ -145,18 +210,36 @@ class CurveSummary:
     auc: float
     final_return: float | None
     optimal_return: float
+    steps_to_50: LevelStats | None = None
+    jumpstart: float | None = None
+    asymptotic: float | None = None
+    auc_ci: tuple | None = None
+    final_return_ci: tuple | None = None
 
     def to_dict(self) -> dict:
-        return {"steps_to_90": vars(self.steps_to_90).copy(), "steps_to_99": vars(self.steps_to_99).copy(),
-                "auc": self.auc, "final_return": self.final_return, "optimal_return": self.optimal_return}
+        levels = {k: getattr(self, k).to_dict() for k in ("steps_to_50", "steps_to_90", "steps_to_99")
+                  if getattr(self, k) is not None}
+        return {**levels, "auc": self.auc, "auc_ci": _listed(self.auc_ci), "final_return": self.final_return,
+                "final_return_ci": _listed(self.final_return_ci), "optimal_return": self.optimal_return,
+                "jumpstart": self.jumpstart, "asymptotic": self.asymptotic}
 
     def to_row(self) -> dict:
-        row = {f"{level}_{k}": v for level in ("steps_to_90", "steps_to_99") for k, v in vars(getattr(self, level)).items()}
-        return {**row, "auc": self.auc, "final_return": self.final_return, "optimal_return": self.optimal_return}
+        row = {}
+        for level in ("steps_to_50", "steps_to_90", "steps_to_99"):
+            st = getattr(self, level)
+            if st is not None:
+                row.update({f"{level}_{k}": v for k, v in st.to_dict().items() if k != "ci"})
+                row[f"{level}_ci_low"], row[f"{level}_ci_high"] = st.ci if st.ci is not None else (None, None)
+        return {**row, "auc": self.auc, "final_return": self.final_return, "optimal_return": self.optimal_return,
+                "jumpstart": self.jumpstart, "asymptotic": self.asymptotic}
 
 
-def level_stats(curves: list[Curve], share: float) -> LevelStats:
-    """Steps to ``share`` of the optimal return (:meth:`Curve.steps_to`), over runs: mean, spread, how many got there.
+def _listed(ci):
+    return None if ci is None else list(ci)
+
+
+def level_stats(curves: list[Curve], share: float, seed: int = 0) -> LevelStats:
+    """Steps to ``share`` of the optimal return (:meth:`Curve.steps_to`), over runs, censoring counted.
 
     Parameters
     ----------
@@ -165,33 +248,43 @@ def level_stats(curves: list[Curve], share: float) -> LevelStats:
     share : float
         The level, a share of the optimal return (see :meth:`Curve.level` for a
         non-positive optimum).
+    seed : int
+        Seeds the bootstrap interval.
 
     Returns
     -------
     LevelStats
         Mean, standard deviation and median over the runs that reached the level;
-        ``reached`` of ``runs``.
+        ``reached`` of ``runs``; the censored mean with its interval and the Kaplan–Meier
+        median over every run.
 
     Examples
     --------
     >>> up = Curve(np.array([1.0, 2.0]), np.array([10.0, 60.0]), 100.0, -25.0)
     >>> flat = Curve(np.array([1.0, 2.0]), np.array([10.0, 20.0]), 100.0, -25.0)
-    >>> level_stats([up, flat], 0.5)
-    LevelStats(mean=2.0, std=0.0, median=2.0, reached=1, runs=2)
+    >>> s = level_stats([up, flat], 0.5)
+    >>> s.mean, s.reached, s.censored_mean, s.km_median, s.text()
+    (2.0, 1, 2.0, 2.0, '≥ 2 (1/2 reached)')
     """
-    vals = [c.steps_to(share) for c in curves]
-    got = [v for v in vals if v is not None]
-    return LevelStats(float(np.mean(got)) if got else None, float(np.std(got)) if got else None,
-                      float(np.median(got)) if got else None, len(got), len(vals))
+    times, reached = censored_times(curves, share)
+    got = times[reached]
+    budget = float(max((c.steps[-1] for c in curves if len(c.steps)), default=0.0))
+    return LevelStats(float(np.mean(got)) if len(got) else None, float(np.std(got)) if len(got) else None,
+                      float(np.median(got)) if len(got) else None, int(reached.sum()), len(times), budget=budget,
+                      censored_mean=float(times.mean()) if len(times) else None,
+                      km_median=kaplan_meier_median(times, reached) if len(times) else None,
+                      ci=bootstrap_interval(times, seed=seed) if len(times) else None)
 
 
-def curve_summary(curves: list[Curve]) -> CurveSummary:
-    """Across runs: steps to 90% / 99% of the optimal return (mean over runs that got there), AUC, final return.
+def curve_summary(curves: list[Curve], seed: int = 0) -> CurveSummary:
+    """Across runs: time to 50/90/99% of the optimal return, jumpstart, total reward (AUC), asymptotic and final return.
 
     Parameters
     ----------
     curves : list of Curve
         One per run, evaluated at the same steps.
+    seed : int
+        Seeds the bootstrap intervals.
 
     Returns
     -------
@@ -199,18 +292,80 @@ def curve_summary(curves: list[Curve]) -> CurveSummary:
 
     Examples
     --------
-    >>> c = Curve(np.array([1.0, 2.0, 3.0]), np.array([-25.0, 40.0, 95.0]), 100.0, -25.0)
+    >>> c = Curve(np.array([0.0, 1.0, 2.0, 3.0]), np.array([-25.0, -25.0, 40.0, 95.0]), 100.0, -25.0)
     >>> s = curve_summary([c, c])
-    >>> s.steps_to_90.mean, s.steps_to_90.reached, s.steps_to_99.reached
-    (3.0, 2, 0)
+    >>> s.steps_to_90.mean, s.steps_to_90.reached, s.steps_to_99.reached, s.jumpstart, round(s.auc, 3)
+    (3.0, 2, 0, 0.0, 0.493)
     """
     if not curves:
         raise ParameterError("curves: expected at least one learning curve")
     R = np.array([c.returns for c in curves])
     opt = np.array([c.optimal for c in curves])
-    return CurveSummary(level_stats(curves, 0.9), level_stats(curves, 0.99),
-                        float(np.mean([c.normalised().mean() for c in curves])),
-                        float(R[:, -1].mean()) if R.shape[1] else None, float(opt.mean()))
+    aucs = np.array([c.auc() for c in curves])
+    finals = R[:, -1] if R.shape[1] else None
+    first = curves[0].steps
+    jump = float(np.mean([c.normalised()[0] for c in curves])) if len(first) and first[0] == 0 else None
+    tail = [c.normalised()[c.steps >= 0.9 * c.steps[-1]] for c in curves if len(c.steps)]
+    return CurveSummary(level_stats(curves, 0.9, seed), level_stats(curves, 0.99, seed), float(np.mean(aucs)),
+                        float(finals.mean()) if finals is not None else None, float(opt.mean()),
+                        steps_to_50=level_stats(curves, 0.5, seed), jumpstart=jump,
+                        asymptotic=float(np.mean(np.concatenate(tail))) if tail else None,
+                        auc_ci=bootstrap_interval(aucs, seed=seed) if not np.isnan(aucs).any() else None,
+                        final_return_ci=bootstrap_interval(finals, seed=seed) if finals is not None else None)
+
+
+def summarise_conditions(curves: dict, baseline: str | None = "primitive", seed: int = 0) -> dict:
+    """Every condition's :func:`curve_summary`, and each against the baseline's in transfer terms.
+
+    Parameters
+    ----------
+    curves : dict of str to list of Curve
+        Per condition, one curve per run (the same seeds in every condition).
+    baseline : str, optional
+        The condition the others are compared with (absent: no comparison).
+    seed : int
+        Seeds every bootstrap interval.
+
+    Returns
+    -------
+    dict
+        Per condition: :meth:`CurveSummary.to_dict`, and for every condition but the
+        baseline ``vs_<baseline>``: per level (``steps_to_50``, ``steps_to_90``,
+        ``steps_to_99``) :func:`~polhom_logic.reuse.evaluation.compare_times`; the
+        ``transfer_ratio`` (its total reward over the baseline's, minus one: Taylor & Stone
+        2009); the ``jumpstart`` and ``asymptotic`` differences. ``steps_to_90_ratio`` and
+        ``steps_to_99_ratio`` repeat the censored ratios (with ``..._ratio_bound``).
+
+    Examples
+    --------
+    >>> fast = Curve(np.array([0.0, 500.0, 1000.0]), np.array([90.0, 95.0, 100.0]), 100.0, -25.0)
+    >>> slow = Curve(np.array([0.0, 500.0, 1000.0]), np.array([-25.0, 0.0, 95.0]), 100.0, -25.0)
+    >>> s = summarise_conditions({"primitive": [slow, slow], "general": [fast, fast]})
+    >>> s["general"]["steps_to_90_ratio"], s["general"]["steps_to_90_ratio_bound"], s["general"]["vs_primitive"]["jumpstart"]
+    (0.0, '=', 0.92)
+    """
+    out = {c: curve_summary(cs, seed).to_dict() for c, cs in curves.items()}
+    if baseline is None or baseline not in curves:
+        return out
+    base = curves[baseline]
+    b = out[baseline]
+    for c, cs in curves.items():
+        if c == baseline:
+            continue
+        s = out[c]
+        vs = {}
+        for share in LEVELS:
+            key = f"steps_to_{round(100 * share)}"
+            vs[key] = compare_times(*censored_times(cs, share), *censored_times(base, share), seed=seed)
+        vs["transfer_ratio"] = (s["auc"] / b["auc"] - 1.0) if b["auc"] else None
+        vs["jumpstart"] = (None if s["jumpstart"] is None or b["jumpstart"] is None
+                           else round(s["jumpstart"] - b["jumpstart"], 12))
+        vs["asymptotic"] = (None if s["asymptotic"] is None or b["asymptotic"] is None
+                            else s["asymptotic"] - b["asymptotic"])
+        s[f"vs_{baseline}"] = vs
+        for key in ("steps_to_90", "steps_to_99"):
+            s[f"{key}_ratio"], s[f"{key}_ratio_bound"] = vs[key]["ratio"], vs[key]["ratio_bound"]
+    return out
 
 
 def save_curves(path, curves: dict) -> None:

@@ -29,7 +29,7 @@ import numpy as np
 from ..domain.mdp import MDP, check_mdp, terminal_states
 from ..learning import check_engine
 from ..exceptions import ParameterError
-from ..kernels import MODEL_ENDS, SMDP_STATE, model_sweep, rollout_return, smdp_buffer_need, smdp_run
+from ..kernels import MODEL_ENDS, SMDP_STATE, cumulative_weights, greedy_chain_returns, model_sweep, rollout_return, smdp_buffer_need, smdp_run
 from .curves import Curve, never_finishing_return
 from .macro import _exact_return, _option_arrays, _powers, macro_table
 from .reference import NEG, smdp_reference, sweep_reference
@@ -117,7 +117,7 @@ TIE_BIAS = 1e-9
 
 def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: float = 0.99,
                     alpha: float | None = None, omega: float = 0.55, epsilon: float = 0.1, q_init: float = 0.0,
-                    seed: int | None = 0, eval_every: int = 5_000, eval_starts: int = 100, eval_cap: int = 500,
+                    seed: int | None = 0, eval_every: int = 5_000, eval_at=None, eval_starts: int = 100, eval_cap: int = 500,
                     max_episode_steps: int = 1000, v_star: np.ndarray | None = None, table=None,
                     intra_option: bool = True, engine: str = "compiled", episode_starts: str = "task",
                     prefer_weighted: bool = False, backup: str = "sample", plan_every: int | None = None) -> SMDPResult:
@@ -144,7 +144,13 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
     seed : int or None
         Seeds every random choice (episode starts, exploration, outcomes, evaluation).
     eval_every : int
-        Primitive steps between evaluations of the greedy policy.
+        Primitive steps between evaluations of the greedy policy (where ``eval_at`` is not given).
+    eval_at : "fine" or sequence of int, optional
+        The steps at which the greedy policy is evaluated instead: ``"fine"`` for
+        :func:`~polhom_logic.reuse.evaluation.evaluation_schedule` of the budget (step 0,
+        every 500 steps to 10,000, then log-spaced and every 1% of the budget), or
+        increasing steps from 0 to ``steps``. An evaluation at step 0 is the greedy policy
+        before any learning (the jumpstart).
     eval_starts, eval_cap : int
         Stochastic worlds: rollouts per evaluation (from a fixed sample of start states)
         and their step cap.
@@ -221,6 +227,7 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
     if alpha is not None and not 0.0 < alpha <= 1.0:
         raise ParameterError(f"alpha: expected a learning rate in (0, 1] or None, got {alpha!r}")
     check_engine(engine)
+    schedule = _schedule(eval_at, eval_every, steps)
     if backup not in ("sample", "model"):
         raise ParameterError(f"backup: expected 'sample' or 'model', got {backup!r}")
     if plan_every is not None:
@@ -254,10 +261,7 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
     rows, act_idx = np.nonzero(avail)
     act_ptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=S))]).astype(np.int64)
     w_of = weights[act_idx]
-    act_cum = np.empty(len(act_idx))
-    for x in np.flatnonzero(np.diff(act_ptr)):
-        c = np.cumsum(w_of[act_ptr[x]:act_ptr[x + 1]])
-        act_cum[act_ptr[x]:act_ptr[x + 1]] = c / c[-1]
+    act_cum = cumulative_weights(np.ascontiguousarray(w_of, dtype=float), act_ptr)
     model = backup == "model" and not det
     counting = alpha is None and not det and not model
     visits = np.zeros((S, A + K), dtype=np.int64)
@@ -294,9 +298,13 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
         ev_starts = np.random.default_rng([0 if seed is None else seed, 7]).choice(starts, size=min(eval_starts, len(starts)), replace=False)
         optimal = float(v_star[ev_starts].mean())
 
+    exact_arrays = tuple(np.ascontiguousarray(x) for x in table[:4]) if det else None
+
     def evaluate(k: int) -> float:
         if det:
-            return _exact_return(Q, table, starts)
+            if engine != "compiled":
+                return _exact_return(Q, table, starts)
+            return float(greedy_chain_returns(Q, *exact_arrays, starts, 12).mean())
         draws = np.random.default_rng([0 if seed is None else seed, 11, k]).random(len(ev_starts) * (eval_cap + max_bound))
         return rollout_return(np.argmax(Q, axis=1), ev_starts, nxt_w, cum, rew_w, done_w, opt_action, opt_avail,
                               opt_arrived, bound, gamma, gpow, eval_cap, draws)
@@ -308,7 +316,12 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
     seen = np.zeros((S, 2), dtype=np.int64)
     buf = rng.random(max(65536, 4 * need))
     eval_pts, eval_ret = [], []
-    next_eval = eval_every
+    at = 0
+    if len(schedule) and schedule[0] == 0:           # the policy before any learning
+        eval_pts.append(0)
+        eval_ret.append(evaluate(1))
+        at = 1
+    next_eval = int(schedule[at]) if at < len(schedule) else steps + 1
     next_plan, n_plans = (plan_every or steps + 1), 0
     vwork = np.zeros(S)
     while st[T] < steps:
@@ -326,7 +339,8 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
         while st[T] >= next_eval and next_eval <= steps:
             eval_pts.append(next_eval)
             eval_ret.append(evaluate(len(eval_pts)))
-            next_eval += eval_every
+            at += 1
+            next_eval = int(schedule[at]) if at < len(schedule) else steps + 1
     curve = Curve(np.array(eval_pts, dtype=float), np.array(eval_ret), optimal, never_finishing_return(world.step_reward, gamma))
     names = list(world.action_names) + [o.name for o in options]
     return SMDPResult(q=Q, curve=curve, steps=int(st[T]), episodes=int(st[EPISODES]), option_calls=int(st[CALLS]),
@@ -334,3 +348,18 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
                       model_overflow=int(st[OVERFLOW]))
 
 
+def _schedule(eval_at, eval_every: int, steps: int) -> np.ndarray:
+    """The evaluation steps of a run: every ``eval_every``, or ``eval_at`` ("fine" or explicit steps), checked."""
+    if eval_at is None:
+        return np.arange(eval_every, steps + 1, eval_every, dtype=np.int64)
+    if isinstance(eval_at, str):
+        if eval_at != "fine":
+            raise ParameterError(f"eval_at: expected 'fine' or increasing steps from 0 to the budget, got {eval_at!r}")
+        from .evaluation import evaluation_schedule
+        return evaluation_schedule(steps)
+    pts = np.asarray(eval_at)
+    if (pts.ndim != 1 or not len(pts) or not np.issubdtype(pts.dtype, np.integer) or np.any(np.diff(pts) <= 0)
+            or pts[0] < 0 or pts[-1] > steps):
+        raise ParameterError(f"eval_at: expected increasing whole steps from 0 to the budget ({steps:,}), got "
+                             f"{np.asarray(eval_at).tolist()[:6]}{' ...' if np.size(eval_at) > 6 else ''}")
+    return pts.astype(np.int64)
