@@ -14,6 +14,7 @@ import numpy as np
 
 from .domain.grid.maps import Cell, parse_map
 from .exceptions import ParameterError
+from .reuse.evaluation import bootstrap_band
 
 __all__ = ["region_image", "plot_regions", "plot_lattice_regions", "level_mappings", "save_region_plot", "plot_curves",
            "save_curves_plot", "plot_lifelong", "save_lifelong_plot"]
@@ -222,7 +223,11 @@ CONDITION_COLOURS = {"primitive": "#555555", "general": "#1f5f99", "general_boun
 
 
 def plot_curves(curves: dict, *, ax=None, title: str = ""):
-    """Learning curves, mean ± 1 s.d. over runs, per condition, with the optimal return and its 90% level.
+    """Learning curves, the mean over runs with its 95% bootstrap band, per condition, with the optimal return and its 90% level.
+
+    Curves evaluated from step 0 on the fine schedule (:func:`~polhom_logic.reuse.evaluation_schedule`)
+    are drawn on a symmetric-log step axis, linear over the first 10,000 steps, so the
+    first thousands of steps, where skills act, are as readable as the rest.
 
     Parameters
     ----------
@@ -253,14 +258,17 @@ def plot_curves(curves: dict, *, ax=None, title: str = ""):
     for c, cs in curves.items():
         x = cs[0].steps
         R = np.array([k.returns for k in cs])
-        m, sd = R.mean(axis=0), R.std(axis=0)
-        ax.plot(x, m, label=f"{c} ({len(cs)} runs)", color=CONDITION_COLOURS.get(c))
-        ax.fill_between(x, m - sd, m + sd, alpha=0.18, color=CONDITION_COLOURS.get(c))
+        lo, hi = bootstrap_band(R)
+        ax.plot(x, R.mean(axis=0), label=f"{c} ({len(cs)} runs)", color=CONDITION_COLOURS.get(c))
+        ax.fill_between(x, lo, hi, alpha=0.18, color=CONDITION_COLOURS.get(c))
     first = next(iter(curves.values()))[0]
     ax.axhline(first.optimal, ls=":", color="black", lw=0.8, label="optimal")
     ax.axhline(first.level(0.9), ls="--", color="black", lw=0.5, label="90% of optimal")
     ax.set_xlabel("primitive steps")
-    ax.set_ylabel("return of the greedy policy per trial")
+    if len(first.steps) and first.steps[0] == 0 and first.steps[-1] > 20_000:
+        ax.set_xscale("symlog", linthresh=10_000, linscale=1.0)
+        ax.set_xlim(0, first.steps[-1])
+    ax.set_ylabel("greedy return (mean, 95% interval)")
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7, loc="lower right")
     return fig

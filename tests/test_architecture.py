@@ -20,6 +20,7 @@ RANK = {
     "experiments": 9,
     "datasets": 9,
     "plots": 9,
+    "report": 9,
     "envs": 10,
     "gymnasium_env": 10,
     "minigrid": 10,

@@ -80,6 +80,49 @@ def test_cli_run_e1_prints_its_table(tmp_path, capsys):
     out = capsys.readouterr().out
     assert out.startswith(f"E1: {tmp_path}/results.json") and "| e1_novel_four_rooms | naive |" in out
     assert json.loads((tmp_path / "results.json").read_text())["runs"] == 1
+    _check_report(tmp_path, capsys)
+
+
+def _check_report(folder, capsys):
+    """Issue 35: `polhom report` on a run's folder is one self-contained page with every figure of the run."""
+    import html.parser
+    import shutil
+    import subprocess
+    assert (folder / "command.txt").read_text().startswith("polhom run e1 --config ")
+    assert main(["report", str(folder)]) == 0
+    assert capsys.readouterr().out.strip() == f"report: {folder}/report.html"
+    page = (folder / "report.html").read_text()
+
+    class Tags(html.parser.HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.open, self.seen, self.sources = [], [], []
+
+        def handle_starttag(self, tag, attrs):
+            self.seen.append(tag)
+            self.sources += [v for k, v in attrs if k in ("src", "href")]
+            if tag not in ("meta", "img", "br"):
+                self.open.append(tag)
+
+        def handle_endtag(self, tag):
+            assert self.open and self.open.pop() == tag, f"unbalanced </{tag}>"
+    t = Tags()
+    t.feed(page)
+    assert t.open == []
+    pngs = sorted(folder.rglob("*.png"))
+    assert len(pngs) >= 4 and t.seen.count("img") == len(pngs)            # the 3 worlds' curves, the regions
+    assert all(s.startswith("data:image/png;base64,") for s in t.sources)  # nothing fetched
+    assert t.seen.count("table") >= 3 and "polhom run e1 --config" in page and "node top" in page
+    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+    if chromium is None:
+        return
+    shot = folder / "shot.png"
+    subprocess.run([chromium, "--headless", "--no-sandbox", "--disable-gpu", "--window-size=1200,1600",
+                    f"--screenshot={shot}", (folder / "report.html").as_uri()], capture_output=True, timeout=120)
+    pytest.importorskip("matplotlib")
+    from matplotlib.image import imread
+    pixels = imread(shot)
+    assert pixels.std() > 0.05                                            # not a blank page
 
 
 def test_the_general_policy_speeds_up_learning_in_a_novel_world(tmp_path):

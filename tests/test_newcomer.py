@@ -368,7 +368,8 @@ def test_plot_compares_curve_files_of_one_task(tmp_path, capsys):
     assert rows["seed0: general"]["steps_to_90"] == 1000.0 and rows["seed0: general"]["reached_99"] == 2
     assert rows["seed0: primitive"]["steps_to_90"] == 3000.0 and rows["seed1: primitive"]["reached_90"] == 0
     assert main(["plot", str(tmp_path / "seed1.npz")]) == 0
-    assert capsys.readouterr().out.splitlines()[1].split() == ["primitive", "not", "reached", "0/1", "not", "reached",
+    # issue 35: a run that never reached the level counts at its last evaluation, so the mean is a lower bound
+    assert capsys.readouterr().out.splitlines()[1].split() == ["primitive", "≥", "3,000", "0/1", "≥", "3,000",
                                                               "0/1", "0.200"]
     save_curves(tmp_path / "other.npz", {"primitive": [Curve(steps, np.zeros(3), 50.0, -25.0)]})
     assert main(["plot", str(tmp_path / "seed1.npz"), str(tmp_path / "other.npz")]) == 2

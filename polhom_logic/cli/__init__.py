@@ -14,6 +14,7 @@ from __future__ import annotations
 import logging
 import os
 import re
+import shlex
 import sys
 
 from ..exceptions import PolhomError
@@ -102,6 +103,20 @@ def _one_line(exc: BaseException) -> str:
     return text if "\n" not in text and "\r" not in text else " ".join(text.split())
 
 
+#: The commands whose ``--out`` is a folder of results (``polhom report`` reads it).
+_FOLDER_COMMANDS = ("run", "reuse", "lifelong", "hierarchy", "chores")
+
+
+def _record_command(args, argv, status) -> None:
+    """Write the command line into a results folder a command just filled (``command.txt``, for ``polhom report``)."""
+    from .._io import atomic_write_text
+    from ..report import COMMAND_FILE
+    out = getattr(args, "out", None)
+    if status != 0 or args.command not in _FOLDER_COMMANDS or out is None or not os.path.isdir(out):
+        return
+    atomic_write_text(os.path.join(out, COMMAND_FILE), "polhom " + shlex.join(str(a) for a in argv) + "\n")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the ``polhom`` command; bad input ends with a one-line error naming what was wrong.
 
@@ -132,7 +147,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     _configure_logging(args)
     try:
-        return args.func(args)
+        status = args.func(args)
+        _record_command(args, sys.argv[1:] if argv is None else argv, status)
+        return status
     except PolhomError as exc:
         print(f"polhom: error: {_one_line(exc)}", file=sys.stderr)
         return 2

@@ -121,6 +121,13 @@ def _cmd_run(args) -> int:
         return 0
 
 
+def _cmd_report(args) -> int:
+    from ..report import write_report
+    path = write_report(args.folder, args.out)
+    print(f"report: {path}")
+    return 0
+
+
 def _cmd_plot(args) -> int:
     from .._text import steps_text
     from ..reuse import curve_summary, load_curves
@@ -137,8 +144,8 @@ def _cmd_plot(args) -> int:
     rows = []
     for label, runs in merged.items():
         s = curve_summary(runs)
-        rows.append({"curves": label, "runs": len(runs), "steps_to_90": s.steps_to_90.mean,
-                     "reached_90": s.steps_to_90.reached, "steps_to_99": s.steps_to_99.mean,
+        rows.append({"curves": label, "runs": len(runs), "steps_to_90": s.steps_to_90.censored_mean,
+                     "reached_90": s.steps_to_90.reached, "steps_to_99": s.steps_to_99.censored_mean,
                      "reached_99": s.steps_to_99.reached, "auc": s.auc, "final_return": s.final_return,
                      "optimal": s.optimal_return})
     if args.out:
@@ -149,9 +156,13 @@ def _cmd_plot(args) -> int:
         return 0
     width = max(len(r["curves"]) for r in rows)
     print(f"{'curves':<{width}}  {'steps to 90%':>12}  reached  {'steps to 99%':>12}  reached   AUC")
+    def cell(r, level):        # a run that never got there counts at the budget: the mean is then a lower bound
+        text = steps_text(r[f"steps_to_{level}"])
+        return f"≥ {text}" if r[f"reached_{level}"] < r["runs"] else text
     for r in rows:
-        print(f"{r['curves']:<{width}}  {steps_text(r['steps_to_90']):>12}  {r['reached_90']:>3}/{r['runs']:<3}  "
-              f"{steps_text(r['steps_to_99']):>12}  {r['reached_99']:>3}/{r['runs']:<3}  {r['auc']:.3f}")
-    print(f"(steps: mean over the runs that reached the level; optimal return {rows[0]['optimal']:.4g})"
+        print(f"{r['curves']:<{width}}  {cell(r, 90):>12}  {r['reached_90']:>3}/{r['runs']:<3}  "
+              f"{cell(r, 99):>12}  {r['reached_99']:>3}/{r['runs']:<3}  {r['auc']:.3f}")
+    print(f"(steps: mean over every run, a run that never reached the level counted at its last evaluation, so "
+          f"\"≥\" marks a lower bound; optimal return {rows[0]['optimal']:.4g})"
           + (f"; wrote {args.out}" if args.out else ""))
     return 0

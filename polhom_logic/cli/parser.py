@@ -11,7 +11,7 @@ from ..rules import FORMATS
 from .abstraction import (_cmd_abstract, _cmd_features, _cmd_grammar_check, _cmd_inspect, _cmd_rules_export,
                           _cmd_rules_induce, _cmd_skills, _cmd_verify)
 from .arguments import MAX_COUNT, Q_INIT, Q_INIT_HELP, SEED, STEPS, _float_in, _int_in, _Parser, _size_arg
-from .experiments import _cmd_chores, _cmd_hierarchy, _cmd_lifelong, _cmd_plot, _cmd_reuse, _cmd_run
+from .experiments import _cmd_chores, _cmd_hierarchy, _cmd_lifelong, _cmd_plot, _cmd_report, _cmd_reuse, _cmd_run
 from .worlds import _cmd_generate, _cmd_import_minigrid, _cmd_learn, _cmd_show, _cmd_worlds
 
 def _second_level_args(s, *, steps: int, skill: str) -> None:
@@ -280,6 +280,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--title")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_plot)
+
+    s = sub.add_parser("report", help="one self-contained report.html of an output folder of run, reuse, lifelong, "
+                                      "hierarchy or chores: tables, curves, the lattice with its rules, the command")
+    s.add_argument("folder", metavar="FOLDER", help="the output folder (it holds results.json)")
+    s.add_argument("--out", help="the HTML file to write (default FOLDER/report.html)")
+    s.set_defaults(func=_cmd_report)
     _loudness_everywhere(p)
     return p
 

@@ -32,14 +32,14 @@ from ..abstraction import GeneralPolicy, load_skill, verify_homomorphism
 from ..domain import GridWorld, ReachDoor, load_map
 from ..exceptions import ParameterError
 from ..learning import value_iteration
-from ..reuse import curve_summary, general_options, macro_table, save_curves, smdp_q_learning, source_options
+from ..reuse import general_options, macro_table, save_curves, smdp_q_learning, source_options, summarise_conditions
 from ..utility import abstract_lattice, choose_action_set
 from .checkpoint import RUNS_FOLDER, condition_fingerprint, load_run, save_run
 from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init, check_runs, learn_policies,
                      on_engine, parallel_map, progress_bar, write_general, write_results)
 
 __all__ = ["E1_TRAINING", "E1_NOVEL", "CONDITIONS", "LEARNER", "reach_door_specs", "run_reuse", "run_conditions",
-           "reuse_skill", "reuse_conditions"]
+           "reuse_skill", "reuse_conditions", "table_lines"]
 
 E1_TRAINING = (("e1_two_rooms", (0,)), ("e1_four_rooms", (0, 1, 2, 3)))
 E1_NOVEL = ("e1_novel_two_rooms", "e1_novel_three_rooms", "e1_novel_four_rooms")
@@ -160,17 +160,12 @@ def _plot_curves(path, title: str, curves: dict) -> str | None:
     return str(path)
 
 
-def _summaries(res) -> dict:
-    out = {}
-    base = curve_summary(res["curves"]["primitive"]).to_dict() if "primitive" in res["curves"] else None
-    for c, cs in res["curves"].items():
-        s = curve_summary(cs).to_dict()
+def _summaries(res, seed: int = 0) -> dict:
+    """Per condition its curve summary and, against ``primitive``, the transfer figures
+    (:func:`~polhom_logic.reuse.summarise_conditions`), and its mean option calls per run."""
+    out = summarise_conditions(res["curves"], "primitive" if "primitive" in res["curves"] else None, seed=seed)
+    for c, s in out.items():
         s["option_calls_mean"] = float(np.mean(res["option_calls"][c]))
-        if base is not None and c != "primitive":
-            for key in ("steps_to_90", "steps_to_99"):
-                b, v = base[key]["mean"], s[key]["mean"]
-                s[f"{key}_ratio"] = None if (b is None or v is None) else v / b
-        out[c] = s
     return out
 
 
@@ -282,9 +277,9 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
 
 def _learner_settings(stochastic: bool, steps: int | None, q_init: float = 0.0) -> dict:
     """The learner of every condition: :data:`LEARNER` (its ``q_init`` replaced), the budget (default 150,000 steps;
-    stochastic 400,000), 30 evaluations."""
+    stochastic 400,000), evaluated on the fine schedule (:func:`~polhom_logic.reuse.evaluation_schedule`)."""
     steps = (400_000 if stochastic else 150_000) if steps is None else steps
-    return dict(LEARNER, q_init=check_q_init(q_init), steps=steps, eval_every=max(1000, steps // 30))
+    return dict(LEARNER, q_init=check_q_init(q_init), steps=steps, eval_at="fine")
 
 
 def _label(world) -> str:
@@ -490,7 +485,8 @@ def _markdown(r: dict) -> str:
     what = ("CLEAN ROOMS with general policies as options" if "general_policies" in r else
             f"a skill reused on the task {r['goal']} of {r['map']}" if isinstance(r.get("goal"), dict) else
             "REACH DOOR reused in novel worlds")
-    learner = {k: r["learner"][k] for k in ("epsilon", "q_init", "alpha", "omega", "backup", "plan_every", "prefer_weighted") if k in r["learner"]}
+    learner = {k: r["learner"][k] for k in ("epsilon", "q_init", "alpha", "omega", "backup", "plan_every", "prefer_weighted", "eval_every", "eval_at")
+               if k in r["learner"]}
     lines = [f"# {r['experiment']}: {what} ({'stochastic' if r['stochastic'] else 'deterministic'})", "",
              f"seed {r['seed']}, {r['runs']} runs per condition, {r['learner']['steps']:,} primitive steps per run, "
              f"learner {learner}; {r['seconds']['total']:.1f} s.", ""]
@@ -508,18 +504,89 @@ def _markdown(r: dict) -> str:
             f"{n['node']} ({n['level']}) {len(n['policies'])} polic{'y' if len(n['policies']) == 1 else 'ies'}, "
             f"{n['abstract_states']} abstract states" + ("" if n["gain"] is None else f", gain {n['gain']:.3f}")
             for n in g["lattice"]) + ".", ""]
-    lines += [
-              "| novel world | condition | steps to 90% (mean ± sd) | reached | ratio | steps to 99% | reached | AUC | final return | optimal |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
-    for w, conds in r["worlds"].items():
+    lines += table_lines(r["worlds"], "novel world")
+    return "\n".join(lines) + "\n"
+
+
+def _interval(ci, digits: int = 0) -> str:
+    """`` [low, high]``; nothing where there is no spread to show."""
+    if ci is None or ci[0] == ci[1]:
+        return ""
+    return f" [{ci[0]:,.{digits}f}, {ci[1]:,.{digits}f}]"
+
+
+def _ratio_cell(vs: dict | None, base: str = "primitive") -> str:
+    """A ratio of censored means with its bound, interval and the runs each side contributes."""
+    if vs is None or vs["ratio"] is None:
+        return "—"
+    if vs["censored"] == vs["runs"] and vs["base_censored"] == vs["base_runs"]:
+        return f"— (no run reached it: {vs['runs']} vs {vs['base_runs']})"
+    mark = {"=": "", "≥": "≥ ", "≤": "≤ ", "?": "? "}[vs["ratio_bound"]]
+    censored = [f"{k} of {who}" for who, k in (("this", vs["censored"]), (base, vs["base_censored"])) if k]
+    digits = 3 if vs["ratio"] < 0.1 else 2          # a ratio of 0.011 is not printed as 0.01
+    return (f"{mark}{vs['ratio']:.{digits}f}{_interval(vs['ratio_ci'], digits)} ({vs['runs']} vs {vs['base_runs']} runs"
+            + (f"; {', '.join(censored)} censored" if censored else "") + ")")
+
+
+def _steps_cell(level: dict) -> str:
+    """Censored mean steps with its interval ("≥" when censored runs make it a lower bound) and the reached count."""
+    if level.get("censored_mean") is None:
+        return f"{_fmt(level['mean'])} ({level['reached']}/{level['runs']})"
+    mark = "≥ " if level["censored"] else ""
+    return f"{mark}{level['censored_mean']:,.0f}{_interval(level['ci'])} ({level['reached']}/{level['runs']})"
+
+
+def table_lines(worlds: dict, world_label: str) -> list[str]:
+    """The markdown table of every world's conditions: time to threshold, transfer ratios, AUC, returns.
+
+    Steps are censored means (a run that never reached the level counts at the budget, so
+    "≥" marks a lower bound) with 95% bootstrap intervals and how many runs reached the
+    level; ratios are over the primitive-only baseline's, with the runs each side
+    contributes, censoring, and a Mann–Whitney p-value.
+
+    Parameters
+    ----------
+    worlds : dict
+        World -> condition -> summary (:func:`~polhom_logic.reuse.summarise_conditions`).
+    world_label : str
+        The first column's heading.
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> from polhom_logic.reuse import Curve, summarise_conditions
+    >>> c = Curve(np.array([0.0, 500.0]), np.array([-25.0, 95.0]), 100.0, -25.0)
+    >>> s = summarise_conditions({"primitive": [c, c]})
+    >>> s["primitive"]["final_return"] = 95.0
+    >>> table_lines({"w": s}, "world")[2]
+    '| w | primitive | 0.000 | 500 (2/2) | 500 (2/2) | — | — | 500 | ≥ 500 (0/2) | — | 0.960 | 95.00 | 100.00 |'
+    """
+    lines = [f"| {world_label} | condition | jumpstart | steps to 50% | steps to 90% | ratio to 90% | p | "
+             "median to 90% | steps to 99% | ratio to 99% | AUC | final return | optimal |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for w, conds in worlds.items():
         for c, s in conds.items():
             if c.startswith("_"):
                 continue
-            s90, s99 = s["steps_to_90"], s["steps_to_99"]
-            ratio = s.get("steps_to_90_ratio")
-            lines.append(f"| {w} | {c} | {_fmt(s90['mean'])} ± {_fmt(s90['std'])} | {s90['reached']}/{s90['runs']} | "
-                         f"{'—' if ratio is None else f'{ratio:.2f}'} | {_fmt(s99['mean'])} | {s99['reached']}/{s99['runs']} | "
-                         f"{s['auc']:.3f} | {s['final_return']:.2f} | {s['optimal_return']:.2f} |")
-    lines += ["", "Steps are means over the runs that reached the level (reached = how many did); ratio = the "
-              "condition's mean steps to 90% over the primitive-only baseline's."]
-    return "\n".join(lines) + "\n"
+            vs = s.get("vs_primitive") or {}
+            v90, s90 = vs.get("steps_to_90"), s["steps_to_90"]
+            jump = "—" if s.get("jumpstart") is None else f"{s['jumpstart']:.3f}"
+            p = "—" if v90 is None else f"{v90['mannwhitney_p']:.2g}"
+            median = s90.get("km_median")
+            med = ("—" if s90.get("budget") is None else f"> {s90['budget']:,.0f}") if median is None else f"{median:,.0f}"
+            s50 = _steps_cell(s["steps_to_50"]) if "steps_to_50" in s else "—"
+            lines.append(f"| {w} | {c} | {jump} | {s50} | {_steps_cell(s90)} | {_ratio_cell(v90)} | {p} | {med} | "
+                         f"{_steps_cell(s['steps_to_99'])} | {_ratio_cell(vs.get('steps_to_99'))} | "
+                         f"{s['auc']:.3f}{_interval(s.get('auc_ci'), 3)} | {s['final_return']:.2f} | "
+                         f"{s['optimal_return']:.2f} |")
+    lines += ["", "Steps to a level are censored means over every run (a run that never reached the level counts at "
+              "the budget, so \"≥\" marks a lower bound), with 95% bootstrap intervals and how many runs reached it; "
+              "the median is Kaplan–Meier's. Ratios are the condition's censored mean over the primitive-only "
+              "baseline's (\"≤\": the baseline has censored runs, so the true ratio is at most this; \"≥\": the "
+              "condition has; \"?\": both), with their interval and the runs each side contributes; p is a "
+              "two-sided Mann–Whitney test of the steps to 90%. Jumpstart and AUC are normalised returns (0 never "
+              "finishing, 1 optimal): the policy before learning, and the area under the curve over the budget."]
+    return lines
