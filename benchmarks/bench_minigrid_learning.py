@@ -90,30 +90,27 @@ def one_run(args) -> dict:
 
 
 def summarise(runs: list, budget: int):
-    """Per condition: runs reaching 90%, their median and mean steps; the skill / primitive ratio of mean steps
-    over runs where both reach it, and its bound when runs that never reach count as the whole budget (which
-    understates the primitive learner's steps, so the true ratio is at most that)."""
-    summary = {}
+    """Per condition: runs reaching 90% and the censored statistics of their steps (a run that never reaches 90%
+    counts at the budget, so a mean with censored runs is a lower bound); skill against primitive over every run:
+    the ratio of censored means with its bound ("≤" when only primitive runs are censored), interval, medians,
+    Mann–Whitney p and the probability of improvement (:func:`polhom_logic.reuse.compare_times`)."""
+    from polhom_logic.reuse import bootstrap_interval, compare_times, kaplan_meier_median
+    summary, times = {}, {}
     for cond in ("primitive", "skill"):
-        hit = [r[cond]["steps_to_90"] for r in runs if r[cond]["steps_to_90"] is not None]
-        summary[cond] = {"reached_90": len(hit), "median_steps_to_90": float(np.median(hit)) if hit else None,
-                         "mean_steps_to_90": float(np.mean(hit)) if hit else None,
+        hit = [r[cond]["steps_to_90"] for r in runs]
+        t = np.array([budget if h is None else h for h in hit], dtype=float)
+        ok = np.array([h is not None for h in hit])
+        times[cond] = (t, ok)
+        summary[cond] = {"reached_90": int(ok.sum()), "runs": len(runs), "censored": int((~ok).sum()),
+                         "censored_mean_steps_to_90": float(t.mean()), "ci": bootstrap_interval(t),
+                         "km_median_steps_to_90": kaplan_meier_median(t, ok),
                          "final_over_optimal": float(np.mean([r[cond]["final_return"] / r[cond]["optimal"] for r in runs]))}
-    both = [(r["skill"]["steps_to_90"], r["primitive"]["steps_to_90"]) for r in runs
-            if r["skill"]["steps_to_90"] is not None and r["primitive"]["steps_to_90"] is not None]
-    ratio = float(np.mean([s for s, _ in both]) / np.mean([p for _, p in both])) if both else None
-    skill_hits = [r["skill"]["steps_to_90"] for r in runs if r["skill"]["steps_to_90"] is not None]
-    censored = [budget if r["primitive"]["steps_to_90"] is None else r["primitive"]["steps_to_90"] for r in runs
-                if r["skill"]["steps_to_90"] is not None]
-    bound = None
-    if all(r["skill"]["steps_to_90"] is not None or r["primitive"]["steps_to_90"] is None for r in runs) and censored:
-        bound = float(np.mean(skill_hits) / np.mean(censored))
-    return summary, ratio, bound
+    return summary, compare_times(*times["skill"], *times["primitive"])
 
 
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--skill", required=True)
+    ap.add_argument("--skill")
     ap.add_argument("--runs", type=int, default=30)
     ap.add_argument("--steps", type=int, default=300_000)
     ap.add_argument("--eval-every", type=int, default=1000)
@@ -123,24 +120,36 @@ def main(argv=None) -> dict:
     ap.add_argument("--q-init", type=float, default=0.0)
     ap.add_argument("--no-exploring-starts", action="store_true", help="every episode from the env's own start")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--from-json", help="recompute the statistics of a results file's stored runs (learns nothing)")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "minigrid_learning.json"))
     a = ap.parse_args(argv)
+    if not a.skill and not a.from_json:
+        ap.error("--skill: expected a REACH DOOR skill file (or --from-json FILE to recompute stored runs)")
     settings = {"epsilon": a.epsilon, "alpha": a.alpha, "gamma": a.gamma, "q_init": a.q_init,
                 "exploring_starts": not a.no_exploring_starts}
     tic = time.perf_counter()
-    with ProcessPoolExecutor(a.jobs) as pool:
-        runs = list(pool.map(one_run, [(a.skill, r, a.steps, a.eval_every, settings) for r in range(a.runs)]))
-    summary, ratio, bound = summarise(runs, a.steps)
+    if a.from_json:              # the statistics again from stored runs: nothing is learned
+        stored = json.loads(Path(a.from_json).read_text())
+        runs, a.steps, a.runs = stored["per_run"], stored["steps"], stored["runs"]
+        settings, a.eval_every, a.skill = stored["settings"], stored["eval_every"], stored["skill"]
+    else:
+        with ProcessPoolExecutor(a.jobs) as pool:
+            runs = list(pool.map(one_run, [(a.skill, r, a.steps, a.eval_every, settings) for r in range(a.runs)]))
+    summary, vs = summarise(runs, a.steps)
     out = {"env": ENV, "skill": a.skill, "runs": a.runs, "steps": a.steps, "eval_every": a.eval_every,
-           "settings": settings, "summary": summary, "ratio_mean_steps_to_90": ratio,
-           "ratio_bound_censored": bound,
-           "seconds": time.perf_counter() - tic, "per_run": runs}
+           "settings": settings, "summary": summary, "skill_vs_primitive_steps_to_90": vs,
+           "seconds": time.perf_counter() - tic if not a.from_json else stored["seconds"], "per_run": runs}
     for cond, s in summary.items():
-        print(f"{cond:10s} reached 90% in {s['reached_90']}/{a.runs} runs; steps to 90%: median {s['median_steps_to_90']}, "
-              f"mean {s['mean_steps_to_90']}; final return / optimal {s['final_over_optimal']:.3f}")
-    print(f"skill / primitive, mean steps to 90% over runs where both reach it: {ratio}; counting a run that never "
-          f"reaches 90% as the whole budget (so the primitive figure is a lower bound): at most {bound}  "
-          f"({out['seconds']:.0f} s)")
+        mark = "≥ " if s["censored"] else ""
+        print(f"{cond:10s} reached 90% in {s['reached_90']}/{a.runs} runs; steps to 90% (a run that never reached "
+              f"it counted at {a.steps:,}): mean {mark}{s['censored_mean_steps_to_90']:,.0f}, Kaplan–Meier median "
+              f"{f'> {a.steps:,}' if s['km_median_steps_to_90'] is None else format(s['km_median_steps_to_90'], ',.0f')}; "
+              f"final return / optimal {s['final_over_optimal']:.3f}")
+    mark = {"=": "", "≥": "≥ ", "≤": "≤ ", "?": "? "}[vs["ratio_bound"]]
+    print(f"skill / primitive, censored mean steps to 90%: {mark}{vs['ratio']:.3f} (95% interval "
+          f"{vs['ratio_ci'][0]:.3f}–{vs['ratio_ci'][1]:.3f}; {vs['runs']} vs {vs['base_runs']} runs, "
+          f"{vs['censored']} and {vs['base_censored']} censored); Mann–Whitney p {vs['mannwhitney_p']:.2g}, "
+          f"P(skill faster) {vs['p_faster']:.2f}  ({out['seconds']:.0f} s)")
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(json.dumps(out, indent=1))
     return out
