@@ -144,3 +144,23 @@ def test_censored_times_of_curves_without_the_level():
     flat = _curve([100, 200], [0.0, 1.0])
     t, ok = censored_times([flat], 0.5)
     assert t.tolist() == [200.0] and ok.tolist() == [False]
+
+
+def test_tables_print_bounds_and_the_runs_each_side_never_a_subset_mean():
+    """Issue 35: where primitive runs never reach 90% the ratio is an upper bound and says so; where no run of either
+    side does, no ratio is printed."""
+    from polhom_logic.experiments.reuse import table_lines
+    steps = [0, 500, 1000]
+    never = _curve(steps, [-25.0, -20.0, 0.0])
+    late = _curve(steps, [-25.0, 0.0, 95.0])
+    fast = _curve(steps, [-25.0, 95.0, 95.0])
+    s = summarise_conditions({"primitive": [never] * 9 + [late], "general": [fast] * 10})
+    row = next(line for line in table_lines({"w": s}, "world") if "| general |" in line)
+    cells = [c.strip() for c in row.split("|")]
+    assert cells[5] == "500 (10/10)"                                             # steps to 90%: every run counted
+    assert cells[6] == "≤ 0.50 (10 vs 10 runs; 9 of primitive censored)"        # no spread: no interval
+    prim = next(line for line in table_lines({"w": s}, "world") if "| primitive |" in line)
+    assert "≥ 1,000 (1/10)" in prim
+    s2 = summarise_conditions({"primitive": [never] * 3, "general": [never] * 3})
+    row2 = next(line for line in table_lines({"w": s2}, "world") if "| general |" in line)
+    assert "— (no run reached it: 3 vs 3)" in row2

@@ -59,6 +59,16 @@ def test_a_tiny_curriculum_runs_end_to_end(uninterrupted):
     assert r["never_reached"] == {"memory": 0, "no_memory": 0} and r["store_sizes"] == [0, 1, 1]
     assert rows[0]["steps_to_90"] == rows[0]["steps_to_90_no_memory"]            # nothing in memory yet: the same run
     assert r["cumulative_steps_to_90"] == sum(t["steps_to_90"] for t in rows)
+    assert r["ratio_bound"] == "="                       # issue 35: no task censored on either side
+
+
+def test_the_lifelong_ratio_says_which_side_has_tasks_that_never_got_there():
+    from polhom_logic.experiments.lifelong import _bound
+    done, never = {"a": 5, "b": 7}, {"a": None, "b": 7}
+    assert _bound([done], "a", "b") == "="
+    assert _bound([never], "a", "b") == "≥"              # memory's total is a lower bound: the ratio is at least it
+    assert _bound([{"a": 5, "b": None}], "a", "b") == "≤"
+    assert _bound([never, {"a": 5, "b": None}], "a", "b") == "?"
 
 
 @pytest.fixture(scope="module")
@@ -124,7 +134,8 @@ def test_a_skill_whose_utility_has_dropped_is_retired(tmp_path):
     ("[[task]]\nworld = 'e1_two_rooms'\ngoal = -1\n", "task[0].goal: expected a door, tile or object index, got -1"),
     ("[[task\n", "not a TOML file"),
     ("prefer_weighted = 1\n[[task]]\nworld = 'e1_two_rooms'\n", "prefer_weighted: expected true or false, got 1"),
-    ("evaluations = 0\n[[task]]\nworld = 'e1_two_rooms'\n", "evaluations: expected an int in 1..10000, got 0"),
+    ("evaluations = 0\n[[task]]\nworld = 'e1_two_rooms'\n", "evaluations: expected 'fine' or an int in 1..10000, got 0"),
+    ("evaluations = 'often'\n[[task]]\nworld = 'e1_two_rooms'\n", "evaluations: expected 'fine' or an int in 1..10000, got 'often'"),
     ("second_level = 'yes'\n[[task]]\nworld = 'e1_two_rooms'\n", "second_level: expected true or false, got 'yes'"),
     ("[[task]]\nworld = 'e1_two_rooms'\nfloors = 3\n",
      "task[0].floors: only a generated world (generate:FAMILY:SEED) takes floors, got world 'e1_two_rooms'"),

@@ -41,7 +41,7 @@ from ..domain.grid.generate import generate_family, generate_map
 from ..exceptions import ParameterError
 from ..learning import value_iteration
 from ..policy import policy_graph, save_policy
-from ..reuse import general_options, level_stats, run_option
+from ..reuse import general_options, run_option
 
 from ..reuse.chores import (chore_bindings, chore_policy_graph, chore_skill_option, climb_options, job_at_hand,
                             own_chore_options)
@@ -49,7 +49,7 @@ from ..utility import abstract_lattice
 from .common import on_engine, write_general, write_results
 from .hierarchy import FIRST_WEIGHT, HIERARCHY_LEARNER, SECOND_WEIGHT, _first_skill, _policy_return, begin_houses
 from .checkpoint import RUNS_FOLDER
-from .reuse import _fmt, _world_outputs, run_conditions
+from .reuse import _ratio_cell, _steps_cell, _world_outputs, run_conditions, versus
 
 __all__ = ["run_chores", "chores_house", "first_level_skills", "first_level_options", "FIRST_SKILLS"]
 
@@ -314,11 +314,10 @@ def run_chores(out, *, runs: int = 30, seed: int = 0, jobs: int = 1, steps: int 
         r = run_conditions(w, conds, runs=runs, seed=seed, jobs=jobs, bar=bar, backend=backend, scheduler=scheduler,
                            checkpoint=out / RUNS_FOLDER, settings=dict(HIERARCHY_LEARNER, steps=steps, eval_every=max(250, steps // 600)))
         summary, curves[w.grid.name] = _world_outputs(out, w.grid.name, r, conds, f"CLEAN ROOMS over skills: {w.grid.name}")
-        for c, cs in r["curves"].items():
-            summary[c]["steps_to_50"] = vars(level_stats(cs, 0.5)).copy()
+        vs = summary["second"]["vs_first"] = versus(r["curves"], "second", "first")
         for key in ("steps_to_90", "steps_to_50"):
-            b, v = summary["first"][key]["mean"], summary["second"][key]["mean"]
-            summary["second"][f"{key}_vs_first"] = None if (b is None or v is None) else v / b
+            summary["second"][f"{key}_vs_first"] = vs[key]["ratio"]
+            summary["second"][f"{key}_vs_first_bound"] = vs[key]["ratio_bound"]
         summary["_house"] = {"states": w.n_states, "floors": w.grid.n_floors, "map": w.grid.text, **call_ends(w, clean)}
         worlds[w.grid.name] = summary
     bar.close()
@@ -353,21 +352,17 @@ def _markdown(r: dict) -> str:
              f"Second level: {s2['abstract_states']} abstract states in {s2['levels']} lattice nodes "
              f"(verifier: {'no violation' if s2['verified'] else s2['violations']}):", ""]
     lines += [f"- {x['id']}: {x['rule']} → {x['action']}" for x in s2["rules"]]
-    lines += ["", "| house | condition | steps to 90% (mean ± sd) | reached | vs primitive | vs first level | "
-              "steps to 50% (reached) | vs first level | AUC | final return | optimal |",
-              "|---|---|---|---|---|---|---|---|---|---|---|"]
-
-    def ratio(v):
-        return "—" if v is None else f"{v:.3f}"
-
+    lines += ["", "| house | condition | steps to 90% (censored mean [95% interval], reached) | vs primitive | "
+              "vs first level | steps to 50% | vs first level | AUC | final return | optimal |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     for h, conds in r["worlds"].items():
         for c, s in conds.items():
             if c.startswith("_"):
                 continue
-            s90, s50 = s["steps_to_90"], s["steps_to_50"]
-            lines.append(f"| {h} | {c} | {_fmt(s90['mean'])} ± {_fmt(s90['std'])} | {s90['reached']}/{s90['runs']} | "
-                         f"{ratio(s.get('steps_to_90_ratio'))} | {ratio(s.get('steps_to_90_vs_first'))} | "
-                         f"{_fmt(s50['mean'])} ({s50['reached']}/{s50['runs']}) | {ratio(s.get('steps_to_50_vs_first'))} | "
+            vp, vf = s.get("vs_primitive") or {}, s.get("vs_first") or {}
+            lines.append(f"| {h} | {c} | {_steps_cell(s['steps_to_90'])} | {_ratio_cell(vp.get('steps_to_90'))} | "
+                         f"{_ratio_cell(vf.get('steps_to_90'), 'first')} | {_steps_cell(s['steps_to_50'])} | "
+                         f"{_ratio_cell(vf.get('steps_to_50'), 'first')} | "
                          f"{s['auc']:.3f} | {s['final_return']:.2f} | {s['optimal_return']:.2f} |")
     lines += ["", "| house | states | cleaning skill available (at start states) | its calls: clean the house | "
               "end where no rule holds | end where a called skill came back short |", "|---|---|---|---|---|---|"]

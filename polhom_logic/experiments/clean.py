@@ -35,8 +35,9 @@ E6_TRAINING = ("e6_objects_two_rooms", "e6_objects_four_rooms")
 #: Primitive steps per learning run, per experiment: E3's naive transfer needs 20M to reach 90% of the optimum
 #: in 28 of 30 runs (19 by 5M, 24 by 10M); E6 takes 451 s with 5M, against its 10-minute budget
 CLEAN_STEPS = {"E3": 20_000_000, "E6": 5_000_000}
-#: Primitive steps between evaluations of the greedy policy (fewer in a shorter run: 1/50 of it)
-CLEAN_EVAL_EVERY = 100_000
+#: At least this often the greedy policy is evaluated (on the fine schedule: step 0, every 500 steps to
+#: 10,000, log-spaced after; in a shorter run every 1% of it), per experiment
+CLEAN_EVAL_EVERY = {"E3": 20_000, "E6": 50_000}
 # every condition's learner (docs/reuse.md, "CLEAN ROOMS"): model backups, the expected backup
 # under the outcome frequencies seen so far, and a planning sweep over that model every 5,000
 # steps. A sampled backup needs a rate that both carries the goal's value ~100 steps back and
@@ -163,8 +164,8 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
         gp, kind = skills[n]
         options += general_options(gp, world, name=n, kind=kind, weight=aset.weights[n])
     conditions = {"primitive": [], "general": options, "naive": source_options(all_graphs, world)}
-    settings = dict(CLEAN_LEARNER, q_init=q_init, steps=steps, eval_starts=100,
-                    eval_every=min(CLEAN_EVAL_EVERY, max(1000, steps // 50)))
+    settings = dict(CLEAN_LEARNER, q_init=q_init, steps=steps, eval_starts=100, eval_at="fine",
+                    eval_share=min(0.01, CLEAN_EVAL_EVERY[experiment] / steps))
     bar.set_postfix_str(world.grid.name)
     r = run_conditions(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
                        backend=backend, scheduler=scheduler, checkpoint=out / RUNS_FOLDER)

@@ -430,11 +430,24 @@ def tidy_rows(results: dict) -> list[dict]:
             if cond.startswith("_"):
                 continue
             row = {"experiment": results["experiment"], "seed": results["seed"], "world": world, "condition": cond}
-            for level in ("steps_to_90", "steps_to_99"):
-                for k in ("mean", "std", "median", "reached", "runs"):
-                    row[f"{level}_{k}"] = s[level][k]
-                row[f"{level}_ratio"] = s.get(f"{level}_ratio")
-            row.update(auc=s["auc"], final_return=s["final_return"], optimal_return=s["optimal_return"])
+            vs = s.get("vs_primitive") or {}
+            for level in ("steps_to_50", "steps_to_90", "steps_to_99"):
+                if level not in s:
+                    continue
+                st = s[level]
+                for k in ("censored_mean", "km_median", "reached", "runs", "mean", "std", "median"):
+                    row[f"{level}_{k}"] = st.get(k)
+                ci = st.get("ci") or (None, None)
+                row[f"{level}_ci_low"], row[f"{level}_ci_high"] = ci
+                v = vs.get(level) or {}
+                row[f"{level}_ratio"] = v.get("ratio", s.get(f"{level}_ratio"))
+                row[f"{level}_ratio_bound"] = v.get("ratio_bound")
+                rci = v.get("ratio_ci") or (None, None)
+                row[f"{level}_ratio_ci_low"], row[f"{level}_ratio_ci_high"] = rci
+                row[f"{level}_mannwhitney_p"] = v.get("mannwhitney_p")
+            row.update(jumpstart=s.get("jumpstart"), asymptotic=s.get("asymptotic"), auc=s["auc"],
+                       transfer_ratio=vs.get("transfer_ratio"), final_return=s["final_return"],
+                       optimal_return=s["optimal_return"])
             rows.append(row)
     for c in results.get("candidates", []):
         rows.append({"experiment": results["experiment"], "seed": results["seed"], "set": " ".join(c["set"]),

@@ -11,7 +11,7 @@ A curriculum file::
     lattice = true           # abstract a generalisation lattice, not only its top
     prefer_weighted = true   # among actions of equal value, the heavier (a skill before a primitive)
     action_set = "utility"   # the skills offered: chosen by incremental utility, or "all" stored ones
-    evaluations = 30         # evaluations of each learner's greedy policy over a task's budget
+    evaluations = "fine"     # when each learner's greedy policy is evaluated: "fine", or N evenly spaced
     second_level = true      # abstract cleaning tasks' policies over skills into a second-level skill
 
     [[task]]
@@ -94,10 +94,11 @@ class Curriculum:
     lattice : bool
         Abstract a generalisation lattice (its top and every subset's and policy's node), not
         only the top general policy.
-    evaluations : int
-        Evaluations of each learner's greedy policy over a task's budget (every
-        ``steps // evaluations`` primitive steps, at least 1,000): the resolution of the
-        steps to 90%.
+    evaluations : "fine" or int
+        When each learner's greedy policy is evaluated: ``"fine"`` (the default) on
+        :func:`~polhom_logic.reuse.evaluation_schedule` of the task's budget (step 0, every
+        500 steps to 10,000, at least every 1% of it); an int ``N`` every ``steps // N``
+        primitive steps, at least 1,000. It sets the resolution of the steps to 90%.
     max_states : int or None
         At most this many abstract states per search (lattice node).
     prefer_weighted : bool
@@ -134,7 +135,7 @@ class Curriculum:
     retire_below: float = 0.0
     trajectories: int = 200
     lattice: bool = True
-    evaluations: int = 30
+    evaluations: int | str = "fine"
     max_states: int | None = None
     prefer_weighted: bool = True
     action_set: str = "utility"
@@ -196,11 +197,14 @@ def _curriculum(data: dict, source: str, text: str, name: str) -> Curriculum:
     ints = {"seed": (0, 2**32 - 1), "steps": (1000, 10**8), "abstract_every": (1, 10**4), "window": (2, 10**4),
             "trajectories": (10, 10**5), "max_states": (1, 10**6), "evaluations": (1, 10**4)}
     kw = {}
+    if data.get("evaluations") == "fine":
+        kw["evaluations"] = "fine"
     for k, (lo, hi) in ints.items():
-        if k in data:
+        if k in data and not (k == "evaluations" and data[k] == "fine"):
             v = data[k]
             if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
-                raise _fail(source, k, f"expected an int in {lo}..{hi}, got {v!r}")
+                what = f"'fine' or an int in {lo}..{hi}" if k == "evaluations" else f"an int in {lo}..{hi}"
+                raise _fail(source, k, f"expected {what}, got {v!r}")
             kw[k] = v
     for k in ("lattice", "prefer_weighted", "second_level"):
         if k in data:

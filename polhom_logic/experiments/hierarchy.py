@@ -42,7 +42,7 @@ from ..reuse.hierarchy import option_roles, own_door_options, skill_options, smd
 from ..utility import abstract_lattice
 from .common import Timer, check_backend, check_jobs, check_runs, learn_policies, on_engine, progress_bar, write_general, write_results
 from .checkpoint import RUNS_FOLDER
-from .reuse import LEARNER, _fmt, _plot_curves, _summaries, reach_door_specs, run_conditions
+from .reuse import LEARNER, _plot_curves, _ratio_cell, _steps_cell, _summaries, reach_door_specs, run_conditions, versus
 
 __all__ = ["run_hierarchy", "far_door", "house", "HIERARCHY_LEARNER", "FIRST_WEIGHT", "SECOND_WEIGHT"]
 
@@ -248,8 +248,9 @@ def run_hierarchy(out, *, runs: int = 30, seed: int = 0, jobs: int = 1, steps: i
         r = run_conditions(w, conds, runs=runs, seed=seed, jobs=jobs, bar=bar, backend=backend, scheduler=scheduler,
                            checkpoint=out / RUNS_FOLDER, settings=dict(HIERARCHY_LEARNER, steps=steps, eval_every=max(250, steps // 600)))
         summary = _summaries(r)
-        b, v = summary["first"]["steps_to_90"]["mean"], summary["second"]["steps_to_90"]["mean"]
-        summary["second"]["steps_to_90_vs_first"] = None if (b is None or v is None) else v / b
+        vs = summary["second"]["vs_first"] = versus(r["curves"], "second", "first")
+        summary["second"]["steps_to_90_vs_first"] = vs["steps_to_90"]["ratio"]
+        summary["second"]["steps_to_90_vs_first_bound"] = vs["steps_to_90"]["ratio_bound"]
         polled = skill_options(second, w, doors, roles, name="reach_door_far", execution="polled")
         summary["_house"] = {"states": w.n_states, "doors": len(w.grid.doors), "goal": int(w.task.goal),
                              "map": w.grid.text, **_reach(w, far),
@@ -283,16 +284,15 @@ def _markdown(r: dict) -> str:
              f"Second level: {s2['abstract_states']} abstract states from {len(r['policies'])} SMDP policies "
              f"(verifier: {'no violation' if s2['verified'] else s2['violations']}):", ""]
     lines += [f"- {x['id']}: {x['rule']} → {x['action']}" for x in s2["rules"]]
-    lines += ["", "| house | condition | steps to 90% (mean ± sd) | reached | vs primitive | vs first level | final return | optimal |",
-              "|---|---|---|---|---|---|---|---|"]
+    lines += ["", "| house | condition | steps to 90% (censored mean [95% interval], reached) | vs primitive | "
+              "vs first level | final return | optimal |", "|---|---|---|---|---|---|---|"]
     for h, conds in r["worlds"].items():
         for c, s in conds.items():
             if c.startswith("_"):
                 continue
-            s90 = s["steps_to_90"]
-            ratio, vs = s.get("steps_to_90_ratio"), s.get("steps_to_90_vs_first")
-            lines.append(f"| {h} | {c} | {_fmt(s90['mean'])} ± {_fmt(s90['std'])} | {s90['reached']}/{s90['runs']} | "
-                         f"{'—' if ratio is None else f'{ratio:.3f}'} | {'—' if vs is None else f'{vs:.3f}'} | "
+            lines.append(f"| {h} | {c} | {_steps_cell(s['steps_to_90'])} | "
+                         f"{_ratio_cell((s.get('vs_primitive') or {}).get('steps_to_90'))} | "
+                         f"{_ratio_cell((s.get('vs_first') or {}).get('steps_to_90'), 'first')} | "
                          f"{s['final_return']:.2f} | {s['optimal_return']:.2f} |")
     lines += ["", "| house | states | second level available | reaches the goal from there (call and return / polled) |",
               "|---|---|---|---|"]

@@ -292,8 +292,8 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
     if task.kind in SECOND_LEVEL and c.second_level and len(first) < len(loaded):
         over, calls = _second_level_options(world, loaded, chosen, weights, list(state["skill_kinds"]))
     budget = task.steps or c.steps
-    settings = dict(steps=budget, eval_every=max(1000, budget // c.evaluations), seed=seed, v_star=v_star,
-                    prefer_weighted=c.prefer_weighted)
+    schedule = dict(eval_at="fine") if c.evaluations == "fine" else dict(eval_every=max(1000, budget // c.evaluations))
+    settings = dict(steps=budget, **schedule, seed=seed, v_star=v_star, prefer_weighted=c.prefer_weighted)
     # a second-level skill brings the skills it calls into the action set: where none of its rules holds
     # the agent still has them (docs/decisions.md); the third learner, without the second level, has the same
     called = sorted({n for ns in calls.values() for n in ns} - set(chosen))
@@ -395,6 +395,9 @@ def _summary(c: Curriculum, state: dict, seconds: float) -> dict:
     return {"curriculum": c.source, "name": c.name, "digest": c.digest, "tasks_done": state["done"], "tasks": rows,
             "cumulative_steps_to_90": mem, "cumulative_steps_to_90_no_memory": none,
             "ratio": mem / none if none else None,
+            # "≥": only the learner with memory has tasks that never reached 90% (counted at their budget), so the
+            # true ratio is at least this; "≤": only the one without; "?": both; "=": neither
+            "ratio_bound": _bound(rows, "steps_to_90", "steps_to_90_no_memory"),
             "second_level": {"tasks": [r["index"] for r in over], **both,
                              "ratio": both["steps_to_90"] / both["steps_to_90_first_level"]
                              if over and both["steps_to_90_first_level"] else None},
@@ -405,6 +408,15 @@ def _summary(c: Curriculum, state: dict, seconds: float) -> dict:
                                                                   if k not in ("tasks", "text", "source", "name")}}
 
 
+def _bound(rows, key, base_key) -> str:
+    mine, theirs = any(r[key] is None for r in rows), any(r[base_key] is None for r in rows)
+    return "=" if not mine and not theirs else "≥" if not theirs else "≤" if not mine else "?"
+
+
+def _mark(bound) -> str:
+    return {"≥": "≥ ", "≤": "≤ ", "?": "? "}.get(bound, "")
+
+
 def _steps(v) -> str:
     return "never" if v is None else f"{int(v):,}"
 
@@ -413,7 +425,9 @@ def _markdown(r: dict) -> str:
     lines = [f"# Lifelong agent: curriculum {r.get('name') or r['curriculum']}", "",
              f"{r['tasks_done']} tasks; cumulative primitive steps to 90% of optimal: {r['cumulative_steps_to_90']:,} "
              f"with memory, {r['cumulative_steps_to_90_no_memory']:,} without (ratio "
-             f"{r['ratio']:.3f}; runs that never reached 90% count their budget)." if r["ratio"] is not None else "", "",
+             f"{_mark(r.get('ratio_bound'))}{r['ratio']:.3f}; a learner that never reached 90% counts its budget: "
+             f"{r['never_reached']['memory']} with memory, {r['never_reached']['no_memory']} without)."
+             if r["ratio"] is not None else "", "",
              "| task | world | goal | options | steps to 90% (memory / none) | first level only | stored | retired | "
              "store size |", "|---|---|---|---|---|---|---|---|---|"]
     for t in r["tasks"]:

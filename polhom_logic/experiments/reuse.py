@@ -32,14 +32,15 @@ from ..abstraction import GeneralPolicy, load_skill, verify_homomorphism
 from ..domain import GridWorld, ReachDoor, load_map
 from ..exceptions import ParameterError
 from ..learning import value_iteration
-from ..reuse import general_options, macro_table, save_curves, smdp_q_learning, source_options, summarise_conditions
+from ..reuse import (censored_times, compare_times, general_options, macro_table, save_curves, smdp_q_learning,
+                     source_options, summarise_conditions)
 from ..utility import abstract_lattice, choose_action_set
 from .checkpoint import RUNS_FOLDER, condition_fingerprint, load_run, save_run
 from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init, check_runs, learn_policies,
                      on_engine, parallel_map, progress_bar, write_general, write_results)
 
 __all__ = ["E1_TRAINING", "E1_NOVEL", "CONDITIONS", "LEARNER", "reach_door_specs", "run_reuse", "run_conditions",
-           "reuse_skill", "reuse_conditions", "table_lines"]
+           "reuse_skill", "reuse_conditions", "table_lines", "versus", "aggregate"]
 
 E1_TRAINING = (("e1_two_rooms", (0,)), ("e1_four_rooms", (0, 1, 2, 3)))
 E1_NOVEL = ("e1_novel_two_rooms", "e1_novel_three_rooms", "e1_novel_four_rooms")
@@ -169,6 +170,37 @@ def _summaries(res, seed: int = 0) -> dict:
     return out
 
 
+def versus(curves: dict, cond: str, base: str, seed: int = 0) -> dict:
+    """Steps to 50% and 90% of condition ``cond`` against condition ``base``, censoring said: the second level against the first.
+
+    Parameters
+    ----------
+    curves : dict of str to list of Curve
+        Per condition, one curve per run (the same seeds).
+    cond, base : str
+        The compared condition and the one it is compared with.
+    seed : int
+        Seeds the bootstrap intervals.
+
+    Returns
+    -------
+    dict
+        ``steps_to_50`` and ``steps_to_90``: :func:`~polhom_logic.reuse.compare_times` each.
+
+    Examples
+    --------
+    >>> from polhom_logic.reuse import Curve
+    >>> fast = Curve(np.array([0.0, 500.0]), np.array([95.0, 95.0]), 100.0, -25.0)
+    >>> slow = Curve(np.array([0.0, 500.0]), np.array([-25.0, 95.0]), 100.0, -25.0)
+    >>> v = versus({"second": [fast, fast], "first": [slow, slow]}, "second", "first")
+    >>> v["steps_to_90"]["ratio"], v["steps_to_90"]["ratio_bound"]
+    (0.0, '=')
+    """
+    return {f"steps_to_{round(100 * share)}": compare_times(*censored_times(curves[cond], share),
+                                                            *censored_times(curves[base], share), seed=seed)
+            for share in (0.5, 0.9)}
+
+
 @on_engine
 def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, jobs: int = 1, steps: int | None = None,
               source: str = "learned", progress: bool = True, novel=E1_NOVEL, training=E1_TRAINING,
@@ -246,7 +278,7 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     aset = choose_action_set({"reach_door": gp}, graphs, trajectories=1000, seed=seed)
     weight = aset.weights.get("reach_door")
     timer.mark("abstract")
-    worlds, curve_files = {}, {}
+    worlds, curve_files, aucs = {}, {}, {}
     for wname in novel:
         grid = load_map(wname)
         world = GridWorld(grid, ReachDoor(goal=grid.goal_door), stochastic=stochastic)
@@ -258,6 +290,8 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
                            backend=backend, scheduler=scheduler, checkpoint=out / RUNS_FOLDER)
         worlds[label], curve_files[label] = _world_outputs(out, label, r, conds,
                                                            f"{name}: {label} ({'stochastic' if stochastic else 'deterministic'})")
+        for c, cs in r["curves"].items():
+            aucs.setdefault(c, []).extend(k.auc() for k in cs)
     bar.close()
     timer.mark("reuse")
     results = {
@@ -268,11 +302,47 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
                            "files": files, "action_set": aset.to_dict(), "lattice": lattice_summary(gp),
                            "lattice_dropped": lat.dropped, "lattice_seconds": round(lat.seconds, 3),
                            "unconverged": gp.search.get("unconverged", [])},
-        "worlds": worlds, "curve_plots": curve_files,
+        "worlds": worlds, "curve_plots": curve_files, "aggregate": aggregate(worlds, aucs, seed=seed),
         "seconds": {**timer.parts, "total": timer.total},
     }
     write_results(out, results, _markdown(results))
     return results
+
+
+def aggregate(worlds: dict, aucs: dict, seed: int = 0) -> dict:
+    """Across worlds, per condition: the interquartile mean of every run's AUC with its interval, and against
+    primitive-only the mean over worlds of the probability of improvement to 90% (Agarwal et al. 2021).
+
+    Parameters
+    ----------
+    worlds : dict
+        World -> condition -> summary (:func:`~polhom_logic.reuse.summarise_conditions`).
+    aucs : dict of str to list of float
+        Per condition, every run's normalised AUC (:meth:`~polhom_logic.reuse.Curve.auc`) in every world.
+    seed : int
+
+    Returns
+    -------
+    dict
+        Condition -> ``auc_iqm``, ``auc_iqm_ci``, ``runs`` and (but primitive) ``p_faster_to_90``.
+
+    Examples
+    --------
+    >>> a = aggregate({"w": {"primitive": {}, "general": {"vs_primitive": {"steps_to_90": {"p_faster": 1.0}}}}},
+    ...               {"primitive": [0.5, 0.6, 0.7, 0.8], "general": [0.9, 0.95, 0.97, 0.99]})
+    >>> round(a["general"]["auc_iqm"], 3), a["general"]["p_faster_to_90"], "p_faster_to_90" in a["primitive"]
+    (0.96, 1.0, False)
+    """
+    from ..reuse import interquartile_mean
+    out = {}
+    for c, xs in aucs.items():
+        iqm = interquartile_mean(np.array(xs), seed=seed)
+        out[c] = {"auc_iqm": iqm["iqm"], "auc_iqm_ci": iqm["ci"], "runs": iqm["n"]}
+        p = [w[c]["vs_primitive"]["steps_to_90"]["p_faster"] for w in worlds.values()
+             if c in w and "vs_primitive" in w[c]]
+        if p:
+            out[c]["p_faster_to_90"] = float(np.mean(p))
+    return out
 
 
 def _learner_settings(stochastic: bool, steps: int | None, q_init: float = 0.0) -> dict:
@@ -505,6 +575,11 @@ def _markdown(r: dict) -> str:
             f"{n['abstract_states']} abstract states" + ("" if n["gain"] is None else f", gain {n['gain']:.3f}")
             for n in g["lattice"]) + ".", ""]
     lines += table_lines(r["worlds"], "novel world")
+    if r.get("aggregate"):
+        lines += ["", "Across the worlds: " + "; ".join(
+            f"{c} AUC interquartile mean {a['auc_iqm']:.3f}{_interval(a['auc_iqm_ci'], 3)} over {a['runs']} runs"
+            + (f", probability of reaching 90% sooner than primitive-only {a['p_faster_to_90']:.2f}"
+               if "p_faster_to_90" in a else "") for c, a in r["aggregate"].items()) + "."]
     return "\n".join(lines) + "\n"
 
 

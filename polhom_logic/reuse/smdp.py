@@ -117,7 +117,8 @@ TIE_BIAS = 1e-9
 
 def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: float = 0.99,
                     alpha: float | None = None, omega: float = 0.55, epsilon: float = 0.1, q_init: float = 0.0,
-                    seed: int | None = 0, eval_every: int = 5_000, eval_at=None, eval_starts: int = 100, eval_cap: int = 500,
+                    seed: int | None = 0, eval_every: int = 5_000, eval_at=None, eval_share: float = 0.01,
+                    eval_starts: int = 100, eval_cap: int = 500,
                     max_episode_steps: int = 1000, v_star: np.ndarray | None = None, table=None,
                     intra_option: bool = True, engine: str = "compiled", episode_starts: str = "task",
                     prefer_weighted: bool = False, backup: str = "sample", plan_every: int | None = None) -> SMDPResult:
@@ -151,6 +152,9 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
         every 500 steps to 10,000, then log-spaced and every 1% of the budget), or
         increasing steps from 0 to ``steps``. An evaluation at step 0 is the greedy policy
         before any learning (the jumpstart).
+    eval_share : float
+        With ``eval_at="fine"``: the schedule's spacing as a share of the budget (at most
+        0.01, every 1%; E3 evaluates every 0.1% of its 20M steps).
     eval_starts, eval_cap : int
         Stochastic worlds: rollouts per evaluation (from a fixed sample of start states)
         and their step cap.
@@ -227,7 +231,7 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
     if alpha is not None and not 0.0 < alpha <= 1.0:
         raise ParameterError(f"alpha: expected a learning rate in (0, 1] or None, got {alpha!r}")
     check_engine(engine)
-    schedule = _schedule(eval_at, eval_every, steps)
+    schedule = _schedule(eval_at, eval_every, steps, eval_share)
     if backup not in ("sample", "model"):
         raise ParameterError(f"backup: expected 'sample' or 'model', got {backup!r}")
     if plan_every is not None:
@@ -348,7 +352,7 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
                       model_overflow=int(st[OVERFLOW]))
 
 
-def _schedule(eval_at, eval_every: int, steps: int) -> np.ndarray:
+def _schedule(eval_at, eval_every: int, steps: int, share: float = 0.01) -> np.ndarray:
     """The evaluation steps of a run: every ``eval_every``, or ``eval_at`` ("fine" or explicit steps), checked."""
     if eval_at is None:
         return np.arange(eval_every, steps + 1, eval_every, dtype=np.int64)
@@ -356,7 +360,7 @@ def _schedule(eval_at, eval_every: int, steps: int) -> np.ndarray:
         if eval_at != "fine":
             raise ParameterError(f"eval_at: expected 'fine' or increasing steps from 0 to the budget, got {eval_at!r}")
         from .evaluation import evaluation_schedule
-        return evaluation_schedule(steps)
+        return evaluation_schedule(steps, share=min(0.01, share))
     pts = np.asarray(eval_at)
     if (pts.ndim != 1 or not len(pts) or not np.issubdtype(pts.dtype, np.integer) or np.any(np.diff(pts) <= 0)
             or pts[0] < 0 or pts[-1] > steps):
