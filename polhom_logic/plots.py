@@ -17,6 +17,7 @@ from .exceptions import ParameterError
 from .reuse.evaluation import bootstrap_band
 
 __all__ = ["region_image", "plot_regions", "plot_lattice_regions", "level_mappings", "save_region_plot", "plot_curves",
+           "plot_performance_profiles",
            "save_curves_plot", "plot_lifelong", "save_lifelong_plot"]
 
 
@@ -298,6 +299,44 @@ def save_curves_plot(curves: dict, path: str | os.PathLike, *, title: str = "") 
     fig = plot_curves(curves, title=title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
+
+
+def plot_performance_profiles(scores: dict, *, ax=None, title: str = ""):
+    """Per condition, the share of runs whose normalised score is above τ, with its 95% band (a performance profile).
+
+    Parameters
+    ----------
+    scores : dict of str to array
+        Per condition, every run's normalised score (e.g. :meth:`~polhom_logic.reuse.Curve.auc` over every world).
+    ax : matplotlib Axes, optional
+    title : str
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> fig = plot_performance_profiles({"primitive": np.array([0.6, 0.7]), "general": np.array([0.95, 0.99])})
+    >>> fig.axes[0].get_xlabel()
+    'normalised AUC τ'
+    """
+    from .reuse.evaluation import performance_profile
+    if ax is None:
+        fig = _figure((5.0, 3.4))
+        ax = fig.subplots()
+    else:
+        fig = ax.figure
+    for c, x in scores.items():
+        p = performance_profile(x)
+        ax.plot(p["tau"], p["share"], label=f"{c} ({p['n']} runs)", color=CONDITION_COLOURS.get(c))
+        ax.fill_between(p["tau"], p["low"], p["high"], alpha=0.18, color=CONDITION_COLOURS.get(c))
+    ax.set_xlabel("normalised AUC τ")
+    ax.set_ylabel("share of runs with AUC > τ")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7)
+    return fig
 
 
 def plot_lifelong(result: dict, *, title: str = ""):

@@ -152,6 +152,17 @@ def run_conditions(world: GridWorld, conditions: dict, *, runs: int, seed: int, 
     return {"curves": out, "option_calls": calls, "v_star": v_star}
 
 
+def _plot_profiles(path, title: str, scores: dict) -> str | None:
+    try:
+        from ..plots import plot_performance_profiles
+    except ImportError:        # matplotlib is the optional 'plot' extra
+        return None
+    fig = plot_performance_profiles({c: np.array(x) for c, x in scores.items()}, title=title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    return str(path)
+
+
 def _plot_curves(path, title: str, curves: dict) -> str | None:
     try:
         from ..plots import save_curves_plot
@@ -303,6 +314,7 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
                            "lattice_dropped": lat.dropped, "lattice_seconds": round(lat.seconds, 3),
                            "unconverged": gp.search.get("unconverged", [])},
         "worlds": worlds, "curve_plots": curve_files, "aggregate": aggregate(worlds, aucs, seed=seed),
+        "profile_plot": _plot_profiles(out / "profile_auc.png", f"{name}: performance profiles over the novel worlds", aucs),
         "seconds": {**timer.parts, "total": timer.total},
     }
     write_results(out, results, _markdown(results))

@@ -4,7 +4,7 @@ from .options import ChainOption, Option, bindings, general_options, run_option,
 from .curves import (Curve, CurveSummary, LevelStats, curve_summary, level_stats, load_curves, never_finishing_return,
                      save_curves, summarise_conditions)
 from .evaluation import (bootstrap_band, bootstrap_interval, censored_times, compare_times, evaluation_schedule, interquartile_mean,
-                         kaplan_meier_median)
+                         kaplan_meier_median, performance_profile)
 from .macro import chain_return, macro_table
 from .smdp import SMDPResult, smdp_q_learning, smdp_update
 from .hierarchy import Roles, option_roles, own_door_options, skill_options, smdp_policy_graph, smdp_values
@@ -13,5 +13,5 @@ __all__ = ["Option", "ChainOption", "bindings", "general_options", "run_option",
            "Curve", "SMDPResult",
            "curve_summary", "CurveSummary", "LevelStats", "level_stats", "never_finishing_return", "save_curves", "load_curves",
            "summarise_conditions", "evaluation_schedule", "censored_times", "bootstrap_interval", "bootstrap_band", "compare_times",
-           "kaplan_meier_median", "interquartile_mean", "macro_table", "chain_return", "smdp_q_learning", "smdp_update",
+           "kaplan_meier_median", "interquartile_mean", "performance_profile", "macro_table", "chain_return", "smdp_q_learning", "smdp_update",
            "Roles", "option_roles", "own_door_options", "skill_options", "smdp_policy_graph", "smdp_values"]

@@ -45,7 +45,7 @@ from scipy import stats
 from ..exceptions import ParameterError
 
 __all__ = ["LEVELS", "evaluation_schedule", "censored_times", "bootstrap_interval", "bootstrap_band", "kaplan_meier_median",
-           "compare_times", "interquartile_mean", "CONFIDENCE", "RESAMPLES"]
+           "compare_times", "interquartile_mean", "performance_profile", "CONFIDENCE", "RESAMPLES"]
 
 #: The levels every summary reports: steps to 50%, 90% and 99% of the optimal return.
 LEVELS = (0.5, 0.9, 0.99)
@@ -332,3 +332,35 @@ def interquartile_mean(scores, *, seed: int = 0) -> dict:
         return stats.trim_mean(v, 0.25, axis=axis)
     ci = bootstrap_interval(x, iqm, seed=seed)
     return {"iqm": float(iqm(x)), "ci": None if ci is None else list(ci), "n": int(len(x))}
+
+
+def performance_profile(scores, taus=None, *, seed: int = 0) -> dict:
+    """The share of runs whose normalised score is above each threshold τ, with 95% bootstrap bands (Agarwal et al. 2021).
+
+    Parameters
+    ----------
+    scores : array
+        Normalised scores of every run (of every world), e.g. AUCs in [0, 1].
+    taus : array, optional
+        The thresholds (default 101 from 0 to 1).
+    seed : int
+
+    Returns
+    -------
+    dict
+        ``tau``, ``share`` (the score distribution's survival function at each τ), ``low``
+        and ``high`` (its 95% interval over runs), ``n``.
+
+    Examples
+    --------
+    >>> p = performance_profile(np.array([0.2, 0.6, 0.9, 1.0]), taus=np.array([0.0, 0.5, 0.95]))
+    >>> p["share"].tolist(), p["n"]
+    ([1.0, 0.75, 0.25], 4)
+    """
+    x = np.asarray(scores, dtype=float).ravel()
+    if not len(x):
+        raise ParameterError("scores: expected at least one score for a performance profile")
+    tau = np.linspace(0.0, 1.0, 101) if taus is None else np.asarray(taus, dtype=float)
+    above = (x[:, None] > tau[None, :]).astype(float)
+    lo, hi = bootstrap_band(above, seed=seed)
+    return {"tau": tau, "share": above.mean(axis=0), "low": lo, "high": hi, "n": int(len(x))}
