@@ -34,7 +34,7 @@ import numpy as np
 
 from polhom_logic.abstraction import load_skill
 from polhom_logic.domain import CleanRooms, GridWorld, load_map
-from polhom_logic.reuse import general_options, run_option
+from polhom_logic.reuse import bindings, general_options, run_option
 from polhom_logic.kernels import SLIP_VISITS
 
 KINDS = {"reach_door": "door", "pick_object": "object", "drop_object": "trash"}
@@ -87,16 +87,20 @@ def measure(run_folder: Path, experiment: str, rollouts: int, seed: int) -> dict
                                     "arrived": got / max(1, len(avail) * rollouts)}
         total = max(1, starts * rollouts)
         # the same options without slips: what the rules do when every step goes where it was meant to
-        det_got = det_starts = 0
-        for opt in general_options(skill, det, name=skill_file.stem, kind=kind):
+        det_got = det_starts = other = other_got = 0
+        for opt, b in zip(general_options(skill, det, name=skill_file.stem, kind=kind), bindings(det, kind)):
             for s in np.flatnonzero(opt.available & ~opt.arrived):
                 end, _, _, done = run_option(det, opt, int(s), 0.99)
                 det_got += bool(opt.arrived[end])
                 det_starts += 1
+                if det.states[s][0] != b["floor"]:        # available for a goal on another floor
+                    other += 1
+                    other_got += bool(opt.arrived[end])
         out[skill_file.stem] = {"available_starts": starts, "rollouts_per_start": rollouts,
                                 "shares": {k: v / total for k, v in counts.items()}, "per_option": per_option,
                                 "deterministic_arrived": det_got / max(1, det_starts),
-                                "deterministic_starts": det_starts}
+                                "deterministic_starts": det_starts, "other_floor_starts": other,
+                                "other_floor_arrived": other_got}
     return {"world": name, "states": world.n_states, "skills": out}
 
 
@@ -124,7 +128,8 @@ def main(argv=None) -> dict:
                   f"{100 * sh['left_rules_after_slip']:.1f}% after a slip and {100 * sh['left_rules_no_slip']:.1f}% "
                   f"without, looped {100 * sh['looped_after_slip']:.1f}% after a slip and "
                   f"{100 * sh['looped_no_slip']:.1f}% without, out of steps {100 * sh['bound']:.1f}%; without slips "
-                  f"it arrives from {100 * r['deterministic_arrived']:.1f}% of {r['deterministic_starts']} starts")
+                  f"it arrives from {100 * r['deterministic_arrived']:.1f}% of {r['deterministic_starts']} starts "
+                  f"({r['other_floor_starts']} of them on another floor than the goal, {r['other_floor_arrived']} arrived)")
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(json.dumps(result, indent=1))
     return result

@@ -60,6 +60,14 @@ def _figure(figsize):
     return Figure(figsize=figsize)
 
 
+def _figure_and_axes(ax, figsize):
+    """``(figure, axes)``: the caller's axes and their figure, or a new figure of ``figsize`` with one axes."""
+    if ax is not None:
+        return ax.figure, ax
+    fig = _figure(figsize)
+    return fig, fig.subplots()
+
+
 def plot_regions(general, *, axes=None, title: str | None = None):
     """Draw the states a general policy covers: one panel per base policy, each cell shaded by how many of its
     four orientations are covered, the goal starred.
@@ -251,11 +259,7 @@ def plot_curves(curves: dict, *, ax=None, title: str = ""):
     >>> fig.axes[0].get_xlabel()
     'primitive steps'
     """
-    if ax is None:
-        fig = _figure((6.0, 3.8))
-        ax = fig.subplots()
-    else:
-        fig = ax.figure
+    fig, ax = _figure_and_axes(ax, (6.0, 3.8))
     for c, cs in curves.items():
         x = cs[0].steps
         R = np.array([k.returns for k in cs])
@@ -323,11 +327,7 @@ def plot_performance_profiles(scores: dict, *, ax=None, title: str = ""):
     'normalised AUC τ'
     """
     from .reuse.evaluation import performance_profile
-    if ax is None:
-        fig = _figure((5.0, 3.4))
-        ax = fig.subplots()
-    else:
-        fig = ax.figure
+    fig, ax = _figure_and_axes(ax, (5.0, 3.4))
     for c, x in scores.items():
         p = performance_profile(x)
         ax.plot(p["tau"], p["share"], label=f"{c} ({p['n']} runs)", color=CONDITION_COLOURS.get(c))
