@@ -411,3 +411,24 @@ def test_a_grammar_is_shown_on_its_world_by_the_library_not_the_cli():
         grammar_goal("door", 0, 0)
     with pytest.raises(TaskError, match=r"is outside of world 'e1_two_rooms'; "):
         grammar_goal("door", 99, 0, world="e1_two_rooms")
+
+
+def test_object_rules_learned_on_one_floor_do_not_hold_on_another():
+    """The object grammar's floor guard (issue 36): E6 trains PICK in one-floor worlds, where the goal's floor never
+    varies; without the guard `GIF -> PICK` held straight above the object on e6_two_floors, PICK did nothing and the
+    option looped."""
+    import numpy as np
+    from polhom_logic.abstraction import abstract_policies
+    from polhom_logic.domain import CleanRooms, GridWorld, load_map
+    from polhom_logic.experiments.clean import object_specs
+    from polhom_logic.experiments.common import learn_policies
+    from polhom_logic.features import load_grammar
+    from polhom_logic.reuse import bindings, general_options
+    assert "SAMEF" in load_grammar("object").guards
+    graphs, _ = learn_policies(object_specs("pick", ("e6_objects_two_rooms",)), seed=0, source="optimal")
+    gp = abstract_policies(graphs, grammar="object", max_states=6, seed=0).general
+    assert all("SAMEF" in str(gp.ruleset.rules[b.id]) for b in gp.states if not b.is_goal)
+    world = GridWorld(load_map("e6_two_floors"), CleanRooms(), stochastic=False)
+    for opt, b in zip(general_options(gp, world, name="pick", kind="object"), bindings(world, "object")):
+        floors = np.array([s[0] for s in world.states])
+        assert opt.available.any() and not opt.available[floors != b["floor"]].any()
