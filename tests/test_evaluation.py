@@ -149,7 +149,7 @@ def test_censored_times_of_curves_without_the_level():
 def test_tables_print_bounds_and_the_runs_each_side_never_a_subset_mean():
     """Issue 35: where primitive runs never reach 90% the ratio is an upper bound and says so; where no run of either
     side does, no ratio is printed."""
-    from polhom_logic.experiments.reuse import table_lines
+    from polhom_logic.experiments.tables import table_lines
     steps = [0, 500, 1000]
     never = _curve(steps, [-25.0, -20.0, 0.0])
     late = _curve(steps, [-25.0, 0.0, 95.0])

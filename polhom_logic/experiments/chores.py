@@ -49,7 +49,8 @@ from ..utility import abstract_lattice
 from .common import on_engine, write_general, write_results
 from .hierarchy import FIRST_WEIGHT, HIERARCHY_LEARNER, SECOND_WEIGHT, _first_skill, _policy_return, begin_houses
 from .checkpoint import RUNS_FOLDER
-from .reuse import _ratio_cell, _steps_cell, _world_outputs, run_conditions, versus
+from .reuse import _world_outputs, run_conditions
+from .tables import _ratio_cell, _steps_cell, versus
 
 __all__ = ["run_chores", "chores_house", "first_level_skills", "first_level_options", "FIRST_SKILLS"]
 

@@ -27,7 +27,8 @@ from ..utility import UtilityGain, choose_action_set, sample_tasks
 from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init, check_runs, learn_policies, on_engine,
                      progress_bar, write_general, write_results)
 from .checkpoint import RUNS_FOLDER
-from .reuse import E1_TRAINING, LEARNER, _markdown, _world_outputs, reach_door_specs, run_conditions
+from .reuse import E1_TRAINING, LEARNER, _world_outputs, reach_door_specs, run_conditions
+from .tables import _markdown
 
 __all__ = ["run_clean", "object_specs", "CLEAN_STEPS", "CLEAN_EVAL_EVERY", "CLEAN_LEARNER"]
 

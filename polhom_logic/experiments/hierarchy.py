@@ -42,7 +42,8 @@ from ..reuse.hierarchy import option_roles, own_door_options, skill_options, smd
 from ..utility import abstract_lattice
 from .common import Timer, check_backend, check_jobs, check_runs, learn_policies, on_engine, progress_bar, write_general, write_results
 from .checkpoint import RUNS_FOLDER
-from .reuse import LEARNER, _plot_curves, _ratio_cell, _steps_cell, _summaries, reach_door_specs, run_conditions, versus
+from .reuse import LEARNER, _plot_curves, _summaries, reach_door_specs, run_conditions
+from .tables import _ratio_cell, _steps_cell, versus
 
 __all__ = ["run_hierarchy", "far_door", "house", "HIERARCHY_LEARNER", "FIRST_WEIGHT", "SECOND_WEIGHT"]
 
