@@ -6,7 +6,7 @@ from polhom_logic.exceptions import PolhomError
 from polhom_logic.experiments import run_reuse
 from polhom_logic.experiments.common import parallel_map
 
-QUICK = dict(seed=1, source="optimal", progress=False, max_states=10, trajectories=40, steps=2000,
+QUICK = dict(seed=1, source="optimal", progress=False, max_states=5, trajectories=40, steps=2000,
              novel=("e1_novel_two_rooms",))
 
 

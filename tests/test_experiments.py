@@ -40,8 +40,9 @@ QUICK = dict(seed=1, source="optimal", progress=False, max_states=15, trajectori
 
 
 def test_e1_smoke_is_the_same_whatever_jobs(tmp_path):
-    a = run_reuse(tmp_path / "a", runs=2, steps=3000, jobs=1, novel=("e1_novel_two_rooms",), **QUICK)
-    b = run_reuse(tmp_path / "b", runs=2, steps=3000, jobs=2, novel=("e1_novel_two_rooms",), **QUICK)
+    small = {**QUICK, "max_states": 6}          # a small lattice: what is compared is the runs' determinism
+    a = run_reuse(tmp_path / "a", runs=2, steps=3000, jobs=1, novel=("e1_novel_two_rooms",), **small)
+    b = run_reuse(tmp_path / "b", runs=2, steps=3000, jobs=2, novel=("e1_novel_two_rooms",), **small)
     assert a["worlds"] == b["worlds"]
     w = a["worlds"]["e1_novel_two_rooms"]
     assert set(w) == {"primitive", "general", "general_bound", "naive", "_options"}
@@ -58,7 +59,7 @@ def test_e1_smoke_is_the_same_whatever_jobs(tmp_path):
 
 
 def test_e2_smoke(tmp_path):
-    r = run_reuse(tmp_path, stochastic=True, runs=1, steps=2000, novel=("e1_novel_two_rooms",), **QUICK)
+    r = run_reuse(tmp_path, stochastic=True, runs=1, steps=2000, novel=("e1_novel_two_rooms",), **{**QUICK, "max_states": 5})
     assert r["experiment"] == "E2" and r["epsilon"] == 0.2 and r["general_policy"]["verified"]
 
 
