@@ -17,7 +17,7 @@ from .exceptions import ParameterError
 from .reuse.evaluation import bootstrap_band
 
 __all__ = ["region_image", "plot_regions", "plot_lattice_regions", "level_mappings", "save_region_plot", "plot_curves",
-           "plot_performance_profiles",
+           "plot_performance_profiles", "save_performance_profiles",
            "save_curves_plot", "plot_lifelong", "save_lifelong_plot"]
 
 
@@ -58,6 +58,12 @@ def _figure(figsize):
     # the object-oriented API: no pyplot, so the user's backend and pyplot's figure list are left alone
     from matplotlib.figure import Figure
     return Figure(figsize=figsize)
+
+
+def _save(fig, path) -> None:
+    """A figure laid out and written as PNG, the resolution of every picture the commands write."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
 
 
 def _figure_and_axes(ax, figsize):
@@ -300,9 +306,7 @@ def save_curves_plot(curves: dict, path: str | os.PathLike, *, title: str = "") 
     ...     os.path.getsize(os.path.join(d, "curves.png")) > 0
     True
     """
-    fig = plot_curves(curves, title=title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    _save(plot_curves(curves, title=title), path)
 
 
 def plot_performance_profiles(scores: dict, *, ax=None, title: str = ""):
@@ -337,6 +341,26 @@ def plot_performance_profiles(scores: dict, *, ax=None, title: str = ""):
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7)
     return fig
+
+
+def save_performance_profiles(scores: dict, path: str | os.PathLike, *, title: str = "") -> None:
+    """:func:`plot_performance_profiles` written to ``path`` (PNG).
+
+    Parameters
+    ----------
+    scores : dict of str to array
+    path : str or os.PathLike
+    title : str
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     save_performance_profiles({"general": [0.9, 0.95]}, os.path.join(d, "profile.png"))
+    ...     os.path.getsize(os.path.join(d, "profile.png")) > 0
+    True
+    """
+    _save(plot_performance_profiles(scores, title=title), path)
 
 
 def plot_lifelong(result: dict, *, title: str = ""):
@@ -405,6 +429,4 @@ def save_lifelong_plot(result: dict, path: str | os.PathLike, *, title: str = ""
     ...     os.path.getsize(os.path.join(d, "lifelong.png")) > 0
     True
     """
-    fig = plot_lifelong(result, title=title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    _save(plot_lifelong(result, title=title), path)

@@ -41,7 +41,7 @@ from ..domain.grid.generate import generate_family, generate_map
 from ..exceptions import ParameterError
 from ..learning import value_iteration
 from ..policy import policy_graph, save_policy
-from ..reuse import general_options, run_option
+from ..reuse import compare_levels, general_options, run_option
 
 from ..reuse.chores import (chore_bindings, chore_policy_graph, chore_skill_option, climb_options, job_at_hand,
                             own_chore_options)
@@ -50,7 +50,7 @@ from .common import on_engine, write_general, write_results
 from .hierarchy import FIRST_WEIGHT, HIERARCHY_LEARNER, SECOND_WEIGHT, _first_skill, _policy_return, begin_houses
 from .checkpoint import RUNS_FOLDER
 from .reuse import _world_outputs, run_conditions
-from .tables import _ratio_cell, _steps_cell, versus
+from .tables import _ratio_cell, _steps_cell
 
 __all__ = ["run_chores", "chores_house", "first_level_skills", "first_level_options", "FIRST_SKILLS"]
 
@@ -315,7 +315,7 @@ def run_chores(out, *, runs: int = 30, seed: int = 0, jobs: int = 1, steps: int 
         r = run_conditions(w, conds, runs=runs, seed=seed, jobs=jobs, bar=bar, backend=backend, scheduler=scheduler,
                            checkpoint=out / RUNS_FOLDER, settings=dict(HIERARCHY_LEARNER, steps=steps, eval_every=max(250, steps // 600)))
         summary, curves[w.grid.name] = _world_outputs(out, w.grid.name, r, conds, f"CLEAN ROOMS over skills: {w.grid.name}")
-        vs = summary["second"]["vs_first"] = versus(r["curves"], "second", "first")
+        vs = summary["second"]["vs_first"] = compare_levels(r["curves"]["second"], r["curves"]["first"], levels=(0.5, 0.9))
         for key in ("steps_to_90", "steps_to_50"):
             summary["second"][f"{key}_vs_first"] = vs[key]["ratio"]
             summary["second"][f"{key}_vs_first_bound"] = vs[key]["ratio_bound"]

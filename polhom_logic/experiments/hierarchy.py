@@ -37,13 +37,13 @@ from ..domain.grid.generate import generate_family, generate_map
 from ..exceptions import ParameterError
 from ..learning import value_iteration
 from ..policy import policy_graph, save_policy
-from ..reuse import bindings, chain_return, general_options, run_option
+from ..reuse import bindings, chain_return, compare_levels, general_options, run_option
 from ..reuse.hierarchy import option_roles, own_door_options, skill_options, smdp_policy_graph
 from ..utility import abstract_lattice
 from .common import Timer, check_backend, check_jobs, check_runs, learn_policies, on_engine, progress_bar, write_general, write_results
 from .checkpoint import RUNS_FOLDER
-from .reuse import LEARNER, _plot_curves, _summaries, reach_door_specs, run_conditions
-from .tables import _ratio_cell, _steps_cell, versus
+from .reuse import LEARNER, _plot, _summaries, reach_door_specs, run_conditions
+from .tables import _ratio_cell, _steps_cell
 
 __all__ = ["run_hierarchy", "far_door", "house", "HIERARCHY_LEARNER", "FIRST_WEIGHT", "SECOND_WEIGHT"]
 
@@ -249,7 +249,7 @@ def run_hierarchy(out, *, runs: int = 30, seed: int = 0, jobs: int = 1, steps: i
         r = run_conditions(w, conds, runs=runs, seed=seed, jobs=jobs, bar=bar, backend=backend, scheduler=scheduler,
                            checkpoint=out / RUNS_FOLDER, settings=dict(HIERARCHY_LEARNER, steps=steps, eval_every=max(250, steps // 600)))
         summary = _summaries(r)
-        vs = summary["second"]["vs_first"] = versus(r["curves"], "second", "first")
+        vs = summary["second"]["vs_first"] = compare_levels(r["curves"]["second"], r["curves"]["first"], levels=(0.5, 0.9))
         summary["second"]["steps_to_90_vs_first"] = vs["steps_to_90"]["ratio"]
         summary["second"]["steps_to_90_vs_first_bound"] = vs["steps_to_90"]["ratio_bound"]
         polled = skill_options(second, w, doors, roles, name="reach_door_far", execution="polled")
@@ -257,7 +257,8 @@ def run_hierarchy(out, *, runs: int = 30, seed: int = 0, jobs: int = 1, steps: i
                              "map": w.grid.text, **_reach(w, far),
                              "polled_reaches_goal": _reach(w, polled)["reaches_goal"]}
         worlds[w.grid.name] = summary
-        curves[w.grid.name] = _plot_curves(out / f"curves_{w.grid.name}.png", f"skills over skills: {w.grid.name}", r["curves"])
+        curves[w.grid.name] = _plot("save_curves_plot", out / f"curves_{w.grid.name}.png",
+                                    f"skills over skills: {w.grid.name}", r["curves"])
     bar.close()
     timer.mark("reuse")
     results = {

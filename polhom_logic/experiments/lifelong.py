@@ -66,11 +66,12 @@ from ..exceptions import NoHomomorphism, ParameterError
 from ..learning import q_learning, value_iteration
 from ..memory import SkillStore
 from ..policy import load_policy, policy_graph, save_policy
-from ..reuse import general_options, smdp_q_learning
+from ..reuse import general_options, ratio_bound, smdp_q_learning
 from ..reuse.chores import chore_policy_graph, chore_skill_option, climb_options, own_chore_options
 from ..utility import abstract_lattice, choose_action_set, exploration_weights, incremental_utility, sample_tasks, utility
 from .chores import call_ends, first_level_options
 from .curriculum import Curriculum, CurriculumTask, load_curriculum, shipped_curriculum
+from .tables import bound_prefix
 
 __all__ = ["Curriculum", "CurriculumTask", "load_curriculum", "run_lifelong", "shipped_curriculum"]
 
@@ -409,12 +410,7 @@ def _summary(c: Curriculum, state: dict, seconds: float) -> dict:
 
 
 def _bound(rows, key, base_key) -> str:
-    mine, theirs = any(r[key] is None for r in rows), any(r[base_key] is None for r in rows)
-    return "=" if not mine and not theirs else "≥" if not theirs else "≤" if not mine else "?"
-
-
-def _mark(bound) -> str:
-    return {"≥": "≥ ", "≤": "≤ ", "?": "? "}.get(bound, "")
+    return ratio_bound(any(r[key] is None for r in rows), any(r[base_key] is None for r in rows))
 
 
 def _steps(v) -> str:
@@ -425,7 +421,7 @@ def _markdown(r: dict) -> str:
     lines = [f"# Lifelong agent: curriculum {r.get('name') or r['curriculum']}", "",
              f"{r['tasks_done']} tasks; cumulative primitive steps to 90% of optimal: {r['cumulative_steps_to_90']:,} "
              f"with memory, {r['cumulative_steps_to_90_no_memory']:,} without (ratio "
-             f"{_mark(r.get('ratio_bound'))}{r['ratio']:.3f}; a learner that never reached 90% counts its budget: "
+             f"{bound_prefix(r.get('ratio_bound'))}{r['ratio']:.3f}; a learner that never reached 90% counts its budget: "
              f"{r['never_reached']['memory']} with memory, {r['never_reached']['no_memory']} without)."
              if r["ratio"] is not None else "", "",
              "| task | world | goal | options | steps to 90% (memory / none) | first level only | stored | retired | "

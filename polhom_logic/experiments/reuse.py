@@ -152,22 +152,13 @@ def run_conditions(world: GridWorld, conditions: dict, *, runs: int, seed: int, 
     return {"curves": out, "option_calls": calls, "v_star": v_star}
 
 
-def _plot_profiles(path, title: str, scores: dict) -> str | None:
+def _plot(save: str, path, title: str, data) -> str | None:
+    """``polhom_logic.plots.<save>(data, path, title=title)``, and the path; None without matplotlib (the optional
+    'plot' extra)."""
     try:
-        from ..plots import plot_performance_profiles
-    except ImportError:        # matplotlib is the optional 'plot' extra
-        return None
-    fig = plot_performance_profiles({c: np.array(x) for c, x in scores.items()}, title=title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    return str(path)
-
-
-def _plot_curves(path, title: str, curves: dict) -> str | None:
-    try:
-        from ..plots import save_curves_plot
-        save_curves_plot(curves, path, title=title)
-    except ImportError:        # matplotlib is the optional 'plot' extra
+        from .. import plots
+        getattr(plots, save)(data, path, title=title)
+    except ImportError:
         return None
     return str(path)
 
@@ -283,7 +274,8 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
                            "lattice_dropped": lat.dropped, "lattice_seconds": round(lat.seconds, 3),
                            "unconverged": gp.search.get("unconverged", [])},
         "worlds": worlds, "curve_plots": curve_files, "aggregate": aggregate(worlds, aucs, seed=seed),
-        "profile_plot": _plot_profiles(out / "profile_auc.png", f"{name}: performance profiles over the novel worlds", aucs),
+        "profile_plot": _plot("save_performance_profiles", out / "profile_auc.png",
+                              f"{name}: performance profiles over the novel worlds", aucs),
         "seconds": {**timer.parts, "total": timer.total},
     }
     write_results(out, results, _markdown(results))
@@ -364,7 +356,7 @@ def _world_outputs(out: Path, label: str, r: dict, conds: dict, title: str):
     summary = _summaries(r)
     summary["_options"] = {c: [{"name": o.name, "available_states": int(o.available.sum())} for o in opts]
                            for c, opts in conds.items() if opts}
-    plot = _plot_curves(out / f"curves_{label}.png", title, r["curves"])
+    plot = _plot("save_curves_plot", out / f"curves_{label}.png", title, r["curves"])
     save_curves(out / f"curves_{label}.npz", r["curves"])
     return summary, plot
 

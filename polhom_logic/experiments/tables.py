@@ -1,7 +1,7 @@
 """The experiments' results as tables: censored steps, intervals, ratios with their bounds, and summaries across worlds.
 
-What ``results.md`` prints for E1–E3, E6 and ``polhom reuse`` (:func:`table_lines`), the
-second level against the first (:func:`versus`) and the aggregates across worlds
+What ``results.md`` prints for E1–E3, E6 and ``polhom reuse`` (:func:`table_lines`, the
+cells hierarchy, chores and the lifelong agent share) and the aggregates across worlds
 (:func:`aggregate`); the statistics themselves are :mod:`polhom_logic.reuse.evaluation`'s.
 
 References
@@ -14,40 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..reuse import censored_times, compare_times, interquartile_mean
+from ..reuse import interquartile_mean
 
-__all__ = ["table_lines", "versus", "aggregate"]
-
-
-def versus(curves: dict, cond: str, base: str, seed: int = 0) -> dict:
-    """Steps to 50% and 90% of condition ``cond`` against condition ``base``, censoring said: the second level against the first.
-
-    Parameters
-    ----------
-    curves : dict of str to list of Curve
-        Per condition, one curve per run (the same seeds).
-    cond, base : str
-        The compared condition and the one it is compared with.
-    seed : int
-        Seeds the bootstrap intervals.
-
-    Returns
-    -------
-    dict
-        ``steps_to_50`` and ``steps_to_90``: :func:`~polhom_logic.reuse.compare_times` each.
-
-    Examples
-    --------
-    >>> from polhom_logic.reuse import Curve
-    >>> fast = Curve(np.array([0.0, 500.0]), np.array([95.0, 95.0]), 100.0, -25.0)
-    >>> slow = Curve(np.array([0.0, 500.0]), np.array([-25.0, 95.0]), 100.0, -25.0)
-    >>> v = versus({"second": [fast, fast], "first": [slow, slow]}, "second", "first")
-    >>> v["steps_to_90"]["ratio"], v["steps_to_90"]["ratio_bound"]
-    (0.0, '=')
-    """
-    return {f"steps_to_{round(100 * share)}": compare_times(*censored_times(curves[cond], share),
-                                                            *censored_times(curves[base], share), seed=seed)
-            for share in (0.5, 0.9)}
+__all__ = ["table_lines", "aggregate", "bound_prefix"]
 
 
 def aggregate(worlds: dict, aucs: dict, seed: int = 0) -> dict:
@@ -129,13 +98,33 @@ def _interval(ci, digits: int = 0) -> str:
     return f" [{ci[0]:,.{digits}f}, {ci[1]:,.{digits}f}]"
 
 
+def bound_prefix(bound: str | None) -> str:
+    """What a printed ratio starts with for its bound (:func:`~polhom_logic.reuse.ratio_bound`).
+
+    Parameters
+    ----------
+    bound : {"=", "≥", "≤", "?"} or None
+
+    Returns
+    -------
+    str
+        ``"≥ "``, ``"≤ "``, ``"? "``, or nothing (``"="`` or None).
+
+    Examples
+    --------
+    >>> bound_prefix("≤") + "0.16", bound_prefix("=") + "0.10"
+    ('≤ 0.16', '0.10')
+    """
+    return {"≥": "≥ ", "≤": "≤ ", "?": "? "}.get(bound, "")
+
+
 def _ratio_cell(vs: dict | None, base: str = "primitive") -> str:
     """A ratio of censored means with its bound, interval and the runs each side contributes."""
     if vs is None or vs["ratio"] is None:
         return "—"
     if vs["censored"] == vs["runs"] and vs["base_censored"] == vs["base_runs"]:
         return f"— (no run reached it: {vs['runs']} vs {vs['base_runs']})"
-    mark = {"=": "", "≥": "≥ ", "≤": "≤ ", "?": "? "}[vs["ratio_bound"]]
+    mark = bound_prefix(vs["ratio_bound"])
     censored = [f"{k} of {who}" for who, k in (("this", vs["censored"]), (base, vs["base_censored"])) if k]
     digits = 3 if vs["ratio"] < 0.1 else 2          # a ratio of 0.011 is not printed as 0.01
     return (f"{mark}{vs['ratio']:.{digits}f}{_interval(vs['ratio_ci'], digits)} ({vs['runs']} vs {vs['base_runs']} runs"

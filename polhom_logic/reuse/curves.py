@@ -15,7 +15,7 @@ import numpy as np
 from ..exceptions import ParameterError
 from .evaluation import LEVELS, bootstrap_interval, censored_times, compare_times, kaplan_meier_median
 
-__all__ = ["Curve", "LevelStats", "CurveSummary", "curve_summary", "level_stats", "summarise_conditions", "never_finishing_return",
+__all__ = ["Curve", "LevelStats", "CurveSummary", "curve_summary", "level_stats", "compare_levels", "summarise_conditions", "never_finishing_return",
            "save_curves", "load_curves"]
 
 
@@ -314,6 +314,36 @@ def curve_summary(curves: list[Curve], seed: int = 0) -> CurveSummary:
                         final_return_ci=bootstrap_interval(finals, seed=seed) if finals is not None else None)
 
 
+def compare_levels(curves: list[Curve], base: list[Curve], levels=LEVELS, seed: int = 0) -> dict:
+    """Steps to each level of one condition's runs against another's, censoring said.
+
+    Parameters
+    ----------
+    curves, base : list of Curve
+        The compared condition's runs and the baseline's (the same seeds).
+    levels : sequence of float
+        Shares of the optimal return (default 50%, 90%, 99%).
+    seed : int
+        Seeds the bootstrap intervals.
+
+    Returns
+    -------
+    dict
+        ``steps_to_<percent>`` -> :func:`~polhom_logic.reuse.evaluation.compare_times`.
+
+    Examples
+    --------
+    >>> fast = Curve(np.array([0.0, 500.0]), np.array([95.0, 95.0]), 100.0, -25.0)
+    >>> slow = Curve(np.array([0.0, 500.0]), np.array([-25.0, 95.0]), 100.0, -25.0)
+    >>> v = compare_levels([fast, fast], [slow, slow], levels=(0.5, 0.9))
+    >>> sorted(v), v["steps_to_90"]["ratio"], v["steps_to_90"]["ratio_bound"]
+    (['steps_to_50', 'steps_to_90'], 0.0, '=')
+    """
+    return {f"steps_to_{round(100 * share)}": compare_times(*censored_times(curves, share),
+                                                            *censored_times(base, share), seed=seed)
+            for share in levels}
+
+
 def summarise_conditions(curves: dict, baseline: str | None = "primitive", seed: int = 0) -> dict:
     """Every condition's :func:`curve_summary`, and each against the baseline's in transfer terms.
 
@@ -331,7 +361,7 @@ def summarise_conditions(curves: dict, baseline: str | None = "primitive", seed:
     dict
         Per condition: :meth:`CurveSummary.to_dict`, and for every condition but the
         baseline ``vs_<baseline>``: per level (``steps_to_50``, ``steps_to_90``,
-        ``steps_to_99``) :func:`~polhom_logic.reuse.evaluation.compare_times`; the
+        ``steps_to_99``) :func:`compare_levels`; the
         ``transfer_ratio`` (its total reward over the baseline's, minus one: Taylor & Stone
         2009); the ``jumpstart`` and ``asymptotic`` differences. ``steps_to_90_ratio`` and
         ``steps_to_99_ratio`` repeat the censored ratios (with ``..._ratio_bound``).
@@ -353,10 +383,7 @@ def summarise_conditions(curves: dict, baseline: str | None = "primitive", seed:
         if c == baseline:
             continue
         s = out[c]
-        vs = {}
-        for share in LEVELS:
-            key = f"steps_to_{round(100 * share)}"
-            vs[key] = compare_times(*censored_times(cs, share), *censored_times(base, share), seed=seed)
+        vs = compare_levels(cs, base, seed=seed)
         vs["transfer_ratio"] = (s["auc"] / b["auc"] - 1.0) if b["auc"] else None
         vs["jumpstart"] = (None if s["jumpstart"] is None or b["jumpstart"] is None
                            else round(s["jumpstart"] - b["jumpstart"], 12))

@@ -45,7 +45,7 @@ from scipy import stats
 from ..exceptions import ParameterError
 
 __all__ = ["LEVELS", "evaluation_schedule", "censored_times", "bootstrap_interval", "bootstrap_band", "kaplan_meier_median",
-           "compare_times", "interquartile_mean", "performance_profile", "CONFIDENCE", "RESAMPLES"]
+           "compare_times", "ratio_bound", "interquartile_mean", "performance_profile", "CONFIDENCE", "RESAMPLES"]
 
 #: The levels every summary reports: steps to 50%, 90% and 99% of the optimal return.
 LEVELS = (0.5, 0.9, 0.99)
@@ -171,12 +171,17 @@ def bootstrap_interval(samples, statistic=np.mean, *, seed: int = 0, paired: boo
     point = float(statistic(*data, axis=-1))
     if all(np.ptp(d) == 0 for d in data):
         return (point, point)
+    ci = _percentile_bootstrap(data, statistic, seed, paired=paired)
+    return (float(ci.low), float(ci.high))
+
+
+def _percentile_bootstrap(data: tuple, statistic, seed: int, **kwargs):
+    """:func:`scipy.stats.bootstrap`'s seeded 95% percentile interval; degenerate resamples (0/0, columns without
+    spread) are left out, not reported."""
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")          # a degenerate resample of a ratio (0/0) is left out, not reported
-        res = stats.bootstrap(data, statistic, confidence_level=CONFIDENCE, n_resamples=RESAMPLES, method="percentile",
-                              paired=paired, vectorized=True, random_state=np.random.default_rng(seed))
-    lo, hi = float(res.confidence_interval.low), float(res.confidence_interval.high)
-    return (lo, hi)
+        warnings.simplefilter("ignore")
+        return stats.bootstrap(data, statistic, confidence_level=CONFIDENCE, n_resamples=RESAMPLES, method="percentile",
+                               vectorized=True, random_state=np.random.default_rng(seed), **kwargs).confidence_interval
 
 
 def bootstrap_band(returns: np.ndarray, *, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -202,13 +207,9 @@ def bootstrap_band(returns: np.ndarray, *, seed: int = 0) -> tuple[np.ndarray, n
     mean = R.mean(axis=0)
     if R.shape[0] < 2 or not np.ptp(R, axis=0).any():
         return mean.copy(), mean.copy()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")          # columns without spread give a degenerate (but right) interval
-        res = stats.bootstrap((R,), np.mean, axis=0, confidence_level=CONFIDENCE, n_resamples=RESAMPLES,
-                              method="percentile", vectorized=True, random_state=np.random.default_rng(seed))
+    ci = _percentile_bootstrap((R,), np.mean, seed, axis=0)
     flat = np.ptp(R, axis=0) == 0
-    lo, hi = np.where(flat, mean, res.confidence_interval.low), np.where(flat, mean, res.confidence_interval.high)
-    return lo, hi
+    return np.where(flat, mean, ci.low), np.where(flat, mean, ci.high)
 
 
 def kaplan_meier_median(times: np.ndarray, reached: np.ndarray) -> float | None:
@@ -246,6 +247,28 @@ def kaplan_meier_median(times: np.ndarray, reached: np.ndarray) -> float | None:
     cdf = stats.ecdf(data).cdf
     at = np.flatnonzero(cdf.probabilities >= 0.5 - 1e-12)
     return float(cdf.quantiles[at[0]]) if len(at) else None
+
+
+def ratio_bound(censored, base_censored) -> str:
+    """How a ratio of censored means bounds the true ratio, given whether (or how many) runs each side censored.
+
+    Parameters
+    ----------
+    censored, base_censored : int or bool
+        The numerator's and the denominator's censored runs (a count, or whether any).
+
+    Returns
+    -------
+    str
+        ``"="`` neither side censored; ``"≥"`` only the numerator's (its true mean is
+        larger); ``"≤"`` only the denominator's; ``"?"`` both.
+
+    Examples
+    --------
+    >>> ratio_bound(0, 0), ratio_bound(2, 0), ratio_bound(0, 1), ratio_bound(True, True)
+    ('=', '≥', '≤', '?')
+    """
+    return "=" if not censored and not base_censored else "≥" if not base_censored else "≤" if not censored else "?"
 
 
 def _ratio_of_means(a, b, axis=-1):
@@ -287,7 +310,7 @@ def compare_times(times: np.ndarray, reached: np.ndarray, base_times: np.ndarray
     times, base_times = np.asarray(times, dtype=float), np.asarray(base_times, dtype=float)
     reached, base_reached = np.asarray(reached, dtype=bool), np.asarray(base_reached, dtype=bool)
     cens, base_cens = int((~reached).sum()), int((~base_reached).sum())
-    bound = "=" if not cens and not base_cens else "≥" if not base_cens else "≤" if not cens else "?"
+    bound = ratio_bound(cens, base_cens)
     denom = float(base_times.mean())
     ratio = float(times.mean()) / denom if denom > 0 else None
     ci = bootstrap_interval((times, base_times), _ratio_of_means, seed=seed) if base_times.min() > 0 else None

@@ -283,11 +283,12 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
     max_bound = int(bound.max()) if K else 1
     gpow = _powers(gamma, max_bound)
     if det:
-        tn, tr, tdone, ttau = (np.ascontiguousarray(x) for x in (table.next, table.reward, table.done, table.steps))
+        tn, tr, tdisc, tdone, ttau = (np.ascontiguousarray(x) for x in (table.next, table.reward, table.discount,
+                                                                         table.done, table.steps))
         path_ptr, path = table.path_ptr, table.path
     else:
         tn = ttau = np.zeros((1, 1), dtype=np.int64)
-        tr = np.zeros((1, 1))
+        tr = tdisc = np.zeros((1, 1))
         tdone = np.zeros((1, 1), dtype=np.bool_)
         path_ptr = np.zeros(1, dtype=np.int64)
         path = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0, dtype=np.int64),
@@ -302,13 +303,11 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
         ev_starts = np.random.default_rng([0 if seed is None else seed, 7]).choice(starts, size=min(eval_starts, len(starts)), replace=False)
         optimal = float(v_star[ev_starts].mean())
 
-    exact_arrays = tuple(np.ascontiguousarray(x) for x in table[:4]) if det else None
-
     def evaluate(k: int) -> float:
         if det:
             if engine != "compiled":
                 return _exact_return(Q, table, starts)
-            return float(greedy_chain_returns(Q, *exact_arrays, starts, 12).mean())
+            return float(greedy_chain_returns(Q, tn, tr, tdisc, tdone, starts, 12).mean())
         draws = np.random.default_rng([0 if seed is None else seed, 11, k]).random(len(ev_starts) * (eval_cap + max_bound))
         return rollout_return(np.argmax(Q, axis=1), ev_starts, nxt_w, cum, rew_w, done_w, opt_action, opt_avail,
                               opt_arrived, bound, gamma, gpow, eval_cap, draws)
@@ -321,11 +320,17 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
     buf = rng.random(max(65536, 4 * need))
     eval_pts, eval_ret = [], []
     at = 0
-    if len(schedule) and schedule[0] == 0:           # the policy before any learning
-        eval_pts.append(0)
-        eval_ret.append(evaluate(1))
-        at = 1
-    next_eval = int(schedule[at]) if at < len(schedule) else steps + 1
+
+    def evaluate_due() -> int:
+        """Evaluate at every scheduled step reached (step 0 before any learning; an option may carry t past
+        several); the next scheduled step."""
+        nonlocal at
+        while at < len(schedule) and st[T] >= schedule[at]:
+            eval_pts.append(int(schedule[at]))
+            eval_ret.append(evaluate(len(eval_pts)))
+            at += 1
+        return int(schedule[at]) if at < len(schedule) else steps + 1
+    next_eval = evaluate_due()
     next_plan, n_plans = (plan_every or steps + 1), 0
     vwork = np.zeros(S)
     while st[T] < steps:
@@ -340,11 +345,7 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
             sweep(Q, visits, counts, nxt_w, rew_w, done_w, gamma, ends, wts, rsum, n_opt, vwork, n_plans % 2 == 1)
             n_plans += 1
             next_plan += plan_every
-        while st[T] >= next_eval and next_eval <= steps:
-            eval_pts.append(next_eval)
-            eval_ret.append(evaluate(len(eval_pts)))
-            at += 1
-            next_eval = int(schedule[at]) if at < len(schedule) else steps + 1
+        next_eval = evaluate_due()
     curve = Curve(np.array(eval_pts, dtype=float), np.array(eval_ret), optimal, never_finishing_return(world.step_reward, gamma))
     names = list(world.action_names) + [o.name for o in options]
     return SMDPResult(q=Q, curve=curve, steps=int(st[T]), episodes=int(st[EPISODES]), option_calls=int(st[CALLS]),
