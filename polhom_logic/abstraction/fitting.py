@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..features import FeatureSpace
+from ..kernels.tree import dense_ranks
 from ..rules import Conjunction, Literal, Rule, RuleInducer
 from ..rules.compiled import literal_interval
 from ..rules.simplify import name_literals, named_conditions
@@ -65,6 +66,7 @@ class RuleFitter:
         self.guards = [(n, self.col_index[n]) for n in space.grammar_.guards if n in self.col_index]
         self.conditions = named_conditions(space.features_)
         self._sorted: dict = {}          # feature column -> (sorted values, row order), made on first use
+        self._ranks = None               # every column's dense ranks (the tree reads them), made on first fit
 
     def scope(self, policies, action, before) -> tuple:
         """(key, mask, rows, negatives sample order) of the states a rule for ``policies`` must tell apart.
@@ -129,16 +131,14 @@ class RuleFitter:
         rows = np.union1d(pos_idx, first)
         small = len(rows_all) <= (6 if key[1] is not None else 3) * len(first)
         for r in range(rounds + 1):
-            prepared = None
             if r == rounds or small:
                 rows = rows_all
                 whole = self._whole.get(key)
                 if whole is None:    # a scope fitted whole is fitted many times: its matrix is prepared once
-                    X = self.Xall[rows_all]
-                    whole = self._whole[key] = (X, RuleInducer.prepare(X))
+                    whole = self._whole[key] = self._prepared(rows_all)
                 X, prepared = whole
             else:
-                X = self.Xall[rows]
+                X, prepared = self._prepared(rows)
             ind = RuleInducer(random_state=self.seed).fit(X, positives[rows], features=self.space.features_,
                                                           check_input=False, prepared=prepared)
             held = self._holds(ind.rule_, in_scope)
@@ -149,6 +149,14 @@ class RuleFitter:
                 break
             rows = np.union1d(rows, wrong)
         return None, np.zeros(0, dtype=np.intp)
+
+    def _prepared(self, rows: np.ndarray) -> tuple:
+        """The features of ``rows`` and :meth:`RuleInducer.prepare` of them, from the ranks of every state's columns."""
+        if self._ranks is None:
+            self._ranks = dense_ranks(np.asfortranarray(self.Xall, dtype=np.float32))
+        rank, value, n_values = self._ranks
+        X = self.Xall[rows]
+        return X, RuleInducer.prepare(X, ranks=(np.ascontiguousarray(rank[:, rows]), value, n_values))
 
     def _guarded(self, rule: Rule, held: np.ndarray) -> Rule:
         """``rule`` in the grammar's names, with the guards that hold on every state it holds on conjoined.

@@ -34,10 +34,12 @@ import numpy as np
 import sklearn
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.tree import DecisionTreeClassifier
+from sklearn.utils import check_random_state
 from sklearn.utils.multiclass import type_of_target
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from ..exceptions import NotFittedError, RuleError
+from ..kernels.tree import RAND_R_MAX, dense_ranks, grow_tree
 from .model import Conjunction, Literal, Rule
 from .simplify import simplify_conjunction
 
@@ -63,10 +65,17 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
         Drop literals that are not needed to exclude the negatives.
     random_state : int, default 0
         Seeds the tree (ties between equally good splits).
+    builder : {"compiled", "sklearn"}, default "compiled"
+        Who grows the tree: the compiled builder (:func:`polhom_logic.kernels.grow_tree`,
+        scikit-learn's best-split tree node for node, some ten times faster on the
+        search's small samples) or scikit-learn's ``DecisionTreeClassifier`` itself. Both
+        give the same tree, hence the same rules.
 
     Attributes
     ----------
-    estimator_ : DecisionTreeClassifier
+    estimator_ : DecisionTreeClassifier or None
+        The fitted scikit-learn tree with ``builder="sklearn"``; ``None`` with the compiled
+        builder, or when every state is positive (no tree is grown).
     raw_rules_ : list of Rule
         The path conjunction of every pure-positive leaf, as the tree has it.
     rules_ : list of Rule
@@ -92,19 +101,28 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
     """
 
     def __init__(self, *, max_depth: int | None = None, min_samples_leaf: int = 1, criterion: str = "gini",
-                 prune: bool = True, random_state: int | None = 0):
+                 prune: bool = True, random_state: int | None = 0, builder: str = "compiled"):
         self.max_depth = max_depth
         self.min_samples_leaf = min_samples_leaf
         self.criterion = criterion
         self.prune = prune
         self.random_state = random_state
+        self.builder = builder
 
     # ---------------------------------------------------------------- fit
     @staticmethod
-    def prepare(X) -> tuple:
-        """``X`` as the tree reads it and which columns hold integers only, for :meth:`fit`'s ``prepared``."""
+    def prepare(X, ranks: tuple | None = None) -> tuple:
+        """``X`` as the tree reads it, which columns hold integers only, and the columns' ranks, for :meth:`fit`'s ``prepared``.
+
+        ``ranks`` is ``(rank, value, n_values)`` of a larger matrix whose rows ``X`` are,
+        ``rank`` cut to those rows' columns (:func:`polhom_logic.kernels.dense_ranks`): a
+        caller that fits many row samples of one matrix ranks it once.
+        """
         X = np.asarray(X, dtype=np.float64)
-        return np.asfortranarray(X, dtype=np.float32), np.all(X == np.round(X), axis=0)
+        X32 = np.asfortranarray(X, dtype=np.float32)
+        if ranks is None:
+            ranks = dense_ranks(X32)
+        return (X32, np.all(X == np.round(X), axis=0)) + tuple(ranks)
 
     def fit(self, X, y, *, feature_names=None, feature_kinds=None, features=None, check_input: bool = True,
             prepared: tuple | None = None) -> "RuleInducer":
@@ -128,7 +146,8 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
                                 f"got shapes {X.shape}, {y.shape}")
             self.n_features_in_ = X.shape[1]
             self.classes_ = np.array([False, True])
-            if prepared is not None and (prepared[0].shape != X.shape or prepared[1].shape != (X.shape[1],)):
+            if prepared is not None and (len(prepared) != 5 or prepared[0].shape != X.shape
+                                         or prepared[1].shape != (X.shape[1],) or prepared[2].shape != X.shape[::-1]):
                 raise RuleError(f"prepared: expected RuleInducer.prepare of X (shape {X.shape}), got shape {prepared[0].shape}")
             return self._fit(X, y, feature_names, feature_kinds, features, prepared)
         if not hasattr(X, "tocsr") and y is not None:   # the usual faults, in our words; the rest in scikit-learn's
@@ -160,6 +179,14 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
     def _fit(self, X, y, feature_names, feature_kinds, features, prepared=None) -> "RuleInducer":
         if self.max_depth is not None and (not isinstance(self.max_depth, int) or self.max_depth < 1):
             raise RuleError(f"max_depth: expected a positive int or None, got {self.max_depth!r}")
+        msl = self.min_samples_leaf
+        if isinstance(msl, bool) or not (isinstance(msl, (int, np.integer)) and msl >= 1
+                                         or isinstance(msl, float) and 0.0 < msl < 1.0):
+            raise RuleError(f"min_samples_leaf: expected an int >= 1 or a float in (0, 1), got {msl!r}")
+        if self.criterion not in ("gini", "entropy", "log_loss"):
+            raise RuleError(f"criterion: expected 'gini', 'entropy' or 'log_loss', got {self.criterion!r}")
+        if self.builder not in ("compiled", "sklearn"):
+            raise RuleError(f"builder: expected 'compiled' or 'sklearn', got {self.builder!r}")
         if features is not None:
             feature_names = [f.name for f in features]
             feature_kinds = [f.kind for f in features]
@@ -179,14 +206,7 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
             raw = [Rule.conjunction(())]
             self.estimator_ = None
         else:
-            tree = DecisionTreeClassifier(max_depth=self.max_depth, min_samples_leaf=self.min_samples_leaf,
-                                          criterion=self.criterion, random_state=_seeded(self.random_state))
-            # the tree's own layout and dtype, checked above (finite, 2-D, labels): sklearn's own input and
-            # parameter checks are skipped, as they cost more than the fit on the search's small samples
-            with sklearn.config_context(skip_parameter_validation=True):
-                tree.fit(np.asfortranarray(X, dtype=np.float32) if prepared is None else prepared[0], y, check_input=False)
-            self.estimator_ = tree
-            raw = [Rule.conjunction(lits) for lits in self._leaf_paths(tree)]
+            raw = [Rule.conjunction(lits) for lits in self._leaf_paths(*self._grow(X, y, prepared))]
         self.raw_rules_ = raw
         pos, neg = y, ~y
         rules = []
@@ -220,13 +240,34 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
             return Literal(name, "is", op == ">")
         return Literal(name, op, float(thr), bool(self._integer[j]))
 
-    def _leaf_paths(self, tree: DecisionTreeClassifier) -> list[list[Literal]]:
-        t = tree.tree_
-        pos_col = list(tree.classes_).index(True)
-        # each of the tree's array properties builds a new array: read them once
-        lefts, rights, feats, thrs = (a.tolist() for a in (t.children_left, t.children_right, t.feature, t.threshold))
-        value = t.value[:, 0, :]
-        pure = ((value[:, pos_col] > 0) & (value[:, 1 - pos_col] == 0)).tolist()
+    def _grow(self, X, y, prepared) -> tuple:
+        """The tree's children, split features and thresholds (lists) and which nodes hold positives only."""
+        if self.builder == "sklearn":
+            tree = DecisionTreeClassifier(max_depth=self.max_depth, min_samples_leaf=self.min_samples_leaf,
+                                          criterion=self.criterion, random_state=_seeded(self.random_state))
+            # the tree's own layout and dtype, checked above (finite, 2-D, labels): sklearn's own input and
+            # parameter checks are skipped, as they cost more than the fit on the search's small samples
+            with sklearn.config_context(skip_parameter_validation=True):
+                tree.fit(np.asfortranarray(X, dtype=np.float32) if prepared is None else prepared[0], y, check_input=False)
+            self.estimator_ = tree
+            t = tree.tree_
+            value = t.value[:, 0, :]
+            pos_col = list(tree.classes_).index(True)
+            pure = (value[:, pos_col] > 0) & (value[:, 1 - pos_col] == 0)
+            return t.children_left.tolist(), t.children_right.tolist(), t.feature.tolist(), t.threshold.tolist(), pure.tolist()
+        self.estimator_ = None
+        X32, _, rank, value, n_values = self.prepare(X) if prepared is None else prepared
+        msl = self.min_samples_leaf
+        msl = int(np.ceil(msl * len(y))) if isinstance(msl, float) else int(msl)
+        # the one draw scikit-learn's splitter makes from the estimator's generator
+        seed = check_random_state(_seeded(self.random_state)).randint(0, RAND_R_MAX)
+        left, right, feature, threshold, count = grow_tree(
+            X32, y, rank, value, n_values, np.iinfo(np.int32).max if self.max_depth is None else self.max_depth,
+            msl, self.criterion != "gini", seed)
+        pure = (count[:, 1] > 0) & (count[:, 0] == 0)
+        return left.tolist(), right.tolist(), feature.tolist(), threshold.tolist(), pure.tolist()
+
+    def _leaf_paths(self, lefts, rights, feats, thrs, pure) -> list[list[Literal]]:
         out = []
         stack = [(0, [])]
         while stack:

@@ -19,6 +19,7 @@ Examples
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass
 
 import numpy as np
@@ -80,8 +81,7 @@ class Literal:
         """The literal on one feature column."""
         if self.op == "is":
             return (col > 0.5) if self.value else (col <= 0.5)
-        v = self.value
-        return {"<=": col <= v, "<": col < v, ">=": col >= v, ">": col > v, "==": col == v}[self.op]
+        return _COMPARE[self.op](col, self.value)
 
     def text(self, *, ascii: bool = False) -> str:
         name = _ascii_text(self.feature) if ascii else self.feature
@@ -97,6 +97,8 @@ class Literal:
     def __str__(self) -> str:
         return self.text()
 
+
+_COMPARE = {"<=": operator.le, "<": operator.lt, ">=": operator.ge, ">": operator.gt, "==": operator.eq}
 
 _ASCII = {"∧": "and", "∨": "or", "¬": "not ", "−": "-", "≤": "<=", "≥": ">=", "≠": "!=", "‖": "||", "·": "*",
           "×": "x", "→": "->"}

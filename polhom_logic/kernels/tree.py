@@ -1,0 +1,376 @@
+"""A compiled decision-tree builder: scikit-learn's best-split, depth-first tree, bit for bit.
+
+Rule induction fits a small tree for every candidate abstract state, thousands of times
+per lattice, on a few hundred to a few thousand states; scikit-learn's tree spends as long
+in its Python set-up per call as in the Cython build. :func:`grow_tree` builds the tree
+``DecisionTreeClassifier(criterion=..., max_depth=..., min_samples_leaf=...,
+random_state=...)`` builds on dense ``float32`` features and two classes with unit
+weights: the same Fisher–Yates draws of features (scikit-learn's xorshift ``rand_r``,
+seeded by its one ``randint`` from the estimator's ``RandomState``), the same constant-
+feature bookkeeping carried from node to node, the same tie rule (a later split replaces
+the best only when strictly better), the same thresholds (the mean of two neighbouring
+values in double precision) and the same stopping rules. The tests pin it to
+scikit-learn, tree for tree, on random and planted data (``tests/test_tree_kernel.py``).
+
+See :mod:`polhom_logic.kernels` for the conventions every kernel follows.
+
+References
+----------
+L. Breiman, J. Friedman, R. Olshen and C. Stone, *Classification and Regression Trees*,
+1984 (the CART splitting rule); scikit-learn's ``sklearn/tree/_splitter.pyx``
+(``node_split_best``), ``_tree.pyx`` (``DepthFirstTreeBuilder``) and ``_criterion.pyx``
+(``Gini``, ``Entropy``), which this kernel follows line for line.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["grow_tree", "RAND_R_MAX"]
+
+RAND_R_MAX = 2147483647          # scikit-learn's bound for its rand_r seeds and draws
+_FEATURE_THRESHOLD = np.float32(1e-7)
+_EPSILON = np.finfo(np.float64).eps
+_MASK32 = 0xFFFFFFFF
+
+
+@njit(cache=True)
+def _rand_int(low, high, state):
+    """``low + rand_r(state) % (high - low)``: scikit-learn's 32-bit xorshift draw."""
+    s = state[0]
+    if s == 0:
+        s = 1
+    s ^= (s << 13) & _MASK32
+    s ^= s >> 17
+    s ^= (s << 5) & _MASK32
+    state[0] = s
+    return low + (s % (RAND_R_MAX + 1)) % (high - low)
+
+
+@njit(cache=True)
+def _impurity(c0, c1, w, entropy):
+    """The node impurity of class counts ``c0, c1`` over weight ``w`` (Gini, or entropy in bits)."""
+    if entropy:
+        e = 0.0
+        if c0 > 0.0:
+            p = c0 / w
+            e -= p * (math.log(p) / math.log(2.0))
+        if c1 > 0.0:
+            p = c1 / w
+            e -= p * (math.log(p) / math.log(2.0))
+        return e
+    sq = 0.0
+    sq += c0 * c0
+    sq += c1 * c1
+    return 0.0 + (1.0 - sq / (w * w))
+
+
+@njit(cache=True)
+def dense_ranks(X):
+    """Each column's values as dense ranks: ``rank[j, i]`` is the place of ``X[i, j]`` among column ``j``'s
+    distinct values ``value[j, :n_values[j]]`` (ascending).
+
+    A column of integers within a range of at most ``4 * n_samples`` is ranked by counting;
+    any other column by sorting.
+    """
+    n, n_features = X.shape
+    rank = np.empty((n_features, n), np.int32)
+    value = np.zeros((n_features, max(n, 1)), np.float32)
+    n_values = np.zeros(n_features, np.int64)
+    for j in range(n_features):
+        if n == 0:
+            continue
+        lo = X[0, j]
+        hi = X[0, j]
+        integral = True
+        for i in range(n):
+            v = X[i, j]
+            lo = min(lo, v)
+            hi = max(hi, v)
+            integral = integral and v == math.floor(v)
+        if integral and hi - lo <= 4.0 * n:
+            span = int(hi - lo) + 1
+            index = np.full(span, -1, np.int64)
+            for i in range(n):
+                index[int(X[i, j] - lo)] = 0
+            k = 0
+            for d in range(span):
+                if index[d] == 0:
+                    index[d] = k
+                    value[j, k] = lo + np.float32(d)
+                    k += 1
+            for i in range(n):
+                rank[j, i] = index[int(X[i, j] - lo)]
+            n_values[j] = k
+            continue
+        col = X[:, j].copy()
+        order = np.argsort(col)
+        k = -1
+        for i in range(n):
+            v = col[order[i]]
+            if k < 0 or v != value[j, k]:
+                k += 1
+                value[j, k] = v
+            rank[j, order[i]] = k
+        n_values[j] = k + 1
+    width = 1
+    for j in range(n_features):
+        width = max(width, n_values[j])
+    return rank, value[:, :width].copy(), n_values
+
+
+@njit(cache=True)
+def grow_tree(X, y, rank, value, n_values, max_depth, min_samples_leaf, entropy, seed):
+    """The depth-first decision tree of two-class labels ``y`` on features ``X``.
+
+    Parameters
+    ----------
+    X : ndarray of float32, shape (n_samples, n_features)
+    y : ndarray of bool, shape (n_samples,)
+        Both classes present.
+    rank, value, n_values : ndarray
+        :func:`dense_ranks` of ``X`` (or of a matrix whose rows ``X`` are, with those
+        columns of ``rank``): a node's candidate splits are read off a histogram over a column's
+        distinct values where they are few against the node's samples, and off the sorted
+        values elsewhere; both give the same split.
+    max_depth : int
+        The depth bound (scikit-learn's ``None`` is ``2**31 - 1``).
+    min_samples_leaf : int
+    entropy : bool
+        The entropy criterion (``"entropy"``/``"log_loss"``); Gini otherwise.
+    seed : int
+        The splitter's ``rand_r`` state: ``RandomState.randint(0, RAND_R_MAX)`` of the
+        estimator's generator.
+
+    Returns
+    -------
+    left, right, feature : ndarray of int64, shape (n_nodes,)
+        Children (-1 at a leaf) and split feature (-2 at a leaf), nodes in depth-first
+        order (a node, its left subtree, its right subtree), as ``tree_`` numbers them.
+    threshold : ndarray of float64
+        Go left where ``X[:, feature] <= threshold`` (-2 at a leaf).
+    count : ndarray of float64, shape (n_nodes, 2)
+        The node's samples of each class (``False``, ``True``).
+    """
+    n, n_features = X.shape
+    min_samples_split = max(2, 2 * min_samples_leaf)
+    state = np.empty(1, np.int64)
+    state[0] = seed
+    samples = np.arange(n)
+    features = np.arange(n_features)
+    constant_features = np.empty(n_features, np.int64)
+    wN = float(n)
+
+    cap = 2 * n + 1
+    left = np.full(cap, -1, np.int64)
+    right = np.full(cap, -1, np.int64)
+    feature = np.full(cap, -2, np.int64)
+    threshold = np.full(cap, -2.0)
+    count = np.zeros((cap, 2))
+    # the builder's stack: start, end, depth, parent, is_left, n_constant_features; impurity
+    st_i = np.empty((cap, 6), np.int64)
+    st_imp = np.empty(cap)
+    top = 0
+    st_i[0, 0], st_i[0, 1], st_i[0, 2], st_i[0, 3], st_i[0, 4], st_i[0, 5] = 0, n, 0, -1, 0, 0
+    st_imp[0] = np.inf
+    top = 1
+    n_nodes = 0
+    first = True
+    vals = np.empty(n, np.float32)
+    fv = np.empty(n, np.float32)
+    labs = np.empty(n, np.bool_)
+    b0 = np.zeros(max(1, value.shape[1]))
+    b1 = np.zeros(max(1, value.shape[1]))
+
+    while top > 0:
+        top -= 1
+        start, end, depth, parent, is_left, n_known = (st_i[top, 0], st_i[top, 1], st_i[top, 2], st_i[top, 3],
+                                                        st_i[top, 4], st_i[top, 5])
+        impurity = st_imp[top]
+        m = end - start
+        c0 = 0.0
+        c1 = 0.0
+        for i in range(start, end):
+            if y[samples[i]]:
+                c1 += 1.0
+            else:
+                c0 += 1.0
+        wn = c0 + c1
+        is_leaf = depth >= max_depth or m < min_samples_split or m < 2 * min_samples_leaf
+        if first:
+            impurity = _impurity(c0, c1, wn, entropy)
+            first = False
+        is_leaf = is_leaf or impurity <= _EPSILON
+
+        best_pos = end
+        best_feat = 0
+        best_thr = 0.0
+        imp_left = np.inf
+        imp_right = np.inf
+        improvement = -np.inf
+        n_total = n_known
+        if not is_leaf:
+            # ---- node_split_best: draw features without replacement (Fisher-Yates)
+            best_proxy = -np.inf
+            f_i = n_features
+            n_visited = 0
+            n_found = 0
+            n_drawn = 0
+            while f_i > n_total and (n_visited < n_features or n_visited <= n_found + n_drawn):
+                n_visited += 1
+                f_j = _rand_int(n_drawn, f_i - n_found, state)
+                if f_j < n_known:
+                    t = features[n_drawn]
+                    features[n_drawn] = features[f_j]
+                    features[f_j] = t
+                    n_drawn += 1
+                    continue
+                f_j += n_found
+                f = features[f_j]
+                K = n_values[f]
+                if K <= 4 * m:
+                    # a histogram of the node's classes over the column's distinct values (no sort)
+                    for i in range(start, end):
+                        s = samples[i]
+                        if y[s]:
+                            b1[rank[f, s]] += 1.0
+                        else:
+                            b0[rank[f, s]] += 1.0
+                    kmin = 0
+                    while b0[kmin] + b1[kmin] == 0.0:
+                        kmin += 1
+                    kmax = K - 1
+                    while b0[kmax] + b1[kmax] == 0.0:
+                        kmax -= 1
+                    constant = value[f, kmax] <= value[f, kmin] + _FEATURE_THRESHOLD
+                    if not constant:
+                        l0 = b0[kmin]
+                        l1 = b1[kmin]
+                        prev = kmin
+                        for k in range(kmin + 1, kmax + 1):
+                            if b0[k] + b1[k] == 0.0:
+                                continue
+                            if value[f, k] > value[f, prev] + _FEATURE_THRESHOLD:
+                                p = int(l0 + l1)
+                                if p >= min_samples_leaf and m - p >= min_samples_leaf:
+                                    wl = l0 + l1
+                                    wr = wn - wl
+                                    il = _impurity(l0, l1, wl, entropy)
+                                    ir = _impurity(c0 - l0, c1 - l1, wr, entropy)
+                                    proxy = -wr * ir - wl * il
+                                    if proxy > best_proxy:
+                                        best_proxy = proxy
+                                        best_thr = np.float64(value[f, prev]) / 2.0 + np.float64(value[f, k]) / 2.0
+                                        best_pos = start + p
+                                        best_feat = f
+                            l0 += b0[k]
+                            l1 += b1[k]
+                            prev = k
+                    for k in range(kmin, kmax + 1):
+                        b0[k] = 0.0
+                        b1[k] = 0.0
+                else:
+                    # many distinct values for few samples: sort the node's values
+                    for i in range(m):
+                        vals[i] = X[samples[start + i], f]
+                    order = np.argsort(vals[:m])
+                    for i in range(m):
+                        fv[i] = vals[order[i]]
+                        labs[i] = y[samples[start + order[i]]]
+                    constant = fv[m - 1] <= fv[0] + _FEATURE_THRESHOLD
+                    if not constant:
+                        l0 = 0.0
+                        l1 = 0.0
+                        done = 0          # samples counted into the left side so far
+                        p = 0
+                        while p < m:
+                            p += 1
+                            while p < m and fv[p] <= fv[p - 1] + _FEATURE_THRESHOLD:
+                                p += 1
+                            if p == m:
+                                continue
+                            if p < min_samples_leaf or m - p < min_samples_leaf:
+                                continue
+                            while done < p:
+                                if labs[done]:
+                                    l1 += 1.0
+                                else:
+                                    l0 += 1.0
+                                done += 1
+                            wl = l0 + l1
+                            wr = wn - wl
+                            il = _impurity(l0, l1, wl, entropy)
+                            ir = _impurity(c0 - l0, c1 - l1, wr, entropy)
+                            proxy = -wr * ir - wl * il
+                            if proxy > best_proxy:
+                                best_proxy = proxy
+                                best_thr = np.float64(fv[p - 1]) / 2.0 + np.float64(fv[p]) / 2.0
+                                best_pos = start + p
+                                best_feat = f
+                if constant:
+                    t = features[f_j]
+                    features[f_j] = features[n_total]
+                    features[n_total] = t
+                    n_found += 1
+                    n_total += 1
+                    continue
+                f_i -= 1
+                t = features[f_i]
+                features[f_i] = features[f_j]
+                features[f_j] = t
+            if best_pos < end:
+                # partition the node's samples, left where the feature is at most the threshold
+                lo = start
+                hi = end
+                while lo < hi:
+                    if np.float64(X[samples[lo], best_feat]) <= best_thr:
+                        lo += 1
+                    else:
+                        hi -= 1
+                        t = samples[lo]
+                        samples[lo] = samples[hi]
+                        samples[hi] = t
+                l0 = 0.0
+                l1 = 0.0
+                for i in range(start, best_pos):
+                    if y[samples[i]]:
+                        l1 += 1.0
+                    else:
+                        l0 += 1.0
+                wl = l0 + l1
+                wr = wn - wl
+                imp_left = _impurity(l0, l1, wl, entropy)
+                imp_right = _impurity(c0 - l0, c1 - l1, wr, entropy)
+                improvement = (wn / wN) * (impurity - (wr / wn * imp_right) - (wl / wn * imp_left))
+            # the known constants keep their order for siblings and children; add the new ones
+            for i in range(n_known):
+                features[i] = constant_features[i]
+            for i in range(n_known, n_known + n_found):
+                constant_features[i] = features[i]
+            is_leaf = best_pos >= end or improvement + _EPSILON < 0.0
+
+        node = n_nodes
+        n_nodes += 1
+        if parent >= 0:
+            if is_left:
+                left[parent] = node
+            else:
+                right[parent] = node
+        count[node, 0] = c0
+        count[node, 1] = c1
+        if not is_leaf:
+            feature[node] = best_feat
+            threshold[node] = best_thr
+            st_i[top, 0], st_i[top, 1], st_i[top, 2], st_i[top, 3], st_i[top, 4], st_i[top, 5] = (
+                best_pos, end, depth + 1, node, 0, n_total)
+            st_imp[top] = imp_right
+            top += 1
+            st_i[top, 0], st_i[top, 1], st_i[top, 2], st_i[top, 3], st_i[top, 4], st_i[top, 5] = (
+                start, best_pos, depth + 1, node, 1, n_total)
+            st_imp[top] = imp_left
+            top += 1
+    return (left[:n_nodes].copy(), right[:n_nodes].copy(), feature[:n_nodes].copy(),
+            threshold[:n_nodes].copy(), count[:n_nodes].copy())
