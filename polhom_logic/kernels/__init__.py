@@ -10,7 +10,7 @@ and the tests pin every kernel to its twin exactly (same buffers in, same Q out)
 
 The kernels are grouped by the stage that runs them — :mod:`~polhom_logic.kernels.learning` (Q-learning),
 :mod:`~polhom_logic.kernels.options` (option outcomes, rollouts), :mod:`~polhom_logic.kernels.smdp` (SMDP Q-learning, model backups,
-the planning sweep), :mod:`~polhom_logic.kernels.rules` (the first rule that holds), :mod:`~polhom_logic.kernels.utility` — with
+the planning sweep), :mod:`~polhom_logic.kernels.rules` (the first rule that holds), :mod:`~polhom_logic.kernels.tree` (the decision tree rule induction grows), :mod:`~polhom_logic.kernels.utility` — with
 their shared helpers in ``_common``; every name is importable from this package.
 
 Compiled with numba (``cache=True``: a process loads the machine code a previous one
@@ -37,10 +37,11 @@ from __future__ import annotations
 from ._common import SLIP_VISITS
 from .learning import q_block
 from .options import option_outcome, rollout_return, macro_outcomes, greedy_chain_returns
+from .tree import grow_tree, dense_ranks
 from .smdp import SMDP_STATE, MODEL_ENDS, smdp_buffer_need, model_backup, outcome_slot, option_model, option_backup, model_sweep, smdp_run, cumulative_weights
 from .rules import first_rule
 from .utility import utility_delta, utility_terms
 
 __all__ = ["q_block", "smdp_run", "option_outcome", "rollout_return", "macro_outcomes", "greedy_chain_returns", "first_rule", "utility_delta", "utility_terms",
            "SMDP_STATE", "SLIP_VISITS", "MODEL_ENDS", "model_backup", "option_model", "option_backup", "model_sweep", "outcome_slot", "cumulative_weights",
-           "smdp_buffer_need"]
+           "smdp_buffer_need", "grow_tree", "dense_ranks"]

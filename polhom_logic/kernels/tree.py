@@ -29,7 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["grow_tree", "RAND_R_MAX"]
+__all__ = ["grow_tree", "dense_ranks", "RAND_R_MAX"]
 
 RAND_R_MAX = 2147483647          # scikit-learn's bound for its rand_r seeds and draws
 _FEATURE_THRESHOLD = np.float32(1e-7)
@@ -75,6 +75,24 @@ def dense_ranks(X):
 
     A column of integers within a range of at most ``4 * n_samples`` is ranked by counting;
     any other column by sorting.
+
+    Parameters
+    ----------
+    X : ndarray of float32, shape (n_samples, n_features)
+
+    Returns
+    -------
+    rank : ndarray of int32, shape (n_features, n_samples)
+    value : ndarray of float32, shape (n_features, max n_values)
+        Row ``j`` holds column ``j``'s distinct values, ascending, zero-padded.
+    n_values : ndarray of int64, shape (n_features,)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rank, value, n_values = dense_ranks(np.array([[3.0, 0.5], [1.0, 0.5], [3.0, -2.0]], dtype=np.float32))
+    >>> rank.tolist(), value[0, :n_values[0]].tolist(), value[1, :n_values[1]].tolist()
+    ([[1, 0, 1], [1, 1, 0]], [1.0, 3.0], [-2.0, 0.5])
     """
     n, n_features = X.shape
     rank = np.empty((n_features, n), np.int32)
@@ -154,6 +172,21 @@ def grow_tree(X, y, rank, value, n_values, max_depth, min_samples_leaf, entropy,
         Go left where ``X[:, feature] <= threshold`` (-2 at a leaf).
     count : ndarray of float64, shape (n_nodes, 2)
         The node's samples of each class (``False``, ``True``).
+
+    Examples
+    --------
+    The tree scikit-learn grows with ``random_state=0``:
+
+    >>> import numpy as np
+    >>> X = np.array([[0.0, 1.0], [1.0, 1.0], [2.0, 0.0], [3.0, 0.0]], dtype=np.float32)
+    >>> y = np.array([True, True, False, True])
+    >>> rank, value, n_values = dense_ranks(X)
+    >>> seed = np.random.RandomState(0).randint(0, RAND_R_MAX)
+    >>> left, right, feature, threshold, count = grow_tree(X, y, rank, value, n_values, 2**31 - 1, 1, False, seed)
+    >>> left.tolist(), feature.tolist(), threshold.tolist()
+    ([1, 2, -1, -1, -1], [1, 0, -2, -2, -2], [0.5, 2.5, -2.0, -2.0, -2.0])
+    >>> count[:, 1].tolist()
+    [3.0, 1.0, 0.0, 1.0, 2.0]
     """
     n, n_features = X.shape
     min_samples_split = max(2, 2 * min_samples_leaf)
