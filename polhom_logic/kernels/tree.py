@@ -69,6 +69,37 @@ def _impurity(c0, c1, w, entropy):
 
 
 @njit(cache=True)
+def _sift(v, idx, root, end):
+    """Restore the max-heap of ``v[idx[:end]]`` below ``root``."""
+    while True:
+        child = 2 * root + 1
+        if child >= end:
+            return
+        if child + 1 < end and v[idx[child + 1]] > v[idx[child]]:
+            child += 1
+        if v[idx[root]] >= v[idx[child]]:
+            return
+        t = idx[root]
+        idx[root] = idx[child]
+        idx[child] = t
+        root = child
+
+
+@njit(cache=True)
+def _argsort(v, m, idx):
+    """``idx[:m]`` the order of ``v[:m]`` ascending (heapsort: order among equal values unspecified)."""
+    for i in range(m):
+        idx[i] = i
+    for root in range(m // 2 - 1, -1, -1):
+        _sift(v, idx, root, m)
+    for end in range(m - 1, 0, -1):
+        t = idx[0]
+        idx[0] = idx[end]
+        idx[end] = t
+        _sift(v, idx, 0, end)
+
+
+@njit(cache=True)
 def dense_ranks(X):
     """Each column's values as dense ranks: ``rank[j, i]`` is the place of ``X[i, j]`` among column ``j``'s
     distinct values ``value[j, :n_values[j]]`` (ascending).
@@ -96,8 +127,12 @@ def dense_ranks(X):
     """
     n, n_features = X.shape
     rank = np.empty((n_features, n), np.int32)
-    value = np.zeros((n_features, max(n, 1)), np.float32)
-    n_values = np.zeros(n_features, np.int64)
+    value = np.empty((n_features, n + 1), np.float32)
+    n_values = np.empty(n_features, np.int64)
+    for j in range(n_features):
+        n_values[j] = 0
+        for i in range(n + 1):
+            value[j, i] = 0.0
     for j in range(n_features):
         if n == 0:
             continue
@@ -106,12 +141,16 @@ def dense_ranks(X):
         integral = True
         for i in range(n):
             v = X[i, j]
-            lo = min(lo, v)
-            hi = max(hi, v)
+            if v < lo:
+                lo = v
+            if v > hi:
+                hi = v
             integral = integral and v == math.floor(v)
         if integral and hi - lo <= 4.0 * n:
             span = int(hi - lo) + 1
-            index = np.full(span, -1, np.int64)
+            index = np.empty(span, np.int64)
+            for d in range(span):
+                index[d] = -1
             for i in range(n):
                 index[int(X[i, j] - lo)] = 0
             k = 0
@@ -124,8 +163,11 @@ def dense_ranks(X):
                 rank[j, i] = index[int(X[i, j] - lo)]
             n_values[j] = k
             continue
-        col = X[:, j].copy()
-        order = np.argsort(col)
+        col = np.empty(n, np.float32)
+        for i in range(n):
+            col[i] = X[i, j]
+        order = np.empty(n, np.int64)
+        _argsort(col, n, order)
         k = -1
         for i in range(n):
             v = col[order[i]]
@@ -136,8 +178,13 @@ def dense_ranks(X):
         n_values[j] = k + 1
     width = 1
     for j in range(n_features):
-        width = max(width, n_values[j])
-    return rank, value[:, :width].copy(), n_values
+        if n_values[j] > width:
+            width = n_values[j]
+    out = np.empty((n_features, width), np.float32)
+    for j in range(n_features):
+        for i in range(width):
+            out[j, i] = value[j, i]
+    return rank, out, n_values
 
 
 @njit(cache=True)
@@ -189,39 +236,56 @@ def grow_tree(X, y, rank, value, n_values, max_depth, min_samples_leaf, entropy,
     [3.0, 1.0, 0.0, 1.0, 2.0]
     """
     n, n_features = X.shape
-    min_samples_split = max(2, 2 * min_samples_leaf)
+    min_samples_split = 2 * min_samples_leaf if min_samples_leaf > 1 else 2
     state = np.empty(1, np.int64)
     state[0] = seed
-    samples = np.arange(n)
-    features = np.arange(n_features)
+    samples = np.empty(n, np.int64)
+    for i in range(n):
+        samples[i] = i
+    features = np.empty(n_features, np.int64)
+    for i in range(n_features):
+        features[i] = i
     constant_features = np.empty(n_features, np.int64)
     wN = float(n)
 
     cap = 2 * n + 1
-    left = np.full(cap, -1, np.int64)
-    right = np.full(cap, -1, np.int64)
-    feature = np.full(cap, -2, np.int64)
-    threshold = np.full(cap, -2.0)
-    count = np.zeros((cap, 2))
+    left = np.empty(cap, np.int64)
+    right = np.empty(cap, np.int64)
+    feature = np.empty(cap, np.int64)
+    threshold = np.empty(cap, np.float64)
+    count = np.empty((cap, 2), np.float64)
     # the builder's stack: start, end, depth, parent, is_left, n_constant_features; impurity
     st_i = np.empty((cap, 6), np.int64)
     st_imp = np.empty(cap)
     top = 0
-    st_i[0, 0], st_i[0, 1], st_i[0, 2], st_i[0, 3], st_i[0, 4], st_i[0, 5] = 0, n, 0, -1, 0, 0
-    st_imp[0] = np.inf
-    top = 1
+    st_i[top, 0] = 0
+    st_i[top, 1] = n
+    st_i[top, 2] = 0
+    st_i[top, 3] = -1
+    st_i[top, 4] = 0
+    st_i[top, 5] = 0
+    st_imp[top] = np.inf
+    top += 1
     n_nodes = 0
     first = True
     vals = np.empty(n, np.float32)
+    order = np.empty(n, np.int64)
     fv = np.empty(n, np.float32)
     labs = np.empty(n, np.bool_)
-    b0 = np.zeros(max(1, value.shape[1]))
-    b1 = np.zeros(max(1, value.shape[1]))
+    b0 = np.empty(value.shape[1] + 1, np.float64)
+    b1 = np.empty(value.shape[1] + 1, np.float64)
+    for k in range(value.shape[1] + 1):
+        b0[k] = 0.0
+        b1[k] = 0.0
 
     while top > 0:
         top -= 1
-        start, end, depth, parent, is_left, n_known = (st_i[top, 0], st_i[top, 1], st_i[top, 2], st_i[top, 3],
-                                                        st_i[top, 4], st_i[top, 5])
+        start = st_i[top, 0]
+        end = st_i[top, 1]
+        depth = st_i[top, 2]
+        parent = st_i[top, 3]
+        is_left = st_i[top, 4]
+        n_known = st_i[top, 5]
         impurity = st_imp[top]
         m = end - start
         c0 = 0.0
@@ -296,7 +360,7 @@ def grow_tree(X, y, rank, value, n_values, max_depth, min_samples_leaf, entropy,
                                     proxy = -wr * ir - wl * il
                                     if proxy > best_proxy:
                                         best_proxy = proxy
-                                        best_thr = np.float64(value[f, prev]) / 2.0 + np.float64(value[f, k]) / 2.0
+                                        best_thr = value[f, prev] * 1.0 / 2.0 + value[f, k] * 1.0 / 2.0
                                         best_pos = start + p
                                         best_feat = f
                             l0 += b0[k]
@@ -309,7 +373,7 @@ def grow_tree(X, y, rank, value, n_values, max_depth, min_samples_leaf, entropy,
                     # many distinct values for few samples: sort the node's values
                     for i in range(m):
                         vals[i] = X[samples[start + i], f]
-                    order = np.argsort(vals[:m])
+                    _argsort(vals, m, order)
                     for i in range(m):
                         fv[i] = vals[order[i]]
                         labs[i] = y[samples[start + order[i]]]
@@ -340,7 +404,7 @@ def grow_tree(X, y, rank, value, n_values, max_depth, min_samples_leaf, entropy,
                             proxy = -wr * ir - wl * il
                             if proxy > best_proxy:
                                 best_proxy = proxy
-                                best_thr = np.float64(fv[p - 1]) / 2.0 + np.float64(fv[p]) / 2.0
+                                best_thr = fv[p - 1] * 1.0 / 2.0 + fv[p] * 1.0 / 2.0
                                 best_pos = start + p
                                 best_feat = f
                 if constant:
@@ -359,7 +423,7 @@ def grow_tree(X, y, rank, value, n_values, max_depth, min_samples_leaf, entropy,
                 lo = start
                 hi = end
                 while lo < hi:
-                    if np.float64(X[samples[lo], best_feat]) <= best_thr:
+                    if X[samples[lo], best_feat] * 1.0 <= best_thr:
                         lo += 1
                     else:
                         hi -= 1
@@ -392,18 +456,30 @@ def grow_tree(X, y, rank, value, n_values, max_depth, min_samples_leaf, entropy,
                 left[parent] = node
             else:
                 right[parent] = node
+        left[node] = -1
+        right[node] = -1
+        feature[node] = -2
+        threshold[node] = -2.0
         count[node, 0] = c0
         count[node, 1] = c1
         if not is_leaf:
             feature[node] = best_feat
             threshold[node] = best_thr
-            st_i[top, 0], st_i[top, 1], st_i[top, 2], st_i[top, 3], st_i[top, 4], st_i[top, 5] = (
-                best_pos, end, depth + 1, node, 0, n_total)
+            # the right child below the left one: the left subtree is grown first
+            st_i[top, 0] = best_pos
+            st_i[top, 1] = end
+            st_i[top, 2] = depth + 1
+            st_i[top, 3] = node
+            st_i[top, 4] = 0
+            st_i[top, 5] = n_total
             st_imp[top] = imp_right
             top += 1
-            st_i[top, 0], st_i[top, 1], st_i[top, 2], st_i[top, 3], st_i[top, 4], st_i[top, 5] = (
-                start, best_pos, depth + 1, node, 1, n_total)
+            st_i[top, 0] = start
+            st_i[top, 1] = best_pos
+            st_i[top, 2] = depth + 1
+            st_i[top, 3] = node
+            st_i[top, 4] = 1
+            st_i[top, 5] = n_total
             st_imp[top] = imp_left
             top += 1
-    return (left[:n_nodes].copy(), right[:n_nodes].copy(), feature[:n_nodes].copy(),
-            threshold[:n_nodes].copy(), count[:n_nodes].copy())
+    return left[:n_nodes], right[:n_nodes], feature[:n_nodes], threshold[:n_nodes], count[:n_nodes]
