@@ -17,7 +17,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._arrays import sorted_unique
 from ..features import FeatureSpace
+from ..kernels.rules import rows_where
 from ..kernels.tree import dense_ranks
 from ..rules import Conjunction, Literal, Rule, RuleInducer
 from ..rules.compiled import literal_interval
@@ -128,7 +130,7 @@ class RuleFitter:
         return rule, mask, int(fitted)
 
     def _induce(self, positives, pos_idx, in_scope, rows_all, first, rounds, key):
-        rows = np.union1d(pos_idx, first)
+        rows = sorted_unique(pos_idx, first)
         small = len(rows_all) <= (6 if key[1] is not None else 3) * len(first)
         for r in range(rounds + 1):
             if r == rounds or small:
@@ -147,7 +149,7 @@ class RuleFitter:
                 return self._guarded(ind.rule_, held), held
             if len(rows) == len(rows_all):      # fitted against every state already: a refit would be the same tree
                 break
-            rows = np.union1d(rows, wrong)
+            rows = sorted_unique(rows, wrong)
         return None, np.zeros(0, dtype=np.intp)
 
     def _prepared(self, rows: np.ndarray) -> tuple:
@@ -190,18 +192,18 @@ class RuleFitter:
             if not term.literals:
                 parts.append(np.flatnonzero(in_scope))
                 continue
-            # the most selective literal by binary search on its sorted column, then the others on those rows
-            best = None
+            # the most selective literal by binary search on its sorted column, then every literal on those rows
+            best, cols, los, his = None, [], [], []
             for lit in term.literals:
-                vals, order = self._column(index[lit.feature])
+                j = index[lit.feature]
+                vals, order = self._column(j)
                 lo, hi = literal_interval(lit)
                 a, b = np.searchsorted(vals, lo, "left"), np.searchsorted(vals, hi, "right")
-                if best is None or b - a < best[0]:
-                    best = (b - a, lit, order[a:b])
-            _, first, cand = best
-            cand = cand[in_scope[cand]]
-            for lit in term.literals:
-                if lit is not first and len(cand):
-                    cand = cand[lit.evaluate(self.Xall[cand, index[lit.feature]])]
-            parts.append(cand)
-        return np.unique(np.concatenate(parts)) if parts else np.zeros(0, dtype=np.intp)
+                if best is None or b - a < len(best):
+                    best = order[a:b]
+                cols.append(j)
+                los.append(lo)
+                his.append(hi)
+            parts.append(rows_where(self.Xall, best, in_scope, np.array(cols, dtype=np.intp),
+                                    np.array(los, dtype=np.float64), np.array(his, dtype=np.float64)))
+        return sorted_unique(*parts) if parts else np.zeros(0, dtype=np.intp)

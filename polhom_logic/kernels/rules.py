@@ -1,13 +1,14 @@
-"""The first rule that holds at one feature vector, over compiled interval arrays.
+"""Rules over compiled interval arrays: the first rule that holds at a feature vector, and the rows where a conjunction holds.
 
 See :mod:`polhom_logic.kernels` for the conventions every kernel follows.
 """
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
-__all__ = ["first_rule"]
+__all__ = ["first_rule", "rows_where"]
 
 
 @njit(cache=True)
@@ -53,3 +54,52 @@ def first_rule(x, term_ptr, col, lo, hi, term_rule, allowed):
         if ok:
             return r
     return -1
+
+
+@njit(cache=True)
+def rows_where(X, cand, in_scope, col, lo, hi):
+    """The rows of ``cand`` in scope where every literal ``lo[j] ≤ X[row, col[j]] ≤ hi[j]`` holds, sorted.
+
+    The abstraction search finds where a trial rule holds this way: ``cand`` are the rows
+    its most selective literal admits (from a sorted column), the other literals are
+    checked row by row.
+
+    Parameters
+    ----------
+    X : ndarray of float, shape (n_rows, n_features)
+    cand : ndarray of int
+        Candidate rows, any order, no repeats.
+    in_scope : ndarray of bool, shape (n_rows,)
+    col : ndarray of int
+    lo, hi : ndarray of float
+
+    Returns
+    -------
+    ndarray of int64
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> X = np.array([[0.0], [1.0], [2.0], [3.0]])
+    >>> rows_where(X, np.array([3, 1, 2]), np.array([True, True, True, False]),
+    ...            np.array([0]), np.array([1.0]), np.array([np.inf])).tolist()
+    [1, 2]
+    """
+    out = np.empty(cand.shape[0], np.int64)
+    n = 0
+    for i in range(cand.shape[0]):
+        r = cand[i]
+        if not in_scope[r]:
+            continue
+        ok = True
+        for j in range(col.shape[0]):
+            v = X[r, col[j]]
+            if not (v >= lo[j] and v <= hi[j]):
+                ok = False
+                break
+        if ok:
+            out[n] = r
+            n += 1
+    res = out[:n]
+    res.sort()
+    return res
