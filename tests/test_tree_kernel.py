@@ -18,10 +18,10 @@ def _sklearn_tree(X, y, criterion, max_depth, min_samples_leaf, seed):
 
 
 def _compiled_tree(X, y, criterion, max_depth, min_samples_leaf, seed, ranked=None, rows=None):
-    X32 = np.asfortranarray(X, dtype=np.float32)
-    rank, value, n_values = dense_ranks(X32 if ranked is None else np.asfortranarray(ranked, dtype=np.float32))
+    X32 = np.ascontiguousarray(X, dtype=np.float32)
+    rank, value, n_values = dense_ranks(X32 if ranked is None else np.ascontiguousarray(ranked, dtype=np.float32))
     if rows is not None:
-        rank = np.ascontiguousarray(rank[:, rows])
+        rank = rank[rows]
     left, right, feature, threshold, count = grow_tree(
         X32, y, rank, value, n_values, np.iinfo(np.int32).max if max_depth is None else max_depth, min_samples_leaf,
         criterion != "gini", np.random.RandomState(seed).randint(0, RAND_R_MAX))
@@ -84,11 +84,11 @@ def test_dense_ranks_are_the_distinct_values_in_order(seed, n, f):
     rng = np.random.default_rng(seed)
     X = np.where(rng.random((n, f)) < 0.5, rng.integers(-5, 5, (n, f)), rng.normal(size=(n, f)) * 100).astype(np.float32)
     X[:, 0] = rng.integers(-10**6, 10**6, n)          # integers too far apart to count: sorted instead
-    rank, value, n_values = dense_ranks(np.asfortranarray(X))
+    rank, value, n_values = dense_ranks(np.ascontiguousarray(X))
     for j in range(f):
         distinct, inverse = np.unique(X[:, j], return_inverse=True)
         assert n_values[j] == len(distinct)
-        assert np.array_equal(value[j, :n_values[j]], distinct) and np.array_equal(rank[j], inverse)
+        assert np.array_equal(value[j, :n_values[j]], distinct) and np.array_equal(rank[:, j], inverse)
 
 
 def test_both_builders_give_the_same_rules():

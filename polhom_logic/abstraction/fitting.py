@@ -20,7 +20,6 @@ import numpy as np
 from .._arrays import sorted_unique
 from ..features import FeatureSpace
 from ..kernels.rules import rows_where
-from ..kernels.tree import dense_ranks
 from ..rules import Conjunction, Literal, Rule, RuleInducer
 from ..rules.compiled import literal_interval
 from ..rules.simplify import name_literals, named_conditions
@@ -68,7 +67,14 @@ class RuleFitter:
         self.guards = [(n, self.col_index[n]) for n in space.grammar_.guards if n in self.col_index]
         self.conditions = named_conditions(space.features_)
         self._sorted: dict = {}          # feature column -> (sorted values, row order), made on first use
-        self._ranks = None               # every column's dense ranks (the tree reads them), made on first fit
+        self._whole_prepared = None      # every state's features as the tree reads them (ranks too), made on first fit
+        self._by_column = None           # Xall column by column (where a rule holds is checked a column at a time)
+
+    def __getstate__(self) -> dict:
+        """What a worker process needs: the feature matrix in its other layouts is rebuilt there on first use."""
+        state = dict(self.__dict__)
+        state["_whole_prepared"] = state["_by_column"] = None
+        return state
 
     def scope(self, policies, action, before) -> tuple:
         """(key, mask, rows, negatives sample order) of the states a rule for ``policies`` must tell apart.
@@ -143,7 +149,7 @@ class RuleFitter:
                 X, prepared = self._prepared(rows)
             ind = RuleInducer(random_state=self.seed).fit(X, positives[rows], features=self.space.features_,
                                                           check_input=False, prepared=prepared)
-            held = self._holds(ind.rule_, in_scope)
+            held = self._holds(ind.rule_, in_scope, rows_all)
             wrong = held[~positives[held]]
             if not len(wrong):
                 return self._guarded(ind.rule_, held), held
@@ -153,12 +159,11 @@ class RuleFitter:
         return None, np.zeros(0, dtype=np.intp)
 
     def _prepared(self, rows: np.ndarray) -> tuple:
-        """The features of ``rows`` and :meth:`RuleInducer.prepare` of them, from the ranks of every state's columns."""
-        if self._ranks is None:
-            self._ranks = dense_ranks(np.asfortranarray(self.Xall, dtype=np.float32))
-        rank, value, n_values = self._ranks
+        """The features of ``rows`` and :meth:`RuleInducer.prepare` of them, cut from every state's (prepared once)."""
+        if self._whole_prepared is None:
+            self._whole_prepared = RuleInducer.prepare(self.Xall)
         X = self.Xall[rows]
-        return X, RuleInducer.prepare(X, ranks=(np.ascontiguousarray(rank[:, rows]), value, n_values))
+        return X, RuleInducer.prepare(X, self._whole_prepared, rows)
 
     def _guarded(self, rule: Rule, held: np.ndarray) -> Rule:
         """``rule`` in the grammar's names, with the guards that hold on every state it holds on conjoined.
@@ -184,15 +189,16 @@ class RuleFitter:
             hit = self._sorted[j] = (self.Xall[order, j], order)
         return hit
 
-    def _holds(self, rule: Rule, in_scope: np.ndarray) -> np.ndarray:
-        """Sorted row indices (within ``in_scope``) where ``rule`` holds."""
+    def _holds(self, rule: Rule, in_scope: np.ndarray, scope_rows: np.ndarray) -> np.ndarray:
+        """Sorted row indices (within ``in_scope``, whose rows are ``scope_rows``) where ``rule`` holds."""
         index = self.col_index
         parts = []
         for term in rule.terms:
             if not term.literals:
                 parts.append(np.flatnonzero(in_scope))
                 continue
-            # the most selective literal by binary search on its sorted column, then every literal on those rows
+            # the rows of the most selective literal (binary search on its sorted column) or the scope's,
+            # whichever are fewer, then every literal on those rows
             best, cols, los, his = None, [], [], []
             for lit in term.literals:
                 j = index[lit.feature]
@@ -204,6 +210,10 @@ class RuleFitter:
                 cols.append(j)
                 los.append(lo)
                 his.append(hi)
-            parts.append(rows_where(self.Xall, best, in_scope, np.array(cols, dtype=np.intp),
+            if len(scope_rows) <= len(best):
+                best = scope_rows
+            if self._by_column is None:
+                self._by_column = np.asfortranarray(self.Xall)
+            parts.append(rows_where(self._by_column, best, in_scope, np.array(cols, dtype=np.intp),
                                     np.array(los, dtype=np.float64), np.array(his, dtype=np.float64)))
         return sorted_unique(*parts) if parts else np.zeros(0, dtype=np.intp)

@@ -16,6 +16,8 @@ PhD thesis, UT Arlington, 2009: Tables 6.1 and 6.2, Section 6.3.
 
 from __future__ import annotations
 
+import bisect
+import heapq
 from collections.abc import Mapping
 from itertools import combinations
 
@@ -79,6 +81,9 @@ class _State:
         self.key_of = [{} for _ in range(n)]     # (s, a) -> its frontier group (action, signature)
         self.groups = [{} for _ in range(n)]     # group -> set of states
         self._listed = [{} for _ in range(n)]    # group -> sorted list, while unchanged
+        self._holders: dict = {}                 # group -> the policies that have it
+        self._dirty: set = set()                 # groups made or emptied since the common groups were listed
+        self._common = None                      # (policies in play, their common groups sorted, as a set)
 
     def fork(self) -> "_State":
         """An independent copy (rules found so far are shared; the mapping is copied)."""
@@ -91,6 +96,9 @@ class _State:
         new.key_of = [dict(k) for k in self.key_of]
         new.groups = [{k: set(v) for k, v in g.items()} for g in self.groups]
         new._listed = [dict(x) for x in self._listed]
+        new._holders = {k: set(v) for k, v in self._holders.items()}
+        new._dirty = set(self._dirty)
+        new._common = None if self._common is None else (self._common[0], list(self._common[1]), set(self._common[2]))
         new._key_version = dict(self._key_version)
         new._kb, new._bounds = {}, {}          # caches keyed on versions: each copy keeps its own
         return new
@@ -147,9 +155,19 @@ class _State:
             listed.pop(old, None)
             if not members:
                 del groups[old]
+                holders = self._holders[old]
+                holders.discard(i)
+                if not holders:
+                    del self._holders[old]
+                self._dirty.add(old)
             del self.key_of[i][(s, a)]
         if key is not None:
-            groups.setdefault(key, set()).add(s)
+            members = groups.get(key)
+            if members is None:
+                members = groups[key] = set()
+                self._holders.setdefault(key, set()).add(i)
+                self._dirty.add(key)
+            members.add(s)
             listed.pop(key, None)
             self.key_of[i][(s, a)] = key
 
@@ -173,6 +191,27 @@ class _State:
     def frontier(self, i: int) -> "_Frontier":
         """Groups ``(action, signature) -> [state ids]`` of policy ``i`` (a read-only view; sorted lists, kept until changed)."""
         return _Frontier(self.groups[i], self._listed[i])
+
+    def _common_groups(self, in_play: list[int]) -> list:
+        """The frontier groups every policy in play has, sorted; kept up to date from the groups made and emptied."""
+        tag = tuple(in_play)
+        if self._common is None or self._common[0] != tag:
+            common = set.intersection(*[set(self.groups[i]) for i in in_play])
+            self._common = (tag, sorted(common), common)
+        else:
+            _, listed, common = self._common
+            holders = self._holders
+            for k in self._dirty:
+                h = holders.get(k)
+                now = h is not None and all(i in h for i in in_play)
+                if now and k not in common:
+                    bisect.insort(listed, k)
+                    common.add(k)
+                elif not now and k in common:
+                    del listed[bisect.bisect_left(listed, k)]
+                    common.discard(k)
+        self._dirty = set()
+        return self._common[1]
 
     def _key_bounds(self, scorer, in_play, keys, groups) -> list[float]:
         """Each common group's bound over the policies in play, cached until one policy's group ``key`` changes."""
@@ -210,14 +249,17 @@ class _State:
         ``L∞ ≤ ε`` constraints.
         """
         if self.eps == 0.0:
-            common = set.intersection(*[set(groups[i]) for i in in_play])
-            keys = sorted(common)[:max_solutions]
-            if all(isinstance(groups[i], _Frontier) for i in in_play):
+            own = all(isinstance(groups[i], _Frontier) and groups[i]._groups is self.groups[i] for i in in_play)
+            if own:
+                keys = self._common_groups(in_play)[:max_solutions]
                 bounds = self._key_bounds(scorer, in_play, keys, groups)
             else:
+                keys = sorted(set.intersection(*[set(groups[i]) for i in in_play]))[:max_solutions]
                 bounds = [float(sum(scorer.bound_part(i, groups[i][k]) for i in in_play)) for k in keys]
-            order = sorted(range(len(keys)), key=lambda j: (-bounds[j], keys[j]))
-            return [(bounds[j], {i: keys[j] for i in in_play}) for j in order]
+            # best bound first (ties: the smaller group key); each solution is made when it is asked for
+            heap = [(-b, k) for b, k in zip(bounds, keys)]
+            heapq.heapify(heap)
+            return ((-nb, {i: k for i in in_play}) for nb, k in (heapq.heappop(heap) for _ in range(len(heap))))
         else:
             problem = Problem(BacktrackingSolver())
             # prune the domains before the solver sees them: a value's action must occur in every policy

@@ -101,7 +101,7 @@ def _argsort(v, m, idx):
 
 @njit(cache=True)
 def dense_ranks(X):
-    """Each column's values as dense ranks: ``rank[j, i]`` is the place of ``X[i, j]`` among column ``j``'s
+    """Each column's values as dense ranks: ``rank[i, j]`` is the place of ``X[i, j]`` among column ``j``'s
     distinct values ``value[j, :n_values[j]]`` (ascending).
 
     A column of integers within a range of at most ``4 * n_samples`` is ranked by counting;
@@ -113,7 +113,7 @@ def dense_ranks(X):
 
     Returns
     -------
-    rank : ndarray of int32, shape (n_features, n_samples)
+    rank : ndarray of int32, shape (n_samples, n_features)
     value : ndarray of float32, shape (n_features, max n_values)
         Row ``j`` holds column ``j``'s distinct values, ascending, zero-padded.
     n_values : ndarray of int64, shape (n_features,)
@@ -123,10 +123,10 @@ def dense_ranks(X):
     >>> import numpy as np
     >>> rank, value, n_values = dense_ranks(np.array([[3.0, 0.5], [1.0, 0.5], [3.0, -2.0]], dtype=np.float32))
     >>> rank.tolist(), value[0, :n_values[0]].tolist(), value[1, :n_values[1]].tolist()
-    ([[1, 0, 1], [1, 1, 0]], [1.0, 3.0], [-2.0, 0.5])
+    ([[1, 1], [0, 1], [1, 0]], [1.0, 3.0], [-2.0, 0.5])
     """
     n, n_features = X.shape
-    rank = np.empty((n_features, n), np.int32)
+    rank = np.empty((n, n_features), np.int32)
     value = np.empty((n_features, n + 1), np.float32)
     n_values = np.empty(n_features, np.int64)
     for j in range(n_features):
@@ -160,7 +160,7 @@ def dense_ranks(X):
                     value[j, k] = lo + np.float32(d)
                     k += 1
             for i in range(n):
-                rank[j, i] = index[int(X[i, j] - lo)]
+                rank[i, j] = index[int(X[i, j] - lo)]
             n_values[j] = k
             continue
         col = np.empty(n, np.float32)
@@ -174,7 +174,7 @@ def dense_ranks(X):
             if k < 0 or v != value[j, k]:
                 k += 1
                 value[j, k] = v
-            rank[j, order[i]] = k
+            rank[order[i], j] = k
         n_values[j] = k + 1
     width = 1
     for j in range(n_features):
@@ -198,7 +198,7 @@ def grow_tree(X, y, rank, value, n_values, max_depth, min_samples_leaf, entropy,
         Both classes present.
     rank, value, n_values : ndarray
         :func:`dense_ranks` of ``X`` (or of a matrix whose rows ``X`` are, with those
-        columns of ``rank``): a node's candidate splits are read off a histogram over a column's
+        rows of ``rank``): a node's candidate splits are read off a histogram over a column's
         distinct values where they are few against the node's samples, and off the sorted
         values elsewhere; both give the same split.
     max_depth : int
@@ -333,9 +333,9 @@ def grow_tree(X, y, rank, value, n_values, max_depth, min_samples_leaf, entropy,
                     for i in range(start, end):
                         s = samples[i]
                         if y[s]:
-                            b1[rank[f, s]] += 1.0
+                            b1[rank[s, f]] += 1.0
                         else:
-                            b0[rank[f, s]] += 1.0
+                            b0[rank[s, f]] += 1.0
                     kmin = 0
                     while b0[kmin] + b1[kmin] == 0.0:
                         kmin += 1

@@ -111,18 +111,24 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
 
     # ---------------------------------------------------------------- fit
     @staticmethod
-    def prepare(X, ranks: tuple | None = None) -> tuple:
+    def prepare(X, whole: tuple | None = None, rows=None) -> tuple:
         """``X`` as the tree reads it, which columns hold integers only, and the columns' ranks, for :meth:`fit`'s ``prepared``.
 
-        ``ranks`` is ``(rank, value, n_values)`` of a larger matrix whose rows ``X`` are,
-        ``rank`` cut to those rows' columns (:func:`polhom_logic.kernels.dense_ranks`): a
-        caller that fits many row samples of one matrix ranks it once.
+        With ``whole`` (``prepare`` of a larger matrix) and ``rows`` (the rows of it that
+        ``X`` is), the conversion and the ranks are cut from ``whole``: a caller that fits
+        many row samples of one matrix prepares it once.
         """
         X = np.asarray(X, dtype=np.float64)
-        X32 = np.asfortranarray(X, dtype=np.float32)
-        if ranks is None:
-            ranks = dense_ranks(X32)
-        return (X32, np.all(X == np.round(X), axis=0)) + tuple(ranks)
+        if whole is None:
+            X32 = np.ascontiguousarray(X, dtype=np.float32)
+            return (X32, np.all(X == np.round(X), axis=0)) + tuple(dense_ranks(X32))
+        W32, integer, rank, value, n_values = whole
+        integer = integer.copy()
+        other = np.flatnonzero(~integer)      # a column of integers on every row is one on these rows
+        if len(other):
+            sub = X[:, other]
+            integer[other] = np.all(sub == np.round(sub), axis=0)
+        return W32[rows], integer, rank[rows], value, n_values
 
     def fit(self, X, y, *, feature_names=None, feature_kinds=None, features=None, check_input: bool = True,
             prepared: tuple | None = None) -> "RuleInducer":
@@ -147,7 +153,7 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
             self.n_features_in_ = X.shape[1]
             self.classes_ = np.array([False, True])
             if prepared is not None and (len(prepared) != 5 or prepared[0].shape != X.shape
-                                         or prepared[1].shape != (X.shape[1],) or prepared[2].shape != X.shape[::-1]):
+                                         or prepared[1].shape != (X.shape[1],) or prepared[2].shape != X.shape):
                 raise RuleError(f"prepared: expected RuleInducer.prepare of X (shape {X.shape}), got shape {prepared[0].shape}")
             return self._fit(X, y, feature_names, feature_kinds, features, prepared)
         if not hasattr(X, "tocsr") and y is not None:   # the usual faults, in our words; the rest in scikit-learn's
@@ -248,7 +254,7 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
             # the tree's own layout and dtype, checked above (finite, 2-D, labels): sklearn's own input and
             # parameter checks are skipped, as they cost more than the fit on the search's small samples
             with sklearn.config_context(skip_parameter_validation=True):
-                tree.fit(np.asfortranarray(X, dtype=np.float32) if prepared is None else prepared[0], y, check_input=False)
+                tree.fit(np.asfortranarray(X if prepared is None else prepared[0], dtype=np.float32), y, check_input=False)
             self.estimator_ = tree
             t = tree.tree_
             value = t.value[:, 0, :]
