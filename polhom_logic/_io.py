@@ -225,13 +225,13 @@ def read_json(path: str | os.PathLike, error: type[Exception]) -> Any:
 
 
 def read_user_file(name_or_path, suffix: str, error: type[Exception], what: str) -> tuple[str, str] | None:
-    """``(text, source)`` when ``name_or_path`` names a file (by suffix, a '/', or existence), else ``None``.
+    """``(text, source)`` when ``name_or_path`` names a file (by suffix, a "/", or an existing file), else ``None``.
 
     Used by the loaders that accept either a built-in name or a user's file; an
     unreadable file raises ``error`` naming it.
     """
     p = Path(name_or_path)
-    if not (p.suffix == suffix or "/" in str(name_or_path) or p.exists()):
+    if not (p.suffix == suffix or "/" in str(name_or_path) or p.is_file()):
         return None
     try:
         return p.read_bytes().decode("utf-8"), str(p)

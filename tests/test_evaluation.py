@@ -130,10 +130,14 @@ def test_a_fine_schedule_evaluates_before_learning_and_as_often_as_it_says(two_r
     a = smdp_q_learning(two_rooms, steps=3000, eval_every=1000, seed=4)
     b = smdp_q_learning(two_rooms, steps=3000, eval_at=[1000, 2000, 3000], seed=4)
     assert a.curve.returns.tolist() == b.curve.returns.tolist()
+    # "every": step 0 (the jumpstart) and then the every-N points, the learner untouched
+    c = smdp_q_learning(two_rooms, steps=3000, eval_every=1000, eval_at="every", seed=4)
+    assert c.curve.steps.tolist() == [0, 1000, 2000, 3000]
+    assert c.curve.returns.tolist()[1:] == a.curve.returns.tolist() and np.array_equal(c.q, a.q)
 
 
 def test_eval_at_errors_name_the_parameter(two_rooms):
-    with pytest.raises(ParameterError, match=r"^eval_at: expected 'fine' or increasing steps"):
+    with pytest.raises(ParameterError, match=r"^eval_at: expected 'fine', 'every' or increasing steps"):
         smdp_q_learning(two_rooms, steps=100, eval_at="often")
     with pytest.raises(ParameterError, match=r"^eval_at: expected increasing whole steps from 0 to the budget \(100\), "
                                              r"got \[50, 50\]$"):

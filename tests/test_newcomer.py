@@ -418,3 +418,14 @@ def test_python_dash_m_runs_the_command():
     import sys
     run = subprocess.run([sys.executable, "-m", "polhom_logic.cli", "worlds", "--json"], capture_output=True, text=True)
     assert run.returncode == 0 and {"e1_two_rooms", "e1_four_rooms"} <= {w["name"] for w in json.loads(run.stdout)}
+
+
+def test_a_folder_named_like_a_shipped_grammar_or_map_does_not_shadow_it(tmp_path, monkeypatch):
+    """`polhom chores --out chores`, run again from the same folder, read the output folder as the grammar."""
+    from polhom_logic.domain import load_map
+    from polhom_logic.features import load_grammar
+    (tmp_path / "chores").mkdir()
+    (tmp_path / "e1_two_rooms").mkdir()
+    monkeypatch.chdir(tmp_path)
+    assert load_grammar("chores").name == "chores"
+    assert load_map("e1_two_rooms").name == "e1_two_rooms"

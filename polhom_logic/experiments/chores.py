@@ -313,7 +313,8 @@ def run_chores(out, *, runs: int = 30, seed: int = 0, jobs: int = 1, steps: int 
         conds = {"primitive": [], "first": opts, "second": opts + [clean]}
         bar.set_postfix_str(w.grid.name)
         r = run_conditions(w, conds, runs=runs, seed=seed, jobs=jobs, bar=bar, backend=backend, scheduler=scheduler,
-                           checkpoint=out / RUNS_FOLDER, settings=dict(HIERARCHY_LEARNER, steps=steps, eval_every=max(250, steps // 600)))
+                           checkpoint=out / RUNS_FOLDER, settings=dict(HIERARCHY_LEARNER, steps=steps, eval_every=max(250, steps // 600),
+                                                         eval_at="every"))
         summary, curves[w.grid.name] = _world_outputs(out, w.grid.name, r, conds, f"CLEAN ROOMS over skills: {w.grid.name}")
         vs = summary["second"]["vs_first"] = compare_levels(r["curves"]["second"], r["curves"]["first"], levels=(0.5, 0.9))
         for key in ("steps_to_90", "steps_to_50"):

@@ -247,7 +247,8 @@ def run_hierarchy(out, *, runs: int = 30, seed: int = 0, jobs: int = 1, steps: i
         conds = {"primitive": [], "first": doors, "second": doors + [far]}
         bar.set_postfix_str(w.grid.name)
         r = run_conditions(w, conds, runs=runs, seed=seed, jobs=jobs, bar=bar, backend=backend, scheduler=scheduler,
-                           checkpoint=out / RUNS_FOLDER, settings=dict(HIERARCHY_LEARNER, steps=steps, eval_every=max(250, steps // 600)))
+                           checkpoint=out / RUNS_FOLDER, settings=dict(HIERARCHY_LEARNER, steps=steps, eval_every=max(250, steps // 600),
+                                                         eval_at="every"))
         summary = _summaries(r)
         vs = summary["second"]["vs_first"] = compare_levels(r["curves"]["second"], r["curves"]["first"], levels=(0.5, 0.9))
         summary["second"]["steps_to_90_vs_first"] = vs["steps_to_90"]["ratio"]

@@ -69,6 +69,27 @@ def _impurity(c0, c1, w, entropy):
 
 
 @njit(cache=True)
+def _counts(y, samples, start, end):
+    """The class counts (``False``, ``True``) of ``samples[start:end]``."""
+    c0 = 0.0
+    c1 = 0.0
+    for i in range(start, end):
+        if y[samples[i]]:
+            c1 += 1.0
+        else:
+            c0 += 1.0
+    return c0, c1
+
+
+@njit(cache=True)
+def _proxy(l0, l1, c0, c1, wn, entropy):
+    """scikit-learn's proxy of a split's impurity improvement: ``l0, l1`` of the node's ``c0, c1`` go left."""
+    wl = l0 + l1
+    wr = wn - wl
+    return -wr * _impurity(c0 - l0, c1 - l1, wr, entropy) - wl * _impurity(l0, l1, wl, entropy)
+
+
+@njit(cache=True)
 def _sift(v, idx, root, end):
     """Restore the max-heap of ``v[idx[:end]]`` below ``root``."""
     while True:
@@ -288,13 +309,7 @@ def grow_tree(X, y, rank, value, n_values, max_depth, min_samples_leaf, entropy,
         n_known = st_i[top, 5]
         impurity = st_imp[top]
         m = end - start
-        c0 = 0.0
-        c1 = 0.0
-        for i in range(start, end):
-            if y[samples[i]]:
-                c1 += 1.0
-            else:
-                c0 += 1.0
+        c0, c1 = _counts(y, samples, start, end)
         wn = c0 + c1
         is_leaf = depth >= max_depth or m < min_samples_split or m < 2 * min_samples_leaf
         if first:
@@ -353,11 +368,7 @@ def grow_tree(X, y, rank, value, n_values, max_depth, min_samples_leaf, entropy,
                             if value[f, k] > value[f, prev] + _FEATURE_THRESHOLD:
                                 p = int(l0 + l1)
                                 if p >= min_samples_leaf and m - p >= min_samples_leaf:
-                                    wl = l0 + l1
-                                    wr = wn - wl
-                                    il = _impurity(l0, l1, wl, entropy)
-                                    ir = _impurity(c0 - l0, c1 - l1, wr, entropy)
-                                    proxy = -wr * ir - wl * il
+                                    proxy = _proxy(l0, l1, c0, c1, wn, entropy)
                                     if proxy > best_proxy:
                                         best_proxy = proxy
                                         best_thr = value[f, prev] * 1.0 / 2.0 + value[f, k] * 1.0 / 2.0
@@ -397,11 +408,7 @@ def grow_tree(X, y, rank, value, n_values, max_depth, min_samples_leaf, entropy,
                                 else:
                                     l0 += 1.0
                                 done += 1
-                            wl = l0 + l1
-                            wr = wn - wl
-                            il = _impurity(l0, l1, wl, entropy)
-                            ir = _impurity(c0 - l0, c1 - l1, wr, entropy)
-                            proxy = -wr * ir - wl * il
+                            proxy = _proxy(l0, l1, c0, c1, wn, entropy)
                             if proxy > best_proxy:
                                 best_proxy = proxy
                                 best_thr = fv[p - 1] * 1.0 / 2.0 + fv[p] * 1.0 / 2.0
@@ -430,13 +437,7 @@ def grow_tree(X, y, rank, value, n_values, max_depth, min_samples_leaf, entropy,
                         t = samples[lo]
                         samples[lo] = samples[hi]
                         samples[hi] = t
-                l0 = 0.0
-                l1 = 0.0
-                for i in range(start, best_pos):
-                    if y[samples[i]]:
-                        l1 += 1.0
-                    else:
-                        l0 += 1.0
+                l0, l1 = _counts(y, samples, start, best_pos)
                 wl = l0 + l1
                 wr = wn - wl
                 imp_left = _impurity(l0, l1, wl, entropy)
@@ -465,21 +466,13 @@ def grow_tree(X, y, rank, value, n_values, max_depth, min_samples_leaf, entropy,
         if not is_leaf:
             feature[node] = best_feat
             threshold[node] = best_thr
-            # the right child below the left one: the left subtree is grown first
-            st_i[top, 0] = best_pos
-            st_i[top, 1] = end
-            st_i[top, 2] = depth + 1
-            st_i[top, 3] = node
-            st_i[top, 4] = 0
-            st_i[top, 5] = n_total
-            st_imp[top] = imp_right
-            top += 1
-            st_i[top, 0] = start
-            st_i[top, 1] = best_pos
-            st_i[top, 2] = depth + 1
-            st_i[top, 3] = node
-            st_i[top, 4] = 1
-            st_i[top, 5] = n_total
-            st_imp[top] = imp_left
-            top += 1
+            for is_left in range(2):     # the right child below the left one: the left subtree is grown first
+                st_i[top, 0] = start if is_left else best_pos
+                st_i[top, 1] = best_pos if is_left else end
+                st_i[top, 2] = depth + 1
+                st_i[top, 3] = node
+                st_i[top, 4] = is_left
+                st_i[top, 5] = n_total
+                st_imp[top] = imp_left if is_left else imp_right
+                top += 1
     return left[:n_nodes], right[:n_nodes], feature[:n_nodes], threshold[:n_nodes], count[:n_nodes]

@@ -146,11 +146,12 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
         Seeds every random choice (episode starts, exploration, outcomes, evaluation).
     eval_every : int
         Primitive steps between evaluations of the greedy policy (where ``eval_at`` is not given).
-    eval_at : "fine" or sequence of int, optional
+    eval_at : "fine", "every" or sequence of int, optional
         The steps at which the greedy policy is evaluated instead: ``"fine"`` for
         :func:`~polhom_logic.reuse.evaluation.evaluation_schedule` of the budget (step 0,
-        every 500 steps to 10,000, then log-spaced and every 1% of the budget), or
-        increasing steps from 0 to ``steps``. An evaluation at step 0 is the greedy policy
+        every 500 steps to 10,000, then log-spaced and every 1% of the budget), ``"every"``
+        for step 0 and then every ``eval_every`` steps, or increasing steps from 0 to
+        ``steps``. An evaluation at step 0 is the greedy policy
         before any learning (the jumpstart).
     eval_share : float
         With ``eval_at="fine"``: the schedule's spacing as a share of the budget (at most
@@ -354,12 +355,12 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
 
 
 def _schedule(eval_at, eval_every: int, steps: int, share: float = 0.01) -> np.ndarray:
-    """The evaluation steps of a run: every ``eval_every``, or ``eval_at`` ("fine" or explicit steps), checked."""
-    if eval_at is None:
-        return np.arange(eval_every, steps + 1, eval_every, dtype=np.int64)
+    """The evaluation steps of a run: every ``eval_every``, or ``eval_at`` ("fine", "every" or explicit steps), checked."""
+    if eval_at is None or eval_at == "every":
+        return np.arange(eval_every if eval_at is None else 0, steps + 1, eval_every, dtype=np.int64)
     if isinstance(eval_at, str):
         if eval_at != "fine":
-            raise ParameterError(f"eval_at: expected 'fine' or increasing steps from 0 to the budget, got {eval_at!r}")
+            raise ParameterError(f"eval_at: expected 'fine', 'every' or increasing steps from 0 to the budget, got {eval_at!r}")
         from .evaluation import evaluation_schedule
         return evaluation_schedule(steps, share=min(0.01, share))
     pts = np.asarray(eval_at)
