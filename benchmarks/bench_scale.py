@@ -12,6 +12,7 @@ lattice <= 60 s; 160 policies single <= 60 s and lattice <= 4 min; time per poli
 or falling from 20 to 160. Not a test: targets are reported beside the figures.
 
     python benchmarks/bench_scale.py [--policies 5 10 20 40 80 160] [--lattice-up-to 40] [--plot docs/img/scale.png]
+    python benchmarks/bench_scale.py --policies 20 --lattice-backend dask --lattice-jobs 2 --out benchmarks/results/scale_dask2.json
 """
 
 from __future__ import annotations
@@ -43,23 +44,31 @@ def generated_policies(n: int) -> list:
     return out[:n]
 
 
-def _measure(n: int, lattice: bool, jobs: int = 1) -> dict:
+def _measure(n: int, lattice: bool, jobs: int = 1, backend: str = "loky") -> dict:
     from polhom_logic.abstraction import abstract_policies
     from polhom_logic.datasets import load_reach_door_policies
     from polhom_logic.utility import abstract_lattice
     abstract_policies(load_reach_door_policies(), max_states=3)          # warm-up: kernels, sympy caches
     graphs = generated_policies(n)
     base_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    client = None
+    if lattice and backend == "dask":        # the cluster is started before the clock, as a user's would be running
+        from distributed import Client, LocalCluster
+        client = Client(LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None))
     tic = time.perf_counter()
     if lattice:
-        r = abstract_lattice(graphs, seed=0, jobs=jobs)
-        detail = {"jobs": jobs, "nodes": len(r.general.levels) + 1, "searches": len(r.searches), "dropped": len(r.dropped),
-                  "abstract_states": len(r.general.decision_states)}
+        r = abstract_lattice(graphs, seed=0, jobs=jobs, backend=backend)
+        detail = {"jobs": jobs, "backend": backend, "nodes": len(r.general.levels) + 1, "searches": len(r.searches),
+                  "dropped": len(r.dropped), "abstract_states": len(r.general.decision_states)}
     else:
         r = abstract_policies(graphs, seed=0)
         detail = {"abstract_states": len(r.general.states), "maximal_subsets": [len(s) for s in r.maximal_subsets],
                   "stopped": r.stopped}
     sec = time.perf_counter() - tic
+    if client is not None:
+        cluster = client.cluster
+        client.close()
+        cluster.close()
     return {"policies": n, "lattice": lattice, "seconds": round(sec, 3), "seconds_per_policy": round(sec / n, 4),
             "states": sum(g.number_of_nodes() for g in graphs), "rss_before_mb": round(base_rss, 1),
             "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1), **detail}
@@ -91,12 +100,14 @@ def main(argv=None) -> dict:
     ap.add_argument("--policies", type=int, nargs="*", default=[5, 10, 20, 40, 80, 160])
     ap.add_argument("--lattice-up-to", type=int, default=40, help="measure the lattice only up to this many policies")
     ap.add_argument("--lattice-jobs", type=int, default=1, help="processes for the lattice's node searches")
+    ap.add_argument("--lattice-backend", choices=["loky", "dask"], default="loky",
+                    help="where the lattice's node searches run (dask: a local cluster of --lattice-jobs workers)")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "scale.json"))
     ap.add_argument("--plot", default=None, help="also draw the figures into this PNG (e.g. docs/img/scale.png)")
-    ap.add_argument("--one", nargs=3, type=int, metavar=("N", "LATTICE", "JOBS"), help=argparse.SUPPRESS)
+    ap.add_argument("--one", nargs=4, metavar=("N", "LATTICE", "JOBS", "BACKEND"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.one:                     # one measurement, in this fresh process: its row as JSON
-        print(json.dumps(_measure(args.one[0], bool(args.one[1]), args.one[2])))
+        print(json.dumps(_measure(int(args.one[0]), bool(int(args.one[1])), int(args.one[2]), args.one[3])))
         return {}
     rows = []
     for lattice in (False, True):
@@ -104,13 +115,15 @@ def main(argv=None) -> dict:
             if lattice and n > args.lattice_up_to:
                 continue
             # a fresh interpreter (not a multiprocessing worker, in which the lattice's own worker pool would hang)
-            done = subprocess.run([sys.executable, __file__, "--one", str(n), str(int(lattice)), str(args.lattice_jobs)],
+            done = subprocess.run([sys.executable, __file__, "--one", str(n), str(int(lattice)), str(args.lattice_jobs),
+                                   args.lattice_backend],
                                   capture_output=True, text=True, check=True)
             row = json.loads(done.stdout.strip().splitlines()[-1])
             target = TARGETS.get((n, lattice))
             row["target_seconds"], row["met"] = target, None if target is None else row["seconds"] <= target
             rows.append(row)
-            what = (f"lattice of {row['nodes']} nodes ({row['searches']} searches, {row['jobs']} process(es))" if lattice
+            what = (f"lattice of {row['nodes']} nodes ({row['searches']} searches, {row['jobs']} process(es), "
+                    f"{row['backend']})" if lattice
                     else f"single, {row['abstract_states']} abstract states, maximal subsets {row['maximal_subsets']}")
             print(f"{n:4d} policies: {row['seconds']:8.2f} s ({row['seconds_per_policy']:.3f} s per policy), {what}; "
                   f"peak memory {row['peak_rss_mb']:.0f} MB" + ("" if target is None else f"  [target {target:.0f} s: "

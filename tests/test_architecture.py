@@ -7,7 +7,7 @@ PKG = Path(__file__).resolve().parents[1] / "polhom_logic"
 
 # stage order; a module may import only from stages at its own rank or lower
 RANK = {
-    "exceptions": 0, "_io": 0, "_text": 0, "_arrays": 0, "kernels": 0, "schemas": 0,
+    "exceptions": 0, "_io": 0, "_text": 0, "_arrays": 0, "_parallel": 0, "kernels": 0, "schemas": 0,
     "domain": 1,
     "learning": 2,
     "policy": 3,

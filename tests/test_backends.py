@@ -17,15 +17,24 @@ def _pid(_):
 
 def test_results_are_the_same_on_a_dask_cluster(tmp_path):
     distributed = pytest.importorskip("distributed")
+    import json
+    from polhom_logic.abstraction import skill_to_json
+    from polhom_logic.datasets import load_reach_door_policies
+    from polhom_logic.utility import abstract_lattice
     serial = run_reuse(tmp_path / "serial", runs=3, jobs=1, **QUICK)
+    lattice = abstract_lattice(load_reach_door_policies(), max_states=12, seed=0)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
         with distributed.Client(cluster) as client:
             on_dask = run_reuse(tmp_path / "dask", runs=3, jobs=2, backend="dask", **QUICK)
             assert len(client.scheduler_info()["workers"]) == 2
+            # issue 34: the lattice's node searches on the same cluster give the same skill, to the byte
+            lattice_on_dask = abstract_lattice(load_reach_door_policies(), max_states=12, seed=0, jobs=2, backend="dask")
         # an address instead of a current client: the same tasks reach the same cluster's workers
         by_address = list(parallel_map(_pid, [(k,) for k in range(4)], jobs=2, backend="dask",
                                        scheduler=cluster.scheduler_address))
     assert serial["worlds"] == on_dask["worlds"]
+    assert json.dumps(skill_to_json(lattice.general), sort_keys=True) == json.dumps(skill_to_json(lattice_on_dask.general), sort_keys=True)
+    assert lattice.gains == lattice_on_dask.gains and len(lattice.searches) == 3
     import os
     assert by_address == [os.getpid()] * 4          # processes=False: the workers are threads of this process
 

@@ -99,3 +99,9 @@ def test_rule_matrix_equals_rule_evaluation(terms, rows):
         assert np.array_equal(c.holds_vector(x), expected[i])
         hits = np.flatnonzero(expected[i])
         assert c.first_vector(x) == (int(hits[0]) if len(hits) else -1)
+    # every row at once, and with some rules not allowed
+    first = np.where(expected.any(axis=1), np.argmax(expected, axis=1), -1)
+    assert np.array_equal(c.first_matrix(X), first)
+    allowed = np.arange(len(rs)) % 2 == 0
+    masked = expected & allowed
+    assert np.array_equal(c.first_matrix(X, allowed), np.where(masked.any(axis=1), np.argmax(masked, axis=1), -1))

@@ -33,6 +33,7 @@ import logging
 import time
 from dataclasses import dataclass, field
 
+from .._parallel import check_backend, parallel_map
 from ..exceptions import ParameterError
 from ..rules import RuleSet
 from .base import prepare
@@ -86,7 +87,8 @@ class LatticeResult:
 
 def build_lattice(policies, *, scorer=None, grammar="door", epsilon: float = 0.0, seed: int = 0, depth: int = 1,
                   singletons: bool = True, min_gain: float = 0.0, max_states: int | None = None,
-                  allow_unconverged: bool = False, jobs: int = 1, **search) -> LatticeResult:
+                  allow_unconverged: bool = False, jobs: int = 1, backend: str = "loky", scheduler: str | None = None,
+                  **search) -> LatticeResult:
     """Build a lattice of general policies from several situation-specific ones, kept by ``scorer``.
 
     Parameters
@@ -112,6 +114,9 @@ def build_lattice(policies, *, scorer=None, grammar="door", epsilon: float = 0.0
     jobs : int
         Processes for the searches of one level (the maximal subsets; the single policies).
         Each continues from its parent alone, so the lattice does not depend on ``jobs``.
+    backend, scheduler
+        Where those searches run: joblib's process pool (``"loky"``), a Dask cluster or
+        Ray (:func:`polhom_logic._parallel.parallel_map`); the lattice does not depend on it.
     **search
         Passed to the searches (``max_evaluations``, ``max_solutions``).
 
@@ -137,6 +142,8 @@ def build_lattice(policies, *, scorer=None, grammar="door", epsilon: float = 0.0
         raise ParameterError(f"depth: expected a whole number >= 0, got {depth!r}")
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ParameterError(f"jobs: expected a positive whole number of processes, got {jobs!r}")
+    check_backend(backend)
+    spread = jobs > 1 or backend != "loky"
     bases = prepare(policies)
     if not bases:
         raise ParameterError("policies: expected at least one policy")
@@ -170,10 +177,10 @@ def build_lattice(policies, *, scorer=None, grammar="door", epsilon: float = 0.0
             log.info("lattice node %s (level %d): searching over %s", nid, level_of[nid],
                      ", ".join(searches[TOP]._state.bases[i].name for i in sub))
         tasks = [(searches[parent], list(sub), opts) for _, parent, sub, opts in planned]
-        if jobs > 1 and len(tasks) > 1:
-            from joblib import Parallel, delayed
-            n = min(jobs, len(tasks))          # one chunk per process: a parent shared by its tasks travels once
-            chunks = Parallel(n_jobs=n, backend="loky")(delayed(_continue_all)(tasks[k::n], True) for k in range(n))
+        if spread and len(tasks) > 1:
+            n = min(jobs, len(tasks))          # one chunk per worker: a parent shared by its tasks travels once
+            chunks = list(parallel_map(_continue_all, [(tasks[k::n], True) for k in range(n)], jobs=n,
+                                       backend=backend, scheduler=scheduler))
             found = [None] * len(tasks)
             for k, chunk in enumerate(chunks):
                 found[k::n] = [_relink(res, tasks[k + n * j][0]) for j, res in enumerate(chunk)]
@@ -194,7 +201,7 @@ def build_lattice(policies, *, scorer=None, grammar="door", epsilon: float = 0.0
             par = max(holders, key=lambda n: (level_of[n], -list(searches).index(n)))
             planned.append(plan(par, [i], False, batch=True))
         run(planned)
-    if jobs > 1:
+    if spread and backend == "loky":
         # the worker processes would idle on for minutes holding this process's pipes: a caller that is itself a
         # worker (of concurrent.futures, say) could not end until they do
         from joblib.externals.loky import get_reusable_executor

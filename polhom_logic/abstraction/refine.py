@@ -75,11 +75,14 @@ def decided(general: GeneralPolicy, X: np.ndarray, columns) -> tuple[np.ndarray,
     """
     states = general.decision_states
     rules = {b.id: general.ruleset.rules[b.id] for b in states}
-    H = CompiledRules.from_matrix_columns(rules, list(columns)).holds_matrix(X)
+    compiled = CompiledRules.from_matrix_columns(rules, list(columns))
     goal = next(k for k, b in enumerate(states) if b.is_goal)
-    arrived = H[:, goal].copy()
-    H[:, goal] = False
-    first = np.where(H.any(axis=1), np.argmax(H, axis=1), -1)
+    allowed = np.ones(len(states), dtype=bool)
+    allowed[goal] = False
+    first = compiled.first_matrix(X, allowed)
+    only_goal = np.zeros(len(states), dtype=bool)
+    only_goal[goal] = True
+    arrived = compiled.first_matrix(X, only_goal) == goal
     return np.where(arrived, -1, first), arrived
 
 

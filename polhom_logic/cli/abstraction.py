@@ -154,7 +154,8 @@ def _cmd_abstract(args) -> int:
         from ..utility import abstract_lattice
         lattice = abstract_lattice(bases, grammar=grammar, epsilon=args.epsilon, seed=args.seed,
                                    trajectories=args.trajectories, depth=args.depth, max_states=args.max_states,
-                                   allow_unconverged=args.allow_unconverged, jobs=args.jobs)
+                                   allow_unconverged=args.allow_unconverged, jobs=args.jobs,
+                                   backend=args.backend, scheduler=args.scheduler)
         general, res, seconds = lattice.general, lattice.searches["top"], lattice.seconds
     else:
         scorer = None

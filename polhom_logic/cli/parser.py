@@ -6,13 +6,21 @@ from __future__ import annotations
 import argparse
 
 from ..domain.grid.generate import FAMILIES
-from ..experiments.common import MAX_JOBS, MAX_RUNS
+from ..experiments.common import BACKENDS, MAX_JOBS, MAX_RUNS
 from ..rules import FORMATS
 from .abstraction import (_cmd_abstract, _cmd_features, _cmd_grammar_check, _cmd_inspect, _cmd_rules_export,
                           _cmd_rules_induce, _cmd_skills, _cmd_verify)
 from .arguments import MAX_COUNT, Q_INIT, Q_INIT_HELP, SEED, STEPS, _float_in, _int_in, _Parser, _size_arg
 from .experiments import _cmd_chores, _cmd_hierarchy, _cmd_lifelong, _cmd_plot, _cmd_report, _cmd_reuse, _cmd_run
 from .worlds import _cmd_generate, _cmd_import_minigrid, _cmd_learn, _cmd_show, _cmd_worlds
+
+
+def _backend_flags(s, what: str) -> None:
+    """``--backend`` and ``--scheduler``: where ``what`` run (the results do not depend on it)."""
+    s.add_argument("--backend", choices=list(BACKENDS), default="loky",
+                   help=f"where {what} go: joblib's process pool (default), a Dask cluster, a Ray cluster")
+    s.add_argument("--scheduler", metavar="ADDRESS",
+                   help="the Dask scheduler or Ray cluster to connect to (default: a local one for this run)")
 
 def _second_level_args(s, *, steps: int, skill: str) -> None:
     """The arguments ``polhom hierarchy`` and ``polhom chores`` share: output, runs, budget, seed, processes, slack."""
@@ -135,6 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="use policies their learner recorded as not converged (flagged in the skill)")
     s.add_argument("--jobs", type=_int_in(1, MAX_JOBS, "a number of processes"), default=1,
                    help="processes for the lattice's node searches (the lattice does not depend on it)")
+    _backend_flags(s, "the lattice's node searches")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_abstract)
 
@@ -263,10 +272,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--q-init", type=Q_INIT, help=Q_INIT_HELP + " (E1-E3, E6)")
     s.add_argument("--seed", type=SEED, help="default 0")
     s.add_argument("--jobs", type=_int_in(1, MAX_JOBS, "a number of processes"), default=1, help="processes (results do not depend on it)")
-    s.add_argument("--backend", choices=["loky", "dask", "ray"], default="loky",
-                   help="where the runs go: joblib's process pool (default), a Dask cluster, a Ray cluster")
-    s.add_argument("--scheduler", metavar="ADDRESS",
-                   help="the Dask scheduler or Ray cluster to connect to (default: a local one for this run)")
+    _backend_flags(s, "the runs")
     s.add_argument("--source", choices=["learned", "optimal"],
                    help="base policies by Q-learning (default) or value iteration")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import logging
 import math
 import os
@@ -14,6 +13,7 @@ import numpy as np
 
 from .._io import atomic_write_json, atomic_write_text, file_sha256
 from ..domain import GridWorld, load_map
+from .._parallel import BACKENDS, MAX_JOBS, check_backend, check_jobs, on_engine, parallel_map
 from ..exceptions import ParameterError
 from ..policy import learn_policy, save_policy
 from ..rules import export_ruleset
@@ -23,10 +23,7 @@ __all__ = ["PolicySpec", "learn_policies", "write_general", "progress_bar", "che
 
 log = logging.getLogger(__name__)
 
-#: Distributed engines the experiments run on, through joblib's backend mechanism.
-BACKENDS = ("loky", "dask", "ray")
 MAX_RUNS = 10_000
-MAX_JOBS = 1024
 
 
 @dataclass(frozen=True)
@@ -57,32 +54,6 @@ class PolicySpec:
 
     def build(self) -> GridWorld:
         return GridWorld(load_map(self.world), self.task, stochastic=self.stochastic)
-
-
-def check_jobs(jobs) -> int:
-    """``jobs`` as an int, checked: a number of processes from 1 to :data:`MAX_JOBS`.
-
-    Parameters
-    ----------
-    jobs : int
-
-    Returns
-    -------
-    int
-
-    Raises
-    ------
-    ParameterError
-        Naming ``jobs`` and the value given.
-
-    Examples
-    --------
-    >>> check_jobs(2)
-    2
-    """
-    if isinstance(jobs, bool) or not isinstance(jobs, (int, np.integer)) or not 1 <= jobs <= MAX_JOBS:
-        raise ParameterError(f"jobs: expected a number of processes from 1 to {MAX_JOBS}, got {jobs!r}")
-    return int(jobs)
 
 
 def check_runs(runs) -> int:
@@ -137,147 +108,6 @@ def check_q_init(q_init) -> float:
     if not ok or not math.isfinite(q_init):
         raise ParameterError(f"q_init: expected a finite number, got {q_init!r}")
     return float(q_init)
-
-
-def check_backend(backend) -> str:
-    """``backend``, checked: one of :data:`BACKENDS`.
-
-    Parameters
-    ----------
-    backend : str
-
-    Returns
-    -------
-    str
-
-    Examples
-    --------
-    >>> check_backend("loky")
-    'loky'
-    """
-    if backend not in BACKENDS:
-        raise ParameterError(f"backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
-    return backend
-
-
-def parallel_map(fn, tasks, *, jobs: int = 1, backend: str = "loky", scheduler: str | None = None):
-    """``fn(*t)`` for each tuple ``t`` of ``tasks``, yielded in order; in parallel through joblib's backends.
-
-    ``backend="loky"`` (joblib's process pool) with at most ``jobs`` processes, and
-    never more than there are tasks; ``jobs == 1`` runs in this process. ``"dask"``
-    runs on the current ``dask.distributed`` client, or connects to ``scheduler`` (an
-    address such as ``tcp://10.0.0.5:8786``), or starts a ``LocalCluster`` of
-    ``min(jobs, tasks)`` single-threaded worker processes for this call. ``"ray"``
-    runs on the Ray cluster at ``scheduler`` (or the one this process already joined,
-    or a local one). Results do not depend on the backend: every random choice is
-    seeded by the task itself.
-
-    Parameters
-    ----------
-    fn : callable
-    tasks : iterable of tuple
-        The arguments of each call.
-    jobs : int
-    backend : {"loky", "dask", "ray"}
-    scheduler : str, optional
-        A Dask scheduler or Ray cluster address.
-
-    Yields
-    ------
-    object
-        ``fn(*t)``, in the order of ``tasks``.
-
-    Examples
-    --------
-    >>> list(parallel_map(pow, [(2, 3), (3, 2)], jobs=1))
-    [8, 9]
-    """
-    check_backend(backend)
-    tasks = list(tasks)
-    n = min(check_jobs(jobs), max(len(tasks), 1))
-    if backend == "loky" and n <= 1:
-        yield from (fn(*t) for t in tasks)
-        return
-    from joblib import Parallel, delayed, parallel_config
-
-    with _engine(backend, n, scheduler):
-        with parallel_config(backend=backend, n_jobs=n if backend == "loky" else -1):
-            # Ray's joblib backend returns results only all at once
-            yield from Parallel(return_as="list" if backend == "ray" else "generator")(delayed(fn)(*t) for t in tasks)
-
-
-def on_engine(fn):
-    """Run an experiment function inside one engine context (a Dask or Ray cluster started once, not per call).
-
-    Parameters
-    ----------
-    fn : callable
-        An experiment function taking ``jobs``, ``backend`` and ``scheduler`` keywords.
-
-    Returns
-    -------
-    callable
-        ``fn``, run inside the engine context its keywords name.
-
-    Examples
-    --------
-    >>> @on_engine
-    ... def job(*, jobs=1, backend="loky", scheduler=None):
-    ...     return list(parallel_map(abs, [(-1,), (-2,)], jobs=jobs, backend=backend))
-    >>> job()
-    [1, 2]
-    """
-    @functools.wraps(fn)
-    def wrapper(*args, jobs: int = 1, backend: str = "loky", scheduler: str | None = None, **kw):
-        with _engine(check_backend(backend), check_jobs(jobs), scheduler):
-            return fn(*args, jobs=jobs, backend=backend, scheduler=scheduler, **kw)
-    return wrapper
-
-
-class _engine:
-    """Connect to (or start) a distributed engine while the context lasts; shut down only what it started.
-
-    Nested uses find the engine the outer one connected to (a current Dask client, an
-    initialised Ray) and start nothing.
-    """
-
-    def __init__(self, backend: str, n: int, scheduler: str | None):
-        self.backend, self.n, self.scheduler = backend, n, scheduler
-        self._close = []
-
-    def __enter__(self):
-        if self.backend == "loky":
-            return self
-        if self.backend == "dask":
-            try:
-                from distributed import Client, LocalCluster, get_client
-            except ImportError:
-                raise ParameterError("backend: 'dask' needs the distributed package: pip install 'polhom_logic[dask]'") from None
-            try:
-                get_client()                # a client of this process's already: use it
-            except ValueError:
-                if self.scheduler is not None:
-                    self._close.append(Client(self.scheduler).close)
-                else:                       # no client yet: a local cluster while this lasts
-                    cluster = LocalCluster(n_workers=self.n, threads_per_worker=1, processes=True,
-                                           dashboard_address=None)
-                    self._close += [Client(cluster).close, cluster.close]
-        elif self.backend == "ray":
-            try:
-                import ray
-                from ray.util.joblib import register_ray
-            except ImportError:
-                raise ParameterError("backend: 'ray' needs ray: pip install 'polhom_logic[ray]'") from None
-            register_ray()
-            if not ray.is_initialized():
-                ray.init(address=self.scheduler, num_cpus=None if self.scheduler else self.n, include_dashboard=False)
-                self._close.append(ray.shutdown)
-        return self
-
-    def __exit__(self, *exc):
-        for close in self._close:          # what this context started, in the order it started it
-            close()
-        return False
 
 
 def _learn(spec: PolicySpec, seed: int, source: str, steps: int):

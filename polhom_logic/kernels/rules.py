@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["first_rule", "rows_where"]
+__all__ = ["first_rule", "first_rules", "rows_where"]
 
 
 @njit(cache=True)
@@ -103,3 +103,36 @@ def rows_where(X, cand, in_scope, col, lo, hi):
     res = out[:n]
     res.sort()
     return res
+
+
+@njit(cache=True)
+def first_rules(X, term_ptr, col, lo, hi, term_rule, allowed):
+    """:func:`first_rule` of every row of the feature matrix ``X``: the first allowed rule that holds there (-1: none).
+
+    Parameters
+    ----------
+    X : ndarray of float, shape (n_rows, n_features)
+    term_ptr, col : ndarray of int
+    lo, hi : ndarray of float
+    term_rule : ndarray of int
+    allowed : ndarray of bool
+
+    Returns
+    -------
+    ndarray of int64, shape (n_rows,)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from polhom_logic.rules import Literal, Rule
+    >>> from polhom_logic.rules.compiled import CompiledRules
+    >>> c = CompiledRules({"near": Rule.conjunction([Literal("DTF", "<=", 2.0, True)]),
+    ...                    "far": Rule.conjunction([Literal("DTF", ">=", 2.0, True)])}, ["DTF"])
+    >>> first_rules(np.array([[1.0], [2.0], [3.0]]), c.term_ptr, c.col, c.lo, c.hi, c.term_rule,
+    ...             np.ones(2, dtype=bool)).tolist()
+    [0, 0, 1]
+    """
+    out = np.empty(X.shape[0], np.int64)
+    for i in range(X.shape[0]):
+        out[i] = first_rule(X[i], term_ptr, col, lo, hi, term_rule, allowed)
+    return out

@@ -37,7 +37,7 @@ import sympy
 from ..exceptions import RuleError
 from ..features.observe import missing_hint
 from ..features.space import _free
-from ..kernels import first_rule
+from ..kernels import first_rule, first_rules
 
 __all__ = ["CompiledRules", "literal_interval"]
 
@@ -162,6 +162,19 @@ class CompiledRules:
         out = np.zeros(len(self.names), dtype=bool)
         out[self.term_rule[term_ok]] = True
         return out
+
+    def first_matrix(self, X: np.ndarray, allowed: np.ndarray | None = None) -> np.ndarray:
+        """Per row of the feature matrix ``X``: the index of the first rule (in order; only ``allowed`` ones) that holds; -1: none.
+
+        The same as the first ``True`` of each row of :meth:`holds_matrix`, without
+        evaluating the rules after it.
+        """
+        X = np.ascontiguousarray(X, dtype=np.float64)
+        if X.ndim != 2 or X.shape[1] != len(self.columns):
+            raise RuleError(f"X: expected a feature matrix with {len(self.columns)} columns, got shape {X.shape}")
+        if allowed is None:
+            allowed = np.ones(len(self.names), dtype=np.bool_)
+        return first_rules(X, self.term_ptr, self.col, self.lo, self.hi, self.term_rule, np.asarray(allowed, dtype=np.bool_))
 
     def first_vector(self, x: np.ndarray, allowed: np.ndarray | None = None) -> int:
         """Index of the first rule (in order; only ``allowed`` ones) that holds on one feature vector ``x``; -1: none."""
