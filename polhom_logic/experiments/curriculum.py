@@ -97,8 +97,8 @@ class Curriculum:
     evaluations : "fine" or int
         When each learner's greedy policy is evaluated: ``"fine"`` (the default) on
         :func:`~polhom_logic.reuse.evaluation_schedule` of the task's budget (step 0, every
-        500 steps to 10,000, at least every 1% of it); an int ``N`` every ``steps // N``
-        primitive steps, at least 1,000. It sets the resolution of the steps to 90%.
+        500 steps to 10,000, at least every 1% of it); an int ``N`` at step 0 and then every
+        ``steps // N`` primitive steps, at least 1,000. It sets the resolution of the steps to 90%.
     max_states : int or None
         At most this many abstract states per search (lattice node).
     prefer_weighted : bool

@@ -293,7 +293,7 @@ def _one_task(c: Curriculum, i: int, state: dict, skills: SkillStore, out: Path,
     if task.kind in SECOND_LEVEL and c.second_level and len(first) < len(loaded):
         over, calls = _second_level_options(world, loaded, chosen, weights, list(state["skill_kinds"]))
     budget = task.steps or c.steps
-    schedule = dict(eval_at="fine") if c.evaluations == "fine" else dict(eval_every=max(1000, budget // c.evaluations))
+    schedule = dict(eval_at="fine") if c.evaluations == "fine" else dict(eval_at="every", eval_every=max(1000, budget // c.evaluations))
     settings = dict(steps=budget, **schedule, seed=seed, v_star=v_star, prefer_weighted=c.prefer_weighted)
     # a second-level skill brings the skills it calls into the action set: where none of its rules holds
     # the agent still has them (docs/decisions.md); the third learner, without the second level, has the same
