@@ -121,3 +121,19 @@ def test_a_fractional_min_samples_leaf_is_scikit_learns():
     a = RuleInducer(min_samples_leaf=0.05).fit(X, y)
     b = RuleInducer(min_samples_leaf=0.05, builder="sklearn").fit(X, y)
     assert [str(r) for r in a.raw_rules_] == [str(r) for r in b.raw_rules_]
+
+
+def test_a_prepared_sample_is_the_sample_prepared():
+    """RuleInducer.prepare of rows cut from a prepared larger matrix is what preparing those rows gives, for the tree."""
+    rng = np.random.default_rng(2)
+    big = np.column_stack([rng.integers(0, 7, 400), rng.normal(size=400).round(1), rng.integers(-3, 3, 400) + 0.5])
+    rows = np.sort(rng.choice(400, 120, replace=False))
+    X, y = big[rows], big[rows, 0] + big[rows, 1] > 3
+    whole = RuleInducer.prepare(big)
+    cut, own = RuleInducer.prepare(X, whole, rows), RuleInducer.prepare(X)
+    assert np.array_equal(cut[0], own[0]) and np.array_equal(cut[1], own[1])
+    a = RuleInducer().fit(X, y, check_input=False, prepared=cut)
+    b = RuleInducer().fit(X, y, check_input=False, prepared=own)
+    assert [str(r) for r in a.raw_rules_] == [str(r) for r in b.raw_rules_]
+    with pytest.raises(RuleError, match=r"^whole, rows: expected RuleInducer.prepare of the larger matrix"):
+        RuleInducer.prepare(X, whole)

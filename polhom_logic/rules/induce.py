@@ -122,6 +122,8 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
         if whole is None:
             X32 = np.ascontiguousarray(X, dtype=np.float32)
             return (X32, np.all(X == np.round(X), axis=0)) + tuple(dense_ranks(X32))
+        if rows is None or len(whole) != 5:
+            raise RuleError("whole, rows: expected RuleInducer.prepare of the larger matrix and the rows of it that X is")
         W32, integer, rank, value, n_values = whole
         integer = integer.copy()
         other = np.flatnonzero(~integer)      # a column of integers on every row is one on these rows
