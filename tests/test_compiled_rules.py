@@ -105,3 +105,22 @@ def test_rule_matrix_equals_rule_evaluation(terms, rows):
     allowed = np.arange(len(rs)) % 2 == 0
     masked = expected & allowed
     assert np.array_equal(c.first_matrix(X, allowed), np.where(masked.any(axis=1), np.argmax(masked, axis=1), -1))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(literals, min_size=1, max_size=4), st.lists(st.lists(st.integers(-4, 4), min_size=3, max_size=3), min_size=1, max_size=30),
+       st.integers(0, 2**32 - 1))
+def test_rows_where_is_the_conjunction_on_the_rows_in_scope(lits, rows, seed):
+    """kernels.rows_where (the abstraction search's check of a trial rule) against the rule's own evaluation."""
+    from polhom_logic.kernels import rows_where
+    from polhom_logic.rules.compiled import literal_interval
+    X = np.asfortranarray(np.array(rows, dtype=float))
+    rng = np.random.default_rng(seed)
+    in_scope = rng.random(len(X)) < 0.7
+    cand = rng.permutation(len(X))[: rng.integers(0, len(X) + 1)]
+    cols = ["a", "b", "c"]
+    held = Rule.conjunction(lits).evaluate(X, cols)
+    iv = [literal_interval(lit) for lit in lits]
+    got = rows_where(X, cand, in_scope, np.array([cols.index(lit.feature) for lit in lits]),
+                     np.array([a for a, _ in iv]), np.array([b for _, b in iv]))
+    assert got.tolist() == sorted(int(r) for r in cand if in_scope[r] and held[r])

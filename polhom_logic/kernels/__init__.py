@@ -6,7 +6,9 @@ numbers drawn from the caller's seeded :class:`numpy.random.Generator`; the kern
 nothing themselves, so the same seed gives the same result whatever runs the loop. Each
 kernel has a readable pure-Python twin beside the code that calls it
 (:func:`polhom_logic.learning.q_block_reference`, :func:`polhom_logic.reuse.reference.smdp_reference`),
-and the tests pin every kernel to its twin exactly (same buffers in, same Q out).
+and the tests pin every kernel to its twin exactly (same buffers in, same Q out). The rule
+kernels are pinned to the rules' own evaluation (``tests/test_compiled_rules.py``), and the
+tree builder to scikit-learn's ``DecisionTreeClassifier`` (``tests/test_tree_kernel.py``).
 
 The kernels are grouped by the stage that runs them — :mod:`~polhom_logic.kernels.learning` (Q-learning),
 :mod:`~polhom_logic.kernels.options` (option outcomes, rollouts), :mod:`~polhom_logic.kernels.smdp` (SMDP Q-learning, model backups,
