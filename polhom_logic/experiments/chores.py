@@ -41,13 +41,14 @@ from ..domain.grid.generate import generate_family, generate_map
 from ..exceptions import ParameterError
 from ..learning import value_iteration
 from ..policy import policy_graph, save_policy
-from ..reuse import compare_levels, general_options, run_option
+from ..reuse import general_options, run_option
 
 from ..reuse.chores import (chore_bindings, chore_policy_graph, chore_skill_option, climb_options, job_at_hand,
                             own_chore_options)
 from ..utility import abstract_lattice
 from .common import on_engine, write_general, write_results
-from .hierarchy import FIRST_WEIGHT, HIERARCHY_LEARNER, SECOND_WEIGHT, _first_skill, _policy_return, begin_houses
+from .hierarchy import (FIRST_WEIGHT, HIERARCHY_LEARNER, SECOND_WEIGHT, _first_skill, _policy_return, begin_houses,
+                        _level_settings, _versus_first)
 from .checkpoint import RUNS_FOLDER
 from .reuse import _world_outputs, run_conditions
 from .tables import _ratio_cell, _steps_cell
@@ -313,13 +314,9 @@ def run_chores(out, *, runs: int = 30, seed: int = 0, jobs: int = 1, steps: int 
         conds = {"primitive": [], "first": opts, "second": opts + [clean]}
         bar.set_postfix_str(w.grid.name)
         r = run_conditions(w, conds, runs=runs, seed=seed, jobs=jobs, bar=bar, backend=backend, scheduler=scheduler,
-                           checkpoint=out / RUNS_FOLDER, settings=dict(HIERARCHY_LEARNER, steps=steps, eval_every=max(250, steps // 600),
-                                                         eval_at="every"))
+                           checkpoint=out / RUNS_FOLDER, settings=_level_settings(steps))
         summary, curves[w.grid.name] = _world_outputs(out, w.grid.name, r, conds, f"CLEAN ROOMS over skills: {w.grid.name}")
-        vs = summary["second"]["vs_first"] = compare_levels(r["curves"]["second"], r["curves"]["first"], levels=(0.5, 0.9))
-        for key in ("steps_to_90", "steps_to_50"):
-            summary["second"][f"{key}_vs_first"] = vs[key]["ratio"]
-            summary["second"][f"{key}_vs_first_bound"] = vs[key]["ratio_bound"]
+        _versus_first(summary, r["curves"], ("steps_to_90", "steps_to_50"))
         summary["_house"] = {"states": w.n_states, "floors": w.grid.n_floors, "map": w.grid.text, **call_ends(w, clean)}
         worlds[w.grid.name] = summary
     bar.close()

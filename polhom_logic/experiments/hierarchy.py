@@ -156,6 +156,19 @@ def begin_houses(out, runs, jobs, backend, train_seeds, test_seeds, slack, title
     return jobs, runs, backend, out, Timer(), bar
 
 
+def _level_settings(steps: int) -> dict:
+    """Every condition's learner in the houses of skills over skills: evaluated at step 0, then every 1/600 of ``steps``."""
+    return dict(HIERARCHY_LEARNER, steps=steps, eval_every=max(250, steps // 600), eval_at="every")
+
+
+def _versus_first(summary: dict, curves: dict, keys) -> None:
+    """The second level against the first in ``summary["second"]``: ``vs_first`` and, per level in ``keys``, its ratio and bound."""
+    vs = summary["second"]["vs_first"] = compare_levels(curves["second"], curves["first"], levels=(0.5, 0.9))
+    for key in keys:
+        summary["second"][f"{key}_vs_first"] = vs[key]["ratio"]
+        summary["second"][f"{key}_vs_first_bound"] = vs[key]["ratio_bound"]
+
+
 @on_engine
 def run_hierarchy(out, *, runs: int = 30, seed: int = 0, jobs: int = 1, steps: int = 150_000,
                   train_seeds=tuple(range(6)), rooms: int = 10, size=(29, 23), test_seeds=(100, 101, 102),
@@ -247,12 +260,9 @@ def run_hierarchy(out, *, runs: int = 30, seed: int = 0, jobs: int = 1, steps: i
         conds = {"primitive": [], "first": doors, "second": doors + [far]}
         bar.set_postfix_str(w.grid.name)
         r = run_conditions(w, conds, runs=runs, seed=seed, jobs=jobs, bar=bar, backend=backend, scheduler=scheduler,
-                           checkpoint=out / RUNS_FOLDER, settings=dict(HIERARCHY_LEARNER, steps=steps, eval_every=max(250, steps // 600),
-                                                         eval_at="every"))
+                           checkpoint=out / RUNS_FOLDER, settings=_level_settings(steps))
         summary = _summaries(r)
-        vs = summary["second"]["vs_first"] = compare_levels(r["curves"]["second"], r["curves"]["first"], levels=(0.5, 0.9))
-        summary["second"]["steps_to_90_vs_first"] = vs["steps_to_90"]["ratio"]
-        summary["second"]["steps_to_90_vs_first_bound"] = vs["steps_to_90"]["ratio_bound"]
+        _versus_first(summary, r["curves"], ("steps_to_90",))
         polled = skill_options(second, w, doors, roles, name="reach_door_far", execution="polled")
         summary["_house"] = {"states": w.n_states, "doors": len(w.grid.doors), "goal": int(w.task.goal),
                              "map": w.grid.text, **_reach(w, far),

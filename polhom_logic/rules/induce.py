@@ -205,6 +205,8 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
         kinds = list(feature_kinds) if feature_kinds is not None else ["number"] * X.shape[1]
         if len(kinds) != X.shape[1] or any(k not in ("number", "boolean") for k in kinds):
             raise RuleError(f"feature_kinds: expected {X.shape[1]} entries, each 'number' or 'boolean'")
+        if prepared is None and self.builder == "compiled" and not y.all():
+            prepared = self.prepare(X)       # the tree's input and the integer columns, found once
         integer = np.all(X == np.round(X), axis=0) if prepared is None else prepared[1]
         self.feature_names_ = np.asarray(feature_names, dtype=object)
         self._names, self._kinds, self._integer = list(feature_names), kinds, integer
@@ -264,7 +266,7 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
             pure = (value[:, pos_col] > 0) & (value[:, 1 - pos_col] == 0)
             return t.children_left.tolist(), t.children_right.tolist(), t.feature.tolist(), t.threshold.tolist(), pure.tolist()
         self.estimator_ = None
-        X32, _, rank, value, n_values = self.prepare(X) if prepared is None else prepared
+        X32, _, rank, value, n_values = prepared      # _fit prepares X where the caller did not
         msl = self.min_samples_leaf
         msl = int(np.ceil(msl * len(y))) if isinstance(msl, float) else int(msl)
         # the one draw scikit-learn's splitter makes from the estimator's generator
