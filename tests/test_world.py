@@ -315,3 +315,70 @@ def test_grid_tasks_errors_reach_the_cli_as_flags(capsys):
     assert main(["learn", "e1_four_rooms", "--out", "unused"]) == 2
     assert capsys.readouterr().err == ("polhom: error: --goal: world 'e1_four_rooms' marks no goal door and has 4 doors; "
                                        "give --goal DOOR or --all-doors\n")
+
+
+def _attributes_one_state_at_a_time(w: GridWorld) -> dict:
+    """The raw attributes as their docstring defines them, state by state (the reference the vectorised ones are held to)."""
+    from polhom_logic.domain.grid.maps import COLOURS, Cell
+    from polhom_logic.domain.grid.world import N_NEAREST, ORIENTATIONS, VIEW_CELLS
+    g, cols = w.grid, {}
+
+    def put(k, v):
+        cols.setdefault(k, []).append(v)
+
+    for (f, x, y, o, st) in w.states:
+        dx, dy = ORIENTATIONS[o]
+        rx, ry = -dy, dx
+        for k, v in (("x", x), ("y", y), ("o", o), ("floor", f), ("fx", dx), ("fy", dy), ("holding", int(HELD in st))):
+            put(k, v)
+        rooms = g.rooms_at(x, y, f) or (-1,)
+        put("room_a", rooms[0])
+        put("room_b", rooms[-1])
+        for v, (a, b) in VIEW_CELLS.items():
+            cx, cy = x + a * dx + b * rx, y + a * dy + b * ry
+            inside = 0 <= cx < g.width and 0 <= cy < g.height
+            wall = not inside or g.cell(f, cx, cy) in (Cell.WALL, Cell.OBSTACLE, Cell.TRASH)
+            at = [ob.index for ob in g.objects if (ob.floor, ob.x, ob.y) == (f, cx, cy)]
+            put(f"blocked_{v}", int(wall or bool(at) and st[at[-1]] == LYING))
+        near = sorted(g.doors, key=lambda d: (d.floor != f, abs(d.x - x) + abs(d.y - y), d.floor, d.y, d.x))
+        for i in range(N_NEAREST):
+            d = near[i] if i < len(near) else None
+            for k in ("x", "y", "floor", "index"):
+                put(f"door{i}_{k}", getattr(d, k) if d else -1)
+            put(f"door{i}_present", int(d is not None))
+        objs = sorted(((ob.floor, ob.x, ob.y) if st[ob.index] != HELD else (f, x, y), ob) for ob in g.objects
+                      if st[ob.index] != DISPOSED)
+        objs.sort(key=lambda t: (t[0][0] != f, abs(t[0][1] - x) + abs(t[0][2] - y), t[0][0], t[0][2], t[0][1], t[1].index))
+        for i in range(N_NEAREST):
+            if i < len(objs):
+                (of, ox, oy), ob = objs[i]
+                vals = (ox, oy, of, COLOURS.index(ob.colour), int(st[ob.index] == HELD), ob.index, 1)
+            else:
+                vals = (-1, -1, -1, -1, 0, -1, 0)
+            for k, v in zip(("x", "y", "floor", "colour", "held", "index", "present"), vals):
+                put(f"obj{i}_{k}", v)
+        near_t = sorted(g.trash, key=lambda t: (t.floor != f, abs(t.x - x) + abs(t.y - y), t.floor, t.y, t.x))
+        for k, v in zip(("x", "y", "floor", "present"), (near_t[0].x, near_t[0].y, near_t[0].floor, 1) if near_t
+                        else (-1, -1, -1, 0)):
+            put(f"trash_{k}", v)
+    return {k: np.asarray(v, dtype=np.int64) for k, v in cols.items()}
+
+
+def _worlds_of_every_kind():
+    from polhom_logic.domain import list_worlds
+    from polhom_logic.domain.grid.generate import generate_family, generate_map
+    for name in list_worlds():
+        yield GridWorld(name)
+    yield GridWorld("e6_objects_two_rooms", PickObject(obj=0))
+    yield GridWorld("e3_clean_rooms", CleanRooms())
+    for family in ("chores", "tower", "tiles", "corridors"):
+        yield GridWorld(generate_family(family, 3))
+    yield GridWorld(generate_map(seed=5, rooms=3, objects=3, trash=1, obstacles=0.1, floors=2))
+
+
+def test_vectorised_attributes_equal_the_state_by_state_definition():
+    for w in _worlds_of_every_kind():
+        got, want = w.attributes, _attributes_one_state_at_a_time(w)
+        assert list(got) == list(want), w.grid.name
+        for k in want:
+            np.testing.assert_array_equal(got[k], want[k], err_msg=f"{w.grid.name}: {k}")

@@ -179,8 +179,8 @@ class GridWorld(TabularModel):
         return {"fwd": fwd, "left": left, "right": right, "pick": pick, "drop": drop,
                 "pick_drop": drop if drop != state else pick, "updown": updown}
 
-    def _outcomes(self, state: tuple, action: Action) -> list[tuple[float, tuple]]:
-        e = self._effects(state)
+    def _outcomes(self, state: tuple, action: Action, effects: dict | None = None) -> list[tuple[float, tuple]]:
+        e = self._effects(state) if effects is None else effects
         if action is Action.FORWARD:
             out = [(0.8, e["fwd"]), (0.1, e["left"]), (0.1, e["right"])] if self.stochastic else [(1.0, e["fwd"])]
         elif action is Action.TURN_LEFT:
@@ -231,8 +231,9 @@ class GridWorld(TabularModel):
                 rows.append(None)
                 continue
             acts = []
+            effects = self._effects(s)
             for a in self.actions:
-                outs = self._outcomes(s, a)
+                outs = self._outcomes(s, a, effects)
                 for _, s2 in outs:
                     if s2 not in index:
                         index[s2] = len(states)
@@ -305,69 +306,75 @@ class GridWorld(TabularModel):
         trash can: ``trash_x, _y, _floor, _present``; the rooms of the agent's cell
         (:meth:`~polhom_logic.domain.GridMap.rooms_at`): ``room_a, room_b``, the lowest and highest
         room id (equal inside a room, the two rooms a doorway joins, ``-1`` when none).
+
+        The agent's own attributes and its view are computed for every state at once; the
+        doors, trash and rooms once per cell, the objects once per cell and object status.
         """
         g = self.grid
         n = self.n_states
-        cols: dict[str, list] = {k: [] for k in ("x", "y", "o", "floor", "fx", "fy", "holding", "room_a", "room_b")}
-        for v in VIEW_CELLS:
-            cols[f"blocked_{v}"] = []
+        fl, x, y, o = (np.fromiter((s[k] for s in self.states), np.int64, n) for k in range(4))
+        status = np.array([s[4] for s in self.states], dtype=np.int64).reshape(n, len(g.objects))
+        dx, dy = np.asarray(ORIENTATIONS, dtype=np.int64)[o].T
+        rx, ry = -dy, dx  # facing turned clockwise (y grows downward)
+        cols: dict[str, np.ndarray] = {"x": x, "y": y, "o": o, "floor": fl, "fx": dx, "fy": dy,
+                                       "holding": (status == HELD).any(axis=1).astype(np.int64)}
+        # per cell (floor, x, y): its rooms, nearest doors and nearest trash can
+        cell, where = np.unique((fl * g.height + y) * g.width + x, return_inverse=True)
+        cf, cy, cx = cell // (g.height * g.width), cell // g.width % g.height, cell % g.width
+        per_cell: dict[str, list] = {k: [] for k in ("room_a", "room_b")}
+        for f_, x_, y_ in zip(cf.tolist(), cx.tolist(), cy.tolist()):
+            rooms = g.rooms_at(x_, y_, f_) or (-1,)
+            per_cell["room_a"].append(rooms[0])
+            per_cell["room_b"].append(rooms[-1])
+        cols.update({k: np.asarray(v, dtype=np.int64)[where] for k, v in per_cell.items()})
+        wall = np.pad(np.isin(g.cells, [int(c) for c in _BLOCKING]), ((0, 0), (1, 1), (1, 1)), constant_values=True)
+        for v, (a, b) in VIEW_CELLS.items():
+            vx, vy = x + a * dx + b * rx, y + a * dy + b * ry
+            lying = np.zeros(n, dtype=bool)
+            for ob in g.objects:          # a lying object blocks its cell (the last object listed on a cell decides)
+                on = (fl == ob.floor) & (vx == ob.x) & (vy == ob.y)
+                lying = np.where(on, status[:, ob.index] == LYING, lying)
+            cols[f"blocked_{v}"] = (wall[fl, vy + 1, vx + 1] | lying).astype(np.int64)
+        doors = np.full((len(cell), N_NEAREST, 5), -1, dtype=np.int64)
+        doors[:, :, 4] = 0
+        for c, (f_, x_, y_) in enumerate(zip(cf.tolist(), cx.tolist(), cy.tolist())):
+            near = sorted(g.doors, key=lambda d: (d.floor != f_, abs(d.x - x_) + abs(d.y - y_), d.floor, d.y, d.x))
+            for i, d in enumerate(near[:N_NEAREST]):
+                doors[c, i] = (d.x, d.y, d.floor, d.index, 1)
         for i in range(N_NEAREST):
-            for k in ("x", "y", "floor", "index", "present"):
-                cols[f"door{i}_{k}"] = []
+            for j, k in enumerate(("x", "y", "floor", "index", "present")):
+                cols[f"door{i}_{k}"] = doors[where, i, j]
+        objs = np.tile(np.array([-1, -1, -1, -1, 0, -1, 0], dtype=np.int64), (n, N_NEAREST, 1))
+        if g.objects:
+            seen: dict = {}
+            for s, (f_, x_, y_, _, st) in enumerate(self.states):
+                key = (f_, x_, y_, st)
+                vals = seen.get(key)
+                if vals is None:
+                    vals = seen[key] = self._nearest_objects(f_, x_, y_, st)
+                if vals:
+                    objs[s, :len(vals)] = vals
         for i in range(N_NEAREST):
-            for k in ("x", "y", "floor", "colour", "held", "index", "present"):
-                cols[f"obj{i}_{k}"] = []
-        for k in ("x", "y", "floor", "present"):
-            cols[f"trash_{k}"] = []
-        door_cache: dict = {}
-        trash_cache: dict = {}
-        room_cache: dict = {}
-        for (f, x, y, o, st) in self.states:
-            dx, dy = ORIENTATIONS[o]
-            rx, ry = -dy, dx  # facing turned clockwise (y grows downward)
-            cols["x"].append(x); cols["y"].append(y); cols["o"].append(o); cols["floor"].append(f)
-            cols["fx"].append(dx); cols["fy"].append(dy)
-            cols["holding"].append(int(HELD in st))
-            rooms = room_cache.get((f, x, y))
-            if rooms is None:
-                rooms = room_cache[(f, x, y)] = g.rooms_at(x, y, f) or (-1,)
-            cols["room_a"].append(rooms[0]); cols["room_b"].append(rooms[-1])
-            for v, (a, b) in VIEW_CELLS.items():
-                cols[f"blocked_{v}"].append(int(self._blocked(f, x + a * dx + b * rx, y + a * dy + b * ry, st)))
-            near = door_cache.get((f, x, y))
-            if near is None:
-                near = sorted(g.doors, key=lambda d: (d.floor != f, abs(d.x - x) + abs(d.y - y), d.floor, d.y, d.x))[:N_NEAREST]
-                door_cache[(f, x, y)] = near
-            for i in range(N_NEAREST):
-                d = near[i] if i < len(near) else None
-                for k in ("x", "y", "floor", "index"):
-                    cols[f"door{i}_{k}"].append(getattr(d, k) if d else -1)
-                cols[f"door{i}_present"].append(int(d is not None))
-            tr = trash_cache.get((f, x, y))
-            if tr is None:
-                near_t = sorted(g.trash, key=lambda t: (t.floor != f, abs(t.x - x) + abs(t.y - y), t.floor, t.y, t.x))
-                tr = (near_t[0].x, near_t[0].y, near_t[0].floor, 1) if near_t else (-1, -1, -1, 0)
-                trash_cache[(f, x, y)] = tr
-            for k, v in zip(("x", "y", "floor", "present"), tr):
-                cols[f"trash_{k}"].append(v)
-            objs = []
-            for ob in g.objects:
-                if st[ob.index] == DISPOSED:
-                    continue
-                pos = (f, x, y) if st[ob.index] == HELD else (ob.floor, ob.x, ob.y)
-                objs.append((pos[0] != f, abs(pos[1] - x) + abs(pos[2] - y), pos[0], pos[2], pos[1], ob, st[ob.index] == HELD))
-            objs.sort(key=lambda t: t[:5] + (t[5].index,))
-            for i in range(N_NEAREST):
-                if i < len(objs):
-                    _, _, of, oy, ox, ob, held = objs[i]
-                    vals = (ox, oy, of, COLOURS.index(ob.colour), int(held), ob.index, 1)
-                else:
-                    vals = (-1, -1, -1, -1, 0, -1, 0)
-                for k, v in zip(("x", "y", "floor", "colour", "held", "index", "present"), vals):
-                    cols[f"obj{i}_{k}"].append(v)
-        out = {k: np.asarray(v, dtype=np.int64) for k, v in cols.items()}
-        assert all(len(v) == n for v in out.values())
-        return out
+            for j, k in enumerate(("x", "y", "floor", "colour", "held", "index", "present")):
+                cols[f"obj{i}_{k}"] = objs[:, i, j]
+        trash = np.empty((len(cell), 4), dtype=np.int64)
+        for c, (f_, x_, y_) in enumerate(zip(cf.tolist(), cx.tolist(), cy.tolist())):
+            near_t = sorted(g.trash, key=lambda t: (t.floor != f_, abs(t.x - x_) + abs(t.y - y_), t.floor, t.y, t.x))
+            trash[c] = (near_t[0].x, near_t[0].y, near_t[0].floor, 1) if near_t else (-1, -1, -1, 0)
+        for j, k in enumerate(("x", "y", "floor", "present")):
+            cols[f"trash_{k}"] = trash[where, j]
+        return {k: np.ascontiguousarray(v, dtype=np.int64) for k, v in cols.items()}
+
+    def _nearest_objects(self, f: int, x: int, y: int, st: tuple) -> list[tuple]:
+        """The attribute values of the :data:`N_NEAREST` nearest objects not disposed, seen from ``(f, x, y)``."""
+        objs = []
+        for ob in self.grid.objects:
+            if st[ob.index] == DISPOSED:
+                continue
+            pos = (f, x, y) if st[ob.index] == HELD else (ob.floor, ob.x, ob.y)
+            objs.append((pos[0] != f, abs(pos[1] - x) + abs(pos[2] - y), pos[0], pos[2], pos[1], ob, st[ob.index] == HELD))
+        objs.sort(key=lambda t: t[:5] + (t[5].index,))
+        return [(ox, oy, of, COLOURS.index(ob.colour), int(held), ob.index, 1) for _, _, of, oy, ox, ob, held in objs[:N_NEAREST]]
 
     # ------------------------------------------------------------------ episodes (TabularModel.episode)
     def _start_from(self, start) -> int:
