@@ -56,7 +56,27 @@ def load_reach_door_policies(world: str = "e4_types_open") -> list:
     >>> [g.graph["task"]["goal"] for g in load_reach_door_policies()]
     [0, 1]
     """
-    return [copy.deepcopy(g) for g in _policies(world)]
+    return [_fresh(g) for g in _policies(world)]
+
+
+def _fresh(graph):
+    """A copy of a policy graph that shares nothing a caller could change with ``graph``.
+
+    ``copy.deepcopy`` gives the same but walks every scalar of every node and edge (a
+    policy's dozens of raw attributes per state); here only the lists and dicts among the
+    values are copied (a node's Q-values), the rest is immutable.
+    """
+    out = graph.copy()
+    out.graph = copy.deepcopy(graph.graph)
+    for _, data in out.nodes(data=True):
+        for k, v in data.items():
+            if isinstance(v, (list, dict, set)):
+                data[k] = copy.deepcopy(v)
+    for *_, data in out.edges(keys=True, data=True):
+        for k, v in data.items():
+            if isinstance(v, (list, dict, set)):
+                data[k] = copy.deepcopy(v)
+    return out
 
 
 @lru_cache(maxsize=None)
