@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 import subprocess
 import sys
@@ -15,14 +16,29 @@ pytest.importorskip("myst_parser")
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 
+#: Sphinx's "dummy" builder reads, resolves and checks every page as the HTML builder does (every warning of
+#: the site is raised there) but writes nothing: a fifth of the build's time saved. The API page's resolved
+#: document is kept to check that numpydoc rendered its sections.
+BUILD = """
+import json, sys
+from sphinx.application import Sphinx
+src, out = sys.argv[1], sys.argv[2]
+app = Sphinx(src, src, out, out + "/.doctrees", "dummy", status=None, warningiserror=True, keep_going=True)
+pages = {}
+app.connect("doctree-resolved", lambda app, doctree, name: pages.__setitem__(name, doctree.astext()))
+app.build()
+print(json.dumps({"status": app.statuscode, "api": pages.get("_api/polhom_logic.utility.lattice", ""),
+                  "pages": sorted(pages)}))
+"""
+
 
 def test_docs_site_builds_with_warnings_as_errors(tmp_path):
     src = tmp_path / "docs"
     shutil.copytree(DOCS, src, ignore=shutil.ignore_patterns("_build", "_api"))   # autosummary writes its stubs here
-    out = tmp_path / "html"
-    run = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html", str(src), str(out)],
+    run = subprocess.run([sys.executable, "-c", BUILD, str(src), str(tmp_path / "out")],
                          capture_output=True, text=True, timeout=600)
     assert run.returncode == 0, run.stderr[-4000:]
-    assert (out / "index.html").exists() and (out / "api.html").exists()
-    api = (out / "_api" / "polhom_logic.utility.lattice.html").read_text()
-    assert "abstract_lattice" in api and "Parameters" in api       # numpydoc rendered the sections
+    built = json.loads(run.stdout.splitlines()[-1])
+    assert built["status"] == 0, run.stderr[-4000:]
+    assert {"index", "api"} <= set(built["pages"])
+    assert "abstract_lattice" in built["api"] and "Parameters" in built["api"]     # numpydoc rendered the sections
