@@ -241,37 +241,36 @@ class GridWorld(TabularModel):
                         queue.append(index[s2])
                 acts.append(outs)
             rows.append(acts)
-        # BFS appends in id order, so rows[i] belongs to state i
+        # BFS appends in id order, so rows[i] belongs to state i; unused outcomes stay in place with prob 0
         n = len(states)
-        nxt = np.zeros((n, n_a, 3), dtype=np.int64)
+        nxt = np.broadcast_to(np.arange(n, dtype=np.int64)[:, None, None], (n, n_a, 3)).copy()
         prob = np.zeros((n, n_a, 3))
         rew = np.zeros((n, n_a, 3))
         done = np.zeros((n, n_a, 3), dtype=bool)
         goal_mask = np.array(goal, dtype=bool)
+        prob[goal_mask, :, 0] = 1.0          # a goal is absorbing (its unused outcomes point at state 0)
+        nxt[goal_mask, :, 1:] = 0
+        done[goal_mask, :, 0] = True
+        I, A, K, J, P = [], [], [], [], []
         for i, acts in enumerate(rows):
             if acts is None:
-                nxt[i, :, 0] = i
-                prob[i, :, 0] = 1.0
-                done[i, :, 0] = True
                 continue
             for a, outs in enumerate(acts):
                 for k, (p, s2) in enumerate(outs):
-                    j = index[s2]
-                    nxt[i, a, k] = j
-                    prob[i, a, k] = p
-                    rew[i, a, k] = self._reward(s2, goal_mask[j])
-                    done[i, a, k] = goal_mask[j]
-                for k in range(len(outs), 3):
-                    nxt[i, a, k] = i
+                    I.append(i); A.append(a); K.append(k); J.append(index[s2]); P.append(p)
+        J = np.asarray(J, dtype=np.int64)
+        nxt[I, A, K] = J
+        prob[I, A, K] = P
+        # what arriving in a state earns: the step, the goal's reward, the Task 2 penalty of its cell
+        penalty = np.array([self._penalty_cells.get((s[0], s[1], s[2]), 0.0) for s in states]) if self._penalty_cells else 0.0
+        arrive = (STEP_REWARD + np.where(goal_mask, GOAL_REWARD, 0.0)) + penalty
+        rew[I, A, K] = arrive[J]
+        done[I, A, K] = goal_mask[J]
         self.states = states
         self._index = index
         self.next_state, self.prob, self.reward, self.done = nxt, prob, rew, done
         self.goal_mask = goal_mask
         self.start_states = np.arange(len(starts), dtype=np.int64)
-
-    def _reward(self, s2: tuple, is_goal: bool) -> float:
-        r = STEP_REWARD + (GOAL_REWARD if is_goal else 0.0)
-        return r + self._penalty_cells.get((s2[0], s2[1], s2[2]), 0.0)
 
     # ------------------------------------------------------------------ queries
     @property
