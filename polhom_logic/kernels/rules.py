@@ -1,4 +1,5 @@
-"""Rules over compiled interval arrays: the first rule that holds at a feature vector, and the rows where a conjunction holds.
+"""Rules over compiled interval arrays: the first rule that holds at a feature vector, the rows where a conjunction holds,
+and the literals rule induction keeps (its greedy prune, its implied-literal drop).
 
 See :mod:`polhom_logic.kernels` for the conventions every kernel follows.
 """
@@ -8,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["first_rule", "first_rules", "rows_where"]
+__all__ = ["first_rule", "first_rules", "rows_where", "prune_literals", "implied_literals"]
 
 
 @njit(cache=True)
@@ -136,3 +137,128 @@ def first_rules(X, term_ptr, col, lo, hi, term_rule, allowed):
     for i in range(X.shape[0]):
         out[i] = first_rule(X[i], term_ptr, col, lo, hi, term_rule, allowed)
     return out
+
+
+@njit(cache=True)
+def prune_literals(X, col, lo, hi, pos, neg):
+    """Which literals of a conjunction survive the greedy prune of rule induction (``True``: kept).
+
+    Literal ``i`` holds where ``lo[i] ≤ X[row, col[i]] ≤ hi[i]``. Each round drops, among
+    the kept literals whose removal lets no ``neg`` row satisfy the conjunction, the one
+    that lets the most ``pos`` rows in (ties: the later literal); it stops when none may
+    go. If a ``neg`` row satisfies the whole conjunction, none goes.
+
+    Parameters
+    ----------
+    X : ndarray of float, shape (n_rows, n_features)
+    col : ndarray of int
+    lo, hi : ndarray of float
+    pos, neg : ndarray of bool, shape (n_rows,)
+
+    Returns
+    -------
+    ndarray of bool
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> X = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    >>> prune_literals(X, np.array([0, 1]), np.array([0.5, 0.5]), np.array([np.inf, np.inf]),
+    ...                np.array([False, True, True]), np.array([True, False, False])).tolist()
+    [True, False]
+    """
+    n_lits, n = col.shape[0], X.shape[0]
+    fails = np.empty((n_lits, n), np.bool_)
+    viol = np.zeros(n, np.int64)
+    for i in range(n_lits):
+        c = col[i]
+        for s in range(n):
+            v = X[s, c]
+            f = not (v >= lo[i] and v <= hi[i])
+            fails[i, s] = f
+            if f:
+                viol[s] += 1
+    keep = np.ones(n_lits, np.bool_)
+    for s in range(n):
+        if neg[s] and viol[s] == 0:
+            return keep
+    left = n_lits
+    while left > 0:
+        base = 0
+        for s in range(n):
+            if pos[s] and viol[s] == 0:
+                base += 1
+        best, best_in = -1, -1
+        for i in range(n_lits):
+            if not keep[i]:
+                continue
+            admitted, bad = base, False
+            for s in range(n):
+                if viol[s] == 1 and fails[i, s]:
+                    if neg[s]:
+                        bad = True
+                        break
+                    if pos[s]:
+                        admitted += 1
+            if not bad and admitted >= best_in:
+                best, best_in = i, admitted
+        if best < 0:
+            break
+        keep[best] = False
+        left -= 1
+        for s in range(n):
+            if fails[best, s]:
+                viol[s] -= 1
+    return keep
+
+
+@njit(cache=True)
+def implied_literals(X, col, lo, hi):
+    """Which literals of a conjunction to keep when, last first, each is dropped that the others imply on every row.
+
+    A literal goes when the conjunction of the kept others has the same value as the whole
+    conjunction on every row of ``X`` (literals as in :func:`prune_literals`).
+
+    Parameters
+    ----------
+    X : ndarray of float, shape (n_rows, n_features)
+    col : ndarray of int
+    lo, hi : ndarray of float
+
+    Returns
+    -------
+    ndarray of bool
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> X = np.array([[0.0], [1.0], [2.0]])
+    >>> implied_literals(X, np.array([0, 0]), np.array([1.0, 0.5]), np.array([np.inf, np.inf])).tolist()
+    [True, False]
+    """
+    n_lits, n = col.shape[0], X.shape[0]
+    holds = np.empty((n_lits, n), np.bool_)
+    failing = np.zeros(n, np.int64)
+    for i in range(n_lits):
+        c = col[i]
+        for s in range(n):
+            v = X[s, c]
+            h = v >= lo[i] and v <= hi[i]
+            holds[i, s] = h
+            if not h:
+                failing[s] += 1
+    target = failing == 0
+    keep = np.ones(n_lits, np.bool_)
+    for i in range(n_lits - 1, -1, -1):
+        same = True
+        for s in range(n):
+            rest = failing[s] - (0 if holds[i, s] else 1)
+            if (rest == 0) != target[s]:
+                same = False
+                break
+        if same:
+            keep[i] = False
+            for s in range(n):
+                if not holds[i, s]:
+                    failing[s] -= 1
+    return keep

@@ -39,7 +39,7 @@ from ..features.observe import missing_hint
 from ..features.space import _free
 from ..kernels import first_rule, first_rules
 
-__all__ = ["CompiledRules", "literal_interval"]
+__all__ = ["CompiledRules", "literal_interval", "literal_arrays"]
 
 
 def literal_interval(lit) -> tuple[float, float]:
@@ -65,6 +65,33 @@ def literal_interval(lit) -> tuple[float, float]:
     return {"<=": (-np.inf, v), "<": (-np.inf, np.nextafter(v, -np.inf)), ">=": (v, np.inf),
             ">": (np.nextafter(v, np.inf), np.inf), "==": (v, v)}[lit.op]
 
+
+
+def literal_arrays(literals, columns) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The columns and :func:`literal_interval` bounds of a conjunction's literals, as the kernels read them.
+
+    Parameters
+    ----------
+    literals : sequence of Literal
+    columns : list of str or dict of str to int
+        The feature matrix's column names (or name -> column).
+
+    Returns
+    -------
+    col : ndarray of int
+    lo, hi : ndarray of float
+
+    Examples
+    --------
+    >>> from polhom_logic.rules import Literal
+    >>> col, lo, hi = literal_arrays([Literal("DTF", "<=", 2.0, True)], ["ADFG", "DTF"])
+    >>> col.tolist(), lo.tolist(), hi.tolist()
+    ([1], [-inf], [2.0])
+    """
+    idx = columns if isinstance(columns, dict) else {n: i for i, n in enumerate(columns)}
+    bounds = [literal_interval(lit) for lit in literals]
+    return (np.array([idx[lit.feature] for lit in literals], dtype=np.intp),
+            np.array([b[0] for b in bounds], dtype=np.float64), np.array([b[1] for b in bounds], dtype=np.float64))
 
 class CompiledRules:
     """Named rules over named feature columns, compiled to interval arrays (see the module docstring).

@@ -39,7 +39,9 @@ from sklearn.utils.multiclass import type_of_target
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from ..exceptions import NotFittedError, RuleError
+from ..kernels.rules import prune_literals
 from ..kernels.tree import RAND_R_MAX, dense_ranks, grow_tree
+from .compiled import literal_arrays
 from .model import Conjunction, Literal, Rule
 from .simplify import simplify_conjunction
 
@@ -341,29 +343,14 @@ def _prune(lits: list[Literal], X: np.ndarray, cols, pos: np.ndarray, neg: np.nd
     """Greedily drop literals while no negative satisfies the conjunction, keeping the most positives.
 
     Each round drops, among the literals whose removal lets no negative in, the one that lets
-    the most positives in (ties: the later, deeper literal). Every candidate of a round is
-    scored at once from the per-state count of violated literals: removing literal ``i``
-    admits exactly the states whose only violated literal is ``i``.
+    the most positives in (ties: the later, deeper literal); compiled
+    (:func:`~polhom_logic.kernels.prune_literals`), as rule induction runs it on every leaf of
+    every tree.
     """
     if not lits:
         return lits
-    idx = cols if isinstance(cols, dict) else {n: i for i, n in enumerate(cols)}
-    F = ~np.stack([lit.evaluate(X[:, idx[lit.feature]]) for lit in lits])   # F[i, s]: literal i fails at s
-    keep = list(range(len(lits)))
-    viol = F.sum(axis=0)
-    if (neg & (viol == 0)).any():      # a negative holds already: no literal may go
-        return list(lits)
-    while keep:
-        one = viol == 1
-        lets_negative_in = F[np.ix_(keep, one & neg)].any(axis=1)
-        admitted = np.count_nonzero(pos & (viol == 0)) + F[np.ix_(keep, one & pos)].sum(axis=1)
-        ok = np.flatnonzero(~lets_negative_in)
-        if not len(ok):
-            break
-        k = int(ok[np.lexsort((ok, admitted[ok]))[-1]])   # most positives, then the latest literal
-        i = keep.pop(k)
-        viol = viol - F[i]
-    return [lits[i] for i in keep]
+    keep = prune_literals(np.asarray(X, dtype=np.float64), *literal_arrays(lits, cols), pos, neg)
+    return [lit for lit, k in zip(lits, keep) if k]
 
 
 _RANDOM = threading.local()

@@ -34,6 +34,8 @@ import sympy
 from sympy.logic.boolalg import simplify_logic
 
 from ..exceptions import RuleError
+from ..kernels.rules import implied_literals
+from .compiled import literal_arrays
 from .model import Conjunction, Literal, Rule, boolean_of
 
 __all__ = ["simplify_conjunction", "simplify_rule", "merge_intervals", "named_conditions", "name_literals"]
@@ -125,21 +127,16 @@ def merge_intervals(literals) -> list[Literal] | None:
 
 
 def _drop_implied(literals: list[Literal], X: np.ndarray, columns) -> list[Literal]:
-    """Drop literals (last first) whose removal keeps the conjunction's value on every row of ``X``."""
+    """Drop literals (last first) whose removal keeps the conjunction's value on every row of ``X``
+    (compiled: :func:`~polhom_logic.kernels.implied_literals`)."""
     idx = columns if isinstance(columns, dict) else {name: i for i, name in enumerate(columns)}
     missing = next((lit.feature for lit in literals if lit.feature not in idx), None)
     if missing is not None:
         raise RuleError(f"rule uses feature {missing!r}, which the feature matrix lacks")
     if not literals:
         return []
-    M = np.stack([lit.evaluate(X[:, idx[lit.feature]]) for lit in literals])
-    target = M.all(axis=0)
-    kept = list(range(len(literals)))
-    for i in reversed(range(len(literals))):
-        trial = [k for k in kept if k != i]
-        if np.array_equal(M[trial].all(axis=0) if trial else np.ones(X.shape[0], dtype=bool), target):
-            kept = trial
-    return [literals[k] for k in kept]
+    keep = implied_literals(np.asarray(X, dtype=np.float64), *literal_arrays(literals, idx))
+    return [lit for lit, k in zip(literals, keep) if k]
 
 
 def simplify_conjunction(conj: Conjunction, *, training: tuple | None = None) -> Conjunction | None:
