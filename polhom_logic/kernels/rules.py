@@ -140,6 +140,23 @@ def first_rules(X, term_ptr, col, lo, hi, term_rule, allowed):
 
 
 @njit(cache=True)
+def _literal_holds(X, col, lo, hi):
+    """Where each literal holds (literals by rows), and how many literals fail on each row."""
+    n_lits, n = col.shape[0], X.shape[0]
+    holds = np.empty((n_lits, n), np.bool_)
+    failing = np.zeros(n, np.int64)
+    for i in range(n_lits):
+        c = col[i]
+        for s in range(n):
+            v = X[s, c]
+            h = v >= lo[i] and v <= hi[i]
+            holds[i, s] = h
+            if not h:
+                failing[s] += 1
+    return holds, failing
+
+
+@njit(cache=True)
 def prune_literals(X, col, lo, hi, pos, neg):
     """Which literals of a conjunction survive the greedy prune of rule induction (``True``: kept).
 
@@ -168,16 +185,8 @@ def prune_literals(X, col, lo, hi, pos, neg):
     [True, False]
     """
     n_lits, n = col.shape[0], X.shape[0]
-    fails = np.empty((n_lits, n), np.bool_)
-    viol = np.zeros(n, np.int64)
-    for i in range(n_lits):
-        c = col[i]
-        for s in range(n):
-            v = X[s, c]
-            f = not (v >= lo[i] and v <= hi[i])
-            fails[i, s] = f
-            if f:
-                viol[s] += 1
+    holds, viol = _literal_holds(X, col, lo, hi)
+    fails = ~holds
     keep = np.ones(n_lits, np.bool_)
     for s in range(n):
         if neg[s] and viol[s] == 0:
@@ -237,16 +246,7 @@ def implied_literals(X, col, lo, hi):
     [True, False]
     """
     n_lits, n = col.shape[0], X.shape[0]
-    holds = np.empty((n_lits, n), np.bool_)
-    failing = np.zeros(n, np.int64)
-    for i in range(n_lits):
-        c = col[i]
-        for s in range(n):
-            v = X[s, c]
-            h = v >= lo[i] and v <= hi[i]
-            holds[i, s] = h
-            if not h:
-                failing[s] += 1
+    holds, failing = _literal_holds(X, col, lo, hi)
     target = failing == 0
     keep = np.ones(n_lits, np.bool_)
     for i in range(n_lits - 1, -1, -1):
