@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from polhom_logic.abstraction import prepare, verify_homomorphism
-from polhom_logic.abstraction.refine import _widen_term, decided, secure_decisions, widen_rules
+from polhom_logic.abstraction.refine import _SortedColumns, _widen_term, _widen_term_sorted, decided, secure_decisions, widen_rules
 from polhom_logic.datasets import load_reach_door_lattice, load_reach_door_policies
 from polhom_logic.domain import GridWorld, ReachDoor
 from polhom_logic.features import FeatureSpace
@@ -156,6 +156,26 @@ def test_widening_never_changes_a_training_decision_and_only_admits_more(X, lits
     assert (wide.evaluate(X, index) == target).all()
     Y = np.array(probe, dtype=float)
     assert (wide.evaluate(Y, index) | ~rule.evaluate(Y, index)).all()
+
+
+@settings(max_examples=200, deadline=None)
+@given(X=st.lists(st.tuples(st.integers(-4, 4), st.integers(-4, 4), st.sampled_from([-2.0, 0.0, 1.0, np.nan])),
+                  min_size=1, max_size=40),
+       terms=st.lists(st.lists(literals, min_size=1, max_size=4), min_size=1, max_size=3), guard=st.booleans())
+def test_widening_by_sorted_columns_is_the_plain_widening(X, terms, guard):
+    from polhom_logic.rules.simplify import merge_intervals
+    cols = ["a", "b", "c"]
+    index = {c: j for j, c in enumerate(cols)}
+    X = np.array(X, dtype=float)
+    conjs = [merge_intervals([Literal(cols[j], op, float(v), True) for j, op, v in t]) for t in terms]
+    if any(c is None for c in conjs):
+        return
+    rule = Rule(tuple(Conjunction(tuple(c)) for c in conjs))
+    target = rule.evaluate(X, index)
+    boolean, guards = {c: False for c in cols}, ({"b"} if guard else set())
+    for c in conjs:
+        assert (_widen_term_sorted(list(c), _SortedColumns(X), index, rule, boolean, guards)
+                == _widen_term(list(c), X, index, target, boolean, guards))
 
 
 def test_verify_accepts_what_polhom_run_writes_whatever_the_files_are_called(tmp_path, capsys):

@@ -39,7 +39,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..rules import Conjunction, Literal, Rule, RuleSet
-from ..rules.compiled import CompiledRules
+from ..rules.compiled import CompiledRules, literal_interval
 from ..rules.simplify import merge_intervals, name_literals, named_conditions
 from .general import TOP, GeneralPolicy
 
@@ -313,6 +313,7 @@ def widen_rules(general: GeneralPolicy, bases: list, space) -> tuple[GeneralPoli
     cols = list(space.names_)
     index = {c: j for j, c in enumerate(cols)}
     X = np.vstack([space.transform(b.observations) for b in bases])
+    columns = _SortedColumns(X)
     boolean = {f.name: f.kind == "boolean" for f in space.features_}
     guards = set(space.grammar_.guards)
     report = {"widened": 0, "dropped_literals": 0, "rules": 0}
@@ -320,13 +321,12 @@ def widen_rules(general: GeneralPolicy, bases: list, space) -> tuple[GeneralPoli
     nonneg = {f.name for f in space.features_ if f.kind == "number" and f.expr.is_nonnegative}
     for b in general.decision_states:
         rule = general.ruleset.rules[b.id]
-        target = rule.evaluate(X, index)
         terms = []
         for term in rule.terms:
             # a never-negative feature's "= 0" is the bound "≤ 0" it was found as: widened (and counted) as that
             lits = [Literal(x.feature, "<=", 0, True) if x.op == "==" and x.value == 0 and x.feature in nonneg else x
                     for x in merge_intervals(term.literals) or term.literals]
-            new, stats = _widen_term(lits, X, index, target, boolean, guards)
+            new, stats = _widen_term_sorted(lits, columns, index, rule, boolean, guards)
             terms.append(Conjunction(tuple(name_literals(new, space.features_, conditions))))   # as the search wrote it
             report["widened"] += stats[0]
             report["dropped_literals"] += stats[1]
@@ -383,6 +383,83 @@ def _widen_term(lits: list, X, index, target, boolean, guards=()) -> tuple[list,
         new_ok = passes(f)
         fails += (~new_ok).astype(np.int32) - (~ok[f]).astype(np.int32)
         ok[f] = new_ok
+    return [lit for f in feats for lit in cur[f]], (moved, dropped)
+
+
+class _SortedColumns:
+    """Every state's feature columns, each sorted once: the rows where a feature's literals hold are one slice."""
+
+    def __init__(self, X: np.ndarray):
+        self.X = X
+        self._sorted: dict = {}
+
+    def sorted(self, j: int) -> tuple:
+        hit = self._sorted.get(j)
+        if hit is None:
+            order = np.argsort(self.X[:, j], kind="stable")
+            hit = self._sorted[j] = (self.X[order, j], order)
+        return hit
+
+    def rows(self, j: int, lits) -> tuple:
+        """The rows where every literal of ``lits`` (all on column ``j``) holds, and their slice of the sorted column."""
+        lo, hi = -np.inf, np.inf
+        for lit in lits:
+            a, b = literal_interval(lit)
+            lo, hi = max(lo, a), min(hi, b)
+        vals, order = self.sorted(j)
+        a, b = int(np.searchsorted(vals, lo, "left")), int(np.searchsorted(vals, hi, "right"))   # NaN sorts last: never in
+        return order[a:max(a, b)], (a, max(a, b))
+
+
+def _widen_term_sorted(lits: list, columns: _SortedColumns, index, rule: Rule, boolean, guards=()) -> tuple[list, tuple]:
+    """:func:`_widen_term` (the same literals and counts) reading only the states that could block each bound.
+
+    A feature's blockers satisfy every other feature's literals, so they lie in the sorted
+    slice of the most selective other feature; only those states are evaluated. A
+    one-feature conjunction that is its rule's only term is blocked by every state outside
+    its own slice.
+    """
+    X = columns.X
+    feats = []
+    for lit in lits:
+        if lit.feature not in feats:
+            feats.append(lit.feature)
+    cur = {f: [lit for lit in lits if lit.feature == f] for f in feats}
+    moved = dropped = 0
+    for f in feats:
+        if f in guards:
+            continue
+        j = index[f]
+        others = [g for g in feats if g != f and cur[g]]        # a dropped feature constrains nothing
+        if others:
+            slices = [(columns.rows(index[g], cur[g])[0], g) for g in others]
+            cand, first = min(slices, key=lambda t: len(t[0]))
+            keep = np.ones(len(cand), dtype=bool)
+            for _, g in slices:
+                if g != first:
+                    for lit in cur[g]:
+                        keep &= lit.evaluate(X[cand, index[g]])
+            cand = cand[keep]
+            v = X[cand[~rule.evaluate(X[cand], index)], j]
+        elif len(rule.terms) == 1:
+            vals, _ = columns.sorted(j)
+            a, b = columns.rows(j, cur[f])[1]
+            v = np.concatenate([vals[:a], vals[b:]])
+        else:
+            v = X[~rule.evaluate(X, index), j]
+        if np.isnan(v).any():
+            continue                                      # a NaN is excluded only by a literal: keep it
+        old = cur[f]
+        if boolean[f] or old[0].boolean:
+            if len(v):
+                continue
+            merged = []                                   # nothing for it to exclude: dropped
+        else:
+            merged, m = _widen_interval(f, old, v)
+            moved += m
+        if not merged:
+            dropped += 1
+        cur[f] = merged
     return [lit for f in feats for lit in cur[f]], (moved, dropped)
 
 
