@@ -367,18 +367,11 @@ def _widen_term(lits: list, X, index, target, boolean, guards=()) -> tuple[list,
         col = X[:, index[f]]
         blockers = others & ~target
         v = col[blockers]
-        if np.isnan(v).any():
-            continue                                      # a NaN is excluded only by a literal: keep it
-        old = cur[f]
-        if boolean[f] or old[0].boolean:
-            if len(v):
-                continue
-            merged = []                                   # nothing for it to exclude: dropped
-        else:
-            merged, m = _widen_interval(f, old, v)
-            moved += m
-        if not merged:
-            dropped += 1
+        merged, m = _widened(f, cur[f], v, boolean)
+        if merged is None:
+            continue
+        moved += m
+        dropped += not merged
         cur[f] = merged
         new_ok = passes(f)
         fails += (~new_ok).astype(np.int32) - (~ok[f]).astype(np.int32)
@@ -447,20 +440,22 @@ def _widen_term_sorted(lits: list, columns: _SortedColumns, index, rule: Rule, b
             v = np.concatenate([vals[:a], vals[b:]])
         else:
             v = X[~rule.evaluate(X, index), j]
-        if np.isnan(v).any():
-            continue                                      # a NaN is excluded only by a literal: keep it
-        old = cur[f]
-        if boolean[f] or old[0].boolean:
-            if len(v):
-                continue
-            merged = []                                   # nothing for it to exclude: dropped
-        else:
-            merged, m = _widen_interval(f, old, v)
-            moved += m
-        if not merged:
-            dropped += 1
+        merged, m = _widened(f, cur[f], v, boolean)
+        if merged is None:
+            continue
+        moved += m
+        dropped += not merged
         cur[f] = merged
     return [lit for f in feats for lit in cur[f]], (moved, dropped)
+
+
+def _widened(f: str, old: list, v: np.ndarray, boolean) -> tuple[list | None, int]:
+    """Feature ``f``'s literals ``old`` widened against the blocker values ``v``; (literals or ``None`` to keep ``old``, sides moved)."""
+    if np.isnan(v).any():
+        return None, 0                                    # a NaN is excluded only by a literal: keep it
+    if boolean[f] or old[0].boolean:
+        return (None, 0) if len(v) else ([], 0)           # nothing for it to exclude: dropped
+    return _widen_interval(f, old, v)
 
 
 def _widen_interval(f: str, old: list, v: np.ndarray) -> tuple[list, int]:
