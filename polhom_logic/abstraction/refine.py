@@ -345,11 +345,7 @@ def _widen_term(lits: list, X, index, target, boolean, guards=()) -> tuple[list,
     A grammar's guard (``guard IGR``: a room-aware condition) is kept as it is: it excludes
     nothing on the training states by design, and is there to stop the rule beyond them.
     """
-    feats = []
-    for lit in lits:
-        if lit.feature not in feats:
-            feats.append(lit.feature)
-    cur = {f: [lit for lit in lits if lit.feature == f] for f in feats}
+    feats, cur = _by_feature(lits)
     moved = dropped = 0
 
     def passes(f):
@@ -413,11 +409,7 @@ def _widen_term_sorted(lits: list, columns: _SortedColumns, index, rule: Rule, b
     its own slice.
     """
     X = columns.X
-    feats = []
-    for lit in lits:
-        if lit.feature not in feats:
-            feats.append(lit.feature)
-    cur = {f: [lit for lit in lits if lit.feature == f] for f in feats}
+    feats, cur = _by_feature(lits)
     moved = dropped = 0
     for f in feats:
         if f in guards:
@@ -447,6 +439,12 @@ def _widen_term_sorted(lits: list, columns: _SortedColumns, index, rule: Rule, b
         dropped += not merged
         cur[f] = merged
     return [lit for f in feats for lit in cur[f]], (moved, dropped)
+
+
+def _by_feature(lits: list) -> tuple[list, dict]:
+    """The features a conjunction reads, in order of first use, and each one's literals."""
+    feats = list(dict.fromkeys(lit.feature for lit in lits))
+    return feats, {f: [lit for lit in lits if lit.feature == f] for f in feats}
 
 
 def _widened(f: str, old: list, v: np.ndarray, boolean) -> tuple[list | None, int]:
