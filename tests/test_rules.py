@@ -298,6 +298,8 @@ def test_hostile_json_is_refused_and_runs_nothing(ruleset, edit, message, monkey
     doc = ruleset_to_json(ruleset)
     doc["attributes"]["A"] = doc["attributes"].get("A", {"kind": "vector", "raw": ["x", "y"]})
     bad = _hostile(doc, edit)
+    with pytest.raises(SkillFormatError, match=message):    # once untrapped: the checker's own imports (jsonschema's
+        ruleset_from_json(bad, source="bad.json")           # classes are made by exec) happen here, not below
 
     def trap(*a, **k):
         raise AssertionError("the importer evaluated a string")
