@@ -381,6 +381,7 @@ class _SortedColumns:
     def __init__(self, X: np.ndarray):
         self.X = X
         self._sorted: dict = {}
+        self._rows: dict = {}        # (column, interval) -> rows: rules share many literals (guards, small distances)
 
     def sorted(self, j: int) -> tuple:
         hit = self._sorted.get(j)
@@ -395,9 +396,12 @@ class _SortedColumns:
         for lit in lits:
             a, b = literal_interval(lit)
             lo, hi = max(lo, a), min(hi, b)
-        vals, order = self.sorted(j)
-        a, b = int(np.searchsorted(vals, lo, "left")), int(np.searchsorted(vals, hi, "right"))   # NaN sorts last: never in
-        return order[a:max(a, b)], (a, max(a, b))
+        hit = self._rows.get((j, lo, hi))
+        if hit is None:
+            vals, order = self.sorted(j)
+            a, b = int(np.searchsorted(vals, lo, "left")), int(np.searchsorted(vals, hi, "right"))   # NaN sorts last: never in
+            hit = self._rows[(j, lo, hi)] = (order[a:max(a, b)], (a, max(a, b)))
+        return hit
 
 
 def _widen_term_sorted(lits: list, columns: _SortedColumns, index, rule: Rule, boolean, guards=()) -> tuple[list, tuple]:

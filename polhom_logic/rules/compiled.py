@@ -31,6 +31,8 @@ Examples
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import sympy
 
@@ -59,11 +61,25 @@ def literal_interval(lit) -> tuple[float, float]:
     >>> literal_interval(Literal("DTF", "<=", 2.0, True))
     (-inf, 2.0)
     """
-    if lit.op == "is":
-        return (np.nextafter(0.5, np.inf), np.inf) if lit.value else (-np.inf, 0.5)
+    op = lit.op          # one branch per call: the search asks this of a million literals
+    if op == "is":
+        return _ABOVE_HALF if lit.value else _HALF_OR_BELOW
     v = float(lit.value)
-    return {"<=": (-np.inf, v), "<": (-np.inf, np.nextafter(v, -np.inf)), ">=": (v, np.inf),
-            ">": (np.nextafter(v, np.inf), np.inf), "==": (v, v)}[lit.op]
+    if op == "<=":
+        return (-math.inf, v)
+    if op == ">=":
+        return (v, math.inf)
+    if op == "==":
+        return (v, v)
+    if op == "<":
+        return (-math.inf, math.nextafter(v, -math.inf))
+    if op == ">":
+        return (math.nextafter(v, math.inf), math.inf)
+    raise RuleError(f"literal on {lit.feature!r}: unknown operator {op!r}")
+
+
+_ABOVE_HALF = (math.nextafter(0.5, math.inf), math.inf)
+_HALF_OR_BELOW = (-math.inf, 0.5)
 
 
 
