@@ -141,6 +141,7 @@ def secure_decisions(general: GeneralPolicy, bases: list, space) -> tuple[Genera
     cols = list(space.names_)
     Xs = [space.transform(b.observations) for b in bases]
     Xall = np.vstack(Xs)
+    offsets = np.cumsum([0] + [len(X) for X in Xs])
     integer = np.all(np.isnan(Xall) | (Xall == np.round(Xall)), axis=0)
     boolean = np.array([f.kind == "boolean" for f in space.features_])
     takes = [_takes(general, b) for b in bases]
@@ -155,8 +156,9 @@ def secure_decisions(general: GeneralPolicy, bases: list, space) -> tuple[Genera
         wrong: dict = {}
         prefer: dict = {}
         n_wrong = 0
-        for i, (b, X) in enumerate(zip(bases, Xs)):
-            first, _ = decided(gp, X, cols)
+        every, _ = decided(gp, Xall, cols)           # the rules compiled once for every policy's states
+        for i, b in enumerate(bases):
+            first = every[offsets[i]:offsets[i + 1]]
             live = (first >= 0) & ~b.terminal & ~b.goal
             for s in np.flatnonzero(live):
                 k = int(first[s])
