@@ -381,7 +381,7 @@ class _SortedColumns:
     """Every state's feature columns, each sorted once: the rows where a feature's literals hold are one slice."""
 
     def __init__(self, X: np.ndarray):
-        self.X = X
+        self.X = np.asfortranarray(X)           # column by column: a column's rows are gathered from one run
         self._sorted: dict = {}
         self._rows: dict = {}        # (column, interval) -> rows: rules share many literals (guards, small distances)
 
@@ -406,6 +406,14 @@ class _SortedColumns:
         return hit
 
 
+def _all_hold(lits, col: np.ndarray) -> np.ndarray:
+    """Where every literal of ``lits`` (all on the feature whose values are ``col``) holds."""
+    ok = np.ones(len(col), dtype=bool)
+    for lit in lits:
+        ok &= lit.evaluate(col)
+    return ok
+
+
 def _widen_term_sorted(lits: list, columns: _SortedColumns, index, rule: Rule, boolean, guards=()) -> tuple[list, tuple]:
     """:func:`_widen_term` (the same literals and counts) reading only the states that could block each bound.
 
@@ -425,13 +433,20 @@ def _widen_term_sorted(lits: list, columns: _SortedColumns, index, rule: Rule, b
         if others:
             slices = [(columns.rows(index[g], cur[g])[0], g) for g in others]
             cand, first = min(slices, key=lambda t: len(t[0]))
-            keep = np.ones(len(cand), dtype=bool)
             for _, g in slices:
                 if g != first:
-                    for lit in cur[g]:
-                        keep &= lit.evaluate(X[cand, index[g]])
-            cand = cand[keep]
-            v = X[cand[~rule.evaluate(X[cand], index)], j]
+                    cand = cand[_all_hold(cur[g], X[cand, index[g]])]
+            col = X[cand, j]
+            if len(rule.terms) == 1:     # the term holds where the rule does (widening keeps that): so f decides
+                v = col[~_all_hold(cur[f], col)]
+            else:
+                held = np.zeros(len(cand), dtype=bool)
+                for term in rule.terms:
+                    ok = np.ones(len(cand), dtype=bool)
+                    for lit in term.literals:
+                        ok &= lit.evaluate(X[cand, index[lit.feature]])
+                    held |= ok
+                v = col[~held]
         elif len(rule.terms) == 1:
             vals, _ = columns.sorted(j)
             a, b = columns.rows(j, cur[f])[1]
