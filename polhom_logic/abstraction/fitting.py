@@ -15,6 +15,8 @@ PhD thesis, UT Arlington, 2009: Section 6.3 (rules by decision-tree induction).
 
 from __future__ import annotations
 
+from collections import OrderedDict
+
 import numpy as np
 
 from .._arrays import sorted_unique
@@ -26,6 +28,9 @@ from ..rules.simplify import name_literals, named_conditions
 from .base import BasePolicy
 
 __all__ = ["RuleFitter"]
+
+#: How many scopes' prepared feature matrices a fitter keeps (see ``RuleFitter._whole``).
+WHOLE_KEPT = 8
 
 
 class RuleFitter:
@@ -60,7 +65,10 @@ class RuleFitter:
         self.Xall = np.vstack([space.transform(b.observations) for b in bases])
         self.cache: dict = {}            # (scope key, positive rows) -> (rule, rows it holds on)
         self._scopes: dict = {}
-        self._whole: dict = {}           # scope key -> its states' features, prepared once for the tree fits
+        # scope key -> its states' features, prepared once for the tree fits; the most recently used
+        # WHOLE_KEPT only: a lattice's searches each use a few scopes of their own, which would otherwise
+        # pile up (480 MB of a 40-policy lattice's 1.2 GB)
+        self._whole: OrderedDict = OrderedDict()
         # a fixed sample of states to start each rule's negatives from (see induce)
         self.order = np.random.default_rng(seed).permutation(len(self.Xall))
         self.col_index = {n: j for j, n in enumerate(space.names_)}
@@ -144,6 +152,10 @@ class RuleFitter:
                 whole = self._whole.get(key)
                 if whole is None:    # a scope fitted whole is fitted many times: its matrix is prepared once
                     whole = self._whole[key] = self._prepared(rows_all)
+                    if len(self._whole) > WHOLE_KEPT:
+                        self._whole.popitem(last=False)
+                else:
+                    self._whole.move_to_end(key)
                 X, prepared = whole
             else:
                 X, prepared = self._prepared(rows)
