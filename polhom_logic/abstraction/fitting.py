@@ -65,6 +65,7 @@ class RuleFitter:
         self.Xall = np.vstack([space.transform(b.observations) for b in bases])
         self.cache: dict = {}            # (scope key, positive rows) -> (rule, rows it holds on)
         self._scopes: dict = {}
+        self._wrong: dict = {}           # (policy, action) -> its live states where it does not take the action
         # scope key -> its states' features, prepared once for the tree fits; the most recently used
         # WHOLE_KEPT only: a lattice's searches each use a few scopes of their own, which would otherwise
         # pile up (480 MB of a 40-policy lattice's 1.2 GB)
@@ -111,10 +112,14 @@ class RuleFitter:
         return hit
 
     def _wrong_for(self, i: int, action) -> np.ndarray:
-        """Policy ``i``'s live non-goal states where it does not take ``action``."""
-        b = self.bases[i]
-        return np.array([not b.terminal[s] and not b.goal[s] and action not in b.actions[s] for s in range(b.n_states)],
-                        dtype=bool)
+        """Policy ``i``'s live non-goal states where it does not take ``action`` (made once per policy and action:
+        every scope of every lattice node asks it of every other policy)."""
+        hit = self._wrong.get((i, action))
+        if hit is None:
+            b = self.bases[i]
+            hit = self._wrong[(i, action)] = np.array(
+                [not b.terminal[s] and not b.goal[s] and action not in b.actions[s] for s in range(b.n_states)], dtype=bool)
+        return hit
 
     def induce(self, positives: np.ndarray, policies, start: int, rounds: int, action, before):
         """(rule, covered mask, fits made: 0 or 1) for a global positive mask; cached on the positive set.
