@@ -320,12 +320,19 @@ class GridWorld(TabularModel):
         # per cell (floor, x, y): its rooms, nearest doors and nearest trash can
         cell, where = np.unique((fl * g.height + y) * g.width + x, return_inverse=True)
         cf, cy, cx = cell // (g.height * g.width), cell // g.width % g.height, cell % g.width
-        per_cell: dict[str, list] = {k: [] for k in ("room_a", "room_b")}
-        for f_, x_, y_ in zip(cf.tolist(), cx.tolist(), cy.tolist()):
-            rooms = g.rooms_at(x_, y_, f_) or (-1,)
-            per_cell["room_a"].append(rooms[0])
-            per_cell["room_b"].append(rooms[-1])
-        cols.update({k: np.asarray(v, dtype=np.int64)[where] for k, v in per_cell.items()})
+        rooms = np.empty((len(cell), 2), dtype=np.int64)
+        doors = np.full((len(cell), N_NEAREST, 5), -1, dtype=np.int64)
+        doors[:, :, 4] = 0
+        trash = np.empty((len(cell), 4), dtype=np.int64)
+        for c, (f_, x_, y_) in enumerate(zip(cf.tolist(), cx.tolist(), cy.tolist())):
+            at = g.rooms_at(x_, y_, f_) or (-1,)
+            rooms[c] = (at[0], at[-1])
+            near = sorted(g.doors, key=lambda d: (d.floor != f_, abs(d.x - x_) + abs(d.y - y_), d.floor, d.y, d.x))
+            for i, d in enumerate(near[:N_NEAREST]):
+                doors[c, i] = (d.x, d.y, d.floor, d.index, 1)
+            near_t = sorted(g.trash, key=lambda t: (t.floor != f_, abs(t.x - x_) + abs(t.y - y_), t.floor, t.y, t.x))
+            trash[c] = (near_t[0].x, near_t[0].y, near_t[0].floor, 1) if near_t else (-1, -1, -1, 0)
+        cols["room_a"], cols["room_b"] = rooms[where, 0], rooms[where, 1]
         wall = np.pad(np.isin(g.cells, [int(c) for c in _BLOCKING]), ((0, 0), (1, 1), (1, 1)), constant_values=True)
         for v, (a, b) in VIEW_CELLS.items():
             vx, vy = x + a * dx + b * rx, y + a * dy + b * ry
@@ -334,12 +341,6 @@ class GridWorld(TabularModel):
                 on = (fl == ob.floor) & (vx == ob.x) & (vy == ob.y)
                 lying = np.where(on, status[:, ob.index] == LYING, lying)
             cols[f"blocked_{v}"] = (wall[fl, vy + 1, vx + 1] | lying).astype(np.int64)
-        doors = np.full((len(cell), N_NEAREST, 5), -1, dtype=np.int64)
-        doors[:, :, 4] = 0
-        for c, (f_, x_, y_) in enumerate(zip(cf.tolist(), cx.tolist(), cy.tolist())):
-            near = sorted(g.doors, key=lambda d: (d.floor != f_, abs(d.x - x_) + abs(d.y - y_), d.floor, d.y, d.x))
-            for i, d in enumerate(near[:N_NEAREST]):
-                doors[c, i] = (d.x, d.y, d.floor, d.index, 1)
         for i in range(N_NEAREST):
             for j, k in enumerate(("x", "y", "floor", "index", "present")):
                 cols[f"door{i}_{k}"] = doors[where, i, j]
@@ -356,10 +357,6 @@ class GridWorld(TabularModel):
         for i in range(N_NEAREST):
             for j, k in enumerate(("x", "y", "floor", "colour", "held", "index", "present")):
                 cols[f"obj{i}_{k}"] = objs[:, i, j]
-        trash = np.empty((len(cell), 4), dtype=np.int64)
-        for c, (f_, x_, y_) in enumerate(zip(cf.tolist(), cx.tolist(), cy.tolist())):
-            near_t = sorted(g.trash, key=lambda t: (t.floor != f_, abs(t.x - x_) + abs(t.y - y_), t.floor, t.y, t.x))
-            trash[c] = (near_t[0].x, near_t[0].y, near_t[0].floor, 1) if near_t else (-1, -1, -1, 0)
         for j, k in enumerate(("x", "y", "floor", "present")):
             cols[f"trash_{k}"] = trash[where, j]
         return {k: np.ascontiguousarray(v, dtype=np.int64) for k, v in cols.items()}
