@@ -62,6 +62,67 @@ def test_smdp_kernel_equals_reference(stochastic, intra):
     assert a.option_calls > 50 and a.episodes > 20
 
 
+@pytest.mark.parametrize("stochastic", [False, True])
+@pytest.mark.parametrize("intra", [False, True])
+def test_smdp_boltzmann_kernel_equals_reference(stochastic, intra):
+    """The thesis regime's learner: Boltzmann exploration, a decaying temperature, the 1/(1+n) rate."""
+    w = _rooms(stochastic)
+    opts = _options(w)
+    kw = dict(steps=5000, seed=4, eval_every=500, eval_starts=10, eval_cap=60, max_episode_steps=50, intra_option=intra,
+              exploration="boltzmann", temperature=2.0, decay=1e-3, omega=1.0)
+    a = smdp_q_learning(w, opts, **kw)
+    b = smdp_q_learning(w, opts, engine="reference", **kw)
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.curve.returns, b.curve.returns)
+    assert (a.steps, a.episodes, a.option_calls, a.decisions, a.nongreedy, a.temperature) == \
+        (b.steps, b.episodes, b.option_calls, b.decisions, b.nongreedy, b.temperature)
+    assert a.option_calls > 50 and 0 < a.nongreedy < a.decisions
+    # a different learner from the ε-greedy one on the same seed
+    assert not np.array_equal(a.q, smdp_q_learning(w, opts, **{**kw, "exploration": "epsilon"}).q)
+
+
+def test_boltzmann_temperature_decays_then_holds():
+    """ρ_t = ρ_0 exp(−λ t) per block of 1,000 steps until ≤ 10% of a block's choices are below the best value."""
+    w = _rooms(False)
+    kw = dict(steps=40_000, seed=1, eval_every=40_000, max_episode_steps=50, exploration="boltzmann")
+    hot = smdp_q_learning(w, [], temperature=50.0, decay=0.0, **kw)
+    assert hot.temperature == 50.0 and hot.nongreedy / hot.decisions > 0.4      # no decay: it never cools
+    r = smdp_q_learning(w, [], temperature=50.0, decay=2e-4, **kw)
+    blocks = round(np.log(50.0 / r.temperature) / 0.2)                          # whole blocks of decay
+    assert r.temperature == pytest.approx(50.0 * np.exp(-0.2 * blocks), rel=1e-12)
+    assert 5 < blocks < 39, blocks            # held before the run's 40 blocks ended
+    assert r.nongreedy / r.decisions < hot.nongreedy / hot.decisions
+
+
+@given(st.integers(0, 2**32 - 1), st.floats(0.05, 5.0))
+@settings(max_examples=20, deadline=None)
+def test_boltzmann_choice_frequencies_are_the_soft_max(seed, rho):
+    """One state, four actions of random values, exploration weights 1 and 2: the compiled learner's choices
+    follow p(b) ∝ w(b) exp(Q(b) / ρ) (chi-square on 3,000 one-decision calls with Q reset each time, p > 1e-4)."""
+    from scipy.stats import chisquare
+    from polhom_logic.kernels import SMDP_STATE, smdp_run
+    rng = np.random.default_rng(seed)
+    A, n = 4, 3000
+    q0 = np.vstack([rng.normal(size=A), np.full(A, -np.inf)])
+    weights = np.array([1.0, 2.0, 1.0, 2.0])
+    i64, f, b = (lambda *s: np.zeros(s, dtype=np.int64)), (lambda *s: np.zeros(s)), (lambda *s: np.zeros(s, dtype=bool))
+    model_args = (False, i64(1, 1, 1), np.full((1, 1, 1), -1, dtype=np.int64), f(1, 1, 1), f(1, 1), i64(1, 1))
+    chosen = np.zeros(A, dtype=np.int64)
+    buf = rng.random(2 * n + 1)
+    state = i64(len(SMDP_STATE))
+    for _ in range(n):            # one decision per call, every one from the same values
+        Q, visits = q0.copy(), i64(2, A)
+        smdp_run(Q, visits, np.array([0, A, A]), np.arange(A), np.cumsum(weights) / weights.sum(), weights, False,
+                 np.array([0]), i64(2, A, 3), np.ones((2, A, 3)), f(2, A, 3), b(2, A, 3), False,
+                 i64(1, 1), f(1, 1), b(1, 1), i64(1, 1), i64(1), i64(0), i64(0), f(0), i64(0), b(0),
+                 i64(0, 2), b(0, 2), b(0, 2), i64(0), 0.9, np.ones(2), 0.0, rho, 0.0, 1.0, True, False,
+                 10**9, 10**9, int(state[5]) + 1, buf, 2, state, i64(2, 2), *model_args)
+        chosen += visits[0]       # the visit-count rate counts the one action chosen
+    p = weights * np.exp((q0[0] - q0[0].max()) / rho)
+    assert chosen.sum() == n == state[SMDP_STATE.index("decisions")]
+    assert chisquare(chosen, n * p / p.sum()).pvalue > 1e-4
+    assert state[SMDP_STATE.index("nongreedy")] == n - chosen[np.argmax(q0[0])]
+
+
 @pytest.mark.parametrize("intra", [False, True])
 def test_smdp_model_backup_kernel_equals_reference(intra):
     w = _rooms(True)

@@ -5,6 +5,8 @@ See :mod:`polhom_logic.kernels` for the conventions every kernel follows.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -15,8 +17,10 @@ __all__ = ["SMDP_STATE", "MODEL_ENDS", "smdp_buffer_need", "model_backup", "outc
 
 
 #: Names of the entries of the SMDP kernel's state vector, in order (``model_overflow``: samples
-#: of an option's model that found all :data:`MODEL_ENDS` end-state slots taken, see :func:`option_model`).
-SMDP_STATE = ("s", "ep_t", "episodes", "calls", "opt_steps", "t", "bi", "in_episode", "model_overflow")
+#: of an option's model that found all :data:`MODEL_ENDS` end-state slots taken, see :func:`option_model`;
+#: ``decisions``, ``nongreedy``: choices made, and those of an action below the state's best value).
+SMDP_STATE = ("s", "ep_t", "episodes", "calls", "opt_steps", "t", "bi", "in_episode", "model_overflow", "decisions",
+              "nongreedy")
 
 
 #: End states an option's learned model keeps per start state (``backup="model"``).
@@ -286,9 +290,9 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
              nxt, cum, rew, dne, stochastic,
              tn, tr, tdone, ttau, path_ptr, path_s, path_a, path_r, path_s2, path_d,
              opt_action, opt_avail, opt_arrived, bound,
-             gamma, gpow, epsilon, alpha, omega, counting, intra, max_ep, steps, stop_t, buf, need, st, seen,
+             gamma, gpow, epsilon, rho, alpha, omega, counting, intra, max_ep, steps, stop_t, buf, need, st, seen,
              model, counts, ends, wts, rsum, n_opt):
-    """SMDP Q-learning with ε-greedy exploration over primitive actions and options, until ``t ≥ stop_t``.
+    """SMDP Q-learning with ε-greedy or Boltzmann exploration over primitive actions and options, until ``t ≥ stop_t``.
 
     ``Q`` has shape ``(S, A + K)`` with ``-inf`` where an action is unavailable;
     ``act_ptr``/``act_idx``/``act_cum`` list each state's available actions and their
@@ -308,8 +312,9 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
         The options' macro table and paths (deterministic worlds).
     opt_action, opt_avail, opt_arrived, bound
         The options' tables (stochastic worlds).
-    gamma, gpow, epsilon, alpha, omega, counting, intra, max_ep, steps, stop_t, buf, need, st, seen
-        Discounts, exploration, rates, caps, the random buffer and the state vector.
+    gamma, gpow, epsilon, rho, alpha, omega, counting, intra, max_ep, steps, stop_t, buf, need, st, seen
+        Discounts, exploration (``rho > 0``: Boltzmann at temperature ``rho``, else ε-greedy), rates, caps,
+        the random buffer and the state vector.
     model, counts, ends, wts, rsum, n_opt
         Model backups (stochastic worlds): every update is the expected backup under the
         outcomes seen so far (:func:`model_backup`, :func:`option_model`) instead of a
@@ -335,6 +340,7 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
     K = B - A
     n_starts = starts.shape[0]
     s, ep_t, episodes, calls, opt_steps, t, bi, in_ep = st[0], st[1], st[2], st[3], st[4], st[5], st[6], st[7]
+    decisions, nongreedy = st[9], st[10]
     nbuf = buf.shape[0]
     ps, pa, pr, ps2, pd = _path_buffers(bound)
     stamp = 0
@@ -350,13 +356,32 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
             in_ep = 1
         # choose
         lo, hi = act_ptr[s], act_ptr[s + 1]
-        if buf[bi] < epsilon:
+        decisions += 1
+        if rho > 0.0:
+            # Boltzmann: an available action with probability ∝ weight · exp((Q − max Q) / ρ)
+            m = _row_max(Q, s)
+            total = 0.0
+            for j in range(lo, hi):
+                total += weights[act_idx[j]] * math.exp((Q[s, act_idx[j]] - m) / rho)
+            target = buf[bi] * total
+            acc = 0.0
+            b = act_idx[hi - 1]
+            for j in range(lo, hi):
+                acc += weights[act_idx[j]] * math.exp((Q[s, act_idx[j]] - m) / rho)
+                if target < acc:
+                    b = act_idx[j]
+                    break
+            if Q[s, b] < m:
+                nongreedy += 1
+        elif buf[bi] < epsilon:
             u = buf[bi + 1]
             b = act_idx[hi - 1]
             for j in range(lo, hi):
                 if u < act_cum[j]:
                     b = act_idx[j]
                     break
+            if Q[s, b] < _row_max(Q, s):
+                nongreedy += 1
         else:
             m = _row_max(Q, s)
             b = -1
@@ -468,6 +493,7 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
         if d or ep_t >= max_ep or t >= steps:
             in_ep = 0
     st[0], st[1], st[2], st[3], st[4], st[5], st[6], st[7] = s, ep_t, episodes, calls, opt_steps, t, bi, in_ep
+    st[9], st[10] = decisions, nongreedy
     return t
 
 

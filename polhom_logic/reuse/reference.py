@@ -12,6 +12,7 @@ PhD thesis, UT Arlington, 2009: Section 7.1 (SMDP Q-learning with options).
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -27,7 +28,7 @@ def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, sta
                    nxt, cum, rew, dne, stochastic,
                    tn, tr, tdone, ttau, path_ptr, path_s, path_a, path_r, path_s2, path_d,
                    opt_action, opt_avail, opt_arrived, bound,
-                   gamma, gpow, epsilon, alpha, omega, counting, intra, max_ep, steps, stop_t, buf, need, st, seen,
+                   gamma, gpow, epsilon, rho, alpha, omega, counting, intra, max_ep, steps, stop_t, buf, need, st, seen,
                    model, counts, ends, wts, rsum, n_opt):
     """The readable twin of :func:`polhom_logic.kernels.smdp_run` (same arguments, same result to the last bit).
 
@@ -62,8 +63,9 @@ def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, sta
     gamma : float
     gpow : ndarray
         ``γ^k``.
-    epsilon, alpha, omega : float
-        Exploration rate, constant rate, visit-count exponent.
+    epsilon, rho, alpha, omega : float
+        Exploration rate, Boltzmann temperature (``rho > 0``: Boltzmann exploration,
+        ``epsilon`` unused), constant rate, visit-count exponent.
     counting, intra : bool
         Visit-count rate; intra-option updates.
     max_ep, steps, stop_t : int
@@ -102,6 +104,7 @@ def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, sta
     A = nxt.shape[1]
     K = Q.shape[1] - A
     s, ep_t, episodes, calls, opt_steps, t, bi, in_ep = (int(v) for v in st[:8])
+    decisions, nongreedy = int(st[9]), int(st[10])
     world = _ArrayWorld(nxt, cum, rew, dne, stochastic)
     options = [Option("", opt_avail[k], opt_action[k], opt_arrived[k], 1.0, int(bound[k])) for k in range(K)]
 
@@ -149,9 +152,16 @@ def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, sta
             s, ep_t, episodes, in_ep = int(starts[int(buf[bi] * len(starts))]), 0, episodes + 1, 1
             bi += 1
         acts = act_idx[act_ptr[s]:act_ptr[s + 1]]
-        if buf[bi] < epsilon:          # explore: an available action, in proportion to its weight
+        decisions += 1
+        if rho > 0.0:                  # Boltzmann: p(b) ∝ weight(b) · exp((Q(s, b) − max Q(s)) / ρ)
+            soft = [weights[c] * math.exp((Q[s, c] - best(s)) / rho) for c in acts]
+            cw = list(itertools.accumulate(soft))
+            b = int(next((c for c, w in zip(acts, cw) if buf[bi] * cw[-1] < w), acts[-1]))
+            nongreedy += Q[s, b] < best(s)
+        elif buf[bi] < epsilon:        # explore: an available action, in proportion to its weight
             cw = act_cum[act_ptr[s]:act_ptr[s + 1]]
             b = int(acts[min(np.searchsorted(cw, buf[bi + 1], side="right"), len(acts) - 1)])
+            nongreedy += Q[s, b] < best(s)
         else:                          # greedy; ties drawn in proportion to the weights
             ties = np.flatnonzero(Q[s] == best(s))
             if len(ties) == 1:
@@ -213,6 +223,7 @@ def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, sta
         if d or ep_t >= max_ep or t >= steps:
             in_ep = 0
     st[:8] = (s, ep_t, episodes, calls, opt_steps, t, bi, in_ep)
+    st[9:11] = (decisions, nongreedy)
     return t
 
 

@@ -21,6 +21,7 @@ kernels of :mod:`polhom_logic.kernels`; :func:`smdp_reference` is the learner's 
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -57,6 +58,11 @@ class SMDPResult:
         ``backup="model"``: option executions whose end state found all of the start
         state's :data:`~polhom_logic.kernels.MODEL_ENDS` model slots taken (their weight
         joined the last slot's end state, an approximation); 0 otherwise.
+    temperature : float or None
+        ``exploration="boltzmann"``: the final temperature; None with ε-greedy.
+    nongreedy, decisions : int
+        Choices of an action below the state's best value, and all choices (primitive
+        actions and option calls).
 
     Examples
     --------
@@ -74,6 +80,9 @@ class SMDPResult:
     seconds: float
     names: list = field(default_factory=list)
     model_overflow: int = 0
+    temperature: float | None = None
+    nongreedy: int = 0
+    decisions: int = 0
 
 
 def smdp_update(q_so: float, reward: float, tau: int, q_next_max: float, alpha: float, gamma: float, done: bool) -> float:
@@ -111,6 +120,10 @@ def smdp_update(q_so: float, reward: float, tau: int, q_next_max: float, alpha: 
     return q_so + alpha * (target - q_so)
 
 
+#: ``exploration="boltzmann"``: the temperature decays once per block of this many primitive steps (as
+#: :func:`~polhom_logic.learning.q_learning`'s does).
+TEMPERATURE_BLOCK = 1000
+
 #: ``prefer_weighted``: an action's initial value is ``q_init + TIE_BIAS · (weight − 1)`` (primitive actions weigh 1).
 TIE_BIAS = 1e-9
 
@@ -121,7 +134,9 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
                     eval_starts: int = 100, eval_cap: int = 500,
                     max_episode_steps: int = 1000, v_star: np.ndarray | None = None, table=None,
                     intra_option: bool = True, engine: str = "compiled", episode_starts: str = "task",
-                    prefer_weighted: bool = False, backup: str = "sample", plan_every: int | None = None) -> SMDPResult:
+                    prefer_weighted: bool = False, backup: str = "sample", plan_every: int | None = None,
+                    exploration: str = "epsilon", temperature: float = 1.0, decay: float = 2e-5,
+                    nongreedy_target: float = 0.10) -> SMDPResult:
     """SMDP Q-learning on ``world`` with primitive actions and ``options``.
 
     Parameters
@@ -140,6 +155,18 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
         Exponent of the visit-count rate.
     epsilon : float
         Exploration rate of the ε-greedy choice.
+    exploration : {"epsilon", "boltzmann"}
+        ε-greedy, or the thesis' Boltzmann "soft-max" (Section 3.1.3): an available action
+        ``b`` is drawn with probability ∝ ``weight(b) · exp(Q(s, b) / ρ)``, the temperature
+        ``ρ_t = temperature · exp(−decay · t)`` decaying, as the base policies' learner's
+        does (:func:`~polhom_logic.learning.q_learning`), until the share of choices below
+        the state's best value in a block of 1,000 primitive steps falls to
+        ``nongreedy_target``, and held there (thesis Section 7.1.1: "until the exploration
+        drops to approximately 10%"). ``epsilon`` is then unused.
+    temperature, decay : float
+        ``ρ_0`` (in units of Q) and ``λ`` per primitive step, with ``exploration="boltzmann"``.
+    nongreedy_target : float
+        Where the temperature stops decaying.
     q_init : float
         Initial value of every available action.
     seed : int or None
@@ -233,6 +260,11 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
         raise ParameterError(f"alpha: expected a learning rate in (0, 1] or None, got {alpha!r}")
     check_engine(engine)
     schedule = _schedule(eval_at, eval_every, steps, eval_share)
+    if exploration not in ("epsilon", "boltzmann"):
+        raise ParameterError(f"exploration: expected 'epsilon' or 'boltzmann', got {exploration!r}")
+    if exploration == "boltzmann" and not (temperature > 0 and decay >= 0 and 0.0 <= nongreedy_target < 1.0):
+        raise ParameterError("temperature, decay, nongreedy_target: expected temperature > 0, decay >= 0 and a share "
+                             f"in [0, 1), got {temperature!r}, {decay!r}, {nongreedy_target!r}")
     if backup not in ("sample", "model"):
         raise ParameterError(f"backup: expected 'sample' or 'model', got {backup!r}")
     if plan_every is not None:
@@ -334,14 +366,30 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
     next_eval = evaluate_due()
     next_plan, n_plans = (plan_every or steps + 1), 0
     vwork = np.zeros(S)
+    boltzmann = exploration == "boltzmann"
+    rho = float(temperature) if boltzmann else 0.0
+    held = not boltzmann
+    DECISIONS, NONGREEDY = SMDP_STATE.index("decisions"), SMDP_STATE.index("nongreedy")
+    block_t, block_d, block_n = 0, 0, 0            # where the temperature's current block began
+    next_block = TEMPERATURE_BLOCK if boltzmann else steps + 1
     while st[T] < steps:
         if st[BI] + need > len(buf):
             buf = rng.random(len(buf))
             st[BI] = 0
         run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, learn_from, nxt_w, cum, rew_w, done_w, not det,
             tn, tr, tdone, ttau, path_ptr, *path, opt_action, opt_avail, opt_arrived, bound,
-            gamma, gpow, epsilon, const_alpha, omega, counting, intra_option, max_episode_steps, steps,
-            min(next_eval, next_plan, steps), buf, need, st, seen, model, counts, ends, wts, rsum, n_opt)
+            gamma, gpow, epsilon, rho, const_alpha, omega, counting, intra_option, max_episode_steps, steps,
+            min(next_eval, next_plan, next_block, steps), buf, need, st, seen, model, counts, ends, wts, rsum, n_opt)
+        if not held and st[T] >= next_block:       # a block ended: decay the temperature, or hold it from now on
+            made, below = st[DECISIONS] - block_d, st[NONGREEDY] - block_n
+            if made and below / made <= nongreedy_target:
+                held = True
+            else:
+                rho *= math.exp(-decay * (int(st[T]) - block_t))
+            block_t, block_d, block_n = int(st[T]), int(st[DECISIONS]), int(st[NONGREEDY])
+            next_block = block_t + TEMPERATURE_BLOCK
+        elif held:
+            next_block = steps + 1
         while plan_every and st[T] >= next_plan:      # an option may carry t past several sweep points: one sweep each
             sweep(Q, visits, counts, nxt_w, rew_w, done_w, gamma, ends, wts, rsum, n_opt, vwork, n_plans % 2 == 1)
             n_plans += 1
@@ -351,7 +399,8 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
     names = list(world.action_names) + [o.name for o in options]
     return SMDPResult(q=Q, curve=curve, steps=int(st[T]), episodes=int(st[EPISODES]), option_calls=int(st[CALLS]),
                       option_steps=int(st[OPT_STEPS]), seconds=time.perf_counter() - tic, names=names,
-                      model_overflow=int(st[OVERFLOW]))
+                      model_overflow=int(st[OVERFLOW]), temperature=rho if boltzmann else None,
+                      nongreedy=int(st[SMDP_STATE.index("nongreedy")]), decisions=int(st[SMDP_STATE.index("decisions")]))
 
 
 def _schedule(eval_at, eval_every: int, steps: int, share: float = 0.01) -> np.ndarray:
