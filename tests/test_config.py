@@ -95,6 +95,8 @@ def test_q_init_reaches_every_condition_s_learner(tmp_path, capsys):
 @pytest.mark.parametrize("argv, message", [
     (["run", "E1", "--q-init", "inf"], "argument --q-init: expected an initial action value in [-1000000.0, 1000000.0], got 'inf'"),
     (["run", "E4", "--q-init", "-25"], "--q-init: E4 learns no new task (it is for E1-E3 and E6)"),
+    (["run", "E1", "--learner", "thesis"], "--learner: E1 has one learner (the two regimes are E3's and E6's)"),
+    (["run", "E3", "--learner", "dyna"], "argument --learner: invalid choice: 'dyna' (choose from"),
 ])
 def test_bad_q_init_is_one_line(tmp_path, capsys, argv, message):
     assert main(argv + ["--out", str(tmp_path / "o")]) == 2
@@ -105,4 +107,6 @@ def test_q_init_checked_before_any_work(tmp_path):
     from polhom_logic.experiments import run_clean
     with pytest.raises(PolhomError, match=r"^q_init: expected a finite number, got True$"):
         run_clean(tmp_path / "o", q_init=True, progress=False)
+    with pytest.raises(PolhomError, match=r"^learner: expected one of 'strong', 'thesis', got 'dyna'$"):
+        run_clean(tmp_path / "o", learner="dyna", progress=False)
     assert not (tmp_path / "o").exists()

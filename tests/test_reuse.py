@@ -189,3 +189,41 @@ def test_a_curve_floor_is_the_tasks_never_finishing_return_with_no_silent_defaul
     assert never_finishing_return(-0.25, 0.99) == pytest.approx(-25.0)
     with pytest.raises(ParameterError, match=r"^gamma: expected a discount in \(0, 1\) for a curve's floor, got 1$"):
         never_finishing_return(-0.25, 1)
+
+
+def test_random_options_control_for_the_skills_availability_weight_and_length():
+    """The control of temporally extended exploration: where and how heavily each skill is offered, for as many
+    steps as it runs on average, but repeating one random action (no skill knowledge)."""
+    from polhom_logic.datasets import load_reach_door_skill
+    from polhom_logic.reuse import option_lengths, random_options
+    w = GridWorld("e1_four_rooms", ReachDoor(goal=0))
+    skills = general_options(load_reach_door_skill(), w, weight=2.0)
+    lengths = option_lengths(w, skills)
+    rand = random_options(skills, w, seed=3)
+    assert [o.name for o in rand] == [f"random[{o.name}]" for o in skills]
+    for o, r, n in zip(skills, rand, lengths):
+        assert np.array_equal(r.available, o.available) and r.weight == o.weight == 2.0
+        assert r.bound == int(np.ceil(n)) and not r.arrived.any()
+        acts = np.unique(r.action[r.available])
+        assert len(acts) == 1 and np.all(r.action[~r.available] == -1)       # one action, repeated
+    # the actions are a permutation of the primitives over the options: none is favoured
+    firsts = [int(r.action[r.available][0]) for r in rand]
+    assert len(set(firsts[:w.n_actions])) == min(len(rand), w.n_actions)
+    # they run no longer than their bound, and from some start longer than one step
+    runs = option_lengths(w, rand)
+    assert np.all(runs <= [r.bound for r in rand]) and np.all(runs > 1)
+    # seeded: the same seed, the same options; another seed, other actions somewhere
+    again = random_options(skills, w, seed=3)
+    assert all(np.array_equal(a.action, b.action) for a, b in zip(rand, again))
+    assert any(not np.array_equal(a.action, b.action) for a, b in zip(rand, random_options(skills, w, seed=4)))
+
+
+def test_option_lengths_golden_on_a_corridor():
+    """FORWARD facing east, available on x = 1..4 of the corridor: from x it runs until it leaves them at x = 5,
+    5 - x steps (4, 3, 2, 1: mean 2.5, exact in a deterministic world); an option available nowhere: 0."""
+    from polhom_logic.reuse import option_lengths
+    w = _corridor()
+    opt = _forward_option(w, range(1, 5))
+    opt.arrived = w.goal_mask.copy()
+    assert option_lengths(w, [opt, Option("none", np.zeros(w.n_states, bool), np.full(w.n_states, -1),
+                                          w.goal_mask.copy())]).tolist() == [2.5, 0.0]

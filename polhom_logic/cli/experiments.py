@@ -80,7 +80,8 @@ def _cmd_run(args) -> int:
 
     check = check_jobs(args.jobs)
     where = dict(jobs=check, backend=args.backend, scheduler=args.scheduler, progress=not args.no_progress)
-    given = {k: getattr(args, k) for k in ("runs", "seed", "steps", "source", "q_init") if getattr(args, k) is not None}
+    given = {k: getattr(args, k) for k in ("runs", "seed", "steps", "source", "q_init", "learner")
+             if getattr(args, k) is not None}
     settings: dict = {}
     if args.config is not None:
         from ..experiments.config import load_config
@@ -95,6 +96,8 @@ def _cmd_run(args) -> int:
         if "q_init" in given:
             raise TaskError(f"--q-init: {args.experiment} learns no new task (it is for E1-E3 and E6)")
         settings.pop("runs", None), settings.pop("steps", None)
+    if "learner" in given and args.experiment not in ("E3", "E6"):
+        raise TaskError(f"--learner: {args.experiment} has one learner (the two regimes are E3's and E6's)")
     if args.experiment in ("E1", "E2", "E3", "E6"):
         if args.experiment in ("E1", "E2"):
             r = run_reuse(args.out, stochastic=args.experiment == "E2", **settings, **where)

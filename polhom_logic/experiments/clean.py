@@ -12,7 +12,10 @@
   (pick) and per trash can (drop). PICK and DROP act as the world's PICK-DROP.
 
 Conditions, as in E1: primitive actions only, primitives plus the general policies, and
-primitives plus the untransformed training policies (naive transfer).
+primitives plus the untransformed training policies (naive transfer); and a control, primitives
+plus random options of the general policies' lengths (:func:`~polhom_logic.reuse.random_options`:
+temporally extended exploration without skill knowledge). Two learners, every condition the same
+(:data:`LEARNERS`): the strong one (model backups and planning sweeps) and the thesis' own.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from pathlib import Path
 from ..abstraction import abstract_policies, verify_homomorphism
 from ..domain import CleanRooms, DropObject, GridWorld, PickObject, load_map
 from ..exceptions import ParameterError
-from ..reuse import general_options, source_options
+from ..reuse import general_options, option_lengths, random_options, source_options
 from ..utility import UtilityGain, choose_action_set, sample_tasks
 from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init, check_runs, learn_policies, on_engine,
                      progress_bar, write_general, write_results)
@@ -30,7 +33,7 @@ from .checkpoint import RUNS_FOLDER
 from .reuse import E1_TRAINING, LEARNER, _world_outputs, reach_door_specs, run_conditions
 from .tables import _markdown
 
-__all__ = ["run_clean", "object_specs", "CLEAN_STEPS", "CLEAN_EVAL_EVERY", "CLEAN_LEARNER"]
+__all__ = ["run_clean", "object_specs", "CLEAN_STEPS", "CLEAN_EVAL_EVERY", "CLEAN_LEARNER", "THESIS_LEARNER", "LEARNERS"]
 
 E6_TRAINING = ("e6_objects_two_rooms", "e6_objects_four_rooms")
 #: Primitive steps per learning run, per experiment: E3's naive transfer needs 20M to reach 90% of the optimum
@@ -48,6 +51,14 @@ CLEAN_EVAL_EVERY = {"E3": 20_000, "E6": 50_000}
 # A sweep every 2,500 steps was 15% faster to 90% for primitives in E6 but took E6 to 792 s,
 # over its 10-minute budget (docs/decisions.md)
 CLEAN_LEARNER = dict(LEARNER, backup="model", plan_every=5000)
+#: The thesis-faithful learner (Sections 3.1.2, 3.1.3, 3.2.3 and 7.1.1): sampled SMDP Q-learning at the
+#: rate 1/(1 + visits), Boltzmann exploration whose temperature decays until ~10% of the choices are
+#: not greedy (the base policies' schedule, :func:`~polhom_logic.learning.q_learning`), Q0 = 0, no
+#: model and no planning. Exploration weights and ties as for the strong learner.
+THESIS_LEARNER = dict(LEARNER, epsilon=0.0, omega=1.0, backup="sample", exploration="boltzmann", temperature=1.0,
+                      decay=2e-5, nongreedy_target=0.10)
+#: ``run_clean(learner=...)``: the two regimes every CLEAN ROOMS result is reported in.
+LEARNERS = {"strong": CLEAN_LEARNER, "thesis": THESIS_LEARNER}
 
 
 def object_specs(kind: str, worlds=E6_TRAINING) -> list[PolicySpec]:
@@ -85,7 +96,7 @@ def _abstract(graphs, grammar, eps, seed, trajectories, max_states):
 def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, jobs: int = 1, steps: int | None = None,
               source: str = "learned", progress: bool = True, trajectories: int | None = None,
               max_states: int | None = None, door_training=None, object_training=E6_TRAINING,
-              backend: str = "loky", scheduler: str | None = None, q_init: float = 0.0) -> dict:
+              backend: str = "loky", scheduler: str | None = None, q_init: float = 0.0, learner: str = "strong") -> dict:
     """Run E3 or E6 into ``out``; returns the content of ``results.json``.
 
     Parameters
@@ -111,6 +122,9 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     q_init : float
         Every condition's initial action value (default 0, :data:`CLEAN_LEARNER`'s; the
         floor ``-25`` is a learner with no optimism: ``docs/results.md``, "what limits").
+    learner : {"strong", "thesis"}
+        Every condition's learner (:data:`LEARNERS`): model backups with planning sweeps,
+        or the thesis' sampled SMDP Q-learning with Boltzmann exploration.
 
     Returns
     -------
@@ -123,17 +137,19 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     ...     r = run_clean(d, runs=1, steps=3000, source="optimal", max_states=3, trajectories=10, progress=False,
     ...                   door_training=(("e1_two_rooms", (0,)),))
     >>> sorted(c for c in r["worlds"]["e3_clean_rooms"] if not c.startswith("_"))
-    ['general', 'naive', 'primitive']
+    ['general', 'naive', 'primitive', 'random']
     """
     if experiment not in ("E3", "E6"):
         raise ParameterError(f"experiment: expected 'E3' or 'E6', got {experiment!r}")
     jobs, runs, backend = check_jobs(jobs), check_runs(runs), check_backend(backend)
     steps = CLEAN_STEPS[experiment] if steps is None else steps
     q_init = check_q_init(q_init)
+    if learner not in LEARNERS:
+        raise ParameterError(f"learner: expected one of {', '.join(map(repr, LEARNERS))}, got {learner!r}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     timer = Timer()
-    bar = progress_bar(3 * runs, experiment, progress)
+    bar = progress_bar(4 * runs, experiment, progress)
     skills = {}
     groups = {}
     if experiment == "E3":
@@ -164,8 +180,11 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     for n in aset.chosen:
         gp, kind = skills[n]
         options += general_options(gp, world, name=n, kind=kind, weight=aset.weights[n])
-    conditions = {"primitive": [], "general": options, "naive": source_options(all_graphs, world)}
-    settings = dict(CLEAN_LEARNER, q_init=q_init, steps=steps, eval_starts=100, eval_at="fine",
+    conditions = {"primitive": [], "general": options, "naive": source_options(all_graphs, world),
+                  "random": random_options(options, world, seed=seed)}
+    lengths = {c: dict(zip((o.name for o in opts), option_lengths(world, opts, seed=seed).round(2).tolist()))
+               for c, opts in conditions.items() if c in ("general", "random")}
+    settings = dict(LEARNERS[learner], q_init=q_init, steps=steps, eval_starts=100, eval_at="fine",
                     eval_share=min(0.01, CLEAN_EVAL_EVERY[experiment] / steps))
     bar.set_postfix_str(world.grid.name)
     r = run_conditions(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
@@ -175,6 +194,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     summary, plot = _world_outputs(out, world.grid.name, r, conditions, f"{experiment}: {world.grid.name} (clean rooms, stochastic)")
     results = {
         "experiment": experiment, "seed": seed, "runs": runs, "stochastic": True, "source": source, "learner": settings,
+        "regime": learner, "option_lengths": lengths,
         "policies": infos, "general_policies": general, "action_set": aset.to_dict(),
         "worlds": {world.grid.name: summary}, "curve_plots": {world.grid.name: plot},
         "seconds": {**timer.parts, "total": timer.total},

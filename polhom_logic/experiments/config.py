@@ -87,13 +87,17 @@ def _source(v):
     return v in ("learned", "optimal"), "'learned' or 'optimal'"
 
 
+def _learner(v):
+    return v in ("strong", "thesis"), "'strong' or 'thesis'"
+
+
 COMMON = {"experiment": _str, "seed": _int(0, 2**32 - 1), "source": _source, "trajectories": _int(1, 10**6)}
 REUSE = {"runs": _int(1, MAX_RUNS), "steps": _int(1, 10**10), "max_states": _int(1, 10**6), "q_init": _number}
 KEYS = {
     "E1": {**COMMON, **REUSE, "epsilon": _unit, "grammar": _str, "conditions": _conditions, "novel": _strings,
            "training": _training},
-    "E3": {**COMMON, **REUSE, "door_training": _training},
-    "E6": {**COMMON, **REUSE, "door_training": _training, "object_training": _strings},
+    "E3": {**COMMON, **REUSE, "door_training": _training, "learner": _learner},
+    "E6": {**COMMON, **REUSE, "door_training": _training, "object_training": _strings, "learner": _learner},
     "E4": {**COMMON, "epsilon": _unit, "worlds": _strings, "eval_trajectories": _int(1, 10**6)},
 }
 KEYS["E2"], KEYS["E5"] = KEYS["E1"], KEYS["E4"]

@@ -63,11 +63,15 @@ def _markdown(r: dict) -> str:
     what = ("CLEAN ROOMS with general policies as options" if "general_policies" in r else
             f"a skill reused on the task {r['goal']} of {r['map']}" if isinstance(r.get("goal"), dict) else
             "REACH DOOR reused in novel worlds")
-    learner = {k: r["learner"][k] for k in ("epsilon", "q_init", "alpha", "omega", "backup", "plan_every", "prefer_weighted", "eval_every", "eval_at")
+    learner = {k: r["learner"][k] for k in ("epsilon", "q_init", "alpha", "omega", "backup", "plan_every", "prefer_weighted",
+                                            "exploration", "temperature", "decay", "nongreedy_target", "eval_every", "eval_at")
                if k in r["learner"]}
     lines = [f"# {r['experiment']}: {what} ({'stochastic' if r['stochastic'] else 'deterministic'})", "",
              f"seed {r['seed']}, {r['runs']} runs per condition, {r['learner']['steps']:,} primitive steps per run, "
-             f"learner {learner}; {r['seconds']['total']:.1f} s.", ""]
+             f"learner {(r['regime'] + ' ') if r.get('regime') else ''}{learner}; {r['seconds']['total']:.1f} s.", ""]
+    if r.get("option_lengths"):
+        lines += ["Mean primitive steps per option call (from up to 200 available starts each): " + "; ".join(
+            f"{c} " + ", ".join(f"{n} {v:.1f}" for n, v in opts.items()) for c, opts in r["option_lengths"].items()) + ".", ""]
     for name, gp in r.get("general_policies", {}).items():
         lines += [f"General policy {name}: {gp['abstract_states']} abstract states, covering "
                   + ", ".join(f"{100 * c['share']:.0f}%" for c in gp["coverage"])

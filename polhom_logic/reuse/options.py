@@ -35,8 +35,8 @@ from ..features.observe import observations
 from ..kernels import SLIP_VISITS
 from ..policy import world_of
 
-__all__ = ["Option", "ChainOption", "general_options", "source_options", "shortest_path_option", "run_option", "bindings",
-           "in_binding_rooms"]
+__all__ = ["Option", "ChainOption", "general_options", "source_options", "random_options", "option_lengths",
+           "shortest_path_option", "run_option", "bindings", "in_binding_rooms"]
 
 
 @dataclass
@@ -310,6 +310,90 @@ def source_options(graphs, world: MDP, *, names=None, weight: float = 1.0, bound
         label = names[k] if names is not None else f"source[{graph.graph.get('policy_id') or k}]"
         out.append(Option(label, available, np.where(available, action, -1), arrived, weight, bound))
     return out
+
+
+def option_lengths(world: MDP, options, *, starts: int = 200, gamma: float = 0.99, seed: int = 0) -> np.ndarray:
+    """Each option's mean primitive steps per call, from up to ``starts`` of its available states.
+
+    The starts are drawn without replacement (all of them when there are fewer), each
+    run once with :func:`run_option`; a stochastic world's outcomes are drawn from the
+    same seeded generator.
+
+    Parameters
+    ----------
+    world : MDP
+    options : sequence of Option
+    starts : int
+    gamma : float
+    seed : int
+
+    Returns
+    -------
+    ndarray of float, shape (len(options),)
+        0 for an option available nowhere.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> w = GridWorld("e1_two_rooms", ReachDoor(goal=0))
+    >>> option_lengths(w, general_options(load_reach_door_skill(), w)).round(2).tolist()
+    [4.78]
+    """
+    rng = np.random.default_rng([seed, 23])
+    out = np.zeros(len(options))
+    for k, o in enumerate(options):
+        where = np.flatnonzero(o.available)
+        if len(where):
+            picked = rng.choice(where, size=min(starts, len(where)), replace=False)
+            out[k] = np.mean([run_option(world, o, int(s), gamma, rng)[2] for s in picked])
+    return out
+
+
+def random_options(options, world: MDP, *, seed: int = 0, starts: int = 200) -> list[Option]:
+    """The control of temporally extended exploration without skill knowledge: one random option per option.
+
+    ``random[NAME]`` is available where ``NAME`` is, with its exploration weight, and
+    repeats one primitive action until it makes no progress (:func:`run_option`) or has
+    run as many steps as ``NAME`` takes on average (:func:`option_lengths`, rounded up):
+    the action repeat of temporally-extended ε-greedy exploration (Dabney, Ostrovski and
+    Barreto 2021). The actions are a seeded random permutation of the primitive actions,
+    repeated over the options, so no action is favoured. It has no goal of its own.
+
+    Parameters
+    ----------
+    options : sequence of Option
+        The skills' options it controls for.
+    world : MDP
+    seed : int
+        Seeds the actions and the length estimate.
+    starts : int
+        Starts per option for :func:`option_lengths`.
+
+    Returns
+    -------
+    list of Option
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, ReachDoor
+    >>> from polhom_logic.datasets import load_reach_door_skill
+    >>> w = GridWorld("e1_two_rooms", ReachDoor(goal=0))
+    >>> [(o.name, o.bound, int(o.available.sum())) for o in random_options(general_options(load_reach_door_skill(), w), w)]
+    [('random[reach_door[0]]', 5, 63)]
+
+    References
+    ----------
+    W. Dabney, G. Ostrovski and A. Barreto, "Temporally-extended ε-greedy exploration",
+    ICLR 2021.
+    """
+    options = list(options)
+    lengths = option_lengths(world, options, starts=starts, seed=seed)
+    rng = np.random.default_rng([seed, 29])
+    actions = np.concatenate([rng.permutation(world.n_actions) for _ in range(len(options) // world.n_actions + 1)])
+    return [Option(f"random[{o.name}]", o.available.copy(), np.where(o.available, actions[k], -1),
+                   np.zeros(world.n_states, dtype=bool), o.weight, max(1, int(np.ceil(lengths[k]))))
+            for k, o in enumerate(options)]
 
 
 def shortest_path_option(world: MDP, name: str, done, available=None, *, weight: float = 1.0,
