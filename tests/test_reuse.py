@@ -201,17 +201,21 @@ def test_random_options_control_for_the_skills_availability_weight_and_length():
     lengths = option_lengths(w, skills)
     rand = random_options(skills, w, seed=3)
     assert [o.name for o in rand] == [f"random[{o.name}]" for o in skills]
+    live = ~w.goal_mask
     for o, r, n in zip(skills, rand, lengths):
         assert np.array_equal(r.available, o.available) and r.weight == o.weight == 2.0
         assert r.bound == int(np.ceil(n)) and not r.arrived.any()
-        acts = np.unique(r.action[r.available])
-        assert len(acts) == 1 and np.all(r.action[~r.available] == -1)       # one action, repeated
+        # it starts where the skill does and goes on anywhere the episode does, repeating one action
+        assert np.array_equal(r.may_run, live) and np.array_equal(o.may_run, o.available)
+        acts = np.unique(r.action[live])
+        assert len(acts) == 1 and np.all(r.action[~live] == -1)
     # the actions are a permutation of the primitives over the options: none is favoured
     firsts = [int(r.action[r.available][0]) for r in rand]
     assert len(set(firsts[:w.n_actions])) == min(len(rand), w.n_actions)
-    # they run no longer than their bound, and from some start longer than one step
+    # they run no longer than their bound; the ones that walk (FORWARD) run longer than one step
     runs = option_lengths(w, rand)
-    assert np.all(runs <= [r.bound for r in rand]) and np.all(runs > 1)
+    forward = [k for k, r in enumerate(rand) if w.action_names[r.action[r.available][0]] == "FORWARD"]
+    assert np.all(runs <= [r.bound for r in rand]) and forward and np.all(runs[forward] > 1)
     # seeded: the same seed, the same options; another seed, other actions somewhere
     again = random_options(skills, w, seed=3)
     assert all(np.array_equal(a.action, b.action) for a, b in zip(rand, again))

@@ -61,7 +61,10 @@ class MacroTable(NamedTuple):
 
 
 def _option_arrays(world: MDP, options: list[Option]):
-    """The options' tables stacked for the kernels: action, available, arrived (``(K, S)``) and bounds."""
+    """The options' tables stacked for the kernels: action, where each may run, arrived (``(K, S)``) and bounds.
+
+    The kernels read ``opt_avail`` as where an option may go on (:attr:`Option.may_run`);
+    where it may start is the learner's Q-table (``-inf`` elsewhere)."""
     chain = next((o.name for o in options if isinstance(o, ChainOption)), None)
     if chain is not None and world.stochastic:
         raise ParameterError(f"option {chain!r}: a call-and-return skill runs in deterministic worlds "
@@ -71,7 +74,7 @@ def _option_arrays(world: MDP, options: list[Option]):
     avail = np.zeros((K, S), dtype=np.bool_)
     arrived = np.zeros((K, S), dtype=np.bool_)
     for k, o in enumerate(options):
-        act[k], avail[k], arrived[k] = o.action, o.available, o.arrived
+        act[k], avail[k], arrived[k] = o.action, o.may_run, o.arrived
     bound = np.array([o.bound for o in options], dtype=np.int64)
     return act, avail, arrived, bound
 

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..domain.mdp import MDP, draw_outcome
+from ..domain.mdp import MDP, draw_outcome, terminal_states
 from ..exceptions import ParameterError
 from ..features.observe import observations
 from ..kernels import SLIP_VISITS
@@ -57,13 +57,17 @@ class Option:
         Exploration weight (primitive actions have 1).
     bound : int
         It ends after this many primitive steps.
+    continues : ndarray of bool, shape (n_states,), optional
+        Where it goes on once started (it ends on leaving them); default where it is
+        available. Wider for an option that may start only where another does but run
+        anywhere (:func:`random_options`).
 
     Examples
     --------
     >>> import numpy as np
     >>> o = Option("stay", np.array([True, False]), np.array([0, -1]), np.array([False, True]))
-    >>> o.weight, o.bound
-    (1.0, 100)
+    >>> o.weight, o.bound, o.may_run.tolist()
+    (1.0, 100, [True, False])
     """
 
     name: str
@@ -72,6 +76,12 @@ class Option:
     arrived: np.ndarray
     weight: float = 1.0
     bound: int = 100
+    continues: np.ndarray | None = None
+
+    @property
+    def may_run(self) -> np.ndarray:
+        """Where the option may be while it runs: ``continues``, else where it is available."""
+        return self.available if self.continues is None else self.continues
 
 
 @dataclass
@@ -353,12 +363,13 @@ def option_lengths(world: MDP, options, *, starts: int = 200, gamma: float = 0.9
 def random_options(options, world: MDP, *, seed: int = 0, starts: int = 200) -> list[Option]:
     """The control of temporally extended exploration without skill knowledge: one random option per option.
 
-    ``random[NAME]`` is available where ``NAME`` is, with its exploration weight, and
-    repeats one primitive action until it makes no progress (:func:`run_option`) or has
-    run as many steps as ``NAME`` takes on average (:func:`option_lengths`, rounded up):
-    the action repeat of temporally-extended ε-greedy exploration (Dabney, Ostrovski and
-    Barreto 2021). The actions are a seeded random permutation of the primitive actions,
-    repeated over the options, so no action is favoured. It has no goal of its own.
+    ``random[NAME]`` starts where ``NAME`` is available, with its exploration weight, and
+    repeats one primitive action, anywhere the episode goes on, until it makes no progress
+    (:func:`run_option`) or has run as many steps as ``NAME`` takes on average
+    (:func:`option_lengths`, rounded up): the action repeat of temporally-extended
+    ε-greedy exploration (Dabney, Ostrovski and Barreto 2021). The actions are a seeded
+    random permutation of the primitive actions, repeated over the options, so no action
+    is favoured. It has no goal of its own.
 
     Parameters
     ----------
@@ -391,8 +402,10 @@ def random_options(options, world: MDP, *, seed: int = 0, starts: int = 200) -> 
     lengths = option_lengths(world, options, starts=starts, seed=seed)
     rng = np.random.default_rng([seed, 29])
     actions = np.concatenate([rng.permutation(world.n_actions) for _ in range(len(options) // world.n_actions + 1)])
-    return [Option(f"random[{o.name}]", o.available.copy(), np.where(o.available, actions[k], -1),
-                   np.zeros(world.n_states, dtype=bool), o.weight, max(1, int(np.ceil(lengths[k]))))
+    anywhere = ~terminal_states(world)
+    return [Option(f"random[{o.name}]", o.available.copy(), np.where(anywhere, actions[k], -1),
+                   np.zeros(world.n_states, dtype=bool), o.weight, max(1, int(np.ceil(lengths[k]))),
+                   continues=anywhere | o.available)
             for k, o in enumerate(options)]
 
 
@@ -517,7 +530,7 @@ def run_option(world: MDP, opt: Option, s: int, gamma: float, rng=None, path: li
         tau += 1
         if done[cur, a, k]:
             return s2, total, tau, True
-        if opt.arrived[s2] or not opt.available[s2] or tau >= opt.bound:
+        if opt.arrived[s2] or not opt.may_run[s2] or tau >= opt.bound:
             return s2, total, tau, False
         visits[s2] = visits.get(s2, 0) + 1
         if visits[s2] > limit:
