@@ -368,3 +368,18 @@ def test_cumulative_weights_are_numpy_s_per_state(segments):
         if seg:
             c = np.cumsum(np.array(seg))
             assert got[ptr[s]:ptr[s + 1]].tolist() == (c / c[-1]).tolist()
+
+
+def test_options_from_the_floor_are_tried_only_by_exploration():
+    """option_q_init: the options' own initial value. At the floor with ε = 0 no option is ever called (the greedy
+    choice takes an untried primitive first); from 0 they are; the primitives' values start where they did."""
+    w = _rooms(False)
+    kw = dict(steps=3000, seed=2, eval_every=1000, max_episode_steps=50)
+    floor = w.step_reward / (1 - 0.99)
+    greedy = smdp_q_learning(w, _options(w), epsilon=0.0, option_q_init=floor, **kw)
+    assert greedy.option_calls == 0
+    assert smdp_q_learning(w, _options(w), epsilon=0.0, **kw).option_calls > 0
+    explore = smdp_q_learning(w, _options(w), option_q_init=floor, **kw)
+    assert explore.option_calls > 0
+    with pytest.raises(ParameterError, match=r"^option_q_init: expected a finite number or None, got 'low'$"):
+        smdp_q_learning(w, _options(w), option_q_init="low", **kw)

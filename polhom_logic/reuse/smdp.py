@@ -136,7 +136,7 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
                     intra_option: bool = True, engine: str = "compiled", episode_starts: str = "task",
                     prefer_weighted: bool = False, backup: str = "sample", plan_every: int | None = None,
                     exploration: str = "epsilon", temperature: float = 1.0, decay: float = 2e-5,
-                    nongreedy_target: float = 0.10) -> SMDPResult:
+                    nongreedy_target: float = 0.10, option_q_init: float | None = None) -> SMDPResult:
     """SMDP Q-learning on ``world`` with primitive actions and ``options``.
 
     Parameters
@@ -169,6 +169,12 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
         Where the temperature stops decaying.
     q_init : float
         Initial value of every available action.
+    option_q_init : float, optional
+        The options' initial value instead (default ``q_init``). The floor, the return
+        of never finishing (``step_reward / (1 − γ)``), makes an option cost no
+        exploration: the greedy choice never picks an untried option over an untried
+        primitive, so options are tried only by exploration draws and kept where their
+        outcomes prove them.
     seed : int or None
         Seeds every random choice (episode starts, exploration, outcomes, evaluation).
     eval_every : int
@@ -294,7 +300,13 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
     avail[terminal_states(world)] = False
     weights = np.concatenate([np.ones(A), [o.weight for o in options]])
     uniform_w = bool(np.all(weights == 1.0))
-    Q = np.where(avail, float(q_init) + (TIE_BIAS * (weights - 1.0) if prefer_weighted else 0.0), NEG)
+    start = np.full(A + K, float(q_init))
+    if option_q_init is not None:
+        if (isinstance(option_q_init, bool) or not isinstance(option_q_init, (int, float, np.number))
+                or not math.isfinite(option_q_init)):
+            raise ParameterError(f"option_q_init: expected a finite number or None, got {option_q_init!r}")
+        start[A:] = float(option_q_init)
+    Q = np.where(avail, start + (TIE_BIAS * (weights - 1.0) if prefer_weighted else 0.0), NEG)
     rows, act_idx = np.nonzero(avail)
     act_ptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=S))]).astype(np.int64)
     w_of = weights[act_idx]
