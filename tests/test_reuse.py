@@ -231,3 +231,18 @@ def test_option_lengths_golden_on_a_corridor():
     opt.arrived = w.goal_mask.copy()
     assert option_lengths(w, [opt, Option("none", np.zeros(w.n_states, bool), np.full(w.n_states, -1),
                                           w.goal_mask.copy())]).tolist() == [2.5, 0.0]
+
+
+def test_curves_file_keeps_each_runs_optimum(tmp_path):
+    """A stochastic world's runs each have their own optimum (their own sample of evaluation starts): the curves
+    file keeps it, so the levels read back are the ones the run summarised (it used to keep the first run's)."""
+    from polhom_logic.reuse import load_curves, save_curves
+    from polhom_logic.reuse.curves import curve_summary
+    steps = np.array([0.0, 1000.0, 2000.0])
+    runs = [Curve(steps, np.array([-25.0, 80.0, 95.0]), 100.0, -25.0),
+            Curve(steps, np.array([-25.0, 80.0, 95.0]), 84.0, -25.0)]
+    save_curves(tmp_path / "c.npz", {"general": runs})
+    back = load_curves(tmp_path / "c.npz")["general"]
+    assert [c.optimal for c in back] == [100.0, 84.0]
+    assert [c.steps_to(0.9) for c in back] == [2000.0, 1000.0] == [c.steps_to(0.9) for c in runs]
+    assert curve_summary(back).to_dict() == curve_summary(runs).to_dict()

@@ -402,8 +402,9 @@ def save_curves(path, curves: dict) -> None:
     ----------
     path : str or os.PathLike
     curves : dict of str to list of Curve
-        Per condition, one curve per run; every curve of the file has the same optimum
-        and floor (one task).
+        Per condition, one curve per run; every curve of the file has the same floor
+        (one task). Each run's optimum is kept (``CONDITION_optimal``): in a stochastic
+        world it is the optimal return from that run's own sample of evaluation starts.
 
     Examples
     --------
@@ -419,7 +420,8 @@ def save_curves(path, curves: dict) -> None:
     first = next(iter(curves.values()))[0]
     atomic_write_npz(path, optimal=np.float64(first.optimal), floor=np.float64(first.floor),
                      **{f"{c}_steps": cs[0].steps for c, cs in curves.items()},
-                     **{f"{c}_returns": np.array([k.returns for k in cs]) for c, cs in curves.items()})
+                     **{f"{c}_returns": np.array([k.returns for k in cs]) for c, cs in curves.items()},
+                     **{f"{c}_optimal": np.array([k.optimal for k in cs], dtype=np.float64) for c, cs in curves.items()})
 
 
 def load_curves(path) -> dict:
@@ -463,8 +465,13 @@ def load_curves(path) -> dict:
         if returns is None or returns.ndim != 2 or steps.ndim != 1 or returns.shape[1] != len(steps):
             raise ParameterError(f"{path}: {c}_returns: expected runs x {len(steps)} returns, got "
                                  f"{None if returns is None else returns.shape}")
-        out[c] = [Curve(steps.astype(float), r.astype(float), float(arrays["optimal"]), float(arrays["floor"]))
-                  for r in returns]
+        # each run's optimum; files written before it was kept have one for all runs
+        optimal = arrays.get(f"{c}_optimal", np.full(len(returns), float(arrays["optimal"])))
+        if optimal.shape != (len(returns),):
+            raise ParameterError(f"{path}: {c}_optimal: expected one optimum per run ({len(returns)}), got "
+                                 f"shape {optimal.shape}")
+        out[c] = [Curve(steps.astype(float), r.astype(float), float(o), float(arrays["floor"]))
+                  for r, o in zip(returns, optimal)]
     if not out:
         raise ParameterError(f"{path}: no learning curves in the file (expected CONDITION_steps and CONDITION_returns)")
     return out
