@@ -96,6 +96,7 @@ def test_q_init_reaches_every_condition_s_learner(tmp_path, capsys):
     (["run", "E1", "--q-init", "inf"], "argument --q-init: expected an initial action value in [-1000000.0, 1000000.0], got 'inf'"),
     (["run", "E4", "--q-init", "-25"], "--q-init: E4 learns no new task (it is for E1-E3 and E6)"),
     (["run", "E1", "--learner", "thesis"], "--learner: E1 has one learner (the two regimes are E3's and E6's)"),
+    (["run", "E5", "--option-q-init", "-25"], "--option-q-init: E5 learns no new task (it is for E1-E3 and E6)"),
     (["run", "E3", "--learner", "dyna"], "argument --learner: invalid choice: 'dyna' (choose from"),
 ])
 def test_bad_q_init_is_one_line(tmp_path, capsys, argv, message):
@@ -109,4 +110,19 @@ def test_q_init_checked_before_any_work(tmp_path):
         run_clean(tmp_path / "o", q_init=True, progress=False)
     with pytest.raises(PolhomError, match=r"^learner: expected one of 'strong', 'thesis', got 'dyna'$"):
         run_clean(tmp_path / "o", learner="dyna", progress=False)
+    with pytest.raises(PolhomError, match=r"^option_q_init: expected a finite number, got True$"):
+        run_clean(tmp_path / "o", option_q_init=True, progress=False)
     assert not (tmp_path / "o").exists()
+
+
+def test_option_q_init_changes_only_the_conditions_with_options(tmp_path):
+    """The options' own initial value: primitive-only is the same learner (the same curves), the skill's is not;
+    the setting is recorded with the learner's."""
+    from polhom_logic.experiments import run_reuse
+    kw = dict(runs=2, steps=3000, seed=4, source="optimal", max_states=8, trajectories=40, conditions=("primitive", "general"),
+              novel=("e1_novel_two_rooms",), training=(("e1_two_rooms", (0,)),), progress=False)
+    base = run_reuse(tmp_path / "a", **kw)
+    floor = run_reuse(tmp_path / "b", option_q_init=-25, **kw)
+    assert "option_q_init" not in base["learner"] and floor["learner"]["option_q_init"] == -25.0
+    a, b = base["worlds"]["e1_novel_two_rooms"], floor["worlds"]["e1_novel_two_rooms"]
+    assert a["primitive"] == b["primitive"] and a["general"] != b["general"]

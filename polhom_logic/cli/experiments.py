@@ -80,7 +80,7 @@ def _cmd_run(args) -> int:
 
     check = check_jobs(args.jobs)
     where = dict(jobs=check, backend=args.backend, scheduler=args.scheduler, progress=not args.no_progress)
-    given = {k: getattr(args, k) for k in ("runs", "seed", "steps", "source", "q_init", "learner")
+    given = {k: getattr(args, k) for k in ("runs", "seed", "steps", "source", "q_init", "option_q_init", "learner")
              if getattr(args, k) is not None}
     settings: dict = {}
     if args.config is not None:
@@ -93,8 +93,10 @@ def _cmd_run(args) -> int:
         raise TaskError("run: expected an experiment (E1-E6) or --config FILE")
     settings.update(given)                      # flags given on the command line win over the file
     if args.experiment in ("E4", "E5"):
-        if "q_init" in given:
-            raise TaskError(f"--q-init: {args.experiment} learns no new task (it is for E1-E3 and E6)")
+        for k in ("q_init", "option_q_init"):
+            if k in given:
+                flag = "--" + k.replace("_", "-")
+                raise TaskError(f"{flag}: {args.experiment} learns no new task (it is for E1-E3 and E6)")
         settings.pop("runs", None), settings.pop("steps", None)
     if "learner" in given and args.experiment not in ("E3", "E6"):
         raise TaskError(f"--learner: {args.experiment} has one learner (the two regimes are E3's and E6's)")

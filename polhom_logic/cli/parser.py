@@ -270,6 +270,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--runs", type=_int_in(1, MAX_RUNS, "a number of runs"), help="learning runs per condition (E1-E3, E6; default 30)")
     s.add_argument("--steps", type=STEPS, help="primitive steps per learning run (default: per experiment)")
     s.add_argument("--q-init", type=Q_INIT, help=Q_INIT_HELP + " (E1-E3, E6)")
+    s.add_argument("--option-q-init", type=Q_INIT, help="E1-E3, E6: the options' initial action value (default: "
+                   "--q-init's; -25, the floor, makes an option cost no exploration: tried only by exploration draws)")
     s.add_argument("--learner", choices=["strong", "thesis"],
                    help="E3/E6: every condition's learner: 'strong' (default; model backups, planning sweeps) or "
                         "'thesis' (sampled SMDP Q-learning, 1/(1+visits) rate, Boltzmann exploration, no planning)")

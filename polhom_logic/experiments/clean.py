@@ -30,7 +30,7 @@ from ..utility import UtilityGain, choose_action_set, sample_tasks
 from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init, check_runs, learn_policies, on_engine,
                      progress_bar, write_general, write_results)
 from .checkpoint import RUNS_FOLDER
-from .reuse import E1_TRAINING, LEARNER, _world_outputs, reach_door_specs, run_conditions
+from .reuse import E1_TRAINING, LEARNER, _world_outputs, option_start, reach_door_specs, run_conditions
 from .tables import _markdown
 
 __all__ = ["run_clean", "object_specs", "CLEAN_STEPS", "CLEAN_EVAL_EVERY", "CLEAN_LEARNER", "THESIS_LEARNER", "LEARNERS"]
@@ -96,7 +96,8 @@ def _abstract(graphs, grammar, eps, seed, trajectories, max_states):
 def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, jobs: int = 1, steps: int | None = None,
               source: str = "learned", progress: bool = True, trajectories: int | None = None,
               max_states: int | None = None, door_training=None, object_training=E6_TRAINING,
-              backend: str = "loky", scheduler: str | None = None, q_init: float = 0.0, learner: str = "strong") -> dict:
+              backend: str = "loky", scheduler: str | None = None, q_init: float = 0.0, learner: str = "strong",
+              option_q_init: float | None = None) -> dict:
     """Run E3 or E6 into ``out``; returns the content of ``results.json``.
 
     Parameters
@@ -125,6 +126,9 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     learner : {"strong", "thesis"}
         Every condition's learner (:data:`LEARNERS`): model backups with planning sweeps,
         or the thesis' sampled SMDP Q-learning with Boltzmann exploration.
+    option_q_init : float, optional
+        The options' initial value (default ``q_init``; at the floor, ``-25``, an option
+        costs no exploration).
 
     Returns
     -------
@@ -144,6 +148,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     jobs, runs, backend = check_jobs(jobs), check_runs(runs), check_backend(backend)
     steps = CLEAN_STEPS[experiment] if steps is None else steps
     q_init = check_q_init(q_init)
+    start = option_start(option_q_init)
     if learner not in LEARNERS:
         raise ParameterError(f"learner: expected one of {', '.join(map(repr, LEARNERS))}, got {learner!r}")
     out = Path(out)
@@ -184,7 +189,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
                   "random": random_options(options, world, seed=seed)}
     lengths = {c: dict(zip((o.name for o in opts), option_lengths(world, opts, seed=seed).round(2).tolist()))
                for c, opts in conditions.items() if c in ("general", "random")}
-    settings = dict(LEARNERS[learner], q_init=q_init, steps=steps, eval_starts=100, eval_at="fine",
+    settings = dict(LEARNERS[learner], **start, q_init=q_init, steps=steps, eval_starts=100, eval_at="fine",
                     eval_share=min(0.01, CLEAN_EVAL_EVERY[experiment] / steps))
     bar.set_postfix_str(world.grid.name)
     r = run_conditions(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,

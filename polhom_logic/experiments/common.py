@@ -79,7 +79,7 @@ def check_runs(runs) -> int:
     return int(runs)
 
 
-def check_q_init(q_init) -> float:
+def check_q_init(q_init, name: str = "q_init") -> float:
     """``q_init`` as a float, checked: every condition's initial action value, a finite number.
 
     The experiments start every value at 0 (:data:`~polhom_logic.experiments.LEARNER`):
@@ -90,6 +90,8 @@ def check_q_init(q_init) -> float:
     Parameters
     ----------
     q_init : float
+    name : str
+        The parameter the message names.
 
     Returns
     -------
@@ -106,7 +108,7 @@ def check_q_init(q_init) -> float:
     """
     ok = isinstance(q_init, (int, float, np.integer, np.floating)) and not isinstance(q_init, bool)
     if not ok or not math.isfinite(q_init):
-        raise ParameterError(f"q_init: expected a finite number, got {q_init!r}")
+        raise ParameterError(f"{name}: expected a finite number, got {q_init!r}")
     return float(q_init)
 
 

@@ -13,6 +13,7 @@ world's goal doors checked) before any work starts too.
     seed = 3
     steps = 100000               # primitive steps per learning run
     q_init = -25.0               # every condition's initial action value (default 0)
+    option_q_init = -25.0        # the options' own (default: q_init's)
     epsilon = 0.0                # the homomorphism's approximation bound
     grammar = "door"             # or a .grammar file
     conditions = ["primitive", "general"]
@@ -92,11 +93,12 @@ def _learner(v):
 
 
 COMMON = {"experiment": _str, "seed": _int(0, 2**32 - 1), "source": _source, "trajectories": _int(1, 10**6)}
-REUSE = {"runs": _int(1, MAX_RUNS), "steps": _int(1, 10**10), "max_states": _int(1, 10**6), "q_init": _number}
+REUSE = {"runs": _int(1, MAX_RUNS), "steps": _int(1, 10**10), "max_states": _int(1, 10**6), "q_init": _number,
+         "option_q_init": _number}
 KEYS = {
     "E1": {**COMMON, **REUSE, "epsilon": _unit, "grammar": _str, "conditions": _conditions, "novel": _strings,
            "training": _training},
-    "E3": {**COMMON, **REUSE, "door_training": _training, "learner": _learner},
+    "E3": {**COMMON, **REUSE, "door_training": _training, "learner": _learner},  # learner: "strong" or "thesis"
     "E6": {**COMMON, **REUSE, "door_training": _training, "object_training": _strings, "learner": _learner},
     "E4": {**COMMON, "epsilon": _unit, "worlds": _strings, "eval_trajectories": _int(1, 10**6)},
 }

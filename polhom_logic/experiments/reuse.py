@@ -177,7 +177,7 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
               source: str = "learned", progress: bool = True, novel=E1_NOVEL, training=E1_TRAINING,
               epsilon: float | None = None, trajectories: int | None = None, max_states: int | None = None,
               backend: str = "loky", scheduler: str | None = None, grammar="door",
-              conditions=CONDITIONS, q_init: float = 0.0) -> dict:
+              conditions=CONDITIONS, q_init: float = 0.0, option_q_init: float | None = None) -> dict:
     """Run E1 (``stochastic=False``) or E2 into ``out``; returns the content of ``results.json``.
 
     Parameters
@@ -211,6 +211,9 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     q_init : float
         Every condition's initial action value (default 0, :data:`LEARNER`'s; see
         :func:`~polhom_logic.experiments.common.check_q_init`).
+    option_q_init : float, optional
+        The options' initial value instead (``smdp_q_learning(option_q_init=...)``;
+        default ``q_init``). At the floor, ``-25``, options cost no exploration.
 
     Returns
     -------
@@ -231,7 +234,7 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     if not conditions or any(c not in CONDITIONS for c in conditions) or len(set(conditions)) != len(conditions):
         raise ParameterError(f"conditions: expected distinct names of {', '.join(CONDITIONS)}, got {list(conditions)}")
     eps = (0.2 if stochastic else 0.0) if epsilon is None else float(epsilon)
-    settings = _learner_settings(stochastic, steps, q_init)
+    settings = _learner_settings(stochastic, steps, q_init, option_q_init)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     timer = Timer()
@@ -282,11 +285,32 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     return results
 
 
-def _learner_settings(stochastic: bool, steps: int | None, q_init: float = 0.0) -> dict:
-    """The learner of every condition: :data:`LEARNER` (its ``q_init`` replaced), the budget (default 150,000 steps;
-    stochastic 400,000), evaluated on the fine schedule (:func:`~polhom_logic.reuse.evaluation_schedule`)."""
+def _learner_settings(stochastic: bool, steps: int | None, q_init: float = 0.0, option_q_init: float | None = None) -> dict:
+    """The learner of every condition: :data:`LEARNER` (its ``q_init`` replaced, and the options' own when given), the
+    budget (default 150,000 steps; stochastic 400,000), evaluated on the fine schedule
+    (:func:`~polhom_logic.reuse.evaluation_schedule`)."""
     steps = (400_000 if stochastic else 150_000) if steps is None else steps
-    return dict(LEARNER, q_init=check_q_init(q_init), steps=steps, eval_at="fine")
+    return dict(LEARNER, q_init=check_q_init(q_init), steps=steps, eval_at="fine", **option_start(option_q_init))
+
+
+def option_start(option_q_init: float | None) -> dict:
+    """``{"option_q_init": value}`` checked, or nothing for None (so a default run's settings and checkpoints are
+    unchanged).
+
+    Parameters
+    ----------
+    option_q_init : float or None
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> option_start(None), option_start(-25)
+    ({}, {'option_q_init': -25.0})
+    """
+    return {} if option_q_init is None else {"option_q_init": check_q_init(option_q_init, "option_q_init")}
 
 
 def _label(world) -> str:

@@ -1,0 +1,82 @@
+"""Why the thesis' learner learns no CLEAN ROOMS task in its budget: its rate, measured.
+
+The thesis regime (``polhom run E3|E6 --learner thesis``) is sampled SMDP Q-learning at
+Mitchell's rate ``1/(1 + visits)`` with Boltzmann exploration. This re-runs its
+primitive-only and general conditions from a finished thesis-regime run folder (its skills,
+action-set weights, learner and seeds) at that rate (``omega = 1``) and at the slower decay
+``(1 + visits)^-0.55`` (``omega = 0.55``, the sampled learner's default), everything else the
+same, and reports per run a lower bound on the learning episodes that finished (reached the
+goal before the 1,000-step cap: the episodes begun beyond the budget's 1,000-step blocks), the
+final temperature, the share of choices below the best value, and the
+normalised greedy return at each quarter of the budget. Writes
+``benchmarks/results/thesis_learner_<experiment>.json``; asserts nothing.
+
+    polhom run E3 --learner thesis --runs 30 --jobs 2 --out runs/E3-thesis
+    python benchmarks/bench_thesis_learner.py --run runs/E3-thesis --runs 4 --jobs 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from polhom_logic._io import atomic_write_json
+from polhom_logic.abstraction import load_skill
+from polhom_logic.domain import CleanRooms, GridWorld, load_map
+from polhom_logic.learning import value_iteration
+from polhom_logic.reuse import general_options, smdp_q_learning
+
+KINDS = {"reach_door": "door", "pick_object": "object", "drop_object": "trash"}
+WORLDS = {"E3": ("e3_clean_rooms", dict(colours=("blue", "red"))), "E6": ("e6_two_floors", {})}
+
+
+def _one(args):
+    run, condition, omega, seed = args
+    r = json.loads((Path(run) / "results.json").read_text())
+    name, task = WORLDS[r["experiment"]]
+    world = GridWorld(load_map(name), CleanRooms(**task), stochastic=True)
+    options = []
+    if condition == "general":
+        for n in r["action_set"]["chosen"]:
+            options += general_options(load_skill(r["general_policies"][n]["files"]["skill"]), world, name=n,
+                                       kind=KINDS[n], weight=r["action_set"]["weights"][n])
+    settings = {k: v for k, v in r["learner"].items() if k not in ("eval_at", "eval_share")}
+    steps = settings.pop("steps")
+    settings["omega"] = omega
+    res = smdp_q_learning(world, options, steps=steps, seed=seed, eval_every=steps // 4, v_star=value_iteration(world)[0],
+                          **settings)
+    return {"condition": condition, "omega": omega, "seed": seed, "steps": steps, "episodes": res.episodes,
+            "finished_at_least": max(0, res.episodes - 1 - steps // 1000), "temperature": res.temperature,
+            "nongreedy": round(res.nongreedy / res.decisions, 3),
+            "normalised": np.round(res.curve.normalised(), 3).tolist()}
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--run", type=Path, required=True, help="a finished polhom run E3|E6 --learner thesis folder")
+    ap.add_argument("--runs", type=int, default=4)
+    ap.add_argument("--jobs", type=int, default=1)
+    args = ap.parse_args(argv)
+    r = json.loads((args.run / "results.json").read_text())
+    seeds = [r["seed"] * 100_000 + k for k in range(args.runs)]
+    todo = [(str(args.run), c, w, s) for c in ("primitive", "general") for w in (1.0, 0.55) for s in seeds]
+    with ProcessPoolExecutor(args.jobs) as ex:
+        rows = list(ex.map(_one, todo))
+    out = {"experiment": r["experiment"], "runs": args.runs, "rows": rows}
+    path = Path(__file__).parent / "results" / f"thesis_learner_{r['experiment']}.json"
+    atomic_write_json(path, out)
+    for c in ("primitive", "general"):
+        for w in (1.0, 0.55):
+            got = [x for x in rows if x["condition"] == c and x["omega"] == w]
+            print(f"{r['experiment']} {c:9s} omega {w}: finished episodes ≥ {[x['finished_at_least'] for x in got]}, "
+                  f"final normalised return {[x['normalised'][-1] for x in got]}, "
+                  f"non-greedy share {[x['nongreedy'] for x in got]}")
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
