@@ -30,7 +30,7 @@ from ..utility import UtilityGain, choose_action_set, sample_tasks
 from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init, check_runs, learn_policies, on_engine,
                      progress_bar, write_general, write_results)
 from .checkpoint import RUNS_FOLDER
-from .reuse import E1_TRAINING, LEARNER, _world_outputs, option_start, reach_door_specs, run_conditions
+from .reuse import E1_TRAINING, LEARNER, _option_start, _world_outputs, reach_door_specs, run_conditions
 from .tables import _markdown
 
 __all__ = ["run_clean", "object_specs", "CLEAN_STEPS", "CLEAN_EVAL_EVERY", "CLEAN_LEARNER", "THESIS_LEARNER", "LEARNERS"]
@@ -148,7 +148,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     jobs, runs, backend = check_jobs(jobs), check_runs(runs), check_backend(backend)
     steps = CLEAN_STEPS[experiment] if steps is None else steps
     q_init = check_q_init(q_init)
-    start = option_start(option_q_init)
+    start = _option_start(option_q_init)
     if learner not in LEARNERS:
         raise ParameterError(f"learner: expected one of {', '.join(map(repr, LEARNERS))}, got {learner!r}")
     out = Path(out)

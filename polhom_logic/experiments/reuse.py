@@ -290,10 +290,10 @@ def _learner_settings(stochastic: bool, steps: int | None, q_init: float = 0.0, 
     budget (default 150,000 steps; stochastic 400,000), evaluated on the fine schedule
     (:func:`~polhom_logic.reuse.evaluation_schedule`)."""
     steps = (400_000 if stochastic else 150_000) if steps is None else steps
-    return dict(LEARNER, q_init=check_q_init(q_init), steps=steps, eval_at="fine", **option_start(option_q_init))
+    return dict(LEARNER, q_init=check_q_init(q_init), steps=steps, eval_at="fine", **_option_start(option_q_init))
 
 
-def option_start(option_q_init: float | None) -> dict:
+def _option_start(option_q_init: float | None) -> dict:
     """``{"option_q_init": value}`` checked, or nothing for None (so a default run's settings and checkpoints are
     unchanged).
 
@@ -307,7 +307,7 @@ def option_start(option_q_init: float | None) -> dict:
 
     Examples
     --------
-    >>> option_start(None), option_start(-25)
+    >>> _option_start(None), _option_start(-25)
     ({}, {'option_q_init': -25.0})
     """
     return {} if option_q_init is None else {"option_q_init": check_q_init(option_q_init, "option_q_init")}

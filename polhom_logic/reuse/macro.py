@@ -158,7 +158,7 @@ def _with_chains(world: MDP, options: list, gamma: float) -> MacroTable:
                 disc *= t.discount[cur, c]
                 tau += int(t.steps[cur, c])
                 s2, done = int(t.next[cur, c]), bool(t.done[cur, c])
-                if done or o.arrived[s2] or not o.available[s2] or tau >= o.bound or s2 in seen:
+                if done or o.arrived[s2] or not o.may_run[s2] or tau >= o.bound or s2 in seen:
                     break
                 seen.add(s2)
                 cur = s2

@@ -98,7 +98,7 @@ class ChainOption(Option):
 
     Parameters
     ----------
-    name, available, action, arrived, weight, bound
+    name, available, action, arrived, weight, bound, continues
         As for :class:`Option`.
     first : list of Option
         The options it calls.
@@ -558,7 +558,7 @@ def _run_chain(world: MDP, opt: "ChainOption", s: int, gamma: float, rng, path):
         tau += n
         if done:
             return s2, total, tau, True
-        if opt.arrived[s2] or not opt.available[s2] or tau >= opt.bound or s2 in seen:
+        if opt.arrived[s2] or not opt.may_run[s2] or tau >= opt.bound or s2 in seen:
             return s2, total, tau, False
         seen.add(s2)
         cur = s2
