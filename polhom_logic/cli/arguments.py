@@ -93,6 +93,8 @@ Q_INIT = _float_in(-1e6, 1e6, "an initial action value")
 
 
 Q_INIT_HELP = "every condition's initial action value (default 0; -25, the return of never finishing, explores without optimism)"
+OPTION_Q_INIT_HELP = ("the options' initial action value (default: --q-init's; -25, the floor, makes an option cost no "
+                      "exploration: it is tried only by exploration draws)")
 
 
 def _door_arg(text: str) -> int | tuple[int, ...]:

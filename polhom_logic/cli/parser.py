@@ -10,7 +10,7 @@ from ..experiments.common import BACKENDS, MAX_JOBS, MAX_RUNS
 from ..rules import FORMATS
 from .abstraction import (_cmd_abstract, _cmd_features, _cmd_grammar_check, _cmd_inspect, _cmd_rules_export,
                           _cmd_rules_induce, _cmd_skills, _cmd_verify)
-from .arguments import MAX_COUNT, Q_INIT, Q_INIT_HELP, SEED, STEPS, _float_in, _int_in, _Parser, _size_arg
+from .arguments import MAX_COUNT, OPTION_Q_INIT_HELP, Q_INIT, Q_INIT_HELP, SEED, STEPS, _float_in, _int_in, _Parser, _size_arg
 from .experiments import _cmd_chores, _cmd_hierarchy, _cmd_lifelong, _cmd_plot, _cmd_report, _cmd_reuse, _cmd_run
 from .worlds import _cmd_generate, _cmd_import_minigrid, _cmd_learn, _cmd_show, _cmd_worlds
 
@@ -225,6 +225,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--runs", type=_int_in(1, MAX_RUNS, "a number of runs"), default=30)
     s.add_argument("--steps", type=STEPS, help="primitive steps per run (default 150,000; 400,000 stochastic)")
     s.add_argument("--q-init", type=Q_INIT, default=0.0, help=Q_INIT_HELP)
+    s.add_argument("--option-q-init", type=Q_INIT, help=OPTION_Q_INIT_HELP)
     s.add_argument("--seed", type=SEED, default=0)
     s.add_argument("--jobs", type=_int_in(1, MAX_JOBS, "a number of processes"), default=1)
     s.add_argument("--conditions", help="comma-separated, of primitive, general (an option per door), general_bound "
@@ -270,8 +271,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--runs", type=_int_in(1, MAX_RUNS, "a number of runs"), help="learning runs per condition (E1-E3, E6; default 30)")
     s.add_argument("--steps", type=STEPS, help="primitive steps per learning run (default: per experiment)")
     s.add_argument("--q-init", type=Q_INIT, help=Q_INIT_HELP + " (E1-E3, E6)")
-    s.add_argument("--option-q-init", type=Q_INIT, help="E1-E3, E6: the options' initial action value (default: "
-                   "--q-init's; -25, the floor, makes an option cost no exploration: tried only by exploration draws)")
+    s.add_argument("--option-q-init", type=Q_INIT, help=OPTION_Q_INIT_HELP + " (E1-E3, E6)")
     s.add_argument("--learner", choices=["strong", "thesis"],
                    help="E3/E6: every condition's learner: 'strong' (default; model backups, planning sweeps) or "
                         "'thesis' (sampled SMDP Q-learning, 1/(1+visits) rate, Boltzmann exploration, no planning)")

@@ -389,7 +389,8 @@ def _world_outputs(out: Path, label: str, r: dict, conds: dict, title: str):
 def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: bool = False, runs: int = 30,
                 seed: int = 0, jobs: int = 1, steps: int | None = None, weight: float = 2.0,
                 conditions=("primitive", "general", "general_bound"), progress: bool = True,
-                backend: str = "loky", scheduler: str | None = None, q_init: float = 0.0, goals=None) -> dict:
+                backend: str = "loky", scheduler: str | None = None, q_init: float = 0.0, goals=None,
+                option_q_init: float | None = None) -> dict:
     """How much faster a stored skill learns a task of the user's own: a door of a map, or the task of a policy
     file of any MDP; writes ``out``.
 
@@ -406,7 +407,7 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
         The door to reach (default: the map's marked goal door, else door 0).
     stochastic : bool
         The 80/20 dynamics.
-    runs, seed, jobs, steps, backend, scheduler, q_init
+    runs, seed, jobs, steps, backend, scheduler, q_init, option_q_init
         As for :func:`run_reuse`.
     weight : float
         The options' exploration weight (primitives have 1). Action-set control gives a
@@ -441,7 +442,7 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
     if str(world_map).endswith(".json"):
         return _reuse_on_policy(gp, world_map, out, goal=goal, goals=goals, stochastic=stochastic, runs=runs, seed=seed,
                                 jobs=jobs, steps=steps, weight=weight, conditions=conditions, progress=progress,
-                                backend=backend, scheduler=scheduler, q_init=q_init)
+                                backend=backend, scheduler=scheduler, q_init=q_init, option_q_init=option_q_init)
     if goals is not None:
         raise ParameterError(f"goals: only with a policy file (any MDP); a map's options are one per door ({world_map})")
     grid = load_map(world_map)
@@ -452,7 +453,7 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
     if isinstance(goal, bool) or not isinstance(goal, (int, np.integer)) or not 0 <= goal < len(grid.doors):
         raise ParameterError(f"goal: expected a door of {world_map} (0..{len(grid.doors) - 1}), got {goal!r}")
     world = GridWorld(grid, ReachDoor(goal=int(goal)), stochastic=stochastic)
-    settings = _learner_settings(stochastic, steps, q_init)
+    settings = _learner_settings(stochastic, steps, q_init, option_q_init)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     timer = Timer()
@@ -474,7 +475,7 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
 
 
 def _reuse_on_policy(gp, policy_file, out, *, goal, goals, stochastic, runs, seed, jobs, steps, weight, conditions,
-                     progress, backend, scheduler, q_init) -> dict:
+                     progress, backend, scheduler, q_init, option_q_init=None) -> dict:
     """:func:`reuse_skill` on the MDP and goal a policy file embeds (any MDP)."""
     from ..policy import load_policy, world_of
     if goal is not None or stochastic:
@@ -488,7 +489,7 @@ def _reuse_on_policy(gp, policy_file, out, *, goal, goals, stochastic, runs, see
     name = gp.name or "skill"
     opts = general_options(gp, world, goals=offered, name=name, weight=weight)
     conds = {c: ([] if c == "primitive" else opts if c == "general" else opts[:1]) for c in conditions}
-    settings = _learner_settings(world.stochastic, steps, q_init)
+    settings = _learner_settings(world.stochastic, steps, q_init, option_q_init)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     timer = Timer()
