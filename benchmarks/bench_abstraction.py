@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from polhom_logic._io import atomic_write_text
 from polhom_logic.abstraction import abstract_policies, verify_homomorphism
 from polhom_logic.domain import GridWorld, ReachDoor, parse_map
 from polhom_logic.learning import value_iteration
@@ -119,7 +120,7 @@ def main(argv=None) -> dict:
               "exponent_met": exponent is not None and exponent <= 1.3,
               "target_68_seconds": 60.0, "met_68": largest is not None and largest["seconds"] <= 60.0}
     out = Path(__file__).parent / "results" / "abstraction.json"
-    out.write_text(json.dumps(result, indent=1) + "\n")
+    atomic_write_text(out, json.dumps(result, indent=1) + "\n")
     return result
 
 

@@ -21,6 +21,7 @@ from pathlib import Path
 
 from joblib import Parallel, delayed
 
+from polhom_logic._io import atomic_write_text
 from polhom_logic.domain import CleanRooms, GridWorld, load_map
 from polhom_logic.experiments.reuse import LEARNER
 from polhom_logic.learning import value_iteration
@@ -63,7 +64,7 @@ def main(runs: int, jobs: int, steps: int) -> dict:
         print(f"{name:<26} 90%: {to90:>12} ({sm.steps_to_90.reached}/{runs})  99%: {sm.steps_to_99.reached}/{runs}  "
               f"AUC {sm.auc:.3f}  final {sm.final_return:.2f} / {sm.optimal_return:.2f}  {row['seconds_per_run']} s/run")
     path = Path(__file__).parent / "results" / "clean_backup.json"
-    path.write_text(json.dumps(result, indent=1) + "\n")
+    atomic_write_text(path, json.dumps(result, indent=1) + "\n")
     return result
 
 

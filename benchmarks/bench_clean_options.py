@@ -32,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from polhom_logic._io import atomic_write_text
 from polhom_logic.abstraction import load_skill
 from polhom_logic.domain import CleanRooms, GridWorld, load_map
 from polhom_logic.reuse import bindings, general_options, run_option
@@ -131,7 +132,7 @@ def main(argv=None) -> dict:
                   f"it arrives from {100 * r['deterministic_arrived']:.1f}% of {r['deterministic_starts']} starts "
                   f"({r['other_floor_starts']} of them on another floor than the goal, {r['other_floor_arrived']} arrived)")
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(a.out).write_text(json.dumps(result, indent=1))
+    atomic_write_text(Path(a.out), json.dumps(result, indent=1))
     return result
 
 

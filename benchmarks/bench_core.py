@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
+from polhom_logic._io import atomic_write_text
 from polhom_logic.abstraction import abstract_policies
 from polhom_logic.domain import GridWorld, ReachDoor, load_map
 from polhom_logic.experiments import reach_door_specs
@@ -212,7 +213,7 @@ def main(argv=None) -> dict:
     elif path.exists() and "experiments" in json.loads(path.read_text()):
         # keep the end-to-end figures of the last --experiments run (they take minutes)
         result["experiments"] = json.loads(path.read_text())["experiments"]
-    path.write_text(json.dumps(result, indent=1) + "\n")
+    atomic_write_text(path, json.dumps(result, indent=1) + "\n")
     return result
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from polhom_logic._io import atomic_write_text
 from polhom_logic.domain import GridWorld, ReachDoor
 from polhom_logic.features import FeatureSpace, observations
 from polhom_logic.features import space as space_mod
@@ -68,7 +69,7 @@ def main() -> dict:
           f"a second fit of the same grammar {refit:.3f} s")
     print(f"feature matrix {n} x {X.shape[1]}: {per * 1000:.2f} ms  (target 50 ms); {10 * n} states: {per_big * 1000:.1f} ms")
     out = Path(__file__).parent / "results" / "features.json"
-    out.write_text(json.dumps(result, indent=1) + "\n")
+    atomic_write_text(out, json.dumps(result, indent=1) + "\n")
     return result
 
 

@@ -17,6 +17,7 @@ import json
 import time
 from pathlib import Path
 
+from polhom_logic._io import atomic_write_text
 from polhom_logic.abstraction import prepare
 from polhom_logic.features import space
 from polhom_logic.experiments.common import learn_policies
@@ -53,7 +54,7 @@ def main(argv=None) -> dict:
     print(f"best of {args.repeats}: {best:.2f} s, first call {first:.2f} s "
           f"(target 10 s: {'met' if out['met'] else 'not met'}; first call {'met' if out['met_first_call'] else 'not met'})")
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(out, indent=1))
+    atomic_write_text(Path(args.out), json.dumps(out, indent=1))
     return out
 
 

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 from joblib import Parallel, delayed
 
+from polhom_logic._io import atomic_write_text
 from polhom_logic.domain import GridWorld, ReachDoor
 from polhom_logic.learning import q_learning
 
@@ -124,7 +125,7 @@ def main(argv=None) -> dict:
     for p in par:
         print(f"  {p['world']} door {p['goal']}: {p['steps']:,} steps, {p['seconds']:.2f} s, gap {p['value_gap']:.2g}")
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(result, indent=1) + "\n")
+    atomic_write_text(Path(args.out), json.dumps(result, indent=1) + "\n")
     return result
 
 

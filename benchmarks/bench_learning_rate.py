@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from polhom_logic._io import atomic_write_text
 from polhom_logic.domain import GridWorld, ReachDoor
 from polhom_logic.learning import greedy_policy, policy_evaluation, q_learning, value_iteration
 
@@ -32,7 +33,7 @@ def main() -> list[dict]:
                              "gap": r.value_gap, "mean_gap": float(gaps.mean())})
                 print(rows[-1], flush=True)
     out = Path(__file__).parent / "results" / "learning_rate.json"
-    out.write_text(json.dumps(rows, indent=1) + "\n")
+    atomic_write_text(out, json.dumps(rows, indent=1) + "\n")
     return rows
 
 

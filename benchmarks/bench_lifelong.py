@@ -26,6 +26,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+from polhom_logic._io import atomic_write_text
 from polhom_logic.experiments.lifelong import shipped_curriculum
 
 
@@ -95,7 +96,7 @@ def main(argv=None) -> dict:
           + (f"; second level over first level {min(seconds):.3f}-{max(seconds):.3f}, mean "
              f"{out['second_level']['mean_ratio']:.3f} over {len(seconds)} draws" if seconds else ""))
     path = Path(args.out or Path(__file__).parent / "results" / f"lifelong_{label}.json")
-    path.write_text(json.dumps(out, indent=1) + "\n")
+    atomic_write_text(path, json.dumps(out, indent=1) + "\n")
     return out
 
 

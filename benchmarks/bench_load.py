@@ -20,6 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from polhom_logic._io import atomic_write_text
 from polhom_logic._io import validate_schema
 from polhom_logic.abstraction import load_skill, save_skill
 from polhom_logic.exceptions import SkillFormatError
@@ -74,7 +75,7 @@ def main(argv=None) -> dict:
               f"whole load {row['load_again']:.4f} s")
     out = {"repeats": args.repeats, "files": rows}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(out, indent=1))
+    atomic_write_text(Path(args.out), json.dumps(out, indent=1))
     tmp.cleanup()
     return out
 

@@ -33,6 +33,7 @@ warnings.filterwarnings("ignore", category=DeprecationWarning)
 import gymnasium as gym  # noqa: E402
 import minigrid  # noqa: E402,F401
 
+from polhom_logic._io import atomic_write_text  # noqa: E402
 from polhom_logic.abstraction import load_skill  # noqa: E402
 from polhom_logic.domain import GridWorld  # noqa: E402
 from polhom_logic.exceptions import MapError  # noqa: E402
@@ -172,7 +173,7 @@ def main(argv=None) -> dict:
               f"{r['steps_over_shortest_model'] or float('nan'):.3f}, {r['steps_over_shortest'] or float('nan'):.3f}  "
               f"decision {r['decision_us_median']:.1f} µs  misses {r['model_misses']}")
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(out, indent=1))
+    atomic_write_text(Path(args.out), json.dumps(out, indent=1))
     return out
 
 

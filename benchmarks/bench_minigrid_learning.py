@@ -32,6 +32,7 @@ warnings.filterwarnings("ignore", category=DeprecationWarning)
 import gymnasium as gym  # noqa: E402
 import minigrid  # noqa: E402,F401
 
+from polhom_logic._io import atomic_write_text  # noqa: E402
 from polhom_logic.abstraction import load_skill  # noqa: E402
 from polhom_logic.envs.skill_wrapper import SkillOptions, learn_with_options  # noqa: E402
 
@@ -151,7 +152,7 @@ def main(argv=None) -> dict:
           f"{vs['censored']} and {vs['base_censored']} censored); Mann–Whitney p {vs['mannwhitney_p']:.2g}, "
           f"P(skill faster) {vs['p_faster']:.2f}  ({out['seconds']:.0f} s)")
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(a.out).write_text(json.dumps(out, indent=1))
+    atomic_write_text(Path(a.out), json.dumps(out, indent=1))
     return out
 
 

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from polhom_logic._io import atomic_write_text
 from polhom_logic.abstraction import load_skill
 from polhom_logic.domain import GridWorld, ReachDoor, load_map
 from polhom_logic.experiments.reuse import E1_NOVEL
@@ -74,7 +75,7 @@ def main(argv=None) -> dict:
            "mean_reach_first_repeat": float(np.mean([r["reach_first_repeat"] for r in rows]))}
     print(f"mean reach {100 * out['mean_reach_now']:.1f}% (ending on the first repeat: {100 * out['mean_reach_first_repeat']:.1f}%)")
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(out, indent=1))
+    atomic_write_text(Path(args.out), json.dumps(out, indent=1))
     return out
 
 

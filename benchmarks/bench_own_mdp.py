@@ -12,6 +12,7 @@ the time each took. Writes ``benchmarks/results/own_mdp.json``.
 from __future__ import annotations
 
 import argparse
+from polhom_logic._io import atomic_write_text
 import json
 import runpy
 import sys
@@ -39,7 +40,7 @@ def main(argv=None) -> None:
            "frozenlake_slippery": _example("frozenlake_skill.py", runs + ["--slippery", "--steps", "100000"]),
            "python": sys.version.split()[0]}
     path = ROOT / "benchmarks" / "results" / "own_mdp.json"
-    path.write_text(json.dumps(out, indent=1, default=str) + "\n")
+    atomic_write_text(path, json.dumps(out, indent=1, default=str) + "\n")
     print(f"wrote {path}")
 
 

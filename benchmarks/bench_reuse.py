@@ -16,6 +16,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from polhom_logic._io import atomic_write_text
 from polhom_logic.abstraction import abstract_policies
 from polhom_logic.domain import GridWorld, ReachDoor, load_map
 from polhom_logic.experiments import reach_door_specs, run_reuse
@@ -56,7 +57,7 @@ def main(e1: bool, jobs: int) -> dict:
         result["met"] = {"e1": total <= 60.0}
         print(f"E1, 30 runs, --jobs {jobs}: {total:.1f} s (target 60 s): {r['seconds']}")
     out = Path(__file__).parent / "results" / "reuse.json"
-    out.write_text(json.dumps(result, indent=1) + "\n")
+    atomic_write_text(out, json.dumps(result, indent=1) + "\n")
     return result
 
 

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from polhom_logic._io import atomic_write_text
 from polhom_logic.rules import Literal, Rule, RuleInducer, simplify_rule
 
 
@@ -69,7 +70,7 @@ def main() -> dict:
     print(f"simplify a 10-literal rule: {simplify_ms:.3f} ms  (target 5 ms) -> {simple}")
     print(f"induce one rule, 5,000 states x 100 features: median {induce_ms:.1f} ms of 10  (target 20 ms) -> {ind.rule_}")
     out = Path(__file__).parent / "results" / "rules.json"
-    out.write_text(json.dumps(result, indent=1) + "\n")
+    atomic_write_text(out, json.dumps(result, indent=1) + "\n")
     return result
 
 

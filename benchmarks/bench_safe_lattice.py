@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from polhom_logic._io import atomic_write_text
 from polhom_logic.abstraction import load_skill
 from polhom_logic.domain import GridWorld, ReachDoor, load_map
 from polhom_logic.domain.grid.generate import generate_map
@@ -109,7 +110,7 @@ def main(argv=None) -> dict:
     path.parent.mkdir(parents=True, exist_ok=True)
     old = json.loads(path.read_text()) if path.exists() else {}
     old[args.label or "latest"] = out
-    path.write_text(json.dumps(old, indent=1))
+    atomic_write_text(path, json.dumps(old, indent=1))
     return out
 
 

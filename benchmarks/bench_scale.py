@@ -18,6 +18,7 @@ or falling from 20 to 160. Not a test: targets are reported beside the figures.
 from __future__ import annotations
 
 import argparse
+from polhom_logic._io import atomic_write_text
 import json
 import resource
 import subprocess
@@ -129,7 +130,7 @@ def main(argv=None) -> dict:
                   f"peak memory {row['peak_rss_mb']:.0f} MB" + ("" if target is None else f"  [target {target:.0f} s: "
                                                                  f"{'met' if row['met'] else 'NOT met'}]"), flush=True)
     result = {"rows": rows, "note": "each row its own process; seconds are the abstraction call only"}
-    Path(args.out).write_text(json.dumps(result, indent=1) + "\n")
+    atomic_write_text(Path(args.out), json.dumps(result, indent=1) + "\n")
     if args.plot:
         plot(rows, args.plot)
     return result

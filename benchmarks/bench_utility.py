@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from polhom_logic._io import atomic_write_text
 from polhom_logic.abstraction import abstract_policies
 from polhom_logic.experiments import run_task_types, task_type_specs
 from polhom_logic.learning import value_iteration
@@ -67,7 +68,7 @@ def main(e4: bool = False, jobs: int = 2) -> dict:
         result["met"]["e4"] = e4_s <= 60.0
         print(f"E4 end to end (--jobs {jobs}): {e4_s:.1f} s (target 60 s): {r['seconds']}")
     out = Path(__file__).parent / "results" / "utility.json"
-    out.write_text(json.dumps(result, indent=1) + "\n")
+    atomic_write_text(out, json.dumps(result, indent=1) + "\n")
     return result
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from joblib import Parallel, delayed
 
+from polhom_logic._io import atomic_write_text
 from polhom_logic.domain import GridWorld, ReachDoor, load_map
 from polhom_logic.experiments import E1_NOVEL
 from polhom_logic.learning import value_iteration
@@ -42,7 +43,7 @@ def main(runs: int, jobs: int, steps: int = 150_000) -> list:
         print(f"{r['world']:<22} epsilon {r['epsilon']:<5} Q0 {r['q_init']:>5}: steps to 90% {s90} "
               f"({r['reached']}/{runs})  AUC {r['auc']:.3f}")
     out = Path(__file__).parent / "results" / "tune_baseline.json"
-    out.write_text(json.dumps({"runs": runs, "steps": steps, "rows": rows}, indent=1) + "\n")
+    atomic_write_text(out, json.dumps({"runs": runs, "steps": steps, "rows": rows}, indent=1) + "\n")
     return rows
 
 
