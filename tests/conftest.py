@@ -1,6 +1,11 @@
+import os
+
 import pytest
 
 from polhom_logic.domain import GridWorld, ReachDoor
+
+# the suite's runs are small and its numba cache filled: no background compile per `polhom run`
+os.environ.setdefault("POLHOM_NO_WARM", "1")
 
 
 @pytest.fixture(scope="session")

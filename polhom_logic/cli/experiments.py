@@ -101,6 +101,8 @@ def _cmd_run(args) -> int:
     if "learner" in given and args.experiment not in ("E3", "E6"):
         raise TaskError(f"--learner: {args.experiment} has one learner (the two regimes are E3's and E6's)")
     if args.experiment in ("E1", "E2", "E3", "E6"):
+        from ..experiments.warm import warm_reuse_kernels
+        warm_reuse_kernels()          # compiles the SMDP kernels into numba's cache while this process abstracts
         if args.experiment in ("E1", "E2"):
             r = run_reuse(args.out, stochastic=args.experiment == "E2", **settings, **where)
         else:
