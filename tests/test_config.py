@@ -126,3 +126,20 @@ def test_option_q_init_changes_only_the_conditions_with_options(tmp_path):
     assert "option_q_init" not in base["learner"] and floor["learner"]["option_q_init"] == -25.0
     a, b = base["worlds"]["e1_novel_two_rooms"], floor["worlds"]["e1_novel_two_rooms"]
     assert a["primitive"] == b["primitive"] and a["general"] != b["general"]
+
+
+def test_the_thesis_learner_reaches_every_condition_of_clean_rooms(tmp_path):
+    """run_clean(learner="thesis"): recorded, used (the same seed calls the options another number of times than
+    under the strong learner), and the random-options control is the fourth condition."""
+    from polhom_logic.experiments import run_clean
+    kw = dict(runs=1, steps=3000, source="optimal", max_states=3, trajectories=10, progress=False,
+              door_training=(("e1_two_rooms", (0,)),))
+    thesis = run_clean(tmp_path / "t", learner="thesis", **kw)
+    strong = run_clean(tmp_path / "s", **kw)
+    assert thesis["regime"] == "thesis" and strong["regime"] == "strong"
+    assert thesis["learner"]["exploration"] == "boltzmann" and thesis["learner"]["omega"] == 1.0
+    assert "exploration" not in strong["learner"] and strong["learner"]["backup"] == "model"
+    a, b = thesis["worlds"]["e3_clean_rooms"], strong["worlds"]["e3_clean_rooms"]
+    assert sorted(c for c in a if not c.startswith("_")) == ["general", "naive", "primitive", "random"]
+    assert set(thesis["option_lengths"]) == {"general", "random"}
+    assert all(a[c]["option_calls_mean"] != b[c]["option_calls_mean"] for c in ("general", "random"))
