@@ -383,3 +383,13 @@ def test_options_from_the_floor_are_tried_only_by_exploration():
     assert explore.option_calls > 0
     with pytest.raises(ParameterError, match=r"^option_q_init: expected a finite number or None, got 'low'$"):
         smdp_q_learning(w, _options(w), option_q_init="low", **kw)
+
+
+@given(st.lists(st.integers(-2**40, 2**40), max_size=60))
+@settings(max_examples=60, deadline=None)
+def test_the_kernels_int_sort_is_numpys(values):
+    """The heapsort the rule and utility kernels use instead of numba's quicksort gives numpy's order."""
+    from polhom_logic.kernels._common import _sort_ints
+    a = np.array(values, dtype=np.int64)
+    _sort_ints(a)
+    assert a.tolist() == sorted(values)

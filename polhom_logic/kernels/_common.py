@@ -51,3 +51,38 @@ def _path_buffers(bound):
 #: progress): once in deterministic worlds (any repeat is a cycle), three times in
 #: stochastic ones (a slip and the corrective turn revisit a state; see run_option).
 SLIP_VISITS = 3
+
+
+@njit(cache=True)
+def _sort_ints(a):
+    """Sort the int array ``a`` in place, ascending (heapsort).
+
+    The same result as ``a.sort()`` (a sorted sequence of integers is unique), without
+    compiling numba's quicksort into every kernel that sorts: about 2 s of a fresh
+    install's first run (measured with numba's compile events).
+    """
+    n = a.shape[0]
+    for root in range(n // 2 - 1, -1, -1):
+        _sift_int(a, root, n)
+    for end in range(n - 1, 0, -1):
+        t = a[0]
+        a[0] = a[end]
+        a[end] = t
+        _sift_int(a, 0, end)
+
+
+@njit(cache=True)
+def _sift_int(a, root, end):
+    """Restore the max-heap of ``a[:end]`` below ``root``."""
+    while True:
+        child = 2 * root + 1
+        if child >= end:
+            return
+        if child + 1 < end and a[child + 1] > a[child]:
+            child += 1
+        if a[root] >= a[child]:
+            return
+        t = a[root]
+        a[root] = a[child]
+        a[child] = t
+        root = child

@@ -9,6 +9,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ._common import _sort_ints
+
 __all__ = ["first_rule", "first_rules", "rows_where", "prune_literals", "implied_literals"]
 
 
@@ -102,7 +104,7 @@ def rows_where(X, cand, in_scope, col, lo, hi):
             out[n] = r
             n += 1
     res = out[:n]
-    res.sort()
+    _sort_ints(res)
     return res
 
 
