@@ -15,7 +15,11 @@ stochastic world (80/20 slips; seeded), and each run's end is classified:
   by a slip on the way), and ``bound`` — it ran out of steps.
 
 The same options are also run once from every start in the world without slips
-(``deterministic_arrived``): what the rules alone achieve.
+(``deterministic_arrived``): what the rules alone achieve. And ``coverage``: where some option
+is available, where an available option's action is optimal (value iteration of the task),
+and the share of the optimal policy's expected steps from the task's starts that fall on such
+states — what an agent that followed the skills exactly where they are right could take from
+them.
 
 Writes ``benchmarks/results/clean_options.json``.
 
@@ -58,12 +62,54 @@ def classify(world, opt, start: int, rng) -> tuple[str, bool]:
     return "looped", slipped
 
 
+def optimal_coverage(world, options, horizon: int = 2000) -> dict:
+    """How much of the optimal behaviour the options can take: value iteration of the task (ties within 1e-9
+    count as optimal), the optimal policy's expected state visits from the task's start states (the lowest-numbered
+    optimal action, every slip followed, until ``horizon`` steps), and per state whether some available option
+    (not yet arrived) takes an optimal action there."""
+    from polhom_logic.domain.mdp import terminal_states
+    from polhom_logic.learning import value_iteration
+    q = value_iteration(world).q
+    best = q.max(axis=1, keepdims=True)
+    optimal = q >= best - 1e-9
+    live = ~terminal_states(world)
+    S = world.n_states
+    avail = np.zeros(S, dtype=bool)
+    helps = np.zeros(S, dtype=bool)
+    for o in options:
+        where = o.available & ~o.arrived & live
+        avail |= where
+        helps |= where & optimal[np.arange(S), np.maximum(o.action, 0)]
+    a_star = np.argmax(optimal, axis=1)
+    nxt, prob = world.next_state[np.arange(S), a_star], world.prob[np.arange(S), a_star]
+    d = np.zeros(S)
+    np.add.at(d, world.start_states, 1.0 / len(world.start_states))
+    visits = np.zeros(S)
+    for _ in range(horizon):
+        d = np.where(live, d, 0.0)
+        if d.sum() < 1e-12:
+            break
+        visits += d
+        d = np.bincount(nxt.ravel(), weights=(d[:, None] * prob).ravel(), minlength=S)
+    return {"live_states": int(live.sum()), "available_share": float(avail[live].mean()),
+            "optimal_where_available": float(helps[avail].mean()) if avail.any() else 0.0,
+            "optimal_path_covered": float(visits[helps].sum() / visits.sum()),
+            "optimal_path_steps_from_a_start": float(visits.sum())}
+
+
 def measure(run_folder: Path, experiment: str, rollouts: int, seed: int) -> dict:
     name, colours = WORLDS[experiment]
     task = CleanRooms(colours=colours) if colours else CleanRooms()
     world = GridWorld(load_map(name), task, stochastic=True)
     det = GridWorld(load_map(name), task, stochastic=False)
     out = {}
+    every = []
+    for skill_file in sorted((run_folder / "general").glob("*.json")):
+        if skill_file.stem in KINDS:
+            every += general_options(load_skill(skill_file), world, name=skill_file.stem, kind=KINDS[skill_file.stem])
+    coverage = optimal_coverage(world, every)
+    if rollouts == 0:
+        return {"world": name, "states": world.n_states, "coverage": coverage, "skills": out}
     for skill_file in sorted((run_folder / "general").glob("*.json")):
         skill = load_skill(skill_file)
         kind = KINDS.get(skill_file.stem)
@@ -102,14 +148,14 @@ def measure(run_folder: Path, experiment: str, rollouts: int, seed: int) -> dict
                                 "deterministic_arrived": det_got / max(1, det_starts),
                                 "deterministic_starts": det_starts, "other_floor_starts": other,
                                 "other_floor_arrived": other_got}
-    return {"world": name, "states": world.n_states, "skills": out}
+    return {"world": name, "states": world.n_states, "coverage": coverage, "skills": out}
 
 
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--e3", help="an output folder of polhom run E3")
     ap.add_argument("--e6", help="an output folder of polhom run E6")
-    ap.add_argument("--rollouts", type=int, default=20)
+    ap.add_argument("--rollouts", type=int, default=20, help="runs of each option from each start (0: only the coverage)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "clean_options.json"))
     a = ap.parse_args(argv)
@@ -122,6 +168,11 @@ def main(argv=None) -> dict:
         tic = time.perf_counter()
         result[exp] = measure(Path(folder), exp, a.rollouts, a.seed)
         result[exp]["seconds"] = round(time.perf_counter() - tic, 1)
+        c = result[exp]["coverage"]
+        print(f"{exp}: some option available at {100 * c['available_share']:.1f}% of {c['live_states']} live states; "
+              f"an available option's action optimal at {100 * c['optimal_where_available']:.1f}% of those; "
+              f"{100 * c['optimal_path_covered']:.1f}% of the optimal policy's expected steps from the starts "
+              f"({c['optimal_path_steps_from_a_start']:.0f} per start) are states where one is")
         for skill, r in result[exp]["skills"].items():
             sh = r["shares"]
             print(f"{exp} {skill}: {r['available_starts']} available starts x {a.rollouts}: arrived "
