@@ -393,3 +393,17 @@ def test_the_kernels_int_sort_is_numpys(values):
     a = np.array(values, dtype=np.int64)
     _sort_ints(a)
     assert a.tolist() == sorted(values)
+
+
+@pytest.mark.parametrize("kw, message", [
+    (dict(exploration="softmax"), "exploration: expected 'epsilon' or 'boltzmann', got 'softmax'"),
+    (dict(exploration="boltzmann", temperature=0.0), "temperature, decay, nongreedy_target: expected temperature > 0, "
+                                                     "decay >= 0 and a share in [0, 1), got 0.0, 2e-05, 0.1"),
+    (dict(exploration="boltzmann", nongreedy_target=1.0), "temperature, decay, nongreedy_target: expected temperature > 0, "
+                                                          "decay >= 0 and a share in [0, 1), got 1.0, 2e-05, 1.0"),
+])
+def test_bad_exploration_settings_are_one_line(kw, message):
+    w = _rooms(False)
+    with pytest.raises(ParameterError) as err:
+        smdp_q_learning(w, [], steps=100, **kw)
+    assert str(err.value) == message
