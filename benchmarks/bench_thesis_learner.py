@@ -8,11 +8,14 @@ action-set weights, learner and seeds) at that rate (``omega = 1``) and at the s
 same, and reports per run a lower bound on the learning episodes that finished (reached the
 goal before the 1,000-step cap: the episodes begun beyond the budget's 1,000-step blocks), the
 final temperature, the share of choices below the best value, and the
-normalised greedy return at each quarter of the budget. Writes
+normalised greedy return at each quarter of the budget, and general against primitive-only at
+each rate (steps to 50%, 90%, 99%: censored means, intervals, runs each side). Writes
 ``benchmarks/results/thesis_learner_<experiment>.json``; asserts nothing.
 
     polhom run E3 --learner thesis --runs 30 --jobs 2 --out runs/E3-thesis
     python benchmarks/bench_thesis_learner.py --run runs/E3-thesis --runs 4 --jobs 2
+    python benchmarks/bench_thesis_learner.py --run runs/E3-thesis --runs 30 --omegas 0.55 --jobs 2 \
+        --out benchmarks/results/thesis_learner_E3_omega055.json
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ from polhom_logic._io import atomic_write_json
 from polhom_logic.abstraction import load_skill
 from polhom_logic.domain import CleanRooms, GridWorld, load_map
 from polhom_logic.learning import value_iteration
-from polhom_logic.reuse import general_options, smdp_q_learning
+from polhom_logic.reuse import Curve, compare_levels, general_options, smdp_q_learning
 
 KINDS = {"reach_door": "door", "pick_object": "object", "drop_object": "trash"}
 WORLDS = {"E3": ("e3_clean_rooms", dict(colours=("blue", "red"))), "E6": ("e6_two_floors", {})}
@@ -44,15 +47,16 @@ def _one(args):
         for n in r["action_set"]["chosen"]:
             options += general_options(load_skill(r["general_policies"][n]["files"]["skill"]), world, name=n,
                                        kind=KINDS[n], weight=r["action_set"]["weights"][n])
-    settings = {k: v for k, v in r["learner"].items() if k not in ("eval_at", "eval_share")}
+    settings = dict(r["learner"])                   # the run's learner and its fine evaluation schedule
     steps = settings.pop("steps")
     settings["omega"] = omega
-    res = smdp_q_learning(world, options, steps=steps, seed=seed, eval_every=steps // 4, v_star=value_iteration(world)[0],
-                          **settings)
+    res = smdp_q_learning(world, options, steps=steps, seed=seed, v_star=value_iteration(world)[0], **settings)
+    quarters = [float(res.curve.normalised()[np.searchsorted(res.curve.steps, q * steps)]) for q in (0.25, 0.5, 0.75, 1.0)]
     return {"condition": condition, "omega": omega, "seed": seed, "steps": steps, "episodes": res.episodes,
             "finished_at_least": max(0, res.episodes - 1 - steps // 1000), "temperature": res.temperature,
-            "nongreedy": round(res.nongreedy / res.decisions, 3),
-            "normalised": np.round(res.curve.normalised(), 3).tolist()}
+            "nongreedy": round(res.nongreedy / res.decisions, 3), "normalised": np.round(quarters, 3).tolist(),
+            "curve": {"steps": res.curve.steps.tolist(), "returns": res.curve.returns.tolist(),
+                      "optimal": res.curve.optimal, "floor": res.curve.floor}}
 
 
 def main(argv=None) -> None:
@@ -60,17 +64,33 @@ def main(argv=None) -> None:
     ap.add_argument("--run", type=Path, required=True, help="a finished polhom run E3|E6 --learner thesis folder")
     ap.add_argument("--runs", type=int, default=4)
     ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--omegas", type=float, nargs="+", default=[1.0, 0.55], help="the rates' exponents")
+    ap.add_argument("--out", type=Path, help="default benchmarks/results/thesis_learner_<experiment>.json")
     args = ap.parse_args(argv)
     r = json.loads((args.run / "results.json").read_text())
     seeds = [r["seed"] * 100_000 + k for k in range(args.runs)]
-    todo = [(str(args.run), c, w, s) for c in ("primitive", "general") for w in (1.0, 0.55) for s in seeds]
+    todo = [(str(args.run), c, w, s) for c in ("primitive", "general") for w in args.omegas for s in seeds]
     with ProcessPoolExecutor(args.jobs) as ex:
         rows = list(ex.map(_one, todo))
-    out = {"experiment": r["experiment"], "runs": args.runs, "rows": rows}
-    path = Path(__file__).parent / "results" / f"thesis_learner_{r['experiment']}.json"
+    comparisons = {}
+    for w in args.omegas:              # general against primitive-only at each rate, the same seeds
+        curves = {c: [Curve(np.array(x["curve"]["steps"]), np.array(x["curve"]["returns"]), x["curve"]["optimal"],
+                            x["curve"]["floor"]) for x in rows if x["condition"] == c and x["omega"] == w]
+                  for c in ("primitive", "general")}
+        comparisons[str(w)] = compare_levels(curves["general"], curves["primitive"], seed=r["seed"])
+    for x in rows:
+        del x["curve"]
+    out = {"experiment": r["experiment"], "runs": args.runs, "rows": rows, "general_vs_primitive": comparisons}
+    path = args.out or Path(__file__).parent / "results" / f"thesis_learner_{r['experiment']}.json"
     atomic_write_json(path, out)
+    for w, vs in comparisons.items():
+        for level, v in vs.items():
+            ratio = "—" if v["ratio"] is None else f"{v['ratio']:.2f}"
+            print(f"{r['experiment']} omega {w} general / primitive {level}: {v['ratio_bound']} {ratio} "
+                  f"({v['runs']} vs {v['base_runs']} runs; censored {v['censored']} vs {v['base_censored']}; "
+                  f"P(sooner) {v['p_faster']:.2f})")
     for c in ("primitive", "general"):
-        for w in (1.0, 0.55):
+        for w in args.omegas:
             got = [x for x in rows if x["condition"] == c and x["omega"] == w]
             print(f"{r['experiment']} {c:9s} omega {w}: finished episodes ≥ {[x['finished_at_least'] for x in got]}, "
                   f"final normalised return {[x['normalised'][-1] for x in got]}, "
