@@ -234,7 +234,8 @@ def save_region_plot(general, path: str | os.PathLike, *, title: str | None = No
     fig.savefig(path, dpi=110)
 
 
-CONDITION_COLOURS = {"primitive": "#555555", "general": "#1f5f99", "general_bound": "#27ae60", "naive": "#c0392b"}
+CONDITION_COLOURS = {"primitive": "#555555", "general": "#1f5f99", "general_bound": "#27ae60", "naive": "#c0392b",
+                     "random": "#e67e22"}
 
 
 def plot_curves(curves: dict, *, ax=None, title: str = ""):
@@ -273,8 +274,9 @@ def plot_curves(curves: dict, *, ax=None, title: str = ""):
         ax.plot(x, R.mean(axis=0), label=f"{c} ({len(cs)} runs)", color=CONDITION_COLOURS.get(c))
         ax.fill_between(x, lo, hi, alpha=0.18, color=CONDITION_COLOURS.get(c))
     first = next(iter(curves.values()))[0]
-    ax.axhline(first.optimal, ls=":", color="black", lw=0.8, label="optimal")
-    ax.axhline(first.level(0.9), ls="--", color="black", lw=0.5, label="90% of optimal")
+    runs = [k for cs in curves.values() for k in cs]      # in a stochastic world each run has its own optimum
+    ax.axhline(np.mean([k.optimal for k in runs]), ls=":", color="black", lw=0.8, label="optimal (mean over runs)")
+    ax.axhline(np.mean([k.level(0.9) for k in runs]), ls="--", color="black", lw=0.5, label="90% of optimal")
     ax.set_xlabel("primitive steps")
     if len(first.steps) and first.steps[0] == 0 and first.steps[-1] > 20_000:
         ax.set_xscale("symlog", linthresh=10_000, linscale=1.0)
