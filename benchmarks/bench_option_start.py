@@ -40,14 +40,25 @@ def _row(curves, base, seed):
             "vs_primitive": vs}
 
 
-def measure(run: Path, runs: int | None, jobs: int) -> dict:
-    r = json.loads((run / "results.json").read_text())
+def run_world(r: dict):
+    """The world of a ``polhom run E3|E6`` results dict, and its name."""
     name, task = WORLDS[r["experiment"]]
-    world = GridWorld(load_map(name), CleanRooms(**task), stochastic=True)
+    return name, GridWorld(load_map(name), CleanRooms(**task), stochastic=True)
+
+
+def run_options(r: dict, world) -> list:
+    """The run's skills as it offered them: the skills action-set control chose, with its weights."""
     options = []
     for n in r["action_set"]["chosen"]:
         skill = load_skill(r["general_policies"][n]["files"]["skill"])
         options += general_options(skill, world, name=n, kind=KINDS[n], weight=r["action_set"]["weights"][n])
+    return options
+
+
+def measure(run: Path, runs: int | None, jobs: int) -> dict:
+    r = json.loads((run / "results.json").read_text())
+    name, world = run_world(r)
+    options = run_options(r, world)
     runs = r["runs"] if runs is None else runs
     settings = {k: v for k, v in r["learner"].items()}
     floor = world.step_reward / (1 - 0.99)

@@ -27,26 +27,18 @@ from pathlib import Path
 
 import numpy as np
 
+from bench_option_start import run_options, run_world         # the run folder's world and skills, as it offered them
 from polhom_logic._io import atomic_write_json
-from polhom_logic.abstraction import load_skill
-from polhom_logic.domain import CleanRooms, GridWorld, load_map
 from polhom_logic.learning import value_iteration
-from polhom_logic.reuse import Curve, compare_levels, general_options, smdp_q_learning
+from polhom_logic.reuse import Curve, compare_levels, smdp_q_learning
 
-KINDS = {"reach_door": "door", "pick_object": "object", "drop_object": "trash"}
-WORLDS = {"E3": ("e3_clean_rooms", dict(colours=("blue", "red"))), "E6": ("e6_two_floors", {})}
 
 
 def _one(args):
     run, condition, omega, seed = args
     r = json.loads((Path(run) / "results.json").read_text())
-    name, task = WORLDS[r["experiment"]]
-    world = GridWorld(load_map(name), CleanRooms(**task), stochastic=True)
-    options = []
-    if condition == "general":
-        for n in r["action_set"]["chosen"]:
-            options += general_options(load_skill(r["general_policies"][n]["files"]["skill"]), world, name=n,
-                                       kind=KINDS[n], weight=r["action_set"]["weights"][n])
+    _, world = run_world(r)
+    options = run_options(r, world) if condition == "general" else []
     settings = dict(r["learner"])                   # the run's learner and its fine evaluation schedule
     steps = settings.pop("steps")
     settings["omega"] = omega

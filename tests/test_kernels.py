@@ -389,10 +389,8 @@ def test_options_from_the_floor_are_tried_only_by_exploration():
 @settings(max_examples=60, deadline=None)
 def test_the_kernels_int_sort_is_numpys(values):
     """The heapsort the rule and utility kernels use instead of numba's quicksort gives numpy's order."""
-    from polhom_logic.kernels._common import _sort_ints
-    a = np.array(values, dtype=np.int64)
-    _sort_ints(a)
-    assert a.tolist() == sorted(values)
+    from polhom_logic.kernels._common import _sorted_ints
+    assert _sorted_ints(np.array(values, dtype=np.int64)).tolist() == sorted(values)
 
 
 @pytest.mark.parametrize("kw, message", [

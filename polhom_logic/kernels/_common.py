@@ -1,4 +1,4 @@
-"""Helpers the compiled loops share: one outcome draw, the learning rate, a row maximum, path buffers.
+"""Helpers the compiled loops share: one outcome draw, the learning rate, a row maximum, path buffers, a heapsort.
 
 See :mod:`polhom_logic.kernels` for the conventions every kernel follows.
 """
@@ -53,36 +53,46 @@ def _path_buffers(bound):
 SLIP_VISITS = 3
 
 
-@njit(cache=True)
-def _sort_ints(a):
-    """Sort the int array ``a`` in place, ascending (heapsort).
-
-    The same result as ``a.sort()`` (a sorted sequence of integers is unique), without
-    compiling numba's quicksort into every kernel that sorts: about 2 s of a fresh
-    install's first run (measured with numba's compile events).
-    """
-    n = a.shape[0]
-    for root in range(n // 2 - 1, -1, -1):
-        _sift_int(a, root, n)
-    for end in range(n - 1, 0, -1):
-        t = a[0]
-        a[0] = a[end]
-        a[end] = t
-        _sift_int(a, 0, end)
-
 
 @njit(cache=True)
-def _sift_int(a, root, end):
-    """Restore the max-heap of ``a[:end]`` below ``root``."""
+def _sift(v, idx, root, end):
+    """Restore the max-heap of ``v[idx[:end]]`` below ``root``."""
     while True:
         child = 2 * root + 1
         if child >= end:
             return
-        if child + 1 < end and a[child + 1] > a[child]:
+        if child + 1 < end and v[idx[child + 1]] > v[idx[child]]:
             child += 1
-        if a[root] >= a[child]:
+        if v[idx[root]] >= v[idx[child]]:
             return
-        t = a[root]
-        a[root] = a[child]
-        a[child] = t
+        t = idx[root]
+        idx[root] = idx[child]
+        idx[child] = t
         root = child
+
+
+@njit(cache=True)
+def _argsort(v, m, idx):
+    """``idx[:m]`` the order of ``v[:m]`` ascending (heapsort: order among equal values unspecified)."""
+    for i in range(m):
+        idx[i] = i
+    for root in range(m // 2 - 1, -1, -1):
+        _sift(v, idx, root, m)
+    for end in range(m - 1, 0, -1):
+        t = idx[0]
+        idx[0] = idx[end]
+        idx[end] = t
+        _sift(v, idx, 0, end)
+
+
+@njit(cache=True)
+def _sorted_ints(a):
+    """``a`` (ints) sorted ascending, by :func:`_argsort`'s heapsort.
+
+    The same result as ``np.sort(a)`` (a sorted sequence of integers is unique), without
+    compiling numba's quicksort into the kernels that sort: about 2 s of a fresh
+    install's first run (measured with numba's compile events).
+    """
+    idx = np.empty(a.shape[0], np.int64)
+    _argsort(a, a.shape[0], idx)
+    return a[idx]

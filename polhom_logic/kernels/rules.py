@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._common import _sort_ints
+from ._common import _sorted_ints
 
 __all__ = ["first_rule", "first_rules", "rows_where", "prune_literals", "implied_literals"]
 
@@ -103,9 +103,7 @@ def rows_where(X, cand, in_scope, col, lo, hi):
         if ok:
             out[n] = r
             n += 1
-    res = out[:n]
-    _sort_ints(res)
-    return res
+    return _sorted_ints(out[:n])
 
 
 @njit(cache=True)

@@ -341,6 +341,7 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
     n_starts = starts.shape[0]
     s, ep_t, episodes, calls, opt_steps, t, bi, in_ep = st[0], st[1], st[2], st[3], st[4], st[5], st[6], st[7]
     decisions, nongreedy = st[9], st[10]
+    soft = np.empty(B)
     nbuf = buf.shape[0]
     ps, pa, pr, ps2, pd = _path_buffers(bound)
     stamp = 0
@@ -363,12 +364,11 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
             total = 0.0
             for j in range(lo, hi):
                 total += weights[act_idx[j]] * math.exp((Q[s, act_idx[j]] - m) / rho)
+                soft[j - lo] = total              # the cumulative terms, each computed once
             target = buf[bi] * total
-            acc = 0.0
             b = act_idx[hi - 1]
             for j in range(lo, hi):
-                acc += weights[act_idx[j]] * math.exp((Q[s, act_idx[j]] - m) / rho)
-                if target < acc:
+                if target < soft[j - lo]:
                     b = act_idx[j]
                     break
             if Q[s, b] < m:

@@ -29,6 +29,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ._common import _argsort
+
 __all__ = ["grow_tree", "dense_ranks", "RAND_R_MAX"]
 
 RAND_R_MAX = 2147483647          # scikit-learn's bound for its rand_r seeds and draws
@@ -87,37 +89,6 @@ def _proxy(l0, l1, c0, c1, wn, entropy):
     wl = l0 + l1
     wr = wn - wl
     return -wr * _impurity(c0 - l0, c1 - l1, wr, entropy) - wl * _impurity(l0, l1, wl, entropy)
-
-
-@njit(cache=True)
-def _sift(v, idx, root, end):
-    """Restore the max-heap of ``v[idx[:end]]`` below ``root``."""
-    while True:
-        child = 2 * root + 1
-        if child >= end:
-            return
-        if child + 1 < end and v[idx[child + 1]] > v[idx[child]]:
-            child += 1
-        if v[idx[root]] >= v[idx[child]]:
-            return
-        t = idx[root]
-        idx[root] = idx[child]
-        idx[child] = t
-        root = child
-
-
-@njit(cache=True)
-def _argsort(v, m, idx):
-    """``idx[:m]`` the order of ``v[:m]`` ascending (heapsort: order among equal values unspecified)."""
-    for i in range(m):
-        idx[i] = i
-    for root in range(m // 2 - 1, -1, -1):
-        _sift(v, idx, root, m)
-    for end in range(m - 1, 0, -1):
-        t = idx[0]
-        idx[0] = idx[end]
-        idx[end] = t
-        _sift(v, idx, 0, end)
 
 
 @njit(cache=True)

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._common import _sort_ints
+from ._common import _sorted_ints
 
 __all__ = ["utility_delta", "utility_terms"]
 
@@ -90,8 +90,7 @@ def utility_delta(states, order, indptr, m, traj, starts, ends, matched, runs, f
         acc_r[traj[q]] += 1.0 if first else 0.0
     for p in pos:
         m[p] = False
-    hs = hs[:nh].copy()
-    _sort_ints(hs)
+    hs = _sorted_ints(hs[:nh])
     new_m = np.empty(nh)
     new_r = np.empty(nh)
     for i in range(nh):

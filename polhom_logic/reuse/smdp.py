@@ -359,8 +359,8 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
 
     need = smdp_buffer_need(max_bound)
     st = np.zeros(len(SMDP_STATE), dtype=np.int64)
-    T, BI, EPISODES, CALLS, OPT_STEPS, OVERFLOW = (SMDP_STATE.index(k) for k in
-                                                   ("t", "bi", "episodes", "calls", "opt_steps", "model_overflow"))
+    T, BI, EPISODES, CALLS, OPT_STEPS, OVERFLOW, DECISIONS, NONGREEDY = (
+        SMDP_STATE.index(k) for k in ("t", "bi", "episodes", "calls", "opt_steps", "model_overflow", "decisions", "nongreedy"))
     seen = np.zeros((S, 2), dtype=np.int64)
     buf = rng.random(max(65536, 4 * need))
     eval_pts, eval_ret = [], []
@@ -381,7 +381,6 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
     boltzmann = exploration == "boltzmann"
     rho = float(temperature) if boltzmann else 0.0
     held = not boltzmann
-    DECISIONS, NONGREEDY = SMDP_STATE.index("decisions"), SMDP_STATE.index("nongreedy")
     block_t, block_d, block_n = 0, 0, 0            # where the temperature's current block began
     next_block = TEMPERATURE_BLOCK if boltzmann else steps + 1
     while st[T] < steps:
@@ -399,9 +398,7 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
             else:
                 rho *= math.exp(-decay * (int(st[T]) - block_t))
             block_t, block_d, block_n = int(st[T]), int(st[DECISIONS]), int(st[NONGREEDY])
-            next_block = block_t + TEMPERATURE_BLOCK
-        elif held:
-            next_block = steps + 1
+            next_block = steps + 1 if held else block_t + TEMPERATURE_BLOCK
         while plan_every and st[T] >= next_plan:      # an option may carry t past several sweep points: one sweep each
             sweep(Q, visits, counts, nxt_w, rew_w, done_w, gamma, ends, wts, rsum, n_opt, vwork, n_plans % 2 == 1)
             n_plans += 1
@@ -412,7 +409,7 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
     return SMDPResult(q=Q, curve=curve, steps=int(st[T]), episodes=int(st[EPISODES]), option_calls=int(st[CALLS]),
                       option_steps=int(st[OPT_STEPS]), seconds=time.perf_counter() - tic, names=names,
                       model_overflow=int(st[OVERFLOW]), temperature=rho if boltzmann else None,
-                      nongreedy=int(st[SMDP_STATE.index("nongreedy")]), decisions=int(st[SMDP_STATE.index("decisions")]))
+                      nongreedy=int(st[NONGREEDY]), decisions=int(st[DECISIONS]))
 
 
 def _schedule(eval_at, eval_every: int, steps: int, share: float = 0.01) -> np.ndarray:
