@@ -305,7 +305,16 @@ def test_smdp_episode_starts_and_reuse_errors(tmp_path):
     a = smdp_q_learning(w, steps=3000, eval_every=1000, episode_starts="any")
     b = smdp_q_learning(w, steps=3000, eval_every=1000)
     assert a.episodes != b.episodes             # episodes begin elsewhere
-    with pytest.raises(ParameterError, match=r"episode_starts: expected 'task' or 'any', got 'all'"):
+    c = smdp_q_learning(w, steps=3000, eval_every=1000, episode_starts=w.start_states.tolist())
+    assert (c.q == b.q).all() and c.episodes == b.episodes      # the task's starts given as ids: the same learner
+    with pytest.raises(ParameterError, match=r"^episode_starts: expected 'task', 'any' or state ids, got 'all'"):
         smdp_q_learning(w, steps=10, episode_starts="all")
+    with pytest.raises(ParameterError, match=r"^episode_starts: expected state ids 0\.\.\d+, got 0\.\.99999"):
+        smdp_q_learning(w, steps=10, episode_starts=[0, 99_999])
+    goal = int(np.flatnonzero(w.goal_mask)[0])
+    with pytest.raises(ParameterError, match=rf"^episode_starts: state {goal} is terminal"):
+        smdp_q_learning(w, steps=10, episode_starts=[goal])
+    with pytest.raises(ParameterError, match=r"^episode_starts: expected 'task', 'any' or a non-empty sequence"):
+        smdp_q_learning(w, steps=10, episode_starts=[])
     with pytest.raises(ParameterError, match=r"conditions: expected some of primitive, general, general_bound, got \['naive'\]"):
         reuse_skill(load_reach_door_skill(), "e1_novel_two_rooms", tmp_path, conditions=("naive",))

@@ -128,6 +128,26 @@ TEMPERATURE_BLOCK = 1000
 TIE_BIAS = 1e-9
 
 
+def _episode_starts(world: MDP, episode_starts, starts: np.ndarray) -> np.ndarray:
+    """The states learning episodes begin in (see :func:`smdp_q_learning`'s ``episode_starts``)."""
+    if isinstance(episode_starts, str):
+        if episode_starts == "task":
+            return starts
+        if episode_starts == "any":
+            return np.flatnonzero(~terminal_states(world)).astype(np.int64)
+        raise ParameterError(f"episode_starts: expected 'task', 'any' or state ids, got {episode_starts!r}")
+    ids = np.asarray(episode_starts)
+    if ids.ndim != 1 or not len(ids) or ids.dtype.kind not in "iu":
+        raise ParameterError(f"episode_starts: expected 'task', 'any' or a non-empty sequence of state ids, "
+                             f"got {episode_starts!r:.80}")
+    if ids.min() < 0 or ids.max() >= world.n_states:
+        raise ParameterError(f"episode_starts: expected state ids 0..{world.n_states - 1}, got {ids.min()}..{ids.max()}")
+    ended = terminal_states(world)[ids]
+    if ended.any():
+        raise ParameterError(f"episode_starts: state {int(ids[ended][0])} is terminal; an episode cannot begin there")
+    return ids.astype(np.int64)
+
+
 def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: float = 0.99,
                     alpha: float | None = None, omega: float = 0.55, epsilon: float = 0.1, q_init: float = 0.0,
                     seed: int | None = 0, eval_every: int = 5_000, eval_at=None, eval_share: float = 0.01,
@@ -207,10 +227,10 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
     engine : {"compiled", "reference"}
         The numba kernel :func:`polhom_logic.kernels.smdp_run` or its readable twin
         :func:`smdp_reference` (same result, for reading and testing).
-    episode_starts : {"task", "any"}
-        Where learning episodes begin: the task's start states, or any state that is not
-        terminal (exploring starts). The greedy policy is evaluated from the task's start
-        states either way.
+    episode_starts : {"task", "any"} or sequence of int
+        Where learning episodes begin: the task's start states, any state that is not
+        terminal (exploring starts), or these states (drawn uniformly). The greedy policy
+        is evaluated from the task's start states either way.
     prefer_weighted : bool
         Among actions of equal value take the one of highest exploration weight: each
         starts at ``q_init + TIE_BIAS · (weight − 1)``, so the learner's greedy choice and
@@ -338,10 +358,8 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
         path_ptr = np.zeros(1, dtype=np.int64)
         path = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0, dtype=np.int64),
                 np.zeros(0, dtype=np.bool_))
-    if episode_starts not in ("task", "any"):
-        raise ParameterError(f"episode_starts: expected 'task' or 'any', got {episode_starts!r}")
     starts = world.start_states.astype(np.int64)
-    learn_from = starts if episode_starts == "task" else np.flatnonzero(~terminal_states(world)).astype(np.int64)
+    learn_from = _episode_starts(world, episode_starts, starts)
     if det:
         optimal = float(v_star[starts].mean())
     else:
