@@ -23,7 +23,7 @@ numpydoc_validate = pytest.importorskip("numpydoc.validate")
 import polhom_logic  # noqa: E402
 
 CODES = {"GL08", "PR01", "PR02", "RT01", "EX01"}
-SKIP_MODULES = {"polhom_logic.envs.gymnasium_env", "polhom_logic.envs.skill_wrapper",
+SKIP_MODULES = {"polhom_logic.envs.gymnasium_env", "polhom_logic.envs.skill_wrapper", "polhom_logic.envs.minigrid_mdp",
                 "polhom_logic.gymnasium_env", "polhom_logic.skill_wrapper"}   # the gym extra; checked below when present
 
 
@@ -96,7 +96,9 @@ def test_compiled_kernels_document_parameters_returns_and_examples():
             assert a.arg in params, f"kernels.{f.name}: parameter {a.arg!r} not documented"
 
 
-@pytest.mark.parametrize("qualname", ["polhom_logic.envs.gymnasium_env.GridWorldEnv", "polhom_logic.envs.skill_wrapper.SkillOptions"])
+@pytest.mark.parametrize("qualname", ["polhom_logic.envs.gymnasium_env.GridWorldEnv", "polhom_logic.envs.skill_wrapper.SkillOptions",
+                                      "polhom_logic.envs.minigrid_mdp.minigrid_mdp",
+                                      "polhom_logic.envs.minigrid_mdp.minigrid_options"])
 def test_the_gymnasium_modules_document_themselves(qualname):
     pytest.importorskip("gymnasium", exc_type=ImportError)
     res = numpydoc_validate.validate(qualname)

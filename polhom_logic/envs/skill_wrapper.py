@@ -469,11 +469,15 @@ def learn_with_options(env, *, steps: int, seed: int, optimal: float, actions=No
     return EnvLearning(q, acts, Curve(np.array(xs), np.array(ys), float(optimal), floor), taken, episodes, calls, opt_steps)
 
 
-@contextmanager
 def _states_only(env):
     """While learning from :meth:`SkillOptions.state_key`, skip MiniGrid's partial-view rendering (0.8 ms of a 0.9 ms step)."""
-    u = env.env.unwrapped
-    shadow = env._minigrid and "gen_obs" not in vars(u)
+    return _no_render(env.env.unwrapped, env._minigrid)
+
+
+@contextmanager
+def _no_render(u, minigrid: bool = True):
+    """Inside, the unwrapped MiniGrid env ``u`` returns one fixed observation instead of rendering its partial view."""
+    shadow = minigrid and "gen_obs" not in vars(u)
     if shadow:            # a fresh copy of one observation each step (the env checker wants no shared objects)
         still = u.gen_obs()
         u.gen_obs = lambda: {k: v.copy() if isinstance(v, np.ndarray) else v for k, v in still.items()}
