@@ -77,7 +77,7 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--skill", required=True, help="a skill file (E1's general/reach_door.json)")
     ap.add_argument("--label", default="", help="a name for this measurement in the JSON (e.g. before, after)")
-    ap.add_argument("--larger", type=int, default=3, help="generated worlds per size for the 2x/4x coverage")
+    ap.add_argument("--larger", type=int, default=3, help="generated worlds per size for the 2x/4x coverage (0: none)")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "safe_lattice.json"))
     args = ap.parse_args(argv)
     skill = load_skill(args.skill)
@@ -85,7 +85,7 @@ def main(argv=None) -> dict:
     training = [r for w, doors in E1_TRAINING for r in optimal_share(skill, w, doors)]
     novel = [r for w in E1_NOVEL for r in optimal_share(skill, w, range(len(load_map(w).doors)))]
     larger = {}
-    for scale, (size, rooms) in {"2x": ((34, 34), 4), "4x": ((68, 68), 8)}.items():
+    for scale, (size, rooms) in ({"2x": ((34, 34), 4), "4x": ((68, 68), 8)} if args.larger > 0 else {}).items():
         rows = []
         for seed in range(args.larger):
             grid = generate_map(seed=seed, rooms=rooms, size=size)
