@@ -141,6 +141,7 @@ def one_run_model(args) -> dict:
         r = smdp_q_learning(mdp, options if cond == "skill" else [], steps=steps, gamma=gamma,
                             epsilon=settings["epsilon"], alpha=settings["alpha"], q_init=settings["q_init"],
                             option_q_init=settings.get("option_q_init"),
+                            intra_option="all" if settings.get("intra_option") == "all" else True,
                             seed=1000 + layout, eval_every=eval_every, eval_at="every", v_star=v_star,
                             episode_starts=layout_starts(mdp) if settings["exploring_starts"] else "task",
                             max_episode_steps=env.unwrapped.max_steps)
@@ -194,6 +195,9 @@ def main(argv=None) -> dict:
     ap.add_argument("--gamma", type=float, help="discount (default: 0.9 live, 0.99 on the model; docs/decisions.md)")
     ap.add_argument("--q-init", type=float, default=0.0)
     ap.add_argument("--option-q-init", type=float, help="the options' initial value (--learner model; default --q-init)")
+    ap.add_argument("--intra-option", choices=("path", "all"), default="path",
+                    help="--learner model: intra-option learning along the run option's path, or also every option "
+                         "consistent with each primitive step")
     ap.add_argument("--no-exploring-starts", action="store_true", help="every episode from the env's own start")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--from-json", help="recompute the statistics of a results file's stored runs (learns nothing)")
@@ -214,6 +218,10 @@ def main(argv=None) -> dict:
         if live:
             ap.error("--option-q-init: only with --learner model")
         settings["option_q_init"] = a.option_q_init
+    if a.intra_option == "all":
+        if live:
+            ap.error("--intra-option all: only with --learner model")
+        settings["intra_option"] = "all"
     tic = time.perf_counter()
     if a.from_json:              # the statistics again from stored runs: nothing is learned
         stored = json.loads(Path(a.from_json).read_text())

@@ -50,7 +50,7 @@ def test_q_learning_kernel_equals_reference_with_four_actions():
 
 
 @pytest.mark.parametrize("stochastic", [False, True])
-@pytest.mark.parametrize("intra", [False, True])
+@pytest.mark.parametrize("intra", [False, True, "all"])
 def test_smdp_kernel_equals_reference(stochastic, intra):
     w = _rooms(stochastic)
     opts = _options(w)
@@ -63,7 +63,7 @@ def test_smdp_kernel_equals_reference(stochastic, intra):
 
 
 @pytest.mark.parametrize("stochastic", [False, True])
-@pytest.mark.parametrize("intra", [False, True])
+@pytest.mark.parametrize("intra", [False, True, "all"])
 def test_smdp_boltzmann_kernel_equals_reference(stochastic, intra):
     """The thesis regime's learner: Boltzmann exploration, a decaying temperature, the 1/(1+n) rate."""
     w = _rooms(stochastic)
@@ -121,6 +121,40 @@ def test_boltzmann_choice_frequencies_are_the_soft_max(seed, rho):
     assert chosen.sum() == n == state[SMDP_STATE.index("decisions")]
     assert chisquare(chosen, n * p / p.sum()).pvalue > 1e-4
     assert state[SMDP_STATE.index("nongreedy")] == n - chosen[np.argmax(q0[0])]
+
+
+CORRIDOR = "floor 0:\n########\n#......#\n#####D##\n#.....##\n########\n"
+
+
+@pytest.mark.parametrize("stochastic", [False, True])
+def test_consistent_options_learn_without_running(stochastic):
+    """An option the learner does not run (its start value below every return, its exploration weight 1e-12) still
+    learns its value from the primitive steps that take its action: with intra_option='all' it ends at the optimal
+    value (exactly in a deterministic world), and without it stays at its start value, never run."""
+    w = GridWorld(parse_map(CORRIDOR, source="corridor.map"), ReachDoor(goal=0), stochastic=stochastic)
+    v = value_iteration(w, gamma=0.9)
+    best = v.q.argmax(axis=1)
+    live = ~w.goal_mask
+    greedy = Option("greedy", live.copy(), np.where(live, best, -1), w.goal_mask.copy(), weight=1e-12)
+    below = w.step_reward / (1 - 0.9) - 1.0          # under the return of never finishing: no value falls that low
+    kw = dict(steps=60_000, seed=3, gamma=0.9, eval_every=60_000, eval_starts=5, episode_starts="any", option_q_init=below)
+    off = smdp_q_learning(w, [greedy], intra_option=True, **kw)
+    on = smdp_q_learning(w, [greedy], intra_option="all", **kw)
+    A, rows = w.n_actions, np.flatnonzero(live)
+    assert off.option_calls == 0 and (off.q[rows, A] == below).all()
+    if stochastic:      # sampled at the rate (1 + n)^-0.55: near the optimum, and near the same primitive's estimate
+        err, prim = np.abs(on.q[rows, A] - v.v[rows]), np.abs(on.q[rows, best[rows]] - v.v[rows])
+        assert err.mean() < 0.02 * v.v[rows].max() and err.mean() < 2 * prim.mean(), (err.mean(), prim.mean())
+    else:
+        assert np.allclose(on.q[rows, A], v.v[rows], rtol=0, atol=1e-9)
+
+
+def test_consistent_option_updates_are_refused_with_model_backups():
+    w = _rooms(True)
+    with pytest.raises(ParameterError, match=r"^intra_option: 'all' updates options by sampled one-step backups"):
+        smdp_q_learning(w, _options(w), steps=10, backup="model", intra_option="all")
+    with pytest.raises(ParameterError, match=r"^intra_option: expected True, False or 'all', got 2"):
+        smdp_q_learning(w, _options(w), steps=10, intra_option=2)
 
 
 @pytest.mark.parametrize("intra", [False, True])

@@ -13,7 +13,8 @@ from numba import njit
 from ._common import _outcome, _path_buffers, _row_max
 from .options import option_outcome
 
-__all__ = ["SMDP_STATE", "MODEL_ENDS", "smdp_buffer_need", "model_backup", "outcome_slot", "option_model", "option_backup", "model_sweep", "smdp_run"]
+__all__ = ["SMDP_STATE", "MODEL_ENDS", "smdp_buffer_need", "model_backup", "outcome_slot", "option_model", "option_backup",
+           "model_sweep", "consistent_update", "smdp_run"]
 
 
 #: Names of the entries of the SMDP kernel's state vector, in order (``model_overflow``: samples
@@ -286,6 +287,68 @@ def model_sweep(Q, visits, counts, nxt, rew, dne, gamma, ends, wts, rsum, n_opt,
 
 
 @njit(cache=True)
+def consistent_update(Q, visits, s, a, r, s2, d, skip, opt_action, opt_avail, opt_arrived, gamma, alpha, omega, counting):
+    """Intra-option Q-learning from one primitive step: every option whose action at ``s`` is ``a`` learns from it.
+
+    For each option ``k`` other than ``skip`` that may start at ``s`` (``Q[s, A + k]``
+    finite) and takes ``a`` there, ``Q(s, k)`` moves towards ``r + γ U(s2, k)``, where
+    ``U`` is ``Q(s2, k)`` if the option goes on from ``s2`` and ``max Q(s2)`` if it ends
+    there (it arrives, it may not run there, or could not start there); ``r`` alone when
+    the step ends the episode (Sutton, Precup & Singh 1999, Eq. 20). An option's step cap
+    and its end on repeating a state are not part of ``U``.
+
+    Parameters
+    ----------
+    Q, visits : ndarray, shape (S, A + K)
+    s, a : int
+        The step's state and primitive action.
+    r : float
+    s2 : int
+    d : bool
+        Whether the step ended the episode.
+    skip : int
+        An option not to update (the one executing the step; -1: none).
+    opt_action, opt_avail, opt_arrived : ndarray, shape (K, S)
+    gamma, alpha, omega : float
+    counting : bool
+        Visit-count rate ``(1 + n)^-omega`` instead of ``alpha``.
+
+    Returns
+    -------
+    int
+        How many options were updated.
+
+    Examples
+    --------
+    >>> Q = np.array([[0.0, 0.0, 5.0], [0.0, 4.0, 7.0]])           # one primitive, two options
+    >>> act = np.array([[0, 0], [0, 0]]); avail = np.ones((2, 2), dtype=bool); arrived = np.zeros((2, 2), dtype=bool)
+    >>> consistent_update(Q, np.zeros((2, 3), dtype=np.int64), 0, 0, -1.0, 1, False, 1, act, avail, arrived,
+    ...                   0.5, 1.0, 0.55, False), float(Q[0, 1])      # option 0 goes on: -1 + 0.5 · Q(1, option 0)
+    (1, 1.0)
+    """
+    A = Q.shape[1] - opt_action.shape[0]
+    n = 0
+    for k in range(opt_action.shape[0]):
+        c = A + k
+        if k == skip or opt_action[k, s] != a or Q[s, c] == -np.inf:
+            continue
+        if d:
+            tgt = r
+        elif opt_arrived[k, s2] or not opt_avail[k, s2] or Q[s2, c] == -np.inf:
+            tgt = r + gamma * _row_max(Q, s2)
+        else:
+            tgt = r + gamma * Q[s2, c]
+        if counting:
+            visits[s, c] += 1
+            a_ = (1.0 + visits[s, c]) ** -omega
+        else:
+            a_ = alpha
+        Q[s, c] += a_ * (tgt - Q[s, c])
+        n += 1
+    return n
+
+
+@njit(cache=True)
 def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
              nxt, cum, rew, dne, stochastic,
              tn, tr, tdone, ttau, path_ptr, path_s, path_a, path_r, path_s2, path_d,
@@ -313,8 +376,10 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
     opt_action, opt_avail, opt_arrived, bound
         The options' tables (stochastic worlds).
     gamma, gpow, epsilon, rho, alpha, omega, counting, intra, max_ep, steps, stop_t, buf, need, st, seen
-        Discounts, exploration (``rho > 0``: Boltzmann at temperature ``rho``, else ε-greedy), rates, caps,
-        the random buffer and the state vector.
+        Discounts, exploration (``rho > 0``: Boltzmann at temperature ``rho``, else ε-greedy), rates,
+        intra-option learning (0 none, 1 along the executed option's path, 2 also every option
+        consistent with each primitive step: :func:`consistent_update`), caps, the random buffer
+        and the state vector.
     model, counts, ends, wts, rsum, n_opt
         Model backups (stochastic worlds): every update is the expected backup under the
         outcomes seen so far (:func:`model_backup`, :func:`option_model`) instead of a
@@ -432,6 +497,9 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
                     a_ = alpha
                 tgt = r if d else r + gamma * _row_max(Q, s2)
                 Q[s, b] += a_ * (tgt - Q[s, b])
+                if intra == 2:
+                    consistent_update(Q, visits, s, b, r, s2, d, -1, opt_action, opt_avail, opt_arrived, gamma, alpha,
+                                      omega, counting)
             t += 1
             ep_t += 1
         else:
@@ -474,6 +542,9 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
                         pa_ = alpha
                     tgt = qr if qd else qr + gamma * _row_max(Q, qs2)
                     Q[qs, qa] += pa_ * (tgt - Q[qs, qa])
+                    if intra == 2:
+                        consistent_update(Q, visits, qs, qa, qr, qs2, qd, k, opt_action, opt_avail, opt_arrived, gamma,
+                                          alpha, omega, counting)
                     ret = qr + gamma * ret
                     if j > 0 and Q[qs, b] != -np.inf:
                         Q[qs, b] += pa_ * (ret + gpow[n_path - j] * tail - Q[qs, b])

@@ -66,8 +66,11 @@ def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, sta
     epsilon, rho, alpha, omega : float
         Exploration rate, Boltzmann temperature (``rho > 0``: Boltzmann exploration,
         ``epsilon`` unused), constant rate, visit-count exponent.
-    counting, intra : bool
-        Visit-count rate; intra-option updates.
+    counting : bool
+        Visit-count rate.
+    intra : int
+        Intra-option learning: 0 none, 1 along the executed option's path, 2 also every
+        option consistent with each primitive step.
     max_ep, steps, stop_t : int
         Episode cap, budget, and where to stop this call.
     buf : ndarray
@@ -116,6 +119,16 @@ def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, sta
 
     def best(x):
         return Q[x].max()
+
+    def consistent(ps, pa, pr, ps2, pd, skip):
+        """Every other option that takes ``pa`` at ``ps`` learns from the step (kernels.consistent_update)."""
+        for k in range(K):
+            c = A + k
+            if k == skip or opt_action[k, ps] != pa or Q[ps, c] == NEG:
+                continue
+            ends_here = opt_arrived[k, ps2] or not opt_avail[k, ps2] or Q[ps2, c] == NEG
+            tgt = pr if pd else pr + gamma * (best(ps2) if ends_here else Q[ps2, c])
+            Q[ps, c] += rate(ps, c) * (tgt - Q[ps, c])
 
     def primitive_model(ps, pa, slot):
         """The expected backup of ``pa`` at ``ps`` once outcome ``slot`` is counted."""
@@ -182,6 +195,8 @@ def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, sta
                 Q[s, b] = primitive_model(s, b, k)
             else:
                 Q[s, b] += rate(s, b) * ((r if d else r + gamma * best(s2)) - Q[s, b])
+                if intra == 2:
+                    consistent(s, b, r, s2, d, -1)
             tau = 1
         else:
             calls += 1
@@ -210,6 +225,8 @@ def smdp_reference(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, sta
                         continue
                     a_ = rate(ps, pa)
                     Q[ps, pa] += a_ * ((pr if pd else pr + gamma * best(ps2)) - Q[ps, pa])
+                    if intra == 2:
+                        consistent(ps, pa, pr, ps2, pd, b - A)
                     ret = pr + gamma * ret
                     if j > 0 and Q[ps, b] != NEG:
                         Q[ps, b] += a_ * (ret + gpow[len(path) - j] * tail - Q[ps, b])

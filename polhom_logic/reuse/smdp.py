@@ -153,7 +153,7 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
                     seed: int | None = 0, eval_every: int = 5_000, eval_at=None, eval_share: float = 0.01,
                     eval_starts: int = 100, eval_cap: int = 500,
                     max_episode_steps: int = 1000, v_star: np.ndarray | None = None, table=None,
-                    intra_option: bool = True, engine: str = "compiled", episode_starts: str = "task",
+                    intra_option: bool | str = True, engine: str = "compiled", episode_starts: str = "task",
                     prefer_weighted: bool = False, backup: str = "sample", plan_every: int | None = None,
                     exploration: str = "epsilon", temperature: float = 1.0, decay: float = 2e-5,
                     nongreedy_target: float = 0.10, option_q_init: float | None = None) -> SMDPResult:
@@ -218,12 +218,16 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
         Optimal values (value iteration) for the curve's reference return.
     table : MacroTable, optional
         A precomputed :func:`macro_table` (deterministic worlds), shared across runs.
-    intra_option : bool
+    intra_option : bool or "all"
         Also learn from the primitive steps inside each option: after an option ends,
         each of its steps updates that primitive action's value by one-step Q-learning,
         last step first, and the option's value at each later state of its path is
         updated with the rest of the path's return (intra-option learning, Sutton, Precup
         & Singh 1999). The SMDP update of the option at its start state is unchanged.
+        ``"all"`` (with ``backup="sample"``): besides, every primitive step — taken alone or
+        inside an option — updates every other option that would have taken the same
+        action in that state (:func:`polhom_logic.kernels.consistent_update`: one-step
+        intra-option Q-learning, so an option's value is learned without running it).
     engine : {"compiled", "reference"}
         The numba kernel :func:`polhom_logic.kernels.smdp_run` or its readable twin
         :func:`smdp_reference` (same result, for reading and testing).
@@ -299,6 +303,12 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
         if backup != "model" or not world.stochastic:
             raise ParameterError("plan_every: planning sweeps need backup='model' in a stochastic world, got "
                                  f"backup={backup!r} in a {'stochastic' if world.stochastic else 'deterministic'} world")
+    if intra_option not in (True, False, "all") or isinstance(intra_option, (int, float)) and not isinstance(intra_option, bool):
+        raise ParameterError(f"intra_option: expected True, False or 'all', got {intra_option!r}")
+    if intra_option == "all" and backup == "model":
+        raise ParameterError("intra_option: 'all' updates options by sampled one-step backups; with backup='model' an "
+                             "option's value is its model of whole executions (use intra_option=True)")
+    intra = 2 if intra_option == "all" else int(bool(intra_option))
     check_mdp(world)
     run = smdp_run if engine == "compiled" else smdp_reference
     sweep = model_sweep if engine == "compiled" else sweep_reference
@@ -407,7 +417,7 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
             st[BI] = 0
         run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, learn_from, nxt_w, cum, rew_w, done_w, not det,
             tn, tr, tdone, ttau, path_ptr, *path, opt_action, opt_avail, opt_arrived, bound,
-            gamma, gpow, epsilon, rho, const_alpha, omega, counting, intra_option, max_episode_steps, steps,
+            gamma, gpow, epsilon, rho, const_alpha, omega, counting, intra, max_episode_steps, steps,
             min(next_eval, next_plan, next_block, steps), buf, need, st, seen, model, counts, ends, wts, rsum, n_opt)
         if not held and st[T] >= next_block:       # a block ended: decay the temperature, or hold it from now on
             made, below = st[DECISIONS] - block_d, st[NONGREEDY] - block_n
