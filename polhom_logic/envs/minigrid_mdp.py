@@ -3,8 +3,8 @@
 :func:`minigrid_mdp` explores a reset MiniGrid env breadth first from its start: a state
 is the agent's cell and direction, which doors are open and which locked, what the agent
 carries and which pickable objects still lie where they were. Every transition is the
-env's own: the state is written into the env, ``env.step(a)`` is called, and the state it
-leaves is read back. So MiniGrid's dynamics (doors that open by toggle, locked doors that
+env's own: the state is written into the env, its ``step(a)`` is called (the unwrapped env's:
+a wrapper's time limit would count the model's steps), and the state it leaves is read back. So MiniGrid's dynamics (doors that open by toggle, locked doors that
 need the key of their colour, pickup) are the model's, and nothing of them is written
 again here. The one change is the reward: MiniGrid pays ``1 − 0.9 t / T`` on reaching its
 goal, which depends on the step count ``t`` that no state holds; the model pays 1, and a
@@ -138,7 +138,7 @@ def minigrid_mdp(env, *, actions=("left", "right", "forward", "toggle"), name: s
                 row = []
                 for a in codes:
                     write(states[s])
-                    _, r, ended, _, _ = env.step(a)
+                    _, r, ended, _, _ = u.step(a)       # the env itself: a wrapper's counters would run on
                     s2 = read()
                     k = index.get(s2)
                     if k is None:
@@ -197,13 +197,17 @@ def layout_starts(mdp: TabularMDP) -> np.ndarray:
     >>> len(starts), bool((mdp.attributes["doors_open"][starts] == 0).all())
     (28, True)
     """
-    if mdp.source.get("minigrid") is None:
-        raise ParameterError("mdp: expected the tabular MDP of a MiniGrid env (from minigrid_mdp)")
+    _check_model(mdp)
     at, s0 = mdp.attributes, int(mdp.start_states[0])
     same = np.ones(mdp.n_states, dtype=bool)
     for key in ("doors_open", "doors_locked", "carrying", "objects_present"):
         same &= np.asarray(at[key]) == at[key][s0]
     return np.flatnonzero(same & ~mdp.terminal_mask).astype(np.int64)
+
+
+def _check_model(mdp) -> None:
+    if not isinstance(mdp, TabularMDP) or mdp.source.get("minigrid") is None:
+        raise ParameterError(f"mdp: expected the tabular MDP of a MiniGrid env (from minigrid_mdp), got {mdp!r:.80}")
 
 
 def _objects(u, kind: str | None = None) -> list:
@@ -265,8 +269,7 @@ def minigrid_options(skill, env, mdp: TabularMDP, *, bound: int = 100, n_options
     >>> [o.name for o in opts], int(opts[0].available.sum()) > 0
     (['reach_door[0]'], True)
     """
-    if mdp.source.get("minigrid") is None:
-        raise ParameterError("mdp: expected the tabular MDP of a MiniGrid env (from minigrid_mdp)")
+    _check_model(mdp)
     wrapped = SkillOptions(env, skill, bound=bound, n_options=n_options)
     wrapped._bind_minigrid()
     u = env.unwrapped
