@@ -89,7 +89,7 @@ def test_the_model_s_shortest_episode_and_its_ends():
     assert v[mdp.start_states[0]] == pytest.approx(0.99 ** 6)
     ends = np.flatnonzero(mdp.terminal_mask)
     assert len(ends) and (mdp.next_state[ends, :, 0] == ends[:, None]).all() and (mdp.reward[ends] == 0).all()
-    assert mdp.source == {"minigrid": "MiniGrid-MultiRoom-N2-S4-v0"} and mdp.step_reward == 0.0
+    assert mdp.source["minigrid"] == "MiniGrid-MultiRoom-N2-S4-v0" and mdp.step_reward == 0.0
 
 
 @pytest.mark.parametrize("env_id, seed, stride", [("MiniGrid-MultiRoom-N2-S4-v0", 0, 1), ("MiniGrid-MultiRoom-N4-S5-v0", 0, 9)])
@@ -147,6 +147,9 @@ def test_bad_input_is_named():
     with pytest.raises(ParameterError, match=r"^mdp: expected the tabular MDP of a MiniGrid env"):
         from polhom_logic.domain import TabularMDP
         minigrid_options(load_reach_door_skill(), env, TabularMDP.from_arrays([[0]], attributes={"i": [0]}))
+    other = _env("MiniGrid-DoorKey-5x5-v0", 2)
+    with pytest.raises(ParameterError, match=r"^env: its layout is not the one mdp was read from"):
+        minigrid_options(load_reach_door_skill(), other, minigrid_mdp(env, actions=KEYED))
     boxed = _env("MiniGrid-DoorKey-5x5-v0", 1)
     g: Grid = boxed.unwrapped.grid
     g.set(1, 3, Box("grey"))

@@ -32,6 +32,7 @@ Examples
 
 from __future__ import annotations
 
+import hashlib
 from collections import deque
 
 import numpy as np
@@ -166,7 +167,7 @@ def minigrid_mdp(env, *, actions=("left", "right", "forward", "toggle"), name: s
     env_id = getattr(getattr(env, "spec", None), "id", None) or type(u).__name__
     return TabularMDP.from_arrays(nxt[:, :, None], reward=rew[:, :, None], done=done[:, :, None], attributes=attributes,
                                   action_names=names, start_states=[0], name=name or env_id,
-                                  step_reward=0.0, goal_reward=1.0, source={"minigrid": env_id},
+                                  step_reward=0.0, goal_reward=1.0, source={"minigrid": env_id, "layout": _layout(u)},
                                   describe_attributes=["x", "y", "dir", "doors_open"])
 
 
@@ -210,6 +211,12 @@ def _check_model(mdp) -> None:
         raise ParameterError(f"mdp: expected the tabular MDP of a MiniGrid env (from minigrid_mdp), got {mdp!r:.80}")
 
 
+def _layout(u) -> str:
+    """A digest of the grid's fixed layout: every cell's object type (not the state of its doors or where the agent is)."""
+    cells = ",".join("" if (o := u.grid.get(i, j)) is None else o.type for j in range(u.height) for i in range(u.width))
+    return hashlib.sha256(f"{u.width}x{u.height}:{cells}".encode()).hexdigest()[:16]
+
+
 def _objects(u, kind: str | None = None) -> list:
     """The grid's objects ``(i, j, object)`` in reading order (rows top to bottom), of one type if ``kind`` is given."""
     return [(i, j, o) for j in range(u.height) for i in range(u.width)
@@ -247,7 +254,7 @@ def minigrid_options(skill, env, mdp: TabularMDP, *, bound: int = 100, n_options
     skill : GeneralPolicy
         A REACH DOOR skill.
     env : gymnasium.Env
-        The MiniGrid env ``mdp`` was read from, in the same layout.
+        The MiniGrid env ``mdp`` was read from, in the same layout (checked).
     mdp : TabularMDP
         From :func:`minigrid_mdp`.
     bound : int
@@ -270,6 +277,9 @@ def minigrid_options(skill, env, mdp: TabularMDP, *, bound: int = 100, n_options
     (['reach_door[0]'], True)
     """
     _check_model(mdp)
+    if _layout(env.unwrapped) != mdp.source.get("layout"):
+        raise ParameterError("env: its layout is not the one mdp was read from (reset it with the seed the model's "
+                             "env was reset with)")
     wrapped = SkillOptions(env, skill, bound=bound, n_options=n_options)
     wrapped._bind_minigrid()
     u = env.unwrapped
