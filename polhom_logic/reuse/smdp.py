@@ -153,7 +153,7 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
                     seed: int | None = 0, eval_every: int = 5_000, eval_at=None, eval_share: float = 0.01,
                     eval_starts: int = 100, eval_cap: int = 500,
                     max_episode_steps: int = 1000, v_star: np.ndarray | None = None, table=None,
-                    intra_option: bool | str = True, engine: str = "compiled", episode_starts: str = "task",
+                    intra_option: bool | str = True, engine: str = "compiled", episode_starts="task",
                     prefer_weighted: bool = False, backup: str = "sample", plan_every: int | None = None,
                     exploration: str = "epsilon", temperature: float = 1.0, decay: float = 2e-5,
                     nongreedy_target: float = 0.10, option_q_init: float | None = None) -> SMDPResult:
@@ -303,7 +303,7 @@ def smdp_q_learning(world: MDP, options=(), *, steps: int = 150_000, gamma: floa
         if backup != "model" or not world.stochastic:
             raise ParameterError("plan_every: planning sweeps need backup='model' in a stochastic world, got "
                                  f"backup={backup!r} in a {'stochastic' if world.stochastic else 'deterministic'} world")
-    if intra_option not in (True, False, "all") or isinstance(intra_option, (int, float)) and not isinstance(intra_option, bool):
+    if not (isinstance(intra_option, bool) or intra_option == "all"):
         raise ParameterError(f"intra_option: expected True, False or 'all', got {intra_option!r}")
     if intra_option == "all" and backup == "model":
         raise ParameterError("intra_option: 'all' updates options by sampled one-step backups; with backup='model' an "
