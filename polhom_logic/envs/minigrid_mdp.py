@@ -16,18 +16,8 @@ model's states, so the compiled SMDP learner (:func:`polhom_logic.reuse.smdp_q_l
 learns MiniGrid's task with them: an option acts as the skill decides on the converted
 layout, and opens a closed door in front of it by TOGGLE before walking through.
 
-Examples
---------
->>> import gymnasium as gym
->>> import minigrid
->>> env = gym.make("MiniGrid-MultiRoom-N2-S4-v0")
->>> _ = env.reset(seed=0)
->>> mdp = minigrid_mdp(env)
->>> mdp.n_states, mdp.action_names, len(mdp.start_states)
-(64, ['left', 'right', 'forward', 'toggle'], 1)
->>> from polhom_logic.learning import value_iteration
->>> round(float(value_iteration(mdp, gamma=0.99).v[mdp.start_states[0]]), 4)    # 0.99 ** (shortest episode - 1)
-0.9415
+Each function's examples run on MiniGrid-MultiRoom-N2-S4 (seed 0): 64 states, the Goal 7 steps from
+the start; ``docs/minigrid.md`` learns its task with the skill's options.
 """
 
 from __future__ import annotations
@@ -194,6 +184,11 @@ def layout_starts(mdp: TabularMDP) -> np.ndarray:
     >>> env = gym.make("MiniGrid-MultiRoom-N2-S4-v0")
     >>> _ = env.reset(seed=0)
     >>> mdp = minigrid_mdp(env)
+    >>> mdp.n_states, mdp.action_names, len(mdp.start_states)
+    (64, ['left', 'right', 'forward', 'toggle'], 1)
+    >>> from polhom_logic.learning import value_iteration
+    >>> round(float(value_iteration(mdp, gamma=0.99).v[mdp.start_states[0]]), 4)    # 0.99 ** 6: the Goal is 7 steps away
+    0.9415
     >>> starts = layout_starts(mdp)
     >>> len(starts), bool((mdp.attributes["doors_open"][starts] == 0).all())
     (28, True)
