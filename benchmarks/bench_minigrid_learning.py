@@ -57,7 +57,6 @@ from polhom_logic.abstraction import load_skill  # noqa: E402
 from polhom_logic.envs.skill_wrapper import SkillOptions, learn_with_options  # noqa: E402
 
 ENV = "MiniGrid-MultiRoom-N4-S5-v0"
-ACTIONS = [0, 1, 2, 5]          # left, right, forward, toggle
 DIRS = ((1, 0), (0, 1), (-1, 0), (0, -1))
 
 
