@@ -276,21 +276,26 @@ def minigrid_options(skill, env, mdp: TabularMDP, *, bound: int = 100, n_options
         raise ParameterError("env: its layout is not the one mdp was read from (reset it with the seed the model's "
                              "env was reset with)")
     wrapped = SkillOptions(env, skill, bound=bound, n_options=n_options)
-    wrapped._bind_minigrid()
+    if wrapped._layout is None:              # given n_options, the wrapper binds the layout only on reset
+        wrapped._bind_minigrid()
     u = env.unwrapped
     at = mdp.attributes
-    x, y, d, opened = (np.asarray(at[k]) for k in ("x", "y", "dir", "doors_open"))
+    # each distinct (cell, direction) once: the model's states repeat them for every door configuration
+    places, where = np.unique(np.stack([np.asarray(at[k]) for k in ("x", "y", "dir")], axis=1), axis=0,
+                              return_inverse=True)
+    where = where.ravel()
     doors = {(i, j): k for k, (i, j, _) in enumerate(_objects(u, "door"))}
     column = {MINIGRID_CODES[n]: a for a, n in enumerate(mdp.action_names)}
     toggle = column.get(MINIGRID_CODES["toggle"], -1)
-    dx, dy = np.array(_DIRS)[d].T
-    door_ahead = np.array([doors.get((int(i), int(j)), -1) for i, j in zip(x + dx, y + dy)])
+    steps = np.array(_DIRS)[places[:, 2]]
+    door_ahead = np.array([doors.get((int(i), int(j)), -1) for i, j in places[:, :2] + steps])[where]
+    opened = np.asarray(at["doors_open"])
     closed_ahead = (door_ahead >= 0) & ~((opened >> np.maximum(door_ahead, 0)) & 1).astype(bool)
     ended = mdp.terminal_mask
     out = []
     for k, name in enumerate(wrapped.option_names):
         cell = wrapped._cell_state[k]
-        gs = np.array([cell.get((int(a), int(b), int(c)), -1) for a, b, c in zip(x, y, d)])
+        gs = np.array([cell.get((int(a), int(b), int(c)), -1) for a, b, c in places])[where]
         deciding = np.where(gs >= 0, wrapped._decides[k][np.maximum(gs, 0)], -1)
         arrived = (deciding == wrapped._fast.goal) & ~ended
         action = np.full(mdp.n_states, -1, dtype=np.int64)

@@ -430,7 +430,7 @@ def learn_with_options(env, *, steps: int, seed: int, optimal: float, actions=No
     taken = episodes = calls = opt_steps = 0
     next_eval = 0
     xs, ys = [], []
-    with _states_only(env):
+    with _no_render(env.env.unwrapped, env._minigrid):       # the learner reads state_key, not the partial view
         while taken < steps:
             if taken >= next_eval:
                 xs.append(float(taken))
@@ -469,14 +469,10 @@ def learn_with_options(env, *, steps: int, seed: int, optimal: float, actions=No
     return EnvLearning(q, acts, Curve(np.array(xs), np.array(ys), float(optimal), floor), taken, episodes, calls, opt_steps)
 
 
-def _states_only(env):
-    """While learning from :meth:`SkillOptions.state_key`, skip MiniGrid's partial-view rendering (0.8 ms of a 0.9 ms step)."""
-    return _no_render(env.env.unwrapped, env._minigrid)
-
-
 @contextmanager
 def _no_render(u, minigrid: bool = True):
-    """Inside, the unwrapped MiniGrid env ``u`` returns one fixed observation instead of rendering its partial view."""
+    """Inside, the unwrapped MiniGrid env ``u`` returns one fixed observation instead of rendering its partial view
+    (0.8 ms of a 0.9 ms step), for learners that read states, not observations."""
     shadow = minigrid and "gen_obs" not in vars(u)
     if shadow:            # a fresh copy of one observation each step (the env checker wants no shared objects)
         still = u.gen_obs()
