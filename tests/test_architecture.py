@@ -115,7 +115,7 @@ def test_the_suite_collects_without_the_gym_extra(tmp_path):
     import sys
     (tmp_path / "gymnasium.py").write_text("raise ImportError('gymnasium is not installed (simulated)')\n")
     env = dict(os.environ, PYTHONPATH=str(tmp_path) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    r = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:xdist", "-o", "addopts=",
+    r = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:xdist", "-o", "addopts=", "--assert=plain",
                         "--doctest-modules", "--doctest-glob=*.md", "-p", "no:cacheprovider"],
                        cwd=PKG.parent, env=env, capture_output=True, text=True)
     assert r.returncode == 0 and "errors during collection" not in r.stdout, r.stdout[-2000:] + r.stderr[-2000:]
