@@ -10,8 +10,12 @@ the same start is also run in the converted world (``run_option``). Starts from 
 door cannot be reached at all (a key lying in the only way) are counted apart. Reported:
 the share of runs that end on the door cell (converted world and live env), their steps
 against the shortest path (BFS over the converted world), why the converted runs that
-miss end where they do, and the time of one decision (``SkillOptions.decide``). Writes
-``benchmarks/results/minigrid.json``.
+miss end where they do, the time of one decision (``SkillOptions.decide``), the share of
+(door, state) pairs from which the door can be reached where its option is available
+(``available_share``: arriving often from few states is not the same skill as from many), and
+the runs that start on another door's cell (``doorway_runs``, ``doorway_reach_model``).
+``--lift-objects`` lifts keys, balls and boxes off every layout (what the misses owe to an object
+in the way). Writes ``benchmarks/results/minigrid.json``.
 
     polhom run E1 --runs 1 --out out/e1
     python benchmarks/bench_minigrid.py --skill out/e1/general/reach_door.json [--seeds 20]
@@ -75,12 +79,28 @@ def open_doors(env) -> None:
             g.grid[i] = None
 
 
-def family(env_id: str, skill, seeds: int, max_starts: int, first_seed: int = 0) -> dict:
+class LiftObjects(gym.Wrapper):
+    """Keys, balls and boxes lifted off the grid after each reset (``--lift-objects``): what the misses owe to an
+    object lying in the way (in KeyCorridor a ball or key fills a one-cell room)."""
+
+    def reset(self, **kwargs):
+        out = self.env.reset(**kwargs)
+        g = self.env.unwrapped.grid
+        for i, obj in enumerate(g.grid):
+            if obj is not None and obj.type in ("key", "ball", "box"):
+                g.grid[i] = None
+        return out
+
+
+def family(env_id: str, skill, seeds: int, max_starts: int, first_seed: int = 0, lift_objects: bool = False) -> dict:
     runs = arrived = model_arrived = infeasible = live_errors = unconverted = 0
+    doorway_runs = doorway_arrived = 0         # starts on a doorway (another door's cell)
+    available = states = 0                     # (door, state) pairs where the option is available, of all
     ratios, model_ratios, decide_us = [], [], []
     ends = {"left its region": 0, "blocked or repeated": 0, "step cap": 0}
     for seed in range(first_seed, first_seed + seeds):
-        env = SkillOptions(gym.make(env_id), skill, n_options=8)
+        base = gym.make(env_id)
+        env = SkillOptions(LiftObjects(base) if lift_objects else base, skill, n_options=8)
         try:
             env.reset(seed=seed)
         except MapError:            # a layout this library's maps cannot hold (a door on the border, say)
@@ -93,6 +113,9 @@ def family(env_id: str, skill, seeds: int, max_starts: int, first_seed: int = 0)
             dist = shortest(model)
             opt = general_options(skill, model)[k]
             starts = [s for s in env.available_states(k) if world.states[s][1:3] != (door.x, door.y)]
+            doorways = {(d.x, d.y) for d in world.grid.doors}
+            available += sum(int(dist[s] > 0) for s in starts)      # the option world is the model: one state space
+            states += int((dist > 0).sum())
             for s in starts[:max_starts]:
                 f, x, y, o, _ = world.states[s]
                 m = model.state_id(x, y, o)
@@ -100,8 +123,11 @@ def family(env_id: str, skill, seeds: int, max_starts: int, first_seed: int = 0)
                     infeasible += 1
                     continue
                 end, _, steps, _ = run_option(model, opt, m, 0.99)
+                on_doorway = (x, y) in doorways
+                doorway_runs += on_doorway
                 if model.goal_mask[end]:
                     model_arrived += 1
+                    doorway_arrived += on_doorway
                     model_ratios.append(steps / dist[m])
                 elif not opt.available[end]:
                     ends["left its region"] += 1
@@ -126,6 +152,8 @@ def family(env_id: str, skill, seeds: int, max_starts: int, first_seed: int = 0)
                     ratios.append(info["primitive_steps"] / dist[m])
     return {"runs": runs, "unreachable_starts": infeasible, "live_env_errors": live_errors, "unconverted_seeds": unconverted,
             "reach_model": model_arrived / runs if runs else None,
+            "available_share": available / states if states else None,
+            "doorway_runs": doorway_runs, "doorway_reach_model": doorway_arrived / doorway_runs if doorway_runs else None,
             "reach": arrived / runs if runs else None,
             "model_misses": ends,
             "steps_over_shortest_model": float(np.mean(model_ratios)) if model_ratios else None,
@@ -160,18 +188,21 @@ def main(argv=None) -> dict:
     ap.add_argument("--first-seed", type=int, default=0, help="seeds first-seed .. first-seed + seeds - 1")
     ap.add_argument("--families", nargs="*", default=list(FAMILIES),
                     help="MiniGrid ids, or 'all': every registered family whose layouts have doors and convert")
+    ap.add_argument("--lift-objects", action="store_true", help="lift keys, balls and boxes off every layout")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "minigrid.json"))
     args = ap.parse_args(argv)
     skill = load_skill(args.skill)
     families = door_families() if args.families == ["all"] else args.families
-    out = {"skill": args.skill, "seeds": args.seeds, "first_seed": args.first_seed, "families": {}}
+    out = {"skill": args.skill, "seeds": args.seeds, "first_seed": args.first_seed, "lift_objects": args.lift_objects,
+           "families": {}}
     for env_id in families:
-        r = out["families"][env_id] = family(env_id, skill, args.seeds, args.max_starts, args.first_seed)
+        r = out["families"][env_id] = family(env_id, skill, args.seeds, args.max_starts, args.first_seed, args.lift_objects)
         print(f"{env_id:32s} runs {r['runs']:5d} (+{r['unreachable_starts']} unreachable, {r['live_env_errors']} live errors, "
-              f"{r['unconverted_seeds']} seeds unconverted)  reach: converted "
+              f"{r['unconverted_seeds']} seeds unconverted)  available {100 * (r['available_share'] or 0):5.1f}%  reach: converted "
               f"{100 * (r['reach_model'] or 0):5.1f}%, live {100 * (r['reach'] or 0):5.1f}%  steps / shortest "
               f"{r['steps_over_shortest_model'] or float('nan'):.3f}, {r['steps_over_shortest'] or float('nan'):.3f}  "
-              f"decision {r['decision_us_median']:.1f} µs  misses {r['model_misses']}")
+              f"decision {r['decision_us_median']:.1f} µs  misses {r['model_misses']}  from a doorway "
+              f"{100 * (r['doorway_reach_model'] or 0):5.1f}% of {r['doorway_runs']}")
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(Path(args.out), json.dumps(out, indent=1))
     return out

@@ -57,7 +57,8 @@ def main(argv=None) -> dict:
     tic = time.perf_counter()
     for wname in args.worlds:
         grid = load_map(wname)
-        world = GridWorld(grid, ReachDoor(goal=grid.goal_door), stochastic=not args.deterministic)
+        goal = grid.goal_door if grid.goal_door is not None else 0        # a generated map names no goal door
+        world = GridWorld(grid, ReachDoor(goal=goal), stochastic=not args.deterministic)
         for opt in general_options(skill, world, name="skill"):
             row = {"world": wname, "option": opt.name, "available": int(opt.available.sum())}
             for label, limit in (("now", SLIP_VISITS), ("first_repeat", 1)):

@@ -79,6 +79,19 @@ def test_any_request_gives_a_valid_world_or_says_why_not(seed, rooms, w, h, obje
     assert _reachable_everywhere(m)
 
 
+def test_cells_worlds_have_the_key_corridor_shape():
+    """One-cell-wide rooms and doorways diagonally next to doorways (MiniGrid's KeyCorridor), on every seed drawn."""
+    narrow = diagonal = 0
+    for seed in range(40):
+        m = generate_family("cells", seed)         # every seed draws a world (no "do not fit")
+        sizes = np.bincount(m.rooms[0][m.rooms[0] >= 0].ravel())
+        widths = [min(np.ptp(xs) + 1, np.ptp(ys) + 1) for ys, xs in (np.nonzero(m.rooms[0] == r) for r in range(len(sizes)))]
+        narrow += min(widths) == 1
+        doors = {(d.x, d.y) for d in m.doors}
+        diagonal += any((x + dx, y + dy) in doors for x, y in doors for dx, dy in ((1, 1), (1, -1)))
+    assert (narrow, diagonal) == (39, 19)          # golden: the seeded draws of 40 worlds
+
+
 @pytest.mark.parametrize("kwargs, message", [
     ({"seed": -1}, "seed: expected an int in 0..9223372036854775807, got -1"),
     ({"seed": 0, "rooms": 0}, "rooms: expected an int in 1..10000, got 0"),
@@ -91,7 +104,7 @@ def test_generator_errors_are_pinned(kwargs, message):
     with pytest.raises(ParameterError) as info:
         generate_map(**kwargs)
     assert str(info.value) == message
-    with pytest.raises(ParameterError, match="family: expected one of rooms, corridors, open, tower, chores, tiles, got 'caves'"):
+    with pytest.raises(ParameterError, match="family: expected one of rooms, corridors, open, tower, chores, tiles, cells, got 'caves'"):
         generate_family("caves", 0)
 
 

@@ -128,7 +128,7 @@ def test_a_skill_whose_utility_has_dropped_is_retired(tmp_path):
 @pytest.mark.parametrize("text, message", [
     ("stepz = 3\n[[task]]\nworld = 'e1_two_rooms'\n", "stepz: unknown key"),
     ("[[task]]\nworld = 'generate:caves:1'\n", "task[0].world: expected generate:FAMILY:SEED with FAMILY one of rooms, "
-                                                "corridors, open, tower, chores, tiles, got 'generate:caves:1'"),
+                                                "corridors, open, tower, chores, tiles, cells, got 'generate:caves:1'"),
     ("steps = 10\n[[task]]\nworld = 'e1_two_rooms'\n", "steps: expected an int in 1000..100000000, got 10"),
     ("seed = 0\n", "task: expected at least one [[task]] table"),
     ("[[task]]\nworld = 'e1_two_rooms'\ngoal = -1\n", "task[0].goal: expected a door, tile or object index, got -1"),

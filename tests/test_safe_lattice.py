@@ -200,3 +200,46 @@ def test_verify_accepts_what_polhom_run_writes_whatever_the_files_are_called(tmp
     assert main(["verify", str(out / "general" / "reach_door.json"), *renamed[::-1], "--json"]) == 0
     rep = json.loads(capsys.readouterr().out)
     assert rep["ok"] and rep["execution_precision"] == 1.0
+
+
+def _doorway_runs(skill, seeds):
+    """(runs, arrivals) of every door's option from every doorway where it is available, in held-out cells worlds."""
+    from polhom_logic.domain.grid.generate import generate_family
+    from polhom_logic.reuse import run_option
+    runs = arrived = 0
+    for seed in seeds:
+        grid = generate_family("cells", seed)
+        w = GridWorld(grid, ReachDoor(goal=0))
+        doorways = {(d.x, d.y) for d in grid.doors}
+        for opt, door in zip(general_options(skill, w), grid.doors):
+            for s in np.flatnonzero(opt.available):
+                _, x, y, _, _ = w.states[s]
+                if (x, y) in doorways and (x, y) != (door.x, door.y):
+                    end, _, _, _ = run_option(w, opt, int(s), 0.99)
+                    runs += 1
+                    arrived += bool(opt.arrived[end])
+    return runs, arrived
+
+
+def test_options_starting_on_a_doorway_beside_doorways_reach_their_door_once_such_worlds_are_seen():
+    """KeyCorridor's shape (docs/minigrid.md): the E1 worlds' rules walk into the wall beside a doorway; two
+    policies of generated ``cells`` worlds (one-cell rooms, doorways beside doorways) in the abstraction fix it."""
+    from polhom_logic.abstraction import abstract_policies
+    from polhom_logic.datasets import load_reach_door_policies
+    from polhom_logic.domain.grid.generate import generate_family
+    from polhom_logic.learning import value_iteration
+    from polhom_logic.policy import policy_graph
+
+    def optimal(grid, goal, name):
+        w = GridWorld(grid, ReachDoor(goal=goal))
+        g = policy_graph(w, value_iteration(w).q)
+        g.graph["policy_id"] = name
+        return g
+
+    e1 = load_reach_door_policies("e1_two_rooms") + load_reach_door_policies("e1_four_rooms")
+    cells = [optimal(generate_family("cells", 1), 3, "cells_1_door3"), optimal(generate_family("cells", 6), 4, "cells_6_door4")]
+    held_out = range(100, 104)                     # worlds of the family none of the policies comes from
+    runs, arrived = _doorway_runs(abstract_policies(e1, max_states=40).general, held_out)
+    assert (runs, arrived) == (69, 37)             # 54%: FORWARD into the wall beside the doorway, and the like
+    runs, arrived = _doorway_runs(abstract_policies(e1 + cells, max_states=40).general, held_out)
+    assert (runs, arrived) == (32, 32)             # every one arrives, from fewer doorways (the narrower rules)

@@ -8,7 +8,7 @@ several), and then places obstacles, objects, trash cans and stairways on free c
 every free cell stays reachable. The result is map text that :func:`~polhom_logic.domain.parse_map`
 validates, and the same seed gives the same text.
 
-:data:`FAMILIES` names parameter ranges (``rooms``, ``corridors``, ``open``, ``tower``);
+:data:`FAMILIES` names parameter ranges (``rooms``, ``corridors``, ``open``, ``tower``, ``cells``, ...);
 :func:`generate_family` draws a world's parameters from its family and its seed, so a
 training curriculum can use some families and hold others out for testing transfer.
 
@@ -86,6 +86,8 @@ FAMILIES = {
                      doc="a few rooms with one object and a trash can (small CLEAN ROOMS tasks)"),
     "tiles": Family((2, 4), (13, 17), (11, 15), tiles=(2, 2), obstacles=(0.0, 0.05),
                     doc="a few rooms with two goal tiles (REACH TILE tasks: a stair-climbing skill's first part)"),
+    "cells": Family((5, 7), (9, 11), (9, 11), min_room=1, loops=0.3,
+                    doc="small worlds of one-cell-wide rooms, doorways beside doorways (MiniGrid's KeyCorridor shape)"),
 }
 
 
