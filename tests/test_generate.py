@@ -80,7 +80,7 @@ def test_any_request_gives_a_valid_world_or_says_why_not(seed, rooms, w, h, obje
 
 
 def test_cells_worlds_have_the_key_corridor_shape():
-    """One-cell-wide rooms and doorways diagonally next to doorways (MiniGrid's KeyCorridor), on every seed drawn."""
+    """One-cell-wide rooms and doorways diagonally next to doorways (MiniGrid's KeyCorridor): how many of 40 worlds have them."""
     narrow = diagonal = 0
     for seed in range(40):
         m = generate_family("cells", seed)         # every seed draws a world (no "do not fit")
