@@ -103,8 +103,8 @@ def test_stopping_and_resuming_gives_the_uninterrupted_result(tmp_path, monkeypa
 
 def test_a_killed_command_resumes_with_the_same_store_and_results(tmp_path, uninterrupted):
     _curriculum(tmp_path)
-    cmd = [sys.executable, "-c", "import sys; from polhom_logic.cli import main; sys.exit(main(sys.argv[1:]))",
-           "lifelong", str(tmp_path / "tiny.toml"), "--store", str(tmp_path / "k_store"), "--out", str(tmp_path / "k")]
+    args = ["lifelong", str(tmp_path / "tiny.toml"), "--store", str(tmp_path / "k_store"), "--out", str(tmp_path / "k")]
+    cmd = [sys.executable, "-c", "import sys; from polhom_logic.cli import main; sys.exit(main(sys.argv[1:]))", *args]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     state = tmp_path / "k" / "state.json"
     deadline = time.time() + 120
@@ -114,7 +114,8 @@ def test_a_killed_command_resumes_with_the_same_store_and_results(tmp_path, unin
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    assert subprocess.run(cmd, capture_output=True).returncode == 0
+    from polhom_logic.cli import main
+    assert main([*args, "-q"]) == 0                  # the same command resumed (in this process: no second interpreter)
     assert _outcome(tmp_path / "k_store", tmp_path / "k") == uninterrupted
 
 
