@@ -140,7 +140,7 @@ def one_run_model(args) -> dict:
         r = smdp_q_learning(mdp, options if cond == "skill" else [], steps=steps, gamma=gamma,
                             epsilon=settings["epsilon"], alpha=settings["alpha"], q_init=settings["q_init"],
                             option_q_init=settings.get("option_q_init"),
-                            intra_option="all" if settings.get("intra_option") == "all" else True,
+                            intra_option=settings.get("intra_option", True),
                             seed=1000 + layout, eval_every=eval_every, eval_at="every", v_star=v_star,
                             episode_starts=layout_starts(mdp) if settings["exploring_starts"] else "task",
                             max_episode_steps=env.unwrapped.max_steps)

@@ -30,7 +30,7 @@ import numpy as np
 from ..domain import TabularMDP
 from ..exceptions import ParameterError
 from ..reuse.options import Option
-from .skill_wrapper import SkillOptions, _no_render
+from .skill_wrapper import _MINIGRID, SkillOptions, _no_render
 
 __all__ = ["minigrid_mdp", "minigrid_options", "layout_starts", "MINIGRID_CODES"]
 
@@ -38,7 +38,6 @@ __all__ = ["minigrid_mdp", "minigrid_options", "layout_starts", "MINIGRID_CODES"
 MINIGRID_CODES = {"left": 0, "right": 1, "forward": 2, "pickup": 3, "drop": 4, "toggle": 5, "done": 6}
 
 _DIRS = ((1, 0), (0, 1), (-1, 0), (0, -1))       # MiniGrid's directions 0..3: +x, +y, -x, -y
-_SKILL_CODES = {"FORWARD": 2, "TURN-LEFT": 0, "TURN-RIGHT": 1}
 
 
 def minigrid_mdp(env, *, actions=("left", "right", "forward", "toggle"), name: str | None = None,
@@ -300,7 +299,7 @@ def minigrid_options(skill, env, mdp: TabularMDP, *, bound: int = 100, n_options
         arrived = (deciding == wrapped._fast.goal) & ~ended
         action = np.full(mdp.n_states, -1, dtype=np.int64)
         for b in np.unique(deciding[(deciding >= 0) & ~arrived & ~ended]):
-            code = _SKILL_CODES.get(wrapped._acts[b])
+            code = _MINIGRID.get(wrapped._acts[b])          # the wrapper's own skill-action codes
             here = (deciding == b) & ~ended
             if code is not None and code in column:
                 action[here] = column[code]
