@@ -107,6 +107,27 @@ def test_rule_matrix_equals_rule_evaluation(terms, rows):
     assert np.array_equal(c.first_matrix(X, allowed), np.where(masked.any(axis=1), np.argmax(masked, axis=1), -1))
 
 
+@settings(max_examples=80, deadline=None)
+@given(rules, st.lists(st.lists(st.one_of(st.integers(-4, 4), st.just(float("nan"))), min_size=3, max_size=3),
+                       min_size=0, max_size=25), st.integers(0, 2**32 - 1))
+def test_first_matrix_through_sorted_columns_is_the_row_by_row_pass(terms, rows, seed):
+    """The sorted-column path of first_matrix (many rules over many rows) gives the row-by-row kernel's answer,
+    NaN features (never inside an interval) and disallowed rules included."""
+    from unittest import mock
+
+    from polhom_logic.rules import compiled
+    rs = {f"r{i}": Rule(tuple(Rule.conjunction(t).terms[0] for t in r)) for i, r in enumerate(terms)}
+    X = np.array(rows, dtype=float).reshape(-1, 3)
+    c = CompiledRules.from_matrix_columns(rs, ["a", "b", "c"])
+    allowed = np.random.default_rng(seed).random(len(rs)) < 0.7
+    expected = c.first_matrix(X, allowed)                      # small: the row-by-row kernel
+    with mock.patch.object(compiled, "SORTED_ABOVE", -1):
+        got = c.first_matrix(X, allowed)
+    assert got.tolist() == expected.tolist()
+    held = c.holds_matrix(X) & allowed
+    assert expected.tolist() == np.where(held.any(axis=1), np.argmax(held, axis=1), -1).tolist()
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.lists(literals, min_size=1, max_size=4), st.lists(st.lists(st.integers(-4, 4), min_size=3, max_size=3), min_size=1, max_size=30),
        st.integers(0, 2**32 - 1))

@@ -125,3 +125,36 @@ def test_a_lattice_searched_in_two_processes_is_the_lattice_searched_in_one():
     assert pool is None or not any(p.is_alive() for p in (pool._processes or {}).values())
     with pytest.raises(ParameterError, match=r"^jobs: expected a positive whole number of processes, got 0$"):
         abstract_lattice(load_reach_door_policies(), max_states=3, jobs=0)
+
+
+def _frontier(st) -> tuple:
+    """A search state's frontier, in a form two states can be compared by."""
+    return ([dict(h) for h in st.h], [{k: sorted(v) for k, v in g.items()} for g in st.groups],
+            [dict(k) for k in st.key_of], [{k: dict(v) for k, v in m.items()} for m in st.mass],
+            {k: sorted(v) for k, v in st._holders.items()})
+
+
+@pytest.mark.parametrize("keep", [0, 3])
+def test_truncating_a_search_state_is_mapping_its_kept_states_anew(keep):
+    """_State.truncate rebuilds only the policies with an undone state (a lattice's single-policy search undoes steps of
+    one policy among many); the frontier it leaves is the one mapping every kept state again from nothing gives."""
+    from polhom_logic.abstraction import abstract_policies, continue_search
+    from polhom_logic.datasets import load_reach_door_policies
+    top = abstract_policies(load_reach_door_policies(), max_states=4)
+    one = continue_search(top, ["open_door0"], max_states=12, report_subsets=False)
+    n = len(top.general.states) + keep
+    assert len(one._state.states) > n
+    got = one._state.fork()
+    got.truncate(n)
+    ref = one._state.fork()                          # the reference: every policy's frontier rebuilt from nothing
+    gone = {b.id for b in ref.states[n:]}
+    ref.states = ref.states[:n]
+    old, ref.h = ref.h, [dict() for _ in ref.h]
+    ref._reset_frontier()
+    for i, h in enumerate(old):
+        for s, b in h.items():
+            if b not in gone:
+                ref.map(i, s, b)
+    assert _frontier(got) == _frontier(ref)
+    assert [b.id for b in got.states] == [b.id for b in ref.states] and set(got.rules) == set(ref.rules) - gone
+    assert got._common_groups(one.in_play) == ref._common_groups(one.in_play)

@@ -101,19 +101,35 @@ class _State:
         new._common = None if self._common is None else (self._common[0], list(self._common[1]), set(self._common[2]))
         new._key_version = dict(self._key_version)
         new._kb, new._bounds = {}, {}          # caches keyed on versions: each copy keeps its own
+        new.__dict__.pop("_held", None)        # where this state's rules hold (search._prefix_held): the copy's grow
         return new
 
     def truncate(self, n: int) -> None:
-        """Keep the first ``n`` abstract states only (undo the later steps)."""
+        """Keep the first ``n`` abstract states only (undo the later steps).
+
+        Only the policies with a state mapped to an undone abstract state have their
+        frontier rebuilt (by mapping their kept states again, in the order they were
+        mapped); the other policies' frontier groups are what they were, since mapping a
+        state changes its own policy's groups only. A lattice's single-policy search
+        undoes steps of one policy among many: rebuilding every policy's frontier made it
+        quadratic in the number of policies.
+        """
         gone = {b.id for b in self.states[n:]}
         self.states = self.states[:n]
         for b in gone:
             self.rules.pop(b, None)
-        old = self.h
-        self.h = [dict() for _ in old]
-        self._reset_frontier()
-        for i, h in enumerate(old):
-            for s, b in h.items():
+        touched = [i for i, h in enumerate(self.h) if any(b in gone for b in h.values())]
+        for i in touched:
+            for k in self.groups[i]:
+                holders = self._holders[k]
+                holders.discard(i)
+                if not holders:
+                    del self._holders[k]
+            self.mass[i], self.key_of[i], self.groups[i], self._listed[i] = {}, {}, {}, {}
+        self._common = None                      # listed again from the groups on the next step
+        for i in touched:
+            old, self.h[i] = self.h[i], {}
+            for s, b in old.items():
                 if b not in gone:
                     self.map(i, s, b)
 

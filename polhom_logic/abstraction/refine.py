@@ -142,6 +142,8 @@ def secure_decisions(general: GeneralPolicy, bases: list, space) -> tuple[Genera
     Xs = [space.transform(b.observations) for b in bases]
     Xall = np.vstack(Xs)
     offsets = np.cumsum([0] + [len(X) for X in Xs])
+    distinct, back = np.unique(Xall, axis=0, return_inverse=True)
+    back = back.ravel()
     integer = np.all(np.isnan(Xall) | (Xall == np.round(Xall)), axis=0)
     boolean = np.array([f.kind == "boolean" for f in space.features_])
     takes = [_takes(general, b) for b in bases]
@@ -156,7 +158,8 @@ def secure_decisions(general: GeneralPolicy, bases: list, space) -> tuple[Genera
         wrong: dict = {}
         prefer: dict = {}
         n_wrong = 0
-        every, _ = decided(gp, Xall, cols)           # the rules compiled once for every policy's states
+        every, _ = decided(gp, distinct, cols)       # the rules compiled once, on each distinct feature row once
+        every = every[back]
         for i, b in enumerate(bases):
             first = every[offsets[i]:offsets[i + 1]]
             live = (first >= 0) & ~b.terminal & ~b.goal
@@ -314,7 +317,9 @@ def widen_rules(general: GeneralPolicy, bases: list, space) -> tuple[GeneralPoli
     """
     cols = list(space.names_)
     index = {c: j for j, c in enumerate(cols)}
-    X = np.vstack([space.transform(b.observations) for b in bases])
+    # a bound moves to the nearest blocker's value on each side: states with equal feature rows block alike,
+    # so each row is read once (many policies of one kind share most rows: 21% are distinct at 160 policies)
+    X = np.unique(np.vstack([space.transform(b.observations) for b in bases]), axis=0)
     columns = _SortedColumns(X)
     boolean = {f.name: f.kind == "boolean" for f in space.features_}
     guards = set(space.grammar_.guards)

@@ -319,11 +319,26 @@ def continue_search(result: SearchResult, subset, *, scorer=None, max_states: in
     st = st0.fork()
     st.foreign = bool(foreign) and len(idx) < len(names)
     if st.foreign:
-        held = CompiledRules.from_matrix_columns(dict(st.rules), st.space.names_).holds_matrix(st.Xall).any(axis=1)
-        st.before = (next(_BEFORE), held)
+        st.before = _prefix_held(st0)
     scorer = scorer if scorer is not None else st0.scorer.fork()
     return _grow(st, idx, scorer, list(result.steps), tic, max_states=max_states,
                  max_solutions=max_solutions, max_evaluations=max_evaluations, report_subsets=report_subsets, batch=batch)
+
+
+def _prefix_held(st: _State) -> tuple:
+    """(tag, mask) of the rows where a rule of ``st``'s abstract states holds, computed once per search state.
+
+    Every search continued from ``st`` with ``foreign`` starts from these rows (see
+    :meth:`~polhom_logic.abstraction.fitting.RuleFitter.scope`): a lattice's single-policy
+    searches share a few parents, so the parent's rules are evaluated on every state once,
+    not once per child (at 80 policies that was 21 s of a 142 s lattice).
+    """
+    ids = tuple(st.rules)
+    hit = st.__dict__.get("_held")
+    if hit is None or hit[0] != ids:
+        held = CompiledRules.from_matrix_columns(dict(st.rules), st.space.names_).first_matrix(st.Xall) >= 0
+        hit = st._held = (ids, (next(_BEFORE), held))
+    return hit[1]
 
 
 def _grow(st: _State, in_play: list[int], scorer, steps: list, tic: float, *, max_states, max_solutions,

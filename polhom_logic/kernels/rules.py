@@ -11,7 +11,7 @@ from numba import njit
 
 from ._common import _sorted_ints
 
-__all__ = ["first_rule", "first_rules", "rows_where", "prune_literals", "implied_literals"]
+__all__ = ["first_rule", "first_rules", "first_rules_sorted", "rows_where", "prune_literals", "implied_literals"]
 
 
 @njit(cache=True)
@@ -136,6 +136,88 @@ def first_rules(X, term_ptr, col, lo, hi, term_rule, allowed):
     out = np.empty(X.shape[0], np.int64)
     for i in range(X.shape[0]):
         out[i] = first_rule(X[i], term_ptr, col, lo, hi, term_rule, allowed)
+    return out
+
+
+@njit(cache=True)
+def _bisect(a, v, right):
+    """Insertion point of ``v`` in the sorted ``a`` (NaNs last): after equal values with ``right``, before them without."""
+    lo, hi = 0, a.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if a[mid] < v or (right and a[mid] == v):
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True)
+def first_rules_sorted(X, vals, order, term_ptr, col, lo, hi, term_rule, allowed):
+    """:func:`first_rules` through sorted columns: each conjunction visits only the rows its most selective literal admits.
+
+    Conjunctions are taken in order, and each claims the rows not yet claimed where it
+    holds, so a row ends with the first rule that holds there, as in :func:`first_rules`;
+    the work is the rows each conjunction's narrowest literal admits, not every row times
+    every rule (thousands of narrow rules over a hundred thousand rows, in a lattice).
+
+    Parameters
+    ----------
+    X : ndarray of float, shape (n_rows, n_features)
+    vals, order : ndarray, shape (n_features, n_rows)
+        Each column's values sorted (NaNs last) and the rows in that order
+        (``order[c] = argsort(X[:, c])``, ``vals[c] = X[order[c], c]``).
+    term_ptr, col : ndarray of int
+    lo, hi : ndarray of float
+    term_rule : ndarray of int
+    allowed : ndarray of bool
+
+    Returns
+    -------
+    ndarray of int64, shape (n_rows,)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from polhom_logic.rules import Literal, Rule
+    >>> from polhom_logic.rules.compiled import CompiledRules
+    >>> c = CompiledRules({"near": Rule.conjunction([Literal("DTF", "<=", 2.0, True)]),
+    ...                    "far": Rule.conjunction([Literal("DTF", ">=", 2.0, True)])}, ["DTF"])
+    >>> X = np.array([[3.0], [1.0], [2.0]])
+    >>> order = np.argsort(X.T, axis=1, kind="stable")
+    >>> first_rules_sorted(X, np.take_along_axis(X.T, order, 1), order, c.term_ptr, c.col, c.lo, c.hi,
+    ...                    c.term_rule, np.ones(2, dtype=bool)).tolist()
+    [1, 0, 0]
+    """
+    n = X.shape[0]
+    out = np.full(n, -1, np.int64)
+    left = n
+    for t in range(term_ptr.shape[0] - 1):
+        if left == 0:
+            break
+        r = term_rule[t]
+        if not allowed[r]:
+            continue
+        a, b, best = 0, n, -1
+        for j in range(term_ptr[t], term_ptr[t + 1]):
+            c = col[j]
+            ja = _bisect(vals[c], lo[j], False)
+            jb = _bisect(vals[c], hi[j], True)
+            if best < 0 or jb - ja < b - a:
+                a, b, best = ja, jb, c
+        for k in range(a, b):
+            row = order[best, k] if best >= 0 else k
+            if out[row] >= 0:
+                continue
+            ok = True
+            for j in range(term_ptr[t], term_ptr[t + 1]):
+                v = X[row, col[j]]
+                if not (v >= lo[j] and v <= hi[j]):
+                    ok = False
+                    break
+            if ok:
+                out[row] = r
+                left -= 1
     return out
 
 

@@ -39,9 +39,13 @@ import sympy
 from ..exceptions import RuleError
 from ..features.observe import missing_hint
 from ..features.space import _free
-from ..kernels import first_rule, first_rules
+from ..kernels import first_rule, first_rules, first_rules_sorted
 
 __all__ = ["CompiledRules", "literal_interval", "literal_arrays"]
+
+#: :meth:`CompiledRules.first_matrix` goes through sorted columns where rows x conjunctions exceed this
+#: (the same answer; below it the row-by-row pass is as fast).
+SORTED_ABOVE = 20_000_000
 
 
 def literal_interval(lit) -> tuple[float, float]:
@@ -217,7 +221,13 @@ class CompiledRules:
             raise RuleError(f"X: expected a feature matrix with {len(self.columns)} columns, got shape {X.shape}")
         if allowed is None:
             allowed = np.ones(len(self.names), dtype=np.bool_)
-        return first_rules(X, self.term_ptr, self.col, self.lo, self.hi, self.term_rule, np.asarray(allowed, dtype=np.bool_))
+        allowed = np.asarray(allowed, dtype=np.bool_)
+        if X.shape[0] * (len(self.term_rule) + 1) <= SORTED_ABOVE:
+            return first_rules(X, self.term_ptr, self.col, self.lo, self.hi, self.term_rule, allowed)
+        # many rules over many rows (a lattice's over all its policies' states): through sorted columns
+        order = np.argsort(X.T, axis=1, kind="stable")
+        vals = np.take_along_axis(X.T, order, axis=1)
+        return first_rules_sorted(X, vals, order, self.term_ptr, self.col, self.lo, self.hi, self.term_rule, allowed)
 
     def first_vector(self, x: np.ndarray, allowed: np.ndarray | None = None) -> int:
         """Index of the first rule (in order; only ``allowed`` ones) that holds on one feature vector ``x``; -1: none."""
