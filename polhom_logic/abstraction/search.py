@@ -331,7 +331,7 @@ def _prefix_held(st: _State) -> tuple:
     Every search continued from ``st`` with ``foreign`` starts from these rows (see
     :meth:`~polhom_logic.abstraction.fitting.RuleFitter.scope`): a lattice's single-policy
     searches share a few parents, so the parent's rules are evaluated on every state once,
-    not once per child (at 80 policies that was 21 s of a 142 s lattice).
+    not once per child (at 80 policies that was 21 s of a 197 s profiled lattice).
     """
     ids = tuple(st.rules)
     hit = st.__dict__.get("_held")
