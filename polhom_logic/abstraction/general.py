@@ -397,11 +397,19 @@ class CompiledPolicy:
 
     def state_index(self, observations: dict, *, include_goal: bool = True, held: np.ndarray | None = None) -> np.ndarray:
         """Index of the first abstract state whose rule holds at each observed state (-1: none); ``held``: :meth:`holds`."""
-        H = self.holds(observations) if held is None else held
+        if held is None:            # the first rule only: no rule after it is evaluated
+            return self.rules.first_matrix(feature_matrix(self._features, observations),
+                                           self._all if include_goal else self._no_goal)
+        H = held
         if not include_goal:
             H = H & self._no_goal
         first = np.argmax(H, axis=1)
         return np.where(H[np.arange(len(first)), first], first, -1)
+
+    def decisions(self, observations: dict) -> tuple[np.ndarray, np.ndarray]:
+        """Per observed state: the deciding non-goal abstract state (index, -1: none) and whether the goal's rule holds."""
+        X = feature_matrix(self._features, observations)
+        return self.rules.first_matrix(X, self._no_goal), self.rules.first_matrix(X, ~self._no_goal) == self.goal
 
     def decide(self, raw_state: dict, goal: dict) -> tuple[str | None, str | None]:
         """``(abstract state, action)`` at one raw state (a dict of raw attributes) for a goal binding."""

@@ -254,10 +254,7 @@ def in_binding_rooms(world: MDP, binding: dict) -> np.ndarray:
 
 def _decisions(general, attributes: dict, G: dict):
     """Per state: the deciding non-goal abstract state (index into ``decision_states``, -1: none) and whether the goal rule holds."""
-    fast = general.compile()
-    obs = observations(attributes, G)
-    held = fast.holds(obs)
-    return fast.state_index(obs, include_goal=False, held=held), held[:, fast.goal]
+    return general.compile().decisions(observations(attributes, G))
 
 
 def source_options(graphs, world: MDP, *, names=None, weight: float = 1.0, bound: int = 100) -> list[Option]:
