@@ -43,8 +43,9 @@ from ..kernels import first_rule, first_rules, first_rules_sorted
 
 __all__ = ["CompiledRules", "literal_interval", "literal_arrays"]
 
-#: :meth:`CompiledRules.first_matrix` goes through sorted columns where rows x conjunctions exceed this
-#: (the same answer; below it the row-by-row pass is as fast).
+#: :meth:`CompiledRules.first_matrix` goes through sorted columns where rows x conjunctions exceed this (the
+#: same answer). Around it the two take the same time (an E1 skill's 1,806 conjunctions over 1,692-27,072 rows:
+#: 2-43 ms either way); far above it the sorted path wins (48k rules over 124k rows: 9.0 -> 1.8 s).
 SORTED_ABOVE = 20_000_000
 
 
