@@ -142,6 +142,11 @@ def test_rows_where_is_the_conjunction_on_the_rows_in_scope(lits, rows, seed):
     cols = ["a", "b", "c"]
     held = Rule.conjunction(lits).evaluate(X, cols)
     iv = [literal_interval(lit) for lit in lits]
-    got = rows_where(X, cand, in_scope, np.array([cols.index(lit.feature) for lit in lits]),
-                     np.array([a for a, _ in iv]), np.array([b for _, b in iv]))
+    col, lo, hi = np.array([cols.index(lit.feature) for lit in lits]), np.array([a for a, _ in iv]), np.array([b for _, b in iv])
+    got = rows_where(X, cand, in_scope, col, lo, hi)
     assert got.tolist() == sorted(int(r) for r in cand if in_scope[r] and held[r])
+    # through sorted columns (its candidates: the narrowest literal's rows, or the scope's): every row in scope
+    from polhom_logic.kernels import rows_where_sorted
+    order = np.argsort(X.T, axis=1, kind="stable")
+    got = rows_where_sorted(X, np.take_along_axis(X.T, order, 1), order, in_scope, np.flatnonzero(in_scope), col, lo, hi)
+    assert got.tolist() == np.flatnonzero(in_scope & held).tolist()

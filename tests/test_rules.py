@@ -406,3 +406,33 @@ def test_naming_a_literal_keeps_its_value_on_every_state(door_space, data):
     lit = Literal(space.features_[j].name, op, v, True)
     (new,) = name_literals([lit], space.features_)
     np.testing.assert_array_equal(new.evaluate(X[:, space.index(new.feature)]), lit.evaluate(X[:, j]))
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from([0.0, 1.0, 2.0, -1.0, float("nan")]), st.sampled_from([0.0, 1.0, float("nan")]),
+                          st.sampled_from([0.0, 1.0, 3.0]), st.booleans()), min_size=2, max_size=25))
+def test_the_bounding_box_admits_a_negative_exactly_where_its_literals_hold_on_one(rows):
+    """RuleInducer._bounding_box checks its box against the negatives on all columns at once; that check is the box's
+    literals (a number feature between the positives' least and greatest value, a boolean one fixed where they
+    agree) evaluated on the negatives, NaN features included (never inside an interval, neither side of 0.5)."""
+    X = np.array([r[:3] for r in rows])
+    pos = np.array([r[3] for r in rows])
+    X[pos] = np.nan_to_num(X[pos])                 # the positives' bounds are finite numbers
+    if pos.all() or not pos.any():
+        return
+    ind = RuleInducer(prune=False)
+    ind._kinds, ind._integer = ["number", "boolean", "number"], np.array([True, True, True])
+    cols = {"a": 0, "b": 1, "c": 2}
+    lits = []
+    for j, name in enumerate(cols):
+        lo, hi = X[pos, j].min(), X[pos, j].max()
+        if ind._kinds[j] == "boolean":
+            lits += [Literal(name, "is", bool(lo > 0.5))] if lo == hi else []
+        else:
+            lits += [Literal(name, ">=", float(lo), True), Literal(name, "<=", float(hi), True)]
+    admits = Conjunction(tuple(lits)).evaluate(X, cols)[~pos].any()
+    box = ind._bounding_box(X, cols, pos, ~pos)
+    assert (box is None) == bool(admits)
+    if box is not None:
+        held = box.evaluate(X, cols)
+        assert held[pos].all() and not held[~pos].any()

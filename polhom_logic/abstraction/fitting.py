@@ -21,9 +21,9 @@ import numpy as np
 
 from .._arrays import sorted_unique
 from ..features import FeatureSpace
-from ..kernels.rules import rows_where
+from ..kernels.rules import rows_where_sorted
 from ..rules import Conjunction, Literal, Rule, RuleInducer
-from ..rules.compiled import literal_interval
+from ..rules.compiled import literal_arrays
 from ..rules.simplify import name_literals, named_conditions
 from .base import BasePolicy
 
@@ -75,14 +75,14 @@ class RuleFitter:
         self.col_index = {n: j for j, n in enumerate(space.names_)}
         self.guards = [(n, self.col_index[n]) for n in space.grammar_.guards if n in self.col_index]
         self.conditions = named_conditions(space.features_)
-        self._sorted: dict = {}          # feature column -> (sorted values, row order), made on first use
+        self._sorted = None              # (every column's values sorted, row order), made on first use
         self._whole_prepared = None      # every state's features as the tree reads them (ranks too), made on first fit
         self._by_column = None           # Xall column by column (where a rule holds is checked a column at a time)
 
     def __getstate__(self) -> dict:
         """What a worker process needs: the feature matrix in its other layouts is rebuilt there on first use."""
         state = dict(self.__dict__)
-        state["_whole_prepared"] = state["_by_column"] = None
+        state["_whole_prepared"] = state["_by_column"] = state["_sorted"] = None
         return state
 
     def scope(self, policies, action, before) -> tuple:
@@ -199,38 +199,24 @@ class RuleFitter:
         terms = [Conjunction(t.literals + tuple(l for l in lits if l not in t.literals)) for t in terms]
         return Rule(tuple(terms))
 
-    def _column(self, j: int):
-        hit = self._sorted.get(j)
-        if hit is None:
-            order = np.argsort(self.Xall[:, j], kind="stable")
-            hit = self._sorted[j] = (self.Xall[order, j], order)
-        return hit
-
     def _holds(self, rule: Rule, in_scope: np.ndarray, scope_rows: np.ndarray) -> np.ndarray:
-        """Sorted row indices (within ``in_scope``, whose rows are ``scope_rows``) where ``rule`` holds."""
-        index = self.col_index
+        """Sorted row indices (within ``in_scope``, whose rows are ``scope_rows``) where ``rule`` holds.
+
+        Each conjunction is checked on the rows of its most selective literal (a binary
+        search on that feature's sorted column) or on the scope's, whichever are fewer, in
+        one compiled call (:func:`~polhom_logic.kernels.rows_where_sorted`).
+        """
+        if self._by_column is None:
+            self._by_column = np.asfortranarray(self.Xall)
+        if self._sorted is None:
+            order = np.ascontiguousarray(np.argsort(self.Xall, axis=0, kind="stable").T)
+            self._sorted = (np.take_along_axis(self.Xall.T, order, axis=1), order)
+        vals, order = self._sorted
         parts = []
         for term in rule.terms:
             if not term.literals:
                 parts.append(np.flatnonzero(in_scope))
                 continue
-            # the rows of the most selective literal (binary search on its sorted column) or the scope's,
-            # whichever are fewer, then every literal on those rows
-            best, cols, los, his = None, [], [], []
-            for lit in term.literals:
-                j = index[lit.feature]
-                vals, order = self._column(j)
-                lo, hi = literal_interval(lit)
-                a, b = np.searchsorted(vals, lo, "left"), np.searchsorted(vals, hi, "right")
-                if best is None or b - a < len(best):
-                    best = order[a:b]
-                cols.append(j)
-                los.append(lo)
-                his.append(hi)
-            if len(scope_rows) <= len(best):
-                best = scope_rows
-            if self._by_column is None:
-                self._by_column = np.asfortranarray(self.Xall)
-            parts.append(rows_where(self._by_column, best, in_scope, np.array(cols, dtype=np.intp),
-                                    np.array(los, dtype=np.float64), np.array(his, dtype=np.float64)))
+            parts.append(rows_where_sorted(self._by_column, vals, order, in_scope, scope_rows,
+                                           *literal_arrays(term.literals, self.col_index)))
         return sorted_unique(*parts) if parts else np.zeros(0, dtype=np.intp)

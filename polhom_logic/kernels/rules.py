@@ -11,7 +11,7 @@ from numba import njit
 
 from ._common import _sorted_ints
 
-__all__ = ["first_rule", "first_rules", "first_rules_sorted", "rows_where", "prune_literals", "implied_literals"]
+__all__ = ["first_rule", "first_rules", "first_rules_sorted", "rows_where", "rows_where_sorted", "prune_literals", "implied_literals"]
 
 
 @njit(cache=True)
@@ -104,6 +104,50 @@ def rows_where(X, cand, in_scope, col, lo, hi):
             out[n] = r
             n += 1
     return _sorted_ints(out[:n])
+
+
+@njit(cache=True)
+def rows_where_sorted(X, vals, order, in_scope, scope_rows, col, lo, hi):
+    """:func:`rows_where` over the rows of the conjunction's most selective literal, found by binary search.
+
+    The literal whose interval admits the fewest rows of the sorted columns (the first such)
+    gives the candidates, unless ``scope_rows`` are fewer; then every literal is checked on
+    them. The abstraction search checks each trial rule this way.
+
+    Parameters
+    ----------
+    X : ndarray of float, shape (n_rows, n_features)
+    vals, order : ndarray, shape (n_features, n_rows)
+        Each column's values sorted (NaNs last) and the rows in that order.
+    in_scope : ndarray of bool, shape (n_rows,)
+    scope_rows : ndarray of int
+        The rows where ``in_scope`` holds.
+    col : ndarray of int
+        At least one literal.
+    lo, hi : ndarray of float
+
+    Returns
+    -------
+    ndarray of int64
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> X = np.array([[0.0, 5.0], [1.0, 5.0], [2.0, 6.0], [3.0, 5.0]])
+    >>> order = np.argsort(X.T, axis=1, kind="stable")
+    >>> rows_where_sorted(X, np.take_along_axis(X.T, order, 1), order, np.ones(4, dtype=bool), np.arange(4),
+    ...                   np.array([0, 1]), np.array([1.0, 5.0]), np.array([np.inf, 5.0])).tolist()
+    [1, 3]
+    """
+    a, b, best = 0, 0, -1
+    for j in range(col.shape[0]):
+        c = col[j]
+        ja = _bisect(vals[c], lo[j], False)
+        jb = _bisect(vals[c], hi[j], True)
+        if best < 0 or jb - ja < b - a:
+            a, b, best = ja, max(ja, jb), c
+    cand = scope_rows if scope_rows.shape[0] <= b - a else order[best, a:b]
+    return rows_where(X, cand, in_scope, col, lo, hi)
 
 
 @njit(cache=True)

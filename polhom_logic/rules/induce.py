@@ -296,10 +296,19 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
 
     def _bounding_box(self, X, cols, pos, neg) -> Rule | None:
         """The most specific conjunction over all features that covers the positives, pruned; ``None`` if a negative fits in it."""
-        lits = []
         P = X[pos]
+        los, his = P.min(axis=0), P.max(axis=0)
+        # does a negative lie in the box? (what the box's literals below say, checked on all columns at once)
+        boolean = np.array([k == "boolean" for k in self._kinds], dtype=bool)
+        N = X[neg]
+        inside = np.all((N[:, ~boolean] >= los[~boolean]) & (N[:, ~boolean] <= his[~boolean]), axis=1)
+        fixed = boolean & (los == his)          # a boolean feature bounds the box only where the positives agree on it
+        inside &= np.all(np.where(los[fixed] > 0.5, N[:, fixed] > 0.5, N[:, fixed] <= 0.5), axis=1)   # NaN: neither
+        if inside.any():
+            return None
+        lits = []
         for j, name in enumerate(cols):
-            lo, hi = P[:, j].min(), P[:, j].max()
+            lo, hi = los[j], his[j]
             if self._kinds[j] == "boolean":
                 if lo == hi:
                     lits.append(Literal(name, "is", bool(lo > 0.5)))
@@ -309,8 +318,6 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
                 lits.append(Literal(name, "==", float(lo), integer))
             else:
                 lits += [Literal(name, ">=", float(lo), integer), Literal(name, "<=", float(hi), integer)]
-        if Conjunction(tuple(lits)).evaluate(X, cols)[neg].any():
-            return None
         if self.prune:
             lits = _prune(lits, X, cols, pos, neg)
         simple = simplify_conjunction(Conjunction(tuple(lits)), training=(X, cols))
