@@ -116,19 +116,16 @@ def rows_where_sorted(X, vals, order, in_scope, scope_rows, col, lo, hi):
 
     Parameters
     ----------
-    X : ndarray of float, shape (n_rows, n_features)
+    X, in_scope, col, lo, hi
+        As for :func:`rows_where` (at least one literal).
     vals, order : ndarray, shape (n_features, n_rows)
         Each column's values sorted (NaNs last) and the rows in that order.
-    in_scope : ndarray of bool, shape (n_rows,)
     scope_rows : ndarray of int
         The rows where ``in_scope`` holds.
-    col : ndarray of int
-        At least one literal.
-    lo, hi : ndarray of float
 
     Returns
     -------
-    ndarray of int64
+    ndarray of int64, sorted
 
     Examples
     --------
@@ -139,13 +136,7 @@ def rows_where_sorted(X, vals, order, in_scope, scope_rows, col, lo, hi):
     ...                   np.array([0, 1]), np.array([1.0, 5.0]), np.array([np.inf, 5.0])).tolist()
     [1, 3]
     """
-    a, b, best = 0, 0, -1
-    for j in range(col.shape[0]):
-        c = col[j]
-        ja = _bisect(vals[c], lo[j], False)
-        jb = _bisect(vals[c], hi[j], True)
-        if best < 0 or jb - ja < b - a:
-            a, b, best = ja, max(ja, jb), c
+    a, b, best = _narrowest(vals, col, lo, hi, 0, col.shape[0])
     cand = scope_rows if scope_rows.shape[0] <= b - a else order[best, a:b]
     return rows_where(X, cand, in_scope, col, lo, hi)
 
@@ -197,6 +188,20 @@ def _bisect(a, v, right):
 
 
 @njit(cache=True)
+def _narrowest(vals, col, lo, hi, j0, j1):
+    """(start, stop, column) of the sorted slice that literals ``j0:j1``'s narrowest admits (the first such);
+    column -1 and every row where there is no literal."""
+    a, b, best = 0, vals.shape[1], -1
+    for j in range(j0, j1):
+        c = col[j]
+        ja = _bisect(vals[c], lo[j], False)
+        jb = _bisect(vals[c], hi[j], True)
+        if best < 0 or jb - ja < b - a:
+            a, b, best = ja, max(ja, jb), c
+    return a, b, best
+
+
+@njit(cache=True)
 def first_rules_sorted(X, vals, order, term_ptr, col, lo, hi, term_rule, allowed):
     """:func:`first_rules` through sorted columns: each conjunction visits only the rows its most selective literal admits.
 
@@ -207,14 +212,11 @@ def first_rules_sorted(X, vals, order, term_ptr, col, lo, hi, term_rule, allowed
 
     Parameters
     ----------
-    X : ndarray of float, shape (n_rows, n_features)
+    X, term_ptr, col, lo, hi, term_rule, allowed
+        As for :func:`first_rules`.
     vals, order : ndarray, shape (n_features, n_rows)
         Each column's values sorted (NaNs last) and the rows in that order
         (``order[c] = argsort(X[:, c])``, ``vals[c] = X[order[c], c]``).
-    term_ptr, col : ndarray of int
-    lo, hi : ndarray of float
-    term_rule : ndarray of int
-    allowed : ndarray of bool
 
     Returns
     -------
@@ -222,15 +224,14 @@ def first_rules_sorted(X, vals, order, term_ptr, col, lo, hi, term_rule, allowed
 
     Examples
     --------
+    Two one-literal rules over one feature, ``x ≤ 2`` then ``x ≥ 2``:
+
     >>> import numpy as np
-    >>> from polhom_logic.rules import Literal, Rule
-    >>> from polhom_logic.rules.compiled import CompiledRules
-    >>> c = CompiledRules({"near": Rule.conjunction([Literal("DTF", "<=", 2.0, True)]),
-    ...                    "far": Rule.conjunction([Literal("DTF", ">=", 2.0, True)])}, ["DTF"])
     >>> X = np.array([[3.0], [1.0], [2.0]])
     >>> order = np.argsort(X.T, axis=1, kind="stable")
-    >>> first_rules_sorted(X, np.take_along_axis(X.T, order, 1), order, c.term_ptr, c.col, c.lo, c.hi,
-    ...                    c.term_rule, np.ones(2, dtype=bool)).tolist()
+    >>> first_rules_sorted(X, np.take_along_axis(X.T, order, 1), order, np.array([0, 1, 2]), np.array([0, 0]),
+    ...                    np.array([-np.inf, 2.0]), np.array([2.0, np.inf]), np.array([0, 1]),
+    ...                    np.ones(2, dtype=bool)).tolist()
     [1, 0, 0]
     """
     n = X.shape[0]
@@ -242,13 +243,7 @@ def first_rules_sorted(X, vals, order, term_ptr, col, lo, hi, term_rule, allowed
         r = term_rule[t]
         if not allowed[r]:
             continue
-        a, b, best = 0, n, -1
-        for j in range(term_ptr[t], term_ptr[t + 1]):
-            c = col[j]
-            ja = _bisect(vals[c], lo[j], False)
-            jb = _bisect(vals[c], hi[j], True)
-            if best < 0 or jb - ja < b - a:
-                a, b, best = ja, jb, c
+        a, b, best = _narrowest(vals, col, lo, hi, term_ptr[t], term_ptr[t + 1])
         for k in range(a, b):
             row = order[best, k] if best >= 0 else k
             if out[row] >= 0:
