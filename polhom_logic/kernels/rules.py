@@ -60,6 +60,16 @@ def first_rule(x, term_ptr, col, lo, hi, term_rule, allowed):
 
 
 @njit(cache=True)
+def _row_holds(X, row, col, lo, hi, j0, j1):
+    """Whether every literal ``j0:j1`` (``lo[j] ≤ X[row, col[j]] ≤ hi[j]``; NaN never) holds on ``row``."""
+    for j in range(j0, j1):
+        v = X[row, col[j]]
+        if not (v >= lo[j] and v <= hi[j]):
+            return False
+    return True
+
+
+@njit(cache=True)
 def rows_where(X, cand, in_scope, col, lo, hi):
     """The rows of ``cand`` in scope where every literal ``lo[j] ≤ X[row, col[j]] ≤ hi[j]`` holds, sorted.
 
@@ -92,15 +102,7 @@ def rows_where(X, cand, in_scope, col, lo, hi):
     n = 0
     for i in range(cand.shape[0]):
         r = cand[i]
-        if not in_scope[r]:
-            continue
-        ok = True
-        for j in range(col.shape[0]):
-            v = X[r, col[j]]
-            if not (v >= lo[j] and v <= hi[j]):
-                ok = False
-                break
-        if ok:
+        if in_scope[r] and _row_holds(X, r, col, lo, hi, 0, col.shape[0]):
             out[n] = r
             n += 1
     return _sorted_ints(out[:n])
@@ -246,15 +248,7 @@ def first_rules_sorted(X, vals, order, term_ptr, col, lo, hi, term_rule, allowed
         a, b, best = _narrowest(vals, col, lo, hi, term_ptr[t], term_ptr[t + 1])
         for k in range(a, b):
             row = order[best, k] if best >= 0 else k
-            if out[row] >= 0:
-                continue
-            ok = True
-            for j in range(term_ptr[t], term_ptr[t + 1]):
-                v = X[row, col[j]]
-                if not (v >= lo[j] and v <= hi[j]):
-                    ok = False
-                    break
-            if ok:
+            if out[row] < 0 and _row_holds(X, row, col, lo, hi, term_ptr[t], term_ptr[t + 1]):
                 out[row] = r
                 left -= 1
     return out
