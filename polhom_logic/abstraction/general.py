@@ -345,6 +345,17 @@ class GeneralPolicy:
         return out
 
 
+def _first_and_goal(rules: CompiledRules, X: np.ndarray, goal: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per feature row: the first rule other than ``goal``'s that holds (index, -1: none), and whether ``goal``'s holds.
+
+    What an option of a general policy executes at a state (``rules`` its decision states'
+    rules in decision order, ``goal`` the goal state's index among them).
+    """
+    no_goal = np.ones(len(rules.names), dtype=bool)
+    no_goal[goal] = False
+    return rules.first_matrix(X, no_goal), rules.first_matrix(X, ~no_goal) == goal
+
+
 class CompiledPolicy:
     """A general policy's rules compiled once (:class:`~polhom_logic.rules.compiled.CompiledRules`).
 
@@ -408,8 +419,7 @@ class CompiledPolicy:
 
     def decisions(self, observations: dict) -> tuple[np.ndarray, np.ndarray]:
         """Per observed state: the deciding non-goal abstract state (index, -1: none) and whether the goal's rule holds."""
-        X = feature_matrix(self._features, observations)
-        return self.rules.first_matrix(X, self._no_goal), self.rules.first_matrix(X, ~self._no_goal) == self.goal
+        return _first_and_goal(self.rules, feature_matrix(self._features, observations), self.goal)
 
     def decide(self, raw_state: dict, goal: dict) -> tuple[str | None, str | None]:
         """``(abstract state, action)`` at one raw state (a dict of raw attributes) for a goal binding."""

@@ -41,7 +41,7 @@ import numpy as np
 from ..rules import Conjunction, Literal, Rule, RuleSet
 from ..rules.compiled import CompiledRules, literal_interval
 from ..rules.simplify import merge_intervals, name_literals, named_conditions
-from .general import TOP, GeneralPolicy
+from .general import TOP, GeneralPolicy, _first_and_goal
 
 __all__ = ["decided", "secure_decisions", "widen_rules"]
 
@@ -75,14 +75,8 @@ def decided(general: GeneralPolicy, X: np.ndarray, columns) -> tuple[np.ndarray,
     """
     states = general.decision_states
     rules = {b.id: general.ruleset.rules[b.id] for b in states}
-    compiled = CompiledRules.from_matrix_columns(rules, list(columns))
     goal = next(k for k, b in enumerate(states) if b.is_goal)
-    allowed = np.ones(len(states), dtype=bool)
-    allowed[goal] = False
-    first = compiled.first_matrix(X, allowed)
-    only_goal = np.zeros(len(states), dtype=bool)
-    only_goal[goal] = True
-    arrived = compiled.first_matrix(X, only_goal) == goal
+    first, arrived = _first_and_goal(CompiledRules.from_matrix_columns(rules, list(columns)), X, goal)
     return np.where(arrived, -1, first), arrived
 
 
