@@ -6,8 +6,8 @@ The pipeline: domain → learning → policy graphs → features → rules → a
 → utility → reuse; see ``docs/architecture.md``.
 """
 
-from .exceptions import (GrammarError, MapError, NoHomomorphism, NotFittedError, ParameterError, PolhomError,
-                         PolicyFormatError, RuleError, SkillFormatError, TaskError)
+from .exceptions import (GrammarError, MapError, NoHomomorphism, ParameterError, PolhomError, PolicyFormatError,
+                         RuleError, SkillFormatError, TaskError)
 
 __version__ = "0.1.0"
 
@@ -20,3 +20,12 @@ __all__ = [
     "__version__", "PolhomError", "MapError", "TaskError", "GrammarError", "RuleError", "SkillFormatError",
     "PolicyFormatError", "NoHomomorphism", "NotFittedError", "ParameterError",
 ]
+
+
+def __getattr__(name: str):
+    # ``NotFittedError`` derives from scikit-learn's: it is made when first asked for
+    # (``polhom_logic.exceptions``), so that ``import polhom_logic`` does not import scikit-learn
+    if name == "NotFittedError":
+        from .exceptions import NotFittedError
+        return NotFittedError
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -12,11 +12,21 @@ True
 >>> from polhom_logic.exceptions import ParameterError
 >>> issubclass(ParameterError, PolhomError) and issubclass(ParameterError, ValueError)
 True
+
+``NotFittedError`` is also scikit-learn's, so either name catches it; it is defined the
+first time it is asked for, so that importing the library does not import scikit-learn:
+
+>>> import sklearn.exceptions
+>>> from polhom_logic.exceptions import NotFittedError
+>>> from polhom_logic.rules import RuleInducer
+>>> try:
+...     RuleInducer().predict([[0.0]])
+... except sklearn.exceptions.NotFittedError as exc:
+...     isinstance(exc, NotFittedError) and isinstance(exc, PolhomError)
+True
 """
 
 from __future__ import annotations
-
-from sklearn.exceptions import NotFittedError as _SklearnNotFittedError
 
 __all__ = [
     "PolhomError",
@@ -155,15 +165,25 @@ class NoHomomorphism(PolhomError, LookupError):
     """
 
 
-class NotFittedError(PolhomError, _SklearnNotFittedError):
-    """An estimator was used before ``fit`` was called (also scikit-learn's ``NotFittedError``).
+def _not_fitted_error() -> type:
+    """Define :class:`NotFittedError` on first use: it derives from scikit-learn's, whose import
+    (about 1 s) the stages that fit nothing — learning, options, reuse — should not pay for."""
+    from sklearn.exceptions import NotFittedError as _SklearnNotFittedError
 
-    Examples
-    --------
-    >>> from polhom_logic.rules import RuleInducer
-    >>> try:
-    ...     RuleInducer().predict([[0.0]])
-    ... except NotFittedError:
-    ...     "not fitted"
-    'not fitted'
-    """
+    class NotFittedError(PolhomError, _SklearnNotFittedError):
+        """An estimator was used before ``fit`` was called (also scikit-learn's ``NotFittedError``)."""
+
+    NotFittedError.__module__, NotFittedError.__qualname__ = __name__, "NotFittedError"   # pickled by name
+    return NotFittedError
+
+
+def __getattr__(name: str):
+    # PEP 562: ``NotFittedError`` is made the first time it is asked for, then kept
+    if name == "NotFittedError":
+        globals()[name] = cls = _not_fitted_error()
+        return cls
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | {"NotFittedError"})

@@ -100,6 +100,41 @@ def test_every_raised_error_is_also_a_builtin_error():
         assert cls is ex.PolhomError or any(b.__module__ == "builtins" and b is not Exception for b in cls.__mro__[1:-2]), name
 
 
+def _modules_loaded_by(statement: str) -> list[str]:
+    """Which of the abstraction's heavy libraries a fresh interpreter has imported after ``statement``."""
+    import subprocess
+    import sys
+    heavy = ("sklearn", "sympy", "constraint", "scipy.stats", "matplotlib", "polhom_logic.abstraction", "polhom_logic.rules")
+    code = f"import sys\n{statement}\nprint(' '.join(m for m in {heavy!r} if m in sys.modules))"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=PKG.parent)
+    assert r.returncode == 0, r.stderr[-2000:]
+    return r.stdout.split()
+
+
+def test_a_worker_process_imports_only_the_stages_it_runs():
+    """A process sent a task of experiments.tasks (learning a policy, learning runs with options) imports the
+    domain, learning, policy-graph and reuse stages, not the abstraction's libraries (1.5 s per process)."""
+    assert _modules_loaded_by("import polhom_logic.experiments.tasks") == []
+    assert _modules_loaded_by("import polhom_logic.experiments") == []
+    assert _modules_loaded_by("from polhom_logic.features import observations") == []
+    assert "sklearn" in _modules_loaded_by("from polhom_logic.experiments import run_reuse")   # what a driver needs
+
+
+def test_not_fitted_error_is_made_once_and_is_scikit_learns_too():
+    import pickle
+
+    import sklearn.exceptions
+
+    import polhom_logic
+    import polhom_logic.exceptions as ex
+    assert _modules_loaded_by("import polhom_logic") == []
+    assert polhom_logic.NotFittedError is ex.NotFittedError is ex.NotFittedError
+    assert issubclass(ex.NotFittedError, (sklearn.exceptions.NotFittedError)) and issubclass(ex.NotFittedError, ex.PolhomError)
+    err = pickle.loads(pickle.dumps(ex.NotFittedError("not fitted")))
+    assert type(err) is ex.NotFittedError and str(err) == "not fitted"
+    assert "NotFittedError" in dir(polhom_logic.exceptions)
+
+
 def test_parameter_errors_are_value_errors():
     import pytest
 

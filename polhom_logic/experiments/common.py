@@ -6,17 +6,16 @@ import logging
 import math
 import os
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .._io import atomic_write_json, atomic_write_text, file_sha256
-from ..domain import GridWorld, load_map
 from .._parallel import BACKENDS, MAX_JOBS, check_backend, check_jobs, on_engine, parallel_map
 from ..exceptions import ParameterError
-from ..policy import learn_policy, save_policy
+from ..policy import save_policy
 from ..rules import export_ruleset
+from .tasks import PolicySpec, learn_task
 
 __all__ = ["PolicySpec", "learn_policies", "write_general", "progress_bar", "check_jobs", "check_runs", "check_q_init", "Timer",
            "parallel_map", "on_engine", "check_backend", "tidy_rows", "BACKENDS", "MAX_RUNS", "MAX_JOBS"]
@@ -24,36 +23,6 @@ __all__ = ["PolicySpec", "learn_policies", "write_general", "progress_bar", "che
 log = logging.getLogger(__name__)
 
 MAX_RUNS = 10_000
-
-
-@dataclass(frozen=True)
-class PolicySpec:
-    """One base policy to learn: a world (built-in name or map file), a task, the dynamics.
-
-    Parameters
-    ----------
-    id : str
-        The policy's id (its file name in ``out/policies``).
-    world : str
-        A built-in world or a ``.map`` file.
-    task : Task
-    stochastic : bool
-
-    Examples
-    --------
-    >>> from polhom_logic.domain import ReachDoor
-    >>> spec = PolicySpec("two_rooms_door0", "e1_two_rooms", ReachDoor(goal=0), False)
-    >>> spec.build().n_states
-    834
-    """
-
-    id: str
-    world: str
-    task: object
-    stochastic: bool = False
-
-    def build(self) -> GridWorld:
-        return GridWorld(load_map(self.world), self.task, stochastic=self.stochastic)
 
 
 def check_runs(runs) -> int:
@@ -112,16 +81,6 @@ def check_q_init(q_init, name: str = "q_init") -> float:
     return float(q_init)
 
 
-def _learn(spec: PolicySpec, seed: int, source: str, steps: int):
-    tic = time.perf_counter()
-    world = spec.build()
-    graph, learned = learn_policy(world, seed=seed, steps=steps, source=source, policy_id=spec.id)
-    info = {k: learned[k] for k in ("source", "steps", "value_gap", "optimal")}
-    info.update({"id": spec.id, "world": world.grid.name, "task": spec.task.to_dict(), "stochastic": spec.stochastic,
-                 "states": world.n_states, "seconds": round(time.perf_counter() - tic, 3)})
-    return graph, info
-
-
 def learn_policies(specs: list[PolicySpec], *, seed: int = 0, jobs: int = 1, source: str = "learned",
                    steps: int = 10_000_000, out: str | os.PathLike | None = None, backend: str = "loky",
                    scheduler: str | None = None):
@@ -162,7 +121,7 @@ def learn_policies(specs: list[PolicySpec], *, seed: int = 0, jobs: int = 1, sou
     if source not in ("learned", "optimal"):
         raise ParameterError(f"source: expected 'learned' or 'optimal', got {source!r}")
     seeds = [seed * 1000 + k for k in range(len(specs))]
-    pairs = list(parallel_map(_learn, [(s, k, source, steps) for s, k in zip(specs, seeds)], jobs=jobs,
+    pairs = list(parallel_map(learn_task, [(s, k, source, steps) for s, k in zip(specs, seeds)], jobs=jobs,
                               backend=backend, scheduler=scheduler))
     graphs = [g for g, _ in pairs]
     infos = [i for _, i in pairs]

@@ -32,12 +32,13 @@ from ..abstraction import GeneralPolicy, load_skill, verify_homomorphism
 from ..domain import GridWorld, ReachDoor, load_map
 from ..exceptions import ParameterError
 from ..learning import value_iteration
-from ..reuse import general_options, macro_table, save_curves, smdp_q_learning, source_options, summarise_conditions
+from ..reuse import general_options, macro_table, save_curves, source_options, summarise_conditions
 from ..utility import abstract_lattice, choose_action_set
 from .checkpoint import RUNS_FOLDER, condition_fingerprint, load_run, save_run
 from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init, check_runs, learn_policies,
                      on_engine, parallel_map, progress_bar, write_general, write_results)
 from .tables import _markdown, aggregate
+from .tasks import learning_runs
 
 __all__ = ["E1_TRAINING", "E1_NOVEL", "CONDITIONS", "LEARNER", "reach_door_specs", "run_reuse", "run_conditions",
            "reuse_skill", "reuse_conditions"]
@@ -74,14 +75,6 @@ def reach_door_specs(stochastic: bool = False, training=E1_TRAINING) -> list[Pol
     """
     return [PolicySpec(f"{w.removeprefix('e1_')}_door{g}", w, ReachDoor(goal=g), stochastic)
             for w, goals in training for g in goals]
-
-
-def _runs(world, options, table, v_star, run_seeds, settings):
-    out = []
-    for run_seed in run_seeds:
-        res = smdp_q_learning(world, options, seed=run_seed, v_star=v_star, table=table, **settings)
-        out.append((res.curve, res.option_calls, res.steps))
-    return out
 
 
 def run_conditions(world: GridWorld, conditions: dict, *, runs: int, seed: int, jobs: int, settings: dict,
@@ -140,7 +133,7 @@ def run_conditions(world: GridWorld, conditions: dict, *, runs: int, seed: int, 
     size = max(1, -(-n_todo // (2 * jobs))) if jobs > 1 or backend != "loky" else n_todo
     chunks = [(c, todo[c][i:i + size]) for c in conditions for i in range(0, len(todo[c]), size)]
     args = [(world, conditions[c], tables[c], v_star, [seeds[r] for r in rs], settings) for c, rs in chunks]
-    for (c, rs), results in zip(chunks, parallel_map(_runs, args, jobs=jobs, backend=backend, scheduler=scheduler)):
+    for (c, rs), results in zip(chunks, parallel_map(learning_runs, args, jobs=jobs, backend=backend, scheduler=scheduler)):
         for r, res in zip(rs, results):
             done[c, r] = res
             if checkpoint is not None:

@@ -5,10 +5,13 @@ production rules; :class:`FeatureSpace` enumerates its expressions as sympy obje
 removes duplicates and evaluates all features of all states at once.
 """
 
-from .grammar import Grammar, list_grammars, load_grammar, parse_grammar
-from .observe import graph_observations, observations
-from .operators import BUILTINS
-from .space import Expr, Feature, FeatureSpace, enumerate_expressions, evaluate_reference, feature_matrix
+import lazy_loader as _lazy
 
-__all__ = ["Grammar", "list_grammars", "load_grammar", "parse_grammar", "graph_observations", "observations",
-           "BUILTINS", "Expr", "Feature", "FeatureSpace", "enumerate_expressions", "evaluate_reference", "feature_matrix"]
+# imported when first used (PEP 562): options read observations without the grammar's sympy
+# or the estimator's scikit-learn
+__getattr__, __dir__, __all__ = _lazy.attach(__name__, submod_attrs={
+    "grammar": ["Grammar", "list_grammars", "load_grammar", "parse_grammar"],
+    "observe": ["graph_observations", "observations"],
+    "operators": ["BUILTINS"],
+    "space": ["Expr", "Feature", "FeatureSpace", "enumerate_expressions", "evaluate_reference", "feature_matrix"],
+})

@@ -40,9 +40,11 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from scipy import stats
 
 from ..exceptions import ParameterError
+
+# scipy.stats (about 1 s to import) is imported by the functions that test and bootstrap,
+# not here: the processes that learn build curves (:mod:`.curves`) and never summarise them
 
 __all__ = ["LEVELS", "evaluation_schedule", "censored_times", "bootstrap_interval", "bootstrap_band", "kaplan_meier_median",
            "compare_times", "ratio_bound", "interquartile_mean", "performance_profile", "CONFIDENCE", "RESAMPLES"]
@@ -178,6 +180,7 @@ def bootstrap_interval(samples, statistic=np.mean, *, seed: int = 0, paired: boo
 def _percentile_bootstrap(data: tuple, statistic, seed: int, **kwargs):
     """:func:`scipy.stats.bootstrap`'s seeded 95% percentile interval; degenerate resamples (0/0, columns without
     spread) are left out, not reported."""
+    from scipy import stats
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return stats.bootstrap(data, statistic, confidence_level=CONFIDENCE, n_resamples=RESAMPLES, method="percentile",
@@ -237,6 +240,7 @@ def kaplan_meier_median(times: np.ndarray, reached: np.ndarray) -> float | None:
     >>> kaplan_meier_median(np.array([500.0, 3000.0, 3000.0]), np.array([True, False, False])) is None
     True
     """
+    from scipy import stats
     times, reached = np.asarray(times, dtype=float), np.asarray(reached, dtype=bool)
     if not reached.any():
         return None
@@ -307,6 +311,7 @@ def compare_times(times: np.ndarray, reached: np.ndarray, base_times: np.ndarray
     >>> round(c["ratio"], 3), c["ratio_bound"], c["p_faster"], c["base_censored"]
     (0.133, '≤', 1.0, 1)
     """
+    from scipy import stats
     times, base_times = np.asarray(times, dtype=float), np.asarray(base_times, dtype=float)
     reached, base_reached = np.asarray(reached, dtype=bool), np.asarray(base_reached, dtype=bool)
     cens, base_cens = int((~reached).sum()), int((~base_reached).sum())
@@ -347,6 +352,7 @@ def interquartile_mean(scores, *, seed: int = 0) -> dict:
     >>> round(r["iqm"], 3), r["n"]
     (0.6, 8)
     """
+    from scipy import stats
     x = np.asarray(scores, dtype=float).ravel()
     if not len(x):
         raise ParameterError("scores: expected at least one score for an interquartile mean")
