@@ -130,6 +130,27 @@ def test_planted_c5(e1):
     assert any(v.state == s and "the rules of S4 hold here too" in v.detail for v in vs)
 
 
+def test_rule_precision_counts_the_rule_states_every_holding_rule_decides_right(e1):
+    """Against a state-by-state count over every abstract state's rule, with two actions planted wrong."""
+    from polhom_logic.abstraction.base import prepare
+    from polhom_logic.abstraction.verify import pair_policies
+    graphs, res = e1
+    gp = _planted(res)
+    for b in [x for x in gp.states if x.action == "FORWARD"][:2]:
+        b.action = "TURN-LEFT"
+    rep = verify_homomorphism(gp, graphs)
+    total = correct = 0
+    for base, m in zip(pair_policies(gp, prepare(graphs)), gp.mappings):
+        held, inv_g = gp.holds(base.observations), m.inverse_g()
+        for s in range(base.n_states):
+            holding = [x for x in gp.states if not x.is_goal and held[x.id][s]]
+            if holding:
+                total += 1
+                correct += int(not base.terminal[s] and all(any(a in base.actions[s] for a in inv_g.get(x.action, []))
+                                                            for x in holding))
+    assert (rep.precision_total, rep.precision_correct) == (total, correct) and 0 < correct < total
+
+
 def test_same_seed_identical_skill_file(tmp_path):
     graphs = _graphs([("e4_types_open", 0), ("e4_types_open", 1)])
     a, b = tmp_path / "a.json", tmp_path / "b.json"

@@ -335,6 +335,7 @@ def _check(general: GeneralPolicy, bases: list, eps: float, rep: VerificationRep
         held = general.holds(base.observations)
         H = np.column_stack([held[bid] for bid in order])
         first = np.where(H.any(axis=1), np.argmax(H, axis=1), -1)      # the rule-based mapping
+        n_held = H.sum(axis=1)                                          # how many rules hold, per state
         inv_g = m.inverse_g()
         n = base.n_states
         for s, b in m.h.items():
@@ -376,8 +377,8 @@ def _check(general: GeneralPolicy, bases: list, eps: float, rep: VerificationRep
             # C5: own rule holds, no other rule holds
             if not held[b][s]:
                 flag("C5", m.name, s, b, "the state does not satisfy its abstract state's rule")
-            others = [x.id for x in general.states if x.id != b and held[x.id][s]]
-            if others:
+            if n_held[s] > int(held[b][s]):
+                others = [order[j] for j in np.flatnonzero(H[s]) if order[j] != b]
                 flag("C5", m.name, s, b, f"the rules of {', '.join(others)} hold here too")
             if ab.is_goal:
                 if not base.goal[s]:
@@ -405,13 +406,12 @@ def _check(general: GeneralPolicy, bases: list, eps: float, rep: VerificationRep
                 continue
             transitions(s, ab, by_rules, " (at a state the mapping leaves out, where this rule holds)")
         # rule precision over every state of the policy
-        acts_of = {x.id: x.action for x in general.states if not x.is_goal}
-        for s in range(n):
-            holding = [bid for bid in acts_of if held[bid][s]]
-            if not holding:
-                continue
+        deciding = [j for j, x in enumerate(general.states) if not x.is_goal]
+        D = H[:, deciding]
+        for s in np.flatnonzero(D.any(axis=1)):
             rep.precision_total += 1
-            ok = not base.terminal[s] and all(any(a in base.actions[s] for a in inv_g.get(acts_of[bid], [])) for bid in holding)
+            acts = [general.states[deciding[j]].action for j in np.flatnonzero(D[s])]
+            ok = not base.terminal[s] and all(any(a in base.actions[s] for a in inv_g.get(act, [])) for act in acts)
             rep.precision_correct += int(ok)
 
 
