@@ -1,10 +1,12 @@
-"""Running independent tasks in parallel: joblib's process pool, a Dask cluster or Ray.
+"""Running independent tasks in parallel: a local process pool (loky's), a Dask cluster or Ray.
 
 :func:`parallel_map` runs ``fn(*task)`` for each task, in order, on the backend asked for;
 results never depend on the backend or the number of processes, because every random
 choice is seeded by the task itself. The experiments run their learners through it and
 the abstraction its lattice's node searches; :func:`on_engine` keeps one cluster for a
-whole experiment.
+whole experiment. :func:`submit_map` starts tasks on the local pool and returns at once,
+so that this process can work while they run (E1 learns its primitive-only runs while it
+abstracts the skill the other conditions need).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import numpy as np
 
 from .exceptions import ParameterError
 
-__all__ = ["BACKENDS", "MAX_JOBS", "check_jobs", "check_backend", "parallel_map", "on_engine"]
+__all__ = ["BACKENDS", "MAX_JOBS", "check_jobs", "check_backend", "parallel_map", "submit_map", "Pending", "on_engine"]
 
 #: The parallel backends: joblib's process pool, a Dask cluster, Ray.
 BACKENDS = ("loky", "dask", "ray")
@@ -71,15 +73,16 @@ def check_backend(backend) -> str:
 
 
 def parallel_map(fn, tasks, *, jobs: int = 1, backend: str = "loky", scheduler: str | None = None):
-    """``fn(*t)`` for each tuple ``t`` of ``tasks``, yielded in order; in parallel through joblib's backends.
+    """``fn(*t)`` for each tuple ``t`` of ``tasks``, yielded in order; in parallel processes.
 
-    ``backend="loky"`` (joblib's process pool) with at most ``jobs`` processes, and
-    never more than there are tasks; ``jobs == 1`` runs in this process. ``"dask"``
+    ``backend="loky"``: a local pool of at most ``jobs`` processes, never more than there
+    are tasks (loky's reusable executor, the one joblib uses: its processes stay up for the
+    next call, so a later call starts none); ``jobs == 1`` runs in this process. ``"dask"``
     runs on the current ``dask.distributed`` client, or connects to ``scheduler`` (an
     address such as ``tcp://10.0.0.5:8786``), or starts a ``LocalCluster`` of
-    ``min(jobs, tasks)`` single-threaded worker processes for this call. ``"ray"``
-    runs on the Ray cluster at ``scheduler`` (or the one this process already joined,
-    or a local one). Results do not depend on the backend: every random choice is
+    ``min(jobs, tasks)`` single-threaded worker processes for this call, through joblib.
+    ``"ray"`` runs on the Ray cluster at ``scheduler`` (or the one this process already
+    joined, or a local one). Results do not depend on the backend: every random choice is
     seeded by the task itself.
 
     Parameters
@@ -102,18 +105,85 @@ def parallel_map(fn, tasks, *, jobs: int = 1, backend: str = "loky", scheduler: 
     >>> list(parallel_map(pow, [(2, 3), (3, 2)], jobs=1))
     [8, 9]
     """
-    check_backend(backend)
-    tasks = list(tasks)
-    n = min(check_jobs(jobs), max(len(tasks), 1))
-    if backend == "loky" and n <= 1:
-        yield from (fn(*t) for t in tasks)
-        return
-    from joblib import Parallel, delayed, parallel_config
+    yield from submit_map(fn, tasks, jobs=jobs, backend=backend, scheduler=scheduler).results()
 
-    with _engine(backend, n, scheduler):
-        with parallel_config(backend=backend, n_jobs=n if backend == "loky" else -1):
-            # Ray's joblib backend returns results only all at once
-            yield from Parallel(return_as="list" if backend == "ray" else "generator")(delayed(fn)(*t) for t in tasks)
+
+def submit_map(fn, tasks, *, jobs: int = 1, backend: str = "loky", scheduler: str | None = None) -> Pending:
+    """Start ``fn(*t)`` for each tuple ``t`` of ``tasks`` and return at once; :meth:`Pending.results` yields them in order.
+
+    On the local pool (``backend="loky"``, ``jobs`` > 1) the tasks run in the
+    background from now on, while this process does other work. On one process, and
+    on Dask and Ray, they run when their results are asked for
+    (:func:`parallel_map`'s engines live in a ``with`` block of the caller's), so the
+    results are the same, only not overlapped.
+
+    Parameters
+    ----------
+    fn, tasks, jobs, backend, scheduler
+        As for :func:`parallel_map`.
+
+    Returns
+    -------
+    Pending
+
+    Examples
+    --------
+    >>> pending = submit_map(pow, [(2, 3), (3, 2)], jobs=2)
+    >>> list(pending.results())
+    [8, 9]
+    """
+    return Pending(fn, list(tasks), check_jobs(jobs), check_backend(backend), scheduler)
+
+
+class Pending:
+    """Tasks submitted by :func:`submit_map`: running on the local pool, or waiting to run when asked for.
+
+    Parameters
+    ----------
+    fn : callable
+    tasks : list of tuple
+    jobs : int
+    backend : str
+    scheduler : str or None
+
+    Examples
+    --------
+    >>> p = Pending(abs, [(-1,), (-2,)], 1, "loky", None)
+    >>> len(p), list(p.results())
+    (2, [1, 2])
+    """
+
+    def __init__(self, fn, tasks: list, jobs: int, backend: str, scheduler: str | None):
+        self.fn, self.tasks, self.backend, self.scheduler = fn, tasks, backend, scheduler
+        self.n = min(jobs, max(len(tasks), 1))
+        self._futures = None
+        if backend == "loky" and self.n > 1:
+            from joblib.externals.loky import get_reusable_executor
+            pool = get_reusable_executor(max_workers=self.n)
+            self._futures = [pool.submit(fn, *t) for t in tasks]
+
+    def __len__(self) -> int:
+        return len(self.tasks)
+
+    def results(self):
+        """``fn(*t)`` for each task, in order; waits for those still running (a task's error is raised here).
+
+        Yields
+        ------
+        object
+        """
+        if self._futures is not None:
+            yield from (f.result() for f in self._futures)
+        elif self.backend == "loky":
+            yield from (self.fn(*t) for t in self.tasks)
+        else:
+            from joblib import Parallel, delayed, parallel_config
+
+            with _engine(self.backend, self.n, self.scheduler):
+                with parallel_config(backend=self.backend, n_jobs=-1):
+                    # Ray's joblib backend returns results only all at once
+                    yield from Parallel(return_as="list" if self.backend == "ray" else "generator")(
+                        delayed(self.fn)(*t) for t in self.tasks)
 
 
 def on_engine(fn):

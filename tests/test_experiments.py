@@ -137,14 +137,15 @@ def test_the_general_policy_speeds_up_learning_in_a_novel_world(tmp_path):
 
 def test_jobs_is_bounded_by_the_work(monkeypatch):
     # issue 31: `polhom run E1 --runs 1 --jobs 12` started 8 processes for 3 chunks of work
-    import joblib
+    from joblib.externals import loky
+
     from polhom_logic.experiments import common
     asked = []
-    real = joblib.parallel_config
+    real = loky.get_reusable_executor
 
     def spy(**kwargs):
-        asked.append(kwargs["n_jobs"])
+        asked.append(kwargs["max_workers"])
         return real(**kwargs)
-    monkeypatch.setattr(joblib, "parallel_config", spy)
+    monkeypatch.setattr(loky, "get_reusable_executor", spy)
     assert list(common.parallel_map(abs, [(-1,), (-2,), (-3,)], jobs=12)) == [1, 2, 3]
     assert asked == [3]                       # three tasks: three processes, not twelve

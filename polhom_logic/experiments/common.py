@@ -11,14 +11,14 @@ from pathlib import Path
 import numpy as np
 
 from .._io import atomic_write_json, atomic_write_text, file_sha256
-from .._parallel import BACKENDS, MAX_JOBS, check_backend, check_jobs, on_engine, parallel_map
+from .._parallel import BACKENDS, MAX_JOBS, check_backend, check_jobs, on_engine, parallel_map, submit_map
 from ..exceptions import ParameterError
 from ..policy import save_policy
 from ..rules import export_ruleset
 from .tasks import PolicySpec, learn_task
 
 __all__ = ["PolicySpec", "learn_policies", "write_general", "progress_bar", "check_jobs", "check_runs", "check_q_init", "Timer",
-           "parallel_map", "on_engine", "check_backend", "tidy_rows", "BACKENDS", "MAX_RUNS", "MAX_JOBS"]
+           "parallel_map", "submit_map", "on_engine", "check_backend", "tidy_rows", "BACKENDS", "MAX_RUNS", "MAX_JOBS"]
 
 log = logging.getLogger(__name__)
 

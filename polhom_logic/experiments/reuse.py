@@ -36,7 +36,7 @@ from ..reuse import general_options, macro_table, save_curves, source_options, s
 from ..utility import abstract_lattice, choose_action_set
 from .checkpoint import RUNS_FOLDER, condition_fingerprint, load_run, save_run
 from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init, check_runs, learn_policies,
-                     on_engine, parallel_map, progress_bar, write_general, write_results)
+                     on_engine, progress_bar, submit_map, write_general, write_results)
 from .tables import _markdown, aggregate
 from .tasks import learning_runs
 
@@ -47,6 +47,8 @@ E1_TRAINING = (("e1_two_rooms", (0,)), ("e1_four_rooms", (0, 1, 2, 3)))
 E1_NOVEL = ("e1_novel_two_rooms", "e1_novel_three_rooms", "e1_novel_four_rooms")
 #: The learning conditions of E1 and E2, in the order they are reported (E3 and E6 have no task-bound one).
 CONDITIONS = ("primitive", "general", "general_bound", "naive")
+#: The conditions that need no skill: their runs start before the abstraction and run while it works.
+SKILL_FREE = ("primitive", "naive")
 
 # the learner's settings for every condition: chosen for the primitive-only baseline by
 # benchmarks/tune_baseline.py (docs/reuse.md has the grid and the figures); among actions of
@@ -113,36 +115,63 @@ def run_conditions(world: GridWorld, conditions: dict, *, runs: int, seed: int, 
     >>> len(r["curves"]["primitive"]), r["curves"]["primitive"][0].steps.tolist()
     (2, [1000.0, 2000.0])
     """
-    v_star = value_iteration(world)[0]
-    seeds = [seed * 100_000 + r for r in range(runs)]
-    done: dict = {}                     # (condition, run) -> (curve, calls, steps) read back from the checkpoint
-    marks = {}
-    if checkpoint is not None:
-        marks = {c: condition_fingerprint(world, opts, settings) for c, opts in conditions.items()}
-        for c in conditions:
-            for r in range(runs):
-                got = load_run(checkpoint, marks[c], seeds[r])
-                if got is not None:
-                    done[c, r] = got
-        if done and bar is not None:
-            bar.update(len(done))
-    todo = {c: [r for r in range(runs) if (c, r) not in done] for c in conditions}
-    tables = {c: (None if world.stochastic or not todo[c] else macro_table(world, opts, 0.99))
-              for c, opts in conditions.items()}
-    n_todo = max([len(v) for v in todo.values()] + [1])
-    size = max(1, -(-n_todo // (2 * jobs))) if jobs > 1 or backend != "loky" else n_todo
-    chunks = [(c, todo[c][i:i + size]) for c in conditions for i in range(0, len(todo[c]), size)]
-    args = [(world, conditions[c], tables[c], v_star, [seeds[r] for r in rs], settings) for c, rs in chunks]
-    for (c, rs), results in zip(chunks, parallel_map(learning_runs, args, jobs=jobs, backend=backend, scheduler=scheduler)):
-        for r, res in zip(rs, results):
-            done[c, r] = res
-            if checkpoint is not None:
-                save_run(checkpoint, marks[c], seeds[r], *res)
-        if bar is not None:
-            bar.update(len(rs))
-    out = {c: [done[c, r][0] for r in range(runs)] for c in conditions}
-    calls = {c: [done[c, r][1] for r in range(runs)] for c in conditions}
-    return {"curves": out, "option_calls": calls, "v_star": v_star}
+    return _ConditionRuns(world, conditions, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
+                          backend=backend, scheduler=scheduler, checkpoint=checkpoint).finish()
+
+
+class _ConditionRuns:
+    """:func:`run_conditions` in two halves: the runs start (on the local pool, in the background) when this is
+    made, and :meth:`finish` waits for them and returns what :func:`run_conditions` does."""
+
+    def __init__(self, world, conditions: dict, *, runs: int, seed: int, jobs: int, settings: dict, bar=None,
+                 backend: str = "loky", scheduler: str | None = None, checkpoint=None):
+        self.conditions, self.runs, self.bar, self.checkpoint = conditions, runs, bar, checkpoint
+        self.v_star = value_iteration(world)[0]
+        self.seeds = seeds = [seed * 100_000 + r for r in range(runs)]
+        self.done = done = {}           # (condition, run) -> (curve, calls, steps), read back from the checkpoint
+        self.marks = {}
+        if checkpoint is not None:
+            self.marks = {c: condition_fingerprint(world, opts, settings) for c, opts in conditions.items()}
+            for c in conditions:
+                for r in range(runs):
+                    got = load_run(checkpoint, self.marks[c], seeds[r])
+                    if got is not None:
+                        done[c, r] = got
+            if done and bar is not None:
+                bar.update(len(done))
+        todo = {c: [r for r in range(runs) if (c, r) not in done] for c in conditions}
+        tables = {c: (None if world.stochastic or not todo[c] else macro_table(world, opts, 0.99))
+                  for c, opts in conditions.items()}
+        n_todo = max([len(v) for v in todo.values()] + [1])
+        size = max(1, -(-n_todo // (2 * jobs))) if jobs > 1 or backend != "loky" else n_todo
+        self.chunks = [(c, todo[c][i:i + size]) for c in conditions for i in range(0, len(todo[c]), size)]
+        args = [(world, conditions[c], tables[c], self.v_star, [seeds[r] for r in rs], settings) for c, rs in self.chunks]
+        self.pending = submit_map(learning_runs, args, jobs=jobs, backend=backend, scheduler=scheduler)
+
+    def finish(self) -> dict:
+        done, runs = self.done, self.runs
+        for (c, rs), results in zip(self.chunks, self.pending.results()):
+            for r, res in zip(rs, results):
+                done[c, r] = res
+                if self.checkpoint is not None:
+                    save_run(self.checkpoint, self.marks[c], self.seeds[r], *res)
+            if self.bar is not None:
+                self.bar.update(len(rs))
+        out = {c: [done[c, r][0] for r in range(runs)] for c in self.conditions}
+        calls = {c: [done[c, r][1] for r in range(runs)] for c in self.conditions}
+        return {"curves": out, "option_calls": calls, "v_star": self.v_star}
+
+
+def _finished(started: list, order) -> tuple[dict, dict]:
+    """Wait for the runs of each of ``started`` (one world's); the options of every condition and the results as
+    :func:`run_conditions` returns them, the conditions in the order of ``order``."""
+    parts = [(run.conditions, run.finish()) for run in started]
+    conds, r = {}, {"curves": {}, "option_calls": {}, "v_star": parts[0][1]["v_star"]}
+    for c in order:
+        for opts, res in parts:
+            if c in opts:
+                conds[c], r["curves"][c], r["option_calls"][c] = opts[c], res["curves"][c], res["option_calls"][c]
+    return conds, r
 
 
 def _plot(save: str, path, title: str, data) -> str | None:
@@ -236,6 +265,18 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     bar.set_postfix_str(f"learning {counted(len(specs), 'policy')}")
     graphs, infos = learn_policies(specs, seed=seed, jobs=jobs, source=source, out=out, backend=backend, scheduler=scheduler)
     timer.mark("learn")
+    # the conditions that need no skill start on the pool now and run while this process abstracts (one
+    # core abstracts, the other learns them); a run's result does not depend on when it starts
+    tasks = {}
+    for wname in novel:
+        grid = load_map(wname)
+        tasks[wname] = GridWorld(grid, ReachDoor(goal=grid.goal_door), stochastic=stochastic), grid.goal_door
+    start = dict(runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar, backend=backend, scheduler=scheduler,
+                 checkpoint=out / RUNS_FOLDER)
+    early, late = [c for c in conditions if c in SKILL_FREE], [c for c in conditions if c not in SKILL_FREE]
+    started = {w: [_ConditionRuns(world, reuse_conditions(world, None, goal, early, sources=graphs), **start)]
+               for w, (world, goal) in tasks.items()}
+    timer.mark("start_runs")
     bar.set_postfix_str("abstracting REACH DOOR")
     lat = abstract_lattice(graphs, grammar=grammar, epsilon=eps, seed=seed, trajectories=trajectories,
                            max_states=max_states, allow_unconverged=True)
@@ -245,16 +286,15 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     aset = choose_action_set({"reach_door": gp}, graphs, trajectories=1000, seed=seed)
     weight = aset.weights.get("reach_door")
     timer.mark("abstract")
+    for w, (world, goal) in tasks.items():
+        skill = gp if weight is not None else None
+        started[w].append(_ConditionRuns(world, reuse_conditions(world, skill, goal, late, weight=weight, sources=graphs),
+                                         **start))
     worlds, curve_files, aucs = {}, {}, {}
-    for wname in novel:
-        grid = load_map(wname)
-        world = GridWorld(grid, ReachDoor(goal=grid.goal_door), stochastic=stochastic)
-        conds = reuse_conditions(world, gp if weight is not None else None, grid.goal_door, conditions,
-                                 weight=weight, sources=graphs)
+    for wname in tasks:
         label = _label(wname)
         bar.set_postfix_str(label)
-        r = run_conditions(world, conds, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
-                           backend=backend, scheduler=scheduler, checkpoint=out / RUNS_FOLDER)
+        conds, r = _finished(started[wname], conditions)
         worlds[label], curve_files[label] = _world_outputs(out, label, r, conds,
                                                            f"{name}: {label} ({'stochastic' if stochastic else 'deterministic'})")
         for c, cs in r["curves"].items():
