@@ -12,12 +12,13 @@ abstracts the skill the other conditions need).
 from __future__ import annotations
 
 import functools
+import importlib
 
 import numpy as np
 
 from .exceptions import ParameterError
 
-__all__ = ["BACKENDS", "MAX_JOBS", "check_jobs", "check_backend", "parallel_map", "submit_map", "Pending", "on_engine"]
+__all__ = ["BACKENDS", "MAX_JOBS", "check_jobs", "check_backend", "parallel_map", "submit_map", "Pending", "start_pool", "on_engine"]
 
 #: The parallel backends: joblib's process pool, a Dask cluster, Ray.
 BACKENDS = ("loky", "dask", "ray")
@@ -184,6 +185,36 @@ class Pending:
                     # Ray's joblib backend returns results only all at once
                     yield from Parallel(return_as="list" if self.backend == "ray" else "generator")(
                         delayed(self.fn)(*t) for t in self.tasks)
+
+
+def start_pool(jobs: int, module: str | None = None) -> None:
+    """Start the local pool's ``jobs`` processes now, each importing ``module``, and return at once.
+
+    They start while this process imports and prepares its own work, so the first
+    :func:`parallel_map` or :func:`submit_map` of ``jobs`` or more tasks finds them up
+    (``polhom run`` does this before importing its experiment: a worker's start is 0.7 s).
+
+    Parameters
+    ----------
+    jobs : int
+        The pool's size; 1 starts nothing.
+    module : str, optional
+        A module each process imports, e.g. the one whose functions it will be sent.
+
+    Examples
+    --------
+    >>> start_pool(1)          # one process: the work runs in this one
+    """
+    if check_jobs(jobs) <= 1:
+        return
+    from joblib.externals.loky import get_reusable_executor
+    pool = get_reusable_executor(max_workers=jobs)
+    for _ in range(jobs if module else 0):
+        pool.submit(_import, module)
+
+
+def _import(module: str) -> None:
+    importlib.import_module(module)
 
 
 def on_engine(fn):

@@ -104,7 +104,7 @@ def _modules_loaded_by(statement: str) -> list[str]:
     """Which of the abstraction's heavy libraries a fresh interpreter has imported after ``statement``."""
     import subprocess
     import sys
-    heavy = ("sklearn", "sympy", "constraint", "scipy.stats", "matplotlib", "polhom_logic.abstraction", "polhom_logic.rules")
+    heavy = ("sklearn", "sympy", "constraint", "scipy.stats", "matplotlib", "polhom_logic.abstraction", "polhom_logic.rules.model")
     code = f"import sys\n{statement}\nprint(' '.join(m for m in {heavy!r} if m in sys.modules))"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=PKG.parent)
     assert r.returncode == 0, r.stderr[-2000:]
@@ -117,7 +117,10 @@ def test_a_worker_process_imports_only_the_stages_it_runs():
     assert _modules_loaded_by("import polhom_logic.experiments.tasks") == []
     assert _modules_loaded_by("import polhom_logic.experiments") == []
     assert _modules_loaded_by("from polhom_logic.features import observations") == []
-    assert "sklearn" in _modules_loaded_by("from polhom_logic.experiments import run_reuse")   # what a driver needs
+    # nor does the command line before a command runs (``polhom --help`` is quick), nor E1's driver before it abstracts
+    assert _modules_loaded_by("import polhom_logic.cli") == []
+    assert _modules_loaded_by("from polhom_logic.experiments import run_reuse") == []
+    assert {"sklearn", "sympy", "polhom_logic.abstraction"} <= set(_modules_loaded_by("import polhom_logic.abstraction"))
 
 
 def test_not_fitted_error_is_made_once_and_is_scikit_learns_too():

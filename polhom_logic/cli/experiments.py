@@ -75,10 +75,11 @@ def _cmd_reuse(args) -> int:
 
 
 def _cmd_run(args) -> int:
-    from ..experiments import run_clean, run_reuse, run_task_types
-    from ..experiments.common import check_jobs
+    from .._parallel import check_jobs, start_pool
 
     check = check_jobs(args.jobs)
+    if args.backend == "loky":        # the pool's processes start while this one imports the experiment
+        start_pool(check, "polhom_logic.experiments.tasks")
     where = dict(jobs=check, backend=args.backend, scheduler=args.scheduler, progress=not args.no_progress)
     given = {k: getattr(args, k) for k in ("runs", "seed", "steps", "source", "q_init", "option_q_init", "learner")
              if getattr(args, k) is not None}
@@ -104,8 +105,10 @@ def _cmd_run(args) -> int:
         from ..experiments.warm import warm_reuse_kernels
         warm_reuse_kernels()          # compiles the SMDP kernels into numba's cache while this process abstracts
         if args.experiment in ("E1", "E2"):
+            from ..experiments.reuse import run_reuse
             r = run_reuse(args.out, stochastic=args.experiment == "E2", **settings, **where)
         else:
+            from ..experiments.clean import run_clean
             r = run_clean(args.out, experiment=args.experiment, **settings, **where)
         if args.json:
             print(json.dumps({k: r[k] for k in ("experiment", "runs", "worlds", "seconds")}, indent=1))
@@ -114,6 +117,7 @@ def _cmd_run(args) -> int:
         print((Path(args.out) / "results.md").read_text().split("\n\n", 3)[-1].rstrip())
         return 0
     if args.experiment in ("E4", "E5"):
+        from ..experiments.task_types import run_task_types
         r = run_task_types(args.out, stochastic=args.experiment == "E5", **settings, **where)
         if args.json:
             print(json.dumps({k: r[k] for k in ("experiment", "utility_single", "utility_split", "chosen", "task_types",

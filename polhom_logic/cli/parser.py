@@ -6,8 +6,9 @@ from __future__ import annotations
 import argparse
 
 from ..domain.grid.generate import FAMILIES
-from ..experiments.common import BACKENDS, MAX_JOBS, MAX_RUNS
-from ..rules import FORMATS
+from .._parallel import BACKENDS, MAX_JOBS
+from ..experiments.common import MAX_RUNS
+from ..rules.formats import FORMATS
 from .abstraction import (_cmd_abstract, _cmd_features, _cmd_grammar_check, _cmd_inspect, _cmd_rules_export,
                           _cmd_rules_induce, _cmd_skills, _cmd_verify)
 from .arguments import MAX_COUNT, OPTION_Q_INIT_HELP, Q_INIT, Q_INIT_HELP, SEED, STEPS, _float_in, _int_in, _Parser, _size_arg

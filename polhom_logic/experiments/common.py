@@ -11,13 +11,12 @@ from pathlib import Path
 import numpy as np
 
 from .._io import atomic_write_json, atomic_write_text, file_sha256
-from .._parallel import BACKENDS, MAX_JOBS, check_backend, check_jobs, on_engine, parallel_map, submit_map
+from .._parallel import BACKENDS, MAX_JOBS, Pending, check_backend, check_jobs, on_engine, parallel_map, submit_map
 from ..exceptions import ParameterError
 from ..policy import save_policy
-from ..rules import export_ruleset
 from .tasks import PolicySpec, learn_task
 
-__all__ = ["PolicySpec", "learn_policies", "write_general", "progress_bar", "check_jobs", "check_runs", "check_q_init", "Timer",
+__all__ = ["PolicySpec", "learn_policies", "start_learning", "learned_policies", "write_general", "progress_bar", "check_jobs", "check_runs", "check_q_init", "Timer",
            "parallel_map", "submit_map", "on_engine", "check_backend", "tidy_rows", "BACKENDS", "MAX_RUNS", "MAX_JOBS"]
 
 log = logging.getLogger(__name__)
@@ -118,11 +117,54 @@ def learn_policies(specs: list[PolicySpec], *, seed: int = 0, jobs: int = 1, sou
     >>> graphs[0].graph["policy_id"], infos[0]["optimal"]
     ('d0', True)
     """
+    return learned_policies(start_learning(specs, seed=seed, jobs=jobs, source=source, steps=steps, backend=backend,
+                                           scheduler=scheduler), out=out)
+
+
+def start_learning(specs: list[PolicySpec], *, seed: int = 0, jobs: int = 1, source: str = "learned",
+                   steps: int = 10_000_000, backend: str = "loky", scheduler: str | None = None) -> Pending:
+    """:func:`learn_policies`'s first half: start learning (in the background on the local pool) and return at once.
+
+    Parameters
+    ----------
+    specs, seed, jobs, source, steps, backend, scheduler
+        As for :func:`learn_policies`.
+
+    Returns
+    -------
+    Pending
+        For :func:`learned_policies`.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import ReachDoor
+    >>> pending = start_learning([PolicySpec("d0", "e1_two_rooms", ReachDoor(goal=0), False)], source="optimal")
+    >>> graphs, infos = learned_policies(pending)
+    >>> infos[0]["id"]
+    'd0'
+    """
     if source not in ("learned", "optimal"):
         raise ParameterError(f"source: expected 'learned' or 'optimal', got {source!r}")
     seeds = [seed * 1000 + k for k in range(len(specs))]
-    pairs = list(parallel_map(learn_task, [(s, k, source, steps) for s, k in zip(specs, seeds)], jobs=jobs,
-                              backend=backend, scheduler=scheduler))
+    return submit_map(learn_task, [(s, k, source, steps) for s, k in zip(specs, seeds)], jobs=jobs,
+                      backend=backend, scheduler=scheduler)
+
+
+def learned_policies(pending: Pending, *, out: str | os.PathLike | None = None):
+    """:func:`learn_policies`'s second half: wait for the policies :func:`start_learning` started, and write them.
+
+    Parameters
+    ----------
+    pending : Pending
+    out : path, optional
+        As for :func:`learn_policies`.
+
+    Returns
+    -------
+    graphs, infos
+        As for :func:`learn_policies`.
+    """
+    pairs = list(pending.results())
     graphs = [g for g, _ in pairs]
     infos = [i for _, i in pairs]
     for i in infos:
@@ -169,9 +211,10 @@ def write_general(general, out: str | os.PathLike, name: str, *, regions: bool =
     ...     sorted(write_general(load_reach_door_skill(), d, "reach_door", regions=False))
     ['rules_latex', 'rules_markdown', 'rules_text', 'skill']
     """
-    from ..abstraction import save_skill
-
     import dataclasses
+
+    from ..abstraction import save_skill
+    from ..rules import export_ruleset
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

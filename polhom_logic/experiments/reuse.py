@@ -24,21 +24,23 @@ Runs are spread over processes with joblib; run ``r`` of every condition uses se
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .._text import counted
-from ..abstraction import GeneralPolicy, load_skill, verify_homomorphism
 from ..domain import GridWorld, ReachDoor, load_map
 from ..exceptions import ParameterError
 from ..learning import value_iteration
 from ..reuse import general_options, macro_table, save_curves, source_options, summarise_conditions
-from ..utility import abstract_lattice, choose_action_set
 from .checkpoint import RUNS_FOLDER, condition_fingerprint, load_run, save_run
-from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init, check_runs, learn_policies,
-                     on_engine, progress_bar, submit_map, write_general, write_results)
+from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init, check_runs, learned_policies,
+                     on_engine, progress_bar, start_learning, submit_map, write_general, write_results)
 from .tables import _markdown, aggregate
 from .tasks import learning_runs
+
+if TYPE_CHECKING:
+    from ..abstraction import GeneralPolicy
 
 __all__ = ["E1_TRAINING", "E1_NOVEL", "CONDITIONS", "LEARNER", "reach_door_specs", "run_reuse", "run_conditions",
            "reuse_skill", "reuse_conditions"]
@@ -263,7 +265,11 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     specs = reach_door_specs(stochastic, training)
     bar = progress_bar(len(novel) * len(conditions) * runs, name, progress)
     bar.set_postfix_str(f"learning {counted(len(specs), 'policy')}")
-    graphs, infos = learn_policies(specs, seed=seed, jobs=jobs, source=source, out=out, backend=backend, scheduler=scheduler)
+    learning = start_learning(specs, seed=seed, jobs=jobs, source=source, backend=backend, scheduler=scheduler)
+    # the abstraction's modules (scikit-learn, sympy: 2 s) are imported while the workers learn
+    from ..abstraction import verify_homomorphism
+    from ..utility import abstract_lattice, choose_action_set
+    graphs, infos = learned_policies(learning, out=out)
     timer.mark("learn")
     # the conditions that need no skill start on the pool now and run while this process abstracts (one
     # core abstracts, the other learns them); a run's result does not depend on when it starts
@@ -471,6 +477,7 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
     bad = [c for c in conditions if c not in ("primitive", "general", "general_bound")]
     if bad or not conditions:
         raise ParameterError(f"conditions: expected some of primitive, general, general_bound, got {list(conditions)}")
+    from ..abstraction import GeneralPolicy, load_skill
     gp = skill if isinstance(skill, GeneralPolicy) else load_skill(skill)
     if str(world_map).endswith(".json"):
         return _reuse_on_policy(gp, world_map, out, goal=goal, goals=goals, stochastic=stochastic, runs=runs, seed=seed,

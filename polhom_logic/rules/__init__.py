@@ -1,14 +1,16 @@
 """Stage 4 — rules: conjunctions found by tree induction, simplified, inspected and exported (thesis Section 6.3)."""
 
-from .export import FORMATS, export_ruleset
-from .io import load_ruleset, ruleset_from_json, ruleset_to_json, save_ruleset
-from .printers import to_latex, to_markdown, to_python, to_sql, to_sympy, to_text
-from .ruleset import RuleSet
-from .actions import ActionRules, action_rules
-from .induce import RuleInducer
-from .model import NUMBER_OPS, Conjunction, Literal, Rule
-from .simplify import merge_intervals, simplify_conjunction, simplify_rule
+import lazy_loader as _lazy
 
-__all__ = ["FORMATS", "RuleSet", "export_ruleset", "load_ruleset", "ruleset_from_json", "ruleset_to_json", "save_ruleset",
-           "to_latex", "to_markdown", "to_python", "to_sql", "to_sympy", "to_text", "RuleInducer", "ActionRules", "action_rules", "NUMBER_OPS",
-           "Conjunction", "Literal", "Rule", "merge_intervals", "simplify_conjunction", "simplify_rule"]
+# imported when first used (PEP 562), so that the command line's parser lists FORMATS without sympy
+__getattr__, __dir__, __all__ = _lazy.attach(__name__, submod_attrs={
+    "formats": ["FORMATS"],
+    "export": ["export_ruleset"],
+    "io": ["load_ruleset", "ruleset_from_json", "ruleset_to_json", "save_ruleset"],
+    "printers": ["to_latex", "to_markdown", "to_python", "to_sql", "to_sympy", "to_text"],
+    "ruleset": ["RuleSet"],
+    "actions": ["ActionRules", "action_rules"],
+    "induce": ["RuleInducer"],
+    "model": ["NUMBER_OPS", "Conjunction", "Literal", "Rule"],
+    "simplify": ["merge_intervals", "simplify_conjunction", "simplify_rule"],
+})

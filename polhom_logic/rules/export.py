@@ -20,14 +20,12 @@ import re
 
 from ..exceptions import RuleError
 from ..features.latex import latex_escape as _latex_escape
+from .formats import FORMATS
 from .io import ruleset_to_json
 from .printers import _IDENT, to_latex, to_markdown, to_python, to_sql, to_sympy, to_text
 from .ruleset import RuleSet
 
 __all__ = ["FORMATS", "export_ruleset"]
-
-
-FORMATS = ("text", "ascii", "markdown", "latex", "python", "sql", "sympy", "json")
 
 
 def export_ruleset(rs: RuleSet, fmt: str) -> str:
