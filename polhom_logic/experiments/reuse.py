@@ -38,6 +38,7 @@ from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init,
                      on_engine, progress_bar, start_learning, submit_map, write_general, write_results)
 from .tables import _markdown, aggregate
 from .tasks import learning_runs
+from .warm import reuse_kernels_cached
 
 if TYPE_CHECKING:
     from ..abstraction import GeneralPolicy
@@ -279,9 +280,12 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
         tasks[wname] = GridWorld(grid, ReachDoor(goal=grid.goal_door), stochastic=stochastic), grid.goal_door
     start = dict(runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar, backend=backend, scheduler=scheduler,
                  checkpoint=out / RUNS_FOLDER)
-    early, late = [c for c in conditions if c in SKILL_FREE], [c for c in conditions if c not in SKILL_FREE]
+    # with an empty numba cache they start after the abstraction instead: each worker would compile the learner's
+    # kernels while the warm-up process does (experiments.warm; E1 with an empty cache took 50 s, not 28)
+    early = [c for c in conditions if c in SKILL_FREE] if reuse_kernels_cached() else []
+    late = [c for c in conditions if c not in early]
     started = {w: [_ConditionRuns(world, reuse_conditions(world, None, goal, early, sources=graphs), **start)]
-               for w, (world, goal) in tasks.items()}
+               if early else [] for w, (world, goal) in tasks.items()}
     timer.mark("start_runs")
     bar.set_postfix_str("abstracting REACH DOOR")
     lat = abstract_lattice(graphs, grammar=grammar, epsilon=eps, seed=seed, trajectories=trajectories,

@@ -16,7 +16,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 
-__all__ = ["warm_reuse_kernels"]
+__all__ = ["warm_reuse_kernels", "reuse_kernels_cached"]
 
 TINY = "floor 0:\n#######\n#..#..#\n#..D..#\n#..#..#\n#######\n"
 
@@ -38,9 +38,23 @@ def _warm() -> None:
             smdp_q_learning(w, [opt], steps=1000, eval_at="fine", eval_starts=5, eval_cap=20, **kw)
 
 
-def _cached() -> bool:
-    """numba's cache already holds the reuse kernels for this source (then a warm-up would only cost the other
-    core a second; measured: E1 with a filled cache 23.7-27.8 s without it, 27.0-27.8 s with it)."""
+def reuse_kernels_cached() -> bool:
+    """Whether numba's cache already holds the reuse kernels for this source.
+
+    Then a warm-up would only cost the other core a second (measured: E1 with a filled
+    cache 23.7-27.8 s without it, 27.0-27.8 s with it), and E1 may start its runs while
+    it abstracts (:func:`~polhom_logic.experiments.run_reuse`).
+
+    Returns
+    -------
+    bool
+        False when in doubt (numba's cache internals are not public API).
+
+    Examples
+    --------
+    >>> isinstance(reuse_kernels_cached(), bool)
+    True
+    """
     from ..kernels import greedy_chain_returns, macro_outcomes, model_sweep, rollout_return, smdp_run
     try:
         return all(bool(k._cache._cache_file._load_index())
@@ -71,7 +85,7 @@ def warm_reuse_kernels(force: bool = False) -> multiprocessing.process.BaseProce
     (True, 0)
     """
     if os.environ.get("NUMBA_DISABLE_JIT") == "1" or (not force and (os.environ.get("POLHOM_NO_WARM") == "1"
-                                                                      or _cached())):
+                                                                      or reuse_kernels_cached())):
         return None
     proc = multiprocessing.get_context("spawn").Process(target=_warm, name="polhom-warm", daemon=True)
     proc.start()
