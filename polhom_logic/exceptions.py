@@ -171,7 +171,17 @@ def _not_fitted_error() -> type:
     from sklearn.exceptions import NotFittedError as _SklearnNotFittedError
 
     class NotFittedError(PolhomError, _SklearnNotFittedError):
-        """An estimator was used before ``fit`` was called (also scikit-learn's ``NotFittedError``)."""
+        """An estimator was used before ``fit`` was called (also scikit-learn's ``NotFittedError``).
+
+        Examples
+        --------
+        >>> from polhom_logic.rules import RuleInducer
+        >>> try:
+        ...     RuleInducer().predict([[0.0]])
+        ... except NotFittedError:
+        ...     "not fitted"
+        'not fitted'
+        """
 
     NotFittedError.__module__, NotFittedError.__qualname__ = __name__, "NotFittedError"   # pickled by name
     return NotFittedError

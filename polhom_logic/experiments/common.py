@@ -163,6 +163,16 @@ def learned_policies(pending: Pending, *, out: str | os.PathLike | None = None):
     -------
     graphs, infos
         As for :func:`learn_policies`.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from polhom_logic.domain import ReachDoor
+    >>> pending = start_learning([PolicySpec("d1", "e1_two_rooms", ReachDoor(goal=0), False)], source="optimal")
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     graphs, infos = learned_policies(pending, out=d)
+    ...     infos[0]["path"].endswith("policies/d1.json")
+    True
     """
     pairs = list(pending.results())
     graphs = [g for g, _ in pairs]

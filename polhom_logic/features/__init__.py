@@ -9,9 +9,11 @@ import lazy_loader as _lazy
 
 # imported when first used (PEP 562): options read observations without the grammar's sympy
 # or the estimator's scikit-learn
-__getattr__, __dir__, __all__ = _lazy.attach(__name__, submod_attrs={
+_EXPORTS = {
     "grammar": ["Grammar", "list_grammars", "load_grammar", "parse_grammar"],
     "observe": ["graph_observations", "observations"],
     "operators": ["BUILTINS"],
     "space": ["Expr", "Feature", "FeatureSpace", "enumerate_expressions", "evaluate_reference", "feature_matrix"],
-})
+}
+__getattr__, __dir__, _ = _lazy.attach(__name__, submod_attrs=_EXPORTS)
+__all__ = [name for names in _EXPORTS.values() for name in names]
