@@ -64,6 +64,17 @@ def test_installed_package_ships_the_worlds(tmp_path):
     assert "e1_two_rooms" in out.stdout
 
 
+def test_the_executable_exits_with_the_commands_status_and_its_files_written(tmp_path):
+    """``python -m polhom_logic.cli`` (the console script's path: main, then gc.freeze before the exit)."""
+    run = subprocess.run([sys.executable, "-m", "polhom_logic.cli", "learn", "e1_two_rooms", "--out", str(tmp_path / "p")],
+                         capture_output=True, text=True, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    (policy,) = (tmp_path / "p").glob("*.json")
+    assert json.loads(policy.read_text())["graph"]["policy_id"] == "e1_two_rooms_door0"
+    bad = subprocess.run([sys.executable, "-m", "polhom_logic.cli", "run", "E9"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "invalid choice: 'E9'" in bad.stderr
+
+
 def test_learn_jobs_do_not_change_the_files(tmp_path, capsys):
     a, b = tmp_path / "a", tmp_path / "b"
     assert main(["learn", "e1_four_rooms", "--all-doors", "--out", str(a)]) == 0

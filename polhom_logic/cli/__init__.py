@@ -11,6 +11,7 @@ library (:class:`~polhom_logic.exceptions.PolhomError`) are printed as one line
 
 from __future__ import annotations
 
+import gc
 import logging
 import os
 import re
@@ -165,5 +166,23 @@ def main(argv: list[str] | None = None) -> int:
         return 2
 
 
+def console_main() -> int:
+    """The ``polhom`` executable: :func:`main`, then an exit that does not collect what the command left behind.
+
+    A process that has imported the abstraction's libraries and run an experiment spends
+    about a second collecting its millions of objects at exit (after its last line of
+    output); ``gc.freeze()`` leaves them to the operating system. Only here, where the
+    process ends next: a program that calls :func:`main` keeps collecting as usual.
+
+    Returns
+    -------
+    int
+        :func:`main`'s exit status.
+    """
+    status = main()
+    gc.freeze()
+    return status
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    sys.exit(console_main())
