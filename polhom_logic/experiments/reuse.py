@@ -291,15 +291,16 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     lat = abstract_lattice(graphs, grammar=grammar, epsilon=eps, seed=seed, trajectories=trajectories,
                            max_states=max_states, allow_unconverged=True)
     gp = lat.general
-    rep = verify_homomorphism(gp, graphs, epsilon=eps, allow_unconverged=True)
-    files = write_general(gp, out / "general", "reach_door", policy_files={i["id"]: i["path"] for i in infos})
     aset = choose_action_set({"reach_door": gp}, graphs, trajectories=1000, seed=seed)
     weight = aset.weights.get("reach_door")
-    timer.mark("abstract")
     for w, (world, goal) in tasks.items():
         skill = gp if weight is not None else None
         started[w].append(_ConditionRuns(world, reuse_conditions(world, skill, goal, late, weight=weight, sources=graphs),
                                          **start))
+    # verified and written while the skill's runs learn
+    rep = verify_homomorphism(gp, graphs, epsilon=eps, allow_unconverged=True)
+    files = write_general(gp, out / "general", "reach_door", policy_files={i["id"]: i["path"] for i in infos})
+    timer.mark("abstract")
     worlds, curve_files, aucs = {}, {}, {}
     for wname in tasks:
         label = _label(wname)
