@@ -159,8 +159,7 @@ class Pending:
         self.n = min(jobs, max(len(tasks), 1))
         self._futures = None
         if backend == "loky" and self.n > 1:
-            from joblib.externals.loky import get_reusable_executor
-            pool = get_reusable_executor(max_workers=self.n)
+            pool = _local_pool(self.n, jobs)
             self._futures = [pool.submit(fn, *t) for t in tasks]
 
     def __len__(self) -> int:
@@ -207,10 +206,22 @@ def start_pool(jobs: int, module: str | None = None) -> None:
     """
     if check_jobs(jobs) <= 1:
         return
-    from joblib.externals.loky import get_reusable_executor
-    pool = get_reusable_executor(max_workers=jobs)
+    pool = _local_pool(jobs, jobs)
     for _ in range(jobs if module else 0):
         pool.submit(_import, module)
+
+
+#: The size last asked of loky's pool (a singleton): a call that needs fewer processes keeps it, so that a busy
+#: pool is never resized (loky would wait for every task it runs before resizing).
+_pool_size = 0
+
+
+def _local_pool(n: int, jobs: int):
+    """loky's reusable pool with at least ``n`` and at most ``jobs`` processes; its idle ones end after 300 s, as joblib's."""
+    global _pool_size
+    from joblib.externals.loky import get_reusable_executor
+    _pool_size = _pool_size if n <= _pool_size <= jobs else n
+    return get_reusable_executor(max_workers=_pool_size, timeout=300)
 
 
 def _import(module: str) -> None:

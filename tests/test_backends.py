@@ -51,3 +51,22 @@ def test_backend_and_limits_are_checked():
         list(parallel_map(_pid, [(1,)], jobs=0))
     with pytest.raises(PolhomError, match=r"^runs: expected a number of runs from 1 to 10000, got 1000000000$"):
         run_reuse("unused", runs=10**9)
+
+
+def _slow(k):
+    import time
+    time.sleep(0.3)
+    return k
+
+
+def test_a_smaller_submission_never_resizes_a_busy_pool():
+    """loky waits for every running task before it resizes (and warns): a later call for fewer processes keeps the pool."""
+    import warnings
+
+    from polhom_logic._parallel import submit_map
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        first = submit_map(_slow, [(k,) for k in range(4)], jobs=3)
+        second = submit_map(_slow, [(k,) for k in range(2)], jobs=3)
+        assert list(second.results()) == [0, 1] and list(first.results()) == [0, 1, 2, 3]
+        assert list(parallel_map(_slow, [(5,), (6,)], jobs=2)) == [5, 6]
