@@ -165,6 +165,11 @@ class Pending:
     def __len__(self) -> int:
         return len(self.tasks)
 
+    def cancel(self) -> None:
+        """Cancel the tasks that have not started on the local pool (running ones finish; nothing else to cancel)."""
+        for f in self._futures or ():
+            f.cancel()
+
     def results(self):
         """``fn(*t)`` for each task, in order; waits for those still running (a task's error is raised here).
 

@@ -100,27 +100,33 @@ def test_every_raised_error_is_also_a_builtin_error():
         assert cls is ex.PolhomError or any(b.__module__ == "builtins" and b is not Exception for b in cls.__mro__[1:-2]), name
 
 
-def _modules_loaded_by(statement: str) -> list[str]:
-    """Which of the abstraction's heavy libraries a fresh interpreter has imported after ``statement``."""
+def _modules_loaded_by(*statements: str) -> list[list[str]]:
+    """Per statement, which of the abstraction's heavy libraries a fresh interpreter has imported after it
+    (the interpreters run at once)."""
     import subprocess
     import sys
     heavy = ("sklearn", "sympy", "constraint", "scipy.stats", "matplotlib", "polhom_logic.abstraction", "polhom_logic.rules.model")
-    code = f"import sys\n{statement}\nprint(' '.join(m for m in {heavy!r} if m in sys.modules))"
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=PKG.parent)
-    assert r.returncode == 0, r.stderr[-2000:]
-    return r.stdout.split()
+    procs = [subprocess.Popen([sys.executable, "-c", f"import sys\n{st}\nprint(' '.join(m for m in {heavy!r} if m in sys.modules))"],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=PKG.parent) for st in statements]
+    out = []
+    for p in procs:
+        stdout, stderr = p.communicate()
+        assert p.returncode == 0, stderr[-2000:]
+        out.append(stdout.split())
+    return out
 
 
 def test_a_worker_process_imports_only_the_stages_it_runs():
     """A process sent a task of experiments.tasks (learning a policy, learning runs with options) imports the
-    domain, learning, policy-graph and reuse stages, not the abstraction's libraries (1.5 s per process)."""
-    assert _modules_loaded_by("import polhom_logic.experiments.tasks") == []
-    assert _modules_loaded_by("import polhom_logic.experiments") == []
-    assert _modules_loaded_by("from polhom_logic.features import observations") == []
-    # nor does the command line before a command runs (``polhom --help`` is quick), nor E1's driver before it abstracts
-    assert _modules_loaded_by("import polhom_logic.cli") == []
-    assert _modules_loaded_by("from polhom_logic.experiments import run_reuse") == []
-    assert {"sklearn", "sympy", "polhom_logic.abstraction"} <= set(_modules_loaded_by("import polhom_logic.abstraction"))
+    domain, learning, policy-graph and reuse stages, not the abstraction's libraries (1.5 s per process); nor does
+    the command line before a command runs (``polhom --help`` is quick), nor E1's driver before it abstracts, nor
+    ``import polhom_logic``."""
+    light = ("import polhom_logic.experiments.tasks", "import polhom_logic.experiments",
+             "from polhom_logic.features import observations", "import polhom_logic.cli",
+             "from polhom_logic.experiments import run_reuse", "import polhom_logic")
+    *loaded, abstraction = _modules_loaded_by(*light, "import polhom_logic.abstraction")
+    assert {st: mods for st, mods in zip(light, loaded) if mods} == {}
+    assert {"sklearn", "sympy", "polhom_logic.abstraction"} <= set(abstraction)     # the check sees what is there
 
 
 def test_not_fitted_error_is_made_once_and_is_scikit_learns_too():
@@ -130,7 +136,6 @@ def test_not_fitted_error_is_made_once_and_is_scikit_learns_too():
 
     import polhom_logic
     import polhom_logic.exceptions as ex
-    assert _modules_loaded_by("import polhom_logic") == []
     assert polhom_logic.NotFittedError is ex.NotFittedError is ex.NotFittedError
     assert issubclass(ex.NotFittedError, (sklearn.exceptions.NotFittedError)) and issubclass(ex.NotFittedError, ex.PolhomError)
     err = pickle.loads(pickle.dumps(ex.NotFittedError("not fitted")))

@@ -70,3 +70,13 @@ def test_a_smaller_submission_never_resizes_a_busy_pool():
         second = submit_map(_slow, [(k,) for k in range(2)], jobs=3)
         assert list(second.results()) == [0, 1] and list(first.results()) == [0, 1, 2, 3]
         assert list(parallel_map(_slow, [(5,), (6,)], jobs=2)) == [5, 6]
+
+
+def test_cancelled_tasks_that_have_not_started_never_run():
+    from concurrent.futures import CancelledError
+
+    from polhom_logic._parallel import submit_map
+    pending = submit_map(_slow, [(k,) for k in range(10)], jobs=2)
+    pending.cancel()
+    with pytest.raises(CancelledError):
+        list(pending.results())

@@ -17,8 +17,9 @@ four conditions, with the same learner settings and the same run seeds:
   on raw states, ``polhom_logic.reuse.source_options``, in the order of their ids): what
   transfer without abstraction does.
 
-Runs are spread over processes with joblib; run ``r`` of every condition uses seed
-``seed * 100_000 + r``, so the figures do not depend on ``--jobs``.
+Runs are spread over a pool of processes, the conditions that need no skill starting before
+the abstraction (they learn while it works); run ``r`` of every condition uses seed
+``seed * 100_000 + r``, so the figures depend neither on ``--jobs`` nor on when a run starts.
 """
 
 from __future__ import annotations
@@ -287,29 +288,35 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     started = {w: [_ConditionRuns(world, reuse_conditions(world, None, goal, early, sources=graphs), **start)]
                if early else [] for w, (world, goal) in tasks.items()}
     timer.mark("start_runs")
-    bar.set_postfix_str("abstracting REACH DOOR")
-    lat = abstract_lattice(graphs, grammar=grammar, epsilon=eps, seed=seed, trajectories=trajectories,
-                           max_states=max_states, allow_unconverged=True)
-    gp = lat.general
-    aset = choose_action_set({"reach_door": gp}, graphs, trajectories=1000, seed=seed)
-    weight = aset.weights.get("reach_door")
-    for w, (world, goal) in tasks.items():
-        skill = gp if weight is not None else None
-        started[w].append(_ConditionRuns(world, reuse_conditions(world, skill, goal, late, weight=weight, sources=graphs),
-                                         **start))
-    # verified and written while the skill's runs learn
-    rep = verify_homomorphism(gp, graphs, epsilon=eps, allow_unconverged=True)
-    files = write_general(gp, out / "general", "reach_door", policy_files={i["id"]: i["path"] for i in infos})
-    timer.mark("abstract")
-    worlds, curve_files, aucs = {}, {}, {}
-    for wname in tasks:
-        label = _label(wname)
-        bar.set_postfix_str(label)
-        conds, r = _finished(started[wname], conditions)
-        worlds[label], curve_files[label] = _world_outputs(out, label, r, conds,
-                                                           f"{name}: {label} ({'stochastic' if stochastic else 'deterministic'})")
-        for c, cs in r["curves"].items():
-            aucs.setdefault(c, []).extend(k.auc() for k in cs)
+    try:
+        bar.set_postfix_str("abstracting REACH DOOR")
+        lat = abstract_lattice(graphs, grammar=grammar, epsilon=eps, seed=seed, trajectories=trajectories,
+                               max_states=max_states, allow_unconverged=True)
+        gp = lat.general
+        aset = choose_action_set({"reach_door": gp}, graphs, trajectories=1000, seed=seed)
+        weight = aset.weights.get("reach_door")
+        for w, (world, goal) in tasks.items():
+            skill = gp if weight is not None else None
+            started[w].append(_ConditionRuns(world, reuse_conditions(world, skill, goal, late, weight=weight, sources=graphs),
+                                             **start))
+        # verified and written while the skill's runs learn
+        rep = verify_homomorphism(gp, graphs, epsilon=eps, allow_unconverged=True)
+        files = write_general(gp, out / "general", "reach_door", policy_files={i["id"]: i["path"] for i in infos})
+        timer.mark("abstract")
+        worlds, curve_files, aucs = {}, {}, {}
+        for wname in tasks:
+            label = _label(wname)
+            bar.set_postfix_str(label)
+            conds, r = _finished(started[wname], conditions)
+            title = f"{name}: {label} ({'stochastic' if stochastic else 'deterministic'})"
+            worlds[label], curve_files[label] = _world_outputs(out, label, r, conds, title)
+            for c, cs in r["curves"].items():
+                aucs.setdefault(c, []).extend(k.auc() for k in cs)
+    except BaseException:              # failed or interrupted: the runs that have not started do not start
+        for runs_of_world in started.values():
+            for run in runs_of_world:
+                run.pending.cancel()
+        raise
     bar.close()
     timer.mark("reuse")
     results = {
