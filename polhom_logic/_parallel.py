@@ -20,7 +20,7 @@ from .exceptions import ParameterError
 
 __all__ = ["BACKENDS", "MAX_JOBS", "check_jobs", "check_backend", "parallel_map", "submit_map", "Pending", "start_pool", "on_engine"]
 
-#: The parallel backends: joblib's process pool, a Dask cluster, Ray.
+#: The parallel backends: the local process pool (loky's, which joblib ships), a Dask cluster, Ray.
 BACKENDS = ("loky", "dask", "ray")
 #: The most processes a caller may ask for.
 MAX_JOBS = 1024
