@@ -30,7 +30,9 @@ goals = [0]
 def test_a_config_runs_what_it_says(tmp_path, capsys):
     cfg = tmp_path / "exp.toml"
     cfg.write_text(SMALL)
-    assert main(["run", "--config", str(cfg), "--no-progress", "--json", "--out", str(tmp_path / "a")]) == 0
+    # on two processes (the pool started before the experiment is imported, the skill-free runs during the
+    # abstraction) against the library's run in this one: the same runs
+    assert main(["run", "--config", str(cfg), "--jobs", "2", "--no-progress", "--json", "--out", str(tmp_path / "a")]) == 0
     got = json.loads(capsys.readouterr().out)
     direct = run_reuse(tmp_path / "b", runs=2, steps=3000, seed=4, source="optimal", max_states=8, trajectories=40,
                        conditions=("primitive", "general"), novel=("e1_novel_two_rooms",),
