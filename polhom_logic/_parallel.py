@@ -113,7 +113,8 @@ def submit_map(fn, tasks, *, jobs: int = 1, backend: str = "loky", scheduler: st
     """Start ``fn(*t)`` for each tuple ``t`` of ``tasks`` and return at once; :meth:`Pending.results` yields them in order.
 
     On the local pool (``backend="loky"``, ``jobs`` > 1) the tasks run in the
-    background from now on, while this process does other work. On one process, and
+    background from now on, while this process does other work (a single task too: one
+    of the pool's processes runs it). On one process, and
     on Dask and Ray, they run when their results are asked for
     (:func:`parallel_map`'s engines live in a ``with`` block of the caller's), so the
     results are the same, only not overlapped.
@@ -158,9 +159,12 @@ class Pending:
         self.fn, self.tasks, self.backend, self.scheduler = fn, tasks, backend, scheduler
         self.n = min(jobs, max(len(tasks), 1))
         self._futures = None
-        if backend == "loky" and self.n > 1:
+        if backend == "loky" and jobs > 1:       # in the background, even a single task
             pool = _local_pool(self.n, jobs)
             self._futures = [pool.submit(fn, *t) for t in tasks]
+            for f in self._futures:
+                _running.add(f)
+                f.add_done_callback(_running.discard)
 
     def __len__(self) -> int:
         return len(self.tasks)
@@ -216,16 +220,20 @@ def start_pool(jobs: int, module: str | None = None) -> None:
         pool.submit(_import, module)
 
 
-#: The size last asked of loky's pool (a singleton): a call that needs fewer processes keeps it, so that a busy
-#: pool is never resized (loky would wait for every task it runs before resizing).
+#: The size last asked of loky's pool (a singleton), and the tasks submitted to it that have not ended: a busy
+#: pool is never resized (loky would wait for every task it runs first), and one that is already between what a
+#: call needs and what it allows is kept.
 _pool_size = 0
+_running: set = set()
 
 
 def _local_pool(n: int, jobs: int):
-    """loky's reusable pool with at least ``n`` and at most ``jobs`` processes; its idle ones end after 300 s, as joblib's."""
+    """loky's reusable pool for a call that needs ``n`` processes and allows ``jobs``: the pool as it is when it is
+    busy or already within ``[n, jobs]``, else one of ``n``; its idle processes end after 300 s, as joblib's."""
     global _pool_size
     from joblib.externals.loky import get_reusable_executor
-    _pool_size = _pool_size if n <= _pool_size <= jobs else n
+    if not (_pool_size and (_running or n <= _pool_size <= jobs)):
+        _pool_size = n
     return get_reusable_executor(max_workers=_pool_size, timeout=300)
 
 

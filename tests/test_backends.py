@@ -59,17 +59,24 @@ def _slow(k):
     return k
 
 
-def test_a_smaller_submission_never_resizes_a_busy_pool():
-    """loky waits for every running task before it resizes (and warns): a later call for fewer processes keeps the pool."""
+def test_a_busy_pool_is_never_resized(monkeypatch):
+    """loky waits for every running task before it resizes (and warns): a later call that needs fewer processes, or
+    more, while the pool is busy gets the pool as it is."""
+    import os
     import warnings
 
+    from polhom_logic import _parallel
     from polhom_logic._parallel import submit_map
+    monkeypatch.setattr(_parallel, "_pool_size", 0)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         first = submit_map(_slow, [(k,) for k in range(4)], jobs=3)
         second = submit_map(_slow, [(k,) for k in range(2)], jobs=3)
         assert list(second.results()) == [0, 1] and list(first.results()) == [0, 1, 2, 3]
         assert list(parallel_map(_slow, [(5,), (6,)], jobs=2)) == [5, 6]
+        alone = submit_map(_slow, [(7,)], jobs=2)          # one task, on one of the pool's processes
+        more = submit_map(_pid, [(k,) for k in range(3)], jobs=3)
+        assert list(alone.results()) == [7] and os.getpid() not in set(more.results())
 
 
 def test_cancelled_tasks_that_have_not_started_never_run():

@@ -139,7 +139,9 @@ def test_jobs_is_bounded_by_the_work(monkeypatch):
     # issue 31: `polhom run E1 --runs 1 --jobs 12` started 8 processes for 3 chunks of work
     from joblib.externals import loky
 
+    from polhom_logic import _parallel
     from polhom_logic.experiments import common
+    monkeypatch.setattr(_parallel, "_pool_size", 0)       # no pool kept from an earlier test
     asked = []
     real = loky.get_reusable_executor
 

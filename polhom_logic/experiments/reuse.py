@@ -38,7 +38,7 @@ from .checkpoint import RUNS_FOLDER, condition_fingerprint, load_run, save_run
 from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init, check_runs, learned_policies,
                      on_engine, progress_bar, start_learning, submit_map, write_general, write_results)
 from .tables import _markdown, aggregate
-from .tasks import learning_runs
+from .tasks import in_turn, learning_runs
 from .warm import reuse_kernels_cached
 
 if TYPE_CHECKING:
@@ -128,7 +128,7 @@ class _ConditionRuns:
     made, and :meth:`finish` waits for them and returns what :func:`run_conditions` does."""
 
     def __init__(self, world, conditions: dict, *, runs: int, seed: int, jobs: int, settings: dict, bar=None,
-                 backend: str = "loky", scheduler: str | None = None, checkpoint=None):
+                 backend: str = "loky", scheduler: str | None = None, checkpoint=None, submit: bool = True):
         self.conditions, self.runs, self.bar, self.checkpoint = conditions, runs, bar, checkpoint
         self.v_star = value_iteration(world)[0]
         self.seeds = seeds = [seed * 100_000 + r for r in range(runs)]
@@ -149,8 +149,10 @@ class _ConditionRuns:
         n_todo = max([len(v) for v in todo.values()] + [1])
         size = max(1, -(-n_todo // (2 * jobs))) if jobs > 1 or backend != "loky" else n_todo
         self.chunks = [(c, todo[c][i:i + size]) for c in conditions for i in range(0, len(todo[c]), size)]
-        args = [(world, conditions[c], tables[c], self.v_star, [seeds[r] for r in rs], settings) for c, rs in self.chunks]
-        self.pending = submit_map(learning_runs, args, jobs=jobs, backend=backend, scheduler=scheduler)
+        self.args = [(world, conditions[c], tables[c], self.v_star, [seeds[r] for r in rs], settings)
+                     for c, rs in self.chunks]
+        # submit=False: the caller sends the chunks (``args``) and sets ``pending`` (results in their order)
+        self.pending = submit_map(learning_runs, self.args, jobs=jobs, backend=backend, scheduler=scheduler) if submit else None
 
     def finish(self) -> dict:
         done, runs = self.done, self.runs
@@ -164,6 +166,44 @@ class _ConditionRuns:
         out = {c: [done[c, r][0] for r in range(runs)] for c in self.conditions}
         calls = {c: [done[c, r][1] for r in range(runs)] for c in self.conditions}
         return {"curves": out, "option_calls": calls, "v_star": self.v_star}
+
+
+def _in_one_process(runs: list, jobs: int, backend: str, scheduler: str | None) -> None:
+    """Send the chunks of ``runs`` (``_ConditionRuns`` made with ``submit=False``) as one task, which keeps to one
+    of the pool's processes (:func:`~polhom_logic.experiments.tasks.in_turn`), and give each its share of the results."""
+    if not runs:
+        return
+    whole = _Whole(submit_map(in_turn, [(learning_runs, [a for run in runs for a in run.args])], jobs=jobs,
+                              backend=backend, scheduler=scheduler))
+    start = 0
+    for run in runs:
+        run.pending = _Share(whole, start, start + len(run.args))
+        start += len(run.args)
+
+
+class _Whole:
+    """The one task's list of results, waited for once."""
+
+    def __init__(self, pending):
+        self.pending, self._results = pending, None
+
+    def results(self) -> list:
+        if self._results is None:
+            (self._results,) = self.pending.results()
+        return self._results
+
+
+class _Share:
+    """Results ``start:stop`` of a :class:`_Whole`: what a ``Pending`` gives :class:`_ConditionRuns`."""
+
+    def __init__(self, whole: _Whole, start: int, stop: int):
+        self.whole, self.start, self.stop = whole, start, stop
+
+    def results(self):
+        return iter(self.whole.results()[self.start:self.stop])
+
+    def cancel(self) -> None:
+        self.whole.pending.cancel()
 
 
 def _finished(started: list, order) -> tuple[dict, dict]:
@@ -285,8 +325,9 @@ def run_reuse(out, *, stochastic: bool = False, runs: int = 30, seed: int = 0, j
     # kernels while the warm-up process does (experiments.warm; E1 with an empty cache took 50 s, not 28)
     early = [c for c in conditions if c in SKILL_FREE] if reuse_kernels_cached() else []
     late = [c for c in conditions if c not in early]
-    started = {w: [_ConditionRuns(world, reuse_conditions(world, None, goal, early, sources=graphs), **start)]
+    started = {w: [_ConditionRuns(world, reuse_conditions(world, None, goal, early, sources=graphs), **start, submit=False)]
                if early else [] for w, (world, goal) in tasks.items()}
+    _in_one_process([run for runs_of_world in started.values() for run in runs_of_world], jobs, backend, scheduler)
     timer.mark("start_runs")
     try:
         bar.set_postfix_str("abstracting REACH DOOR")

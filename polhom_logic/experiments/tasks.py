@@ -16,7 +16,7 @@ from ..domain import GridWorld, load_map
 from ..policy import learn_policy
 from ..reuse.smdp import smdp_q_learning
 
-__all__ = ["PolicySpec", "learn_task", "learning_runs"]
+__all__ = ["PolicySpec", "learn_task", "learning_runs", "in_turn"]
 
 
 @dataclass(frozen=True)
@@ -114,3 +114,27 @@ def learning_runs(world, options, table, v_star, run_seeds, settings) -> list:
         res = smdp_q_learning(world, options, seed=run_seed, v_star=v_star, table=table, **settings)
         out.append((res.curve, res.option_calls, res.steps))
     return out
+
+
+def in_turn(fn, calls: list) -> list:
+    """``fn(*args)`` for each ``args`` of ``calls``, one after another: work sent as one task keeps to one process.
+
+    E1 sends its early runs this way, so that they learn on one core while the abstraction
+    has the other (on two cores, three busy processes slowed the abstraction by a third).
+
+    Parameters
+    ----------
+    fn : callable
+    calls : list of tuple
+
+    Returns
+    -------
+    list
+        Each call's result, in order.
+
+    Examples
+    --------
+    >>> in_turn(pow, [(2, 3), (3, 2)])
+    [8, 9]
+    """
+    return [fn(*args) for args in calls]
