@@ -17,7 +17,7 @@ def _conditions(world):
 
 
 def test_runs_read_back_from_the_checkpoint_equal_the_runs_done_again(tmp_path, monkeypatch):
-    from polhom_logic.experiments import reuse
+    from polhom_logic.experiments import runs
     world = GridWorld("e1_novel_three_rooms", ReachDoor(goal=1))
     conds = _conditions(world)
     plain = run_conditions(world, conds, runs=3, seed=4, jobs=1, settings=SETTINGS)
@@ -25,8 +25,8 @@ def test_runs_read_back_from_the_checkpoint_equal_the_runs_done_again(tmp_path, 
     assert len(list(tmp_path.glob("*.npz"))) == 6                      # 2 conditions x 3 runs
     (next(iter(sorted(tmp_path.glob("*_400001.npz"))))).unlink()       # a run of one condition lost: "stopped"
     done = []
-    real = reuse.learning_runs
-    monkeypatch.setattr(reuse, "learning_runs", lambda *a: done.append(a[4]) or real(*a))
+    real = runs.learning_runs
+    monkeypatch.setattr(runs, "learning_runs", lambda *a: done.append(a[4]) or real(*a))
     again = run_conditions(world, conds, runs=3, seed=4, jobs=1, settings=SETTINGS, checkpoint=tmp_path)
     assert done == [[400001]]                                          # only the lost run is learned again
     for r in (first, again):
