@@ -76,9 +76,9 @@ def check_backend(backend) -> str:
 def parallel_map(fn, tasks, *, jobs: int = 1, backend: str = "loky", scheduler: str | None = None):
     """``fn(*t)`` for each tuple ``t`` of ``tasks``, yielded in order; in parallel processes.
 
-    ``backend="loky"``: a local pool of at most ``jobs`` processes, never more than there
-    are tasks (loky's reusable executor, the one joblib uses: its processes stay up for the
-    next call, so a later call starts none); ``jobs == 1`` runs in this process. ``"dask"``
+    ``backend="loky"``: a local pool of at most ``jobs`` processes, never starting more than
+    there are tasks (loky's reusable executor, the one joblib uses: its processes stay up for
+    the next call, so a later call starts none); ``jobs == 1`` runs in this process. ``"dask"``
     runs on the current ``dask.distributed`` client, or connects to ``scheduler`` (an
     address such as ``tcp://10.0.0.5:8786``), or starts a ``LocalCluster`` of
     ``min(jobs, tasks)`` single-threaded worker processes for this call, through joblib.
@@ -161,10 +161,7 @@ class Pending:
         self._futures = None
         if backend == "loky" and jobs > 1:       # in the background, even a single task
             pool = _local_pool(self.n, jobs)
-            self._futures = [pool.submit(fn, *t) for t in tasks]
-            for f in self._futures:
-                _running.add(f)
-                f.add_done_callback(_running.discard)
+            self._futures = [_submit(pool, fn, *t) for t in tasks]
 
     def __len__(self) -> int:
         return len(self.tasks)
@@ -217,7 +214,7 @@ def start_pool(jobs: int, module: str | None = None) -> None:
         return
     pool = _local_pool(jobs, jobs)
     for _ in range(jobs if module else 0):
-        pool.submit(_import, module)
+        _submit(pool, _import, module)
 
 
 #: The size last asked of loky's pool (a singleton), and the tasks submitted to it that have not ended: a busy
@@ -235,6 +232,14 @@ def _local_pool(n: int, jobs: int):
     if not (_pool_size and (_running or n <= _pool_size <= jobs)):
         _pool_size = n
     return get_reusable_executor(max_workers=_pool_size, timeout=300)
+
+
+def _submit(pool, fn, *args):
+    """``pool.submit(fn, *args)``, the future counted as running (:data:`_running`) until it ends."""
+    f = pool.submit(fn, *args)
+    _running.add(f)
+    f.add_done_callback(_running.discard)
+    return f
 
 
 def _import(module: str) -> None:

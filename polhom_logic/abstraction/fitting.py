@@ -19,7 +19,7 @@ from collections import OrderedDict
 
 import numpy as np
 
-from .._arrays import sorted_unique
+from .._arrays import sorted_columns, sorted_unique
 from ..features import FeatureSpace
 from ..kernels.rules import rows_where_sorted
 from ..rules import Conjunction, Literal, Rule, RuleInducer
@@ -209,8 +209,7 @@ class RuleFitter:
         if self._by_column is None:
             self._by_column = np.asfortranarray(self.Xall)
         if self._sorted is None:
-            order = np.ascontiguousarray(np.argsort(self.Xall, axis=0, kind="stable").T)
-            self._sorted = (np.take_along_axis(self.Xall.T, order, axis=1), order)
+            self._sorted = sorted_columns(self.Xall)
         vals, order = self._sorted
         parts = []
         for term in rule.terms:

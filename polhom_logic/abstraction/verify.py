@@ -334,8 +334,8 @@ def _check(general: GeneralPolicy, bases: list, eps: float, rep: VerificationRep
     for base, m in zip(bases, general.mappings):
         held = general.holds(base.observations)
         H = np.column_stack([held[bid] for bid in order])
-        first = np.where(H.any(axis=1), np.argmax(H, axis=1), -1)      # the rule-based mapping
         n_held = H.sum(axis=1)                                          # how many rules hold, per state
+        first = np.where(n_held > 0, np.argmax(H, axis=1), -1)         # the rule-based mapping
         inv_g = m.inverse_g()
         n = base.n_states
         for s, b in m.h.items():

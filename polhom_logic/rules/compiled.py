@@ -36,6 +36,7 @@ import math
 import numpy as np
 import sympy
 
+from .._arrays import sorted_columns
 from ..exceptions import RuleError
 from ..features.observe import missing_hint
 from ..features.space import _free
@@ -226,8 +227,7 @@ class CompiledRules:
         if X.shape[0] * (len(self.term_rule) + 1) <= SORTED_ABOVE:
             return first_rules(X, self.term_ptr, self.col, self.lo, self.hi, self.term_rule, allowed)
         # many rules over many rows (a lattice's over all its policies' states): through sorted columns
-        order = np.argsort(X.T, axis=1, kind="stable")
-        vals = np.take_along_axis(X.T, order, axis=1)
+        vals, order = sorted_columns(X)
         return first_rules_sorted(X, vals, order, self.term_ptr, self.col, self.lo, self.hi, self.term_rule, allowed)
 
     def first_vector(self, x: np.ndarray, allowed: np.ndarray | None = None) -> int:
