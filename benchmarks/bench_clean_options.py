@@ -2,7 +2,8 @@
 
 For E3 (``e3_clean_rooms``, REACH DOOR) and E6 (``e6_two_floors``, REACH DOOR, PICK OBJECT,
 DROP OBJECT) the skills a ``polhom run E3|E6`` wrote (``RUN/general/*.json``) become the
-options the experiment offers (:func:`polhom_logic.reuse.general_options`, one per binding).
+options the experiment offers (:func:`polhom_logic.experiments.clean.offered_options`, one per binding; a
+PICK or DROP option where its job is at hand).
 Each option is run from every state where it is available, ``--rollouts`` times in the
 stochastic world (80/20 slips; seeded), and each run's end is classified:
 
@@ -39,7 +40,8 @@ import numpy as np
 from polhom_logic._io import atomic_write_text
 from polhom_logic.abstraction import load_skill
 from polhom_logic.domain import CleanRooms, GridWorld, load_map
-from polhom_logic.reuse import bindings, general_options, run_option
+from polhom_logic.experiments.clean import offered_options
+from polhom_logic.reuse import bindings, run_option
 from polhom_logic.kernels import SLIP_VISITS
 
 KINDS = {"reach_door": "door", "pick_object": "object", "drop_object": "trash"}
@@ -106,7 +108,7 @@ def measure(run_folder: Path, experiment: str, rollouts: int, seed: int) -> dict
     every = []
     for skill_file in sorted((run_folder / "general").glob("*.json")):
         if skill_file.stem in KINDS:
-            every += general_options(load_skill(skill_file), world, name=skill_file.stem, kind=KINDS[skill_file.stem])
+            every += offered_options(load_skill(skill_file), world, name=skill_file.stem, kind=KINDS[skill_file.stem])
     coverage = optimal_coverage(world, every)
     if rollouts == 0:
         return {"world": name, "states": world.n_states, "coverage": coverage, "skills": out}
@@ -120,7 +122,7 @@ def measure(run_folder: Path, experiment: str, rollouts: int, seed: int) -> dict
         starts = 0
         per_option = {}
         rng = np.random.default_rng([seed, len(out)])
-        for opt in general_options(skill, world, name=skill_file.stem, kind=kind):
+        for opt in offered_options(skill, world, name=skill_file.stem, kind=kind):
             avail = np.flatnonzero(opt.available & ~opt.arrived)
             got = 0
             for s in avail:
@@ -135,7 +137,7 @@ def measure(run_folder: Path, experiment: str, rollouts: int, seed: int) -> dict
         total = max(1, starts * rollouts)
         # the same options without slips: what the rules do when every step goes where it was meant to
         det_got = det_starts = other = other_got = 0
-        for opt, b in zip(general_options(skill, det, name=skill_file.stem, kind=kind), bindings(det, kind)):
+        for opt, b in zip(offered_options(skill, det, name=skill_file.stem, kind=kind), bindings(det, kind)):
             for s in np.flatnonzero(opt.available & ~opt.arrived):
                 end, _, _, done = run_option(det, opt, int(s), 0.99)
                 det_got += bool(opt.arrived[end])

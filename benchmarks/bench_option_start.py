@@ -26,7 +26,8 @@ from polhom_logic._io import atomic_write_json
 from polhom_logic.abstraction import load_skill
 from polhom_logic.domain import CleanRooms, GridWorld, load_map
 from polhom_logic.experiments.reuse import run_conditions
-from polhom_logic.reuse import compare_levels, general_options, load_curves, option_lengths, random_options
+from polhom_logic.experiments.clean import offered_options
+from polhom_logic.reuse import compare_levels, load_curves, option_lengths, random_options
 from polhom_logic.reuse.curves import curve_summary
 
 KINDS = {"reach_door": "door", "pick_object": "object", "drop_object": "trash"}
@@ -51,7 +52,7 @@ def run_options(r: dict, world) -> list:
     options = []
     for n in r["action_set"]["chosen"]:
         skill = load_skill(r["general_policies"][n]["files"]["skill"])
-        options += general_options(skill, world, name=n, kind=KINDS[n], weight=r["action_set"]["weights"][n])
+        options += offered_options(skill, world, name=n, kind=KINDS[n], weight=r["action_set"]["weights"][n])
     return options
 
 

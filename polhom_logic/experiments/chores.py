@@ -43,7 +43,7 @@ from ..learning import value_iteration
 from ..policy import policy_graph, save_policy
 from ..reuse import general_options, run_option
 
-from ..reuse.chores import (chore_bindings, chore_policy_graph, chore_skill_option, climb_options, job_at_hand,
+from ..reuse.chores import (chore_bindings, chore_policy_graph, chore_skill_option, climb_options, offer_where_at_hand,
                             own_chore_options)
 from ..utility import abstract_lattice
 from .common import on_engine, write_general, write_results
@@ -183,10 +183,8 @@ def first_level_options(skills: dict, world: GridWorld, *, weight: float = FIRST
             opts += climb_options(skills[name], world, name=name, weight=weight)
         else:
             goals = [b for n, b in binds if n == name]
-            for o, b in zip(general_options(skills[name], world, name=name, goals=goals, weight=weight, local=True), goals):
-                o.available &= job_at_hand(world, b)
-                o.action[~o.available] = -1
-                opts.append(o)
+            opts += offer_where_at_hand(general_options(skills[name], world, name=name, goals=goals, weight=weight, local=True),
+                                        world, goals)
     return opts, [b for _, b in binds]
 
 

@@ -5,11 +5,13 @@
   policies, stochastic, ``epsilon = 0.2``) as one option per door, and PICK-DROP a
   primitive action.
 * **E6** — REACH DOOR, PICK OBJECT and DROP OBJECT general policies are abstracted in
-  17×17 deterministic training worlds (objects at (8,3), (13,13) in
+  17×17 deterministic training worlds (PICK and DROP with the ``fetch`` grammar, as the lifelong
+  agent's) (objects at (8,3), (13,13) in
   ``e6_objects_two_rooms`` and (4,4), (12,4), (4,12), (12,12) in
   ``e6_objects_four_rooms``), then all three are reused to clean the two-floor
   stochastic ``e6_two_floors`` (stairways, UP/DOWN): one option per door, per object
-  (pick) and per trash can (drop). PICK and DROP act as the world's PICK-DROP.
+  (pick) and per trash can (drop), each PICK or DROP option offered where its job is at hand
+  (:func:`offered_options`). PICK and DROP act as the world's PICK-DROP.
 
 Conditions, as in E1: primitive actions only, primitives plus the general policies, and
 primitives plus the untransformed training policies (naive transfer); and a control, primitives
@@ -25,7 +27,8 @@ from pathlib import Path
 from ..abstraction import abstract_policies, verify_homomorphism
 from ..domain import CleanRooms, DropObject, GridWorld, PickObject, load_map
 from ..exceptions import ParameterError
-from ..reuse import general_options, option_lengths, random_options, source_options
+from ..reuse import bindings, general_options, option_lengths, random_options, source_options
+from ..reuse.chores import offer_where_at_hand
 from ..utility import UtilityGain, choose_action_set, sample_tasks
 from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init, check_runs, learn_policies, on_engine,
                      progress_bar, write_general, write_results)
@@ -33,7 +36,7 @@ from .checkpoint import RUNS_FOLDER
 from .reuse import E1_TRAINING, LEARNER, _option_start, _world_outputs, reach_door_specs, run_conditions
 from .tables import _markdown
 
-__all__ = ["run_clean", "object_specs", "CLEAN_STEPS", "CLEAN_EVAL_EVERY", "CLEAN_LEARNER", "THESIS_LEARNER", "LEARNERS"]
+__all__ = ["run_clean", "object_specs", "offered_options", "SKILL_GRAMMARS", "CLEAN_STEPS", "CLEAN_EVAL_EVERY", "CLEAN_LEARNER", "THESIS_LEARNER", "LEARNERS"]
 
 E6_TRAINING = ("e6_objects_two_rooms", "e6_objects_four_rooms")
 #: Primitive steps per learning run, per experiment: E3's naive transfer needs 20M to reach 90% of the optimum
@@ -59,6 +62,11 @@ THESIS_LEARNER = dict(LEARNER, epsilon=0.0, omega=1.0, backup="sample", explorat
                       decay=2e-5, nongreedy_target=0.10)
 #: ``run_clean(learner=...)``: the two regimes every CLEAN ROOMS result is reported in.
 LEARNERS = {"strong": CLEAN_LEARNER, "thesis": THESIS_LEARNER}
+#: The grammar each skill is abstracted with. PICK and DROP take ``fetch`` (the door grammar plus what the agent
+#: holds), as the lifelong agent's do: offered where their job is at hand, DROP's object-grammar rules (whose goal
+#: rule reads the nearest object) arrived from 68.8% of its starts in ``e6_two_floors``, ``fetch``'s from 83.3%
+#: (docs/decisions.md)
+SKILL_GRAMMARS = {"reach_door": "door", "pick_object": "fetch", "drop_object": "fetch"}
 
 
 def object_specs(kind: str, worlds=E6_TRAINING) -> list[PolicySpec]:
@@ -81,6 +89,40 @@ def object_specs(kind: str, worlds=E6_TRAINING) -> list[PolicySpec]:
     cls = PickObject if kind == "pick" else DropObject
     return [PolicySpec(f"{w.removeprefix('e6_objects_')}_{kind}{k}", w, cls(obj=k), False)
             for w in worlds for k in range(len(load_map(w).objects))]
+
+
+def offered_options(general, world: GridWorld, *, name: str, kind: str, weight: float = 1.0) -> list:
+    """The options E3 and E6 offer for one skill: one per binding of ``kind``, a PICK or DROP option only where its
+    job is at hand (its object lies and the hands are empty; an object is held), as the lifelong agent's are.
+
+    Elsewhere its rules may hold too — they read positions, not whether the object is still
+    there — and the option could not arrive.
+
+    Parameters
+    ----------
+    general : GeneralPolicy
+    world : GridWorld
+        A CLEAN ROOMS world.
+    name : str
+    kind : {"door", "object", "trash"}
+    weight : float
+
+    Returns
+    -------
+    list of Option
+
+    Examples
+    --------
+    >>> from polhom_logic.datasets import load_chores_skills
+    >>> w = GridWorld(load_map("e3_clean_rooms"), CleanRooms())
+    >>> pick = load_chores_skills()["pick_object"]
+    >>> opts = offered_options(pick, w, name="pick_object", kind="object")
+    >>> [(int(r.available.sum()), int(o.available.sum()))           # its rules hold / its job is at hand too
+    ...  for r, o in zip(general_options(pick, w, kind="object"), opts)]
+    [(156, 112), (132, 96)]
+    """
+    goals = bindings(world, kind)
+    return offer_where_at_hand(general_options(general, world, name=name, goals=goals, weight=weight), world, goals)
 
 
 def _abstract(graphs, grammar, eps, seed, trajectories, max_states):
@@ -158,12 +200,12 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     skills = {}
     groups = {}
     if experiment == "E3":
-        groups["reach_door"] = (reach_door_specs(True, door_training or E1_TRAINING), "door", 0.2, "door")
+        groups["reach_door"] = (reach_door_specs(True, door_training or E1_TRAINING), SKILL_GRAMMARS["reach_door"], 0.2, "door")
         world = GridWorld(load_map("e3_clean_rooms"), CleanRooms(colours=("blue", "red")), stochastic=True)
     else:
-        groups["reach_door"] = (reach_door_specs(False, door_training or E1_TRAINING), "door", 0.0, "door")
-        groups["pick_object"] = (object_specs("pick", object_training), "object", 0.0, "object")
-        groups["drop_object"] = (object_specs("drop", object_training), "object", 0.0, "trash")
+        groups["reach_door"] = (reach_door_specs(False, door_training or E1_TRAINING), SKILL_GRAMMARS["reach_door"], 0.0, "door")
+        groups["pick_object"] = (object_specs("pick", object_training), SKILL_GRAMMARS["pick_object"], 0.0, "object")
+        groups["drop_object"] = (object_specs("drop", object_training), SKILL_GRAMMARS["drop_object"], 0.0, "trash")
         world = GridWorld(load_map("e6_two_floors"), CleanRooms(), stochastic=True)
     infos, all_graphs, general = [], [], {}
     for name, (specs, grammar, eps, kind) in groups.items():
@@ -184,7 +226,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     options = []
     for n in aset.chosen:
         gp, kind = skills[n]
-        options += general_options(gp, world, name=n, kind=kind, weight=aset.weights[n])
+        options += offered_options(gp, world, name=n, kind=kind, weight=aset.weights[n])
     conditions = {"primitive": [], "general": options, "naive": source_options(all_graphs, world),
                   "random": random_options(options, world, seed=seed)}
     lengths = {c: dict(zip((o.name for o in opts), option_lengths(world, opts, seed=seed).round(2).tolist()))

@@ -22,7 +22,7 @@ step distances.
 * The first level: :func:`chore_bindings` (doors, stairway ends, target objects, trash
   cans, each with its skill), :func:`climb_options` (the stair-climbing skill: a REACH
   TILE skill to the stairway, then UP/DOWN), :func:`job_at_hand` (where a binding's job
-  is the one at hand) and :func:`own_chore_options` (a house's own optimal options, for
+  is the one at hand; :func:`offer_where_at_hand` keeps options there) and :func:`own_chore_options` (a house's own optimal options, for
   training a second level).
 * :func:`chore_policy_graph` and :func:`chore_skill_option`: the SMDP policy graph of a
   CLEAN ROOMS world over such roles, and a general policy abstracted from such graphs as
@@ -56,7 +56,7 @@ from .hierarchy import Roles, option_roles, skill_options, smdp_policy_graph
 from .options import Option, general_options, in_binding_rooms, shortest_path_option
 
 __all__ = ["chore_candidates", "chore_subgoals", "chore_attributes", "chore_roles", "chore_policy_graph",
-           "chore_skill_option", "chore_bindings", "own_chore_options", "climb_options", "job_at_hand", "SKILL_KINDS", "PASSAGES"]
+           "chore_skill_option", "chore_bindings", "own_chore_options", "climb_options", "job_at_hand", "offer_where_at_hand", "SKILL_KINDS", "PASSAGES"]
 
 #: The first-level skills of a CLEAN ROOMS second level: option name and the kind of binding it takes.
 SKILL_KINDS = (("reach_door", "door"), ("climb", "stair"), ("pick_object", "object"), ("drop_object", "trash"))
@@ -394,6 +394,38 @@ def job_at_hand(world: GridWorld, binding: dict) -> np.ndarray:
     status = _status(world)
     holding = (status == HELD).any(axis=1)
     return ~holding & (status[:, binding["index"]] == LYING) if kind == "object" else holding
+
+
+def offer_where_at_hand(options: list, world: GridWorld, goals: list) -> list:
+    """Keep each option available only where its binding's job is at hand (:func:`job_at_hand`); changed in place.
+
+    Parameters
+    ----------
+    options : list of Option
+    world : GridWorld
+    goals : list of dict
+        Each option's binding.
+
+    Returns
+    -------
+    list of Option
+        ``options``.
+
+    Examples
+    --------
+    >>> from polhom_logic.domain import GridWorld, CleanRooms
+    >>> from polhom_logic.datasets import load_chores_skills
+    >>> w = GridWorld("e3_clean_rooms", CleanRooms())
+    >>> trash = [b for _, b in chore_bindings(w)][-1:]
+    >>> drop = general_options(load_chores_skills()["drop_object"], w, goals=trash)
+    >>> s = w.start_states[0]                              # nothing held at the start
+    >>> bool(offer_where_at_hand(drop, w, trash)[0].available[s]), int(drop[0].action[s])
+    (False, -1)
+    """
+    for o, b in zip(options, goals):
+        o.available &= job_at_hand(world, b)
+        o.action[~o.available] = -1
+    return options
 
 
 def _far_end(b: dict) -> int:
