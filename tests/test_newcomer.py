@@ -270,17 +270,18 @@ def test_inspect_trajectory_shows_the_action_taken(policy_files, tmp_path, capsy
     assert lines[-1].split()[4] == "goal"
 
 
-def test_rules_induce_on_a_pick_policy_takes_the_object_grammar_and_says_so(tmp_path, capsys):
+def test_rules_induce_on_a_pick_policy_takes_the_fetch_grammar_and_says_so(tmp_path, capsys):
+    """PICK and DROP policy files take the grammar every experiment's PICK and DROP skills are abstracted with."""
     assert main(["learn", "e6_objects_four_rooms", "--task", "pick_object", "--out", str(tmp_path)]) == 0
     capsys.readouterr()
     pol = str(tmp_path / "e6_objects_four_rooms_pick0.json")
     assert main(["rules", "induce", pol, "--out", str(tmp_path / "r.json"), "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["grammar"] == "object"
-    assert main(["rules", "induce", pol, "--out", str(tmp_path / "r.json")]) == 0
-    assert capsys.readouterr().out.splitlines()[-1] == (f"wrote {tmp_path / 'r.json'}: grammar object "
-                                                        "(for the pick_object task; --grammar to choose)")
-    assert main(["rules", "induce", pol, "--grammar", "fetch", "--out", str(tmp_path / "r.json"), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["grammar"] == "fetch"
+    assert main(["rules", "induce", pol, "--out", str(tmp_path / "r.json")]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == (f"wrote {tmp_path / 'r.json'}: grammar fetch "
+                                                        "(for the pick_object task; --grammar to choose)")
+    assert main(["rules", "induce", pol, "--grammar", "object", "--out", str(tmp_path / "r.json"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["grammar"] == "object"
 
 
 def test_abstract_without_a_grammar_for_a_foreign_task_asks_for_one(tmp_path, capsys):

@@ -63,8 +63,9 @@ def grid_graph_bindings(graph, kind: str) -> list:
     return grid_bindings(grid, kind) if grid is not None and kind in BINDING_KINDS else []
 
 
-#: the shipped grammar of each grid task (what ``polhom rules induce`` and ``polhom abstract`` take by default)
-TASK_GRAMMARS = {"reach_door": "door", "reach_tile": "door", "pick_object": "object", "drop_object": "object",
+#: the shipped grammar of each grid task (what ``polhom rules induce`` and ``polhom abstract`` take by default):
+#: PICK and DROP take ``fetch``, as every experiment's PICK and DROP skills do (docs/decisions.md)
+TASK_GRAMMARS = {"reach_door": "door", "reach_tile": "door", "pick_object": "fetch", "drop_object": "fetch",
                  "clean_rooms": "object"}
 
 
