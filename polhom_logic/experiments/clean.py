@@ -93,7 +93,7 @@ def object_specs(kind: str, worlds=E6_TRAINING) -> list[PolicySpec]:
 
 def offered_options(general, world: GridWorld, *, name: str, kind: str, weight: float = 1.0) -> list:
     """The options E3 and E6 offer for one skill: one per binding of ``kind``, a PICK or DROP option only where its
-    job is at hand (its object lies and the hands are empty; an object is held), as the lifelong agent's are.
+    job is at hand (its object lies and the hands are empty; an object is held), as the CLEAN ROOMS second level's are.
 
     Elsewhere its rules may hold too — they read positions, not whether the object is still
     there — and the option could not arrive.
