@@ -5,10 +5,10 @@
   policies, stochastic, ``epsilon = 0.2``) as one option per door, and PICK-DROP a
   primitive action.
 * **E6** — REACH DOOR, PICK OBJECT and DROP OBJECT general policies are abstracted in
-  17×17 deterministic training worlds (PICK and DROP with the ``fetch`` grammar, as the lifelong
-  agent's) (objects at (8,3), (13,13) in
+  17×17 deterministic training worlds (objects at (8,3), (13,13) in
   ``e6_objects_two_rooms`` and (4,4), (12,4), (4,12), (12,12) in
-  ``e6_objects_four_rooms``), then all three are reused to clean the two-floor
+  ``e6_objects_four_rooms``; PICK and DROP over the ``fetch`` grammar, :data:`SKILL_GRAMMARS`),
+  then all three are reused to clean the two-floor
   stochastic ``e6_two_floors`` (stairways, UP/DOWN): one option per door, per object
   (pick) and per trash can (drop), each PICK or DROP option offered where its job is at hand
   (:func:`offered_options`). PICK and DROP act as the world's PICK-DROP.
@@ -36,7 +36,8 @@ from .checkpoint import RUNS_FOLDER
 from .reuse import E1_TRAINING, LEARNER, _option_start, _world_outputs, reach_door_specs, run_conditions
 from .tables import _markdown
 
-__all__ = ["run_clean", "object_specs", "offered_options", "SKILL_GRAMMARS", "CLEAN_STEPS", "CLEAN_EVAL_EVERY", "CLEAN_LEARNER", "THESIS_LEARNER", "LEARNERS"]
+__all__ = ["run_clean", "object_specs", "offered_options", "SKILL_GRAMMARS", "CLEAN_STEPS", "CLEAN_EVAL_EVERY",
+           "CLEAN_LEARNER", "THESIS_LEARNER", "LEARNERS"]
 
 E6_TRAINING = ("e6_objects_two_rooms", "e6_objects_four_rooms")
 #: Primitive steps per learning run, per experiment: E3's naive transfer needs 20M to reach 90% of the optimum
