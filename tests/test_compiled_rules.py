@@ -150,3 +150,16 @@ def test_rows_where_is_the_conjunction_on_the_rows_in_scope(lits, rows, seed):
     order = np.argsort(X.T, axis=1, kind="stable")
     got = rows_where_sorted(X, np.take_along_axis(X.T, order, 1), order, in_scope, np.flatnonzero(in_scope), col, lo, hi)
     assert got.tolist() == np.flatnonzero(in_scope & held).tolist()
+    # once per distinct row (the search's check on many similar worlds' states): the same rows, with the scope's rows
+    # given whole or as a few, so that both of its paths run
+    from polhom_logic._arrays import distinct_rows, sorted_columns
+    from polhom_logic.kernels import rows_where_distinct
+    first, ptr, members = distinct_rows(X)
+    U = np.asfortranarray(X[first])
+    assert sorted(members.tolist()) == list(range(len(X))) and all(
+        (X[members[ptr[u]:ptr[u + 1]]] == X[first[u]]).all() for u in range(len(first)))
+    for scope_rows in (np.flatnonzero(in_scope), np.flatnonzero(in_scope)[:1]):
+        part = np.zeros(len(X), dtype=bool)
+        part[scope_rows] = True
+        got = rows_where_distinct(X, U, *sorted_columns(U), ptr, members, part, scope_rows, col, lo, hi)
+        assert got.tolist() == np.flatnonzero(part & held).tolist()

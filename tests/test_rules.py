@@ -412,7 +412,7 @@ def test_naming_a_literal_keeps_its_value_on_every_state(door_space, data):
 @given(st.lists(st.tuples(st.sampled_from([0.0, 1.0, 2.0, -1.0, float("nan")]), st.sampled_from([0.0, 1.0, float("nan")]),
                           st.sampled_from([0.0, 1.0, 3.0]), st.booleans()), min_size=2, max_size=25))
 def test_the_bounding_box_admits_a_negative_exactly_where_its_literals_hold_on_one(rows):
-    """RuleInducer._bounding_box checks its box against the negatives on all columns at once; that check is the box's
+    """RuleInducer._bounding_box checks its box against the negatives (compiled: kernels.any_in_box); that check is the box's
     literals (a number feature between the positives' least and greatest value, a boolean one fixed where they
     agree) evaluated on the negatives, NaN features included (never inside an interval, neither side of 0.5)."""
     X = np.array([r[:3] for r in rows])

@@ -19,9 +19,9 @@ from collections import OrderedDict
 
 import numpy as np
 
-from .._arrays import sorted_columns, sorted_unique
+from .._arrays import distinct_rows, sorted_columns, sorted_unique
 from ..features import FeatureSpace
-from ..kernels.rules import rows_where_sorted
+from ..kernels.rules import rows_where_distinct
 from ..rules import Conjunction, Literal, Rule, RuleInducer
 from ..rules.compiled import literal_arrays
 from ..rules.simplify import name_literals, named_conditions
@@ -75,14 +75,14 @@ class RuleFitter:
         self.col_index = {n: j for j, n in enumerate(space.names_)}
         self.guards = [(n, self.col_index[n]) for n in space.grammar_.guards if n in self.col_index]
         self.conditions = named_conditions(space.features_)
-        self._sorted = None              # (every column's values sorted, row order), made on first use
+        self._distinct = None            # the distinct feature rows, their sorted columns and rows: made on first use
         self._whole_prepared = None      # every state's features as the tree reads them (ranks too), made on first fit
         self._by_column = None           # Xall column by column (where a rule holds is checked a column at a time)
 
     def __getstate__(self) -> dict:
         """What a worker process needs: the feature matrix in its other layouts is rebuilt there on first use."""
         state = dict(self.__dict__)
-        state["_whole_prepared"] = state["_by_column"] = state["_sorted"] = None
+        state["_whole_prepared"] = state["_by_column"] = state["_distinct"] = None
         return state
 
     def scope(self, policies, action, before) -> tuple:
@@ -202,20 +202,24 @@ class RuleFitter:
     def _holds(self, rule: Rule, in_scope: np.ndarray, scope_rows: np.ndarray) -> np.ndarray:
         """Sorted row indices (within ``in_scope``, whose rows are ``scope_rows``) where ``rule`` holds.
 
-        Each conjunction is checked on the rows of its most selective literal (a binary
-        search on that feature's sorted column) or on the scope's, whichever are fewer, in
-        one compiled call (:func:`~polhom_logic.kernels.rows_where_sorted`).
+        Each conjunction is checked on the distinct feature rows its most selective literal
+        admits (a binary search on that feature's sorted column; the states of similar worlds
+        share most rows: 21% of them are distinct at 160 generated policies), each row that
+        holds giving its states in scope, or on the scope's rows if they are fewer, in one
+        compiled call (:func:`~polhom_logic.kernels.rows_where_distinct`).
         """
         if self._by_column is None:
             self._by_column = np.asfortranarray(self.Xall)
-        if self._sorted is None:
-            self._sorted = sorted_columns(self.Xall)
-        vals, order = self._sorted
+        if self._distinct is None:
+            first, ptr, members = distinct_rows(self.Xall)
+            U = self.Xall[first]
+            self._distinct = (np.asfortranarray(U), *sorted_columns(U), ptr, members)
+        U, vals, order, ptr, members = self._distinct
         parts = []
         for term in rule.terms:
             if not term.literals:
                 parts.append(np.flatnonzero(in_scope))
                 continue
-            parts.append(rows_where_sorted(self._by_column, vals, order, in_scope, scope_rows,
-                                           *literal_arrays(term.literals, self.col_index)))
+            parts.append(rows_where_distinct(self._by_column, U, vals, order, ptr, members, in_scope, scope_rows,
+                                             *literal_arrays(term.literals, self.col_index)))
         return sorted_unique(*parts) if parts else np.zeros(0, dtype=np.intp)

@@ -41,9 +41,10 @@ from .learning import q_block
 from .options import option_outcome, rollout_return, macro_outcomes, greedy_chain_returns
 from .tree import grow_tree, dense_ranks
 from .smdp import SMDP_STATE, MODEL_ENDS, smdp_buffer_need, model_backup, outcome_slot, option_model, option_backup, model_sweep, consistent_update, smdp_run, cumulative_weights
-from .rules import first_rule, first_rules, first_rules_sorted, rows_where, rows_where_sorted, prune_literals, implied_literals
+from .rules import (first_rule, first_rules, first_rules_sorted, rows_where, rows_where_sorted, rows_where_distinct,
+                    any_in_box, prune_literals, implied_literals)
 from .utility import utility_delta, utility_terms
 
 __all__ = ["q_block", "smdp_run", "option_outcome", "rollout_return", "macro_outcomes", "greedy_chain_returns", "first_rule", "utility_delta", "utility_terms",
            "SMDP_STATE", "SLIP_VISITS", "MODEL_ENDS", "model_backup", "option_model", "option_backup", "model_sweep", "outcome_slot", "cumulative_weights",
-           "smdp_buffer_need", "grow_tree", "dense_ranks", "rows_where", "rows_where_sorted", "first_rules", "first_rules_sorted", "prune_literals", "implied_literals", "consistent_update"]
+           "smdp_buffer_need", "grow_tree", "dense_ranks", "rows_where", "rows_where_sorted", "rows_where_distinct", "any_in_box", "first_rules", "first_rules_sorted", "prune_literals", "implied_literals", "consistent_update"]

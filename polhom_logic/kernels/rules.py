@@ -11,7 +11,8 @@ from numba import njit
 
 from ._common import _sorted_ints
 
-__all__ = ["first_rule", "first_rules", "first_rules_sorted", "rows_where", "rows_where_sorted", "prune_literals", "implied_literals"]
+__all__ = ["first_rule", "first_rules", "first_rules_sorted", "rows_where", "rows_where_sorted", "rows_where_distinct",
+           "any_in_box", "prune_literals", "implied_literals"]
 
 
 @njit(cache=True)
@@ -141,6 +142,110 @@ def rows_where_sorted(X, vals, order, in_scope, scope_rows, col, lo, hi):
     a, b, best = _narrowest(vals, col, lo, hi, 0, col.shape[0])
     cand = scope_rows if scope_rows.shape[0] <= b - a else order[best, a:b]
     return rows_where(X, cand, in_scope, col, lo, hi)
+
+
+@njit(cache=True)
+def rows_where_distinct(X, U, vals, order, ptr, members, in_scope, scope_rows, col, lo, hi):
+    """:func:`rows_where_sorted`, the conjunction checked once per distinct row of ``X``.
+
+    Equal rows hold alike, so the candidates are the distinct rows ``U`` the most selective
+    literal admits (from ``U``'s sorted columns); each that holds contributes its rows in
+    scope. When the scope has fewer rows than that, they are checked directly. The same
+    rows as :func:`rows_where_sorted`; on the states of many similar worlds, which share most
+    feature rows, a fraction of its work.
+
+    Parameters
+    ----------
+    X, in_scope, scope_rows, col, lo, hi
+        As for :func:`rows_where_sorted` (at least one literal).
+    U : ndarray of float, shape (n_distinct, n_features)
+        ``X``'s distinct rows.
+    vals, order : ndarray, shape (n_features, n_distinct)
+        ``U``'s columns sorted and its rows in that order.
+    ptr, members : ndarray of int
+        The rows of ``X`` equal to ``U[u]`` are ``members[ptr[u]:ptr[u + 1]]``.
+
+    Returns
+    -------
+    ndarray of int64, sorted
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> X = np.array([[0.0, 5.0], [1.0, 5.0], [2.0, 6.0], [1.0, 5.0]])
+    >>> U = np.array([[0.0, 5.0], [1.0, 5.0], [2.0, 6.0]])
+    >>> order = np.argsort(U.T, axis=1, kind="stable")
+    >>> rows_where_distinct(X, U, np.take_along_axis(U.T, order, 1), order, np.array([0, 1, 3, 4]),
+    ...                     np.array([0, 1, 3, 2]), np.ones(4, dtype=bool), np.arange(4),
+    ...                     np.array([0, 1]), np.array([1.0, 5.0]), np.array([np.inf, 5.0])).tolist()
+    [1, 3]
+    """
+    a, b, best = _narrowest(vals, col, lo, hi, 0, col.shape[0])
+    if scope_rows.shape[0] <= b - a:
+        return rows_where(X, scope_rows, in_scope, col, lo, hi)
+    out = np.empty(in_scope.shape[0], np.int64)
+    n = 0
+    for i in range(a, b):
+        u = order[best, i]
+        if _row_holds(U, u, col, lo, hi, 0, col.shape[0]):
+            for m in range(ptr[u], ptr[u + 1]):
+                r = members[m]
+                if in_scope[r]:
+                    out[n] = r
+                    n += 1
+    return _sorted_ints(out[:n])
+
+
+@njit(cache=True)
+def any_in_box(X, rows, num_cols, los, his, bool_cols, truth):
+    """Whether some row of ``rows`` lies in the box: ``los[j] ≤ X[r, num_cols[j]] ≤ his[j]`` for every numeric
+    column and ``X[r, bool_cols[k]] > 0.5`` equal to ``truth[k]`` (NaN: neither) for every boolean one.
+
+    The rule inducer's fallback, the bounding box of the positives, is kept only if no
+    negative lies in it; a negative usually leaves the box on its first columns, so this
+    stops there.
+
+    Parameters
+    ----------
+    X : ndarray of float, shape (n_rows, n_features)
+    rows : ndarray of int
+    num_cols : ndarray of int
+    los, his : ndarray of float
+        Per numeric column (NaN bounds admit nothing).
+    bool_cols : ndarray of int
+    truth : ndarray of bool
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> X = np.array([[1.0, 1.0], [5.0, 0.0], [2.0, 0.0]])
+    >>> (any_in_box(X, np.array([1, 2]), np.array([0]), np.array([1.0]), np.array([3.0]), np.array([1]),
+    ...             np.array([True])),
+    ...  any_in_box(X, np.array([1, 2]), np.array([0]), np.array([1.0]), np.array([3.0]), np.zeros(0, np.int64),
+    ...             np.zeros(0, np.bool_)))
+    (False, True)
+    """
+    for i in range(rows.shape[0]):
+        r = rows[i]
+        inside = True
+        for j in range(num_cols.shape[0]):
+            v = X[r, num_cols[j]]
+            if not (v >= los[j] and v <= his[j]):
+                inside = False
+                break
+        if inside:
+            for k in range(bool_cols.shape[0]):
+                v = X[r, bool_cols[k]]
+                if not ((v > 0.5) if truth[k] else (v <= 0.5)):
+                    inside = False
+                    break
+        if inside:
+            return True
+    return False
 
 
 @njit(cache=True)

@@ -39,7 +39,7 @@ from sklearn.utils.multiclass import type_of_target
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from ..exceptions import NotFittedError, RuleError
-from ..kernels.rules import prune_literals
+from ..kernels.rules import any_in_box, prune_literals
 from ..kernels.tree import RAND_R_MAX, dense_ranks, grow_tree
 from .compiled import literal_arrays
 from .model import Conjunction, Literal, Rule
@@ -298,13 +298,13 @@ class RuleInducer(ClassifierMixin, BaseEstimator):
         """The most specific conjunction over all features that covers the positives, pruned; ``None`` if a negative fits in it."""
         P = X[pos]
         los, his = P.min(axis=0), P.max(axis=0)
-        # does a negative lie in the box? (what the box's literals below say, checked on all columns at once)
+        # does a negative lie in the box? (what the box's literals below say; compiled, each negative checked until
+        # it leaves the box)
         boolean = np.array([k == "boolean" for k in self._kinds], dtype=bool)
-        N = X[neg]
-        inside = np.all((N[:, ~boolean] >= los[~boolean]) & (N[:, ~boolean] <= his[~boolean]), axis=1)
-        fixed = boolean & (los == his)          # a boolean feature bounds the box only where the positives agree on it
-        inside &= np.all(np.where(los[fixed] > 0.5, N[:, fixed] > 0.5, N[:, fixed] <= 0.5), axis=1)   # NaN: neither
-        if inside.any():
+        num = np.flatnonzero(~boolean)
+        fixed = np.flatnonzero(boolean & (los == his))    # a boolean feature bounds the box only where the positives agree
+        if any_in_box(np.ascontiguousarray(X, dtype=np.float64), np.flatnonzero(neg), num, los[num], his[num], fixed,
+                      los[fixed] > 0.5):
             return None
         lits = []
         for j, name in enumerate(cols):
