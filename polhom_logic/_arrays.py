@@ -74,7 +74,8 @@ def distinct_rows(X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return np.zeros(0, dtype=np.intp), np.zeros(1, dtype=np.intp), np.zeros(0, dtype=np.intp)
     rows = X.view(np.dtype((np.void, X.dtype.itemsize * X.shape[1]))).ravel()
     _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
-    members = np.argsort(inverse.ravel(), kind="stable")
+    inverse = inverse.ravel()
+    members = np.argsort(inverse, kind="stable")
     ptr = np.zeros(len(first) + 1, dtype=np.intp)
-    np.cumsum(np.bincount(inverse.ravel(), minlength=len(first)), out=ptr[1:])
+    np.cumsum(np.bincount(inverse, minlength=len(first)), out=ptr[1:])
     return first, ptr, members

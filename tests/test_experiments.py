@@ -155,25 +155,25 @@ def test_jobs_is_bounded_by_the_work(monkeypatch):
 
 def test_clean_rooms_offers_pick_and_drop_only_where_their_job_is_at_hand():
     """Issue 36: E6 offered a PICK option where its object was already in the trash (rules read positions only), so
-    it could not arrive from 1,758 of its 3,750 starts; E3/E6 now build the lifelong agent's options."""
+    it could not arrive from 1,758 of its 3,750 starts; E3/E6 now build them as the CLEAN ROOMS second level does."""
     import numpy as np
     from polhom_logic.datasets import load_chores_skills
-    from polhom_logic.domain import CleanRooms, GridWorld, load_map
+    from polhom_logic.domain import DISPOSED, HELD, LYING, CleanRooms, GridWorld, load_map
     from polhom_logic.experiments.clean import SKILL_GRAMMARS, offered_options
     from polhom_logic.reuse import bindings, general_options, run_option
     assert SKILL_GRAMMARS == {"reach_door": "door", "pick_object": "fetch", "drop_object": "fetch"}
     world = GridWorld(load_map("e6_two_floors"), CleanRooms(), stochastic=False)
     status = np.array([st for *_, st in world.states])
     skills = load_chores_skills()
+    held = (status == HELD).any(axis=1)
     for name, kind in (("pick_object", "object"), ("drop_object", "trash")):
         raw = general_options(skills[name], world, name=name, kind=kind)
         for o, r, b in zip(offered_options(skills[name], world, name=name, kind=kind), raw, bindings(world, kind)):
-            held = (status == 1).any(axis=1)
-            at_hand = (~held & (status[:, b["index"]] == 0)) if kind == "object" else held
+            at_hand = (~held & (status[:, b["index"]] == LYING)) if kind == "object" else held
             assert o.available.any() and not (o.available & ~at_hand).any()
             if kind == "object":      # a PICK rule alone holds where its object is in the trash (DROP's read HOLD)
                 assert (r.available & ~at_hand).any()
             assert (o.action[~o.available] == -1).all() and (o.action[o.available] == r.action[o.available]).all()
     pick = general_options(skills["pick_object"], world, name="p", kind="object")[0]
-    gone = [int(s) for s in np.flatnonzero(pick.available & ~pick.arrived) if status[s, 0] == 2][:5]
+    gone = [int(s) for s in np.flatnonzero(pick.available & ~pick.arrived) if status[s, 0] == DISPOSED][:5]
     assert gone and not any(pick.arrived[run_option(world, pick, s, 0.99)[0]] for s in gone)   # nothing to pick there
