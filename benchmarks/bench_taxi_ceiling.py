@@ -16,8 +16,9 @@ Two observations: the signs of the rows and columns to travel with the four
 ``blocked_<move>`` walls (what ``grammar/taxi.grammar``'s sign and wall features see), and
 the same with two more bits, whether the wall in the goal's column direction ends north or
 south of the taxi along its column. For comparison: the shipped lattice (the example's
-figure), the lattice with the two bits added to the grammar, and a hand-written
-"horizontal first, round walls towards the goal row" policy. Maps: the example's 10x10 and
+figure), the lattice with the two bits added to the grammar, a scikit-learn tree fitted on
+the training's pinned observations, and a hand-written "horizontal first, round walls
+towards the goal row" policy. Maps: the example's 10x10 and
 Taxi's own map drawn at twice its size. Writes ``benchmarks/results/taxi_ceiling.json``.
 
     python benchmarks/bench_taxi_ceiling.py [--restarts 30] [--seed 0]
@@ -182,6 +183,18 @@ def horizontal_first(mdp, goals) -> tuple[int, int]:
     return arrivals(mdp, goals, decide)
 
 
+def tree_skill(pinned: dict, mdp, goals, wide: bool) -> tuple[int, int]:
+    """A scikit-learn tree fitted on the training's pinned observations (each labelled with its first pinned
+    action, EAST/WEST before SOUTH/NORTH), run on ``mdp``: what a plain classifier of the observation carries over."""
+    from sklearn.tree import DecisionTreeClassifier
+    prefer = [mdp.action_names.index(m) for m in ("EAST", "WEST", "SOUTH", "NORTH")]
+    keys = sorted(k for k, v in pinned.items() if v.any())
+    labels = [next(a for a in prefer if pinned[k][a]) for k in keys]
+    tree = DecisionTreeClassifier(random_state=0).fit(np.array(keys), labels)
+    table = [tree.predict(np.array(o)) for o in observe(mdp, goals, wide)]
+    return arrivals(mdp, goals, lambda k, s: int(table[k][s]))
+
+
 def lattice_reach(grammar, wide: bool, maps: dict) -> dict:
     """The lattice of the example's four landmark policies, run on each map as the example runs it."""
     widen = (lambda m: m.with_attributes(openings(m))) if wide else (lambda m: m)
@@ -207,7 +220,7 @@ def main(argv=None) -> dict:
     goals5 = EX["landmarks"](EX["TAXI_5X5"])
     maps = {"example_10x10": (EX["taxi_map"](EX["TAXI_10X10"], "taxi_10x10"), EX["landmarks"](EX["TAXI_10X10"])),
             "taxi_scaled_10x10": (EX["taxi_map"](TAXI_SCALED, "taxi_scaled"), EX["landmarks"](TAXI_SCALED))}
-    out = {"restarts": args.restarts, "seed": args.seed, "ceiling": {}, "horizontal_first": {}}
+    out = {"restarts": args.restarts, "seed": args.seed, "ceiling": {}, "tree": {}, "horizontal_first": {}}
     for wide in (False, True):
         label = "signs_walls_openings" if wide else "signs_walls"
         pinned = pins(small, goals5, observe(small, goals5, wide))
@@ -218,6 +231,11 @@ def main(argv=None) -> dict:
             out["ceiling"][label][name] = res
             print(f"{label:21s} {name:18s} best found {res['reached']}/{res['pairs']} ({res['share']:.1%}); "
                   f"{res['free']} of {res['observations']} observations free")
+        out["tree"][label] = {}
+        for name, (mdp, goals) in [("taxi_5x5", (small, goals5))] + list(maps.items()):
+            reached, total = tree_skill(pinned, mdp, goals, wide)
+            out["tree"][label][name] = {"reached": reached, "pairs": total}
+            print(f"tree, {label:15s} {name:18s} {reached}/{total} ({reached / total:.1%})")
     for name, (mdp, goals) in [("taxi_5x5", (small, goals5))] + list(maps.items()):
         reached, total = horizontal_first(mdp, goals)
         out["horizontal_first"][name] = {"reached": reached, "pairs": total}
