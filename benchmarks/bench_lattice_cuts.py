@@ -54,6 +54,9 @@ def cut_by_support(skill, k: int):
     cut.levels = [copy.copy(n) for n in skill.levels]
     for n in cut.levels:
         n.states = [b for b in n.states if held[b.id] >= k]
+        kept = {b.id for b in n.states}           # the mapped states go with their abstract states
+        n.h = {p: {s: a for s, a in m.items() if a in kept} for p, m in n.h.items()}
+        n.where = {p: {s: w for s, w in m.items() if s in n.h.get(p, {})} for p, m in n.where.items()}
     cut._compiled = None
     return cut
 

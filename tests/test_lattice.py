@@ -121,6 +121,24 @@ def test_version_1_files_still_load_and_unknown_versions_fail_clearly(lattice):
         skill_from_json(bad, source="x.json")
 
 
+def test_a_mapping_to_a_dropped_abstract_state_is_named_by_the_reader_and_refused_by_the_writer(lattice, tmp_path):
+    node = lattice.levels[0]
+    name, h = next(iter(node.h.items()))
+    state = sorted(h)[0]
+    bad = skill_to_json(lattice)
+    pair = next(p for p in bad["lattice"][0]["h"][name] if p[0] == state)
+    pair[1] = "n1_S999"
+    with pytest.raises(SkillFormatError, match=rf"^x\.json: \$\.lattice\[0\]\.h\.{name}\[0\]: maps state {state} to "
+                                               r"'n1_S999', which is not one of the abstract states it may map to$"):
+        skill_from_json(bad, source="x.json")
+    cut = copy.deepcopy(lattice)
+    cut.levels[0].states = [b for b in cut.levels[0].states if b.id != h[state]]   # a state cut, its mapping kept
+    with pytest.raises(ParameterError, match=rf"^gp: lattice node n1 maps state {state} of '{name}' to '{h[state]}', "
+                                             r"which is not one of its abstract states$"):
+        save_skill(cut, tmp_path / "cut.json")
+    assert not (tmp_path / "cut.json").exists()
+
+
 def _loosened(gp, graphs):
     """The skill with one threshold of one rule loosened so the rule holds at a state the mapping leaves out."""
     feats = [f.name for f in gp.ruleset.features]

@@ -12,7 +12,7 @@ import math
 import os
 
 from .._io import atomic_write_json, check_header, read_json, validate_schema
-from ..exceptions import SkillFormatError
+from ..exceptions import ParameterError, SkillFormatError
 from ..rules import ruleset_from_json, ruleset_to_json
 from .general import TOP, AbstractState, GeneralPolicy, LatticeNode, PolicyMapping
 
@@ -47,6 +47,14 @@ def skill_to_json(gp: GeneralPolicy) -> dict:
     >>> doc["schema"], doc["version"], [n["id"] for n in doc["lattice"]]
     ('polhom_logic.skill', 2, ['n1', 'n2'])
     """
+    top = {b.id for b in gp.states}
+    for where, ids, maps in [("the general policy", top, {m.name: m.h for m in gp.mappings})] + [
+            (f"lattice node {n.id}", {b.id for b in n.states}, n.h) for n in gp.levels]:
+        for name, h in maps.items():
+            bad = next(((st, a) for st, a in h.items() if a not in ids), None)
+            if bad is not None:           # the reader would refuse the file: say so before it is written
+                raise ParameterError(f"gp: {where} maps state {bad[0]} of {name!r} to {bad[1]!r}, which is not one of "
+                                     f"its abstract states")
     return {
         "schema": SKILL_SCHEMA,
         "version": SKILL_VERSION,
@@ -124,10 +132,13 @@ def _read_h(source, p, pairs, ids) -> tuple[dict, dict]:
         raise _fail(source, p, "expected a list of [state, abstract state] pairs")
     for j, pair in enumerate(pairs):
         if (not isinstance(pair, list) or not 2 <= len(pair) <= 2 + MAX_DESCRIBE or not isinstance(pair[0], int)
-                or isinstance(pair[0], bool) or pair[0] < 0 or not isinstance(pair[1], str) or pair[1] not in ids
+                or isinstance(pair[0], bool) or pair[0] < 0 or not isinstance(pair[1], str)
                 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in pair[2:])):
             raise _fail(source, f"{p}[{j}]", f"expected [state id, abstract state id, then up to {MAX_DESCRIBE} numbers "
                                              f"describing the state (x, y, o, floor in a grid world)], got {pair!r:.200}")
+        if pair[1] not in ids:
+            raise _fail(source, f"{p}[{j}]", f"maps state {pair[0]} to {pair[1]!r}, which is not one of the abstract "
+                                             f"states it may map to")
         if pair[0] in h:
             raise _fail(source, f"{p}[{j}]", f"state {pair[0]} is mapped twice")
         h[pair[0]] = pair[1]
