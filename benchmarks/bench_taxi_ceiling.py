@@ -42,21 +42,7 @@ from polhom_logic.utility import abstract_lattice
 ROOT = Path(__file__).resolve().parents[1]
 EX = runpy.run_path(str(ROOT / "examples" / "taxi_navigation.py"))
 
-#: Taxi's 5x5 map at twice its size: every wall twice as long, the landmarks in the same corners.
-TAXI_SCALED = [
-    "+-------------------+",
-    "|R: : : | : : : : :G|",
-    "| : : : | : : : : : |",
-    "| : : : | : : : : : |",
-    "| : : : | : : : : : |",
-    "| : : : : : : : : : |",
-    "| : : : : : : : : : |",
-    "| : | : : : | : : : |",
-    "| : | : : : | : : : |",
-    "| : | : : : | : : : |",
-    "|Y: | : : : |B: : : |",
-    "+-------------------+",
-]
+TAXI_SCALED = EX["TAXI_DOUBLED"]    # Taxi's 5x5 map at twice its size (the example's)
 
 #: The two bits of the wider observation, as grammar attributes.
 OPENINGS = """

@@ -4,8 +4,9 @@ Four "drive to landmark k" policies of Taxi's 5x5 map (the taxi's position; the
 passenger ignored) are learned with Q-learning, abstracted into a general policy
 (a lattice, most general first) over the features of ``grammar/taxi.grammar``, checked by
 the verifier, and exported as rules. The skill then runs as an option on Taxi's own map
-and on a 10x10 map in Taxi's format that this script draws, and SMDP Q-learning with it
-is compared with primitive actions alone there.
+on a 10x10 map in Taxi's format with other walls that this script draws, and on Taxi's map
+drawn at twice its size; SMDP Q-learning with it is compared with primitive actions alone on
+the 10x10 map.
 
     python examples/taxi_navigation.py [--runs 30] [--steps 20000] [--json]
 
@@ -52,6 +53,22 @@ TAXI_10X10 = [
     "| : : | : | : : | : |",
     "| : : : : | : : | : |",
     "|Y: : : : | : : |B: |",
+    "+-------------------+",
+]
+
+#: Taxi's own map at twice its size: every wall twice as long, the landmarks in the same corners.
+TAXI_DOUBLED = [
+    "+-------------------+",
+    "|R: : : | : : : : :G|",
+    "| : : : | : : : : : |",
+    "| : : : | : : : : : |",
+    "| : : : | : : : : : |",
+    "| : : : : : : : : : |",
+    "| : : : : : : : : : |",
+    "| : | : : : | : : : |",
+    "| : | : : : | : : : |",
+    "| : | : : : | : : : |",
+    "|Y: | : : : |B: : : |",
     "+-------------------+",
 ]
 
@@ -162,11 +179,14 @@ def main(argv=None) -> dict:
     big = taxi_map(TAXI_10X10, "taxi_10x10")
     goals10 = landmarks(TAXI_10X10)
     t10, a10, r10 = skill_reach(gp, big, goals10)
+    t2, a2, r2 = skill_reach(gp, taxi_map(TAXI_DOUBLED, "taxi_doubled"), landmarks(TAXI_DOUBLED))
     figures = {"reached_5x5": r5 / a5 if a5 else 0.0, "available_5x5": a5 / t5,
                "available_10x10": a10 / t10, "reached_10x10": r10 / a10 if a10 else 0.0,
-               "counts": {"5x5": [t5, a5, r5], "10x10": [t10, a10, r10]}}
+               "available_doubled": a2 / t2, "reached_doubled": r2 / a2 if a2 else 0.0,
+               "counts": {"5x5": [t5, a5, r5], "10x10": [t10, a10, r10], "doubled": [t2, a2, r2]}}
     print(f"5x5: available in {a5}/{t5} (landmark, state) pairs, reaches the landmark from {r5}/{a5}")
     print(f"10x10: available in {a10}/{t10}, reaches the landmark from {r10}/{a10}")
+    print(f"Taxi's map at twice its size: available in {a2}/{t2}, reaches the landmark from {r2}/{a2}")
     res = reuse(gp, big, goals10, args.runs, args.steps)
     figures["ratio_10x10"] = res["ratio"]
     figures["reuse"] = res
