@@ -89,8 +89,8 @@ def observe(mdp, goals, wide: bool) -> tuple[np.ndarray, list]:
 
 
 def goal_states(mdp, goals) -> list[int]:
-    cols = mdp.attributes["taxi_col"].max() + 1
-    return [g["taxi_row"] * cols + g["taxi_col"] for g in goals]
+    """The state each goal binding holds at (the MDP's own goal mask, not the map's row-major layout)."""
+    return [int(np.flatnonzero(mdp.with_goal(g).goal_mask)[0]) for g in goals]
 
 
 def pins(mdp, goals, obs) -> dict:
