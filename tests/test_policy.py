@@ -166,3 +166,18 @@ def test_the_published_schemas_are_the_shipped_ones():
         d = json.loads(f.read_text())
         shipped[d["$id"]] = d
     assert shown == shipped
+
+
+def test_a_rounding_below_zero_is_no_value_gap(tmp_path):
+    """CliffWalking's learned policy once evaluated 3.6e-15 above V*: the gap is 0 and the file it is written to loads."""
+    from gymnasium import make
+    from polhom_logic.domain import TabularMDP
+    from polhom_logic.learning import value_gap, value_iteration
+    cliff = TabularMDP.from_gymnasium(make("CliffWalking-v1")).with_goal({"row": 0, "col": 11})
+    q = value_iteration(cliff).q
+    assert value_gap(cliff, q) == 0.0
+    g = policy_graph(cliff, q)
+    g.graph.update(policy_id="cliff", converged=True, value_gap=-3.552713678800501e-15)   # as an earlier release wrote it
+    path = tmp_path / "cliff.json"
+    save_policy(g, path)
+    assert load_policy(path).graph["value_gap"] == 0.0

@@ -197,7 +197,10 @@ def greedy_policy(q: np.ndarray, *, tie_tol: float = 1e-9) -> np.ndarray:
 
 def value_gap(world: MDP, q: np.ndarray, *, gamma: float = 0.99, v_star: np.ndarray | None = None,
               tie_tol: float = 1e-9) -> float:
-    """Largest ``V*(s) - V^pi(s)`` over start states, ``pi`` the greedy policy of ``q``.
+    """Largest ``V*(s) - V^pi(s)`` over start states, ``pi`` the greedy policy of ``q`` (never below 0).
+
+    ``V*`` is value iteration's, within its tolerance, so an optimal ``pi`` can evaluate a
+    rounding above it (``-3.6e-15`` on CliffWalking): the gap is then 0, as it is exactly.
 
     Parameters
     ----------
@@ -226,7 +229,7 @@ def value_gap(world: MDP, q: np.ndarray, *, gamma: float = 0.99, v_star: np.ndar
         v_star, _ = value_iteration(world, gamma=gamma)
     v_pi = policy_evaluation(world, greedy_policy(q, tie_tol=tie_tol), gamma=gamma)
     starts = world.start_states
-    return float(np.max(v_star[starts] - v_pi[starts]))
+    return max(0.0, float(np.max(v_star[starts] - v_pi[starts])))
 
 
 def greedy_return(world: MDP, q: np.ndarray, *, gamma: float = 0.99, tie_tol: float = 1e-9) -> float:

@@ -322,6 +322,8 @@ def policy_from_json(data, *, source="<json>") -> nx.MultiDiGraph:
                                    name=meta["world"], describe=meta.get("describe"))
         except ParameterError as exc:
             raise _fail(path, "$.graph.mdp", str(exc)) from None
+    if "value_gap" in meta:              # a rounding below 0, as earlier versions could write it, is the gap 0
+        meta["value_gap"] = max(0.0, float(meta["value_gap"]))
     g = nx.MultiDiGraph()
     g.graph.update(meta)                 # never as keyword arguments: a key could name a constructor parameter
     role_sets = {r: set(ids) for r, ids in roles.items()}
