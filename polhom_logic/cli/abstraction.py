@@ -108,6 +108,28 @@ def _cmd_grammar_check(args) -> int:
     return 0
 
 
+def _cmd_grammar_init(args) -> int:
+    from .._io import atomic_write_text
+    from ..features import FeatureSpace, graph_observations, parse_grammar
+    from ..features.starter import starter_grammar
+    from ..policy import load_policy
+    out = Path(args.out)
+    if out.exists() and not args.replace:
+        raise TaskError(f"--out: {out} exists; give --replace to write over it, or another file")
+    graphs = [load_policy(p) for p in args.policies]
+    name = args.name if args.name is not None else re.sub(r"\W", "_", out.stem) or "starter"
+    try:
+        text = starter_grammar(graphs, name=name)
+    except ParameterError as exc:
+        raise ParameterError(str(exc).replace("graphs:", "policies:", 1).replace("name:", "--name:", 1)) from None
+    atomic_write_text(out, text)
+    space = FeatureSpace(parse_grammar(text, source=str(out))).fit(graph_observations(graphs[0]))
+    print(f"{out}: grammar {name}, {counted(len(space.features_), 'feature')} on the "
+          f"{graphs[0].number_of_nodes()} states of {args.policies[0]}; edit it, then "
+          f"polhom abstract {' '.join(args.policies[:2])}{' ...' if len(args.policies) > 2 else ''} --grammar {out}")
+    return 0
+
+
 def _cmd_rules_induce(args) -> int:
     from ..policy import load_policy
     from ..rules import save_ruleset

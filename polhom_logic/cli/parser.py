@@ -9,7 +9,7 @@ from ..domain.grid.generate import FAMILIES
 from .._parallel import BACKENDS, MAX_JOBS
 from ..experiments.common import MAX_RUNS
 from ..rules.formats import FORMATS
-from .abstraction import (_cmd_abstract, _cmd_features, _cmd_grammar_check, _cmd_inspect, _cmd_rules_export,
+from .abstraction import (_cmd_abstract, _cmd_features, _cmd_grammar_check, _cmd_grammar_init, _cmd_inspect, _cmd_rules_export,
                           _cmd_rules_induce, _cmd_skills, _cmd_verify)
 from .arguments import MAX_COUNT, OPTION_Q_INIT_HELP, Q_INIT, Q_INIT_HELP, SEED, STEPS, _float_in, _int_in, _Parser, _size_arg
 from .experiments import _cmd_chores, _cmd_hierarchy, _cmd_lifelong, _cmd_plot, _cmd_report, _cmd_reuse, _cmd_run
@@ -105,6 +105,12 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--attributes", help="only check that the grammar reads these raw attributes (comma-separated)")
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=_cmd_grammar_check)
+    c = gsub.add_parser("init", help="write a starting grammar over the attributes of policy files (any MDP's), to edit")
+    c.add_argument("policies", nargs="+", help="policy files of one domain (their goals say which attributes a goal binds)")
+    c.add_argument("--out", required=True, help="the .grammar file to write (an existing file is kept unless --replace)")
+    c.add_argument("--name", default=None, help="the grammar's name (default: the file's stem)")
+    c.add_argument("--replace", action="store_true", help="replace an existing --out file")
+    c.set_defaults(func=_cmd_grammar_init)
 
     s = sub.add_parser("rules", help="rule tools")
     rsub = s.add_subparsers(dest="rules_command", required=True)

@@ -14,6 +14,7 @@ _EXPORTS = {
     "observe": ["graph_observations", "observations"],
     "operators": ["BUILTINS"],
     "space": ["Expr", "Feature", "FeatureSpace", "enumerate_expressions", "evaluate_reference", "feature_matrix"],
+    "starter": ["starter_grammar"],
 }
 __getattr__, __dir__, _ = _lazy.attach(__name__, submod_attrs=_EXPORTS)
 __all__ = [name for names in _EXPORTS.values() for name in names]
