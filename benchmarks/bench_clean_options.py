@@ -48,9 +48,9 @@ KINDS = {"reach_door": "door", "pick_object": "object", "drop_object": "trash"}
 WORLDS = {"E3": ("e3_clean_rooms", ("blue", "red")), "E6": ("e6_two_floors", None)}
 
 
-def classify(world, opt, start: int, rng) -> tuple[str, bool]:
-    """One run of ``opt`` from ``start``: how it ended, and whether any of its steps slipped."""
-    path: list = []
+def classify(world, opt, start: int, rng, path: list | None = None) -> tuple[str, bool]:
+    """One run of ``opt`` from ``start``: how it ended, and whether any of its steps slipped (its steps into ``path``)."""
+    path = [] if path is None else path
     end, _, steps, done = run_option(world, opt, start, 0.99, rng, path)
     slipped = any(s2 != int(world.next_state[s, a, 0]) for s, a, _, s2, _ in path)
     if done:
