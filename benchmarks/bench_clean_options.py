@@ -8,7 +8,9 @@ Each option is run from every state where it is available, ``--rollouts`` times 
 stochastic world (80/20 slips; seeded), and each run's end is classified:
 
 * ``arrived`` — it reached its own goal (the door, the object picked, the object in the can);
-* ``task_done`` — the episode ended (CLEAN ROOMS finished) on the way;
+  ``arrived_task_done`` of those, the step that reached it also finished CLEAN ROOMS (a
+  DROP of the last object);
+* ``task_done`` — the episode ended (CLEAN ROOMS finished) on the way, short of its goal;
 * ``left_rules`` — it stepped into a state where none of its rules holds (its termination):
   ``after_slip`` if one of its steps slipped (the 10% outcomes), else ``no_slip`` (the rules
   do not cover the way on);
@@ -53,10 +55,10 @@ def classify(world, opt, start: int, rng, path: list | None = None) -> tuple[str
     path = [] if path is None else path
     end, _, steps, done = run_option(world, opt, start, 0.99, rng, path)
     slipped = any(s2 != int(world.next_state[s, a, 0]) for s, a, _, s2, _ in path)
+    if opt.arrived[end]:              # a DROP whose drop also finished CLEAN ROOMS arrived too
+        return ("arrived_task_done" if done else "arrived"), slipped
     if done:
         return "task_done", slipped
-    if opt.arrived[end]:
-        return "arrived", slipped
     if not opt.available[end]:
         return "left_rules", slipped
     if steps >= opt.bound:
@@ -117,7 +119,7 @@ def measure(run_folder: Path, experiment: str, rollouts: int, seed: int) -> dict
         kind = KINDS.get(skill_file.stem)
         if kind is None:
             continue
-        counts = {"arrived": 0, "task_done": 0, "left_rules_after_slip": 0, "left_rules_no_slip": 0,
+        counts = {"arrived": 0, "arrived_task_done": 0, "task_done": 0, "left_rules_after_slip": 0, "left_rules_no_slip": 0,
                   "looped_after_slip": 0, "looped_no_slip": 0, "bound": 0}
         starts = 0
         per_option = {}
@@ -130,7 +132,9 @@ def measure(run_folder: Path, experiment: str, rollouts: int, seed: int) -> dict
                     how, slipped = classify(world, opt, int(s), rng)
                     key = f"{how}_{'after_slip' if slipped else 'no_slip'}" if how in ("left_rules", "looped") else how
                     counts[key] += 1
-                    got += how == "arrived"
+                    if how == "arrived_task_done":        # counted among the arrivals as well
+                        counts["arrived"] += 1
+                    got += how.startswith("arrived")
             starts += len(avail)
             per_option[opt.name] = {"available_starts": int(len(avail)),
                                     "arrived": got / max(1, len(avail) * rollouts)}
@@ -178,7 +182,8 @@ def main(argv=None) -> dict:
         for skill, r in result[exp]["skills"].items():
             sh = r["shares"]
             print(f"{exp} {skill}: {r['available_starts']} available starts x {a.rollouts}: arrived "
-                  f"{100 * sh['arrived']:.1f}%, task done {100 * sh['task_done']:.1f}%, left its rules "
+                  f"{100 * sh['arrived']:.1f}% ({100 * sh['arrived_task_done']:.1f}% finishing the task with it), "
+                  f"task done short of its goal {100 * sh['task_done']:.1f}%, left its rules "
                   f"{100 * sh['left_rules_after_slip']:.1f}% after a slip and {100 * sh['left_rules_no_slip']:.1f}% "
                   f"without, looped {100 * sh['looped_after_slip']:.1f}% after a slip and "
                   f"{100 * sh['looped_no_slip']:.1f}% without, out of steps {100 * sh['bound']:.1f}%; without slips "

@@ -74,7 +74,7 @@ def measure(run: Path, rollouts: int, seed: int, top: int = 8) -> dict:
                 path: list = []
                 how, slipped = classify(world, opt, int(s), rng, path)
                 runs += 1
-                arrived += how == "arrived"
+                arrived += how.startswith("arrived")
                 if how != "left_rules" or not slipped:
                     continue
                 key = X[path[-1][3]].tobytes()
