@@ -204,36 +204,32 @@ def _text(graphs, name, title, attrs, deltas, raws, flags, skipped) -> str:
     out.append("")
     diffs = [f"sub({g}, {s})" for s, g, _ in deltas]
     rules, num, boolean = [], [], []
-    if deltas:
-        rules.append(("Delta", "num", " | ".join(diffs)))
-        num.append("Delta")
+
+    def rule(name, sort, terms, into):       # a rule over the terms there are, joined into its group
+        if terms:
+            rules.append((name, sort, " | ".join(terms)))
+            into.append(name)
+
+    dist = None
     if 2 <= len(deltas) <= 3:
         dist = f"abs({diffs[0]})"
         for d in diffs[1:]:
             dist = f"add({dist}, abs({d}))"
-        rules.append(("Dist", "num", dist))
-        num.append("Dist")
-    if raws:
-        rules.append(("Raw", "num", " | ".join(raws)))
-        num.append("Raw")
-    if num:
-        rules.append(("Num", "num", " | ".join(num)))
-    if deltas:
-        rules.append(("Sign", "bool", "gt(Delta, 0) | lt(Delta, 0) | eq(Delta, 0)"))
-        boolean.append("Sign")
-    if flags:
-        rules.append(("Flag", "bool", " | ".join(flags)))
-        boolean.append("Flag")
-    if boolean:
-        rules.append(("Bool", "bool", " | ".join(boolean)))
+    rule("Delta", "num", diffs, num)
+    rule("Dist", "num", [dist] if dist else [], num)
+    rule("Raw", "num", raws, num)
+    rule("Num", "num", list(num), [])
+    rule("Sign", "bool", ["gt(Delta, 0)", "lt(Delta, 0)", "eq(Delta, 0)"] if deltas else [], boolean)
+    rule("Flag", "bool", flags, boolean)
+    rule("Bool", "bool", list(boolean), [])
     wn = max(len(r[0]) for r in rules)
     out += [f"rule {n:<{wn}} : {sort:<4} = {term}" for n, sort, term in rules] + [""]
     out.append("features " + ", ".join(x for x in ("Num", "Bool") if any(r[0] == x for r in rules)))
     size = 9 if len(deltas) <= 2 else 14
     out += ["", "limit depth 5", f"limit size {size}", "limit features 100"]
     names = [(f"D_{s}", d, f"{k} still to go (the goal's minus the state's)") for (s, _, k), d in zip(deltas, diffs)]
-    if 2 <= len(deltas) <= 3:
-        names.append(("DIST", rules[1][2], "the Manhattan distance from the goal over " + ", ".join(k for *_, k in deltas)))
+    if dist:
+        names.append(("DIST", dist, "the Manhattan distance from the goal over " + ", ".join(k for *_, k in deltas)))
     if names:
         out.append("")
         wn = max(len(n[0]) for n in names)
