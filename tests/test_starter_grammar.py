@@ -140,6 +140,10 @@ def test_cli_writes_a_grammar_the_pipeline_runs_on(tmp_path, capsys):
     assert f"--out: {out} exists; give --replace to write over it, or another file" in capsys.readouterr().err
     assert main(["grammar", "init", files[0], "--out", str(out), "--replace", "--name", "g2"]) == 0
     assert "grammar g2 " in out.read_text()
+    assert main(["grammar", "init", files[0], "--out", str(tmp_path / "g.grammar"), "--name", "a b"]) == 2
+    assert capsys.readouterr().err == "polhom: error: --name: expected an identifier (letters, digits, '_'), got 'a b'\n"
+    assert main(["grammar", "init", files[0], "--out", str(tmp_path / "2d.grammar")]) == 0
+    assert "grammar g_2d " in (tmp_path / "2d.grammar").read_text()      # a stem starting with a digit
     assert main(["grammar", "init", *files, "--out", str(out), "--replace"]) == 0
     assert main(["grammar", "check", str(out), "--policy", files[0]]) == 0
     capsys.readouterr()

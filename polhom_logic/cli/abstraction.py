@@ -117,7 +117,10 @@ def _cmd_grammar_init(args) -> int:
     if out.exists() and not args.replace:
         raise TaskError(f"--out: {out} exists; give --replace to write over it, or another file")
     graphs = [load_policy(p) for p in args.policies]
-    name = args.name if args.name is not None else re.sub(r"\W", "_", out.stem) or "starter"
+    name = args.name
+    if name is None:                      # the file's stem, as an identifier
+        name = re.sub(r"\W", "_", out.stem) or "starter"
+        name = "g_" + name if name[0].isdigit() else name
     try:
         text = starter_grammar(graphs, name=name)
     except ParameterError as exc:
