@@ -1,4 +1,4 @@
-"""E3 with the safe lattice as its REACH DOOR skill, in place of the single general policy (issue 36).
+"""E3 (or E6) with the safe lattice as each skill, in place of the single general policy (issue 36).
 
 E3 reuses one general policy per skill (``docs/decisions.md``, "E3 and E6 reuse one general
 policy per skill, not a lattice"). This re-measures that choice with the lattice as it is
@@ -10,7 +10,15 @@ coverage and arrival (``bench_clean_options.measure``) of that skill and of the 
 from the same policies (written to ``OUT_RUN/shipped``).
 Writes ``benchmarks/results/clean_lattice.json``. Not a test.
 
+With ``--hybrid`` each option *starts* only where the lattice's top node decides (the rules
+all its policies share; ``general_options(start="top")``) but, once started, acts and goes
+on by the whole lattice (``Option.continues``: where a slip leaves the top node's rules, a
+lower node may still hold); it writes ``clean_lattice_hybrid.json`` (E6:
+``clean_lattice_e6[_hybrid].json``).
+
     python benchmarks/bench_clean_lattice.py --runs 10 --jobs 2 --out-run runs/E3_lattice
+    python benchmarks/bench_clean_lattice.py --hybrid --runs 10 --jobs 2 --out-run runs/E3_hybrid
+    python benchmarks/bench_clean_lattice.py --experiment E6 --hybrid --runs 10 --jobs 2
 """
 
 from __future__ import annotations
@@ -22,12 +30,12 @@ from pathlib import Path
 from types import SimpleNamespace
 
 from polhom_logic._io import atomic_write_text
-from polhom_logic.abstraction import save_skill, verify_homomorphism
+from polhom_logic.abstraction import load_skill, save_skill, verify_homomorphism
 from polhom_logic.experiments import clean
-from polhom_logic.policy import load_policy
 from polhom_logic.utility import abstract_lattice
 
 sys.path.insert(0, str(Path(__file__).parent))
+import bench_clean_options  # noqa: E402
 from bench_clean_options import measure  # noqa: E402
 
 
@@ -44,28 +52,54 @@ def main(argv=None) -> dict:
     ap.add_argument("--runs", type=int, default=10)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--rollouts", type=int, default=5, help="runs of each option from each available start")
-    ap.add_argument("--out-run", default="runs/E3_lattice", help="where the E3 run with the lattice is written")
-    ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "clean_lattice.json"))
+    ap.add_argument("--experiment", choices=["E3", "E6"], default="E3")
+    ap.add_argument("--out-run", default=None, help="where the run with the lattice is written (default runs/E3_lattice)")
+    ap.add_argument("--hybrid", action="store_true",
+                    help="start where the single general policy is available, go on by the lattice")
+    ap.add_argument("--out", default=None, help="default benchmarks/results/clean_lattice[_hybrid].json")
     a = ap.parse_args(argv)
-    shipped = clean._abstract
-    clean._abstract = _lattice
+    tag = ("" if a.experiment == "E3" else "_e6") + ("_hybrid" if a.hybrid else "")
+    a.out = a.out or str(Path(__file__).parent / "results" / f"clean_lattice{tag}.json")
+    a.out_run = a.out_run or f"runs/{a.experiment}_lattice{'_hybrid' if a.hybrid else ''}"
+    shipped, offered = clean._abstract, clean.offered_options
+    singles = {}
+
+    def lattice(graphs, grammar, eps, seed, trajectories, max_states):
+        single = shipped(graphs, grammar, eps, seed, trajectories, max_states)[0].general
+        singles[frozenset(m.name for m in single.mappings)] = single
+        return _lattice(graphs, grammar, eps, seed, trajectories, max_states)
+
+    def hybrid(general, world, *, name, kind, weight=1.0):
+        """The lattice's options, started only where its top node decides (``general_options(start="top")``)."""
+        return offered(general, world, name=name, kind=kind, weight=weight, start="top")
+
+    clean._abstract = lattice
+    if a.hybrid:
+        clean.offered_options = hybrid
     try:
-        r = clean.run_clean(a.out_run, experiment="E3", runs=a.runs, jobs=a.jobs, progress=False)
+        r = clean.run_clean(a.out_run, experiment=a.experiment, runs=a.runs, jobs=a.jobs, progress=False)
     finally:
-        clean._abstract = shipped
-    result = {"runs": a.runs, "summary": r["worlds"], "seconds": r["seconds"],
-              "lattice": measure(Path(a.out_run), "E3", a.rollouts, 0)}
-    # the shipped skill (one general policy) from the same policies, measured the same way
-    graphs = [load_policy(f) for f in sorted(Path(a.out_run, "policies").glob("*.json"))]
-    single, _ = shipped(graphs, "door", 0.2, 0, None, None)
+        clean._abstract, clean.offered_options = shipped, offered
+    if a.hybrid:                     # the options measured are the ones the run offered
+        bench_clean_options.offered_options = hybrid
+    try:
+        mine = measure(Path(a.out_run), a.experiment, a.rollouts, 0)
+    finally:
+        bench_clean_options.offered_options = offered
+    result = {"experiment": a.experiment, "runs": a.runs, "hybrid": a.hybrid, "summary": r["worlds"],
+              "seconds": r["seconds"], "lattice": mine}
+    # the shipped skills (one general policy each) from the same policies, measured the same way
     folder = Path(a.out_run) / "shipped"
     (folder / "general").mkdir(parents=True, exist_ok=True)
-    save_skill(single.general, folder / "general" / "reach_door.json")
-    result["shipped"] = measure(folder, "E3", a.rollouts, 0)
+    for f in sorted(Path(a.out_run, "general").glob("*.json")):
+        if f.stem in bench_clean_options.KINDS:
+            key = frozenset(m.name for m in load_skill(f).mappings)
+            save_skill(singles[key], folder / "general" / f.name)
+    result["shipped"] = measure(folder, a.experiment, a.rollouts, 0)
     for name in ("lattice", "shipped"):
-        if name in result:
-            c, d = result[name]["coverage"], result[name]["skills"]["reach_door"]
-            print(f"{name}: available at {100 * c['available_share']:.1f}% of the live states, optimal at "
+        c = result[name]["coverage"]
+        for skill, d in result[name]["skills"].items():
+            print(f"{name} {skill}: available at {100 * c['available_share']:.1f}% of the live states, optimal at "
                   f"{100 * c['optimal_where_available']:.1f}% of those, {100 * c['optimal_path_covered']:.1f}% of the "
                   f"optimal path; arrives from {100 * d['shares']['arrived']:.1f}% of {d['available_starts']} starts "
                   f"({100 * d['deterministic_arrived']:.1f}% without slips)")

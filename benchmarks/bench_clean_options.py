@@ -59,7 +59,7 @@ def classify(world, opt, start: int, rng, path: list | None = None) -> tuple[str
         return ("arrived_task_done" if done else "arrived"), slipped
     if done:
         return "task_done", slipped
-    if not opt.available[end]:
+    if not opt.may_run[end]:
         return "left_rules", slipped
     if steps >= opt.bound:
         return "bound", slipped

@@ -63,6 +63,22 @@ def test_smdp_kernel_equals_reference(stochastic, intra):
 
 
 @pytest.mark.parametrize("stochastic", [False, True])
+def test_smdp_kernel_equals_reference_with_options_that_go_on_beyond_their_starts(stochastic):
+    """Options started on part of where they run (general_options(start="top"), random_options): the same learner."""
+    from dataclasses import replace
+    w = _rooms(stochastic)
+    rng = np.random.default_rng(3)
+    opts = [replace(o, available=o.available & (rng.random(w.n_states) < 0.3), continues=o.available) for o in _options(w)]
+    kw = dict(steps=4000, seed=2, eval_every=500, eval_starts=10, eval_cap=60, max_episode_steps=50)
+    a = smdp_q_learning(w, opts, **kw)
+    b = smdp_q_learning(w, opts, engine="reference", **kw)
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.curve.returns, b.curve.returns)
+    assert (a.steps, a.option_calls, a.option_steps) == (b.steps, b.option_calls, b.option_steps)
+    started = smdp_q_learning(w, [replace(o, continues=None) for o in opts], **kw)
+    assert a.option_steps / a.option_calls > started.option_steps / started.option_calls   # they run further
+
+
+@pytest.mark.parametrize("stochastic", [False, True])
 @pytest.mark.parametrize("intra", [False, True, "all"])
 def test_smdp_boltzmann_kernel_equals_reference(stochastic, intra):
     """The thesis regime's learner: Boltzmann exploration, a decaying temperature, the 1/(1+n) rate."""

@@ -246,3 +246,25 @@ def test_curves_file_keeps_each_runs_optimum(tmp_path):
     assert [c.optimal for c in back] == [100.0, 84.0]
     assert [c.steps_to(0.9) for c in back] == [2000.0, 1000.0] == [c.steps_to(0.9) for c in runs]
     assert curve_summary(back).to_dict() == curve_summary(runs).to_dict()
+
+
+def test_options_started_at_the_top_node_go_on_by_the_whole_lattice():
+    """start="top": the same actions and goals, started only where the top node decides, going on wherever any node does."""
+    from polhom_logic.datasets import load_reach_door_lattice
+    gp = load_reach_door_lattice()
+    novel = GridWorld("e1_novel_three_rooms")
+    anywhere = general_options(gp, novel, name="d")
+    top = general_options(gp, novel, name="d", start="top")
+    alone = general_options(gp.node("top"), novel, name="d")
+    for a, t, o in zip(anywhere, top, alone):
+        assert np.array_equal(t.action, a.action) and np.array_equal(t.arrived, a.arrived)
+        assert np.array_equal(t.may_run, a.available)                   # goes on by every node
+        assert np.array_equal(t.available, a.available & o.available)  # starts where the top's own rules decide
+        assert t.available.sum() < a.available.sum()
+        s = int(np.flatnonzero(t.available & ~t.arrived)[0])
+        assert run_option(novel, t, s, 0.99)[:3] == run_option(novel, a, s, 0.99)[:3]
+    # without a lattice the top is all there is
+    single = general_options(gp.node("top"), novel, name="d", start="top")
+    assert all(np.array_equal(x.available, y.available) and x.continues is None for x, y in zip(single, alone))
+    with pytest.raises(ParameterError, match=r"^start: expected 'any' or 'top', got 'first'$"):
+        general_options(gp, novel, start="first")

@@ -92,7 +92,7 @@ def object_specs(kind: str, worlds=E6_TRAINING) -> list[PolicySpec]:
             for w in worlds for k in range(len(load_map(w).objects))]
 
 
-def offered_options(general, world: GridWorld, *, name: str, kind: str, weight: float = 1.0) -> list:
+def offered_options(general, world: GridWorld, *, name: str, kind: str, weight: float = 1.0, start: str = "any") -> list:
     """The options E3 and E6 offer for one skill: one per binding of ``kind``, a PICK or DROP option only where its
     job is at hand (its object lies and the hands are empty; an object is held), as the CLEAN ROOMS second level's are.
 
@@ -107,6 +107,8 @@ def offered_options(general, world: GridWorld, *, name: str, kind: str, weight: 
     name : str
     kind : {"door", "object", "trash"}
     weight : float
+    start : {"any", "top"}
+        Where the options may start (:func:`~polhom_logic.reuse.general_options`).
 
     Returns
     -------
@@ -123,7 +125,8 @@ def offered_options(general, world: GridWorld, *, name: str, kind: str, weight: 
     [(156, 112), (132, 96)]
     """
     goals = bindings(world, kind)
-    return offer_where_at_hand(general_options(general, world, name=name, goals=goals, weight=weight), world, goals)
+    return offer_where_at_hand(general_options(general, world, name=name, goals=goals, weight=weight, start=start),
+                               world, goals)
 
 
 def _abstract(graphs, grammar, eps, seed, trajectories, max_states):

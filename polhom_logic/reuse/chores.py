@@ -397,7 +397,8 @@ def job_at_hand(world: GridWorld, binding: dict) -> np.ndarray:
 
 
 def offer_where_at_hand(options: list, world: GridWorld, goals: list) -> list:
-    """Keep each option available only where its binding's job is at hand (:func:`job_at_hand`); changed in place.
+    """Keep each option available (and going on, :attr:`~polhom_logic.reuse.Option.continues`) only where its
+    binding's job is at hand (:func:`job_at_hand`); changed in place.
 
     Parameters
     ----------
@@ -423,8 +424,11 @@ def offer_where_at_hand(options: list, world: GridWorld, goals: list) -> list:
     (False, -1)
     """
     for o, b in zip(options, goals):
-        o.available &= job_at_hand(world, b)
-        o.action[~o.available] = -1
+        here = job_at_hand(world, b)
+        o.available &= here
+        if o.continues is not None:
+            o.continues = o.continues & here
+        o.action[~o.may_run] = -1
     return options
 
 

@@ -165,7 +165,7 @@ def bindings(world: MDP, kind: str = "door") -> list[dict]:
 
 
 def general_options(general, world: MDP, *, name: str | None = None, kind: str = "door", goals=None,
-                    weight: float = 1.0, bound: int = 100, local: bool = False) -> list[Option]:
+                    weight: float = 1.0, bound: int = 100, local: bool = False, start: str = "any") -> list[Option]:
     """One option per goal binding of ``kind`` (or per binding in ``goals``) from a general policy.
 
     Options are named ``NAME[binding]``, ``NAME`` the policy's own name (or ``"general"``)
@@ -193,6 +193,11 @@ def general_options(general, world: MDP, *, name: str | None = None, kind: str =
         Each option is available only on its binding's floor, in the rooms the binding
         lies in or joins (a room-local skill: a door, stairway end, object or trash can
         is reached from its own rooms; a skill over skills takes the agent there).
+    start : {"any", "top"}
+        Where an option may start: wherever it is available (``"any"``), or only where the
+        lattice's top node decides (``"top"``: the rules every base policy shares). Either
+        way, once started it goes on wherever it is available (:attr:`Option.continues`),
+        so a lower node can take it on where a slip left the top node's rules.
 
     Returns
     -------
@@ -210,6 +215,8 @@ def general_options(general, world: MDP, *, name: str | None = None, kind: str =
     >>> [o.name for o in opts], bool(opts[0].available.any())
     (['reach_door[0]', 'reach_door[1]'], True)
     """
+    if start not in ("any", "top"):
+        raise ParameterError(f"start: expected 'any' or 'top', got {start!r}")
     name = name if name is not None else (general.name or "general")
     names = world.action_names
     goals = bindings(world, kind) if goals is None else list(goals)
@@ -222,7 +229,12 @@ def general_options(general, world: MDP, *, name: str | None = None, kind: str =
         if local:
             available &= in_binding_rooms(world, G)
         action = np.where(available, action, -1)
-        out.append(Option(f"{name}[{G.get('index', len(out))}]", available, action, arrived, weight, bound))
+        label = f"{name}[{G.get('index', len(out))}]"
+        if start == "top" and general.levels:       # the top's own states decide first (decision_states)
+            starts = available & (first < len(general.states))
+            out.append(Option(label, starts, action, arrived, weight, bound, continues=available))
+        else:
+            out.append(Option(label, available, action, arrived, weight, bound))
     return out
 
 
