@@ -292,8 +292,14 @@ def test_abstract_without_a_grammar_for_a_foreign_task_asks_for_one(tmp_path, ca
     graph, _ = learn_policy(shop.with_goal({"stock": 3}))
     save_policy(graph, tmp_path / "p.json")
     assert main(["abstract", str(tmp_path / "p.json"), "--out", str(tmp_path / "s.json")]) == 2
-    assert capsys.readouterr().err.startswith("polhom: error: --grammar: no shipped grammar is the default for "
-                                              "policies of task reach; give --grammar (a .grammar file, or one of ")
+    err = capsys.readouterr().err
+    assert err.startswith("polhom: error: --grammar: no shipped grammar is the default for "
+                          "policies of task reach; give --grammar (a .grammar file, or one of ")
+    assert err.endswith("); polhom grammar init POLICY... --out FILE writes a starting one from the policies' attributes\n")
+    assert main(["grammar", "init", str(tmp_path / "p.json"), "--out", str(tmp_path / "shop.grammar")]) == 0
+    capsys.readouterr()
+    assert main(["abstract", str(tmp_path / "p.json"), "--grammar", str(tmp_path / "shop.grammar"),
+                 "--out", str(tmp_path / "s.json")]) == 0
 
 
 def test_the_region_plot_counts_states_as_the_cli_does_and_names_each_panels_node():

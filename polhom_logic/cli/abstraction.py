@@ -27,7 +27,8 @@ def _grammar_for(args, metas) -> tuple[str, str]:
     if len(names) != 1 or not names[0]:
         from ..features import list_grammars
         raise TaskError(f"--grammar: no shipped grammar is the default for policies of task {', '.join(kinds)}; "
-                        f"give --grammar (a .grammar file, or one of {', '.join(list_grammars())})")
+                        f"give --grammar (a .grammar file, or one of {', '.join(list_grammars())}); "
+                        f"polhom grammar init POLICY... --out FILE writes a starting one from the policies' attributes")
     return names[0], f" (for the {'/'.join(kinds)} task; --grammar to choose)"
 
 
