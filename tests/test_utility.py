@@ -147,6 +147,28 @@ def test_scorer_total_equals_the_utility_of_its_result():
     assert res.steps[0]["score"] <= 0 < res.steps[1]["score"]      # one reproduced step saves nothing yet
 
 
+def test_a_scorer_fork_is_independent_though_it_shares_arrays_until_written():
+    """UtilityGain.fork copies a policy's arrays only when one side commits to them: each side sees its own commits."""
+    graphs = list(_two_door_graphs())
+    bases = prepare(graphs)
+    tasks = sample_tasks(graphs, seed=0)
+    parent = UtilityGain(tasks)
+    live = [np.flatnonzero(~b.terminal & ~b.goal) for b in bases]
+    parent.commit({0: live[0][:5]}, "FORWARD")
+    snapshot = [a.copy() for a in parent.m]
+    child = parent.fork()
+    assert child.m[1] is parent.m[1]                                  # shared until written
+    child.commit({0: live[0][5:9], 1: live[1][:4]}, "FORWARD")
+    assert all(np.array_equal(a, b) for a, b in zip(parent.m, snapshot))   # the parent does not see the child's
+    assert not np.array_equal(child.m[0], parent.m[0]) and not np.array_equal(child.m[1], parent.m[1])
+    parent.commit({1: live[1][4:8]}, "FORWARD")                       # nor the child the parent's
+    fresh = UtilityGain(tasks)
+    fresh.commit({0: live[0][:5]}, "FORWARD")
+    fresh.commit({0: live[0][5:9], 1: live[1][:4]}, "FORWARD")
+    assert all(np.array_equal(a, b) for a, b in zip(child.m, fresh.m)) and child.total == pytest.approx(fresh.total)
+    assert child.gain({1: live[1][4:8]}) == pytest.approx(fresh.gain({1: live[1][4:8]}))
+
+
 def test_errors_name_the_parameter():
     graphs = list(_two_door_graphs())
     with pytest.raises(PolhomError, match=r"^n: expected a positive number of trajectories per policy, got 0$"):

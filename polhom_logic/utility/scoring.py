@@ -58,6 +58,7 @@ class UtilityGain:
         self.matched = [np.zeros(t.n) for t in tasks]                     # per trajectory
         self.runs = [np.zeros(t.n) for t in tasks]
         self.seen = [np.zeros(t.n, dtype=bool) for t in tasks]
+        self._own = set(range(len(tasks)))   # the policies whose four arrays above no fork shares (see fork)
         self.total = 0.0                                                  # U({GP}) so far
         self._where = []
         self._cap = []
@@ -149,6 +150,11 @@ class UtilityGain:
 
     def commit(self, covered: dict, action: str) -> None:
         for i, pos, h, matched, runs, g in list(self._deltas(covered)):
+            if i not in self._own:              # shared with a fork: this one's own copy first
+                for k in ("m", "matched", "runs", "seen"):
+                    arrays = getattr(self, k)
+                    arrays[i] = arrays[i].copy()
+                self._own.add(i)
             self.total += g
             self.m[i][pos] = True
             self.matched[i][h], self.runs[i][h], self.seen[i][h] = matched, runs, True
@@ -159,8 +165,12 @@ class UtilityGain:
         return utility([general], [t for t in self.tasks if t.base.name in names]).value
 
     def fork(self) -> "UtilityGain":
+        """An independent copy. Each policy's arrays are shared until either side commits a change to them
+        (copy on write): a lattice's single-policy search changes one policy's of hundreds, and copying every
+        policy's at each fork made the forks' memory grow with the square of the policies."""
         new = object.__new__(UtilityGain)
         new.__dict__.update(self.__dict__)
         for k in ("m", "matched", "runs", "seen"):
-            setattr(new, k, [a.copy() for a in getattr(self, k)])
+            setattr(new, k, list(getattr(self, k)))
+        new._own, self._own = set(), set()
         return new
