@@ -264,6 +264,14 @@ def test_cli_reuse_on_a_users_map(tmp_path, capsys):
     assert main(["reuse", str(skill), str(mp), "--goal", "1", "--runs", "1", "--steps", "3000", "--q-init", "-25",
                  "--conditions", "primitive", "--no-progress", "--out", str(tmp_path / "floor")]) == 0
     assert json.loads((tmp_path / "floor" / "results.json").read_text())["learner"]["q_init"] == -25.0
+    # options of the lattice started only where its top node decides: fewer starts, the same learner otherwise
+    assert main(["reuse", str(skill), str(mp), "--goal", "1", "--runs", "1", "--steps", "3000", "--start", "top",
+                 "--conditions", "general", "--no-progress", "--out", str(tmp_path / "top")]) == 0
+    top = json.loads((tmp_path / "top" / "results.json").read_text())
+    anywhere = {o["name"]: o["available_states"] for o in r["worlds"]["mine"]["_options"]["general"]}
+    started = {o["name"]: o["available_states"] for o in top["worlds"]["mine"]["_options"]["general"]}
+    assert top["start"] == "top" and r["start"] == "any" and started.keys() == anywhere.keys()
+    assert all(started[k] < anywhere[k] for k in started)
     assert main(["reuse", str(skill), str(mp), "--goal", "7", "--out", str(out)]) == 2
     assert "goal: expected a door of" in capsys.readouterr().err
 

@@ -66,7 +66,7 @@ def _cmd_reuse(args) -> int:
         skill = SkillStore(args.store).load(args.skill)         # an unknown name is refused naming the store's skills
     r = reuse_skill(skill, args.map, args.out, goal=args.goal, stochastic=args.stochastic, runs=args.runs,
                     seed=args.seed, jobs=args.jobs, steps=args.steps, conditions=conds, progress=not args.no_progress,
-                    q_init=args.q_init, goals=goals, option_q_init=args.option_q_init)
+                    q_init=args.q_init, goals=goals, option_q_init=args.option_q_init, start=args.start)
     if args.json:
         print(json.dumps(r["worlds"], indent=1, default=str))
         return 0

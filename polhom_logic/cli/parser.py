@@ -233,6 +233,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--steps", type=STEPS, help="primitive steps per run (default 150,000; 400,000 stochastic)")
     s.add_argument("--q-init", type=Q_INIT, default=0.0, help=Q_INIT_HELP)
     s.add_argument("--option-q-init", type=Q_INIT, help=OPTION_Q_INIT_HELP)
+    s.add_argument("--start", choices=["any", "top"], default="any",
+                   help="where an option may start: wherever the skill decides (default), or, for a lattice, only where "
+                        "its top node does, going on by every node")
     s.add_argument("--seed", type=SEED, default=0)
     s.add_argument("--jobs", type=_int_in(1, MAX_JOBS, "a number of processes"), default=1)
     s.add_argument("--conditions", help="comma-separated, of primitive, general (an option per door), general_bound "

@@ -283,7 +283,7 @@ def lattice_summary(gp: GeneralPolicy) -> list[dict]:
 
 
 def reuse_conditions(world: GridWorld, skill, goal: int, conditions=CONDITIONS, *, weight: float = 2.0,
-                     sources=None, name: str = "reach_door") -> dict:
+                     sources=None, name: str = "reach_door", start: str = "any") -> dict:
     """The options of each learning condition in ``world`` (name -> list of options).
 
     ``skill`` gives ``general`` (one option per door) and ``general_bound`` (the option of
@@ -305,6 +305,8 @@ def reuse_conditions(world: GridWorld, skill, goal: int, conditions=CONDITIONS, 
         The training policies (for ``naive``).
     name : str
         The options' name.
+    start : {"any", "top"}
+        Where the skill's options may start (:func:`~polhom_logic.reuse.general_options`).
 
     Returns
     -------
@@ -324,7 +326,7 @@ def reuse_conditions(world: GridWorld, skill, goal: int, conditions=CONDITIONS, 
         if c == "primitive":
             conds[c] = []
         elif c in ("general", "general_bound") and skill is not None:
-            opts = general_options(skill, world, name=name, weight=weight)
+            opts = general_options(skill, world, name=name, weight=weight, start=start)
             conds[c] = opts if c == "general" else [o for o in opts if o.name == f"{name}[{goal}]"]
         elif c == "naive" and sources is not None:
             ordered = sorted(sources, key=lambda g: str(g.graph.get("policy_id") or ""))
@@ -346,7 +348,7 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
                 seed: int = 0, jobs: int = 1, steps: int | None = None, weight: float = 2.0,
                 conditions=("primitive", "general", "general_bound"), progress: bool = True,
                 backend: str = "loky", scheduler: str | None = None, q_init: float = 0.0, goals=None,
-                option_q_init: float | None = None) -> dict:
+                option_q_init: float | None = None, start: str = "any") -> dict:
     """How much faster a stored skill learns a task of the user's own: a door of a map, or the task of a policy
     file of any MDP; writes ``out``.
 
@@ -373,6 +375,9 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
         ``general_bound`` (the goal's option only).
     goals : list of dict, optional
         With a policy file: the goal bindings of ``general``'s options (default: the task's own).
+    start : {"any", "top"}
+        Where the options may start: wherever the skill decides, or (a lattice's) only where its
+        top node does, going on by every node (:func:`~polhom_logic.reuse.general_options`).
     progress : bool
         A progress bar on stderr.
 
@@ -391,6 +396,8 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
     ['_options', 'general', 'general_bound']
     """
     jobs, runs, backend = check_jobs(jobs), check_runs(runs), check_backend(backend)
+    if start not in ("any", "top"):
+        raise ParameterError(f"start: expected 'any' or 'top', got {start!r}")
     bad = [c for c in conditions if c not in ("primitive", "general", "general_bound")]
     if bad or not conditions:
         raise ParameterError(f"conditions: expected some of primitive, general, general_bound, got {list(conditions)}")
@@ -399,7 +406,8 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
     if str(world_map).endswith(".json"):
         return _reuse_on_policy(gp, world_map, out, goal=goal, goals=goals, stochastic=stochastic, runs=runs, seed=seed,
                                 jobs=jobs, steps=steps, weight=weight, conditions=conditions, progress=progress,
-                                backend=backend, scheduler=scheduler, q_init=q_init, option_q_init=option_q_init)
+                                backend=backend, scheduler=scheduler, q_init=q_init, option_q_init=option_q_init,
+                                start=start)
     if goals is not None:
         raise ParameterError(f"goals: only with a policy file (any MDP); a map's options are one per door ({world_map})")
     grid = load_map(world_map)
@@ -414,7 +422,7 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     timer = Timer()
-    conds = reuse_conditions(world, gp, int(goal), conditions, weight=weight, name=gp.name or "skill")
+    conds = reuse_conditions(world, gp, int(goal), conditions, weight=weight, name=gp.name or "skill", start=start)
     label = _label(world_map)
     bar = progress_bar(len(conds) * runs, f"reuse {label}", progress)
     r = run_conditions(world, conds, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,
@@ -424,7 +432,7 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
                                    f"({'stochastic' if stochastic else 'deterministic'})")
     timer.mark("reuse")
     results = {"experiment": "reuse", "seed": seed, "runs": runs, "stochastic": stochastic, "goal": int(goal),
-               "map": str(world_map), "skill": gp.name, "learner": settings, "weight": weight,
+               "map": str(world_map), "skill": gp.name, "learner": settings, "weight": weight, "start": start,
                "general_policy": {"abstract_states": len(gp.decision_states), "lattice": lattice_summary(gp)},
                "worlds": {label: summary}, "curve_plots": {label: plot}, "seconds": {**timer.parts, "total": timer.total}}
     write_results(out, results, _markdown(results))
@@ -432,7 +440,7 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
 
 
 def _reuse_on_policy(gp, policy_file, out, *, goal, goals, stochastic, runs, seed, jobs, steps, weight, conditions,
-                     progress, backend, scheduler, q_init, option_q_init=None) -> dict:
+                     progress, backend, scheduler, q_init, option_q_init=None, start="any") -> dict:
     """:func:`reuse_skill` on the MDP and goal a policy file embeds (any MDP)."""
     from ..policy import load_policy, world_of
     if goal is not None or stochastic:
@@ -444,7 +452,7 @@ def _reuse_on_policy(gp, policy_file, out, *, goal, goals, stochastic, runs, see
         raise ParameterError(f"{policy_file}: the policy's task has no goal binding to reach")
     offered = [task_goal] + [g for g in (goals or []) if g != task_goal]
     name = gp.name or "skill"
-    opts = general_options(gp, world, goals=offered, name=name, weight=weight)
+    opts = general_options(gp, world, goals=offered, name=name, weight=weight, start=start)
     conds = {c: ([] if c == "primitive" else opts if c == "general" else opts[:1]) for c in conditions}
     settings = _learner_settings(world.stochastic, steps, q_init, option_q_init)
     out = Path(out)
@@ -458,7 +466,7 @@ def _reuse_on_policy(gp, policy_file, out, *, goal, goals, stochastic, runs, see
     summary, plot = _world_outputs(out, label, r, conds, f"{name} in {label}, goal {task_goal}")
     timer.mark("reuse")
     results = {"experiment": "reuse", "seed": seed, "runs": runs, "stochastic": world.stochastic, "goal": task_goal,
-               "map": str(policy_file), "skill": gp.name, "learner": settings, "weight": weight,
+               "map": str(policy_file), "skill": gp.name, "learner": settings, "weight": weight, "start": start,
                "general_policy": {"abstract_states": len(gp.decision_states), "lattice": lattice_summary(gp)},
                "worlds": {label: summary}, "curve_plots": {label: plot}, "seconds": {**timer.parts, "total": timer.total}}
     write_results(out, results, _markdown(results))
