@@ -20,6 +20,7 @@ import numpy as np
 
 from polhom_logic.abstraction import verify_homomorphism
 from polhom_logic.domain import TabularMDP
+from polhom_logic.domain.gymnasium import hole_attributes
 from polhom_logic.domain.mdp import blocked_attributes
 from polhom_logic.learning import value_iteration
 from polhom_logic.policy import learn_policy
@@ -35,11 +36,7 @@ def lake(seed: int, slippery: bool) -> TabularMDP:
     from gymnasium.envs.toy_text.frozen_lake import generate_random_map
     desc = generate_random_map(size=8, p=0.8, seed=seed)
     m = TabularMDP.from_gymnasium(gym.make("FrozenLake-v1", desc=desc, is_slippery=slippery), name=f"lake{seed}")
-    hole = np.pad(m.attributes["tile"].reshape(8, 8) == 2, 1)          # "SFHG".index("H") == 2
-    r, c = m.attributes["row"] + 1, m.attributes["col"] + 1
-    near = {"hole_north": hole[r - 1, c], "hole_south": hole[r + 1, c], "hole_east": hole[r, c + 1],
-            "hole_west": hole[r, c - 1]}
-    return m.with_attributes({**{k: v.astype(np.int64) for k, v in near.items()}, **blocked_attributes(m)}).with_goal(GOAL)
+    return m.with_attributes({**hole_attributes(m), **blocked_attributes(m)}).with_goal(GOAL)
 
 
 def skill_success(general, mdp: TabularMDP, seed: int) -> tuple[int, int, int]:

@@ -353,6 +353,23 @@ def test_cli_learns_abstracts_verifies_and_exports_taxi(tmp_path, capsys):
     assert row["primitive"]["steps_to_90"]["runs"] == 2
 
 
+def test_cli_frozenlake_with_blocked_gives_the_attributes_the_frozenlake_grammar_reads(tmp_path, capsys):
+    from polhom_logic.cli import main
+    from polhom_logic.domain.gymnasium import hole_attributes
+    assert main(["learn", "gym:FrozenLake-v1", "--blocked", "--goal", "row=3,col=3;row=0,col=3", "--out", str(tmp_path),
+                 "--json"]) == 0
+    capsys.readouterr()
+    files = sorted(str(p) for p in tmp_path.glob("FrozenLake-v1_*.json"))
+    assert main(["grammar", "check", "frozenlake", "--policy", files[0]]) == 0
+    assert "on the 16 states of" in capsys.readouterr().out
+    g = load_policy(files[0])
+    assert g.nodes[1]["hole_south"] == 1 and g.nodes[1]["hole_north"] == 0      # (0, 1) lies above a hole
+    assert main(["abstract", *files, "--grammar", "frozenlake", "--epsilon", "0.2", "--out", str(tmp_path / "s.json")]) == 0
+    with pytest.raises(ParameterError, match=r"^mdp: expected a FrozenLake MDP's row, col and tile attributes, tile "
+                                             r"missing \(it has: row, col\)$"):
+        hole_attributes(TabularMDP.from_gymnasium(gym.make("CliffWalking-v1")))
+
+
 @pytest.mark.parametrize("argv,message", [
     (["learn", "gym:Taxi-v4", "--out", "o"], "--goal: expected a goal binding NAME=VALUE[,NAME=VALUE] for gym:Taxi-v4 "
                                              "(its attributes: taxi_row, taxi_col, passenger, destination), e.g. --goal taxi_row=0,taxi_col=0"),

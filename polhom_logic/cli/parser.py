@@ -79,7 +79,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--stochastic", action="store_true", help="80/20 dynamics (thesis Section 7.1)")
     s.add_argument("--actions", help="gym:ENV-ID: keep only these actions (numbers or names, comma-separated)")
     s.add_argument("--blocked", action="store_true", help="gym:ENV-ID: add blocked_ACTION attributes (the action leaves "
-                                                         "the state unchanged: walls)")
+                                                         "the state unchanged: walls); on FrozenLake hole_north/south/"
+                                                         "east/west too (the neighbouring cell is a hole)")
     s.add_argument("--seed", type=SEED, default=0)
     s.add_argument("--steps", type=STEPS, default=10_000_000, help="budget of primitive steps (stops early once optimal)")
     s.add_argument("--gamma", type=_float_in(0, 1, "a discount", open_lo=True, open_hi=True), default=0.99)

@@ -13,7 +13,7 @@ import numpy as np
 from ..exceptions import ParameterError
 from .mdp import blocked_attributes
 
-__all__ = ["gymnasium_model", "gymnasium_mdp"]
+__all__ = ["gymnasium_model", "gymnasium_mdp", "hole_attributes"]
 
 
 def gymnasium_model(env, *, actions=None, attributes=None) -> dict:
@@ -85,7 +85,8 @@ def gymnasium_mdp(spec: str, *, actions=None, blocked: bool = False):
     actions : sequence of int or str, optional
         Keep only these actions (numbers, or the names :meth:`~polhom_logic.domain.tabular.TabularMDP.from_gymnasium` gives).
     blocked : bool
-        Add :func:`blocked_attributes`.
+        Add :func:`blocked_attributes`, and on FrozenLake :func:`hole_attributes` too (what
+        the shipped ``frozenlake`` grammar reads).
 
     Returns
     -------
@@ -122,7 +123,46 @@ def gymnasium_mdp(spec: str, *, actions=None, blocked: bool = False):
                                      f"got {a!r}")
     from .tabular import TabularMDP          # here: tabular reads its models with this module
     mdp = TabularMDP.from_gymnasium(env, actions=keep)
-    return mdp.with_attributes(blocked_attributes(mdp)) if blocked else mdp
+    if not blocked:
+        return mdp
+    near = hole_attributes(mdp) if type(env.unwrapped).__name__ == "FrozenLakeEnv" else {}
+    return mdp.with_attributes({**near, **blocked_attributes(mdp)})
+
+
+def hole_attributes(mdp) -> dict:
+    """``hole_north``, ``hole_south``, ``hole_east``, ``hole_west``: 1 where that neighbouring cell of a FrozenLake
+    map is a hole (the map's edge is none).
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+        A FrozenLake MDP (:meth:`TabularMDP.from_gymnasium <polhom_logic.domain.tabular.TabularMDP.from_gymnasium>`):
+        its ``row``, ``col`` and ``tile`` attributes (``"SFHG".index`` of the cell's letter).
+
+    Returns
+    -------
+    dict of ndarray
+
+    Examples
+    --------
+    >>> lake = gymnasium_mdp("FrozenLake-v1")                  # SFFF / FHFH / FFFH / HFFG
+    >>> near = hole_attributes(lake)
+    >>> [int(near[k][0]) for k in ("hole_north", "hole_south", "hole_east", "hole_west")]
+    [0, 0, 0, 0]
+    >>> [int(near[k][1]) for k in ("hole_north", "hole_south", "hole_east", "hole_west")]   # (0, 1): a hole below
+    [0, 1, 0, 0]
+    """
+    at = getattr(mdp, "attributes", {})
+    missing = [k for k in ("row", "col", "tile") if k not in at]
+    if missing:
+        raise ParameterError(f"mdp: expected a FrozenLake MDP's row, col and tile attributes, "
+                             f"{', '.join(missing)} missing (it has: {', '.join(at) or 'none'})")
+    row, col = np.asarray(at["row"], dtype=np.int64), np.asarray(at["col"], dtype=np.int64)
+    hole = np.zeros((row.max() + 3, col.max() + 3), dtype=bool)          # padded: the edge is no hole
+    hole[row + 1, col + 1] = np.asarray(at["tile"]) == 2                 # "SFHG".index("H")
+    r, c = row + 1, col + 1
+    return {"hole_north": hole[r - 1, c].astype(np.int64), "hole_south": hole[r + 1, c].astype(np.int64),
+            "hole_east": hole[r, c + 1].astype(np.int64), "hole_west": hole[r, c - 1].astype(np.int64)}
 
 
 _GYM_ACTIONS = {
