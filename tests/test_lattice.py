@@ -344,3 +344,32 @@ def test_smdp_episode_starts_and_reuse_errors(tmp_path):
         smdp_q_learning(w, steps=10, episode_starts=[])
     with pytest.raises(ParameterError, match=r"conditions: expected some of primitive, general, general_bound, got \['naive'\]"):
         reuse_skill(load_reach_door_skill(), "e1_novel_two_rooms", tmp_path, conditions=("naive",))
+
+
+def test_a_node_that_adds_no_abstract_state_is_dropped_and_its_children_hang_from_its_parent(tmp_path):
+    """CliffWalking's four goals: a subset's search finds nothing beyond the goal; its single-policy child is kept."""
+    import gymnasium as gym
+    from polhom_logic.abstraction import verify_homomorphism
+    from polhom_logic.domain import TabularMDP
+    from polhom_logic.features import starter_grammar
+    from polhom_logic.learning import value_iteration
+    from polhom_logic.policy import policy_graph
+    from polhom_logic.utility import abstract_lattice
+    cliff = TabularMDP.from_gymnasium(gym.make("CliffWalking-v1"))
+    graphs = []
+    for r, c in ((0, 11), (3, 11), (0, 0), (2, 5)):
+        task = cliff.with_goal({"row": r, "col": c})
+        g = policy_graph(task, value_iteration(task).q)
+        g.graph.update(policy_id=f"cliff_{r}_{c}", converged=True, value_gap=0.0)
+        graphs.append(g)
+    grammar = tmp_path / "cliff.grammar"
+    grammar.write_text(starter_grammar(graphs, name="cliff"))
+    res = abstract_lattice(graphs, grammar=str(grammar))
+    empty = [n for n, why in res.why_dropped.items() if why == "empty"]
+    assert empty and all(n in res.dropped for n in empty)
+    gp = res.general
+    assert all(len(node.states) > 0 for node in gp.levels)               # every kept node decides somewhere
+    parents = {n.id: n.parent for n in gp.levels}
+    assert not set(parents.values()) & set(empty)                        # no kept node hangs from a dropped one
+    rep = verify_homomorphism(gp, graphs)
+    assert rep.ok and rep.execution_precision == 1.0

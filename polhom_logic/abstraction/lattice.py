@@ -10,7 +10,9 @@ parent's: a child covers every state its parent covers, and more.
 The scorer decides what is kept: a node's *gain* is its scorer's
 :meth:`~polhom_logic.abstraction.scoring.Scorer.value` of its general policy over its own
 policies minus its parent's. A node whose gain is at most ``min_gain`` and that has no kept
-child is dropped (a node with kept children stays: its abstract states are their prefix).
+child is dropped (a node with kept children stays: its abstract states are their prefix),
+and so is one that adds no abstract state to its parent's (it would never decide; its
+children hang from its parent).
 With :class:`polhom_logic.utility.UtilityGain` (what
 :func:`polhom_logic.utility.abstract_lattice` passes) this is the thesis' utility stopping
 rule, Chapter 5, applied across levels.
@@ -65,9 +67,10 @@ class LatticeResult:
     seconds : float
     why_dropped : dict
         Node id -> ``"utility"`` (its gain did not exceed ``min_gain``: with the thesis'
-        scorer, it did not pay in utility) or ``"unsafe"`` (its rules decide wrongly on
-        another policy's states in a way no conjunction can exclude; see
-        :func:`~polhom_logic.abstraction.refine.secure_decisions`).
+        scorer, it did not pay in utility), ``"empty"`` (it adds no abstract state to its
+        parent's, so it never decides; its kept children hang from its parent) or
+        ``"unsafe"`` (its rules decide wrongly on another policy's states in a way no
+        conjunction can exclude; see :func:`~polhom_logic.abstraction.refine.secure_decisions`).
 
     Examples
     --------
@@ -219,10 +222,17 @@ def build_lattice(policies, *, scorer=None, grammar="door", epsilon: float = 0.0
     for n in reversed(list(searches)):
         if n != TOP and gains[n] <= min_gain and not any(parent_of.get(c) == n for c in kept):
             kept.discard(n)
+    why = {n: "utility" for n in searches if n not in kept}
+    for n in searches:          # parents first: a kept node that adds no abstract state decides nothing,
+        if n != TOP and n in kept and len(searches[n].general.states) == len(searches[parent_of[n]].general.states):
+            for c in kept:      # so its children hang from its parent (their own states are the same)
+                if parent_of.get(c) == n:
+                    parent_of[c] = parent_of[n]
+            kept.discard(n)
+            why[n] = "empty"
     general = _assemble(top, searches, parent_of, subset_of, names, [n for n in searches if n in kept], gains)
     general, secured = secure_decisions(general, bases, top.space)
     general, _ = widen_rules(general, bases, top.space)
-    why = {n: "utility" for n in searches if n not in kept}
     why.update({n: "unsafe" for n in secured["dropped"]})
     return LatticeResult(general, searches, [n for n in searches if n in why], gains, time.perf_counter() - tic, why)
 

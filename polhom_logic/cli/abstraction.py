@@ -224,7 +224,11 @@ def _cmd_abstract(args) -> int:
         print(f"  lattice node {row['node']} (level {row['level']}): {counted(row['abstract_states'], 'abstract state')} over "
               f"{', '.join(row['policies'])}; utility gain {row['gain']:.4f}")
     if summary.get("lattice_dropped"):
-        print(f"  dropped by utility: {', '.join(summary['lattice_dropped'])}")
+        because = {"utility": "by utility", "empty": "adding no abstract state", "unsafe": "as unsafe"}
+        groups = {}
+        for n in summary["lattice_dropped"]:
+            groups.setdefault(lattice.why_dropped.get(n, "utility"), []).append(n)
+        print("  dropped " + "; ".join(f"{because.get(k, k)}: {', '.join(v)}" for k, v in groups.items()))
     if lattice is not None:
         done = summary["lattice_searches"]
         print(f"  lattice: {counted(len(summary['lattice']), 'node')} kept of {counted(done['total'], 'search', 'searches')} "
