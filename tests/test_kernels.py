@@ -110,10 +110,14 @@ def test_boltzmann_temperature_decays_then_holds():
 
 
 @given(st.integers(0, 2**32 - 1), st.floats(0.05, 5.0))
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=20, deadline=None, derandomize=True)
 def test_boltzmann_choice_frequencies_are_the_soft_max(seed, rho):
     """One state, four actions of random values, exploration weights 1 and 2: the compiled learner's choices
-    follow p(b) ∝ w(b) exp(Q(b) / ρ) (chi-square on 3,000 one-decision calls with Q reset each time, p > 1e-4)."""
+    follow p(b) ∝ w(b) exp(Q(b) / ρ) (chi-square on 3,000 one-decision calls with Q reset each time, p > 1e-4).
+
+    The examples are fixed (``derandomize``): a test of a distribution at p > 1e-4 fails by chance once in some
+    10,000 draws, and drawn anew each run it did (seed 9643651, ρ = 2: p = 5.8e-5 on 3,000 calls, 0.40 on 30,000).
+    """
     from scipy.stats import chisquare
     from polhom_logic.kernels import SMDP_STATE, smdp_run
     rng = np.random.default_rng(seed)
