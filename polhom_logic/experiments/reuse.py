@@ -396,8 +396,6 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
     ['_options', 'general', 'general_bound']
     """
     jobs, runs, backend = check_jobs(jobs), check_runs(runs), check_backend(backend)
-    if start not in ("any", "top"):
-        raise ParameterError(f"start: expected 'any' or 'top', got {start!r}")
     bad = [c for c in conditions if c not in ("primitive", "general", "general_bound")]
     if bad or not conditions:
         raise ParameterError(f"conditions: expected some of primitive, general, general_bound, got {list(conditions)}")
@@ -419,10 +417,11 @@ def reuse_skill(skill, world_map, out, *, goal: int | None = None, stochastic: b
         raise ParameterError(f"goal: expected a door of {world_map} (0..{len(grid.doors) - 1}), got {goal!r}")
     world = GridWorld(grid, ReachDoor(goal=int(goal)), stochastic=stochastic)
     settings = _learner_settings(stochastic, steps, q_init, option_q_init)
+    timer = Timer()
+    # the options first: general_options refuses a bad start before anything is written
+    conds = reuse_conditions(world, gp, int(goal), conditions, weight=weight, name=gp.name or "skill", start=start)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    timer = Timer()
-    conds = reuse_conditions(world, gp, int(goal), conditions, weight=weight, name=gp.name or "skill", start=start)
     label = _label(world_map)
     bar = progress_bar(len(conds) * runs, f"reuse {label}", progress)
     r = run_conditions(world, conds, runs=runs, seed=seed, jobs=jobs, settings=settings, bar=bar,

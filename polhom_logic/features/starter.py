@@ -82,7 +82,6 @@ def _columns(graphs) -> tuple[dict, list, list]:
     names = [k for k in obs[0] if all(k in o for o in obs[1:])]
     goal_keys = {k for g in graphs for k, v in (g.graph.get("goal") or {}).items()
                  if isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)}
-    bound = [k for k in names if k in goal_keys]          # in the states' own order
     cols, skipped = {}, []
     for k in names:
         parts = [np.asarray(o[k]) for o in obs]
@@ -93,7 +92,7 @@ def _columns(graphs) -> tuple[dict, list, list]:
             raise ParameterError(f"policies: attribute {k!r} is not a name a grammar can read (letters, digits and "
                                  f"'_', not starting with a digit); rename it in the MDP's attributes")
         cols[k] = np.concatenate(parts).astype(np.float64)
-    bound = [k for k in bound if k in cols and f"goal_{k}" in cols]
+    bound = [k for k in cols if k in goal_keys and f"goal_{k}" in cols]      # in the states' own order
     return cols, bound, skipped
 
 
