@@ -19,6 +19,7 @@ lower node may still hold); it writes ``clean_lattice_hybrid.json`` (E6:
     python benchmarks/bench_clean_lattice.py --runs 10 --jobs 2 --out-run runs/E3_lattice
     python benchmarks/bench_clean_lattice.py --hybrid --runs 10 --jobs 2 --out-run runs/E3_hybrid
     python benchmarks/bench_clean_lattice.py --experiment E6 --hybrid --runs 10 --jobs 2
+    python benchmarks/bench_clean_lattice.py --experiment E6 --hybrid --option-q-init -25 --runs 30 --jobs 2
 """
 
 from __future__ import annotations
@@ -56,11 +57,13 @@ def main(argv=None) -> dict:
     ap.add_argument("--out-run", default=None, help="where the run with the lattice is written (default runs/E3_lattice)")
     ap.add_argument("--hybrid", action="store_true",
                     help="start where the single general policy is available, go on by the lattice")
-    ap.add_argument("--out", default=None, help="default benchmarks/results/clean_lattice[_hybrid].json")
+    ap.add_argument("--option-q-init", type=float, default=None,
+                    help="the options' initial value (as `polhom run --option-q-init`; -25, the floor: tried only by exploration draws)")
+    ap.add_argument("--out", default=None, help="default benchmarks/results/clean_lattice[_e6][_hybrid][_floor].json")
     a = ap.parse_args(argv)
-    tag = ("" if a.experiment == "E3" else "_e6") + ("_hybrid" if a.hybrid else "")
+    tag = ("" if a.experiment == "E3" else "_e6") + ("_hybrid" if a.hybrid else "") + ("" if a.option_q_init is None else "_floor")
     a.out = a.out or str(Path(__file__).parent / "results" / f"clean_lattice{tag}.json")
-    a.out_run = a.out_run or f"runs/{a.experiment}_lattice{'_hybrid' if a.hybrid else ''}"
+    a.out_run = a.out_run or f"runs/{a.experiment}_lattice{tag.replace('_e6', '')}"
     shipped, offered = clean._abstract, clean.offered_options
     singles = {}
 
@@ -77,7 +80,8 @@ def main(argv=None) -> dict:
     if a.hybrid:
         clean.offered_options = hybrid
     try:
-        r = clean.run_clean(a.out_run, experiment=a.experiment, runs=a.runs, jobs=a.jobs, progress=False)
+        r = clean.run_clean(a.out_run, experiment=a.experiment, runs=a.runs, jobs=a.jobs, progress=False,
+                           option_q_init=a.option_q_init)
     finally:
         clean._abstract, clean.offered_options = shipped, offered
     if a.hybrid:                     # the options measured are the ones the run offered
@@ -86,7 +90,7 @@ def main(argv=None) -> dict:
         mine = measure(Path(a.out_run), a.experiment, a.rollouts, 0)
     finally:
         bench_clean_options.offered_options = offered
-    result = {"experiment": a.experiment, "runs": a.runs, "hybrid": a.hybrid, "summary": r["worlds"],
+    result = {"experiment": a.experiment, "runs": a.runs, "hybrid": a.hybrid, "option_q_init": a.option_q_init, "summary": r["worlds"],
               "seconds": r["seconds"], "lattice": mine}
     # the shipped skills (one general policy each) from the same policies, measured the same way
     folder = Path(a.out_run) / "shipped"
