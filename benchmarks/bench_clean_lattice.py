@@ -13,8 +13,10 @@ Writes ``benchmarks/results/clean_lattice.json``. Not a test.
 With ``--hybrid`` each option *starts* only where the lattice's top node decides (the rules
 all its policies share; ``general_options(start="top")``) but, once started, acts and goes
 on by the whole lattice (``Option.continues``: where a slip leaves the top node's rules, a
-lower node may still hold); it writes ``clean_lattice_hybrid.json`` (E6:
-``clean_lattice_e6[_hybrid].json``).
+lower node may still hold): the experiment's own ``run_clean(option_start="top")``
+(``polhom run E3 --option-start top``), measured beside the shipped skill. It writes
+``clean_lattice_hybrid.json`` (E6: ``clean_lattice_e6[_hybrid].json``; ``_floor`` with
+``--option-q-init``).
 
     python benchmarks/bench_clean_lattice.py --runs 10 --jobs 2 --out-run runs/E3_lattice
     python benchmarks/bench_clean_lattice.py --hybrid --runs 10 --jobs 2 --out-run runs/E3_hybrid
@@ -28,24 +30,14 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from types import SimpleNamespace
 
 from polhom_logic._io import atomic_write_text
-from polhom_logic.abstraction import load_skill, save_skill, verify_homomorphism
+from polhom_logic.abstraction import load_skill, save_skill
 from polhom_logic.experiments import clean
-from polhom_logic.utility import abstract_lattice
 
 sys.path.insert(0, str(Path(__file__).parent))
 import bench_clean_options  # noqa: E402
 from bench_clean_options import measure  # noqa: E402
-
-
-def _lattice(graphs, grammar, eps, seed, trajectories, max_states):
-    """The experiment's skill as the lattice (``clean._abstract``'s signature and results)."""
-    res = abstract_lattice(graphs, grammar=grammar, epsilon=eps, seed=seed, trajectories=trajectories,
-                           max_states=max_states, allow_unconverged=True)
-    rep = verify_homomorphism(res.general, graphs, epsilon=eps, allow_unconverged=True)
-    return SimpleNamespace(general=res.general, stopped=f"lattice of {len(res.general.levels) + 1} nodes"), rep
 
 
 def main(argv=None) -> dict:
@@ -56,7 +48,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--experiment", choices=["E3", "E6"], default="E3")
     ap.add_argument("--out-run", default=None, help="where the run with the lattice is written (default runs/E3_lattice)")
     ap.add_argument("--hybrid", action="store_true",
-                    help="start where the single general policy is available, go on by the lattice")
+                    help="start where the lattice's top node decides, go on by the whole lattice (run_clean(option_start='top'))")
     ap.add_argument("--option-q-init", type=float, default=None,
                     help="the options' initial value (as `polhom run --option-q-init`; -25, the floor: tried only by exploration draws)")
     ap.add_argument("--out", default=None, help="default benchmarks/results/clean_lattice[_e6][_hybrid][_floor].json")
@@ -64,26 +56,29 @@ def main(argv=None) -> dict:
     tag = ("" if a.experiment == "E3" else "_e6") + ("_hybrid" if a.hybrid else "") + ("" if a.option_q_init is None else "_floor")
     a.out = a.out or str(Path(__file__).parent / "results" / f"clean_lattice{tag}.json")
     a.out_run = a.out_run or f"runs/{a.experiment}_lattice{tag.replace('_e6', '')}"
-    shipped, offered = clean._abstract, clean.offered_options
+    shipped, lattice_of = clean._abstract, clean._abstract_lattice
     singles = {}
 
     def lattice(graphs, grammar, eps, seed, trajectories, max_states):
+        """The lattice, and the shipped skill (one general policy) from the same policies, kept to compare."""
         single = shipped(graphs, grammar, eps, seed, trajectories, max_states)[0].general
         singles[frozenset(m.name for m in single.mappings)] = single
-        return _lattice(graphs, grammar, eps, seed, trajectories, max_states)
+        return lattice_of(graphs, grammar, eps, seed, trajectories, max_states)
 
     def hybrid(general, world, *, name, kind, weight=1.0):
         """The lattice's options, started only where its top node decides (``general_options(start="top")``)."""
         return offered(general, world, name=name, kind=kind, weight=weight, start="top")
 
-    clean._abstract = lattice
-    if a.hybrid:
-        clean.offered_options = hybrid
+    offered = clean.offered_options
+    if a.hybrid:                 # the experiment's own option_start="top"; the lattice also made where it starts anywhere
+        clean._abstract_lattice = lattice
+    else:
+        clean._abstract = lattice
     try:
         r = clean.run_clean(a.out_run, experiment=a.experiment, runs=a.runs, jobs=a.jobs, progress=False,
-                           option_q_init=a.option_q_init)
+                            option_q_init=a.option_q_init, option_start="top" if a.hybrid else "any")
     finally:
-        clean._abstract, clean.offered_options = shipped, offered
+        clean._abstract, clean._abstract_lattice = shipped, lattice_of
     if a.hybrid:                     # the options measured are the ones the run offered
         bench_clean_options.offered_options = hybrid
     try:

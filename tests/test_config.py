@@ -100,6 +100,9 @@ def test_q_init_reaches_every_condition_s_learner(tmp_path, capsys):
     (["run", "E1", "--learner", "thesis"], "--learner: E1 has one learner (the two regimes are E3's and E6's)"),
     (["run", "E5", "--option-q-init", "-25"], "--option-q-init: E5 learns no new task (it is for E1-E3 and E6)"),
     (["run", "E3", "--learner", "dyna"], "argument --learner: invalid choice: 'dyna' (choose from"),
+    (["run", "E1", "--option-start", "top"], "--option-start: E1's skill is not chosen this way (the choice is E3's and "
+                                             "E6's; E1 and E2 reuse the whole lattice)"),
+    (["run", "E6", "--option-start", "bottom"], "argument --option-start: invalid choice: 'bottom' (choose from"),
 ])
 def test_bad_q_init_is_one_line(tmp_path, capsys, argv, message):
     assert main(argv + ["--out", str(tmp_path / "o")]) == 2
@@ -114,6 +117,8 @@ def test_q_init_checked_before_any_work(tmp_path):
         run_clean(tmp_path / "o", learner="dyna", progress=False)
     with pytest.raises(PolhomError, match=r"^option_q_init: expected a finite number, got True$"):
         run_clean(tmp_path / "o", option_q_init=True, progress=False)
+    with pytest.raises(PolhomError, match=r"^option_start: expected 'any' or 'top', got 'bottom'$"):
+        run_clean(tmp_path / "o", option_start="bottom", progress=False)
     assert not (tmp_path / "o").exists()
 
 
@@ -145,3 +150,28 @@ def test_the_thesis_learner_reaches_every_condition_of_clean_rooms(tmp_path):
     assert sorted(c for c in a if not c.startswith("_")) == ["general", "naive", "primitive", "random"]
     assert set(thesis["option_lengths"]) == {"general", "random"}
     assert all(a[c]["option_calls_mean"] != b[c]["option_calls_mean"] for c in ("general", "random"))
+
+
+def test_clean_rooms_with_options_started_at_the_lattices_top_node(tmp_path):
+    """run_clean(option_start="top"): the skill written is the safe lattice, verified; its options start only where
+    the top node decides (fewer starts than where any node does) and the setting is recorded. The primitive-only
+    condition is the same learner either way."""
+    from polhom_logic.abstraction import load_skill
+    from polhom_logic.domain import CleanRooms, GridWorld, load_map
+    from polhom_logic.experiments import run_clean
+    from polhom_logic.reuse import general_options
+    kw = dict(runs=1, steps=3000, source="optimal", max_states=6, trajectories=20, progress=False,
+              door_training=(("e1_two_rooms", (0,)), ("e1_four_rooms", (0,))))
+    top = run_clean(tmp_path / "top", option_start="top", option_q_init=-25, **kw)
+    shipped = run_clean(tmp_path / "any", **kw)
+    assert top["option_start"] == "top" and shipped["option_start"] == "any"
+    assert top["general_policies"]["reach_door"]["verified"]
+    assert top["general_policies"]["reach_door"]["stopped"].startswith("lattice of ")
+    skill = load_skill(tmp_path / "top" / "general" / "reach_door.json")
+    assert skill.levels                                   # a lattice: nodes below the top
+    world = GridWorld(load_map("e3_clean_rooms"), CleanRooms(colours=("blue", "red")), stochastic=True)
+    starts = [int(o.available.sum()) for o in general_options(skill, world, start="top")]
+    anywhere = [int(o.available.sum()) for o in general_options(skill, world)]
+    assert all(s <= a for s, a in zip(starts, anywhere)) and sum(starts) < sum(anywhere)
+    a, b = top["worlds"]["e3_clean_rooms"], shipped["worlds"]["e3_clean_rooms"]
+    assert a["primitive"] == b["primitive"] and a["general"] != b["general"]

@@ -81,8 +81,8 @@ def _cmd_run(args) -> int:
     if args.backend == "loky":        # the pool's processes start while this one imports the experiment
         start_pool(check, "polhom_logic.experiments.tasks")
     where = dict(jobs=check, backend=args.backend, scheduler=args.scheduler, progress=not args.no_progress)
-    given = {k: getattr(args, k) for k in ("runs", "seed", "steps", "source", "q_init", "option_q_init", "learner")
-             if getattr(args, k) is not None}
+    given = {k: getattr(args, k) for k in ("runs", "seed", "steps", "source", "q_init", "option_q_init", "learner",
+                                           "option_start") if getattr(args, k) is not None}
     settings: dict = {}
     if args.config is not None:
         from ..experiments.config import load_config
@@ -101,6 +101,9 @@ def _cmd_run(args) -> int:
         settings.pop("runs", None), settings.pop("steps", None)
     if "learner" in given and args.experiment not in ("E3", "E6"):
         raise TaskError(f"--learner: {args.experiment} has one learner (the two regimes are E3's and E6's)")
+    if "option_start" in given and args.experiment not in ("E3", "E6"):
+        raise TaskError(f"--option-start: {args.experiment}'s skill is not chosen this way (the choice is E3's and E6's; "
+                        f"E1 and E2 reuse the whole lattice)")
     if args.experiment in ("E1", "E2", "E3", "E6"):
         from ..experiments.warm import warm_reuse_kernels
         warm_reuse_kernels()          # compiles the SMDP kernels into numba's cache while this process abstracts

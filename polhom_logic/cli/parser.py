@@ -283,6 +283,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--steps", type=STEPS, help="primitive steps per learning run (default: per experiment)")
     s.add_argument("--q-init", type=Q_INIT, help=Q_INIT_HELP + " (E1-E3, E6)")
     s.add_argument("--option-q-init", type=Q_INIT, help=OPTION_Q_INIT_HELP + " (E1-E3, E6)")
+    s.add_argument("--option-start", choices=["any", "top"],
+                   help="E3/E6: 'any' (default): each skill one general policy, its options started wherever its rules "
+                        "hold; 'top': each skill the safe lattice, its options started where its top node decides and "
+                        "run by every node (with --option-q-init -25 E3's and E6's offered setting, docs/decisions.md)")
     s.add_argument("--learner", choices=["strong", "thesis"],
                    help="E3/E6: every condition's learner: 'strong' (default; model backups, planning sweeps) or "
                         "'thesis' (sampled SMDP Q-learning, 1/(1+visits) rate, Boltzmann exploration, no planning)")

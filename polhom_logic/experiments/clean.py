@@ -23,20 +23,21 @@ temporally extended exploration without skill knowledge). Two learners, every co
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 
 from ..abstraction import abstract_policies, verify_homomorphism
 from ..domain import CleanRooms, DropObject, GridWorld, PickObject, load_map
 from ..exceptions import ParameterError
 from ..reuse import bindings, general_options, option_lengths, random_options, source_options
 from ..reuse.chores import offer_where_at_hand
-from ..utility import UtilityGain, choose_action_set, sample_tasks
+from ..utility import UtilityGain, abstract_lattice, choose_action_set, sample_tasks
 from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init, check_runs, learn_policies, on_engine,
                      progress_bar, write_general, write_results)
 from .checkpoint import RUNS_FOLDER
 from .reuse import E1_TRAINING, LEARNER, _option_start, _world_outputs, reach_door_specs, run_conditions
 from .tables import _markdown
 
-__all__ = ["run_clean", "object_specs", "offered_options", "SKILL_GRAMMARS", "CLEAN_STEPS", "CLEAN_EVAL_EVERY",
+__all__ = ["run_clean", "object_specs", "offered_options", "OPTION_STARTS", "SKILL_GRAMMARS", "CLEAN_STEPS", "CLEAN_EVAL_EVERY",
            "CLEAN_LEARNER", "THESIS_LEARNER", "LEARNERS"]
 
 E6_TRAINING = ("e6_objects_two_rooms", "e6_objects_four_rooms")
@@ -138,12 +139,24 @@ def _abstract(graphs, grammar, eps, seed, trajectories, max_states):
     return res, rep
 
 
+def _abstract_lattice(graphs, grammar, eps, seed, trajectories, max_states):
+    """The skill as the safe lattice (``option_start="top"``), with :func:`_abstract`'s results."""
+    res = abstract_lattice(graphs, grammar=grammar, epsilon=eps, seed=seed, trajectories=trajectories,
+                           max_states=max_states, allow_unconverged=True)
+    rep = verify_homomorphism(res.general, graphs, epsilon=eps, allow_unconverged=True)
+    return SimpleNamespace(general=res.general, stopped=f"lattice of {len(res.general.levels) + 1} nodes"), rep
+
+
+#: Where E3's and E6's options start (``run_clean(option_start=...)``, ``polhom run --option-start``).
+OPTION_STARTS = ("any", "top")
+
+
 @on_engine
 def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, jobs: int = 1, steps: int | None = None,
               source: str = "learned", progress: bool = True, trajectories: int | None = None,
               max_states: int | None = None, door_training=None, object_training=E6_TRAINING,
               backend: str = "loky", scheduler: str | None = None, q_init: float = 0.0, learner: str = "strong",
-              option_q_init: float | None = None) -> dict:
+              option_q_init: float | None = None, option_start: str = "any") -> dict:
     """Run E3 or E6 into ``out``; returns the content of ``results.json``.
 
     Parameters
@@ -175,6 +188,15 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     option_q_init : float, optional
         The options' initial value (default ``q_init``; at the floor, ``-25``, an option
         costs no exploration).
+    option_start : {"any", "top"}
+        ``"any"`` (default): each skill is one general policy, whose options start wherever
+        its rules hold. ``"top"``: each skill is the safe lattice
+        (:func:`~polhom_logic.utility.abstract_lattice`), whose options start where its top
+        node decides and, once started, go on by every node
+        (:func:`~polhom_logic.reuse.general_options`, ``start="top"``): where a slip leaves
+        the top node's rules a lower node may still hold. With ``option_q_init=-25`` it is
+        the setting under which E3 and E6 meet their strong-learner targets
+        (``docs/decisions.md``); it is not the default, as the floor costs E1 its lead.
 
     Returns
     -------
@@ -195,6 +217,9 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     steps = CLEAN_STEPS[experiment] if steps is None else steps
     q_init = check_q_init(q_init)
     start = _option_start(option_q_init)
+    if option_start not in OPTION_STARTS:
+        raise ParameterError(f"option_start: expected 'any' or 'top', got {option_start!r}")
+    abstract = _abstract if option_start == "any" else _abstract_lattice
     if learner not in LEARNERS:
         raise ParameterError(f"learner: expected one of {', '.join(map(repr, LEARNERS))}, got {learner!r}")
     out = Path(out)
@@ -219,7 +244,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
         infos += inf
         all_graphs += graphs
         bar.set_postfix_str(f"abstracting {name}")
-        res, rep = _abstract(graphs, grammar, eps, seed, trajectories, max_states)
+        res, rep = abstract(graphs, grammar, eps, seed, trajectories, max_states)
         skills[name] = (res.general, kind)
         general[name] = {"abstract_states": len(res.general.states), "coverage": res.general.coverage(), "stopped": res.stopped,
                          "verified": rep.ok, "violations": rep.counts(), "rule_precision": rep.rule_precision,
@@ -230,7 +255,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     options = []
     for n in aset.chosen:
         gp, kind = skills[n]
-        options += offered_options(gp, world, name=n, kind=kind, weight=aset.weights[n])
+        options += offered_options(gp, world, name=n, kind=kind, weight=aset.weights[n], start=option_start)
     conditions = {"primitive": [], "general": options, "naive": source_options(all_graphs, world),
                   "random": random_options(options, world, seed=seed)}
     lengths = {c: dict(zip((o.name for o in opts), option_lengths(world, opts, seed=seed).round(2).tolist()))
@@ -245,7 +270,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     summary, plot = _world_outputs(out, world.grid.name, r, conditions, f"{experiment}: {world.grid.name} (clean rooms, stochastic)")
     results = {
         "experiment": experiment, "seed": seed, "runs": runs, "stochastic": True, "source": source, "learner": settings,
-        "regime": learner, "option_lengths": lengths,
+        "regime": learner, "option_start": option_start, "option_lengths": lengths,
         "policies": infos, "general_policies": general, "action_set": aset.to_dict(),
         "worlds": {world.grid.name: summary}, "curve_plots": {world.grid.name: plot},
         "seconds": {**timer.parts, "total": timer.total},

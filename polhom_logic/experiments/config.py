@@ -92,14 +92,20 @@ def _learner(v):
     return v in ("strong", "thesis"), "'strong' or 'thesis'"
 
 
+def _option_start(v):
+    return v in ("any", "top"), "'any' or 'top'"
+
+
 COMMON = {"experiment": _str, "seed": _int(0, 2**32 - 1), "source": _source, "trajectories": _int(1, 10**6)}
 REUSE = {"runs": _int(1, MAX_RUNS), "steps": _int(1, 10**10), "max_states": _int(1, 10**6), "q_init": _number,
          "option_q_init": _number}
 KEYS = {
     "E1": {**COMMON, **REUSE, "epsilon": _unit, "grammar": _str, "conditions": _conditions, "novel": _strings,
            "training": _training},
-    "E3": {**COMMON, **REUSE, "door_training": _training, "learner": _learner},  # learner: "strong" or "thesis"
-    "E6": {**COMMON, **REUSE, "door_training": _training, "object_training": _strings, "learner": _learner},
+    "E3": {**COMMON, **REUSE, "door_training": _training, "learner": _learner,  # learner: "strong" or "thesis"
+           "option_start": _option_start},
+    "E6": {**COMMON, **REUSE, "door_training": _training, "object_training": _strings, "learner": _learner,
+           "option_start": _option_start},
     "E4": {**COMMON, "epsilon": _unit, "worlds": _strings, "eval_trajectories": _int(1, 10**6)},
 }
 KEYS["E2"], KEYS["E5"] = KEYS["E1"], KEYS["E4"]

@@ -63,17 +63,22 @@ def _markdown(r: dict) -> str:
     what = ("CLEAN ROOMS with general policies as options" if "general_policies" in r else
             f"a skill reused on the task {r['goal']} of {r['map']}" if isinstance(r.get("goal"), dict) else
             "REACH DOOR reused in novel worlds")
-    learner = {k: r["learner"][k] for k in ("epsilon", "q_init", "alpha", "omega", "backup", "plan_every", "prefer_weighted",
+    learner = {k: r["learner"][k] for k in ("epsilon", "q_init", "option_q_init", "alpha", "omega", "backup", "plan_every",
+                                            "prefer_weighted",
                                             "exploration", "temperature", "decay", "nongreedy_target", "eval_every", "eval_at")
                if k in r["learner"]}
     lines = [f"# {r['experiment']}: {what} ({'stochastic' if r['stochastic'] else 'deterministic'})", "",
              f"seed {r['seed']}, {r['runs']} runs per condition, {r['learner']['steps']:,} primitive steps per run, "
              f"learner {(r['regime'] + ' ') if r.get('regime') else ''}{learner}; {r['seconds']['total']:.1f} s.", ""]
+    if r.get("option_start") == "top":
+        lines += ["Each skill is its safe lattice; its options start where the lattice's top node decides and go on by "
+                  "every node (option_start 'top').", ""]
     if r.get("option_lengths"):
         lines += ["Mean primitive steps per option call (from up to 200 available starts each): " + "; ".join(
             f"{c} " + ", ".join(f"{n} {v:.1f}" for n, v in opts.items()) for c, opts in r["option_lengths"].items()) + ".", ""]
     for name, gp in r.get("general_policies", {}).items():
-        lines += [f"General policy {name}: {gp['abstract_states']} abstract states, covering "
+        shape = f" ({gp['stopped']})" if str(gp.get("stopped", "")).startswith("lattice") else ""
+        lines += [f"General policy {name}{shape}: {gp['abstract_states']} abstract states, covering "
                   + ", ".join(f"{100 * c['share']:.0f}%" for c in gp["coverage"])
                   + f" of its training policies; verifier: {'no violation' if gp['verified'] else gp['violations']}.", ""]
     if "coverage" in g and "general_policies" not in r:
