@@ -82,7 +82,7 @@ def _argsort(v, m, idx):
         t = idx[0]
         idx[0] = idx[end]
         idx[end] = t
-        _sift(v, idx, 0, end)
+        _sift(v, idx, np.int64(0), end)
 
 
 @njit(cache=True)

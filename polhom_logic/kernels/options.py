@@ -157,7 +157,8 @@ def rollout_return(choice, starts, nxt, cum, rew, dne, opt_action, opt_avail, op
             else:
                 stamp += 1
                 s, r, tau, d, bi = option_outcome(s, b - A, opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne,
-                                                  True, gamma, buf, bi, seen, stamp, ps, pa, pr, ps2, pd)
+                                                  np.bool_(True), gamma, buf, np.int64(bi), seen, stamp, ps, pa, pr,
+                                                  ps2, pd)
                 ret += g * r
                 g *= gpow[tau]
                 t += tau
@@ -231,8 +232,8 @@ def macro_outcomes(opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne
                     path_s, path_a, path_r, path_s2, path_d = grown_s, grown_a, grown_r, grown_s2, grown_d
                 stamp += 1
                 s2, r, tau, d, _ = option_outcome(s, k, opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne,
-                                                  False, gamma, buf, 0, seen, stamp, path_s[n:], path_a[n:], path_r[n:],
-                                                  path_s2[n:], path_d[n:])
+                                                  np.bool_(False), gamma, buf, np.int64(0), seen, stamp, path_s[n:],
+                                                  path_a[n:], path_r[n:], path_s2[n:], path_d[n:])
                 out_n[k, s], out_r[k, s], out_t[k, s], out_d[k, s] = s2, r, tau, d
                 n += tau
             ptr[s * K + k + 1] = n

@@ -301,8 +301,8 @@ def _narrowest(vals, col, lo, hi, j0, j1):
     a, b, best = 0, vals.shape[1], -1
     for j in range(j0, j1):
         c = col[j]
-        ja = _bisect(vals[c], lo[j], False)
-        jb = _bisect(vals[c], hi[j], True)
+        ja = _bisect(vals[c], lo[j], np.bool_(False))
+        jb = _bisect(vals[c], hi[j], np.bool_(True))
         if best < 0 or jb - ja < b - a:
             a, b, best = ja, max(ja, jb), c
     return a, b, best

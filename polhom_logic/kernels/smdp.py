@@ -498,8 +498,8 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
                 tgt = r if d else r + gamma * _row_max(Q, s2)
                 Q[s, b] += a_ * (tgt - Q[s, b])
                 if intra == 2:
-                    consistent_update(Q, visits, s, b, r, s2, d, -1, opt_action, opt_avail, opt_arrived, gamma, alpha,
-                                      omega, counting)
+                    consistent_update(Q, visits, s, b, r, s2, d, np.int64(-1), opt_action, opt_avail, opt_arrived, gamma,
+                                      alpha, omega, counting)
             t += 1
             ep_t += 1
         else:
@@ -508,7 +508,8 @@ def smdp_run(Q, visits, act_ptr, act_idx, act_cum, weights, uniform_w, starts,
             if stochastic:
                 stamp += 1
                 s2, r, tau, d, bi = option_outcome(s, k, opt_action, opt_avail, opt_arrived, bound, nxt, cum, rew, dne,
-                                                   True, gamma, buf, bi, seen, stamp, ps, pa, pr, ps2, pd)
+                                                   np.bool_(True), gamma, buf, np.int64(bi), seen, stamp, ps, pa, pr,
+                                                   ps2, pd)
                 n_path = tau
                 off = 0
                 src_s, src_a, src_r, src_s2, src_d = ps, pa, pr, ps2, pd

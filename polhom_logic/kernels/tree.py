@@ -304,7 +304,7 @@ def grow_tree(X, y, rank, value, n_values, max_depth, min_samples_leaf, entropy,
             n_drawn = 0
             while f_i > n_total and (n_visited < n_features or n_visited <= n_found + n_drawn):
                 n_visited += 1
-                f_j = _rand_int(n_drawn, f_i - n_found, state)
+                f_j = _rand_int(np.int64(n_drawn), f_i - n_found, state)
                 if f_j < n_known:
                     t = features[n_drawn]
                     features[n_drawn] = features[f_j]
