@@ -15,7 +15,8 @@ miss end where they do, the time of one decision (``SkillOptions.decide``), the 
 (``available_share``: arriving often from few states is not the same skill as from many), and
 the runs that start on another door's cell (``doorway_runs``, ``doorway_reach_model``).
 ``--lift-objects`` lifts keys, balls and boxes off every layout (what the misses owe to an object
-in the way). Writes ``benchmarks/results/minigrid.json``.
+in the way). ``--start top`` starts a lattice's options only where its top node decides and
+runs them by every node (``SkillOptions(start="top")``). Writes ``benchmarks/results/minigrid.json``.
 
     polhom run E1 --runs 1 --out out/e1
     python benchmarks/bench_minigrid.py --skill out/e1/general/reach_door.json [--seeds 20]
@@ -92,7 +93,8 @@ class LiftObjects(gym.Wrapper):
         return out
 
 
-def family(env_id: str, skill, seeds: int, max_starts: int, first_seed: int = 0, lift_objects: bool = False) -> dict:
+def family(env_id: str, skill, seeds: int, max_starts: int, first_seed: int = 0, lift_objects: bool = False,
+           start: str = "any") -> dict:
     runs = arrived = model_arrived = infeasible = live_errors = unconverted = 0
     doorway_runs = doorway_arrived = 0         # starts on a doorway (another door's cell)
     available = states = 0                     # (door, state) pairs where the option is available, of all
@@ -100,7 +102,7 @@ def family(env_id: str, skill, seeds: int, max_starts: int, first_seed: int = 0,
     ends = {"left its region": 0, "blocked or repeated": 0, "step cap": 0}
     for seed in range(first_seed, first_seed + seeds):
         base = gym.make(env_id)
-        env = SkillOptions(LiftObjects(base) if lift_objects else base, skill, n_options=8)
+        env = SkillOptions(LiftObjects(base) if lift_objects else base, skill, n_options=8, start=start)
         try:
             env.reset(seed=seed)
         except MapError:            # a layout this library's maps cannot hold (a door on the border, say)
@@ -111,7 +113,7 @@ def family(env_id: str, skill, seeds: int, max_starts: int, first_seed: int = 0,
             model = world = env.option_world(k)        # the layout with option k's door as the goal
             door = world.grid.doors[env.option_goal(k)["index"]]
             dist = shortest(model)
-            opt = general_options(skill, model)[k]
+            opt = general_options(skill, model, start=start)[k]
             starts = [s for s in env.available_states(k) if world.states[s][1:3] != (door.x, door.y)]
             doorways = {(d.x, d.y) for d in world.grid.doors}
             available += sum(int(dist[s] > 0) for s in starts)      # the option world is the model: one state space
@@ -189,14 +191,17 @@ def main(argv=None) -> dict:
     ap.add_argument("--families", nargs="*", default=list(FAMILIES),
                     help="MiniGrid ids, or 'all': every registered family whose layouts have doors and convert")
     ap.add_argument("--lift-objects", action="store_true", help="lift keys, balls and boxes off every layout")
+    ap.add_argument("--start", choices=["any", "top"], default="any",
+                    help="a lattice's options start wherever it decides, or only where its top node does (then go on by every node)")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "minigrid.json"))
     args = ap.parse_args(argv)
     skill = load_skill(args.skill)
     families = door_families() if args.families == ["all"] else args.families
     out = {"skill": args.skill, "seeds": args.seeds, "first_seed": args.first_seed, "lift_objects": args.lift_objects,
-           "families": {}}
+           "start": args.start, "families": {}}
     for env_id in families:
-        r = out["families"][env_id] = family(env_id, skill, args.seeds, args.max_starts, args.first_seed, args.lift_objects)
+        r = out["families"][env_id] = family(env_id, skill, args.seeds, args.max_starts, args.first_seed, args.lift_objects,
+                                                 args.start)
         print(f"{env_id:32s} runs {r['runs']:5d} (+{r['unreachable_starts']} unreachable, {r['live_env_errors']} live errors, "
               f"{r['unconverted_seeds']} seeds unconverted)  available {100 * (r['available_share'] or 0):5.1f}%  reach: converted "
               f"{100 * (r['reach_model'] or 0):5.1f}%, live {100 * (r['reach'] or 0):5.1f}%  steps / shortest "

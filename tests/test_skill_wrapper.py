@@ -90,3 +90,31 @@ def test_learning_errors_are_pinned(kwargs, message):
         learn_with_options(_door1_env(), **args)
     with pytest.raises(ParameterError, match=r"env: expected a SkillOptions wrapper, got TimeLimit"):
         learn_with_options(gym.make("polhom_logic/GridWorld-v0", world="e1_two_rooms"), steps=10, seed=0, optimal=1.0)
+
+
+def test_a_lattice_started_at_its_top_node_is_run_by_every_node_as_general_options_runs_it():
+    """SkillOptions(start="top"): an option is available (may start) only where the lattice's top node decides, and a
+    wrapper step runs it as run_option runs general_options(start="top")'s option, by every node once started."""
+    from polhom_logic.datasets import load_reach_door_lattice
+    lattice = load_reach_door_lattice()
+    make = lambda start: SkillOptions(gym.make("polhom_logic/GridWorld-v0", world="e1_novel_four_rooms",  # noqa: E731
+                                               task=ReachDoor(goal=1)), lattice, start=start)
+    top, anywhere = make("top"), make("any")
+    world = top.env.unwrapped.world
+    opts = general_options(lattice, world, start="top")
+    for k, opt in enumerate(opts):
+        assert top.available_states(k).tolist() == np.flatnonzero(opt.available).tolist()
+        assert set(top.available_states(k)) < set(anywhere.available_states(k))
+    for s in np.flatnonzero(opts[1].available)[::3]:
+        top.reset(seed=0, options={"state": int(s)})
+        obs, reward, terminated, truncated, info = top.step(3 + 1)
+        end, disc, steps, done = run_option(world, opts[1], int(s), 0.99)
+        assert (obs["state"], info["primitive_steps"], terminated) == (end, steps, done)
+    # where only a lower node decides, the option may not start but, once started, goes on by that node's action
+    lower = np.flatnonzero(opts[1].continues & ~opts[1].available)
+    assert len(lower) > 10
+    for s in lower:
+        top.env.unwrapped._last = anywhere.env.unwrapped._last = int(s)
+        assert top.decide(1) is None and top.decide(1, started=True) == anywhere.decide(1) is not None
+    with pytest.raises(ParameterError, match=r"^start: expected 'any' or 'top', got 'bottom'$"):
+        make("bottom")

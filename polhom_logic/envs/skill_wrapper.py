@@ -77,6 +77,10 @@ class SkillOptions(gymnasium.Wrapper):
         How many option actions to offer (default: the bindings of the first layout).
         An option beyond the current layout's bindings is unavailable: taking it costs
         nothing and changes nothing (``info["available"] = False``).
+    start : {"any", "top"}
+        Where an option may start: wherever the skill decides (default), or — for a
+        lattice — only where its top node decides; once started it goes on wherever any
+        node decides (as :func:`~polhom_logic.reuse.general_options` ``start="top"``).
 
     Examples
     --------
@@ -90,8 +94,10 @@ class SkillOptions(gymnasium.Wrapper):
     """
 
     def __init__(self, env, skill, *, kind: str = "door", name: str | None = None, bound: int = 100,
-                 gamma: float = 0.99, n_options: int | None = None):
+                 gamma: float = 0.99, n_options: int | None = None, start: str = "any"):
         super().__init__(env)
+        if start not in ("any", "top"):
+            raise ParameterError(f"start: expected 'any' or 'top', got {start!r}")
         u = env.unwrapped
         self._minigrid = hasattr(u, "grid") and hasattr(u, "agent_pos")
         if not self._minigrid and not hasattr(u, "world"):
@@ -106,6 +112,8 @@ class SkillOptions(gymnasium.Wrapper):
         self.name = name or skill.name or "skill"
         self._fast = skill.compile()
         self._acts = [b.action for b in skill.decision_states]
+        # the abstract states an option may start from: the top node's own (decision_states lists them first)
+        self._n_start = len(skill.states) if start == "top" and skill.levels else len(self._acts)
         self._world, self._goals, self._layout, self._doors = None, [], None, []
         self._worlds, self._cell_state, self._start_cells = [], [], []
         if not self._minigrid:
@@ -205,9 +213,10 @@ class SkillOptions(gymnasium.Wrapper):
         return self._goals[k]
 
     def available_states(self, k: int):
-        """The states of :meth:`option_world` ``(k)`` where option ``k`` is available (a rule other than the goal's holds)."""
+        """The states of :meth:`option_world` ``(k)`` where option ``k`` is available (may start: a rule other than the
+        goal's holds, of the top node's with ``start="top"``)."""
         idx = self._decides[k]
-        return np.flatnonzero((idx >= 0) & (idx != self._fast.goal))
+        return np.flatnonzero((idx >= 0) & (idx != self._fast.goal) & (idx < self._n_start))
 
     def state_key(self):
         """A hashable key of the current state, for tabular learning through the wrapper.
@@ -240,13 +249,17 @@ class SkillOptions(gymnasium.Wrapper):
         u = self.env.unwrapped
         return u.gen_obs() if self._minigrid else u.observe(u.current_state)
 
-    def decide(self, k: int) -> str | None:
-        """The primitive action option ``k`` takes in the current state (``None``: it is not available here)."""
+    def decide(self, k: int, *, started: bool = False) -> str | None:
+        """The primitive action option ``k`` takes in the current state (``None``: it is not available here).
+
+        ``started``: the option is running already, so any node's rule may decide (with
+        ``start="top"`` only the top node's may start it).
+        """
         s = self._state(k)
         if s is None:
             return None
         b = int(self._decides[k][s])
-        if b < 0 or b == self._fast.goal:
+        if b < 0 or b == self._fast.goal or (not started and b >= self._n_start):
             return None
         return self._acts[b]
 
@@ -270,7 +283,7 @@ class SkillOptions(gymnasium.Wrapper):
             if s is None or s in seen:
                 break
             seen.add(s)
-            a = self.decide(k)
+            a = self.decide(k, started=steps > 0)
             if a is None:
                 break
             if self._minigrid:
