@@ -65,11 +65,6 @@ def main(argv=None) -> dict:
         singles[frozenset(m.name for m in single.mappings)] = single
         return lattice_of(graphs, grammar, eps, seed, trajectories, max_states)
 
-    def hybrid(general, world, *, name, kind, weight=1.0):
-        """The lattice's options, started only where its top node decides (``general_options(start="top")``)."""
-        return offered(general, world, name=name, kind=kind, weight=weight, start="top")
-
-    offered = clean.offered_options
     if a.hybrid:                 # the experiment's own option_start="top"; the lattice also made where it starts anywhere
         clean._abstract_lattice = lattice
     else:
@@ -79,12 +74,7 @@ def main(argv=None) -> dict:
                             option_q_init=a.option_q_init, option_start="top" if a.hybrid else "any")
     finally:
         clean._abstract, clean._abstract_lattice = shipped, lattice_of
-    if a.hybrid:                     # the options measured are the ones the run offered
-        bench_clean_options.offered_options = hybrid
-    try:
-        mine = measure(Path(a.out_run), a.experiment, a.rollouts, 0)
-    finally:
-        bench_clean_options.offered_options = offered
+    mine = measure(Path(a.out_run), a.experiment, a.rollouts, 0)       # the options the run offered (its option_start)
     result = {"experiment": a.experiment, "runs": a.runs, "hybrid": a.hybrid, "option_q_init": a.option_q_init, "summary": r["worlds"],
               "seconds": r["seconds"], "lattice": mine}
     # the shipped skills (one general policy each) from the same policies, measured the same way

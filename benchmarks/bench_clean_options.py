@@ -108,9 +108,13 @@ def measure(run_folder: Path, experiment: str, rollouts: int, seed: int) -> dict
     det = GridWorld(load_map(name), task, stochastic=False)
     out = {}
     every = []
+    # the options the run offered: where they start is recorded in its results.json (polhom run --option-start)
+    results = run_folder / "results.json"
+    start = json.loads(results.read_text()).get("option_start", "any") if results.exists() else "any"
     for skill_file in sorted((run_folder / "general").glob("*.json")):
         if skill_file.stem in KINDS:
-            every += offered_options(load_skill(skill_file), world, name=skill_file.stem, kind=KINDS[skill_file.stem])
+            every += offered_options(load_skill(skill_file), world, name=skill_file.stem, kind=KINDS[skill_file.stem],
+                                     start=start)
     coverage = optimal_coverage(world, every)
     if rollouts == 0:
         return {"world": name, "states": world.n_states, "coverage": coverage, "skills": out}
@@ -124,7 +128,7 @@ def measure(run_folder: Path, experiment: str, rollouts: int, seed: int) -> dict
         starts = 0
         per_option = {}
         rng = np.random.default_rng([seed, len(out)])
-        for opt in offered_options(skill, world, name=skill_file.stem, kind=kind):
+        for opt in offered_options(skill, world, name=skill_file.stem, kind=kind, start=start):
             avail = np.flatnonzero(opt.available & ~opt.arrived)
             got = 0
             for s in avail:
@@ -141,7 +145,7 @@ def measure(run_folder: Path, experiment: str, rollouts: int, seed: int) -> dict
         total = max(1, starts * rollouts)
         # the same options without slips: what the rules do when every step goes where it was meant to
         det_got = det_starts = other = other_got = 0
-        for opt, b in zip(offered_options(skill, det, name=skill_file.stem, kind=kind), bindings(det, kind)):
+        for opt, b in zip(offered_options(skill, det, name=skill_file.stem, kind=kind, start=start), bindings(det, kind)):
             for s in np.flatnonzero(opt.available & ~opt.arrived):
                 end, _, _, done = run_option(det, opt, int(s), 0.99)
                 det_got += bool(opt.arrived[end])
@@ -154,7 +158,7 @@ def measure(run_folder: Path, experiment: str, rollouts: int, seed: int) -> dict
                                 "deterministic_arrived": det_got / max(1, det_starts),
                                 "deterministic_starts": det_starts, "other_floor_starts": other,
                                 "other_floor_arrived": other_got}
-    return {"world": name, "states": world.n_states, "coverage": coverage, "skills": out}
+    return {"world": name, "states": world.n_states, "option_start": start, "coverage": coverage, "skills": out}
 
 
 def main(argv=None) -> dict:

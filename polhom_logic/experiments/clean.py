@@ -37,8 +37,8 @@ from .checkpoint import RUNS_FOLDER
 from .reuse import E1_TRAINING, LEARNER, _option_start, _world_outputs, reach_door_specs, run_conditions
 from .tables import _markdown
 
-__all__ = ["run_clean", "object_specs", "offered_options", "OPTION_STARTS", "SKILL_GRAMMARS", "CLEAN_STEPS", "CLEAN_EVAL_EVERY",
-           "CLEAN_LEARNER", "THESIS_LEARNER", "LEARNERS"]
+__all__ = ["run_clean", "object_specs", "offered_options", "OPTION_STARTS", "SKILL_GRAMMARS", "CLEAN_STEPS",
+           "CLEAN_EVAL_EVERY", "CLEAN_LEARNER", "THESIS_LEARNER", "LEARNERS"]
 
 E6_TRAINING = ("e6_objects_two_rooms", "e6_objects_four_rooms")
 #: Primitive steps per learning run, per experiment: E3's naive transfer needs 20M to reach 90% of the optimum
@@ -195,8 +195,9 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
         node decides and, once started, go on by every node
         (:func:`~polhom_logic.reuse.general_options`, ``start="top"``): where a slip leaves
         the top node's rules a lower node may still hold. With ``option_q_init=-25`` it is
-        the setting under which E3 and E6 meet their strong-learner targets
-        (``docs/decisions.md``); it is not the default, as the floor costs E1 its lead.
+        the setting under which E3 meets both its strong-learner ratio targets and E6 its
+        one to 90% (``docs/decisions.md``); it is not the default, as the floor costs E1
+        its lead.
 
     Returns
     -------
