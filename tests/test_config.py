@@ -57,6 +57,8 @@ def test_a_config_runs_what_it_says(tmp_path, capsys):
     ('experiment = "E1"\nq_init = "high"\n', r"q_init: expected a finite number, got 'high'"),
     ('experiment = "E3"\nq_init = nan\n', r"q_init: expected a finite number, got nan"),
     ('experiment = "E4"\nq_init = -25.0\n', r"q_init: not a setting of E4"),
+    ('experiment = "E6"\noption_start = "bottom"\n', r"option_start: expected 'any' or 'top', got 'bottom'"),
+    ('experiment = "E1"\noption_start = "top"\n', r"option_start: not a setting of E1"),
     ("experiment = \n", r"not valid TOML \(Invalid value \(at line 1, column 14\)\)"),
 ])
 def test_bad_configs_name_the_file_and_the_key(tmp_path, text, message):
@@ -64,6 +66,12 @@ def test_bad_configs_name_the_file_and_the_key(tmp_path, text, message):
     cfg.write_text(text)
     with pytest.raises(PolhomError, match=rf"^{tmp_path}/exp\.toml: {message}"):
         load_config(cfg)
+
+
+def test_a_config_chooses_where_clean_rooms_options_start(tmp_path):
+    cfg = tmp_path / "exp.toml"
+    cfg.write_text('experiment = "E3"\noption_start = "top"\noption_q_init = -25.0\n')
+    assert load_config(cfg) == ("E3", {"option_start": "top", "option_q_init": -25.0})
 
 
 def test_config_and_experiment_must_agree(tmp_path, capsys):
