@@ -65,7 +65,9 @@ def main(argv=None) -> dict:
         singles[frozenset(m.name for m in single.mappings)] = single
         return lattice_of(graphs, grammar, eps, seed, trajectories, max_states)
 
-    if a.hybrid:                 # the experiment's own option_start="top"; the lattice also made where it starts anywhere
+    # --hybrid: the experiment's own option_start="top" (its lattice step wrapped to keep the single policy too);
+    # otherwise the lattice takes the single general policy's place, its options starting wherever it decides
+    if a.hybrid:
         clean._abstract_lattice = lattice
     else:
         clean._abstract = lattice
