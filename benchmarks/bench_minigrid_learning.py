@@ -129,7 +129,7 @@ def one_run_model(args) -> dict:
     tic = time.perf_counter()
     env = _make(env_id, layout)
     mdp = minigrid_mdp(env, actions=actions)
-    options = minigrid_options(load_skill(skill_path), env, mdp)
+    options = minigrid_options(load_skill(skill_path), env, mdp, start=settings.get("start", "any"))
     gamma = settings["gamma"]
     v_star = value_iteration(mdp, gamma=gamma).v
     v0 = float(v_star[mdp.start_states[0]])
@@ -198,6 +198,9 @@ def main(argv=None) -> dict:
                     help="--learner model: intra-option learning along the run option's path, or also every option "
                          "consistent with each primitive step")
     ap.add_argument("--no-exploring-starts", action="store_true", help="every episode from the env's own start")
+    ap.add_argument("--start", choices=("any", "top"), default="any",
+                    help="--learner model: a lattice's options start wherever it decides, or only where its top node "
+                         "does (then go on by every node)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--from-json", help="recompute the statistics of a results file's stored runs (learns nothing)")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "minigrid_learning.json"))
@@ -217,6 +220,10 @@ def main(argv=None) -> dict:
         if live:
             ap.error("--option-q-init: only with --learner model")
         settings["option_q_init"] = a.option_q_init
+    if a.start == "top":
+        if live:
+            ap.error("--start top: only with --learner model")
+        settings["start"] = "top"
     if a.intra_option == "all":
         if live:
             ap.error("--intra-option all: only with --learner model")

@@ -92,15 +92,22 @@ def test_the_model_s_shortest_episode_and_its_ends():
     assert mdp.source["minigrid"] == "MiniGrid-MultiRoom-N2-S4-v0" and mdp.step_reward == 0.0
 
 
-@pytest.mark.parametrize("env_id, seed, stride", [("MiniGrid-MultiRoom-N2-S4-v0", 0, 1), ("MiniGrid-MultiRoom-N4-S5-v0", 0, 9)])
-def test_an_option_on_the_model_is_the_wrapper_s_option(env_id, seed, stride):
+@pytest.mark.parametrize("env_id, seed, stride, start", [("MiniGrid-MultiRoom-N2-S4-v0", 0, 1, "any"),
+                                                         ("MiniGrid-MultiRoom-N4-S5-v0", 0, 9, "any"),
+                                                         ("MiniGrid-MultiRoom-N4-S5-v0", 0, 5, "top")])
+def test_an_option_on_the_model_is_the_wrapper_s_option(env_id, seed, stride, start):
     """From model states where an option is available (every ``stride``-th, doors open or closed), the option run on
-    the model ends where the wrapper's option, run in the live env from the same state, ends, after as many steps."""
-    skill = load_reach_door_skill()
+    the model ends where the wrapper's option, run in the live env from the same state, ends, after as many steps —
+    also for a lattice whose options start at its top node and go on by every node (``start="top"``)."""
+    from polhom_logic.datasets import load_reach_door_lattice
+    skill = load_reach_door_skill() if start == "any" else load_reach_door_lattice()
     model_env = _env(env_id, seed)
     mdp = minigrid_mdp(model_env)
-    options = minigrid_options(skill, model_env, mdp)
-    live = SkillOptions(_env(env_id, seed), skill)
+    options = minigrid_options(skill, model_env, mdp, start=start)
+    if start == "top":           # fewer starts than states it may run through
+        assert all(o.continues is not None and (o.available <= o.continues).all() and o.continues.sum() > o.available.sum()
+                   for o in options)
+    live = SkillOptions(_env(env_id, seed), skill, start=start)
     live.reset(seed=seed)
     u = live.env.unwrapped
     at = mdp.attributes

@@ -233,7 +233,8 @@ def _action_codes(actions) -> list[int]:
     return out
 
 
-def minigrid_options(skill, env, mdp: TabularMDP, *, bound: int = 100, n_options: int | None = None) -> list[Option]:
+def minigrid_options(skill, env, mdp: TabularMDP, *, bound: int = 100, n_options: int | None = None,
+                     start: str = "any") -> list[Option]:
     """A skill's options (one per door of the layout) as arrays over :func:`minigrid_mdp`'s states.
 
     Option ``k`` is :class:`~polhom_logic.envs.skill_wrapper.SkillOptions`' option ``k``:
@@ -254,6 +255,10 @@ def minigrid_options(skill, env, mdp: TabularMDP, *, bound: int = 100, n_options
     bound : int
     n_options : int, optional
         As for :class:`~polhom_logic.envs.skill_wrapper.SkillOptions`.
+    start : {"any", "top"}
+        As for :class:`~polhom_logic.envs.skill_wrapper.SkillOptions`: with ``"top"`` a
+        lattice's option starts only where its top node decides and, once started, goes on
+        wherever any node does (``Option.continues``).
 
     Returns
     -------
@@ -274,7 +279,7 @@ def minigrid_options(skill, env, mdp: TabularMDP, *, bound: int = 100, n_options
     if _layout(env.unwrapped) != mdp.source.get("layout"):
         raise ParameterError("env: its layout is not the one mdp was read from (reset it with the seed the model's "
                              "env was reset with)")
-    wrapped = SkillOptions(env, skill, bound=bound, n_options=n_options)
+    wrapped = SkillOptions(env, skill, bound=bound, n_options=n_options, start=start)
     if wrapped._layout is None:              # given n_options, the wrapper binds the layout only on reset
         wrapped._bind_minigrid()
     u = env.unwrapped
@@ -305,5 +310,10 @@ def minigrid_options(skill, env, mdp: TabularMDP, *, bound: int = 100, n_options
                 action[here] = column[code]
             if code == MINIGRID_CODES["forward"]:
                 action[here & closed_ahead] = toggle
-        out.append(Option(name, action >= 0, action, arrived, bound=bound))
+        may_run = action >= 0
+        if wrapped._n_start < len(wrapped._acts):          # start="top" on a lattice: the top node's states start it
+            out.append(Option(name, may_run & (deciding < wrapped._n_start), action, arrived, bound=bound,
+                              continues=may_run))
+        else:
+            out.append(Option(name, may_run, action, arrived, bound=bound))
     return out
