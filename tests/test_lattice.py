@@ -272,6 +272,8 @@ def test_cli_reuse_on_a_users_map(tmp_path, capsys):
     started = {o["name"]: o["available_states"] for o in top["worlds"]["mine"]["_options"]["general"]}
     assert top["start"] == "top" and r["start"] == "any" and started.keys() == anywhere.keys()
     assert all(started[k] < anywhere[k] for k in started)
+    said = "The options start only where the skill's top node decides and go on by every node (start 'top')."
+    assert said in (tmp_path / "top" / "results.md").read_text() and said not in text
     assert main(["reuse", str(skill), str(mp), "--goal", "7", "--out", str(out)]) == 2
     assert "goal: expected a door of" in capsys.readouterr().err
 

@@ -73,6 +73,8 @@ def _markdown(r: dict) -> str:
     if r.get("option_start") == "top":
         lines += ["Each skill is its safe lattice; its options start where the lattice's top node decides and go on by "
                   "every node (option_start 'top').", ""]
+    elif r.get("start") == "top":          # polhom reuse --start top
+        lines += ["The options start only where the skill's top node decides and go on by every node (start 'top').", ""]
     if r.get("option_lengths"):
         lines += ["Mean primitive steps per option call (from up to 200 available starts each): " + "; ".join(
             f"{c} " + ", ".join(f"{n} {v:.1f}" for n, v in opts.items()) for c, opts in r["option_lengths"].items()) + ".", ""]
