@@ -46,7 +46,7 @@ from ..domain import GridWorld, ReachDoor, ReachTile
 from ..exceptions import ParameterError
 from ..features.observe import observations
 from ..features.space import feature_matrix
-from ..reuse.options import bindings
+from ..reuse.options import _check_start, bindings
 from ..reuse.smdp import smdp_update
 from ..reuse.curves import Curve, never_finishing_return
 
@@ -96,8 +96,7 @@ class SkillOptions(gymnasium.Wrapper):
     def __init__(self, env, skill, *, kind: str = "door", name: str | None = None, bound: int = 100,
                  gamma: float = 0.99, n_options: int | None = None, start: str = "any"):
         super().__init__(env)
-        if start not in ("any", "top"):
-            raise ParameterError(f"start: expected 'any' or 'top', got {start!r}")
+        _check_start(start)
         u = env.unwrapped
         self._minigrid = hasattr(u, "grid") and hasattr(u, "agent_pos")
         if not self._minigrid and not hasattr(u, "world"):

@@ -30,6 +30,7 @@ from ..domain import CleanRooms, DropObject, GridWorld, PickObject, load_map
 from ..exceptions import ParameterError
 from ..reuse import bindings, general_options, option_lengths, random_options, source_options
 from ..reuse.chores import offer_where_at_hand
+from ..reuse.options import _check_start
 from ..utility import UtilityGain, abstract_lattice, choose_action_set, sample_tasks
 from .common import (PolicySpec, Timer, check_backend, check_jobs, check_q_init, check_runs, learn_policies, on_engine,
                      progress_bar, write_general, write_results)
@@ -37,8 +38,8 @@ from .checkpoint import RUNS_FOLDER
 from .reuse import E1_TRAINING, LEARNER, _option_start, _world_outputs, reach_door_specs, run_conditions
 from .tables import _markdown
 
-__all__ = ["run_clean", "object_specs", "offered_options", "OPTION_STARTS", "SKILL_GRAMMARS", "CLEAN_STEPS",
-           "CLEAN_EVAL_EVERY", "CLEAN_LEARNER", "THESIS_LEARNER", "LEARNERS"]
+__all__ = ["run_clean", "object_specs", "offered_options", "SKILL_GRAMMARS", "CLEAN_STEPS", "CLEAN_EVAL_EVERY",
+           "CLEAN_LEARNER", "THESIS_LEARNER", "LEARNERS"]
 
 E6_TRAINING = ("e6_objects_two_rooms", "e6_objects_four_rooms")
 #: Primitive steps per learning run, per experiment: E3's naive transfer needs 20M to reach 90% of the optimum
@@ -147,10 +148,6 @@ def _abstract_lattice(graphs, grammar, eps, seed, trajectories, max_states):
     return SimpleNamespace(general=res.general, stopped=f"lattice of {len(res.general.levels) + 1} nodes"), rep
 
 
-#: Where E3's and E6's options start (``run_clean(option_start=...)``, ``polhom run --option-start``).
-OPTION_STARTS = ("any", "top")
-
-
 @on_engine
 def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, jobs: int = 1, steps: int | None = None,
               source: str = "learned", progress: bool = True, trajectories: int | None = None,
@@ -218,8 +215,7 @@ def run_clean(out, *, experiment: str = "E3", runs: int = 30, seed: int = 0, job
     steps = CLEAN_STEPS[experiment] if steps is None else steps
     q_init = check_q_init(q_init)
     start = _option_start(option_q_init)
-    if option_start not in OPTION_STARTS:
-        raise ParameterError(f"option_start: expected 'any' or 'top', got {option_start!r}")
+    _check_start(option_start, "option_start")
     abstract = _abstract if option_start == "any" else _abstract_lattice
     if learner not in LEARNERS:
         raise ParameterError(f"learner: expected one of {', '.join(map(repr, LEARNERS))}, got {learner!r}")

@@ -43,6 +43,7 @@ from pathlib import Path
 
 from ..exceptions import ParameterError
 from .common import MAX_RUNS
+from ..reuse.options import OPTION_STARTS
 from .reuse import CONDITIONS
 
 __all__ = ["load_config", "run_config", "EXPERIMENTS"]
@@ -93,7 +94,7 @@ def _learner(v):
 
 
 def _option_start(v):
-    return v in ("any", "top"), "'any' or 'top'"
+    return v in OPTION_STARTS, "'any' or 'top'"
 
 
 COMMON = {"experiment": _str, "seed": _int(0, 2**32 - 1), "source": _source, "trajectories": _int(1, 10**6)}

@@ -164,6 +164,17 @@ def bindings(world: MDP, kind: str = "door") -> list[dict]:
     return offer(kind)
 
 
+#: Where an option may start (``start=`` of :func:`general_options` and the skill wrappers).
+OPTION_STARTS = ("any", "top")
+
+
+def _check_start(start, name: str = "start") -> str:
+    """``start`` if it is one of :data:`OPTION_STARTS`; otherwise a ``ParameterError`` naming ``name``."""
+    if start not in OPTION_STARTS:
+        raise ParameterError(f"{name}: expected 'any' or 'top', got {start!r}")
+    return start
+
+
 def general_options(general, world: MDP, *, name: str | None = None, kind: str = "door", goals=None,
                     weight: float = 1.0, bound: int = 100, local: bool = False, start: str = "any") -> list[Option]:
     """One option per goal binding of ``kind`` (or per binding in ``goals``) from a general policy.
@@ -215,8 +226,7 @@ def general_options(general, world: MDP, *, name: str | None = None, kind: str =
     >>> [o.name for o in opts], bool(opts[0].available.any())
     (['reach_door[0]', 'reach_door[1]'], True)
     """
-    if start not in ("any", "top"):
-        raise ParameterError(f"start: expected 'any' or 'top', got {start!r}")
+    _check_start(start)
     name = name if name is not None else (general.name or "general")
     names = world.action_names
     goals = bindings(world, kind) if goals is None else list(goals)
